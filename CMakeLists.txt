@@ -1,0 +1,83 @@
+cmake_minimum_required(VERSION 3.25)
+# C is enabled as well: ITK's CMake configuration needs it.
+project(tvcast VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(TVCAST_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TVCAST_BUILD_TESTS "Build the GoogleTest binary" ON)
+if(TVCAST_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(glm REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+# OpenImageIO by hand: Debian 12's OpenImageIO CMake target names /usr/include/opencv4, which only
+# libopencv-dev provides, and tvcast needs none of OpenCV.
+find_path(OIIO_INCLUDE_DIR OpenImageIO/imageio.h REQUIRED)
+find_library(OIIO_LIBRARY OpenImageIO REQUIRED)
+find_library(OIIO_UTIL_LIBRARY OpenImageIO_Util REQUIRED)
+add_library(tvcast_oiio INTERFACE)
+target_include_directories(tvcast_oiio SYSTEM INTERFACE ${OIIO_INCLUDE_DIR})
+target_link_libraries(tvcast_oiio INTERFACE ${OIIO_LIBRARY} ${OIIO_UTIL_LIBRARY})
+find_package(ITK REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIOGDCM ITKIOTransformBase
+  ITKIOTransformInsightLegacy ITKIOTransformHDF5 ITKIOTransformMatlab ITKTransform)
+
+# No FMA contraction: every method must composite with the same arithmetic, bit for bit.
+add_compile_options(-ffp-contract=off)
+set(TVCAST_WARNINGS -Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
+
+# ---- core: no ITK headers ---------------------------------------------------
+file(GLOB TVCAST_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+list(REMOVE_ITEM TVCAST_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp)
+add_library(tvcast_core STATIC ${TVCAST_CORE_SOURCES})
+target_include_directories(tvcast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(tvcast_core PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE tvcast_oiio)
+target_compile_options(tvcast_core PRIVATE ${TVCAST_WARNINGS})
+target_compile_definitions(tvcast_core PUBLIC TVCAST_VERSION="${PROJECT_VERSION}"
+  GLM_FORCE_XYZW_ONLY)
+
+# ---- modalities: loaders, presets, phantoms --------------------------------
+file(GLOB TVCAST_MODALITY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/modalities/*.cpp)
+add_library(tvcast_modalities STATIC ${TVCAST_MODALITY_SOURCES})
+target_include_directories(tvcast_modalities PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/modalities)
+target_link_libraries(tvcast_modalities PUBLIC tvcast_core PRIVATE ${ITK_LIBRARIES})
+target_include_directories(tvcast_modalities SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
+target_compile_options(tvcast_modalities PRIVATE ${TVCAST_WARNINGS})
+
+# ---- registration: transforms ----------------------------------------------
+file(GLOB TVCAST_REGISTRATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/registration/*.cpp)
+add_library(tvcast_registration STATIC ${TVCAST_REGISTRATION_SOURCES})
+target_include_directories(tvcast_registration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/registration)
+target_link_libraries(tvcast_registration PUBLIC tvcast_core PRIVATE ${ITK_LIBRARIES})
+target_include_directories(tvcast_registration SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
+target_compile_options(tvcast_registration PRIVATE ${TVCAST_WARNINGS})
+
+# ---- the executable ----------------------------------------------------------
+add_executable(tvcast src/main.cpp)
+target_link_libraries(tvcast PRIVATE tvcast_modalities tvcast_registration tvcast_core)
+target_compile_options(tvcast PRIVATE ${TVCAST_WARNINGS})
+
+# ---- tests -------------------------------------------------------------------
+if(TVCAST_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB TVCAST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cpp)
+  add_executable(tvcast_tests ${TVCAST_TEST_SOURCES})
+  target_link_libraries(tvcast_tests PRIVATE tvcast_modalities tvcast_registration tvcast_core
+    GTest::gtest GTest::gtest_main)
+  target_compile_definitions(tvcast_tests PRIVATE
+    TVCAST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+    TVCAST_BINARY="$<TARGET_FILE:tvcast>")
+  add_dependencies(tvcast_tests tvcast)
+  gtest_discover_tests(tvcast_tests DISCOVERY_TIMEOUT 60)
+endif()

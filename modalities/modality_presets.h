@@ -1,0 +1,11 @@
+#pragma once
+#include "modality_kind.h"
+#include "transfer_function.h"
+
+namespace tvcast {
+
+// The default transfer function and colormap of a modality kind over its value range
+// (all frames): MR grey, CT bone, SPECT hot, PET rainbow, fMRI hot.
+TransferFunction presetTransferFunction(ModalityKind kind, ValueRange range);
+
+}  // namespace tvcast

@@ -1,0 +1,118 @@
+#include "animation.h"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "brute_force_renderer.h"
+#include "caster.h"
+#include "image_io.h"
+#include "output_stage.h"
+#include "parallel.h"
+
+namespace tvcast {
+
+void worldBounds(const std::vector<Sequence>& seqs, glm::dvec3& lo, glm::dvec3& hi) {
+  lo = glm::dvec3(std::numeric_limits<double>::infinity());
+  hi = -lo;
+  for (const auto& s : seqs) {
+    const Box b = gridBox(s.dims());
+    for (int c = 0; c < 8; ++c) {
+      const glm::dvec3 p((c & 1) ? b.hi.x : b.lo.x, (c & 2) ? b.hi.y : b.lo.y, (c & 4) ? b.hi.z : b.lo.z);
+      const glm::dvec3 w(s.worldFromIndex() * glm::dvec4(p, 1.0));
+      lo = glm::min(lo, w);
+      hi = glm::max(hi, w);
+    }
+  }
+}
+
+namespace {
+void frameName(char* buf, std::size_t n, int frame, const char* ext) {
+  std::snprintf(buf, n, "frame_%04d.%s", frame, ext);
+}
+
+void progressBar(int done, int total) {
+  const int width = 30, fill = total > 0 ? done * width / total : width;
+  std::fprintf(stderr, "\r[%.*s%*s] %d/%d frames", fill, "##############################", width - fill, "", done,
+               total);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+void writeStats(const std::filesystem::path& file, const Study& study, const AnimationResult& r, int threads) {
+  nlohmann::json j;
+  j["study"] = study.file.string();
+  j["method"] = toString(study.render.method);
+  j["threads"] = threads;
+  j["width"] = study.width;
+  j["height"] = study.height;
+  j["preprocess_s"] = r.preprocessSeconds;
+  double total = r.preprocessSeconds;
+  j["frames"] = nlohmann::json::array();
+  for (const auto& f : r.frames) {
+    j["frames"].push_back({{"frame", f.frame},
+                           {"seconds", f.seconds},
+                           {"rays_cast", f.raysCast},
+                           {"rays_missed", f.raysMissed},
+                           {"samples", f.samples}});
+    total += f.seconds;
+  }
+  j["total_s"] = total;
+  const auto tmp = std::filesystem::path(file.string() + ".partial");
+  {
+    std::ofstream out(tmp);
+    if (!out) throw std::runtime_error(file.string() + ": cannot write the stats file");
+    out << j.dump(2) << "\n";
+    if (!out) throw std::runtime_error(file.string() + ": cannot write the stats file");
+  }
+  std::filesystem::rename(tmp, file);
+}
+}  // namespace
+
+AnimationResult renderAnimation(const Study& study, const std::vector<Sequence>& sequences,
+                                const std::vector<TransferFunction>& tfs, const AnimationOptions& opt) {
+  if (sequences.size() != 1 || tfs.size() != 1)
+    throw std::runtime_error(study.file.string() + ": /modalities: this build renders one modality per study (" +
+                             std::to_string(sequences.size()) + " given); fusion of several is not available yet");
+  const Sequence& seq = sequences[0];
+  const int last = opt.lastFrame < 0 ? seq.frameCount() - 1 : opt.lastFrame;
+  if (opt.firstFrame < 0 || last >= seq.frameCount() || opt.firstFrame > last)
+    throw std::runtime_error("--frames " + std::to_string(opt.firstFrame) + ":" + std::to_string(last) +
+                             " is outside the study's frames 0:" + std::to_string(seq.frameCount() - 1));
+  glm::dvec3 lo, hi;
+  worldBounds(sequences, lo, hi);
+  const Camera camera = fitCamera(study.camera, lo, hi, study.width, study.height);
+
+  OutputStage stage(opt.outDir);
+  AnimationResult result;
+  BruteForceRenderer renderer(seq, tfs[0], camera, study.render);
+  const auto t0 = std::chrono::steady_clock::now();
+  renderer.preprocess();
+  result.preprocessSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  std::vector<std::vector<unsigned char>> gifFrames;
+  const int total = last - opt.firstFrame + 1;
+  if (opt.progress) progressBar(0, total);
+  for (int f = opt.firstFrame; f <= last; ++f) {
+    FrameStats stats;
+    const Image image = renderer.renderFrame(f, stats);
+    result.frames.push_back(stats);
+    char name[64];
+    frameName(name, sizeof name, f, "png");
+    writePng(stage.path(name), image, study.output.background);
+    if (opt.floatFrames) {
+      frameName(name, sizeof name, f, "exr");
+      writeExr(stage.path(name), image);
+    }
+    if (study.output.gif) gifFrames.push_back(toRgb8(image, study.output.background));
+    if (opt.progress) progressBar(f - opt.firstFrame + 1, total);
+  }
+  if (study.output.gif) writeGif(stage.path("animation.gif"), gifFrames, study.width, study.height, study.output.gifFps);
+  if (opt.statsFile) writeStats(*opt.statsFile, study, result, resolveThreads(study.render.threads));
+  stage.commit();
+  return result;
+}
+
+}  // namespace tvcast

@@ -1,0 +1,25 @@
+#pragma once
+#include <glm/glm.hpp>
+
+#include <optional>
+
+#include "interval.h"
+#include "ray.h"
+
+namespace tvcast {
+
+// An axis-aligned box [lo, hi] in some space (index space for the caster's boxes).
+struct Box {
+  glm::dvec3 lo{0.0}, hi{-1.0};
+  bool empty() const { return lo.x > hi.x || lo.y > hi.y || lo.z > hi.z; }
+  bool contains(const glm::dvec3& p) const {
+    return p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y && p.z >= lo.z && p.z <= hi.z;
+  }
+  Box intersect(const Box& o) const { return {glm::max(lo, o.lo), glm::min(hi, o.hi)}; }
+};
+
+// The t-range of o + t*d inside `box`, clipped to t >= tMin; nullopt on a miss. d need not be
+// unit length; a zero component of d is handled as a ray parallel to that slab (inside it or not).
+std::optional<Interval> intersect(const Box& box, const glm::dvec3& o, const glm::dvec3& d, double tMin = 0.0);
+
+}  // namespace tvcast

@@ -1,0 +1,76 @@
+#include "caster.h"
+
+#include <climits>
+#include <cmath>
+
+namespace tvcast {
+
+IndexRay toIndexRay(const Ray& ray, const glm::dmat4& indexFromWorld, double step_mm) {
+  IndexRay r;
+  r.o = glm::dvec3(indexFromWorld * glm::dvec4(ray.origin, 1.0));
+  r.d = glm::dvec3(indexFromWorld * glm::dvec4(ray.direction * step_mm, 0.0));
+  r.of = glm::vec3(r.o);
+  r.df = glm::vec3(r.d);
+  return r;
+}
+
+SampleRange samplesInBox(const IndexRay& ray, const Box& box) {
+  const auto hit = intersect(box, ray.o, ray.d, 0.0);
+  if (!hit) return {};
+  const double lo = std::ceil(hit->t0), hi = std::floor(hit->t1);
+  if (lo > hi || lo > double(INT_MAX)) return {};
+  return {int(lo), hi > double(INT_MAX - 1) ? INT_MAX - 1 : int(hi)};
+}
+
+Box gridBox(const Dims& d) { return {glm::dvec3(-0.5), glm::dvec3(d.x - 0.5, d.y - 0.5, d.z - 0.5)}; }
+
+VolumeView VolumeView::of(const Volume& v) {
+  VolumeView view;
+  view.type = v.type();
+  view.dims = v.dims();
+  std::visit([&view](const auto& s) { view.data = s.data(); }, v.storage());
+  return view;
+}
+
+namespace {
+template <class T>
+RayResult castTyped(const T* data, const Dims& dims, const IndexRay& ray, SampleRange range,
+                    const Classifier& classifier, const RenderSettings& settings) {
+  RayResult out;
+  Rgba acc;
+  const float maxA = settings.maxOpacity;
+  const Interpolation interp = settings.interpolation;
+  for (int k = range.k0; k <= range.k1; ++k) {
+    const CellPosition c = locate(dims, ray.position(k));
+    const float f = sampleAt(data, dims, c, interp);
+    ++out.samples;
+    const Rgba s = classifier.classify(f);
+    if (s.a > 0.0f) {
+      const float t = 1.0f - acc.a;
+      acc.r += t * s.r;
+      acc.g += t * s.g;
+      acc.b += t * s.b;
+      acc.a += t * s.a;
+      if (acc.a >= maxA) break;
+    }
+  }
+  out.color = acc;
+  return out;
+}
+}  // namespace
+
+RayResult castRay(const VolumeView& v, const IndexRay& ray, SampleRange range, const Classifier& classifier,
+                  const RenderSettings& settings) {
+  if (range.empty()) return {};
+  switch (v.type) {
+    case VoxelType::UInt8:
+      return castTyped(static_cast<const std::uint8_t*>(v.data), v.dims, ray, range, classifier, settings);
+    case VoxelType::UInt16:
+      return castTyped(static_cast<const std::uint16_t*>(v.data), v.dims, ray, range, classifier, settings);
+    case VoxelType::Float32:
+      return castTyped(static_cast<const float*>(v.data), v.dims, ray, range, classifier, settings);
+  }
+  return {};
+}
+
+}  // namespace tvcast

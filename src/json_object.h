@@ -1,0 +1,54 @@
+#pragma once
+#include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace tvcast {
+
+// An error in an input file: "<file>: <JSON path>: <what>".
+struct InputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Strict reading of one JSON object: typed getters with range checks, and finish() refuses the
+// keys no getter asked for. Errors name the file and the JSON path (e.g. /render/step_mm).
+class JsonObject {
+ public:
+  JsonObject(const nlohmann::json& j, std::string path, std::string file);
+
+  bool has(const std::string& key) const { return j_.contains(key); }
+  std::string pathOf(const std::string& key) const { return path_ + "/" + key; }
+  const std::string& path() const { return path_; }
+  const std::string& file() const { return file_; }
+
+  std::optional<double> number(const std::string& key, double lo, double hi);
+  double number(const std::string& key, double fallback, double lo, double hi);
+  std::optional<int> integer(const std::string& key, int lo, int hi);
+  int integer(const std::string& key, int fallback, int lo, int hi);
+  std::optional<bool> boolean(const std::string& key);
+  std::optional<std::string> string(const std::string& key);
+  // One of `choices`, else an error listing them.
+  std::optional<std::string> choice(const std::string& key, const std::vector<std::string>& choices);
+  std::optional<glm::dvec3> vec3(const std::string& key);
+  std::optional<JsonObject> object(const std::string& key);
+  const nlohmann::json* raw(const std::string& key);  // marks the key used; nullptr when absent
+  // A list of numbers, each inner list of `width` numbers.
+  std::optional<std::vector<std::vector<double>>> rows(const std::string& key, std::size_t width);
+
+  // Throws on keys nobody asked for.
+  void finish() const;
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const;
+
+ private:
+  const nlohmann::json& j_;
+  std::string path_, file_;
+  std::set<std::string> used_;
+};
+
+}  // namespace tvcast

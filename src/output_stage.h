@@ -1,0 +1,27 @@
+#pragma once
+#include <filesystem>
+#include <vector>
+
+namespace tvcast {
+
+// Outputs are written into a hidden staging folder inside the output folder and moved into place
+// by commit(); a run that fails (or throws) before commit() leaves no file behind.
+class OutputStage {
+ public:
+  explicit OutputStage(const std::filesystem::path& outDir);
+  ~OutputStage();
+  OutputStage(const OutputStage&) = delete;
+  OutputStage& operator=(const OutputStage&) = delete;
+
+  // Where to write `name`; it is moved to outDir/name on commit().
+  std::filesystem::path path(const std::string& name);
+  void commit();
+
+ private:
+  std::filesystem::path outDir_, stage_;
+  std::vector<std::string> names_;
+  bool createdOutDir_ = false;
+  bool committed_ = false;
+};
+
+}  // namespace tvcast

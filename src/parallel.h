@@ -1,0 +1,14 @@
+#pragma once
+#include <functional>
+
+namespace tvcast {
+
+// Runs fn(x0, y0, x1, y1) over the image's tiles ([x0, x1) x [y0, y1)) on `threads` threads
+// (0: hardware concurrency), tiles handed out dynamically. fn must only write its own tile's
+// pixels, so the result does not depend on the thread count.
+void forEachTile(int width, int height, int tileSize, int threads,
+                 const std::function<void(int, int, int, int)>& fn);
+
+int resolveThreads(int threads);
+
+}  // namespace tvcast

@@ -1,0 +1,76 @@
+#pragma once
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "camera.h"
+#include "modality_kind.h"
+#include "render_settings.h"
+#include "transfer_function.h"
+
+namespace tvcast {
+
+// A transfer function as the study gives it: fields left out take the modality preset's values.
+struct TransferFunctionSpec {
+  std::optional<std::vector<TransferFunction::OpacityPoint>> opacity;
+  std::optional<std::vector<TransferFunction::ColorPoint>> colors;
+  std::optional<std::string> colormap;
+  std::optional<ValueRange> colormapRange;
+  std::optional<double> emptyThreshold;
+  std::optional<std::vector<ValueRange>> selection;
+  std::optional<double> opacityUnit_mm;
+
+  TransferFunction over(TransferFunction preset) const;
+};
+
+struct ModalitySpec {
+  std::string name;
+  ModalityKind kind = ModalityKind::MR;
+  nlohmann::json source;    // interpreted by modalities/ (phantoms, files)
+  std::string sourcePath;   // JSON path of `source`, for errors
+  TransferFunctionSpec transferFunction;
+};
+
+// The camera as the study gives it; left-out parts are fitted to the modalities' world box.
+struct CameraSpec {
+  Projection projection = Projection::Perspective;
+  std::optional<glm::dvec3> eye, center, up;
+  std::string view = "anterior";  // used when eye is not given
+  std::optional<double> distance_mm;
+  double fovY_deg = 30.0;
+  std::optional<double> orthoHeight_mm;
+};
+
+struct OutputSpec {
+  std::optional<std::filesystem::path> dir;  // resolved against the study file
+  bool gif = true;
+  int gifFps = 5;
+  bool floatFrames = false;
+  glm::dvec3 background{0.0};
+};
+
+struct Study {
+  std::filesystem::path file;     // the study file as given
+  std::filesystem::path baseDir;  // relative paths resolve against it
+  std::string name;
+  std::vector<ModalitySpec> modalities;
+  CameraSpec camera;
+  RenderSettings render;
+  int width = 800, height = 800;
+  OutputSpec output;
+
+  // Throws InputError naming the file and the JSON path.
+  static Study load(const std::filesystem::path& file);
+  static Study parse(const nlohmann::json& j, const std::filesystem::path& file);
+  std::filesystem::path resolve(const std::filesystem::path& p) const;
+};
+
+// Image and memory limits that refuse absurd requests before allocating.
+inline constexpr int kMaxImageSide = 16384;
+
+// The camera of the study for a world-space box [lo, hi] of the modalities (mm).
+Camera fitCamera(const CameraSpec& spec, const glm::dvec3& worldLo, const glm::dvec3& worldHi, int width, int height);
+
+}  // namespace tvcast

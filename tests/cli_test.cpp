@@ -1,0 +1,132 @@
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "image_io.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    path = fs::temp_directory_path() / ("tvcast_cli_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+                                        "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+int run(const std::string& args, const fs::path& log) {
+  const std::string cmd = std::string(TVCAST_BINARY) + " " + args + " >" + log.string() + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+void writeStudy(const fs::path& p, const std::string& extra = "") {
+  std::ofstream(p) << R"({"name": "tiny", "modalities": [{"kind": "SPECT",
+    "source": {"phantom": "fireball", "size": 20, "frames": 3},
+    "transfer_function": {"empty_threshold": 1, "opacity": [[1, 0], [255, 0.5]])" << extra << R"(}}],
+    "render": {"width": 40, "height": 30}})";
+}
+}  // namespace
+
+TEST(Cli, RendersFramesGifAndStats) {
+  TempDir t;
+  writeStudy(t.path / "s.json");
+  const fs::path out = t.path / "out";
+  ASSERT_EQ(run("render " + (t.path / "s.json").string() + " --out " + out.string() + " --method bf-sl2 --stats " +
+                    (t.path / "stats.json").string() + " --float",
+                t.path / "log"),
+            0)
+      << slurp(t.path / "log");
+  for (int f = 0; f < 3; ++f) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%04d.png", f);
+    int w = 0, h = 0;
+    const auto px = tvcast::readRgb8(out / name, w, h);
+    EXPECT_EQ(w, 40);
+    EXPECT_EQ(h, 30);
+    EXPECT_TRUE(fs::exists(out / (std::string(name, 10) + ".exr")));
+    if (f == 0) EXPECT_GT(*std::max_element(px.begin(), px.end()), 0);  // not black
+  }
+  EXPECT_EQ(tvcast::imageFrameCount(out / "animation.gif"), 3);
+  const auto stats = nlohmann::json::parse(slurp(t.path / "stats.json"));
+  EXPECT_EQ(stats["method"], "bf-sl2");
+  ASSERT_EQ(stats["frames"].size(), 3u);
+  EXPECT_GT(stats["frames"][0]["rays_cast"].get<int>(), 0);
+  EXPECT_GT(stats["frames"][0]["samples"].get<long long>(), 0);
+  EXPECT_GE(stats["preprocess_s"].get<double>(), 0.0);
+  // Nothing but the outputs is left in the folder.
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(out)) files += e.is_regular_file() ? 1 : 100;
+  EXPECT_EQ(files, 3 + 3 + 1);
+}
+
+TEST(Cli, FrameRangeAndSize) {
+  TempDir t;
+  writeStudy(t.path / "s.json");
+  ASSERT_EQ(run("render " + (t.path / "s.json").string() + " --out " + (t.path / "o").string() +
+                    " --frames 1:2 --size 16x12 --threads 1",
+                t.path / "log"),
+            0)
+      << slurp(t.path / "log");
+  EXPECT_FALSE(fs::exists(t.path / "o/frame_0000.png"));
+  int w = 0, h = 0;
+  tvcast::readRgb8(t.path / "o/frame_0002.png", w, h);
+  EXPECT_EQ(w, 16);
+  EXPECT_EQ(h, 12);
+  EXPECT_EQ(tvcast::imageFrameCount(t.path / "o/animation.gif"), 2);
+}
+
+TEST(Cli, BadStudyFailsWithItsPathAndWritesNothing) {
+  TempDir t;
+  writeStudy(t.path / "s.json", R"(, "colormap": "plasma-ish")");
+  const fs::path out = t.path / "out";
+  EXPECT_EQ(run("render " + (t.path / "s.json").string() + " --out " + out.string(), t.path / "log"), 1);
+  const std::string log = slurp(t.path / "log");
+  EXPECT_NE(log.find("s.json: /modalities/0/transfer_function/colormap: unknown value 'plasma-ish'"), std::string::npos)
+      << log;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, BadFrameRangeWritesNothing) {
+  TempDir t;
+  writeStudy(t.path / "s.json");
+  const fs::path out = t.path / "out";
+  EXPECT_EQ(run("render " + (t.path / "s.json").string() + " --out " + out.string() + " --frames 2:9", t.path / "log"), 1);
+  EXPECT_NE(slurp(t.path / "log").find("outside the study's frames 0:2"), std::string::npos);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, UsageErrorsAndHelp) {
+  TempDir t;
+  EXPECT_EQ(run("--help", t.path / "log"), 0);
+  EXPECT_NE(slurp(t.path / "log").find("tvcast render STUDY.json"), std::string::npos);
+  EXPECT_EQ(run("--version", t.path / "log"), 0);
+  EXPECT_EQ(run("render", t.path / "log"), 2);
+  EXPECT_EQ(run("render x.json --method nope", t.path / "log"), 1);  // the study is read first
+  EXPECT_EQ(run("frobnicate", t.path / "log"), 2);
+  EXPECT_EQ(run("render /nonexistent.json", t.path / "log"), 1);
+  EXPECT_NE(slurp(t.path / "log").find("/nonexistent.json: cannot open the study file"), std::string::npos);
+}
+
+TEST(Cli, ShippedStudiesParse) {
+  TempDir t;
+  for (const char* s : {"fireball", "movingball"}) {
+    const fs::path study = fs::path(TVCAST_SOURCE_DIR) / "studies" / (std::string(s) + ".json");
+    // A tiny render of each shipped study proves it loads and renders.
+    EXPECT_EQ(run("render " + study.string() + " --out " + (t.path / s).string() + " --size 24x24 --frames 0:1",
+                  t.path / "log"),
+              0)
+        << slurp(t.path / "log");
+  }
+}

@@ -1,0 +1,95 @@
+#include "random_scene.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "caster.h"
+
+namespace tvcast::scenes {
+
+RandomScene makeRandomScene(unsigned seed) {
+  std::mt19937 rng(seed);
+  auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
+
+  const Dims d{pick(1, 9), pick(1, 9), pick(1, 9)};
+  const int frames = pick(1, 6);
+  const VoxelType type = std::array{VoxelType::UInt8, VoxelType::UInt16, VoxelType::Float32}[std::size_t(pick(0, 2))];
+  const double vmax = type == VoxelType::UInt8 ? 255 : type == VoxelType::UInt16 ? 4000 : 10.0;
+
+  // Geometry: anisotropic spacing, a random rotation, an offset.
+  const glm::dvec3 spacing(uni(0.4, 3.0), uni(0.4, 3.0), uni(0.4, 3.0));
+  glm::dmat4 rot(1.0);
+  if (pick(0, 3) > 0) rot = glm::rotate(glm::dmat4(1.0), uni(0, 6.283), glm::normalize(glm::dvec3(uni(-1, 1), uni(-1, 1), uni(-1, 1)) + 1e-3));
+  const glm::dmat3 dir(rot);
+  const glm::dvec3 origin(uni(-10, 10), uni(-10, 10), uni(-10, 10));
+  const glm::dmat4 worldFromIndex = makeWorldFromIndex(spacing, origin, dir);
+
+  // Values: empty background, structures below/inside/above the selection, random changes.
+  const double thr = vmax * uni(0.05, 0.3);
+  const double selLo = vmax * uni(0.3, 0.6), selHi = selLo + vmax * uni(0.05, 0.3);
+  auto value = [&]() {
+    switch (pick(0, 4)) {
+      case 0: return uni(0, thr);                  // empty
+      case 1: return uni(thr, selLo);              // non-empty, not selected
+      case 2: return uni(selLo, selHi);            // selected
+      case 3: return uni(selHi, vmax);             // above the selection
+      default: return pick(0, 1) ? thr : selLo;    // exactly on a bound
+    }
+  };
+  std::vector<Volume> vols;
+  Volume v(d, type, worldFromIndex);
+  const double emptyShare = uni(0.2, 0.9);
+  for (std::size_t n = 0; n < d.count(); ++n) v.set(n, uni(0, 1) < emptyShare ? uni(0, thr) : value());
+  vols.push_back(v);
+  const double changeRate = uni(0.0, 0.6);
+  for (int f = 1; f < frames; ++f) {
+    for (std::size_t n = 0; n < d.count(); ++n)
+      if (uni(0, 1) < changeRate) v.set(n, uni(0, 1) < emptyShare ? uni(0, thr) : value());
+    vols.push_back(v);
+  }
+
+  RandomScene s{Sequence::fromFrames("random", std::move(vols)), {}, {}, {}};
+  s.tf.emptyThreshold = thr;
+  s.tf.colormap = pick(0, 1) ? "hot" : "rainbow";
+  s.tf.colormapRange = {0, vmax};
+  s.tf.opacity = {{thr, uni(0, 0.3)}, {selLo, uni(0, 1)}, {vmax * uni(0.6, 0.9), uni(0, 1)}, {vmax, uni(0, 1)}};
+  if (pick(0, 3) > 0) s.tf.selection = {{selLo, selHi}};
+  if (pick(0, 3) == 0) s.tf.selection.push_back({selHi + vmax * 0.1, vmax});
+
+  // Camera: outside looking at the volume, inside it, or along voxel faces.
+  const glm::dvec3 centre(worldFromIndex * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1.0));
+  const double radius = glm::length(glm::dvec3(d.x, d.y, d.z) * spacing);
+  s.camera.width = pick(4, 24);
+  s.camera.height = pick(4, 24);
+  s.camera.center = centre + glm::dvec3(uni(-1, 1), uni(-1, 1), uni(-1, 1));
+  const int mode = pick(0, 3);
+  if (mode == 0) {  // inside the volume
+    s.camera.eye = centre + glm::dvec3(uni(-0.2, 0.2), uni(-0.2, 0.2), uni(-0.2, 0.2)) * radius;
+    s.camera.fovY_deg = uni(40, 120);
+  } else if (mode == 1) {  // orthographic along an index axis, rays on voxel boundaries
+    s.camera.projection = Projection::Orthographic;
+    const int axis = pick(0, 2);
+    glm::dvec3 a(0.0);
+    a[axis] = 1.0;
+    const glm::dvec3 w = dir * a;
+    s.camera.center = glm::dvec3(worldFromIndex * glm::dvec4(0.5 * (d.x - 1) + 0.5, 0.5 * (d.y - 1) + 0.5, 0.5 * (d.z - 1) + 0.5, 1));
+    s.camera.eye = s.camera.center - w * radius * 2.0;
+    s.camera.up = dir * glm::dvec3(axis == 2 ? 1 : 0, 0, axis == 2 ? 0 : 1);
+    s.camera.orthoHeight_mm = radius * uni(0.3, 1.5);
+  } else {
+    const glm::dvec3 dirv = glm::normalize(glm::dvec3(uni(-1, 1), uni(-1, 1), uni(-1, 1)) + 1e-3);
+    s.camera.eye = centre + dirv * radius * uni(1.2, 3.0);
+    s.camera.projection = pick(0, 1) ? Projection::Perspective : Projection::Orthographic;
+    s.camera.fovY_deg = uni(20, 60);
+    s.camera.orthoHeight_mm = radius * uni(0.5, 2.0);
+  }
+  if (glm::length(glm::cross(s.camera.center - s.camera.eye, s.camera.up)) < 1e-6) s.camera.up = {1, 0, 0};
+  s.settings.step_mm = uni(0.2, 2.0) * std::min({spacing.x, spacing.y, spacing.z});
+  s.settings.maxOpacity = float(uni(0.3, 1.0));
+  s.settings.interpolation = pick(0, 3) ? Interpolation::Trilinear : Interpolation::Nearest;
+  s.settings.threads = pick(1, 3);
+  s.settings.tileSize = pick(3, 16);
+  return s;
+}
+
+}  // namespace tvcast::scenes

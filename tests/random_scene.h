@@ -1,0 +1,22 @@
+#pragma once
+// Seeded random scenes for the property tests: small 4D volumes whose values straddle the empty
+// threshold and the selection bounds, with random changes, geometry, transfer functions and cameras.
+#include <random>
+
+#include "camera.h"
+#include "render_settings.h"
+#include "sequence.h"
+#include "transfer_function.h"
+
+namespace tvcast::scenes {
+
+struct RandomScene {
+  Sequence sequence;
+  TransferFunction tf;
+  Camera camera;
+  RenderSettings settings;
+};
+
+RandomScene makeRandomScene(unsigned seed);
+
+}  // namespace tvcast::scenes
