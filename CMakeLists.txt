@@ -31,7 +31,11 @@ find_package(ITK REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIOGD
   ITKIOTransformInsightLegacy ITKIOTransformHDF5 ITKIOTransformMatlab ITKTransform)
 
 # No FMA contraction: every method must composite with the same arithmetic, bit for bit.
+# x86-64-v2 (SSE4.2, POPCNT; no FMA) for the TRL's and the cell grid's bit ranks.
 add_compile_options(-ffp-contract=off)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_compile_options(-march=x86-64-v2)
+endif()
 set(TVCAST_WARNINGS -Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
 
 # ---- core: no ITK headers ---------------------------------------------------

@@ -6,11 +6,11 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "brute_force_renderer.h"
 #include "caster.h"
 #include "image_io.h"
 #include "output_stage.h"
 #include "parallel.h"
+#include "renderer.h"
 
 namespace tvcast {
 
@@ -49,6 +49,7 @@ void writeStats(const std::filesystem::path& file, const Study& study, const Ani
   j["width"] = study.width;
   j["height"] = study.height;
   j["preprocess_s"] = r.preprocessSeconds;
+  j["trl_s"] = r.trlSeconds;
   double total = r.preprocessSeconds;
   j["frames"] = nlohmann::json::array();
   for (const auto& f : r.frames) {
@@ -56,7 +57,9 @@ void writeStats(const std::filesystem::path& file, const Study& study, const Ani
                            {"seconds", f.seconds},
                            {"rays_cast", f.raysCast},
                            {"rays_missed", f.raysMissed},
-                           {"samples", f.samples}});
+                           {"rays_unchanged", f.raysUnchanged},
+                           {"samples", f.samples},
+                           {"tbuffer_bytes", f.tbufferBytes}});
     total += f.seconds;
   }
   j["total_s"] = total;
@@ -87,17 +90,17 @@ AnimationResult renderAnimation(const Study& study, const std::vector<Sequence>&
 
   OutputStage stage(opt.outDir);
   AnimationResult result;
-  BruteForceRenderer renderer(seq, tfs[0], camera, study.render);
   const auto t0 = std::chrono::steady_clock::now();
-  renderer.preprocess();
+  const ModalityData data = makeModalityData(seq, tfs[0]);
+  result.trlSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  auto renderer = makeRenderer(data, camera, study.render);
+  renderer->preprocess();
   result.preprocessSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   std::vector<std::vector<unsigned char>> gifFrames;
   const int total = last - opt.firstFrame + 1;
   if (opt.progress) progressBar(0, total);
-  for (int f = opt.firstFrame; f <= last; ++f) {
-    FrameStats stats;
-    const Image image = renderer.renderFrame(f, stats);
+  renderer->render(opt.firstFrame, last, [&](int f, const Image& image, const FrameStats& stats) {
     result.frames.push_back(stats);
     char name[64];
     frameName(name, sizeof name, f, "png");
@@ -108,7 +111,7 @@ AnimationResult renderAnimation(const Study& study, const std::vector<Sequence>&
     }
     if (study.output.gif) gifFrames.push_back(toRgb8(image, study.output.background));
     if (opt.progress) progressBar(f - opt.firstFrame + 1, total);
-  }
+  });
   if (study.output.gif) writeGif(stage.path("animation.gif"), gifFrames, study.width, study.height, study.output.gifFps);
   if (opt.statsFile) writeStats(*opt.statsFile, study, result, resolveThreads(study.render.threads));
   stage.commit();

@@ -18,7 +18,8 @@ struct AnimationOptions {
 };
 
 struct AnimationResult {
-  double preprocessSeconds = 0.0;
+  double trlSeconds = 0.0;         // building the TRL (part of the pre-processing)
+  double preprocessSeconds = 0.0;  // the TRL and the method's own pre-processing
   std::vector<FrameStats> frames;
 };
 

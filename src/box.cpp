@@ -4,6 +4,10 @@
 
 namespace tvcast {
 
+Box sampleBoxAround(const Box& voxels, const glm::dvec3& gridLo, const glm::dvec3& gridHi) {
+  return Box{voxels.lo - 1.5, voxels.hi + 1.5}.intersect(Box{gridLo, gridHi});
+}
+
 std::optional<Interval> intersect(const Box& box, const glm::dvec3& o, const glm::dvec3& d, double tMin) {
   if (box.empty()) return std::nullopt;
   double t0 = tMin, t1 = std::numeric_limits<double>::infinity();

@@ -18,6 +18,10 @@ struct Box {
   Box intersect(const Box& o) const { return {glm::max(lo, o.lo), glm::min(hi, o.hi)}; }
 };
 
+// The index-space box of the samples that can depend on the voxels (voxel centres) of `voxels`:
+// one voxel around them, plus half a voxel for rounding, within the grid box [-0.5, n-0.5].
+Box sampleBoxAround(const Box& voxels, const glm::dvec3& gridLo, const glm::dvec3& gridHi);
+
 // The t-range of o + t*d inside `box`, clipped to t >= tMin; nullopt on a miss. d need not be
 // unit length; a zero component of d is handled as a ray parallel to that slab (inside it or not).
 std::optional<Interval> intersect(const Box& box, const glm::dvec3& o, const glm::dvec3& d, double tMin = 0.0);

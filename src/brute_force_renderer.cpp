@@ -16,43 +16,30 @@ BruteForceRenderer::BruteForceRenderer(const Sequence& sequence, const TransferF
                                        const RenderSettings& settings)
     : sequence_(sequence),
       tf_(tf),
-      camera_(camera),
       settings_(settings),
       classifier_(makeClassifier(sequence, tf, settings.step_mm)),
-      indexFromWorld_(glm::inverse(sequence.worldFromIndex())) {
+      view_{camera, glm::inverse(sequence.worldFromIndex()), settings.step_mm} {
   if (settings.method != Method::BfSl1 && settings.method != Method::BfSl2)
     throw std::invalid_argument("BruteForceRenderer renders bf-sl1 and bf-sl2 only");
-}
-
-SampleRange BruteForceRenderer::sl1Range(const IndexRay& ray) const {
-  if (!summary_.nonEmptyBox) return {};
-  return samplesInBox(ray, *summary_.nonEmptyBox);
 }
 
 void BruteForceRenderer::preprocess() {
   const bool sl2 = settings_.method == Method::BfSl2;
   summary_ = TemporalSummary::scan(sequence_, tf_.emptyThreshold, sl2 ? &classifier_ : nullptr);
   if (sl2) {
-    const int w = camera_.width, h = camera_.height;
-    sl2Ranges_.assign(std::size_t(w) * std::size_t(h), SampleRange{});
-    const Dims dims = sequence_.dims();
     const CellGrid& cells = summary_.relevantCells;
-    forEachTile(w, h, settings_.tileSize, settings_.threads, [&](int x0, int y0, int x1, int y1) {
-      for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-          const IndexRay ray = toIndexRay(camera_.ray(x, y), indexFromWorld_, settings_.step_mm);
-          const SampleRange r = sl1Range(ray);
-          SampleRange out;
-          for (int k = r.k0; k <= r.k1; ++k)
-            if (cells.at(cellIndex(cells.cells, locate(dims, ray.position(k))))) {
-              if (out.empty()) out.k0 = k;
-              out.k1 = k;
-            }
-          sl2Ranges_[std::size_t(y) * std::size_t(w) + std::size_t(x)] = out;
-        }
-    });
+    sl2Ranges_ = sl2Intervals(view_, summary_.nonEmptyBox, sequence_.dims(), cells.cells, settings_,
+                              [&cells](std::size_t c) { return cells.at(c); });
   }
   prepared_ = true;
+}
+
+void BruteForceRenderer::render(int first, int last, const FrameSink& sink) {
+  for (int f = first; f <= last; ++f) {
+    FrameStats stats;
+    const Image image = renderFrame(f, stats);
+    sink(f, image, stats);
+  }
 }
 
 Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats) const {
@@ -60,18 +47,18 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats) const {
   const auto start = std::chrono::steady_clock::now();
   const Volume volume = sequence_.frame(frame);
   const VolumeView view = VolumeView::of(volume);
-  const int w = camera_.width, h = camera_.height;
+  const int w = view_.camera.width, h = view_.camera.height, tile = settings_.tileSize;
   Image image(w, h);
   const bool sl2 = settings_.method == Method::BfSl2;
-  const int tilesX = (w + settings_.tileSize - 1) / settings_.tileSize;
-  const int tilesY = (h + settings_.tileSize - 1) / settings_.tileSize;
+  const int tilesX = (w + tile - 1) / tile, tilesY = (h + tile - 1) / tile;
   std::vector<FrameStats> perTile(std::size_t(tilesX) * std::size_t(tilesY));
-  forEachTile(w, h, settings_.tileSize, settings_.threads, [&](int x0, int y0, int x1, int y1) {
-    FrameStats& ts = perTile[std::size_t(y0 / settings_.tileSize) * tilesX + std::size_t(x0 / settings_.tileSize)];
+  forEachTile(w, h, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
+    FrameStats& ts = perTile[std::size_t(y0 / tile) * std::size_t(tilesX) + std::size_t(x0 / tile)];
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
-        const IndexRay ray = toIndexRay(camera_.ray(x, y), indexFromWorld_, settings_.step_mm);
-        const SampleRange r = sl2 ? sl2Ranges_[std::size_t(y) * std::size_t(w) + std::size_t(x)] : sl1Range(ray);
+        const IndexRay ray = view_.ray(x, y);
+        const SampleRange r =
+            sl2 ? sl2Ranges_[std::size_t(y) * std::size_t(w) + std::size_t(x)] : view_.sl1(ray, summary_.nonEmptyBox);
         if (r.empty()) {
           ++ts.raysMissed;
           continue;

@@ -1,13 +1,9 @@
 #pragma once
 #include <vector>
 
-#include "camera.h"
-#include "caster.h"
-#include "frame_stats.h"
-#include "image.h"
-#include "sequence.h"
+#include "renderer.h"
 #include "temporal_summary.h"
-#include "transfer_function.h"
+#include "view_rays.h"
 
 namespace tvcast {
 
@@ -15,27 +11,22 @@ namespace tvcast {
 // BF-SL1 samples each ray inside the temporal bounding box of the voxels non-empty at some frame;
 // BF-SL2 adds a per-view pre-pass giving each ray the samples between its first and last sample
 // in a cell that may contribute at some frame.
-class BruteForceRenderer {
+class BruteForceRenderer : public Renderer {
  public:
   BruteForceRenderer(const Sequence& sequence, const TransferFunction& tf, const Camera& camera,
                      const RenderSettings& settings);
 
-  // Temporal box, and for BF-SL2 the relevant cells and per-pixel sample ranges.
-  void preprocess();
+  void preprocess() override;
+  void render(int first, int last, const FrameSink& sink) override;
   // 0 <= frame < sequence.frameCount(); preprocess() first.
   Image renderFrame(int frame, FrameStats& stats) const;
 
-  const Classifier& classifier() const { return classifier_; }
-
  private:
-  SampleRange sl1Range(const IndexRay& ray) const;
-
   const Sequence& sequence_;
   TransferFunction tf_;
-  Camera camera_;
   RenderSettings settings_;
   Classifier classifier_;
-  glm::dmat4 indexFromWorld_;
+  ViewRays view_;
   TemporalSummary summary_;
   std::vector<SampleRange> sl2Ranges_;  // per pixel, BF-SL2 only
   bool prepared_ = false;

@@ -4,23 +4,29 @@
 
 namespace tvcast {
 
-Ray Camera::ray(int px, int py) const {
-  const glm::dvec3 forward = glm::normalize(center - eye);
-  const glm::dvec3 right = glm::normalize(glm::cross(forward, up));
-  const glm::dvec3 trueUp = glm::cross(right, forward);
+Camera::Basis Camera::basis() const {
+  Basis b;
+  b.forward = glm::normalize(center - eye);
+  b.right = glm::normalize(glm::cross(b.forward, up));
+  b.up = glm::cross(b.right, b.forward);
   const double aspect = double(width) / double(height);
+  const double h = projection == Projection::Perspective ? std::tan(glm::radians(fovY_deg) * 0.5) : orthoHeight_mm * 0.5;
+  b.halfHeight = h;
+  b.halfWidth = h * aspect;
+  return b;
+}
+
+Ray Camera::ray(int px, int py, const Basis& b) const {
   // Image-plane coordinates in [-1, 1] (y up).
   const double sx = (2.0 * (px + 0.5) / width - 1.0);
   const double sy = 1.0 - 2.0 * (py + 0.5) / height;
   Ray r;
   if (projection == Projection::Perspective) {
-    const double h = std::tan(glm::radians(fovY_deg) * 0.5);
     r.origin = eye;
-    r.direction = glm::normalize(forward + right * (sx * h * aspect) + trueUp * (sy * h));
+    r.direction = glm::normalize(b.forward + b.right * (sx * b.halfWidth) + b.up * (sy * b.halfHeight));
   } else {
-    const double hh = orthoHeight_mm * 0.5;
-    r.origin = eye + right * (sx * hh * aspect) + trueUp * (sy * hh);
-    r.direction = forward;
+    r.origin = eye + b.right * (sx * b.halfWidth) + b.up * (sy * b.halfHeight);
+    r.direction = b.forward;
   }
   return r;
 }

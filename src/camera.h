@@ -17,9 +17,17 @@ struct Camera {
   double orthoHeight_mm = 200;  // orthographic: height of the view
   int width = 800, height = 800;
 
+  // The view's orthonormal frame and image-plane scale, computed once per view.
+  struct Basis {
+    glm::dvec3 forward, right, up;
+    double halfWidth, halfHeight;  // perspective: tan-scaled; orthographic: mm
+  };
+  Basis basis() const;
+
   // The ray through the centre of pixel (px, py), 0 <= px < width, 0 <= py < height.
   // Perspective rays start at the eye; orthographic rays start on the plane through the eye.
-  Ray ray(int px, int py) const;
+  Ray ray(int px, int py, const Basis& b) const;
+  Ray ray(int px, int py) const { return ray(px, py, basis()); }
 };
 
 }  // namespace tvcast

@@ -74,3 +74,78 @@ RayResult castRay(const VolumeView& v, const IndexRay& ray, SampleRange range, c
 }
 
 }  // namespace tvcast
+
+#include "brick_grid.h"
+#include "cell_activity.h"
+
+namespace tvcast {
+
+namespace {
+template <class T>
+RayPrediction predictTyped(const T* data, const Dims& dims, const IndexRay& ray, SampleRange range,
+                           const Classifier& classifier, const RenderSettings& settings, const CellActivity& act,
+                           int frame, const BrickGrid* bricks) {
+  RayPrediction out;
+  Rgba acc;
+  const float maxA = settings.maxOpacity;
+  const Interpolation interp = settings.interpolation;
+  int next = act.frames, firstActive = INT_MAX, lastActive = -1, stop = range.k1;
+  for (int k = range.k0; k <= range.k1; ++k) {
+    const CellPosition c = locate(dims, ray.position(k));
+    if (bricks && bricks->lastActive[bricks->brickOf(c)] < frame) {
+      k = bricks->leap(ray, c, k) - 1;
+      continue;
+    }
+    const CellActivity::State cs = act.state[cellIndex(act.cells, c)];  // cursor at `frame`
+    if (!CellActivity::activeFrom(cs, frame)) continue;  // zero now and at every later frame
+    if (cs.next < next) next = cs.next;
+    if (CellActivity::activeFrom(cs, frame + 1)) {
+      if (firstActive == INT_MAX) firstActive = k;
+      lastActive = k;
+    }
+    const float f = sampleAt(data, dims, c, interp);
+    ++out.samples;
+    const Rgba s = classifier.classify(f);
+    if (s.a > 0.0f) {
+      const float t = 1.0f - acc.a;
+      acc.r += t * s.r;
+      acc.g += t * s.g;
+      acc.b += t * s.b;
+      acc.a += t * s.a;
+      if (acc.a >= maxA) {
+        stop = k;
+        break;
+      }
+    }
+  }
+  out.color = acc;
+  out.next = next;
+  out.refined.k0 = firstActive == INT_MAX ? stop + 1 : firstActive;
+  out.refined.k1 = stop < range.k1 ? range.k1 : lastActive;
+  return out;
+}
+}  // namespace
+
+RayPrediction castRayPredict(const VolumeView& v, const IndexRay& ray, SampleRange range, const Classifier& classifier,
+                             const RenderSettings& settings, const CellActivity& act, int frame,
+                             const BrickGrid* bricks) {
+  if (range.empty()) {
+    RayPrediction p;
+    p.next = act.frames;
+    p.refined = range;
+    return p;
+  }
+  switch (v.type) {
+    case VoxelType::UInt8:
+      return predictTyped(static_cast<const std::uint8_t*>(v.data), v.dims, ray, range, classifier, settings, act,
+                          frame, bricks);
+    case VoxelType::UInt16:
+      return predictTyped(static_cast<const std::uint16_t*>(v.data), v.dims, ray, range, classifier, settings, act,
+                          frame, bricks);
+    case VoxelType::Float32:
+      return predictTyped(static_cast<const float*>(v.data), v.dims, ray, range, classifier, settings, act, frame, bricks);
+  }
+  return {};
+}
+
+}  // namespace tvcast

@@ -44,8 +44,26 @@ struct RayResult {
   int samples = 0;   // samples taken
 };
 
+struct CellActivity;
+struct BrickGrid;
+
 // Front-to-back compositing over samples k0..k1 with early termination at maxOpacity.
 RayResult castRay(const VolumeView& volume, const IndexRay& ray, SampleRange range, const Classifier& classifier,
                   const RenderSettings& settings);
+
+struct RayPrediction {
+  Rgba color;          // premultiplied, the same as castRay's
+  int samples = 0;
+  int next = 0;        // the ray's next relevant change after `frame`: min over the samples composited
+  SampleRange refined;  // SL3: the samples still active at some frame > `frame`
+};
+
+// castRay, and the prediction of when its result can change (../shared/notes/exactness.md, 3):
+// over the samples composited up to early termination, the first relevant change of their cells.
+// The activity's cursor must be at `frame`. Samples in cells inactive from `frame` on are exactly
+// zero and never change again: they are skipped, and with `bricks` whole inactive bricks are leapt.
+RayPrediction castRayPredict(const VolumeView& volume, const IndexRay& ray, SampleRange range,
+                             const Classifier& classifier, const RenderSettings& settings,
+                             const CellActivity& activity, int frame, const BrickGrid* bricks = nullptr);
 
 }  // namespace tvcast

@@ -6,12 +6,15 @@ namespace tvcast {
 struct FrameStats {
   int frame = 0;
   double seconds = 0.0;
-  std::int64_t raysCast = 0;     // rays that took at least one sample
-  std::int64_t raysMissed = 0;   // rays outside the volume or with an empty sampling interval
-  std::int64_t samples = 0;      // samples taken (interpolated and classified)
+  std::int64_t raysCast = 0;       // rays cast at this frame
+  std::int64_t raysMissed = 0;     // rays skipped: outside the volume, or an empty sampling interval
+  std::int64_t raysUnchanged = 0;  // rays skipped: predicted unchanged since their last cast
+  std::int64_t samples = 0;        // samples taken (interpolated and classified)
+  std::int64_t tbufferBytes = 0;   // size of the T-Buffer (coherent frame-to-frame methods)
   FrameStats& operator+=(const FrameStats& o) {
     raysCast += o.raysCast;
     raysMissed += o.raysMissed;
+    raysUnchanged += o.raysUnchanged;
     samples += o.samples;
     return *this;
   }

@@ -3,6 +3,8 @@
 
 #include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 #include <exception>
 #include <iostream>
 #include <optional>
@@ -10,6 +12,8 @@
 #include <vector>
 
 #include "animation.h"
+#include "bench.h"
+#include "trl.h"
 #include "json_object.h"
 #include "modality_presets.h"
 #include "source_loader.h"
@@ -23,10 +27,14 @@ const char* kUsage = R"(tvcast — ray-casting time-varying multimodal volumes w
 
 usage:
   tvcast render STUDY.json [options]   render the study's animation
+  tvcast info STUDY.json               the study's modalities: geometry, frames, TRL (the paper's Table 1)
+  tvcast bench STUDY.json [--methods all|M,M,...] [--repeat N] [--json FILE] [--size WxH] [--threads N]
+                                       run the methods in one process and print the paper's Table 2
   tvcast --help | --version
 
 render options:
-  --method M        bf-sl1 | bf-sl2 (default: the study's render.method)
+  --method M        bf-sl1 | bf-sl2 | coh-sl1 | coh-sl2 | coh-sl3 | simul
+                    (default: the study's render.method)
   --out DIR         output folder (default: the study's output.dir, else out/<study name>)
   --size WxH        image size in pixels (default: the study's, else 800x800)
   --frames A:B      render frames A..B, inclusive, 0-based (default: all)
@@ -51,6 +59,145 @@ int parseInt(const std::string& flag, const std::string& s) {
   } catch (const std::exception&) {
     throw UsageError(flag + ": expected an integer, got '" + s + "'");
   }
+}
+
+struct StudyData {
+  Study study;
+  std::vector<Sequence> sequences;
+  std::vector<TransferFunction> tfs;
+};
+
+// Loads every modality before anything is written.
+StudyData loadStudyData(const Study& study) {
+  StudyData d{study, {}, {}};
+  for (const auto& m : study.modalities) {
+    d.sequences.push_back(loadSource(study, m));
+    d.tfs.push_back(m.transferFunction.over(presetTransferFunction(m.kind, d.sequences.back().valueRange())));
+  }
+  return d;
+}
+
+void parseSize(const std::string& size, Study& study) {
+  const auto x = size.find('x');
+  if (x == std::string::npos) throw UsageError("--size: expected WxH, got '" + size + "'");
+  study.width = parseInt("--size", size.substr(0, x));
+  study.height = parseInt("--size", size.substr(x + 1));
+  if (study.width < 1 || study.height < 1 || study.width > kMaxImageSide || study.height > kMaxImageSide)
+    throw UsageError("--size: each side must be in [1, " + std::to_string(kMaxImageSide) + "]");
+}
+
+void parseThreads(const std::string& threads, Study& study) {
+  study.render.threads = parseInt("--threads", threads);
+  if (study.render.threads < 0 || study.render.threads > 1024) throw UsageError("--threads: expected 0..1024");
+}
+
+int info(const std::vector<std::string>& args) {
+  if (args.size() != 1) throw UsageError("info: expected one study file");
+  const StudyData d = loadStudyData(Study::load(args[0]));
+  std::printf("%s: %zu modalities\n", d.study.name.c_str(), d.sequences.size());
+  for (std::size_t i = 0; i < d.sequences.size(); ++i) {
+    const Sequence& s = d.sequences[i];
+    const auto& m = d.study.modalities[i];
+    const Dims dm = s.dims();
+    const glm::dmat4& w = s.worldFromIndex();
+    const glm::dvec3 spacing(glm::length(glm::dvec3(w[0])), glm::length(glm::dvec3(w[1])), glm::length(glm::dvec3(w[2])));
+    const ValueRange vr = s.valueRange();
+    std::printf("\n%s (%s): %dx%dx%d %s, spacing %.4g x %.4g x %.4g mm, origin (%.4g, %.4g, %.4g) mm\n",
+                m.name.c_str(), toString(m.kind).c_str(), dm.x, dm.y, dm.z, toString(s.type()).c_str(), spacing.x,
+                spacing.y, spacing.z, w[3].x, w[3].y, w[3].z);
+    std::printf("  direction [%.4f %.4f %.4f; %.4f %.4f %.4f; %.4f %.4f %.4f]\n", w[0].x / spacing.x,
+                w[1].x / spacing.y, w[2].x / spacing.z, w[0].y / spacing.x, w[1].y / spacing.y, w[2].y / spacing.z,
+                w[0].z / spacing.x, w[1].z / spacing.y, w[2].z / spacing.z);
+    std::printf("  frames %d, value range [%g, %g] over all frames\n", s.frameCount(), vr.lo, vr.hi);
+    for (int f = 0; f < s.frameCount() && f < 8; ++f)
+      std::printf("    frame %d: start %.3f s, duration %.3f s\n", f, s.timing()[std::size_t(f)].start_s,
+                  s.timing()[std::size_t(f)].duration_s);
+    if (s.frameCount() > 8) std::printf("    ... %d frames in all\n", s.frameCount());
+    if (s.isStatic()) {
+      std::printf("  static: kept dense, %zu bytes (no TRL)\n", s.frameBytes());
+      continue;
+    }
+    const Trl trl = Trl::build(s, d.tfs[i]);
+    const std::size_t raw = s.frameBytes() * std::size_t(s.frameCount());
+    std::printf("  Table 1: size %dx%dx%d  nb %zu  nf %d  r_sel %.2f  r_coh %.2f  r_occ %.2f\n", dm.x, dm.y, dm.z,
+                bytesPerVoxel(s.type()), s.frameCount(), trl.rSel(), trl.rCoh(), trl.rOcc());
+    std::printf("  TRL bytes: %zu actual (r_occ %.3f); the paper's Occup(TRL) formula: %zu (r_occ %.3f); frames: %zu\n",
+                trl.bytes(), trl.rOcc(), trl.paperBytes(), trl.rOccPaper(), raw);
+    std::printf("  changing voxels %zu of %zu (%.1f%%), codes %zu\n", trl.stats().changingVoxels, trl.stats().voxels,
+                100.0 * double(trl.stats().changingVoxels) / double(trl.stats().voxels), trl.stats().codes);
+    std::printf("  decoded against raw frames (empty voxels' changes are not coded): max %g, RMS %g\n",
+                trl.stats().maxDecodeError, trl.stats().rmsDecodeError);
+    auto box = [](const std::optional<Box>& b) {
+      if (!b) return std::string("none");
+      char t[128];
+      std::snprintf(t, sizeof t, "[%g %g %g]..[%g %g %g]", b->lo.x, b->lo.y, b->lo.z, b->hi.x, b->hi.y, b->hi.z);
+      return std::string(t);
+    };
+    std::printf("  temporal boxes (voxel index): non-empty %s, selected %s\n", box(trl.nonEmptyVoxels()).c_str(),
+                box(trl.selectedVoxels()).c_str());
+  }
+  return 0;
+}
+
+int bench(const std::vector<std::string>& args) {
+  std::optional<std::string> studyPath, methods, json, size, threads;
+  int repeat = 1;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](std::optional<std::string>& dst) {
+      if (i + 1 >= args.size()) throw UsageError(a + ": missing value");
+      dst = args[++i];
+    };
+    if (a == "--methods") value(methods);
+    else if (a == "--json") value(json);
+    else if (a == "--size") value(size);
+    else if (a == "--threads") value(threads);
+    else if (a == "--repeat") {
+      std::optional<std::string> r;
+      value(r);
+      repeat = parseInt("--repeat", *r);
+      if (repeat < 1 || repeat > 100) throw UsageError("--repeat: expected 1..100");
+    } else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a);
+    else if (studyPath) throw UsageError("more than one study given");
+    else studyPath = a;
+  }
+  if (!studyPath) throw UsageError("bench: no study file given");
+  Study study = Study::load(*studyPath);
+  if (size) parseSize(*size, study);
+  if (threads) parseThreads(*threads, study);
+  BenchOptions opt;
+  opt.repeat = repeat;
+  if (!methods || *methods == "all") {
+    opt.methods.assign(std::begin(kAllMethods), std::end(kAllMethods));
+  } else {
+    std::stringstream ss(*methods);
+    std::string m;
+    while (std::getline(ss, m, ',')) {
+      Method parsed;
+      if (!parseMethod(m, parsed)) throw UsageError("--methods: unknown method '" + m + "'");
+      opt.methods.push_back(parsed);
+    }
+  }
+  const StudyData d = loadStudyData(study);
+  const BenchResult r = runBench(d.study, d.sequences, d.tfs, opt);
+  std::fputs(r.table().c_str(), stdout);
+  const std::filesystem::path out = json ? std::filesystem::path(*json)
+                                         : std::filesystem::path("out") / study.name / "bench.json";
+  if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
+  const auto tmp = std::filesystem::path(out.string() + ".partial");
+  {
+    std::ofstream f(tmp);
+    f << r.toJson().dump(2) << "\n";
+    if (!f) throw std::runtime_error(out.string() + ": cannot write the benchmark JSON");
+  }
+  std::filesystem::rename(tmp, out);
+  std::printf("wrote %s\n", out.string().c_str());
+  for (const auto& m : r.methods)
+    if (!m.identical) {
+      std::fprintf(stderr, "tvcast: error: %s frames differ from BF-SL1's\n", toString(m.method).c_str());
+      return 1;
+    }
+  return 0;
 }
 
 int render(const std::vector<std::string>& args) {
@@ -80,19 +227,9 @@ int render(const std::vector<std::string>& args) {
   study = Study::load(*studyPath);
 
   if (method && !parseMethod(*method, study.render.method))
-    throw UsageError("--method: unknown method '" + *method + "' (bf-sl1, bf-sl2)");
-  if (size) {
-    const auto x = size->find('x');
-    if (x == std::string::npos) throw UsageError("--size: expected WxH, got '" + *size + "'");
-    study.width = parseInt("--size", size->substr(0, x));
-    study.height = parseInt("--size", size->substr(x + 1));
-    if (study.width < 1 || study.height < 1 || study.width > kMaxImageSide || study.height > kMaxImageSide)
-      throw UsageError("--size: each side must be in [1, " + std::to_string(kMaxImageSide) + "]");
-  }
-  if (threads) {
-    study.render.threads = parseInt("--threads", *threads);
-    if (study.render.threads < 0 || study.render.threads > 1024) throw UsageError("--threads: expected 0..1024");
-  }
+    throw UsageError("--method: unknown method '" + *method + "' (bf-sl1, bf-sl2, coh-sl1, coh-sl2, coh-sl3, simul)");
+  if (size) parseSize(*size, study);
+  if (threads) parseThreads(*threads, study);
   if (noGif) study.output.gif = false;
   AnimationOptions opt;
   if (frames) {
@@ -108,14 +245,8 @@ int render(const std::vector<std::string>& args) {
                    : study.output.dir ? study.resolve(*study.output.dir) : std::filesystem::path("out") / study.name;
   opt.progress = ::isatty(2);
 
-  // Load every modality before writing anything.
-  std::vector<Sequence> sequences;
-  std::vector<TransferFunction> tfs;
-  for (const auto& m : study.modalities) {
-    sequences.push_back(loadSource(study, m));
-    tfs.push_back(m.transferFunction.over(presetTransferFunction(m.kind, sequences.back().valueRange())));
-  }
-  const AnimationResult r = renderAnimation(study, sequences, tfs, opt);
+  const StudyData d = loadStudyData(study);
+  const AnimationResult r = renderAnimation(d.study, d.sequences, d.tfs, opt);
   double total = r.preprocessSeconds;
   for (const auto& f : r.frames) total += f.seconds;
   std::printf("%s: %zu frames with %s in %.3f s (pre-processing %.3f s) -> %s\n", study.name.c_str(), r.frames.size(),
@@ -137,6 +268,8 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (args[0] == "render") return render({args.begin() + 1, args.end()});
+    if (args[0] == "info") return info({args.begin() + 1, args.end()});
+    if (args[0] == "bench") return bench({args.begin() + 1, args.end()});
     throw UsageError("unknown command '" + args[0] + "' (see tvcast --help)");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "tvcast: %s\n", e.what());

@@ -5,9 +5,11 @@
 
 namespace tvcast {
 
-enum class Method { BfSl1, BfSl2 };
+enum class Method { BfSl1, BfSl2, CohSl1, CohSl2, CohSl3, Simul };
+inline constexpr Method kAllMethods[] = {Method::BfSl1, Method::BfSl2, Method::CohSl1,
+                                         Method::CohSl2, Method::CohSl3, Method::Simul};
 std::string toString(Method m);
-// Parses "bf-sl1", "bf-sl2"; nullopt-like false on an unknown name.
+// Parses "bf-sl1", "bf-sl2", "coh-sl1", "coh-sl2", "coh-sl3", "simul"; false on an unknown name.
 bool parseMethod(const std::string& s, Method& out);
 
 struct RenderSettings {

@@ -34,25 +34,30 @@ inline CellPosition locate(const Dims& d, const glm::vec3& p) {
 
 inline std::size_t cellIndex(const Dims& cells, const CellPosition& c) { return cells.linear(c.i, c.j, c.k); }
 
-// Value at a located sample; T is the stored voxel type.
-template <class T>
-inline float sampleAt(const T* v, const Dims& d, const CellPosition& c, Interpolation interp) {
+// Value at a located sample; get(offset) returns the voxel at linear offset as float. Every
+// sampler goes through this one function, so all methods interpolate with the same arithmetic.
+template <class Get>
+inline float sampleWith(const Get& get, const Dims& d, const CellPosition& c, Interpolation interp) {
   const std::size_t sx = d.x > 1 ? 1 : 0;
   const std::size_t sy = d.y > 1 ? std::size_t(d.x) : 0;
   const std::size_t sz = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
   const std::size_t base = d.linear(c.i, c.j, c.k);
-  if (interp == Interpolation::Nearest) {
-    const std::size_t o = base + (c.wx >= 0.5f ? sx : 0) + (c.wy >= 0.5f ? sy : 0) + (c.wz >= 0.5f ? sz : 0);
-    return float(v[o]);
-  }
-  const float v000 = float(v[base]), v100 = float(v[base + sx]);
-  const float v010 = float(v[base + sy]), v110 = float(v[base + sx + sy]);
-  const float v001 = float(v[base + sz]), v101 = float(v[base + sx + sz]);
-  const float v011 = float(v[base + sy + sz]), v111 = float(v[base + sx + sy + sz]);
+  if (interp == Interpolation::Nearest)
+    return get(base + (c.wx >= 0.5f ? sx : 0) + (c.wy >= 0.5f ? sy : 0) + (c.wz >= 0.5f ? sz : 0));
+  const float v000 = get(base), v100 = get(base + sx);
+  const float v010 = get(base + sy), v110 = get(base + sx + sy);
+  const float v001 = get(base + sz), v101 = get(base + sx + sz);
+  const float v011 = get(base + sy + sz), v111 = get(base + sx + sy + sz);
   const float x00 = v000 + c.wx * (v100 - v000), x10 = v010 + c.wx * (v110 - v010);
   const float x01 = v001 + c.wx * (v101 - v001), x11 = v011 + c.wx * (v111 - v011);
   const float y0 = x00 + c.wy * (x10 - x00), y1 = x01 + c.wy * (x11 - x01);
   return y0 + c.wz * (y1 - y0);
+}
+
+// Value at a located sample of a dense grid; T is the stored voxel type.
+template <class T>
+inline float sampleAt(const T* v, const Dims& d, const CellPosition& c, Interpolation interp) {
+  return sampleWith([v](std::size_t o) { return float(v[o]); }, d, c, interp);
 }
 
 }  // namespace tvcast

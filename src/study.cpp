@@ -15,12 +15,16 @@ std::string toString(Method m) {
   switch (m) {
     case Method::BfSl1: return "bf-sl1";
     case Method::BfSl2: return "bf-sl2";
+    case Method::CohSl1: return "coh-sl1";
+    case Method::CohSl2: return "coh-sl2";
+    case Method::CohSl3: return "coh-sl3";
+    case Method::Simul: return "simul";
   }
   return "?";
 }
 
 bool parseMethod(const std::string& s, Method& out) {
-  for (auto m : {Method::BfSl1, Method::BfSl2})
+  for (auto m : kAllMethods)
     if (toString(m) == s) {
       out = m;
       return true;
@@ -134,7 +138,8 @@ CameraSpec parseCamera(JsonObject o) {
 }
 
 void parseRender(JsonObject o, Study& s) {
-  if (auto m = o.choice("method", {"bf-sl1", "bf-sl2"})) parseMethod(*m, s.render.method);
+  if (auto m = o.choice("method", {"bf-sl1", "bf-sl2", "coh-sl1", "coh-sl2", "coh-sl3", "simul"}))
+    parseMethod(*m, s.render.method);
   s.render.step_mm = o.number("step_mm", s.render.step_mm, 1e-3, 1e3);
   s.render.maxOpacity = float(o.number("max_opacity", s.render.maxOpacity, 1e-3, 1.0));
   if (auto i = o.choice("interpolation", {"trilinear", "nearest"}))

@@ -75,9 +75,8 @@ TemporalSummary TemporalSummary::scan(const Sequence& seq, double emptyThreshold
     }
   }
   if (lo.x <= hi.x) {
-    // A sample depends on voxels within one voxel of it; 1.5 leaves room for rounding.
-    const Box padded{glm::dvec3(lo) - 1.5, glm::dvec3(hi) + 1.5};
-    out.nonEmptyBox = padded.intersect(gridBox(d));
+    const Box grid = gridBox(d);
+    out.nonEmptyBox = sampleBoxAround(Box{glm::dvec3(lo), glm::dvec3(hi)}, grid.lo, grid.hi);
   }
   return out;
 }

@@ -130,3 +130,50 @@ TEST(Cli, ShippedStudiesParse) {
         << slurp(t.path / "log");
   }
 }
+
+TEST(Cli, InfoPrintsTheTableOneRow) {
+  TempDir t;
+  writeStudy(t.path / "s.json");
+  ASSERT_EQ(run("info " + (t.path / "s.json").string(), t.path / "log"), 0) << slurp(t.path / "log");
+  const std::string log = slurp(t.path / "log");
+  EXPECT_NE(log.find("Table 1: size 20x20x20  nb 1  nf 3  r_sel"), std::string::npos) << log;
+  EXPECT_NE(log.find("the paper's Occup(TRL) formula"), std::string::npos);
+  EXPECT_NE(log.find("decoded against raw frames"), std::string::npos);
+  EXPECT_NE(log.find("frame 2: start 2.000 s, duration 1.000 s"), std::string::npos);
+}
+
+TEST(Cli, BenchRunsEveryMethodAndWritesJson) {
+  TempDir t;
+  writeStudy(t.path / "s.json");
+  ASSERT_EQ(run("bench " + (t.path / "s.json").string() + " --size 32x24 --json " + (t.path / "b.json").string(),
+                t.path / "log"),
+            0)
+      << slurp(t.path / "log");
+  const std::string log = slurp(t.path / "log");
+  for (const char* m : {"bf-sl1", "bf-sl2", "coh-sl1", "coh-sl2", "coh-sl3", "simul"})
+    EXPECT_NE(log.find(m), std::string::npos) << m;
+  const auto j = nlohmann::json::parse(slurp(t.path / "b.json"));
+  ASSERT_EQ(j["methods"].size(), 6u);
+  EXPECT_EQ(j["methods"][0]["gain"].get<double>(), 1.0);
+  for (const auto& m : j["methods"]) {
+    EXPECT_TRUE(m["identical_to_bf_sl1"].get<bool>()) << m["method"];
+    EXPECT_EQ(m["per_frame"].size(), 3u);
+  }
+  EXPECT_TRUE(j["machine"].contains("cpu"));
+}
+
+TEST(Cli, CoherentMethodWritesTheSameFramesAsBruteForce) {
+  TempDir t;
+  writeStudy(t.path / "s.json");
+  for (const char* m : {"bf-sl1", "coh-sl3", "simul"})
+    ASSERT_EQ(run("render " + (t.path / "s.json").string() + " --method " + m + " --no-gif --out " +
+                      (t.path / m).string(),
+                  t.path / "log"),
+              0);
+  for (int f = 0; f < 3; ++f) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%04d.png", f);
+    EXPECT_EQ(slurp(t.path / "bf-sl1" / name), slurp(t.path / "coh-sl3" / name));
+    EXPECT_EQ(slurp(t.path / "bf-sl1" / name), slurp(t.path / "simul" / name));
+  }
+}

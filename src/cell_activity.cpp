@@ -1,0 +1,179 @@
+#include "cell_activity.h"
+
+#include <algorithm>
+#include <bit>
+
+#include "cell_grid.h"
+
+namespace tvcast {
+
+namespace {
+
+// Per-cell range of the 8 corner voxels (edge voxels repeat on axes of one voxel), typed values.
+template <class T>
+void cellRange(const T* v, const Dims& d, int i, int j, int k, float& lo, float& hi) {
+  const std::size_t sx = d.x > 1 ? 1 : 0, sy = d.y > 1 ? std::size_t(d.x) : 0;
+  const std::size_t sz = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
+  const std::size_t b = d.linear(i, j, k);
+  const std::size_t o[8] = {b, b + sx, b + sy, b + sx + sy, b + sz, b + sx + sz, b + sy + sz, b + sx + sy + sz};
+  lo = hi = float(v[o[0]]);
+  for (int c = 1; c < 8; ++c) {
+    const float x = float(v[o[c]]);
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+}
+
+struct CellEvent {
+  std::uint32_t cell;
+  std::uint16_t frame;
+};
+
+template <class T>
+CellActivity buildTyped(Trl& trl, const Classifier& cl) {
+  CellActivity a;
+  const Dims d = trl.dims();
+  a.cells = CellGrid::cellDims(d);
+  a.frames = trl.frames();
+  const std::size_t nc = a.cells.count();
+  const int nf = trl.frames();
+  trl.seek(0);
+  const T* v = static_cast<const T*>(trl.currentData());
+  // For uint8 data, every (lo, hi) pair of cell range is tabulated once.
+  std::vector<std::uint8_t> table;
+  if constexpr (std::is_same_v<T, std::uint8_t>) {
+    table.resize(256 * 256);
+    for (int lo = 0; lo < 256; ++lo)
+      for (int hi = lo; hi < 256; ++hi) table[std::size_t(lo) * 256 + std::size_t(hi)] = cl.mayContribute(float(lo), float(hi));
+  }
+  auto may = [&](float lo, float hi) -> bool {
+    if constexpr (std::is_same_v<T, std::uint8_t>) return table[std::size_t(lo) * 256 + std::size_t(hi)] != 0;
+    else return cl.mayContribute(lo, hi);
+  };
+  std::vector<std::uint8_t> active(nc);
+  a.state.assign(nc, CellActivity::State{std::uint16_t(nf), CellActivity::kNever});
+  for (int k = 0; k < a.cells.z; ++k)
+    for (int j = 0; j < a.cells.y; ++j)
+      for (int i = 0; i < a.cells.x; ++i) {
+        float lo, hi;
+        cellRange(v, d, i, j, k, lo, hi);
+        const std::size_t c = a.cells.linear(i, j, k);
+        active[c] = may(lo, hi);
+        if (active[c]) a.state[c].lastActive = std::uint16_t(nf - 1);
+      }
+  std::vector<CellEvent> events;
+  std::vector<std::uint16_t> stamp(nc, 0);  // last frame a cell was touched
+  std::vector<std::uint32_t> touched, changed;
+  for (int tau = 1; tau < nf; ++tau) {
+    touched.clear();
+    changed.clear();
+    trl.seek(tau, &changed);
+    for (const std::uint32_t voxel : changed) {
+      const int i = int(voxel % std::size_t(d.x)), j = int((voxel / std::size_t(d.x)) % std::size_t(d.y));
+      const int k = int(voxel / (std::size_t(d.x) * std::size_t(d.y)));
+      for (int ck = std::max(k - 1, 0); ck <= std::min(k, a.cells.z - 1); ++ck)
+        for (int cj = std::max(j - 1, 0); cj <= std::min(j, a.cells.y - 1); ++cj)
+          for (int ci = std::max(i - 1, 0); ci <= std::min(i, a.cells.x - 1); ++ci) {
+            const std::size_t c = a.cells.linear(ci, cj, ck);
+            if (stamp[c] != tau) {
+              stamp[c] = std::uint16_t(tau);
+              touched.push_back(std::uint32_t(c));
+            }
+          }
+    }
+    for (const std::uint32_t c : touched) {
+      const int ci = int(c % std::uint32_t(a.cells.x)), cj = int((c / std::uint32_t(a.cells.x)) % std::uint32_t(a.cells.y));
+      const int ck = int(c / (std::uint32_t(a.cells.x) * std::uint32_t(a.cells.y)));
+      float lo, hi;
+      cellRange(v, d, ci, cj, ck, lo, hi);
+      const bool now = may(lo, hi), before = active[c] != 0;
+      if (!now && !before) continue;
+      events.push_back({c, std::uint16_t(tau)});
+      if (before && !now) a.state[c].lastActive = std::uint16_t(tau - 1);
+      if (!before && now) a.state[c].lastActive = std::uint16_t(nf - 1);
+      active[c] = now;
+    }
+  }
+  trl.seek(0);
+
+  // Group the events by cell (stable: frames stay ascending).
+  a.hasEvents.assign((nc + 63) / 64, 0);
+  a.rankBase.assign(a.hasEvents.size(), 0);
+  for (const auto& e : events) a.hasEvents[e.cell >> 6] |= std::uint64_t(1) << (e.cell & 63);
+  std::uint32_t running = 0;
+  for (std::size_t w = 0; w < a.hasEvents.size(); ++w) {
+    a.rankBase[w] = running;
+    running += std::uint32_t(std::popcount(a.hasEvents[w]));
+  }
+  a.eventStart.assign(std::size_t(running) + 1, 0);
+  for (const auto& e : events) ++a.eventStart[a.rank(e.cell) + 1];
+  for (std::size_t r = 1; r < a.eventStart.size(); ++r) a.eventStart[r] += a.eventStart[r - 1];
+  a.eventFrame.resize(events.size());
+  std::vector<std::uint32_t> fill(a.eventStart.begin(), a.eventStart.end() - 1);
+  for (const auto& e : events) a.eventFrame[fill[a.rank(e.cell)]++] = e.frame;
+  a.cursor = -1;
+  a.seek(0);
+  return a;
+}
+
+}  // namespace
+
+CellActivity CellActivity::build(Trl& trl, const Classifier& cl) {
+  switch (trl.type()) {
+    case VoxelType::UInt8: return buildTyped<std::uint8_t>(trl, cl);
+    case VoxelType::UInt16: return buildTyped<std::uint16_t>(trl, cl);
+    case VoxelType::Float32: return buildTyped<float>(trl, cl);
+  }
+  return {};
+}
+
+std::size_t CellActivity::rank(std::size_t cell) const {
+  const std::uint64_t w = hasEvents[cell >> 6];
+  const std::uint64_t below = (cell & 63) ? w & ((std::uint64_t(1) << (cell & 63)) - 1) : 0;
+  return rankBase[cell >> 6] + std::size_t(std::popcount(below));
+}
+
+void CellActivity::seek(int t) {
+  if (t == cursor) return;
+  cursor = t;
+  std::size_t r = 0;
+  for (std::size_t w = 0; w < hasEvents.size(); ++w) {
+    std::uint64_t bits = hasEvents[w];
+    while (bits) {
+      const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
+      const auto* b = eventFrame.data() + eventStart[r];
+      const auto* e = eventFrame.data() + eventStart[r + 1];
+      const auto* it = std::upper_bound(b, e, std::uint16_t(t));
+      state[cell].next = it == e ? std::uint16_t(frames) : *it;
+      ++r;
+      bits &= bits - 1;
+    }
+  }
+}
+
+int CellActivity::nextRelevantChange(std::size_t cell, int t) const {
+  if (t == cursor) return state[cell].next;
+  if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return frames;
+  const std::size_t r = rank(cell);
+  const auto* b = eventFrame.data() + eventStart[r];
+  const auto* e = eventFrame.data() + eventStart[r + 1];
+  const auto* it = std::upper_bound(b, e, std::uint16_t(t));
+  return it == e ? frames : int(*it);
+}
+
+void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector<int>& out) const {
+  if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return;
+  const std::size_t r = rank(cell);
+  for (std::uint32_t i = eventStart[r]; i < eventStart[r + 1]; ++i) {
+    const int f = eventFrame[i];
+    if (f > b) break;
+    if (f > a) out.push_back(f);
+  }
+}
+
+std::size_t CellActivity::bytes() const {
+  return state.size() * sizeof(State) + hasEvents.size() * 8 + rankBase.size() * 4 + eventStart.size() * 4 +
+         eventFrame.size() * 2;
+}
+
+}  // namespace tvcast

@@ -1,0 +1,57 @@
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "classifier.h"
+#include "dims.h"
+#include "trl.h"
+
+namespace tvcast {
+
+// When a sample's contribution can change, judged on its interpolation cell (the 8 voxels around
+// it, ../shared/notes/exactness.md): a plain acceleration grid built from the TRL for one
+// classifier (transfer function, selection, step).
+//
+// A cell is active at frame t when its value range at t may contribute (Classifier::mayContribute);
+// otherwise every sample in it is exactly zero at t. A change of one of its voxels at frame tau is
+// relevant unless the cell is inactive both at tau-1 and at tau. Between relevant changes every
+// sample in the cell contributes the same as before.
+//
+// Like the TRL, the grid has a cursor frame: `state[cell].next` is the cell's first relevant
+// change after it, so the per-sample queries of the casters are one load.
+struct CellActivity {
+  static constexpr std::uint16_t kNever = 0xFFFF;
+
+  struct State {
+    std::uint16_t next;        // first relevant change after the cursor frame; `frames` if none
+    std::uint16_t lastActive;  // last frame the cell is active; kNever: never
+  };
+
+  Dims cells;
+  int frames = 0;
+  int cursor = 0;
+  std::vector<State> state;               // per cell
+  std::vector<std::uint64_t> hasEvents;   // bit per cell: it has a relevant change
+  std::vector<std::uint32_t> rankBase;    // set bits of hasEvents before word w
+  std::vector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
+  std::vector<std::uint16_t> eventFrame;  // relevant change frames, ascending per cell
+
+  // Seeks `trl` through every frame and leaves it and the cursor at frame 0.
+  static CellActivity build(Trl& trl, const Classifier& classifier);
+  // Moves the cursor to frame t (any direction).
+  void seek(int t);
+
+  bool everActive(std::size_t cell) const { return state[cell].lastActive != kNever; }
+  // Active at some frame >= t.
+  static bool activeFrom(State s, int t) { return s.lastActive != kNever && int(s.lastActive) >= t; }
+  bool activeFrom(std::size_t cell, int t) const { return activeFrom(state[cell], t); }
+  // The first relevant change frame > t, for any t; `frames` when there is none.
+  int nextRelevantChange(std::size_t cell, int t) const;
+  // Relevant change frames in (a, b], ascending, appended to out.
+  void relevantChangesIn(std::size_t cell, int a, int b, std::vector<int>& out) const;
+  std::size_t bytes() const;
+  // Rank of a cell among those with events (valid when its bit is set).
+  std::size_t rank(std::size_t cell) const;
+};
+
+}  // namespace tvcast

@@ -1,0 +1,105 @@
+#include <gtest/gtest.h>
+
+#include "brute_force_renderer.h"
+#include "cell_activity.h"
+#include "random_scene.h"
+#include "temporal_summary.h"
+
+using namespace tvcast;
+
+// The cell grid against its definition, computed by brute force from the decoded frames.
+TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
+  for (unsigned seed = 1; seed <= 150; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    Trl trl = Trl::build(scene.sequence, scene.tf);
+    const Classifier cl = makeClassifier(scene.sequence, scene.tf, scene.settings.step_mm);
+    CellActivity act = CellActivity::build(trl, cl);
+    const int nf = trl.frames();
+    std::vector<std::vector<float>> lo(static_cast<std::size_t>(nf)), hi(static_cast<std::size_t>(nf));
+    std::vector<Volume> dec;
+    for (int t = 0; t < nf; ++t) {
+      dec.push_back(trl.decode(t));
+      cellRanges(dec.back(), lo[std::size_t(t)], hi[std::size_t(t)]);
+    }
+    const Dims d = trl.dims();
+    const std::size_t nc = act.cells.count();
+    auto active = [&](std::size_t c, int t) { return cl.mayContribute(lo[std::size_t(t)][c], hi[std::size_t(t)][c]); };
+    auto changed = [&](std::size_t c, int t) {  // some corner voxel differs between t-1 and t
+      const int i = int(c % std::size_t(act.cells.x)), j = int((c / std::size_t(act.cells.x)) % std::size_t(act.cells.y));
+      const int k = int(c / (std::size_t(act.cells.x) * std::size_t(act.cells.y)));
+      for (int dk = 0; dk < 2; ++dk)
+        for (int dj = 0; dj < 2; ++dj)
+          for (int di = 0; di < 2; ++di) {
+            const std::size_t v = d.linear(std::min(i + di, d.x - 1), std::min(j + dj, d.y - 1), std::min(k + dk, d.z - 1));
+            if (dec[std::size_t(t)].get(v) != dec[std::size_t(t - 1)].get(v)) return true;
+          }
+      return false;
+    };
+    for (std::size_t c = 0; c < nc; ++c) {
+      int last = -1;
+      for (int t = 0; t < nf; ++t)
+        if (active(c, t)) last = t;
+      ASSERT_EQ(act.everActive(c), last >= 0) << "seed " << seed;
+      if (last >= 0) ASSERT_EQ(int(act.state[c].lastActive), last) << "seed " << seed << " cell " << c;
+      for (int t = 0; t < nf; ++t) {
+        int expected = nf;
+        for (int u = t + 1; u < nf; ++u)
+          if (changed(c, u) && (active(c, u - 1) || active(c, u))) {
+            expected = u;
+            break;
+          }
+        ASSERT_EQ(act.nextRelevantChange(c, t), expected) << "seed " << seed << " cell " << c << " frame " << t;
+      }
+    }
+    // The cursor gives the same answers, one load per cell.
+    for (int t = 0; t < nf; ++t) {
+      act.seek(t);
+      for (std::size_t c = 0; c < nc; ++c) ASSERT_EQ(int(act.state[c].next), act.nextRelevantChange(c, t));
+    }
+  }
+}
+
+// A voxel that stays "empty" still changes the samples it shares with a selected neighbour: the
+// change is relevant on the cell, not on the voxel.
+TEST(CellActivity, EmptyVoxelChangeNextToASelectedOneIsRelevant) {
+  std::vector<Volume> frames;
+  for (double empty : {10.0, 20.0}) {
+    Volume v(Dims{2, 1, 1}, VoxelType::UInt8);
+    v.set(0, empty);
+    v.set(1, 200);
+    frames.push_back(v);
+  }
+  const Sequence s = Sequence::fromFrames("s", frames);
+  TransferFunction tf;
+  tf.emptyThreshold = 5;  // 10 and 20 are not empty here: they are not selected
+  tf.opacity = {{0, 0.5}, {255, 0.5}};
+  tf.selection = {{100, 255}};
+  Trl trl = Trl::build(s, tf);
+  const CellActivity act = CellActivity::build(trl, Classifier(tf, 1.0, {0, 255}, 256));
+  EXPECT_EQ(act.nextRelevantChange(0, 0), 1);
+  // Interpolation between 10 and 200 falls inside a selection that neither voxel is in.
+  tf.selection = {{120, 130}};
+  tf.emptyThreshold = 0;
+  Trl trl2 = Trl::build(s, tf);
+  const CellActivity act2 = CellActivity::build(trl2, Classifier(tf, 1.0, {0, 255}, 256));
+  EXPECT_TRUE(act2.everActive(0));
+  EXPECT_EQ(act2.nextRelevantChange(0, 0), 1);
+}
+
+TEST(CellActivity, ChangesAmongNonSelectedValuesAreIrrelevant) {
+  std::vector<Volume> frames;
+  for (double x : {30.0, 40.0, 200.0}) {
+    Volume v(Dims{2, 1, 1}, VoxelType::UInt8);
+    v.set(0, x);
+    v.set(1, 35);
+    frames.push_back(v);
+  }
+  TransferFunction tf;
+  tf.emptyThreshold = 1;
+  tf.opacity = {{0, 0.5}, {255, 0.5}};
+  tf.selection = {{100, 255}};
+  Trl trl = Trl::build(Sequence::fromFrames("s", frames), tf);
+  const CellActivity act = CellActivity::build(trl, Classifier(tf, 1.0, {0, 255}, 256));
+  EXPECT_EQ(act.nextRelevantChange(0, 0), 2);  // 30 -> 40 changes nothing that is shown
+  EXPECT_EQ(int(act.state[0].lastActive), 2);
+}

@@ -1,0 +1,144 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "random_scene.h"
+#include "trl.h"
+
+using namespace tvcast;
+
+namespace {
+Sequence smallSequence(const std::vector<std::vector<double>>& frames, VoxelType type = VoxelType::UInt8) {
+  std::vector<Volume> vols;
+  for (const auto& f : frames) {
+    Volume v(Dims{int(f.size()), 1, 1}, type);
+    for (std::size_t i = 0; i < f.size(); ++i) v.set(i, f[i]);
+    vols.push_back(v);
+  }
+  return Sequence::fromFrames("s", std::move(vols));
+}
+}  // namespace
+
+TEST(Trl, DecodingEveryFrameGivesTheFramesBack) {
+  for (unsigned seed = 1; seed <= 120; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    const Sequence& s = scene.sequence;
+    const double thr = scene.tf.emptyThreshold;
+    const Trl trl = Trl::build(s, scene.tf);
+    for (int t = 0; t < s.frameCount(); ++t) {
+      const Volume raw = s.frame(t), dec = trl.decode(t);
+      for (std::size_t v = 0; v < raw.dims().count(); ++v) {
+        if (raw.get(v) >= thr) {
+          ASSERT_EQ(dec.get(v), raw.get(v)) << "seed " << seed << " frame " << t << " voxel " << v;
+        } else {
+          ASSERT_LT(dec.get(v), thr) << "an empty voxel decodes empty";
+        }
+        ASSERT_EQ(trl.valueAt(v, t), dec.get(v));
+      }
+    }
+  }
+}
+
+TEST(Trl, NextChangeMatchesDecodedFrames) {
+  for (unsigned seed = 1; seed <= 80; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    Trl trl = Trl::build(scene.sequence, scene.tf);
+    const int nf = trl.frames();
+    std::vector<Volume> dec;
+    for (int t = 0; t < nf; ++t) dec.push_back(trl.decode(t));
+    for (int t = 0; t < nf; ++t) {
+      trl.seek(t);
+      for (std::size_t v = 0; v < dec[0].dims().count(); ++v) {
+        ASSERT_EQ(trl.valueAtCursor(v), dec[std::size_t(t)].get(v));
+        int expected = nf;
+        for (int u = t + 1; u < nf; ++u)
+          if (dec[std::size_t(u)].get(v) != dec[std::size_t(t)].get(v)) {
+            expected = u;
+            break;
+          }
+        ASSERT_EQ(trl.nextChange(v), expected) << "seed " << seed << " frame " << t << " voxel " << v;
+      }
+    }
+    // Back to the start through a rewind.
+    trl.seek(0);
+    for (std::size_t v = 0; v < dec[0].dims().count(); ++v) ASSERT_EQ(trl.valueAtCursor(v), dec[0].get(v));
+  }
+}
+
+TEST(Trl, SeekReportsTheVoxelsThatChange) {
+  const Sequence s = smallSequence({{5, 50, 60, 70}, {5, 51, 60, 70}, {5, 51, 61, 72}});
+  TransferFunction tf;
+  tf.emptyThreshold = 10;
+  Trl trl = Trl::build(s, tf);
+  std::vector<std::uint32_t> changed;
+  trl.seek(1, &changed);
+  EXPECT_EQ(changed, (std::vector<std::uint32_t>{1}));
+  changed.clear();
+  trl.seek(2, &changed);
+  EXPECT_EQ(changed, (std::vector<std::uint32_t>{2, 3}));
+}
+
+TEST(Trl, EmptyVoxelChangesAreNotCodedAndReported) {
+  // Voxel 0 stays empty (10 -> 20 -> 5), voxel 1 leaves the empty range, voxel 2 never changes.
+  const Sequence s = smallSequence({{10, 10, 100}, {20, 10, 100}, {5, 80, 100}});
+  TransferFunction tf;
+  tf.emptyThreshold = 50;
+  const Trl trl = Trl::build(s, tf);
+  EXPECT_EQ(trl.decode(1).get(0), 10.0);
+  EXPECT_EQ(trl.decode(2).get(0), 10.0);
+  EXPECT_EQ(trl.decode(2).get(1), 80.0);
+  EXPECT_FALSE(trl.isChanging(0));
+  EXPECT_TRUE(trl.isChanging(1));
+  EXPECT_FALSE(trl.isChanging(2));
+  EXPECT_EQ(trl.stats().changingVoxels, 1u);
+  EXPECT_EQ(trl.stats().codes, 4u);  // 1 + 2 + 1
+  EXPECT_DOUBLE_EQ(trl.stats().maxDecodeError, 10.0);
+  EXPECT_NEAR(trl.stats().rmsDecodeError, std::sqrt((100.0 + 25.0) / 9.0), 1e-12);
+}
+
+TEST(Trl, TableOneRatiosAsThePaperDefinesThem) {
+  // 4 voxels, 2 frames, uint8: voxel 3 changes once, all others static.
+  const Sequence s = smallSequence({{0, 100, 200, 30}, {0, 100, 200, 40}});
+  TransferFunction tf;
+  tf.emptyThreshold = 1;
+  tf.selection = {{150, 255}};
+  const Trl trl = Trl::build(s, tf);
+  EXPECT_DOUBLE_EQ(trl.rSel(), 2.0 / 8.0);              // voxel 2 at both frames
+  EXPECT_DOUBLE_EQ(trl.rCoh(), 5.0 / 8.0);              // 1 + 1 + 1 + 2 codes
+  EXPECT_EQ(trl.paperBytes(), (4u + 5u) * 2u);          // sum of (1 + ncodes) * (nb + 1)
+  EXPECT_DOUBLE_EQ(trl.rOccPaper(), 18.0 / 8.0);
+  EXPECT_DOUBLE_EQ(trl.rOcc(), double(trl.bytes()) / 8.0);
+  ASSERT_TRUE(trl.selectedVoxels());
+  EXPECT_EQ(trl.selectedVoxels()->lo.x, 2.0);
+  EXPECT_EQ(trl.selectedVoxels()->hi.x, 2.0);
+  EXPECT_EQ(trl.nonEmptyVoxels()->lo.x, 1.0);
+  EXPECT_EQ(trl.nonEmptyVoxels()->hi.x, 3.0);
+}
+
+TEST(Trl, StaticVoxelsPayForNoCodes) {
+  std::vector<std::vector<double>> frames(5, std::vector<double>(1000, 77.0));
+  for (int t = 0; t < 5; ++t) frames[std::size_t(t)][500] = 100 + t;
+  const Trl trl = Trl::build(smallSequence(frames), TransferFunction{});
+  EXPECT_EQ(trl.stats().changingVoxels, 1u);
+  // The dense values, the bit set with its ranks and word bases, one cursor and five codes.
+  EXPECT_LT(trl.bytes(), 1000u + 1000u / 8 + 2 * 4 * (1000u / 64 + 2) + 1 + 5 * 2 + 8);
+}
+
+TEST(Trl, ManyFramesUseWideFrameNumbers) {
+  std::vector<std::vector<double>> frames;
+  for (int t = 0; t < 300; ++t) frames.push_back({double(t % 2 ? 100 : 200), 50.0});
+  const Trl trl = Trl::build(smallSequence(frames), TransferFunction{});
+  for (int t : {0, 1, 254, 255, 256, 299}) EXPECT_EQ(trl.valueAt(0, t), t % 2 ? 100.0 : 200.0) << t;
+  EXPECT_EQ(trl.decode(299).get(1), 50.0);
+}
+
+TEST(Trl, ToleranceLeavesSmallChangesUncoded) {
+  const Sequence s = smallSequence({{100, 100}, {102, 110}, {99, 130}}, VoxelType::Float32);
+  TransferFunction tf;
+  tf.emptyThreshold = 10;
+  const Trl trl = Trl::build(s, tf, 3.0);
+  EXPECT_EQ(trl.decode(2).get(0), 100.0);  // 100 -> 102 -> 99: within 3 of the coded 100
+  EXPECT_EQ(trl.decode(1).get(1), 110.0);
+  EXPECT_EQ(trl.decode(2).get(1), 130.0);
+  EXPECT_DOUBLE_EQ(trl.stats().maxDecodeError, 2.0);
+}
