@@ -24,11 +24,6 @@ void cellRange(const T* v, const Dims& d, int i, int j, int k, float& lo, float&
   }
 }
 
-struct CellEvent {
-  std::uint32_t cell;
-  std::uint16_t frame;
-};
-
 template <class T>
 CellActivity buildTyped(Trl& trl, const Classifier& cl) {
   CellActivity a;
@@ -61,56 +56,77 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl) {
         active[c] = may(lo, hi);
         if (active[c]) a.state[c].lastActive = std::uint16_t(nf - 1);
       }
-  std::vector<CellEvent> events;
-  std::vector<std::uint16_t> stamp(nc, 0);  // last frame a cell was touched
-  std::vector<std::uint32_t> touched, changed;
+  // Events by frame, each frame's list allocated once at its exact size.
+  std::vector<std::vector<std::uint32_t>> eventsByFrame(static_cast<std::size_t>(nf));
+  std::vector<std::uint32_t> scratch;
+  std::vector<std::uint8_t> voxelChanged(d.count(), 0), plane(std::size_t(a.cells.x) * std::size_t(d.y)),
+      cellChanged(std::size_t(a.cells.x) * std::size_t(a.cells.y));
+  std::vector<std::uint32_t> changed;
+  const std::size_t planeVoxels = std::size_t(d.x) * std::size_t(d.y);
+  const std::size_t sx = d.x > 1 ? 1 : 0, sz = d.z > 1 ? planeVoxels : 0;
   for (int tau = 1; tau < nf; ++tau) {
-    touched.clear();
     changed.clear();
     trl.seek(tau, &changed);
-    for (const std::uint32_t voxel : changed) {
-      const int i = int(voxel % std::size_t(d.x)), j = int((voxel / std::size_t(d.x)) % std::size_t(d.y));
-      const int k = int(voxel / (std::size_t(d.x) * std::size_t(d.y)));
-      for (int ck = std::max(k - 1, 0); ck <= std::min(k, a.cells.z - 1); ++ck)
-        for (int cj = std::max(j - 1, 0); cj <= std::min(j, a.cells.y - 1); ++cj)
-          for (int ci = std::max(i - 1, 0); ci <= std::min(i, a.cells.x - 1); ++ci) {
-            const std::size_t c = a.cells.linear(ci, cj, ck);
-            if (stamp[c] != tau) {
-              stamp[c] = std::uint16_t(tau);
-              touched.push_back(std::uint32_t(c));
-            }
-          }
+    if (changed.empty()) continue;
+    scratch.clear();
+    for (const std::uint32_t v : changed) voxelChanged[v] = 1;
+    // The cells with a changed corner lie in the cell planes next to the changed voxel planes.
+    const int kLo = std::max(int(changed.front() / planeVoxels) - 1, 0);
+    const int kHi = std::min(int(changed.back() / planeVoxels), a.cells.z - 1);
+    for (int ck = kLo; ck <= kHi; ++ck) {
+      // Separable OR over the 2x2x2 corners: x and z into `plane`, then y into `cellChanged`.
+      const std::uint8_t* f0 = voxelChanged.data() + std::size_t(ck) * planeVoxels;
+      const std::uint8_t* f1 = f0 + sz;
+      for (int j = 0; j < d.y; ++j) {
+        const std::size_t row = std::size_t(j) * std::size_t(d.x);
+        std::uint8_t* out = plane.data() + std::size_t(j) * std::size_t(a.cells.x);
+        for (int i = 0; i < a.cells.x; ++i)
+          out[i] = std::uint8_t(f0[row + std::size_t(i)] | f0[row + std::size_t(i) + sx] | f1[row + std::size_t(i)] |
+                                f1[row + std::size_t(i) + sx]);
+      }
+      const std::size_t sy = d.y > 1 ? std::size_t(a.cells.x) : 0;
+      for (int j = 0; j < a.cells.y; ++j) {
+        const std::uint8_t* p0 = plane.data() + std::size_t(j) * std::size_t(a.cells.x);
+        std::uint8_t* out = cellChanged.data() + std::size_t(j) * std::size_t(a.cells.x);
+        for (int i = 0; i < a.cells.x; ++i) out[i] = std::uint8_t(p0[i] | p0[std::size_t(i) + sy]);
+      }
+      for (int cj = 0; cj < a.cells.y; ++cj)
+        for (int ci = 0; ci < a.cells.x; ++ci) {
+          if (!cellChanged[std::size_t(cj) * std::size_t(a.cells.x) + std::size_t(ci)]) continue;
+          const std::size_t c = a.cells.linear(ci, cj, ck);
+          float lo, hi;
+          cellRange(v, d, ci, cj, ck, lo, hi);
+          const bool now = may(lo, hi), before = active[c] != 0;
+          if (!now && !before) continue;
+          scratch.push_back(std::uint32_t(c));
+          if (before && !now) a.state[c].lastActive = std::uint16_t(tau - 1);
+          if (!before && now) a.state[c].lastActive = std::uint16_t(nf - 1);
+          active[c] = now;
+        }
     }
-    for (const std::uint32_t c : touched) {
-      const int ci = int(c % std::uint32_t(a.cells.x)), cj = int((c / std::uint32_t(a.cells.x)) % std::uint32_t(a.cells.y));
-      const int ck = int(c / (std::uint32_t(a.cells.x) * std::uint32_t(a.cells.y)));
-      float lo, hi;
-      cellRange(v, d, ci, cj, ck, lo, hi);
-      const bool now = may(lo, hi), before = active[c] != 0;
-      if (!now && !before) continue;
-      events.push_back({c, std::uint16_t(tau)});
-      if (before && !now) a.state[c].lastActive = std::uint16_t(tau - 1);
-      if (!before && now) a.state[c].lastActive = std::uint16_t(nf - 1);
-      active[c] = now;
-    }
+    for (const std::uint32_t v : changed) voxelChanged[v] = 0;
+    eventsByFrame[std::size_t(tau)].assign(scratch.begin(), scratch.end());
   }
   trl.seek(0);
 
   // Group the events by cell (stable: frames stay ascending).
   a.hasEvents.assign((nc + 63) / 64, 0);
   a.rankBase.assign(a.hasEvents.size(), 0);
-  for (const auto& e : events) a.hasEvents[e.cell >> 6] |= std::uint64_t(1) << (e.cell & 63);
+  for (const auto& frameEvents : eventsByFrame)
+    for (const std::uint32_t c : frameEvents) a.hasEvents[c >> 6] |= std::uint64_t(1) << (c & 63);
   std::uint32_t running = 0;
   for (std::size_t w = 0; w < a.hasEvents.size(); ++w) {
     a.rankBase[w] = running;
     running += std::uint32_t(std::popcount(a.hasEvents[w]));
   }
   a.eventStart.assign(std::size_t(running) + 1, 0);
-  for (const auto& e : events) ++a.eventStart[a.rank(e.cell) + 1];
+  for (const auto& frameEvents : eventsByFrame)
+    for (const std::uint32_t c : frameEvents) ++a.eventStart[a.rank(c) + 1];
   for (std::size_t r = 1; r < a.eventStart.size(); ++r) a.eventStart[r] += a.eventStart[r - 1];
-  a.eventFrame.resize(events.size());
+  a.eventFrame.resize(a.eventStart.back());
   std::vector<std::uint32_t> fill(a.eventStart.begin(), a.eventStart.end() - 1);
-  for (const auto& e : events) a.eventFrame[fill[a.rank(e.cell)]++] = e.frame;
+  for (int tau = 1; tau < nf; ++tau)
+    for (const std::uint32_t c : eventsByFrame[std::size_t(tau)]) a.eventFrame[fill[a.rank(c)]++] = std::uint16_t(tau);
   a.cursor = -1;
   a.seek(0);
   return a;

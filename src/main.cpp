@@ -15,6 +15,7 @@
 #include "bench.h"
 #include "trl.h"
 #include "json_object.h"
+#include "memory_tuning.h"
 #include "modality_presets.h"
 #include "source_loader.h"
 #include "study.h"
@@ -257,6 +258,7 @@ int render(const std::vector<std::string>& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  tuneAllocator();
   std::vector<std::string> args(argv + 1, argv + argc);
   try {
     if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {

@@ -79,7 +79,9 @@ TrlData<T> buildTyped(const Sequence& seq, const TransferFunction& tf, double to
   const double thr = tf.emptyThreshold;
   TrlData<T> d;
   std::vector<T> coded;  // decoded value at the frame being read
-  std::vector<Event<T>> events;
+  // Events by frame, each frame's list allocated once at its exact size.
+  std::vector<std::vector<Event<T>>> eventsByFrame(static_cast<std::size_t>(nf));
+  std::vector<Event<T>> scratch;
   BoxAccumulator nonEmptyBox, selectedBox;
   double maxErr = 0.0, sumSq = 0.0;
   // Voxel classes of the decoded values: bit 0 non-empty, bit 1 selected (a table for integers).
@@ -107,6 +109,7 @@ TrlData<T> buildTyped(const Sequence& seq, const TransferFunction& tf, double to
         selectedNow += cls >> 1;
       }
     } else {
+      scratch.clear();
       for (std::size_t v = 0; v < nv; ++v) {
         const T c = coded[v];
         if (x[v] == c) continue;
@@ -119,12 +122,13 @@ TrlData<T> buildTyped(const Sequence& seq, const TransferFunction& tf, double to
           sumSq += err * err;
           continue;
         }
-        events.push_back({std::uint32_t(v), std::uint16_t(t), x[v]});
+        scratch.push_back({std::uint32_t(v), std::uint16_t(t), x[v]});
         const std::uint8_t cls = classOf(x[v]);
         ever[v] |= cls;
         selectedNow += std::int64_t(cls >> 1) - std::int64_t(classOf(c) >> 1);
         coded[v] = x[v];
       }
+      eventsByFrame[std::size_t(t)].assign(scratch.begin(), scratch.end());
     }
     stats.selectedValues += std::size_t(selectedNow);
   }
@@ -143,7 +147,8 @@ TrlData<T> buildTyped(const Sequence& seq, const TransferFunction& tf, double to
 
   // Group the events by voxel (stable: each voxel's events stay in frame order).
   std::vector<std::uint16_t> count(nv, 0);
-  for (const auto& e : events) ++count[e.voxel];
+  for (const auto& frameEvents : eventsByFrame)
+    for (const auto& e : frameEvents) ++count[e.voxel];
   const std::size_t words = (nv + 63) / 64;
   d.changing.assign(words, 0);
   d.rankBase.assign(words, 0);
@@ -174,11 +179,12 @@ TrlData<T> buildTyped(const Sequence& seq, const TransferFunction& tf, double to
       code += std::size_t(count[v]) + 1;
       d.codeNext.set(code - 1, nf);
     }
-  for (const auto& e : events) {
-    std::uint32_t& f = fill[rankOf(d, e.voxel)];
-    d.codeNext.set(f, e.frame);
-    d.codeValue[++f] = e.value;
-  }
+  for (const auto& frameEvents : eventsByFrame)
+    for (const auto& e : frameEvents) {
+      std::uint32_t& f = fill[rankOf(d, e.voxel)];
+      d.codeNext.set(f, e.frame);
+      d.codeValue[++f] = e.value;
+    }
   stats.changingVoxels = changingVoxels;
   stats.codes = (nv - changingVoxels) + codes;
   return d;

@@ -6,21 +6,47 @@
 #include "cell_activity.h"
 #include "parallel.h"
 
+#include <cmath>
+
 namespace tvcast {
 
 // Per-pixel work shared by the methods: the rays of a view in a modality's index space and their
-// space-leaping intervals.
-struct ViewRays {
-  Camera camera;
-  glm::dmat4 indexFromWorld{1.0};
-  double step_mm = 1.0;
-  Camera::Basis basis = camera.basis();
+// space-leaping intervals. The camera's rays are affine in the image-plane coordinates, so each
+// pixel's index-space ray comes from a few precomputed vectors: every method calls ray(x, y) and
+// gets the same bits.
+class ViewRays {
+ public:
+  ViewRays(const Camera& camera, const glm::dmat4& indexFromWorld, double step_mm);
 
-  IndexRay ray(int x, int y) const { return toIndexRay(camera.ray(x, y, basis), indexFromWorld, step_mm); }
+  const Camera camera;
+  const double step_mm;
+
+  IndexRay ray(int x, int y) const {
+    const double sx = 2.0 * (x + 0.5) / camera.width - 1.0, sy = 1.0 - 2.0 * (y + 0.5) / camera.height;
+    IndexRay r;
+    if (perspective_) {
+      const glm::dvec3 world = worldForward_ + sx * worldRight_ + sy * worldUp_;
+      const double scale = step_mm / std::sqrt(glm::dot(world, world));  // unit world direction, one step
+      r.o = origin_;
+      r.d = (indexForward_ + sx * indexRight_ + sy * indexUp_) * scale;
+    } else {
+      r.o = origin_ + sx * indexRight_ + sy * indexUp_;
+      r.d = indexForward_;
+    }
+    r.of = glm::vec3(r.o);
+    r.df = glm::vec3(r.d);
+    return r;
+  }
   // SL1: the samples inside the sample box (nullopt: none).
   SampleRange sl1(const IndexRay& r, const std::optional<Box>& sampleBox) const {
     return sampleBox ? samplesInBox(r, *sampleBox) : SampleRange{};
   }
+
+ private:
+  bool perspective_;
+  glm::dvec3 origin_;                                 // index space: the eye, or the image centre
+  glm::dvec3 indexForward_, indexRight_, indexUp_;    // index space, per unit of sx, sy
+  glm::dvec3 worldForward_, worldRight_, worldUp_;    // world space (perspective normalization)
 };
 
 // SL2's per-view pre-pass: for every pixel, the samples of its SL1 range between the first and the
