@@ -92,11 +92,16 @@ RayPrediction predictTyped(const T* data, const Dims& dims, const IndexRay& ray,
   int next = act.frames, firstActive = INT_MAX, lastActive = -1, stop = range.k1;
   for (int k = range.k0; k <= range.k1; ++k) {
     const CellPosition c = locate(dims, ray.position(k));
-    if (bricks && bricks->lastActive[bricks->brickOf(c)] < frame) {
-      k = bricks->leap(ray, c, k) - 1;
-      continue;
+    if (bricks) {
+      const int skip = bricks->skipFrom(ray, c, k, frame);
+      if (skip >= 0) {
+        k = skip - 1;
+        continue;
+      }
     }
-    const CellActivity::State cs = act.state[cellIndex(act.cells, c)];  // cursor at `frame`
+    const std::size_t cell = cellIndex(act.cells, c);
+    if (!act.everActive(cell)) continue;  // exactly zero at every frame
+    const CellActivity::State cs = act.state[cell];  // cursor at `frame`
     if (!CellActivity::activeFrom(cs, frame)) continue;  // zero now and at every later frame
     if (cs.next < next) next = cs.next;
     if (CellActivity::activeFrom(cs, frame + 1)) {

@@ -127,6 +127,9 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl) {
   std::vector<std::uint32_t> fill(a.eventStart.begin(), a.eventStart.end() - 1);
   for (int tau = 1; tau < nf; ++tau)
     for (const std::uint32_t c : eventsByFrame[std::size_t(tau)]) a.eventFrame[fill[a.rank(c)]++] = std::uint16_t(tau);
+  a.everActiveBits.assign((nc + 63) / 64, 0);
+  for (std::size_t c = 0; c < nc; ++c)
+    if (a.state[c].lastActive != CellActivity::kNever) a.everActiveBits[c >> 6] |= std::uint64_t(1) << (c & 63);
   a.cursor = -1;
   a.seek(0);
   return a;
@@ -188,7 +191,7 @@ void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector
 }
 
 std::size_t CellActivity::bytes() const {
-  return state.size() * sizeof(State) + hasEvents.size() * 8 + rankBase.size() * 4 + eventStart.size() * 4 +
+  return state.size() * sizeof(State) + everActiveBits.size() * 8 + hasEvents.size() * 8 + rankBase.size() * 4 + eventStart.size() * 4 +
          eventFrame.size() * 2;
 }
 

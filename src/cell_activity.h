@@ -31,6 +31,7 @@ struct CellActivity {
   int frames = 0;
   int cursor = 0;
   std::vector<State> state;               // per cell
+  std::vector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame (a small first test)
   std::vector<std::uint64_t> hasEvents;   // bit per cell: it has a relevant change
   std::vector<std::uint32_t> rankBase;    // set bits of hasEvents before word w
   std::vector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
@@ -41,7 +42,7 @@ struct CellActivity {
   // Moves the cursor to frame t (any direction).
   void seek(int t);
 
-  bool everActive(std::size_t cell) const { return state[cell].lastActive != kNever; }
+  bool everActive(std::size_t cell) const { return (everActiveBits[cell >> 6] >> (cell & 63)) & 1u; }
   // Active at some frame >= t.
   static bool activeFrom(State s, int t) { return s.lastActive != kNever && int(s.lastActive) >= t; }
   bool activeFrom(std::size_t cell, int t) const { return activeFrom(state[cell], t); }

@@ -49,11 +49,13 @@ SpanResult runSpan(const T* volume, const Dims& dims, const IndexRay& ray, int k
   int last = c.last, samples = 0;
   for (int k = c.k; k <= k1; ++k) {
     const CellPosition cp = locate(dims, ray.position(k));
-    if (bricks.lastActive[bricks.brickOf(cp)] < a) {
-      k = bricks.leap(ray, cp, k) - 1;
+    const int skip = bricks.skipFrom(ray, cp, k, a);
+    if (skip >= 0) {
+      k = skip - 1;
       continue;
     }
     const std::size_t cell = cellIndex(act.cells, cp);
+    if (!act.everActive(cell)) continue;             // exactly zero at every frame
     const CellActivity::State cs = act.state[cell];  // cursor at a
     if (!CellActivity::activeFrom(cs, a)) continue;  // exactly zero at every frame of the span
     if (cs.next <= last) {
