@@ -17,6 +17,7 @@ if(TVCAST_SANITIZE)
 endif()
 
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(glm REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 # OpenImageIO by hand: Debian 12's OpenImageIO CMake target names /usr/include/opencv4, which only
@@ -53,7 +54,7 @@ target_compile_definitions(tvcast_core PUBLIC TVCAST_VERSION="${PROJECT_VERSION}
 file(GLOB TVCAST_MODALITY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/modalities/*.cpp)
 add_library(tvcast_modalities STATIC ${TVCAST_MODALITY_SOURCES})
 target_include_directories(tvcast_modalities PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/modalities)
-target_link_libraries(tvcast_modalities PUBLIC tvcast_core PRIVATE ${ITK_LIBRARIES})
+target_link_libraries(tvcast_modalities PUBLIC tvcast_core PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB)
 target_include_directories(tvcast_modalities SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
 target_compile_options(tvcast_modalities PRIVATE ${TVCAST_WARNINGS})
 

@@ -1,6 +1,7 @@
 #include "source_loader.h"
 
 #include "json_object.h"
+#include "nifti_loader.h"
 #include "phantoms.h"
 
 namespace tvcast {
@@ -14,7 +15,22 @@ Sequence loadSource(const Study& study, const ModalitySpec& m) {
     o.finish();
     return fire ? makeFireball(size, frames) : makeMovingball(size, frames);
   }
-  o.fail("phantom", "missing: a source needs \"phantom\" (fireball or movingball)");
+  const std::size_t memoryLimit = physicalMemory() / 10 * 8;
+  if (auto file = o.string("nifti")) {
+    o.finish();
+    return loadNifti(study.resolve(*file), memoryLimit);
+  }
+  if (const auto* list = o.raw("frames")) {
+    if (!list->is_array() || list->empty()) o.fail("frames", "expected a non-empty array of file names");
+    std::vector<std::filesystem::path> files;
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      if (!(*list)[i].is_string()) o.fail("frames/" + std::to_string(i), "expected a file name");
+      files.push_back(study.resolve((*list)[i].get<std::string>()));
+    }
+    o.finish();
+    return loadNiftiFrames(files, memoryLimit);
+  }
+  o.fail("phantom", "missing: a source needs \"phantom\", \"nifti\" or \"frames\"");
 }
 
 }  // namespace tvcast

@@ -4,8 +4,12 @@
 
 namespace tvcast {
 
-// The modality's frames from its study source: {"phantom": "fireball" | "movingball",
-// "size": N, "frames": F}. Errors name the study file and the source's JSON path.
+// The modality's frames from its study source, one of
+//   {"phantom": "fireball" | "movingball", "size": N, "frames": F}
+//   {"nifti": "file.nii.gz"}                 3D or 4D NIfTI (a BIDS sidecar gives frame times)
+//   {"frames": ["f0.nii.gz", "f1.nii.gz"]}   one 3D NIfTI file per frame
+// Paths resolve against the study file. Errors name the study file and the source's JSON path,
+// or the data file and what is wrong with it.
 Sequence loadSource(const Study& study, const ModalitySpec& modality);
 
 }  // namespace tvcast

@@ -17,6 +17,7 @@
 #include "json_object.h"
 #include "memory_tuning.h"
 #include "modality_presets.h"
+#include "nifti_loader.h"
 #include "source_loader.h"
 #include "study.h"
 
@@ -28,7 +29,8 @@ const char* kUsage = R"(tvcast — ray-casting time-varying multimodal volumes w
 
 usage:
   tvcast render STUDY.json [options]   render the study's animation
-  tvcast info STUDY.json               the study's modalities: geometry, frames, TRL (the paper's Table 1)
+  tvcast info STUDY.json | FILE.nii[.gz] [FILE ...]
+                                       geometry, frames with times, value range, TRL (the paper's Table 1)
   tvcast bench STUDY.json [--methods all|M,M,...] [--repeat N] [--json FILE] [--size WxH] [--threads N]
                                        run the methods in one process and print the paper's Table 2
   tvcast --help | --version
@@ -92,9 +94,29 @@ void parseThreads(const std::string& threads, Study& study) {
   if (study.render.threads < 0 || study.render.threads > 1024) throw UsageError("--threads: expected 0..1024");
 }
 
+bool isNifti(const std::string& p) {
+  auto ends = [&](const std::string& e) { return p.size() > e.size() && p.compare(p.size() - e.size(), e.size(), e) == 0; };
+  return ends(".nii") || ends(".nii.gz");
+}
+
+// A study of one data file (or of a list of per-frame files), for `tvcast info FILE`.
+Study dataStudy(const std::vector<std::string>& files) {
+  nlohmann::json source;
+  std::vector<std::string> absolute;
+  for (const auto& f : files) absolute.push_back(std::filesystem::absolute(f).string());
+  if (files.size() == 1) source["nifti"] = absolute[0];
+  else source["frames"] = absolute;
+  const bool dynamic = files.size() > 1 || readNiftiHeader(files[0]).frames > 1;
+  nlohmann::json j = {{"name", std::filesystem::path(files[0]).filename().string()},
+                      {"modalities", {{{"kind", dynamic ? "fMRI" : "MR"}, {"source", source}}}}};
+  return Study::parse(j, std::filesystem::path(files[0]).parent_path() / "(data file)");
+}
+
 int info(const std::vector<std::string>& args) {
-  if (args.size() != 1) throw UsageError("info: expected one study file");
-  const StudyData d = loadStudyData(Study::load(args[0]));
+  if (args.empty()) throw UsageError("info: expected a study file, or NIfTI files");
+  const bool data = isNifti(args[0]);
+  if (!data && args.size() != 1) throw UsageError("info: expected one study file");
+  const StudyData d = loadStudyData(data ? dataStudy(args) : Study::load(args[0]));
   std::printf("%s: %zu modalities\n", d.study.name.c_str(), d.sequences.size());
   for (std::size_t i = 0; i < d.sequences.size(); ++i) {
     const Sequence& s = d.sequences[i];

@@ -121,10 +121,10 @@ TEST(Cli, UsageErrorsAndHelp) {
 
 TEST(Cli, ShippedStudiesParse) {
   TempDir t;
-  for (const char* s : {"fireball", "movingball"}) {
+  for (const char* s : {"fireball", "movingball", "ch2bet-mr"}) {
     const fs::path study = fs::path(TVCAST_SOURCE_DIR) / "studies" / (std::string(s) + ".json");
     // A tiny render of each shipped study proves it loads and renders.
-    EXPECT_EQ(run("render " + study.string() + " --out " + (t.path / s).string() + " --size 24x24 --frames 0:1",
+    EXPECT_EQ(run("render " + study.string() + " --out " + (t.path / s).string() + " --size 24x24 --frames 0:0",
                   t.path / "log"),
               0)
         << slurp(t.path / "log");
@@ -176,4 +176,16 @@ TEST(Cli, CoherentMethodWritesTheSameFramesAsBruteForce) {
     EXPECT_EQ(slurp(t.path / "bf-sl1" / name), slurp(t.path / "coh-sl3" / name));
     EXPECT_EQ(slurp(t.path / "bf-sl1" / name), slurp(t.path / "simul" / name));
   }
+}
+
+TEST(Cli, InfoReadsNiftiFilesDirectly) {
+  TempDir t;
+  const std::string fmri = "/usr/lib/python3/dist-packages/nibabel/tests/data/functional.nii";
+  ASSERT_EQ(run("info " + fmri, t.path / "log"), 0) << slurp(t.path / "log");
+  const std::string log = slurp(t.path / "log");
+  EXPECT_NE(log.find("17x21x3 float32, spacing 4 x 4 x 8 mm"), std::string::npos) << log;
+  EXPECT_NE(log.find("frames 20"), std::string::npos);
+  EXPECT_NE(log.find("frame 1: start 2.000 s, duration 2.000 s"), std::string::npos);
+  EXPECT_EQ(run("info /nonexistent/brain.nii.gz", t.path / "log"), 1);
+  EXPECT_NE(slurp(t.path / "log").find("/nonexistent/brain.nii.gz: no such file"), std::string::npos);
 }

@@ -1,0 +1,37 @@
+#pragma once
+#include <filesystem>
+#include <optional>
+
+#include "sequence.h"
+
+namespace tvcast {
+
+// What a NIfTI header says, read before any voxel is allocated.
+struct NiftiHeader {
+  Dims dims;
+  int frames = 1;
+  glm::dmat4 worldFromIndex{1.0};  // LPS mm, exactly as ITK reports origin, spacing, direction
+  double timeStep_s = 1.0;          // pixdim[4] when the file is 4D (else 1), in the header's time units
+  std::string componentType;        // as ITK names it (e.g. "short", "float")
+};
+
+// Reads the header of a .nii or .nii.gz through ITK; throws InputError naming the file.
+NiftiHeader readNiftiHeader(const std::filesystem::path& file);
+
+// Loads a 3D or 4D NIfTI file as a sequence (3D: one frame) through ITK, converting at the
+// boundary to the core's plain grids. Voxel type rule, after ITK applies scl_slope/scl_inter:
+//  - uint8 data stays uint8;
+//  - other integer data whose values all lie in [0, 65535] becomes uint16;
+//  - everything else (negative or fractional values, floats) becomes float32.
+// NaN or infinite voxels are refused with an error (never passed to the caster).
+// Frame timing: a BIDS sidecar (same name, .json) with FrameTimesStart and FrameDuration when
+// present, else the NIfTI time step. `memoryLimit` (bytes) refuses absurd sizes before allocating.
+Sequence loadNifti(const std::filesystem::path& file, std::size_t memoryLimit);
+
+// A list of 3D NIfTI files as the frames of one sequence; all must share dims and geometry.
+Sequence loadNiftiFrames(const std::vector<std::filesystem::path>& files, std::size_t memoryLimit);
+
+// Physical memory of this machine in bytes (for the refusal of absurd sizes).
+std::size_t physicalMemory();
+
+}  // namespace tvcast

@@ -1,0 +1,205 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "json_object.h"
+#include "nifti_loader.h"
+#include "nifti_writer.h"
+#include "test_data.h"
+
+using namespace tvcast;
+namespace fs = std::filesystem;
+
+namespace {
+constexpr std::size_t kLimit = std::size_t(8) << 30;
+
+fs::path temp(const std::string& name) { return fs::temp_directory_path() / ("tvcast_nifti_" + name); }
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+Volume ramp(Dims d, VoxelType t, const glm::dmat4& w) {
+  Volume v(d, t, w);
+  for (std::size_t i = 0; i < d.count(); ++i) v.set(i, double(i % 200) + 1);
+  return v;
+}
+
+// Patches bytes of an uncompressed .nii file in place (a test's own file).
+void patch(const fs::path& p, std::streamoff offset, const void* data, std::size_t n) {
+  std::fstream f(p, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekp(offset);
+  f.write(static_cast<const char*>(data), std::streamsize(n));
+}
+}  // namespace
+
+TEST(NiftiLoader, Ch2betGeometryAsItkReadsIt) {
+  const Sequence s = loadNifti(testdata::ch2bet(), kLimit);
+  EXPECT_EQ(s.dims(), (Dims{181, 217, 181}));
+  EXPECT_EQ(s.frameCount(), 1);
+  EXPECT_EQ(s.type(), VoxelType::UInt8);
+  const glm::dmat4& w = s.worldFromIndex();
+  // 1 mm voxels, LPS: ITK flips the RAS x and y axes of the file.
+  EXPECT_NEAR(w[0][0], -1.0, 1e-6);
+  EXPECT_NEAR(w[1][1], -1.0, 1e-6);
+  EXPECT_NEAR(w[2][2], 1.0, 1e-6);
+  EXPECT_NEAR(w[3][0], 90.0, 1e-4);
+  EXPECT_NEAR(w[3][1], 125.0, 1e-4);
+  EXPECT_NEAR(w[3][2], -71.0, 1e-4);
+  EXPECT_GT(s.valueRange().hi, 100.0);
+}
+
+TEST(NiftiLoader, AalLabelsAreIntegers) {
+  const Sequence s = loadNifti(testdata::aal(), kLimit);
+  EXPECT_EQ(s.dims(), (Dims{181, 217, 181}));
+  EXPECT_TRUE(s.type() == VoxelType::UInt8 || s.type() == VoxelType::UInt16);
+  EXPECT_EQ(s.valueRange().lo, 0.0);
+  EXPECT_GE(s.valueRange().hi, 90.0);  // 116 regions in AAL (some builds number them up to 9170)
+  const Volume v = s.frame(0);
+  for (std::size_t i = 0; i < v.dims().count(); i += 997) EXPECT_EQ(v.get(i), std::floor(v.get(i)));
+}
+
+TEST(NiftiLoader, Example4dIsObliqueWithTwoFrames) {
+  const Sequence s = loadNifti(testdata::nibabel("example4d.nii.gz"), kLimit);
+  EXPECT_EQ(s.dims(), (Dims{128, 96, 24}));
+  EXPECT_EQ(s.frameCount(), 2);
+  const glm::dmat4& w = s.worldFromIndex();
+  double offDiagonal = 0;
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r)
+      if (c != r) offDiagonal += std::abs(w[c][r]);
+  EXPECT_GT(offDiagonal, 0.01);  // oblique
+  EXPECT_NEAR(s.timing()[1].start_s - s.timing()[0].start_s, s.timing()[0].duration_s, 1e-9);
+  EXPECT_GT(s.valueRange().hi, s.valueRange().lo);
+}
+
+TEST(NiftiLoader, FunctionalHasTwentyFrames) {
+  const Sequence s = loadNifti(testdata::nibabel("functional.nii"), kLimit);
+  EXPECT_EQ(s.dims(), (Dims{17, 21, 3}));
+  EXPECT_EQ(s.frameCount(), 20);
+  EXPECT_DOUBLE_EQ(s.timing()[19].start_s, 38.0);  // pixdim[4] = 2 s
+  // The value range covers every frame, not only the first.
+  ValueRange first = s.frame(0).valueRange();
+  ValueRange all = s.valueRange();
+  EXPECT_LE(all.lo, first.lo);
+  EXPECT_GE(all.hi, first.hi);
+}
+
+TEST(NiftiLoader, RoundTripKeepsVoxelsGeometryAndTypes) {
+  const glm::dmat4 w = makeWorldFromIndex({0.8, 1.2, 2.5}, {-10, 20, 5},
+                                          glm::dmat3(glm::dvec3(0, 1, 0), glm::dvec3(-1, 0, 0), glm::dvec3(0, 0, 1)));
+  for (VoxelType t : {VoxelType::UInt8, VoxelType::UInt16, VoxelType::Float32}) {
+    std::vector<Volume> frames{ramp({7, 5, 3}, t, w), ramp({7, 5, 3}, t, w)};
+    frames[1].set(3, 7);
+    const fs::path p = temp("roundtrip.nii.gz");
+    writeNifti(p, frames, 2.5);
+    const Sequence s = loadNifti(p, kLimit);
+    EXPECT_EQ(s.frameCount(), 2);
+    EXPECT_EQ(s.type(), t) << "integer files keep their type, float files stay float";
+    EXPECT_TRUE(s.frame(0).sameGeometry(frames[0], 1e-5));
+    EXPECT_EQ(s.frame(1).get(3), 7.0);
+    EXPECT_EQ(s.frame(0).get(5), frames[0].get(5));
+    EXPECT_DOUBLE_EQ(s.timing()[1].start_s, 2.5);
+    fs::remove(p);
+  }
+}
+
+TEST(NiftiLoader, FractionalAndNegativeValuesStayFloat) {
+  Volume v({4, 4, 4}, VoxelType::Float32);
+  v.set(0, -3.5);
+  v.set(1, 0.25);
+  const fs::path p = temp("float.nii");
+  writeNifti(p, {v});
+  const Sequence s = loadNifti(p, kLimit);
+  EXPECT_EQ(s.type(), VoxelType::Float32);
+  EXPECT_EQ(s.frame(0).get(0), -3.5);
+  EXPECT_EQ(s.valueRange().lo, -3.5);
+  fs::remove(p);
+}
+
+TEST(NiftiLoader, BidsSidecarGivesUnequalFrameTimes) {
+  std::vector<Volume> frames(3, ramp({3, 3, 3}, VoxelType::UInt16, glm::dmat4(1.0)));
+  const fs::path p = temp("pet.nii.gz");
+  writeNifti(p, frames);
+  std::ofstream(temp("pet.json")) << R"({"FrameTimesStart": [0, 30, 90], "FrameDuration": [30, 60, 120]})";
+  const Sequence s = loadNifti(p, kLimit);
+  EXPECT_DOUBLE_EQ(s.timing()[2].start_s, 90.0);
+  EXPECT_DOUBLE_EQ(s.timing()[2].duration_s, 120.0);
+  std::ofstream(temp("pet.json")) << R"({"FrameTimesStart": [0, 30], "FrameDuration": [30, 60]})";
+  EXPECT_NE(errorOf([&] { loadNifti(p, kLimit); }).find("pet.json: /FrameTimesStart: expected 3 numbers"),
+            std::string::npos);
+  fs::remove(p);
+  fs::remove(temp("pet.json"));
+}
+
+TEST(NiftiLoader, FrameListMustShareGeometry) {
+  const fs::path a = temp("f0.nii"), b = temp("f1.nii"), c = temp("f2.nii");
+  writeNifti(a, {ramp({4, 4, 4}, VoxelType::UInt8, glm::dmat4(1.0))});
+  writeNifti(b, {ramp({4, 4, 4}, VoxelType::UInt16, glm::dmat4(1.0))});
+  writeNifti(c, {ramp({4, 4, 5}, VoxelType::UInt8, glm::dmat4(1.0))});
+  const Sequence s = loadNiftiFrames({a, b}, kLimit);
+  EXPECT_EQ(s.frameCount(), 2);
+  const std::string e = errorOf([&] { loadNiftiFrames({a, c}, kLimit); });
+  EXPECT_NE(e.find("f2.nii: dims or geometry differ from the first frame"), std::string::npos) << e;
+  for (const auto& p : {a, b, c}) fs::remove(p);
+}
+
+TEST(NiftiLoader, MissingTruncatedAndCorruptFilesAreRefused) {
+  EXPECT_NE(errorOf([] { loadNifti("/nonexistent/x.nii.gz", kLimit); }).find("/nonexistent/x.nii.gz: no such file"),
+            std::string::npos);
+  // A truncated copy of a real file.
+  const fs::path src = testdata::nibabel("example4d.nii.gz"), cut = temp("truncated.nii.gz");
+  {
+    std::ifstream in(src, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  }
+  const std::string e = errorOf([&] { loadNifti(cut, kLimit); });
+  EXPECT_NE(e.find(cut.string() + ": truncated"), std::string::npos) << e;
+  fs::remove(cut);
+  // Not NIfTI at all.
+  const fs::path junk = temp("junk.nii");
+  std::ofstream(junk) << "this is not an image";
+  EXPECT_NE(errorOf([&] { loadNifti(junk, kLimit); }).find(junk.string()), std::string::npos);
+  fs::remove(junk);
+}
+
+TEST(NiftiLoader, AbsurdDimsAreRefusedBeforeAllocating) {
+  const fs::path p = temp("huge.nii");
+  writeNifti(p, {ramp({4, 4, 4}, VoxelType::UInt8, glm::dmat4(1.0))});
+  const std::int16_t dims[5] = {4, 30000, 30000, 30000, 1};  // dim[0..4] at byte 40
+  patch(p, 40, dims, sizeof dims);
+  const std::string e = errorOf([&] { loadNifti(p, kLimit); });
+  EXPECT_NE(e.find("dims 30000x30000x30000x1 need"), std::string::npos) << e;
+  fs::remove(p);
+}
+
+TEST(NiftiLoader, NaNVoxelsAreRefused) {
+  Volume v({3, 3, 3}, VoxelType::Float32);
+  v.data<float>()[13] = std::nanf("");
+  const fs::path p = temp("nan.nii");
+  writeNifti(p, {v});
+  const std::string e = errorOf([&] { loadNifti(p, kLimit); });
+  EXPECT_NE(e.find("nan.nii: voxel 13 is NaN or infinite"), std::string::npos) << e;
+  fs::remove(p);
+}
+
+TEST(NiftiLoader, SingularDirectionIsRefused) {
+  const fs::path p = temp("singular.nii");
+  writeNifti(p, {ramp({4, 4, 4}, VoxelType::UInt8, glm::dmat4(1.0))});
+  // qform_code 0, sform_code 1 with an sform whose first two rows are equal.
+  const std::int16_t codes[2] = {0, 1};
+  patch(p, 252, codes, sizeof codes);
+  const float rows[12] = {1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0};
+  patch(p, 280, rows, sizeof rows);
+  const std::string e = errorOf([&] { loadNifti(p, kLimit); });
+  EXPECT_NE(e.find(p.string() + ": "), std::string::npos) << e;
+  EXPECT_NE(e.find("direction"), std::string::npos) << e;  // ITK: "only supports orthonormal direction cosines"
+  fs::remove(p);
+}
