@@ -1,5 +1,6 @@
 #include "source_loader.h"
 
+#include "dicom_loader.h"
 #include "json_object.h"
 #include "nifti_loader.h"
 #include "phantoms.h"
@@ -20,6 +21,11 @@ Sequence loadSource(const Study& study, const ModalitySpec& m) {
     o.finish();
     return loadNifti(study.resolve(*file), memoryLimit);
   }
+  if (auto dir = o.string("dicom")) {
+    const std::string series = o.string("series").value_or("");
+    o.finish();
+    return loadDicom(study.resolve(*dir), series, memoryLimit);
+  }
   if (const auto* list = o.raw("frames")) {
     if (!list->is_array() || list->empty()) o.fail("frames", "expected a non-empty array of file names");
     std::vector<std::filesystem::path> files;
@@ -30,7 +36,7 @@ Sequence loadSource(const Study& study, const ModalitySpec& m) {
     o.finish();
     return loadNiftiFrames(files, memoryLimit);
   }
-  o.fail("phantom", "missing: a source needs \"phantom\", \"nifti\" or \"frames\"");
+  o.fail("phantom", "missing: a source needs \"phantom\", \"nifti\", \"frames\" or \"dicom\"");
 }
 
 }  // namespace tvcast

@@ -8,6 +8,7 @@ namespace tvcast {
 //   {"phantom": "fireball" | "movingball", "size": N, "frames": F}
 //   {"nifti": "file.nii.gz"}                 3D or 4D NIfTI (a BIDS sidecar gives frame times)
 //   {"frames": ["f0.nii.gz", "f1.nii.gz"]}   one 3D NIfTI file per frame
+//   {"dicom": "folder or file", "series": "UID or description"}   a DICOM image (series optional)
 // Paths resolve against the study file. Errors name the study file and the source's JSON path,
 // or the data file and what is wrong with it.
 Sequence loadSource(const Study& study, const ModalitySpec& modality);

@@ -29,7 +29,7 @@ const char* kUsage = R"(tvcast — ray-casting time-varying multimodal volumes w
 
 usage:
   tvcast render STUDY.json [options]   render the study's animation
-  tvcast info STUDY.json | FILE.nii[.gz] [FILE ...]
+  tvcast info STUDY.json | FILE.nii[.gz] [FILE ...] | DICOM_FOLDER | FILE.dcm
                                        geometry, frames with times, value range, TRL (the paper's Table 1)
   tvcast bench STUDY.json [--methods all|M,M,...] [--repeat N] [--json FILE] [--size WxH] [--threads N]
                                        run the methods in one process and print the paper's Table 2
@@ -99,14 +99,20 @@ bool isNifti(const std::string& p) {
   return ends(".nii") || ends(".nii.gz");
 }
 
-// A study of one data file (or of a list of per-frame files), for `tvcast info FILE`.
+bool isDicom(const std::string& p) {
+  return std::filesystem::is_directory(p) || (p.size() > 4 && p.compare(p.size() - 4, 4, ".dcm") == 0);
+}
+
+// A study of one data file or DICOM folder (or of a list of per-frame files), for `tvcast info`.
 Study dataStudy(const std::vector<std::string>& files) {
   nlohmann::json source;
   std::vector<std::string> absolute;
   for (const auto& f : files) absolute.push_back(std::filesystem::absolute(f).string());
-  if (files.size() == 1) source["nifti"] = absolute[0];
+  const bool dicom = isDicom(files[0]);
+  if (dicom) source["dicom"] = absolute[0];
+  else if (files.size() == 1) source["nifti"] = absolute[0];
   else source["frames"] = absolute;
-  const bool dynamic = files.size() > 1 || readNiftiHeader(files[0]).frames > 1;
+  const bool dynamic = !dicom && (files.size() > 1 || readNiftiHeader(files[0]).frames > 1);
   nlohmann::json j = {{"name", std::filesystem::path(files[0]).filename().string()},
                       {"modalities", {{{"kind", dynamic ? "fMRI" : "MR"}, {"source", source}}}}};
   return Study::parse(j, std::filesystem::path(files[0]).parent_path() / "(data file)");
@@ -114,7 +120,7 @@ Study dataStudy(const std::vector<std::string>& files) {
 
 int info(const std::vector<std::string>& args) {
   if (args.empty()) throw UsageError("info: expected a study file, or NIfTI files");
-  const bool data = isNifti(args[0]);
+  const bool data = isNifti(args[0]) || isDicom(args[0]);
   if (!data && args.size() != 1) throw UsageError("info: expected one study file");
   const StudyData d = loadStudyData(data ? dataStudy(args) : Study::load(args[0]));
   std::printf("%s: %zu modalities\n", d.study.name.c_str(), d.sequences.size());
