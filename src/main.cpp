@@ -18,6 +18,7 @@
 #include "memory_tuning.h"
 #include "modality_presets.h"
 #include "nifti_loader.h"
+#include "tracer_simulator.h"
 #include "source_loader.h"
 #include "study.h"
 
@@ -33,6 +34,9 @@ usage:
                                        geometry, frames with times, value range, TRL (the paper's Table 1)
   tvcast bench STUDY.json [--methods all|M,M,...] [--repeat N] [--json FILE] [--size WxH] [--threads N]
                                        run the methods in one process and print the paper's Table 2
+  tvcast simulate spect|pet --out FILE.nii.gz [--atlas AAL.nii.gz] [--labels AAL.txt] [--frames N]
+                [--size N] [--spacing MM] [--fwhm MM] [--noise] [--seed N]
+                                       write a SIMULATED dynamic brain SPECT/PET (4D NIfTI + BIDS sidecar)
   tvcast --help | --version
 
 render options:
@@ -229,6 +233,48 @@ int bench(const std::vector<std::string>& args) {
   return 0;
 }
 
+int simulate(const std::vector<std::string>& args) {
+  if (args.empty() || (args[0] != "spect" && args[0] != "pet")) throw UsageError("simulate: expected spect or pet");
+  TracerSimulation sim;
+  sim.kind = args[0] == "spect" ? TracerSimulation::Kind::SPECT : TracerSimulation::Kind::PET;
+  std::string atlas = "/usr/share/mricron/templates/aal.nii.gz", labels = "/usr/share/mricron/templates/aal.nii.txt";
+  std::optional<std::string> out;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw UsageError(a + ": missing value");
+      return args[++i];
+    };
+    auto number = [&](double lo, double hi) {
+      const std::string v = value();
+      try {
+        std::size_t used = 0;
+        const double x = std::stod(v, &used);
+        if (used != v.size() || !(x >= lo && x <= hi)) throw std::invalid_argument(v);
+        return x;
+      } catch (const std::exception&) {
+        throw UsageError(a + ": expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + v + "'");
+      }
+    };
+    if (a == "--out") out = value();
+    else if (a == "--atlas") atlas = value();
+    else if (a == "--labels") labels = value();
+    else if (a == "--frames") sim.frames = int(number(1, 1000));
+    else if (a == "--size") sim.size = int(number(2, 512));
+    else if (a == "--spacing") sim.spacing_mm = number(0.1, 50);
+    else if (a == "--fwhm") sim.fwhm_mm = number(0.1, 100);
+    else if (a == "--seed") sim.seed = std::uint32_t(number(0, 4294967295.0));
+    else if (a == "--noise") sim.noise = true;
+    else throw UsageError("simulate: unknown option " + a);
+  }
+  if (!out) throw UsageError("simulate: --out FILE.nii.gz is required");
+  const Sequence atlasSeq = loadNifti(atlas, physicalMemory() / 10 * 8);
+  writeSimulation(*out, sim, atlasSeq.frame(0), AtlasLabels::read(labels));
+  std::printf("wrote %s (simulated %s, %d frames, %d^3 at %.2f mm) and its BIDS sidecar\n", out->c_str(),
+              args[0].c_str(), sim.frames, sim.size, sim.spacing_mm);
+  return 0;
+}
+
 int render(const std::vector<std::string>& args) {
   std::optional<std::string> studyPath;
   Study study;
@@ -300,6 +346,7 @@ int main(int argc, char** argv) {
     if (args[0] == "render") return render({args.begin() + 1, args.end()});
     if (args[0] == "info") return info({args.begin() + 1, args.end()});
     if (args[0] == "bench") return bench({args.begin() + 1, args.end()});
+    if (args[0] == "simulate") return simulate({args.begin() + 1, args.end()});
     throw UsageError("unknown command '" + args[0] + "' (see tvcast --help)");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "tvcast: %s\n", e.what());
