@@ -189,3 +189,17 @@ TEST(Cli, InfoReadsNiftiFilesDirectly) {
   EXPECT_EQ(run("info /nonexistent/brain.nii.gz", t.path / "log"), 1);
   EXPECT_NE(slurp(t.path / "log").find("/nonexistent/brain.nii.gz: no such file"), std::string::npos);
 }
+
+TEST(Cli, BadDataFileFailsNamingItAndWritesNothing) {
+  TempDir t;
+  std::ofstream(t.path / "s.json") << R"({"modalities": [{"kind": "MR", "source": {"nifti": "missing.nii.gz"}}]})";
+  const fs::path out = t.path / "out";
+  EXPECT_EQ(run("render " + (t.path / "s.json").string() + " --out " + out.string(), t.path / "log"), 1);
+  EXPECT_NE(slurp(t.path / "log").find((t.path / "missing.nii.gz").string() + ": no such file"), std::string::npos)
+      << slurp(t.path / "log");
+  EXPECT_FALSE(fs::exists(out));
+  std::ofstream(t.path / "s.json") << R"({"modalities": [{"kind": "MR", "source": {"dicom": "/usr/lib/python3/dist-packages/pydicom/data/test_files/rtstruct.dcm"}}]})";
+  EXPECT_EQ(run("render " + (t.path / "s.json").string() + " --out " + out.string(), t.path / "log"), 1);
+  EXPECT_NE(slurp(t.path / "log").find("rtstruct.dcm: "), std::string::npos);
+  EXPECT_FALSE(fs::exists(out));
+}

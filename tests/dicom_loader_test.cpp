@@ -100,3 +100,12 @@ TEST(DicomLoader, SeriesRoundTripAndChoiceByUidOrDescription) {
             std::string::npos);
   fs::remove_all(dir);
 }
+
+TEST(DicomLoader, MultiFrameFileIsOneVolume) {
+  // rtdose.dcm: 15 frames of 10x10, GridFrameOffsetVector 5 mm apart (pydicom's reading).
+  const Sequence s = loadDicom(pydicom("rtdose.dcm"), "", kLimit);
+  EXPECT_EQ(s.dims(), (Dims{10, 10, 15}));
+  EXPECT_NEAR(s.worldFromIndex()[2][2], 5.0, 1e-6);
+  EXPECT_NEAR(s.worldFromIndex()[3][2], -761.87, 1e-3);
+  EXPECT_EQ(s.frame(0).get(4, 3, 1), 1081000.0);
+}
