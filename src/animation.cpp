@@ -53,13 +53,7 @@ void writeStats(const std::filesystem::path& file, const Study& study, const Ani
   double total = r.preprocessSeconds;
   j["frames"] = nlohmann::json::array();
   for (const auto& f : r.frames) {
-    j["frames"].push_back({{"frame", f.frame},
-                           {"seconds", f.seconds},
-                           {"rays_cast", f.raysCast},
-                           {"rays_missed", f.raysMissed},
-                           {"rays_unchanged", f.raysUnchanged},
-                           {"samples", f.samples},
-                           {"tbuffer_bytes", f.tbufferBytes}});
+    j["frames"].push_back(toJson(f));
     total += f.seconds;
   }
   j["total_s"] = total;

@@ -108,14 +108,7 @@ nlohmann::json BenchResult::toJson() const {
     r["total_s"] = m.total_s;
     r["gain"] = m.gain;
     r["identical_to_bf_sl1"] = m.identical;
-    for (const auto& f : m.frames)
-      r["per_frame"].push_back({{"frame", f.frame},
-                                {"seconds", f.seconds},
-                                {"rays_cast", f.raysCast},
-                                {"rays_missed", f.raysMissed},
-                                {"rays_unchanged", f.raysUnchanged},
-                                {"samples", f.samples},
-                                {"tbuffer_bytes", f.tbufferBytes}});
+    for (const auto& f : m.frames) r["per_frame"].push_back(tvcast::toJson(f));
     j["methods"].push_back(r);
   }
   return j;

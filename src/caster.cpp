@@ -1,6 +1,8 @@
 #include "caster.h"
 
 #include <climits>
+
+#include "compositing.h"
 #include <cmath>
 
 namespace tvcast {
@@ -44,15 +46,7 @@ RayResult castTyped(const T* data, const Dims& dims, const IndexRay& ray, Sample
     const CellPosition c = locate(dims, ray.position(k));
     const float f = sampleAt(data, dims, c, interp);
     ++out.samples;
-    const Rgba s = classifier.classify(f);
-    if (s.a > 0.0f) {
-      const float t = 1.0f - acc.a;
-      acc.r += t * s.r;
-      acc.g += t * s.g;
-      acc.b += t * s.b;
-      acc.a += t * s.a;
-      if (acc.a >= maxA) break;
-    }
+    if (compositeSample(acc, classifier.classify(f), maxA)) break;
   }
   out.color = acc;
   return out;
@@ -110,17 +104,9 @@ RayPrediction predictTyped(const T* data, const Dims& dims, const IndexRay& ray,
     }
     const float f = sampleAt(data, dims, c, interp);
     ++out.samples;
-    const Rgba s = classifier.classify(f);
-    if (s.a > 0.0f) {
-      const float t = 1.0f - acc.a;
-      acc.r += t * s.r;
-      acc.g += t * s.g;
-      acc.b += t * s.b;
-      acc.a += t * s.a;
-      if (acc.a >= maxA) {
-        stop = k;
-        break;
-      }
+    if (compositeSample(acc, classifier.classify(f), maxA)) {
+      stop = k;
+      break;
     }
   }
   out.color = acc;

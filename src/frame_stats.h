@@ -1,5 +1,6 @@
 #pragma once
 #include <cstdint>
+#include <nlohmann/json.hpp>
 
 namespace tvcast {
 
@@ -19,5 +20,8 @@ struct FrameStats {
     return *this;
   }
 };
+
+// The per-frame record of --stats and bench JSON.
+nlohmann::json toJson(const FrameStats& f);
 
 }  // namespace tvcast

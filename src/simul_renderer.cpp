@@ -3,6 +3,8 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "compositing.h"
+
 namespace tvcast {
 
 SimulRenderer::SimulRenderer(const ModalityData& data, const Camera& camera, const RenderSettings& settings)
@@ -68,15 +70,7 @@ SpanResult runSpan(const T* volume, const Dims& dims, const IndexRay& ray, int k
     }
     const float f = sampleAt(volume, dims, cp, interp);
     ++samples;
-    const Rgba s = classifier.classify(f);
-    if (s.a > 0.0f) {
-      const float t = 1.0f - acc.a;
-      acc.r += t * s.r;
-      acc.g += t * s.g;
-      acc.b += t * s.b;
-      acc.a += t * s.a;
-      if (acc.a >= maxA) break;
-    }
+    if (compositeSample(acc, classifier.classify(f), maxA)) break;
   }
   return {acc, samples};
 }
