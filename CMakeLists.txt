@@ -29,7 +29,8 @@ add_library(tvcast_oiio INTERFACE)
 target_include_directories(tvcast_oiio SYSTEM INTERFACE ${OIIO_INCLUDE_DIR})
 target_link_libraries(tvcast_oiio INTERFACE ${OIIO_LIBRARY} ${OIIO_UTIL_LIBRARY})
 find_package(ITK REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIOGDCM ITKIOTransformBase
-  ITKIOTransformInsightLegacy ITKIOTransformHDF5 ITKIOTransformMatlab ITKTransform)
+  ITKIOTransformInsightLegacy ITKIOTransformHDF5 ITKIOTransformMatlab ITKTransform ITKRegistrationMethodsv4
+  ITKMetricsv4 ITKOptimizersv4 ITKSmoothing ITKImageGrid)
 
 # No FMA contraction: every method must composite with the same arithmetic, bit for bit.
 # x86-64-v2 (SSE4.2, POPCNT; no FMA) for the TRL's and the cell grid's bit ranks.

@@ -17,7 +17,10 @@
 #include "json_object.h"
 #include "memory_tuning.h"
 #include "modality_presets.h"
+#include "dicom_loader.h"
 #include "nifti_loader.h"
+#include "rigid_registration.h"
+#include "transform_io.h"
 #include "tracer_simulator.h"
 #include "source_loader.h"
 #include "study.h"
@@ -37,6 +40,9 @@ usage:
   tvcast simulate spect|pet --out FILE.nii.gz [--atlas AAL.nii.gz] [--labels AAL.txt] [--frames N]
                 [--size N] [--spacing MM] [--fwhm MM] [--noise] [--seed N]
                                        write a SIMULATED dynamic brain SPECT/PET (4D NIfTI + BIDS sidecar)
+  tvcast register --fixed F --moving M -o T.tfm [--affine] [--levels N]
+                                       rigid (or affine) Mattes-MI registration of M onto F (NIfTI or
+                                       DICOM; 4D: the first frame); writes an ITK transform file
   tvcast --help | --version
 
 render options:
@@ -233,6 +239,40 @@ int bench(const std::vector<std::string>& args) {
   return 0;
 }
 
+Sequence loadImage(const std::string& path) {
+  const std::size_t limit = physicalMemory() / 10 * 8;
+  if (isDicom(path)) return loadDicom(path, "", limit);
+  if (isNifti(path)) return loadNifti(path, limit);
+  throw UsageError(path + ": expected a NIfTI file (.nii, .nii.gz), a DICOM file (.dcm) or a DICOM folder");
+}
+
+int registerCommand(const std::vector<std::string>& args) {
+  std::optional<std::string> fixed, moving, out;
+  RegistrationOptions o;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw UsageError(a + ": missing value");
+      return args[++i];
+    };
+    if (a == "--fixed") fixed = value();
+    else if (a == "--moving") moving = value();
+    else if (a == "-o" || a == "--out") out = value();
+    else if (a == "--affine") o.affine = true;
+    else if (a == "--levels") {
+      o.levels = parseInt("--levels", value());
+      if (o.levels < 1 || o.levels > 3) throw UsageError("--levels: expected 1..3");
+    } else throw UsageError("register: unknown option " + a);
+  }
+  if (!fixed || !moving || !out) throw UsageError("register: --fixed, --moving and -o are required");
+  const Sequence f = loadImage(*fixed), m = loadImage(*moving);
+  const RegistrationResult r = registerVolumes(f.frame(0), m.frame(0), o);
+  writeTransformFile(*out, r.fixedToMoving);
+  std::printf("%s registration: Mattes MI %.4f -> %.4f (lower is better), %d iterations; wrote %s\n",
+              o.affine ? "affine" : "rigid", r.metricBefore, r.metricAfter, r.iterations, out->c_str());
+  return 0;
+}
+
 int simulate(const std::vector<std::string>& args) {
   if (args.empty() || (args[0] != "spect" && args[0] != "pet")) throw UsageError("simulate: expected spect or pet");
   TracerSimulation sim;
@@ -347,6 +387,7 @@ int main(int argc, char** argv) {
     if (args[0] == "info") return info({args.begin() + 1, args.end()});
     if (args[0] == "bench") return bench({args.begin() + 1, args.end()});
     if (args[0] == "simulate") return simulate({args.begin() + 1, args.end()});
+    if (args[0] == "register") return registerCommand({args.begin() + 1, args.end()});
     throw UsageError("unknown command '" + args[0] + "' (see tvcast --help)");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "tvcast: %s\n", e.what());
