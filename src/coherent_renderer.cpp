@@ -6,38 +6,31 @@
 namespace tvcast {
 
 CoherentRenderer::CoherentRenderer(const ModalityData& data, const Camera& camera, const RenderSettings& settings)
-    : trl_(data.trl),
-      settings_(settings),
-      classifier_(makeClassifier(data.decoded, data.tf, settings.step_mm)),
-      view_{camera, glm::inverse(data.trl->layout().worldFromIndex), settings.step_mm} {
+    : model_(data, camera, settings), settings_(settings) {
   if (settings.method != Method::CohSl1 && settings.method != Method::CohSl2 && settings.method != Method::CohSl3)
     throw std::invalid_argument("CoherentRenderer renders coh-sl1, coh-sl2 and coh-sl3 only");
 }
 
 void CoherentRenderer::preprocess() {
-  const Dims dims = trl_->dims();
-  const Box grid = gridBox(dims);
-  sampleBox_.reset();
-  if (trl_->nonEmptyVoxels()) sampleBox_ = sampleBoxAround(*trl_->nonEmptyVoxels(), grid.lo, grid.hi);
-  activity_ = CellActivity::build(*trl_, classifier_);
-  if (settings_.method == Method::CohSl3) bricks_ = BrickGrid::build(activity_);
-  const int w = view_.camera.width, h = view_.camera.height;
+  const Dims dims = model_.trl->dims();
+  model_.prepare(settings_.method == Method::CohSl3);
+  const int w = model_.view.camera.width, h = model_.view.camera.height;
   if (settings_.method == Method::CohSl2) {
-    baseIntervals_ = sl2Intervals(view_, sampleBox_, dims, activity_.cells, settings_,
-                                  [this](std::size_t c) { return activity_.everActive(c); });
+    baseIntervals_ = sl2Intervals(model_.view, model_.sampleBox, dims, model_.activity.cells, settings_,
+                                  [this](std::size_t c) { return model_.activity.everActive(c); });
   } else {
     baseIntervals_.assign(std::size_t(w) * std::size_t(h), {});
     forEachTile(w, h, settings_.tileSize, settings_.threads, [&](int x0, int y0, int x1, int y1) {
       for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x)
-          baseIntervals_[std::size_t(y) * std::size_t(w) + std::size_t(x)] = view_.sl1(view_.ray(x, y), sampleBox_);
+          baseIntervals_[std::size_t(y) * std::size_t(w) + std::size_t(x)] = model_.view.sl1(model_.view.ray(x, y), model_.sampleBox);
     });
   }
 }
 
 void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
-  if (activity_.frames != trl_->frames()) throw std::logic_error("CoherentRenderer::render before preprocess");
-  const int w = view_.camera.width, h = view_.camera.height, tile = settings_.tileSize;
+  if (!model_.prepared()) throw std::logic_error("CoherentRenderer::render before preprocess");
+  const int w = model_.view.camera.width, h = model_.view.camera.height, tile = settings_.tileSize;
   const bool refine = settings_.method == Method::CohSl3;
   TBuffer tbuf(w, h);
   tbuf.interval = baseIntervals_;
@@ -47,9 +40,9 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
   std::vector<FrameStats> perTile(std::size_t(tilesX) * std::size_t(tilesY));
   for (int t = first; t <= last; ++t) {
     const auto start = std::chrono::steady_clock::now();
-    trl_->seek(t);
-    activity_.seek(t);
-    const VolumeView volume{trl_->currentData(), trl_->type(), trl_->dims()};
+    model_.trl->seek(t);
+    model_.activity.seek(t);
+    const VolumeView volume{model_.trl->currentData(), model_.trl->type(), model_.trl->dims()};
     std::fill(perTile.begin(), perTile.end(), FrameStats{});
     forEachTile(w, h, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
       FrameStats& ts = perTile[std::size_t(y0 / tile) * std::size_t(tilesX) + std::size_t(x0 / tile)];
@@ -68,12 +61,12 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
             continue;
           }
           const RayPrediction r =
-              castRayPredict(volume, view_.ray(x, y), interval, classifier_, settings_, activity_, t,
-                             refine ? &bricks_ : nullptr);
+              castRayPredict(volume, model_.view.ray(x, y), interval, model_.classifier, settings_, model_.activity, t,
+                             refine ? &model_.bricks : nullptr);
           ++ts.raysCast;
           ts.samples += r.samples;
           image.pixels[p] = r.color;
-          tbuf.next[p] = r.next >= activity_.frames ? TBuffer::kNever : std::uint16_t(r.next);
+          tbuf.next[p] = r.next >= model_.activity.frames ? TBuffer::kNever : std::uint16_t(r.next);
           if (refine) interval = r.refined;
         }
     });

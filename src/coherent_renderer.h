@@ -1,9 +1,7 @@
 #pragma once
 #include <optional>
 
-#include "brute_force_renderer.h"
-#include "brick_grid.h"
-#include "cell_activity.h"
+#include "coherent_model.h"
 #include "t_buffer.h"
 
 namespace tvcast {
@@ -22,16 +20,10 @@ class CoherentRenderer : public Renderer {
   CoherentRenderer(const ModalityData& data, const Camera& camera, const RenderSettings& settings);
   void preprocess() override;
   void render(int first, int last, const FrameSink& sink) override;
-  const CellActivity& activity() const { return activity_; }
 
  private:
-  std::shared_ptr<Trl> trl_;
+  CoherentModel model_;  // bricks for Coh-SL3 only
   RenderSettings settings_;
-  Classifier classifier_;
-  ViewRays view_;
-  std::optional<Box> sampleBox_;
-  CellActivity activity_;
-  BrickGrid bricks_;  // Coh-SL3
   std::vector<SampleRange> baseIntervals_;  // per pixel: SL1 or SL2
 };
 

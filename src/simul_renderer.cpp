@@ -8,20 +8,11 @@
 namespace tvcast {
 
 SimulRenderer::SimulRenderer(const ModalityData& data, const Camera& camera, const RenderSettings& settings)
-    : trl_(data.trl),
-      settings_(settings),
-      classifier_(makeClassifier(data.decoded, data.tf, settings.step_mm)),
-      view_{camera, glm::inverse(data.trl->layout().worldFromIndex), settings.step_mm} {
+    : model_(data, camera, settings), settings_(settings) {
   if (settings.method != Method::Simul) throw std::invalid_argument("SimulRenderer renders simul only");
 }
 
-void SimulRenderer::preprocess() {
-  const Box grid = gridBox(trl_->dims());
-  sampleBox_.reset();
-  if (trl_->nonEmptyVoxels()) sampleBox_ = sampleBoxAround(*trl_->nonEmptyVoxels(), grid.lo, grid.hi);
-  activity_ = CellActivity::build(*trl_, classifier_);
-  bricks_ = BrickGrid::build(activity_);
-}
+void SimulRenderer::preprocess() { model_.prepare(true); }
 
 namespace {
 
@@ -78,8 +69,8 @@ SpanResult runSpan(const T* volume, const Dims& dims, const IndexRay& ray, int k
 }  // namespace
 
 void SimulRenderer::render(int first, int last, const FrameSink& sink) {
-  if (activity_.frames != trl_->frames()) throw std::logic_error("SimulRenderer::render before preprocess");
-  const int w = view_.camera.width, h = view_.camera.height, tile = settings_.tileSize;
+  if (!model_.prepared()) throw std::logic_error("SimulRenderer::render before preprocess");
+  const int w = model_.view.camera.width, h = model_.view.camera.height, tile = settings_.tileSize;
   const int nf = last - first + 1;
   // Frame a's image is final once frame a's spans have run: every span covering a starts at or
   // before a. Each span writes its first frame; later frames start as the frame before.
@@ -94,8 +85,8 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
     const auto start = std::chrono::steady_clock::now();
     FrameStats fs;
     fs.frame = a;
-    trl_->seek(a);
-    activity_.seek(a);
+    model_.trl->seek(a);
+    model_.activity.seek(a);
     queue.swap(pending[std::size_t(a - first)]);
     pending[std::size_t(a - first)].clear();
     // Work items: image tiles at the first frame (every ray starts there), queue chunks after.
@@ -108,15 +99,15 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
           auto run = [&](Continuation c, int item, std::vector<int>& events) {
             FrameStats& cs = counts[std::size_t(item)];
             const int x = int(c.pixel % std::uint32_t(w)), y = int(c.pixel / std::uint32_t(w));
-            const IndexRay ray = view_.ray(x, y);
-            const SampleRange range = view_.sl1(ray, sampleBox_);
+            const IndexRay ray = model_.view.ray(x, y);
+            const SampleRange range = model_.view.sl1(ray, model_.sampleBox);
             if (range.empty()) {
               ++cs.raysMissed;
               return;
             }
             if (c.k == INT32_MIN) c.k = range.k0;
-            const SpanResult r = runSpan(volume, trl_->dims(), ray, range.k1, c, classifier_, settings_, activity_,
-                                         bricks_, events, later[std::size_t(item)]);
+            const SpanResult r = runSpan(volume, model_.trl->dims(), ray, range.k1, c, model_.classifier, settings_, model_.activity,
+                                         model_.bricks, events, later[std::size_t(item)]);
             ++cs.raysCast;
             cs.samples += r.samples;
             image.pixels[c.pixel] = r.color;
@@ -138,7 +129,7 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
             });
           }
         },
-        trl_->data());
+        model_.trl->data());
     for (int i = 0; i < items; ++i) {
       fs += counts[std::size_t(i)];
       for (const auto& c : later[std::size_t(i)]) pending[std::size_t(c.frame - first)].push_back(c);

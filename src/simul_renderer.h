@@ -1,9 +1,7 @@
 #pragma once
 #include <optional>
 
-#include "brute_force_renderer.h"
-#include "brick_grid.h"
-#include "cell_activity.h"
+#include "coherent_model.h"
 
 namespace tvcast {
 
@@ -26,13 +24,8 @@ class SimulRenderer : public Renderer {
   void render(int first, int last, const FrameSink& sink) override;
 
  private:
-  std::shared_ptr<Trl> trl_;
+  CoherentModel model_;
   RenderSettings settings_;
-  Classifier classifier_;
-  ViewRays view_;
-  std::optional<Box> sampleBox_;
-  CellActivity activity_;
-  BrickGrid bricks_;
 };
 
 }  // namespace tvcast

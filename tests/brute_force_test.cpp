@@ -21,22 +21,6 @@ std::vector<Image> renderAll(const Sequence& seq, const TransferFunction& tf, co
   return out;
 }
 
-TransferFunction fireTf() {
-  TransferFunction tf;
-  tf.colormap = "hot";
-  tf.emptyThreshold = 1;
-  tf.opacity = {{1, 0.0}, {60, 0.02}, {160, 0.08}, {255, 0.5}};
-  tf.selection = {{60, 255}};
-  return tf;
-}
-
-Camera view(double distance, int size) {
-  Camera c;
-  c.eye = glm::dvec3(0.55, -1.0, 0.45) * distance;
-  c.center = glm::dvec3(0.0);
-  c.width = c.height = size;
-  return c;
-}
 }  // namespace
 
 TEST(BruteForce, Sl2EqualsSl1OnFireball) {
@@ -44,8 +28,8 @@ TEST(BruteForce, Sl2EqualsSl1OnFireball) {
   RenderSettings rs;
   rs.step_mm = 0.7;
   std::vector<FrameStats> s1, s2;
-  const auto a = renderAll(seq, fireTf(), view(150, 96), rs, Method::BfSl1, &s1);
-  const auto b = renderAll(seq, fireTf(), view(150, 96), rs, Method::BfSl2, &s2);
+  const auto a = renderAll(seq, scenes::fireballTf(), scenes::obliqueCamera(150, 96), rs, Method::BfSl1, &s1);
+  const auto b = renderAll(seq, scenes::fireballTf(), scenes::obliqueCamera(150, 96), rs, Method::BfSl2, &s2);
   for (std::size_t f = 0; f < a.size(); ++f) {
     EXPECT_TRUE(a[f] == b[f]) << "frame " << f;
     EXPECT_LE(s2[f].samples, s1[f].samples);
@@ -64,8 +48,8 @@ TEST(BruteForce, Sl2EqualsSl1OnMovingball) {
   tf.selection = {{180, 255}};
   RenderSettings rs;
   rs.step_mm = 0.5;
-  const auto a = renderAll(seq, tf, view(120, 80), rs, Method::BfSl1);
-  const auto b = renderAll(seq, tf, view(120, 80), rs, Method::BfSl2);
+  const auto a = renderAll(seq, tf, scenes::obliqueCamera(120, 80), rs, Method::BfSl1);
+  const auto b = renderAll(seq, tf, scenes::obliqueCamera(120, 80), rs, Method::BfSl2);
   for (std::size_t f = 0; f < a.size(); ++f) EXPECT_TRUE(a[f] == b[f]) << "frame " << f;
   // The ball moves: frames differ.
   EXPECT_FALSE(a.front() == a.back());
@@ -89,19 +73,19 @@ TEST(BruteForce, SameFramesForAnyThreadCount) {
   const Sequence seq = makeFireball(32, 3);
   RenderSettings rs;
   rs.threads = 1;
-  const auto one = renderAll(seq, fireTf(), view(100, 70), rs, Method::BfSl1);
+  const auto one = renderAll(seq, scenes::fireballTf(), scenes::obliqueCamera(100, 70), rs, Method::BfSl1);
   rs.threads = 3;
   rs.tileSize = 7;
-  const auto three = renderAll(seq, fireTf(), view(100, 70), rs, Method::BfSl1);
+  const auto three = renderAll(seq, scenes::fireballTf(), scenes::obliqueCamera(100, 70), rs, Method::BfSl1);
   for (std::size_t f = 0; f < one.size(); ++f) EXPECT_TRUE(one[f] == three[f]);
 }
 
 TEST(BruteForce, AllEmptySequenceCastsNoRay) {
   const Sequence seq = makeFireball(16, 2);
-  TransferFunction tf = fireTf();
+  TransferFunction tf = scenes::fireballTf();
   tf.emptyThreshold = 256;  // every voxel empty
   std::vector<FrameStats> stats;
-  const auto a = renderAll(seq, tf, view(60, 20), RenderSettings{}, Method::BfSl1, &stats);
+  const auto a = renderAll(seq, tf, scenes::obliqueCamera(60, 20), RenderSettings{}, Method::BfSl1, &stats);
   EXPECT_EQ(stats[0].raysCast, 0);
   EXPECT_EQ(stats[0].raysMissed, 400);
   for (const auto& p : a[0].pixels) EXPECT_EQ(p, Rgba{});

@@ -29,22 +29,6 @@ Rendered renderAll(const ModalityData& data, const Camera& cam, RenderSettings r
 
 const Method kAccelerated[] = {Method::BfSl2, Method::CohSl1, Method::CohSl2, Method::CohSl3, Method::Simul};
 
-TransferFunction fireTf() {
-  TransferFunction tf;
-  tf.colormap = "hot";
-  tf.emptyThreshold = 1;
-  tf.opacity = {{1, 0.0}, {60, 0.05}, {140, 0.25}, {255, 0.9}};
-  tf.selection = {{60, 255}};
-  return tf;
-}
-
-Camera view(double distance, int size) {
-  Camera c;
-  c.eye = glm::dvec3(0.55, -1.0, 0.45) * distance;
-  c.center = glm::dvec3(0.0);
-  c.width = c.height = size;
-  return c;
-}
 
 void expectSameAsBruteForce(const ModalityData& data, const Camera& cam, const RenderSettings& rs,
                             const std::string& what) {
@@ -67,13 +51,13 @@ TEST(Methods, EveryMethodEqualsBruteForceOnRandomScenes) {
 }
 
 TEST(Methods, EveryMethodEqualsBruteForceOnFireball) {
-  const ModalityData data = makeModalityData(makeFireball(40, 8), fireTf());
+  const ModalityData data = makeModalityData(makeFireball(40, 8), scenes::fireballTf());
   RenderSettings rs;
   rs.step_mm = 0.5;
-  expectSameAsBruteForce(data, view(110, 64), rs, "fireball");
+  expectSameAsBruteForce(data, scenes::obliqueCamera(110, 64), rs, "fireball");
   rs.maxOpacity = 1.0f;  // no early termination
   rs.interpolation = Interpolation::Nearest;
-  expectSameAsBruteForce(data, view(110, 48), rs, "fireball, nearest, no termination");
+  expectSameAsBruteForce(data, scenes::obliqueCamera(110, 48), rs, "fireball, nearest, no termination");
 }
 
 TEST(Methods, EveryMethodEqualsBruteForceOnMovingball) {
@@ -84,12 +68,12 @@ TEST(Methods, EveryMethodEqualsBruteForceOnMovingball) {
   const ModalityData data = makeModalityData(makeMovingball(40, 9), tf);
   RenderSettings rs;
   rs.step_mm = 0.7;
-  expectSameAsBruteForce(data, view(120, 64), rs, "movingball");
+  expectSameAsBruteForce(data, scenes::obliqueCamera(120, 64), rs, "movingball");
 }
 
 TEST(Methods, FrameRangesStartAnywhere) {
-  const ModalityData data = makeModalityData(makeFireball(32, 7), fireTf());
-  const Camera cam = view(90, 40);
+  const ModalityData data = makeModalityData(makeFireball(32, 7), scenes::fireballTf());
+  const Camera cam = scenes::obliqueCamera(90, 40);
   const Rendered ref = renderAll(data, cam, RenderSettings{}, Method::BfSl1);
   for (Method m : kAccelerated) {
     const Rendered got = renderAll(data, cam, RenderSettings{}, m, 3, 5);
@@ -100,8 +84,8 @@ TEST(Methods, FrameRangesStartAnywhere) {
 }
 
 TEST(Methods, SameFramesForAnyThreadCount) {
-  const ModalityData data = makeModalityData(makeFireball(32, 5), fireTf());
-  const Camera cam = view(90, 50);
+  const ModalityData data = makeModalityData(makeFireball(32, 5), scenes::fireballTf());
+  const Camera cam = scenes::obliqueCamera(90, 50);
   for (Method m : kAccelerated) {
     RenderSettings one;
     one.threads = 1;
@@ -118,8 +102,8 @@ TEST(Methods, SameFramesForAnyThreadCount) {
 }
 
 TEST(Methods, RayAccountingCoversEveryPixel) {
-  const ModalityData data = makeModalityData(makeFireball(32, 6), fireTf());
-  const Camera cam = view(90, 40);
+  const ModalityData data = makeModalityData(makeFireball(32, 6), scenes::fireballTf());
+  const Camera cam = scenes::obliqueCamera(90, 40);
   for (Method m : kAllMethods) {
     const Rendered r = renderAll(data, cam, RenderSettings{}, m);
     for (const auto& s : r.stats) EXPECT_EQ(s.raysCast + s.raysMissed + s.raysUnchanged, 40 * 40) << toString(m);
@@ -135,9 +119,9 @@ TEST(Methods, RayAccountingCoversEveryPixel) {
 TEST(Methods, StaticSequenceCastsOnlyTheFirstFrame) {
   const Sequence s = makeFireball(24, 1);
   std::vector<Volume> frames(4, s.frame(0));
-  const ModalityData data = makeModalityData(Sequence::fromFrames("static", frames), fireTf());
+  const ModalityData data = makeModalityData(Sequence::fromFrames("static", frames), scenes::fireballTf());
   for (Method m : {Method::CohSl1, Method::CohSl3, Method::Simul}) {
-    const Rendered r = renderAll(data, view(70, 30), RenderSettings{}, m);
+    const Rendered r = renderAll(data, scenes::obliqueCamera(70, 30), RenderSettings{}, m);
     for (std::size_t f = 1; f < r.stats.size(); ++f) EXPECT_EQ(r.stats[f].raysCast, 0) << toString(m);
   }
 }

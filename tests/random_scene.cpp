@@ -92,4 +92,21 @@ RandomScene makeRandomScene(unsigned seed) {
   return s;
 }
 
+TransferFunction fireballTf() {
+  TransferFunction tf;
+  tf.colormap = "hot";
+  tf.emptyThreshold = 1;
+  tf.opacity = {{1, 0.0}, {60, 0.05}, {140, 0.25}, {255, 0.9}};
+  tf.selection = {{60, 255}};
+  return tf;
+}
+
+Camera obliqueCamera(double distance, int size) {
+  Camera c;
+  c.eye = glm::dvec3(0.55, -1.0, 0.45) * distance;
+  c.center = glm::dvec3(0.0);
+  c.width = c.height = size;
+  return c;
+}
+
 }  // namespace tvcast::scenes

@@ -19,4 +19,9 @@ struct RandomScene {
 
 RandomScene makeRandomScene(unsigned seed);
 
+// The fireball study's transfer function (hot, selection [60, 255]) and an oblique view of the
+// phantoms (centred on the world origin) from `distance` mm, size x size pixels.
+TransferFunction fireballTf();
+Camera obliqueCamera(double distance, int size);
+
 }  // namespace tvcast::scenes
