@@ -78,13 +78,16 @@ namespace {
 template <class T>
 RayPrediction predictTyped(const T* data, const Dims& dims, const IndexRay& ray, SampleRange range,
                            const Classifier& classifier, const RenderSettings& settings, const CellActivity& act,
-                           int frame, const BrickGrid* bricks) {
+                           int frame, const RayResume& from, const BrickGrid* bricks) {
   RayPrediction out;
-  Rgba acc;
+  Rgba acc = from.acc;
   const float maxA = settings.maxOpacity;
   const Interpolation interp = settings.interpolation;
-  int next = act.frames, firstActive = INT_MAX, lastActive = -1, stop = range.k1;
-  for (int k = range.k0; k <= range.k1; ++k) {
+  int firstActive = INT_MAX, lastActive = -1, stop = range.k1;
+  // The first sample whose next relevant change is the earliest so far, and the minimum before it.
+  int best = act.frames, bestK = range.k1 + 1, minBeforeBest = act.frames;
+  Rgba accBeforeBest;
+  for (int k = from.k; k <= range.k1; ++k) {
     const CellPosition c = locate(dims, ray.position(k));
     if (bricks) {
       const int skip = bricks->skipFrom(ray, c, k, frame);
@@ -97,7 +100,12 @@ RayPrediction predictTyped(const T* data, const Dims& dims, const IndexRay& ray,
     if (!act.everActive(cell)) continue;  // exactly zero at every frame
     const CellActivity::State cs = act.state[cell];  // cursor at `frame`
     if (!CellActivity::activeFrom(cs, frame)) continue;  // zero now and at every later frame
-    if (cs.next < next) next = cs.next;
+    if (cs.next < best) {
+      minBeforeBest = best;
+      best = cs.next;
+      bestK = k;
+      accBeforeBest = acc;
+    }
     if (CellActivity::activeFrom(cs, frame + 1)) {
       if (firstActive == INT_MAX) firstActive = k;
       lastActive = k;
@@ -110,31 +118,31 @@ RayPrediction predictTyped(const T* data, const Dims& dims, const IndexRay& ray,
     }
   }
   out.color = acc;
-  out.next = next;
-  out.refined.k0 = firstActive == INT_MAX ? stop + 1 : firstActive;
-  out.refined.k1 = stop < range.k1 ? range.k1 : lastActive;
+  out.next = std::min(from.prefixNext, best);
+  const bool resumed = from.k > range.k0;
+  // SL3: a resumed cast did not visit the samples before from.k; they stay in the interval.
+  out.refined.k0 = resumed ? range.k0 : firstActive == INT_MAX ? stop + 1 : firstActive;
+  out.refined.k1 = stop < range.k1 ? range.k1 : resumed ? std::max(lastActive, from.k - 1) : lastActive;
+  // Resume where the next change is when it is among the samples visited; when it is among the
+  // samples before from.k (or there is none), the next cast starts over.
+  out.restart = !(best < from.prefixNext);
+  if (!out.restart) out.resume = {bestK, accBeforeBest, std::min(from.prefixNext, minBeforeBest)};
   return out;
 }
 }  // namespace
 
 RayPrediction castRayPredict(const VolumeView& v, const IndexRay& ray, SampleRange range, const Classifier& classifier,
                              const RenderSettings& settings, const CellActivity& act, int frame,
-                             const BrickGrid* bricks) {
-  if (range.empty()) {
-    RayPrediction p;
-    p.next = act.frames;
-    p.refined = range;
-    return p;
-  }
+                             const RayResume& from, const BrickGrid* bricks) {
   switch (v.type) {
     case VoxelType::UInt8:
       return predictTyped(static_cast<const std::uint8_t*>(v.data), v.dims, ray, range, classifier, settings, act,
-                          frame, bricks);
+                          frame, from, bricks);
     case VoxelType::UInt16:
       return predictTyped(static_cast<const std::uint16_t*>(v.data), v.dims, ray, range, classifier, settings, act,
-                          frame, bricks);
+                          frame, from, bricks);
     case VoxelType::Float32:
-      return predictTyped(static_cast<const float*>(v.data), v.dims, ray, range, classifier, settings, act, frame, bricks);
+      return predictTyped(static_cast<const float*>(v.data), v.dims, ray, range, classifier, settings, act, frame, from, bricks);
   }
   return {};
 }

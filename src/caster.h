@@ -51,19 +51,34 @@ struct BrickGrid;
 RayResult castRay(const VolumeView& volume, const IndexRay& ray, SampleRange range, const Classifier& classifier,
                   const RenderSettings& settings);
 
+// Where the next cast of a ray may start: at sample k with the colour accumulated before it. The
+// samples before k are known not to change before frame prefixNext (the first relevant change of
+// any of them), so at any frame up to then they composite to exactly `acc`.
+struct RayResume {
+  int k = 0;
+  Rgba acc;
+  int prefixNext = 0;
+  static RayResume fromStart(const SampleRange& r, int frames) { return {r.k0, {}, frames}; }
+};
+
 struct RayPrediction {
-  Rgba color;          // premultiplied, the same as castRay's
+  Rgba color;           // premultiplied, the same as castRay's
   int samples = 0;
-  int next = 0;        // the ray's next relevant change after `frame`: min over the samples composited
+  int next = 0;         // the ray's next relevant change after `frame`: min over the samples composited
   SampleRange refined;  // SL3: the samples still active at some frame > `frame`
+  RayResume resume;     // for the cast at `next`: the first sample that changes then
+  bool restart = true;  // ... unless the cast at `next` must start from its interval's start
 };
 
 // castRay, and the prediction of when its result can change (../shared/notes/exactness.md, 3):
 // over the samples composited up to early termination, the first relevant change of their cells.
 // The activity's cursor must be at `frame`. Samples in cells inactive from `frame` on are exactly
 // zero and never change again: they are skipped, and with `bricks` whole inactive bricks are leapt.
+// `from` resumes the cast (RayResume::fromStart for a cast from the interval's start); the result
+// is the same colour as a cast from the start, bit for bit.
 RayPrediction castRayPredict(const VolumeView& volume, const IndexRay& ray, SampleRange range,
                              const Classifier& classifier, const RenderSettings& settings,
-                             const CellActivity& activity, int frame, const BrickGrid* bricks = nullptr);
+                             const CellActivity& activity, int frame, const RayResume& from,
+                             const BrickGrid* bricks = nullptr);
 
 }  // namespace tvcast

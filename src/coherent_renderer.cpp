@@ -35,6 +35,8 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
   TBuffer tbuf(w, h);
   tbuf.interval = baseIntervals_;
   std::fill(tbuf.next.begin(), tbuf.next.end(), std::uint16_t(first));
+  const int frames = model_.activity.frames;
+  for (std::size_t p = 0; p < tbuf.resume.size(); ++p) tbuf.resume[p] = RayResume::fromStart(tbuf.interval[p], frames);
   Image image(w, h);
   const int tilesX = (w + tile - 1) / tile, tilesY = (h + tile - 1) / tile;
   std::vector<FrameStats> perTile(std::size_t(tilesX) * std::size_t(tilesY));
@@ -60,14 +62,15 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
             ++ts.raysMissed;
             continue;
           }
-          const RayPrediction r =
-              castRayPredict(volume, model_.view.ray(x, y), interval, model_.classifier, settings_, model_.activity, t,
-                             refine ? &model_.bricks : nullptr);
+          const RayPrediction r = castRayPredict(volume, model_.view.ray(x, y), interval, model_.classifier,
+                                                 settings_, model_.activity, t, tbuf.resume[p],
+                                                 refine ? &model_.bricks : nullptr);
           ++ts.raysCast;
           ts.samples += r.samples;
           image.pixels[p] = r.color;
-          tbuf.next[p] = r.next >= model_.activity.frames ? TBuffer::kNever : std::uint16_t(r.next);
+          tbuf.next[p] = r.next >= frames ? TBuffer::kNever : std::uint16_t(r.next);
           if (refine) interval = r.refined;
+          tbuf.resume[p] = r.restart ? RayResume::fromStart(interval, frames) : r.resume;
         }
     });
     FrameStats stats;

@@ -14,7 +14,9 @@ namespace tvcast {
 //  Coh-SL3: the interval starts as SL1's and is refined at every cast to the samples whose cell is
 //           still active at some later frame; inside it, bricks never relevant again are leapt over.
 // All three skip the samples of cells that are inactive from the current frame on (the paper's
-// "empty and non-selected samples are skipped along these rays").
+// "empty and non-selected samples are skipped along these rays"), and a recast resumes at the first
+// sample predicted to change, from the colour accumulated before it (the samples before it are
+// the same as at the last cast).
 class CoherentRenderer : public Renderer {
  public:
   CoherentRenderer(const ModalityData& data, const Camera& camera, const RenderSettings& settings);

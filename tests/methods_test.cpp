@@ -113,7 +113,7 @@ TEST(Methods, RayAccountingCoversEveryPixel) {
     EXPECT_GT(r.stats[2].raysUnchanged, 0) << toString(m);
   }
   const Rendered coh = renderAll(data, cam, RenderSettings{}, Method::CohSl1);
-  EXPECT_EQ(coh.stats[0].tbufferBytes, std::int64_t(40 * 40 * (2 + sizeof(SampleRange))));
+  EXPECT_EQ(coh.stats[0].tbufferBytes, std::int64_t(40 * 40 * (2 + sizeof(SampleRange) + sizeof(RayResume))));
 }
 
 TEST(Methods, StaticSequenceCastsOnlyTheFirstFrame) {
