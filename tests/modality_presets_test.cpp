@@ -1,0 +1,24 @@
+#include <gtest/gtest.h>
+
+#include "colormap.h"
+#include "modality_presets.h"
+
+using namespace tvcast;
+
+TEST(ModalityPresets, EveryKindHasATransferFunctionOverItsRange) {
+  const ValueRange r{100, 1100};
+  for (const auto& name : modalityKindNames()) {
+    const auto kind = parseModalityKind(name);
+    ASSERT_TRUE(kind) << name;
+    const TransferFunction tf = presetTransferFunction(*kind, r);
+    EXPECT_TRUE(Colormap::named(tf.colormap)) << name;
+    EXPECT_GT(tf.emptyThreshold, r.lo) << name;
+    EXPECT_LT(tf.emptyThreshold, r.hi) << name;
+    EXPECT_EQ(tf.opacityAt(tf.emptyThreshold), 0.0) << name;
+    EXPECT_GT(tf.opacityAt(r.hi), 0.0) << name;
+    EXPECT_EQ(tf.colormapRange, r) << name;
+  }
+  EXPECT_EQ(presetTransferFunction(ModalityKind::PET, r).colormap, "rainbow");
+  EXPECT_EQ(presetTransferFunction(ModalityKind::MR, r).colormap, "grey");
+  EXPECT_FALSE(parseModalityKind("XR"));
+}
