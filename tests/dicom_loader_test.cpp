@@ -13,14 +13,6 @@ constexpr std::size_t kLimit = std::size_t(8) << 30;
 fs::path pydicom(const std::string& name) {
   return testdata::require("/usr/lib/python3/dist-packages/pydicom/data/test_files/" + name, "python3-pydicom");
 }
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
 }  // namespace
 
 // Expected values are pydicom's reading of the same files (an independent reader).
@@ -54,11 +46,11 @@ TEST(DicomLoader, CtSmallAppliesRescaleSlopeAndIntercept) {
 }
 
 TEST(DicomLoader, TruncatedAndNonImageObjectsAreRefused) {
-  const std::string t = errorOf([] { loadDicom(pydicom("MR_truncated.dcm"), "", kLimit); });
+  const std::string t = testdata::errorOf([] { loadDicom(pydicom("MR_truncated.dcm"), "", kLimit); });
   EXPECT_NE(t.find("MR_truncated.dcm: truncated"), std::string::npos) << t;
-  const std::string r = errorOf([] { loadDicom(pydicom("rtstruct.dcm"), "", kLimit); });
+  const std::string r = testdata::errorOf([] { loadDicom(pydicom("rtstruct.dcm"), "", kLimit); });
   EXPECT_NE(r.find("rtstruct.dcm: "), std::string::npos) << r;
-  EXPECT_NE(errorOf([] { loadDicom("/nonexistent/dicom", "", kLimit); }).find("no such file or folder"),
+  EXPECT_NE(testdata::errorOf([] { loadDicom("/nonexistent/dicom", "", kLimit); }).find("no such file or folder"),
             std::string::npos);
 }
 
@@ -67,7 +59,7 @@ TEST(DicomLoader, FolderWithoutImagesIsRefused) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   fs::copy_file(pydicom("rtstruct.dcm"), dir / "rtstruct.dcm");
-  const std::string e = errorOf([&] { loadDicom(dir, "", kLimit); });
+  const std::string e = testdata::errorOf([&] { loadDicom(dir, "", kLimit); });
   EXPECT_NE(e.find("no DICOM image series in this folder"), std::string::npos) << e;
   fs::remove_all(dir);
 }
@@ -86,7 +78,7 @@ TEST(DicomLoader, SeriesRoundTripAndChoiceByUidOrDescription) {
   fs::remove_all(dir / "b");
   const auto series = listDicomSeries(dir);
   ASSERT_EQ(series.size(), 2u);
-  const std::string e = errorOf([&] { loadDicom(dir, "", kLimit); });
+  const std::string e = testdata::errorOf([&] { loadDicom(dir, "", kLimit); });
   EXPECT_NE(e.find("2 series in this folder; choose one by UID or description"), std::string::npos) << e;
   const Sequence byUid = loadDicom(dir, "1.2.826.0.1.3680043.2.1125.1.77", kLimit);
   const Sequence byName = loadDicom(dir, "baseline", kLimit);
@@ -96,7 +88,7 @@ TEST(DicomLoader, SeriesRoundTripAndChoiceByUidOrDescription) {
   const Volume back = byUid.frame(0);
   for (std::size_t i = 0; i < a.dims().count(); ++i) ASSERT_EQ(back.get(i), a.get(i)) << i;
   EXPECT_EQ(loadDicom(dir, "follow-up", kLimit).dims(), (Dims{3, 3, 3}));
-  EXPECT_NE(errorOf([&] { loadDicom(dir, "nope", kLimit); }).find("no series with UID or description \"nope\""),
+  EXPECT_NE(testdata::errorOf([&] { loadDicom(dir, "nope", kLimit); }).find("no series with UID or description \"nope\""),
             std::string::npos);
   fs::remove_all(dir);
 }

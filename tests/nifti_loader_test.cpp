@@ -16,14 +16,6 @@ constexpr std::size_t kLimit = std::size_t(8) << 30;
 
 fs::path temp(const std::string& name) { return fs::temp_directory_path() / ("tvcast_nifti_" + name); }
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
 
 Volume ramp(Dims d, VoxelType t, const glm::dmat4& w) {
   Volume v(d, t, w);
@@ -132,7 +124,7 @@ TEST(NiftiLoader, BidsSidecarGivesUnequalFrameTimes) {
   EXPECT_DOUBLE_EQ(s.timing()[2].start_s, 90.0);
   EXPECT_DOUBLE_EQ(s.timing()[2].duration_s, 120.0);
   std::ofstream(temp("pet.json")) << R"({"FrameTimesStart": [0, 30], "FrameDuration": [30, 60]})";
-  EXPECT_NE(errorOf([&] { loadNifti(p, kLimit); }).find("pet.json: /FrameTimesStart: expected 3 numbers"),
+  EXPECT_NE(testdata::errorOf([&] { loadNifti(p, kLimit); }).find("pet.json: /FrameTimesStart: expected 3 numbers"),
             std::string::npos);
   fs::remove(p);
   fs::remove(temp("pet.json"));
@@ -145,13 +137,13 @@ TEST(NiftiLoader, FrameListMustShareGeometry) {
   writeNifti(c, {ramp({4, 4, 5}, VoxelType::UInt8, glm::dmat4(1.0))});
   const Sequence s = loadNiftiFrames({a, b}, kLimit);
   EXPECT_EQ(s.frameCount(), 2);
-  const std::string e = errorOf([&] { loadNiftiFrames({a, c}, kLimit); });
+  const std::string e = testdata::errorOf([&] { loadNiftiFrames({a, c}, kLimit); });
   EXPECT_NE(e.find("f2.nii: dims or geometry differ from the first frame"), std::string::npos) << e;
   for (const auto& p : {a, b, c}) fs::remove(p);
 }
 
 TEST(NiftiLoader, MissingTruncatedAndCorruptFilesAreRefused) {
-  EXPECT_NE(errorOf([] { loadNifti("/nonexistent/x.nii.gz", kLimit); }).find("/nonexistent/x.nii.gz: no such file"),
+  EXPECT_NE(testdata::errorOf([] { loadNifti("/nonexistent/x.nii.gz", kLimit); }).find("/nonexistent/x.nii.gz: no such file"),
             std::string::npos);
   // A truncated copy of a real file.
   const fs::path src = testdata::nibabel("example4d.nii.gz"), cut = temp("truncated.nii.gz");
@@ -160,13 +152,13 @@ TEST(NiftiLoader, MissingTruncatedAndCorruptFilesAreRefused) {
     std::string bytes((std::istreambuf_iterator<char>(in)), {});
     std::ofstream(cut, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
   }
-  const std::string e = errorOf([&] { loadNifti(cut, kLimit); });
+  const std::string e = testdata::errorOf([&] { loadNifti(cut, kLimit); });
   EXPECT_NE(e.find(cut.string() + ": truncated"), std::string::npos) << e;
   fs::remove(cut);
   // Not NIfTI at all.
   const fs::path junk = temp("junk.nii");
   std::ofstream(junk) << "this is not an image";
-  EXPECT_NE(errorOf([&] { loadNifti(junk, kLimit); }).find(junk.string()), std::string::npos);
+  EXPECT_NE(testdata::errorOf([&] { loadNifti(junk, kLimit); }).find(junk.string()), std::string::npos);
   fs::remove(junk);
 }
 
@@ -175,7 +167,7 @@ TEST(NiftiLoader, AbsurdDimsAreRefusedBeforeAllocating) {
   writeNifti(p, {ramp({4, 4, 4}, VoxelType::UInt8, glm::dmat4(1.0))});
   const std::int16_t dims[5] = {4, 30000, 30000, 30000, 1};  // dim[0..4] at byte 40
   patch(p, 40, dims, sizeof dims);
-  const std::string e = errorOf([&] { loadNifti(p, kLimit); });
+  const std::string e = testdata::errorOf([&] { loadNifti(p, kLimit); });
   EXPECT_NE(e.find("dims 30000x30000x30000x1 need"), std::string::npos) << e;
   fs::remove(p);
 }
@@ -185,7 +177,7 @@ TEST(NiftiLoader, NaNVoxelsAreRefused) {
   v.data<float>()[13] = std::nanf("");
   const fs::path p = temp("nan.nii");
   writeNifti(p, {v});
-  const std::string e = errorOf([&] { loadNifti(p, kLimit); });
+  const std::string e = testdata::errorOf([&] { loadNifti(p, kLimit); });
   EXPECT_NE(e.find("nan.nii: voxel 13 is NaN or infinite"), std::string::npos) << e;
   fs::remove(p);
 }
@@ -198,7 +190,7 @@ TEST(NiftiLoader, SingularDirectionIsRefused) {
   patch(p, 252, codes, sizeof codes);
   const float rows[12] = {1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0};
   patch(p, 280, rows, sizeof rows);
-  const std::string e = errorOf([&] { loadNifti(p, kLimit); });
+  const std::string e = testdata::errorOf([&] { loadNifti(p, kLimit); });
   EXPECT_NE(e.find(p.string() + ": "), std::string::npos) << e;
   EXPECT_NE(e.find("direction"), std::string::npos) << e;  // ITK: "only supports orthonormal direction cosines"
   fs::remove(p);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <string>
 
 namespace tvcast::testdata {
@@ -17,6 +18,16 @@ inline std::filesystem::path ch2bet() { return require("/usr/share/mricron/templ
 inline std::filesystem::path aal() { return require("/usr/share/mricron/templates/aal.nii.gz", "mricron-data"); }
 inline std::filesystem::path nibabel(const std::string& name) {
   return require("/usr/lib/python3/dist-packages/nibabel/tests/data/" + name, "python3-nibabel");
+}
+
+// The message of what f throws ("" when it does not throw).
+inline std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace tvcast::testdata
