@@ -88,10 +88,9 @@ std::optional<std::vector<FrameTiming>> sidecarTiming(const fs::path& file, int 
   return t;
 }
 
-VoxelType storageType(itk::IOComponentEnum c, double lo, double hi, bool integral) {
-  if (c == itk::IOComponentEnum::UCHAR && integral && lo >= 0 && hi <= 255) return VoxelType::UInt8;
-  const bool integerFile = c != itk::IOComponentEnum::FLOAT && c != itk::IOComponentEnum::DOUBLE;
-  if (integerFile && integral && lo >= 0 && hi <= 65535) return VoxelType::UInt16;
+VoxelType storageType(const NiftiHeader& h, double lo, double hi, bool integral) {
+  if (h.uint8File && integral && lo >= 0 && hi <= 255) return VoxelType::UInt8;
+  if (h.integerFile && integral && lo >= 0 && hi <= 65535) return VoxelType::UInt16;
   return VoxelType::Float32;
 }
 
@@ -134,7 +133,10 @@ NiftiHeader readNiftiHeader(const fs::path& file) {
     h.timeStep_s = io->GetSpacing(3);
     if (!std::isfinite(h.timeStep_s) || !(h.timeStep_s > 0)) h.timeStep_s = 1.0;
   }
-  h.componentType = itk::ImageIOBase::GetComponentTypeAsString(io->GetComponentType());
+  const auto c = io->GetComponentType();
+  h.componentType = itk::ImageIOBase::GetComponentTypeAsString(c);
+  h.uint8File = c == itk::IOComponentEnum::UCHAR;
+  h.integerFile = c != itk::IOComponentEnum::FLOAT && c != itk::IOComponentEnum::DOUBLE;
   return h;
 }
 
@@ -169,8 +171,7 @@ Sequence loadNifti(const fs::path& file, std::size_t memoryLimit) {
     hi = std::max(hi, double(v));
     integral = integral && v == std::floor(v);
   }
-  auto io = openHeader(file);
-  const VoxelType type = storageType(io->GetComponentType(), lo, hi, integral);
+  const VoxelType type = storageType(h, lo, hi, integral);
   std::vector<Volume> frames;
   frames.reserve(std::size_t(h.frames));
   for (int f = 0; f < h.frames; ++f) {

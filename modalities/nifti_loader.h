@@ -12,7 +12,9 @@ struct NiftiHeader {
   int frames = 1;
   glm::dmat4 worldFromIndex{1.0};  // LPS mm, exactly as ITK reports origin, spacing, direction
   double timeStep_s = 1.0;          // pixdim[4] when the file is 4D (else 1), in the header's time units
-  std::string componentType;        // as ITK names it (e.g. "short", "float")
+  std::string componentType;        // as ITK names it (e.g. "short", "float"), after ITK's rescale
+  bool uint8File = false;           // the stored values are unsigned bytes
+  bool integerFile = false;         // the stored values are integers
 };
 
 // Reads the header of a .nii or .nii.gz through ITK; throws InputError naming the file.
