@@ -55,7 +55,7 @@ target_compile_definitions(tvcast_core PUBLIC TVCAST_VERSION="${PROJECT_VERSION}
 file(GLOB TVCAST_MODALITY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/modalities/*.cpp)
 add_library(tvcast_modalities STATIC ${TVCAST_MODALITY_SOURCES})
 target_include_directories(tvcast_modalities PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/modalities)
-target_link_libraries(tvcast_modalities PUBLIC tvcast_core PRIVATE ${ITK_LIBRARIES} gdcmMSFF ZLIB::ZLIB)
+target_link_libraries(tvcast_modalities PUBLIC tvcast_core tvcast_registration PRIVATE ${ITK_LIBRARIES} gdcmMSFF ZLIB::ZLIB)
 find_path(GDCM_INCLUDE_DIR gdcmUIDGenerator.h PATH_SUFFIXES gdcm-3.0 REQUIRED)
 target_include_directories(tvcast_modalities SYSTEM PRIVATE ${ITK_INCLUDE_DIRS} ${GDCM_INCLUDE_DIR})
 target_compile_options(tvcast_modalities PRIVATE ${TVCAST_WARNINGS})

@@ -68,26 +68,23 @@ void writeStats(const std::filesystem::path& file, const Study& study, const Ani
 }
 }  // namespace
 
-AnimationResult renderAnimation(const Study& study, const std::vector<Sequence>& sequences,
-                                const std::vector<TransferFunction>& tfs, const AnimationOptions& opt) {
-  if (sequences.size() != 1 || tfs.size() != 1)
-    throw std::runtime_error(study.file.string() + ": /modalities: this build renders one modality per study (" +
-                             std::to_string(sequences.size()) + " given); fusion of several is not available yet");
-  const Sequence& seq = sequences[0];
-  const int last = opt.lastFrame < 0 ? seq.frameCount() - 1 : opt.lastFrame;
-  if (opt.firstFrame < 0 || last >= seq.frameCount() || opt.firstFrame > last)
+AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOptions& opt) {
+  const Study& study = loaded.study;
+  const int frames = loaded.frames();
+  const int last = opt.lastFrame < 0 ? frames - 1 : opt.lastFrame;
+  if (opt.firstFrame < 0 || last >= frames || opt.firstFrame > last)
     throw std::runtime_error("--frames " + std::to_string(opt.firstFrame) + ":" + std::to_string(last) +
-                             " is outside the study's frames 0:" + std::to_string(seq.frameCount() - 1));
+                             " is outside the study's frames 0:" + std::to_string(frames - 1));
   glm::dvec3 lo, hi;
-  worldBounds(sequences, lo, hi);
+  worldBounds(loaded.sequences, lo, hi);
   const Camera camera = fitCamera(study.camera, lo, hi, study.width, study.height);
 
   OutputStage stage(opt.outDir);
   AnimationResult result;
   const auto t0 = std::chrono::steady_clock::now();
-  const ModalityData data = makeModalityData(seq, tfs[0]);
+  const Scene scene = loaded.makeScene();
   result.trlSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  auto renderer = makeRenderer(data, camera, study.render);
+  auto renderer = makeRenderer(scene, camera, study.render);
   renderer->preprocess();
   result.preprocessSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 

@@ -5,6 +5,7 @@
 
 #include "frame_stats.h"
 #include "sequence.h"
+#include "loaded_study.h"
 #include "study.h"
 
 namespace tvcast {
@@ -28,8 +29,6 @@ void worldBounds(const std::vector<Sequence>& seqs, glm::dvec3& lo, glm::dvec3& 
 
 // Renders the study's animation with its render settings: DIR/frame_NNNN.png per frame, optional
 // DIR/frame_NNNN.exr, DIR/animation.gif; all outputs appear together or not at all.
-AnimationResult renderAnimation(const Study& study, const std::vector<Sequence>& sequences,
-                                const std::vector<TransferFunction>& transferFunctions,
-                                const AnimationOptions& options);
+AnimationResult renderAnimation(const LoadedStudy& study, const AnimationOptions& options);
 
 }  // namespace tvcast

@@ -35,23 +35,22 @@ Sequence materialize(const Sequence& s) {
 }
 }  // namespace
 
-BenchResult runBench(const Study& study, const std::vector<Sequence>& sequences,
-                     const std::vector<TransferFunction>& tfs, const BenchOptions& opt) {
-  if (sequences.size() != 1)
-    throw std::runtime_error(study.file.string() + ": /modalities: bench runs one modality per study in this build");
-  const Sequence raw = materialize(sequences[0]);
+BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
+  const Study& study = loaded.study;
+  LoadedStudy inMemory = loaded;
+  for (auto& s : inMemory.sequences) s = materialize(s);
   glm::dvec3 lo, hi;
-  worldBounds(sequences, lo, hi);
+  worldBounds(inMemory.sequences, lo, hi);
   const Camera camera = fitCamera(study.camera, lo, hi, study.width, study.height);
 
   BenchResult out;
   out.study = study.name;
   out.width = study.width;
   out.height = study.height;
-  out.frames = raw.frameCount();
+  out.frames = inMemory.frames();
   out.threads = resolveThreads(study.render.threads);
   const auto t0 = Clock::now();
-  const ModalityData data = makeModalityData(raw, tfs[0]);
+  const Scene data = inMemory.makeScene();
   out.trl_s = since(t0);
 
   std::vector<Method> methods{Method::BfSl1};
@@ -70,7 +69,7 @@ BenchResult runBench(const Study& study, const std::vector<Sequence>& sequences,
       renderer->preprocess();
       run.preprocess_s = out.trl_s + since(p0);
       std::vector<std::uint64_t> hashes;
-      renderer->render(0, raw.frameCount() - 1, [&](int, const Image& image, const FrameStats& stats) {
+      renderer->render(0, out.frames - 1, [&](int, const Image& image, const FrameStats& stats) {
         run.frames.push_back(stats);
         hashes.push_back(hashImage(image));
       });

@@ -7,6 +7,7 @@
 #include "frame_stats.h"
 #include "render_settings.h"
 #include "sequence.h"
+#include "loaded_study.h"
 #include "study.h"
 
 namespace tvcast {
@@ -39,8 +40,7 @@ struct BenchResult {
 
 // Runs every method in this process on the same decoded data (sources are read into memory first,
 // so reading them is not timed); each frame is checked against BF-SL1's.
-BenchResult runBench(const Study& study, const std::vector<Sequence>& sequences,
-                     const std::vector<TransferFunction>& tfs, const BenchOptions& options);
+BenchResult runBench(const LoadedStudy& study, const BenchOptions& options);
 
 // Machine description for benchmark records: CPU model, cores, date.
 nlohmann::json machineInfo();

@@ -12,24 +12,32 @@ Classifier makeClassifier(const Sequence& sequence, const TransferFunction& tf, 
   return Classifier(tf, step_mm, sequence.valueRange(), 4096);
 }
 
-BruteForceRenderer::BruteForceRenderer(const Sequence& sequence, const TransferFunction& tf, const Camera& camera,
-                                       const RenderSettings& settings)
-    : sequence_(sequence),
-      tf_(tf),
-      settings_(settings),
-      classifier_(makeClassifier(sequence, tf, settings.step_mm)),
-      view_{camera, glm::inverse(sequence.worldFromIndex()), settings.step_mm} {
+BruteForceRenderer::BruteForceRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings)
+    : settings_(settings), fusion_(scene.fusion), frames_(scene.frames()) {
   if (settings.method != Method::BfSl1 && settings.method != Method::BfSl2)
     throw std::invalid_argument("BruteForceRenderer renders bf-sl1 and bf-sl2 only");
+  scene.check();
+  for (const auto& m : scene.modalities)
+    modalities_.push_back(Modality{m.decoded, m.tf, m.region, makeClassifier(m.decoded, m.tf, settings.step_mm),
+                                   ViewRays(camera, glm::inverse(m.decoded.worldFromIndex()), settings.step_mm), {}});
 }
 
 void BruteForceRenderer::preprocess() {
   const bool sl2 = settings_.method == Method::BfSl2;
-  summary_ = TemporalSummary::scan(sequence_, tf_.emptyThreshold, sl2 ? &classifier_ : nullptr);
-  if (sl2) {
-    const CellGrid& cells = summary_.relevantCells;
-    sl2Ranges_ = sl2Intervals(view_, summary_.nonEmptyBox, sequence_.dims(), cells.cells, settings_,
-                              [&cells](std::size_t c) { return cells.at(c); });
+  const int n = int(modalities_.size());
+  const Camera& cam = modalities_.front().view.camera;
+  const std::size_t pixels = std::size_t(cam.width) * std::size_t(cam.height);
+  if (sl2) sl2Ranges_.assign(pixels * std::size_t(n), {});
+  for (int i = 0; i < n; ++i) {
+    Modality& m = modalities_[std::size_t(i)];
+    m.summary = TemporalSummary::scan(m.sequence, m.tf.emptyThreshold, sl2 ? &m.classifier : nullptr);
+    if (!sl2) continue;
+    const CellGrid& cells = m.summary.relevantCells;
+    const CellGrid* region = m.region.get();
+    const std::vector<SampleRange> r =
+        sl2Intervals(m.view, m.summary.nonEmptyBox, m.sequence.dims(), cells.cells, settings_,
+                     [&cells, region](std::size_t c) { return cells.at(c) && (!region || region->at(c)); });
+    for (std::size_t p = 0; p < pixels; ++p) sl2Ranges_[p * std::size_t(n) + std::size_t(i)] = r[p];
   }
   prepared_ = true;
 }
@@ -45,9 +53,19 @@ void BruteForceRenderer::render(int first, int last, const FrameSink& sink) {
 Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats) const {
   if (!prepared_) throw std::logic_error("BruteForceRenderer::renderFrame before preprocess");
   const auto start = std::chrono::steady_clock::now();
-  const Volume volume = sequence_.frame(frame);
-  const VolumeView view = VolumeView::of(volume);
-  const int w = view_.camera.width, h = view_.camera.height, tile = settings_.tileSize;
+  const int n = int(modalities_.size());
+  std::vector<Volume> volumes;
+  SceneSampler scene;
+  scene.count = n;
+  scene.fusion = fusion_;
+  for (const auto& m : modalities_) volumes.push_back(m.sequence.frame(m.sequence.isStatic() ? 0 : frame));
+  for (int i = 0; i < n; ++i) {
+    scene.modality[i].volume = VolumeView::of(volumes[std::size_t(i)]);
+    scene.modality[i].classifier = &modalities_[std::size_t(i)].classifier;
+    scene.modality[i].region = modalities_[std::size_t(i)].region.get();
+  }
+  const int w = modalities_.front().view.camera.width, h = modalities_.front().view.camera.height;
+  const int tile = settings_.tileSize;
   Image image(w, h);
   const bool sl2 = settings_.method == Method::BfSl2;
   const int tilesX = (w + tile - 1) / tile, tilesY = (h + tile - 1) / tile;
@@ -56,14 +74,21 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats) const {
     FrameStats& ts = perTile[std::size_t(y0 / tile) * std::size_t(tilesX) + std::size_t(x0 / tile)];
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
-        const IndexRay ray = view_.ray(x, y);
-        const SampleRange r =
-            sl2 ? sl2Ranges_[std::size_t(y) * std::size_t(w) + std::size_t(x)] : view_.sl1(ray, summary_.nonEmptyBox);
-        if (r.empty()) {
+        const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+        SceneRay ray;
+        SampleRange ranges[kMaxModalities];
+        bool empty = true;
+        for (int i = 0; i < n; ++i) {
+          const Modality& m = modalities_[std::size_t(i)];
+          ray.modality[i] = m.view.ray(x, y);
+          ranges[i] = sl2 ? sl2Ranges_[p * std::size_t(n) + std::size_t(i)] : m.view.sl1(ray.modality[i], m.summary.nonEmptyBox);
+          empty = empty && ranges[i].empty();
+        }
+        if (empty) {
           ++ts.raysMissed;
           continue;
         }
-        const RayResult res = castRay(view, ray, r, classifier_, settings_);
+        const RayResult res = castScene(scene, ray, ranges, settings_);
         ++ts.raysCast;
         ts.samples += res.samples;
         image.at(x, y) = res.color;

@@ -1,4 +1,5 @@
 #pragma once
+#include <memory>
 #include <vector>
 
 #include "renderer.h"
@@ -7,28 +8,34 @@
 
 namespace tvcast {
 
-// The paper's reference methods: every frame cast from scratch.
-// BF-SL1 samples each ray inside the temporal bounding box of the voxels non-empty at some frame;
-// BF-SL2 adds a per-view pre-pass giving each ray the samples between its first and last sample
-// in a cell that may contribute at some frame.
+// The paper's reference methods: every frame cast from scratch, every modality of the study
+// sampled in its own index space over the ray's interval list.
+// BF-SL1 samples each modality inside the temporal bounding box of its voxels non-empty at some
+// frame; BF-SL2 adds a per-view pre-pass giving each modality the samples between its first and
+// last sample in a cell that may contribute at some frame.
 class BruteForceRenderer : public Renderer {
  public:
-  BruteForceRenderer(const Sequence& sequence, const TransferFunction& tf, const Camera& camera,
-                     const RenderSettings& settings);
+  BruteForceRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings);
 
   void preprocess() override;
   void render(int first, int last, const FrameSink& sink) override;
-  // 0 <= frame < sequence.frameCount(); preprocess() first.
+  // 0 <= frame < the scene's frames; preprocess() first.
   Image renderFrame(int frame, FrameStats& stats) const;
 
  private:
-  const Sequence& sequence_;
-  TransferFunction tf_;
+  struct Modality {
+    Sequence sequence;  // decoded frames
+    TransferFunction tf;
+    std::shared_ptr<const CellGrid> region;
+    Classifier classifier;
+    ViewRays view;
+    TemporalSummary summary;
+  };
   RenderSettings settings_;
-  Classifier classifier_;
-  ViewRays view_;
-  TemporalSummary summary_;
-  std::vector<SampleRange> sl2Ranges_;  // per pixel, BF-SL2 only
+  FusionMode fusion_;
+  int frames_;
+  std::vector<Modality> modalities_;
+  std::vector<SampleRange> sl2Ranges_;  // BF-SL2: pixel p, modality m at p * modalities + m
   bool prepared_ = false;
 };
 

@@ -2,8 +2,13 @@
 
 #include <climits>
 
-#include "compositing.h"
 #include <cmath>
+
+#include "brick_grid.h"
+#include "cell_activity.h"
+#include "cell_grid.h"
+#include "compositing.h"
+#include "ray_intervals.h"
 
 namespace tvcast {
 
@@ -34,117 +39,139 @@ VolumeView VolumeView::of(const Volume& v) {
   return view;
 }
 
-namespace {
-template <class T>
-RayResult castTyped(const T* data, const Dims& dims, const IndexRay& ray, SampleRange range,
-                    const Classifier& classifier, const RenderSettings& settings) {
+RayResult castScene(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
+                    const RenderSettings& settings) {
   RayResult out;
   Rgba acc;
   const float maxA = settings.maxOpacity;
   const Interpolation interp = settings.interpolation;
-  for (int k = range.k0; k <= range.k1; ++k) {
-    const CellPosition c = locate(dims, ray.position(k));
-    const float f = sampleAt(data, dims, c, interp);
-    ++out.samples;
-    if (compositeSample(acc, classifier.classify(f), maxA)) break;
+  RayIntervals intervals(ranges, scene.count, settings.step_mm);
+  while (const auto iv = intervals.next()) {
+    for (int k = iv->samples.k0; k <= iv->samples.k1; ++k) {
+      Rgba s[kMaxModalities];
+      for (int m = 0; m < scene.count; ++m) {
+        if (!((iv->modalities >> m) & 1u)) continue;
+        const ModalitySampler& ms = scene.modality[m];
+        const CellPosition c = locate(ms.volume.dims, ray.modality[m].position(k));
+        if (ms.region && !ms.region->at(cellIndex(ms.region->cells, c))) continue;
+        s[m] = ms.classifier->classify(sampleView(ms.volume, c, interp));
+        ++out.samples;
+      }
+      if (compositeSample(acc, fuseSamples(scene.fusion, s, iv->modalities), maxA)) {
+        out.color = acc;
+        return out;
+      }
+    }
   }
   out.color = acc;
   return out;
 }
-}  // namespace
 
 RayResult castRay(const VolumeView& v, const IndexRay& ray, SampleRange range, const Classifier& classifier,
                   const RenderSettings& settings) {
-  if (range.empty()) return {};
-  switch (v.type) {
-    case VoxelType::UInt8:
-      return castTyped(static_cast<const std::uint8_t*>(v.data), v.dims, ray, range, classifier, settings);
-    case VoxelType::UInt16:
-      return castTyped(static_cast<const std::uint16_t*>(v.data), v.dims, ray, range, classifier, settings);
-    case VoxelType::Float32:
-      return castTyped(static_cast<const float*>(v.data), v.dims, ray, range, classifier, settings);
-  }
-  return {};
+  SceneSampler scene;
+  scene.count = 1;
+  scene.modality[0].volume = v;
+  scene.modality[0].classifier = &classifier;
+  SceneRay r;
+  r.modality[0] = ray;
+  return castScene(scene, r, &range, settings);
 }
 
-}  // namespace tvcast
-
-#include "brick_grid.h"
-#include "cell_activity.h"
-
-namespace tvcast {
-
-namespace {
-template <class T>
-RayPrediction predictTyped(const T* data, const Dims& dims, const IndexRay& ray, SampleRange range,
-                           const Classifier& classifier, const RenderSettings& settings, const CellActivity& act,
-                           int frame, const RayResume& from, const BrickGrid* bricks) {
+RayPrediction castScenePredict(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
+                               const RenderSettings& settings, int frame, const RayResume& from, SampleRange* refined) {
   RayPrediction out;
+  const int n = scene.count;
+  const int frames = scene.modality[0].activity->frames;
   Rgba acc = from.acc;
   const float maxA = settings.maxOpacity;
   const Interpolation interp = settings.interpolation;
-  int firstActive = INT_MAX, lastActive = -1, stop = range.k1;
+  int firstActive[kMaxModalities], lastActive[kMaxModalities];
+  for (int m = 0; m < n; ++m) firstActive[m] = INT_MAX, lastActive[m] = -1;
+  bool terminated = false;
+  int stop = INT_MAX;
   // The first sample whose next relevant change is the earliest so far, and the minimum before it.
-  int best = act.frames, bestK = range.k1 + 1, minBeforeBest = act.frames;
+  int best = frames, bestK = INT_MAX, minBeforeBest = frames;
   Rgba accBeforeBest;
-  for (int k = from.k; k <= range.k1; ++k) {
-    const CellPosition c = locate(dims, ray.position(k));
-    if (bricks) {
-      const int skip = bricks->skipFrom(ray, c, k, frame);
-      if (skip >= 0) {
-        k = skip - 1;
+  RayIntervals intervals(ranges, n, settings.step_mm, from.k);
+  while (!terminated) {
+    const auto iv = intervals.next();
+    if (!iv) break;
+    const ModalityMask mask = iv->modalities;
+    for (int k = iv->samples.k0; k <= iv->samples.k1; ++k) {
+      CellPosition cp[kMaxModalities];
+      ModalityMask active = 0;
+      int leapTo = INT_MAX, sampleNext = frames;
+      for (int m = 0; m < n; ++m) {
+        if (!((mask >> m) & 1u)) continue;
+        const ModalitySampler& ms = scene.modality[m];
+        cp[m] = locate(ms.volume.dims, ray.modality[m].position(k));
+        if (ms.bricks) {
+          const int skip = ms.bricks->skipFrom(ray.modality[m], cp[m], k, frame);
+          if (skip >= 0) {
+            leapTo = std::min(leapTo, skip);
+            continue;
+          }
+        }
+        leapTo = k + 1;
+        const CellActivity& act = *ms.activity;
+        const std::size_t cell = cellIndex(act.cells, cp[m]);
+        if (!act.everActive(cell)) continue;               // exactly zero at every frame
+        const CellActivity::State cs = act.state[cell];    // cursor at `frame`
+        if (!CellActivity::activeFrom(cs, frame)) continue;  // zero now and at every later frame
+        active |= ModalityMask(1u << m);
+        sampleNext = std::min(sampleNext, int(cs.next));
+        if (CellActivity::activeFrom(cs, frame + 1)) {
+          if (firstActive[m] == INT_MAX) firstActive[m] = k;
+          lastActive[m] = k;
+        }
+      }
+      if (!active) {
+        k = leapTo - 1;
         continue;
       }
-    }
-    const std::size_t cell = cellIndex(act.cells, c);
-    if (!act.everActive(cell)) continue;  // exactly zero at every frame
-    const CellActivity::State cs = act.state[cell];  // cursor at `frame`
-    if (!CellActivity::activeFrom(cs, frame)) continue;  // zero now and at every later frame
-    if (cs.next < best) {
-      minBeforeBest = best;
-      best = cs.next;
-      bestK = k;
-      accBeforeBest = acc;
-    }
-    if (CellActivity::activeFrom(cs, frame + 1)) {
-      if (firstActive == INT_MAX) firstActive = k;
-      lastActive = k;
-    }
-    const float f = sampleAt(data, dims, c, interp);
-    ++out.samples;
-    if (compositeSample(acc, classifier.classify(f), maxA)) {
-      stop = k;
-      break;
+      if (sampleNext < best) {
+        minBeforeBest = best;
+        best = sampleNext;
+        bestK = k;
+        accBeforeBest = acc;
+      }
+      Rgba s[kMaxModalities];
+      for (int m = 0; m < n; ++m) {
+        if (!((active >> m) & 1u)) continue;
+        const ModalitySampler& ms = scene.modality[m];
+        s[m] = ms.classifier->classify(sampleView(ms.volume, cp[m], interp));
+        ++out.samples;
+      }
+      if (compositeSample(acc, fuseSamples(scene.fusion, s, active), maxA)) {
+        terminated = true;
+        stop = k;
+        break;
+      }
     }
   }
   out.color = acc;
   out.next = std::min(from.prefixNext, best);
-  const bool resumed = from.k > range.k0;
-  // SL3: a resumed cast did not visit the samples before from.k; they stay in the interval.
-  out.refined.k0 = resumed ? range.k0 : firstActive == INT_MAX ? stop + 1 : firstActive;
-  out.refined.k1 = stop < range.k1 ? range.k1 : resumed ? std::max(lastActive, from.k - 1) : lastActive;
   // Resume where the next change is when it is among the samples visited; when it is among the
   // samples before from.k (or there is none), the next cast starts over.
   out.restart = !(best < from.prefixNext);
   if (!out.restart) out.resume = {bestK, accBeforeBest, std::min(from.prefixNext, minBeforeBest)};
-  return out;
-}
-}  // namespace
-
-RayPrediction castRayPredict(const VolumeView& v, const IndexRay& ray, SampleRange range, const Classifier& classifier,
-                             const RenderSettings& settings, const CellActivity& act, int frame,
-                             const RayResume& from, const BrickGrid* bricks) {
-  switch (v.type) {
-    case VoxelType::UInt8:
-      return predictTyped(static_cast<const std::uint8_t*>(v.data), v.dims, ray, range, classifier, settings, act,
-                          frame, from, bricks);
-    case VoxelType::UInt16:
-      return predictTyped(static_cast<const std::uint16_t*>(v.data), v.dims, ray, range, classifier, settings, act,
-                          frame, from, bricks);
-    case VoxelType::Float32:
-      return predictTyped(static_cast<const float*>(v.data), v.dims, ray, range, classifier, settings, act, frame, from, bricks);
+  if (refined) {
+    for (int m = 0; m < n; ++m) {
+      const SampleRange& r = ranges[m];
+      SampleRange& o = refined[m];
+      // Samples a cast did not visit stay: those before from.k (a resumed cast) and those after
+      // early termination.
+      if (r.empty() || (terminated && stop < r.k0)) {
+        o = r;
+        continue;
+      }
+      const bool resumed = from.k > r.k0, cut = terminated && stop < r.k1;
+      o.k0 = resumed ? r.k0 : firstActive[m] != INT_MAX ? firstActive[m] : cut ? stop + 1 : r.k1 + 1;
+      o.k1 = cut ? r.k1 : resumed ? std::max(lastActive[m], std::min(from.k - 1, r.k1)) : lastActive[m];
+    }
   }
-  return {};
+  return out;
 }
 
 }  // namespace tvcast

@@ -1,8 +1,11 @@
 #pragma once
 #include <glm/glm.hpp>
 
+#include <climits>
+
 #include "box.h"
 #include "classifier.h"
+#include "fusion.h"
 #include "ray.h"
 #include "render_settings.h"
 #include "sampler.h"
@@ -41,13 +44,51 @@ struct VolumeView {
 
 struct RayResult {
   Rgba color;        // premultiplied
-  int samples = 0;   // samples taken
+  int samples = 0;   // samples taken (one per modality sampled at a lattice point)
 };
 
 struct CellActivity;
 struct BrickGrid;
+struct CellGrid;
 
-// Front-to-back compositing over samples k0..k1 with early termination at maxOpacity.
+// One modality as a caster samples it at one frame.
+struct ModalitySampler {
+  VolumeView volume;                        // the values at the frame
+  const Classifier* classifier = nullptr;
+  const CellActivity* activity = nullptr;   // TRL methods: cursor at the frame
+  const BrickGrid* bricks = nullptr;        // TRL methods: bricks to leap (SL3, Simul); nullptr: none
+  const CellGrid* region = nullptr;         // brute force: the cells inside the region; nullptr: all
+};
+
+// The modalities of a study at one frame and how their samples fuse.
+struct SceneSampler {
+  ModalitySampler modality[kMaxModalities];
+  int count = 0;
+  FusionMode fusion = FusionMode::Overlay;
+};
+
+// A ray in every modality's index space; sample k is the same world point (t = k * step) in all.
+struct SceneRay {
+  IndexRay modality[kMaxModalities];
+};
+
+// Value of a located sample of a volume of any voxel type.
+inline float sampleView(const VolumeView& v, const CellPosition& c, Interpolation interp) {
+  switch (v.type) {
+    case VoxelType::UInt8: return sampleAt(static_cast<const std::uint8_t*>(v.data), v.dims, c, interp);
+    case VoxelType::UInt16: return sampleAt(static_cast<const std::uint16_t*>(v.data), v.dims, c, interp);
+    case VoxelType::Float32: return sampleAt(static_cast<const float*>(v.data), v.dims, c, interp);
+  }
+  return 0.0f;
+}
+
+// Brute force: front-to-back compositing over the ray's interval list (ranges[m]: the samples of
+// modality m), with early termination at maxOpacity. Every sample of an interval samples each of
+// its modalities; a modality's sample is zero outside its region.
+RayResult castScene(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
+                    const RenderSettings& settings);
+
+// One modality over samples k0..k1 (castScene with one modality).
 RayResult castRay(const VolumeView& volume, const IndexRay& ray, SampleRange range, const Classifier& classifier,
                   const RenderSettings& settings);
 
@@ -58,27 +99,27 @@ struct RayResume {
   int k = 0;
   Rgba acc;
   int prefixNext = 0;
-  static RayResume fromStart(const SampleRange& r, int frames) { return {r.k0, {}, frames}; }
+  static RayResume fromStart(int frames) { return {INT_MIN, {}, frames}; }
 };
 
 struct RayPrediction {
-  Rgba color;           // premultiplied, the same as castRay's
+  Rgba color;           // premultiplied, the same as castScene's
   int samples = 0;
   int next = 0;         // the ray's next relevant change after `frame`: min over the samples composited
-  SampleRange refined;  // SL3: the samples still active at some frame > `frame`
   RayResume resume;     // for the cast at `next`: the first sample that changes then
   bool restart = true;  // ... unless the cast at `next` must start from its interval's start
 };
 
-// castRay, and the prediction of when its result can change (../shared/notes/exactness.md, 3):
-// over the samples composited up to early termination, the first relevant change of their cells.
-// The activity's cursor must be at `frame`. Samples in cells inactive from `frame` on are exactly
-// zero and never change again: they are skipped, and with `bricks` whole inactive bricks are leapt.
-// `from` resumes the cast (RayResume::fromStart for a cast from the interval's start); the result
-// is the same colour as a cast from the start, bit for bit.
-RayPrediction castRayPredict(const VolumeView& volume, const IndexRay& ray, SampleRange range,
-                             const Classifier& classifier, const RenderSettings& settings,
-                             const CellActivity& activity, int frame, const RayResume& from,
-                             const BrickGrid* bricks = nullptr);
+// castScene, and the prediction of when its result can change (../shared/notes/exactness.md, 3):
+// over the samples composited up to early termination, the first relevant change of the cells of
+// the modalities sampled there. Every modality's activity cursor must be at `frame`. A modality's
+// sample in a cell inactive from `frame` on is exactly zero and never changes again: it is not
+// taken, and where no modality of an interval is active (whole bricks with `bricks`) samples are
+// leapt. `from` resumes the cast (RayResume::fromStart: from the start); the colour is the same as
+// a cast from the start, bit for bit. With `refined` (SL3), refined[m] receives modality m's
+// samples still active at some frame > `frame`.
+RayPrediction castScenePredict(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
+                               const RenderSettings& settings, int frame, const RayResume& from,
+                               SampleRange* refined = nullptr);
 
 }  // namespace tvcast

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <stdexcept>
 
 #include "cell_grid.h"
 
@@ -25,13 +26,13 @@ void cellRange(const T* v, const Dims& d, int i, int j, int k, float& lo, float&
 }
 
 template <class T>
-CellActivity buildTyped(Trl& trl, const Classifier& cl) {
+CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, int frames) {
   CellActivity a;
   const Dims d = trl.dims();
   a.cells = CellGrid::cellDims(d);
-  a.frames = trl.frames();
-  const std::size_t nc = a.cells.count();
   const int nf = trl.frames();
+  a.frames = std::max(nf, frames);  // a static modality is the same at every frame of the study
+  const std::size_t nc = a.cells.count();
   trl.seek(0);
   const T* v = static_cast<const T*>(trl.currentData());
   // For uint8 data, every (lo, hi) pair of cell range is tabulated once.
@@ -41,20 +42,22 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl) {
     for (int lo = 0; lo < 256; ++lo)
       for (int hi = lo; hi < 256; ++hi) table[std::size_t(lo) * 256 + std::size_t(hi)] = cl.mayContribute(float(lo), float(hi));
   }
-  auto may = [&](float lo, float hi) -> bool {
+  auto mayValues = [&](float lo, float hi) -> bool {
     if constexpr (std::is_same_v<T, std::uint8_t>) return table[std::size_t(lo) * 256 + std::size_t(hi)] != 0;
     else return cl.mayContribute(lo, hi);
   };
+  // A cell outside the region is never active: its changes are never relevant.
+  auto may = [&](std::size_t c, float lo, float hi) { return (!region || region->at(c)) && mayValues(lo, hi); };
   std::vector<std::uint8_t> active(nc);
-  a.state.assign(nc, CellActivity::State{std::uint16_t(nf), CellActivity::kNever});
+  a.state.assign(nc, CellActivity::State{std::uint16_t(a.frames), CellActivity::kNever});
   for (int k = 0; k < a.cells.z; ++k)
     for (int j = 0; j < a.cells.y; ++j)
       for (int i = 0; i < a.cells.x; ++i) {
         float lo, hi;
         cellRange(v, d, i, j, k, lo, hi);
         const std::size_t c = a.cells.linear(i, j, k);
-        active[c] = may(lo, hi);
-        if (active[c]) a.state[c].lastActive = std::uint16_t(nf - 1);
+        active[c] = may(c, lo, hi);
+        if (active[c]) a.state[c].lastActive = std::uint16_t(a.frames - 1);
       }
   // Events by frame, each frame's list allocated once at its exact size.
   std::vector<std::vector<std::uint32_t>> eventsByFrame(static_cast<std::size_t>(nf));
@@ -96,11 +99,11 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl) {
           const std::size_t c = a.cells.linear(ci, cj, ck);
           float lo, hi;
           cellRange(v, d, ci, cj, ck, lo, hi);
-          const bool now = may(lo, hi), before = active[c] != 0;
+          const bool now = may(c, lo, hi), before = active[c] != 0;
           if (!now && !before) continue;
           scratch.push_back(std::uint32_t(c));
           if (before && !now) a.state[c].lastActive = std::uint16_t(tau - 1);
-          if (!before && now) a.state[c].lastActive = std::uint16_t(nf - 1);
+          if (!before && now) a.state[c].lastActive = std::uint16_t(a.frames - 1);
           active[c] = now;
         }
     }
@@ -137,11 +140,15 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl) {
 
 }  // namespace
 
-CellActivity CellActivity::build(Trl& trl, const Classifier& cl) {
+CellActivity CellActivity::build(Trl& trl, const Classifier& cl, const CellGrid* region, int frames) {
+  if (frames > trl.frames() && trl.frames() != 1)
+    throw std::invalid_argument("CellActivity: only a static modality spans more frames than its TRL");
+  if (region && region->cells.count() != CellGrid::cellDims(trl.dims()).count())
+    throw std::invalid_argument("CellActivity: the region's cells do not match the grid");
   switch (trl.type()) {
-    case VoxelType::UInt8: return buildTyped<std::uint8_t>(trl, cl);
-    case VoxelType::UInt16: return buildTyped<std::uint16_t>(trl, cl);
-    case VoxelType::Float32: return buildTyped<float>(trl, cl);
+    case VoxelType::UInt8: return buildTyped<std::uint8_t>(trl, cl, region, frames);
+    case VoxelType::UInt16: return buildTyped<std::uint16_t>(trl, cl, region, frames);
+    case VoxelType::Float32: return buildTyped<float>(trl, cl, region, frames);
   }
   return {};
 }

@@ -2,6 +2,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "cell_grid.h"
 #include "classifier.h"
 #include "dims.h"
 #include "trl.h"
@@ -37,8 +38,10 @@ struct CellActivity {
   std::vector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
   std::vector<std::uint16_t> eventFrame;  // relevant change frames, ascending per cell
 
-  // Seeks `trl` through every frame and leaves it and the cursor at frame 0.
-  static CellActivity build(Trl& trl, const Classifier& classifier);
+  // Seeks `trl` through every frame and leaves it and the cursor at frame 0. With `region`, cells
+  // outside it (flag 0) are never active. `frames` > trl.frames() (a static modality, one frame, in
+  // a study of `frames` frames) keeps the cells' state for every frame.
+  static CellActivity build(Trl& trl, const Classifier& classifier, const CellGrid* region = nullptr, int frames = 0);
   // Moves the cursor to frame t (any direction).
   void seek(int t);
 

@@ -1,6 +1,7 @@
 #pragma once
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "brick_grid.h"
 #include "cell_activity.h"
@@ -9,21 +10,44 @@
 
 namespace tvcast {
 
-// What the TRL-based methods (Coh-SL1/2/3, Simul) share for one view of one modality: the TRL,
-// the classifier, the view's rays, the SL1 sample box, the cell activity and the brick grid.
-struct CoherentModel {
-  CoherentModel(const ModalityData& data, const Camera& camera, const RenderSettings& settings);
-
-  // The method's pre-processing: sample box, cell activity and, with `withBricks`, brick grid.
-  void prepare(bool withBricks);
-  bool prepared() const { return activity.frames == trl->frames(); }
+// What the TRL-based methods keep for one modality of the study in one view: its TRL, classifier,
+// rays in its index space, SL1 sample box, cell activity (region applied) and brick grid.
+struct CoherentModality {
+  CoherentModality(const ModalityData& data, const Camera& camera, const RenderSettings& settings);
 
   std::shared_ptr<Trl> trl;
+  std::shared_ptr<const CellGrid> region;
   Classifier classifier;
   ViewRays view;
-  std::optional<Box> sampleBox;
+  std::optional<Box> sampleBox;  // index space; nullopt: never non-empty
   CellActivity activity;
   BrickGrid bricks;
+};
+
+// What Coh-SL1/2/3 and Simul share for one view of a study's modalities.
+struct CoherentModel {
+  CoherentModel(const Scene& scene, const Camera& camera, const RenderSettings& settings);
+
+  // The method's pre-processing: sample boxes, cell activity and, with `withBricks`, brick grids.
+  void prepare(bool withBricks);
+  bool prepared() const { return prepared_; }
+  // Moves every time-varying modality's TRL and activity cursor to frame t (static ones stay).
+  void seek(int t);
+  // The modalities at the cursor frame, bricks included when `withBricks`.
+  SceneSampler sampler(bool withBricks) const;
+  SceneRay ray(int x, int y) const;
+  // SL1: per modality the samples inside its sample box.
+  void sl1(const SceneRay& ray, SampleRange* out) const;
+
+  const Camera& camera() const { return modalities.front().view.camera; }
+  int count() const { return int(modalities.size()); }
+
+  std::vector<CoherentModality> modalities;
+  FusionMode fusion;
+  int frames;
+
+ private:
+  bool prepared_ = false;
 };
 
 }  // namespace tvcast

@@ -20,6 +20,7 @@
 #include "dicom_loader.h"
 #include "nifti_loader.h"
 #include "rigid_registration.h"
+#include "study_loader.h"
 #include "transform_io.h"
 #include "tracer_simulator.h"
 #include "source_loader.h"
@@ -74,21 +75,10 @@ int parseInt(const std::string& flag, const std::string& s) {
   }
 }
 
-struct StudyData {
-  Study study;
-  std::vector<Sequence> sequences;
-  std::vector<TransferFunction> tfs;
-};
+using StudyData = LoadedStudy;
 
 // Loads every modality before anything is written.
-StudyData loadStudyData(const Study& study) {
-  StudyData d{study, {}, {}};
-  for (const auto& m : study.modalities) {
-    d.sequences.push_back(loadSource(study, m));
-    d.tfs.push_back(m.transferFunction.over(presetTransferFunction(m.kind, d.sequences.back().valueRange())));
-  }
-  return d;
-}
+StudyData loadStudyData(const Study& study) { return loadStudy(study); }
 
 void parseSize(const std::string& size, Study& study) {
   const auto x = size.find('x');
@@ -152,11 +142,19 @@ int info(const std::vector<std::string>& args) {
       std::printf("    frame %d: start %.3f s, duration %.3f s\n", f, s.timing()[std::size_t(f)].start_s,
                   s.timing()[std::size_t(f)].duration_s);
     if (s.frameCount() > 8) std::printf("    ... %d frames in all\n", s.frameCount());
+    std::vector<std::uint8_t> inside;
+    if (d.regions[i]) {
+      inside = voxelsInside(*d.regions[i], s.layout());
+      std::size_t n = 0;
+      for (auto v : inside) n += v;
+      std::printf("  region: %zu of %zu voxels inside (%.1f%%); the others are empty\n", n, inside.size(),
+                  100.0 * double(n) / double(inside.size()));
+    }
     if (s.isStatic()) {
       std::printf("  static: kept dense, %zu bytes (no TRL)\n", s.frameBytes());
       continue;
     }
-    const Trl trl = Trl::build(s, d.tfs[i]);
+    const Trl trl = Trl::build(s, d.tfs[i], 0.0, d.regions[i] ? &inside : nullptr);
     const std::size_t raw = s.frameBytes() * std::size_t(s.frameCount());
     std::printf("  Table 1: size %dx%dx%d  nb %zu  nf %d  r_sel %.2f  r_coh %.2f  r_occ %.2f\n", dm.x, dm.y, dm.z,
                 bytesPerVoxel(s.type()), s.frameCount(), trl.rSel(), trl.rCoh(), trl.rOcc());
@@ -218,7 +216,7 @@ int bench(const std::vector<std::string>& args) {
     }
   }
   const StudyData d = loadStudyData(study);
-  const BenchResult r = runBench(d.study, d.sequences, d.tfs, opt);
+  const BenchResult r = runBench(d, opt);
   std::fputs(r.table().c_str(), stdout);
   const std::filesystem::path out = json ? std::filesystem::path(*json)
                                          : std::filesystem::path("out") / study.name / "bench.json";
@@ -361,7 +359,7 @@ int render(const std::vector<std::string>& args) {
   opt.progress = ::isatty(2);
 
   const StudyData d = loadStudyData(study);
-  const AnimationResult r = renderAnimation(d.study, d.sequences, d.tfs, opt);
+  const AnimationResult r = renderAnimation(d, opt);
   double total = r.preprocessSeconds;
   for (const auto& f : r.frames) total += f.seconds;
   std::printf("%s: %zu frames with %s in %.3f s (pre-processing %.3f s) -> %s\n", study.name.c_str(), r.frames.size(),

@@ -1,28 +1,59 @@
 #include "renderer.h"
 
+#include <stdexcept>
+
 #include "brute_force_renderer.h"
 #include "coherent_renderer.h"
+#include "region.h"
 #include "simul_renderer.h"
 
 namespace tvcast {
 
-ModalityData makeModalityData(const Sequence& raw, const TransferFunction& tf, double tolerance) {
-  auto trl = std::make_shared<Trl>(Trl::build(raw, tf, tolerance));
+ModalityData makeModalityData(const Sequence& raw, const TransferFunction& tf, double tolerance,
+                              const std::vector<std::uint8_t>* inside) {
+  auto trl = std::make_shared<Trl>(Trl::build(raw, tf, tolerance, inside));
   Sequence decoded = Trl::decodedSequence(trl, raw.name());
   decoded.setValueRange(raw.valueRange());  // decoded values are raw values
-  return {trl, decoded, tf};
+  std::shared_ptr<const CellGrid> region;
+  if (inside) region = std::make_shared<const CellGrid>(cellsInside(*inside, raw.dims()));
+  return {trl, decoded, tf, region};
+}
+
+int Scene::frames() const {
+  int f = 1;
+  for (const auto& m : modalities) f = std::max(f, m.trl->frames());
+  return f;
+}
+
+void Scene::check() const {
+  if (modalities.empty() || modalities.size() > std::size_t(kMaxModalities))
+    throw std::invalid_argument("a study has 1 to " + std::to_string(kMaxModalities) + " modalities, not " +
+                                std::to_string(modalities.size()));
+  const int f = frames();
+  for (const auto& m : modalities)
+    if (m.trl->frames() != 1 && m.trl->frames() != f)
+      throw std::invalid_argument("modality '" + m.decoded.name() + "' has " + std::to_string(m.trl->frames()) +
+                                  " frames, another has " + std::to_string(f) +
+                                  ": the time-varying modalities of a study must have the same frames");
+}
+
+std::unique_ptr<Renderer> makeRenderer(const Scene& scene, const Camera& camera, const RenderSettings& s) {
+  scene.check();
+  switch (s.method) {
+    case Method::BfSl1:
+    case Method::BfSl2: return std::make_unique<BruteForceRenderer>(scene, camera, s);
+    case Method::CohSl1:
+    case Method::CohSl2:
+    case Method::CohSl3: return std::make_unique<CoherentRenderer>(scene, camera, s);
+    case Method::Simul: return std::make_unique<SimulRenderer>(scene, camera, s);
+  }
+  return nullptr;
 }
 
 std::unique_ptr<Renderer> makeRenderer(const ModalityData& data, const Camera& camera, const RenderSettings& s) {
-  switch (s.method) {
-    case Method::BfSl1:
-    case Method::BfSl2: return std::make_unique<BruteForceRenderer>(data.decoded, data.tf, camera, s);
-    case Method::CohSl1:
-    case Method::CohSl2:
-    case Method::CohSl3: return std::make_unique<CoherentRenderer>(data, camera, s);
-    case Method::Simul: return std::make_unique<SimulRenderer>(data, camera, s);
-  }
-  return nullptr;
+  Scene scene;
+  scene.modalities.push_back(data);
+  return makeRenderer(scene, camera, s);
 }
 
 }  // namespace tvcast

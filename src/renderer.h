@@ -1,9 +1,13 @@
 #pragma once
 #include <functional>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "camera.h"
+#include "cell_grid.h"
 #include "frame_stats.h"
+#include "fusion.h"
 #include "image.h"
 #include "render_settings.h"
 #include "sequence.h"
@@ -14,25 +18,44 @@ namespace tvcast {
 
 using FrameSink = std::function<void(int frame, const Image& image, const FrameStats& stats)>;
 
-// One of the paper's methods, set up for one view of one modality.
+// One of the paper's methods, set up for one view of a study's modalities.
 class Renderer {
  public:
   virtual ~Renderer() = default;
-  // The method's own pre-processing (temporal box, cell activity, the SL2 per-view pass).
+  // The method's own pre-processing (temporal boxes, cell activity, the SL2 per-view pass).
   virtual void preprocess() = 0;
   // Renders frames first..last (inclusive) in order, handing each to `sink`.
   virtual void render(int first, int last, const FrameSink& sink) = 0;
 };
 
-// The data every method renders: the TRL, and the decoded frames brute force reads.
+// The data every method renders for one modality: its TRL (a static modality's has one frame),
+// the decoded frames brute force reads, its transfer function and the cells of its grid inside the
+// study's region (nullptr: no region).
 struct ModalityData {
   std::shared_ptr<Trl> trl;
   Sequence decoded;
   TransferFunction tf;
+  std::shared_ptr<const CellGrid> region;
 };
 
-ModalityData makeModalityData(const Sequence& raw, const TransferFunction& tf, double tolerance = 0.0);
+// `inside`: per voxel of the grid, 1 inside the study's region for this modality (nullptr: all).
+ModalityData makeModalityData(const Sequence& raw, const TransferFunction& tf, double tolerance = 0.0,
+                              const std::vector<std::uint8_t>* inside = nullptr);
 
+// The modalities of a study, each on its own grid, and how their samples fuse.
+struct Scene {
+  std::vector<ModalityData> modalities;
+  FusionMode fusion = FusionMode::Overlay;
+
+  // The study's frames: those of its time-varying modalities (1 when all are static).
+  int frames() const;
+  // Throws std::invalid_argument unless there are 1..kMaxModalities modalities and every
+  // time-varying one has the same number of frames.
+  void check() const;
+};
+
+std::unique_ptr<Renderer> makeRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings);
+// A scene of one modality.
 std::unique_ptr<Renderer> makeRenderer(const ModalityData& data, const Camera& camera, const RenderSettings& settings);
 
 }  // namespace tvcast

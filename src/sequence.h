@@ -40,6 +40,12 @@ class Sequence {
   VoxelType type() const { return layout_.type; }
   const glm::dmat4& worldFromIndex() const { return layout_.worldFromIndex; }
   bool isStatic() const { return frameCount() == 1; }
+  // The same frames placed elsewhere in the world (e.g. a registration applied).
+  Sequence withWorldFromIndex(const glm::dmat4& worldFromIndex) const {
+    Sequence s = *this;
+    s.layout_.worldFromIndex = worldFromIndex;
+    return s;
+  }
 
   // 0 <= frame < frameCount(); throws std::out_of_range otherwise.
   Volume frame(int frame) const;

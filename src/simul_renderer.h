@@ -18,7 +18,7 @@ namespace tvcast {
 // change, bit for bit.
 class SimulRenderer : public Renderer {
  public:
-  SimulRenderer(const ModalityData& data, const Camera& camera, const RenderSettings& settings);
+  SimulRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings);
   void preprocess() override;
   // Runs the spans frame by frame, handing each frame to `sink` as soon as it is final.
   void render(int first, int last, const FrameSink& sink) override;

@@ -23,6 +23,14 @@ std::string toString(Method m) {
   return "?";
 }
 
+std::string toString(FusionMode m) { return m == FusionMode::Overlay ? "overlay" : "mix"; }
+
+bool parseFusionMode(const std::string& s, FusionMode& out) {
+  if (s != "overlay" && s != "mix") return false;
+  out = s == "overlay" ? FusionMode::Overlay : FusionMode::Mix;
+  return true;
+}
+
 bool parseMethod(const std::string& s, Method& out) {
   for (auto m : kAllMethods)
     if (toString(m) == s) {
@@ -103,7 +111,110 @@ TransferFunctionSpec parseTransferFunction(JsonObject o) {
   return tf;
 }
 
-ModalitySpec parseModality(JsonObject o, std::size_t index) {
+glm::dmat3 parseAxes(JsonObject& o, const std::string& key) {
+  auto rows = o.rows(key, 3);
+  if (!rows) return glm::dmat3(1.0);
+  if (rows->size() != 3) o.fail(key, "expected three axes [[x, y, z], [x, y, z], [x, y, z]]");
+  glm::dmat3 a;
+  for (int c = 0; c < 3; ++c) {
+    a[c] = glm::dvec3((*rows)[std::size_t(c)][0], (*rows)[std::size_t(c)][1], (*rows)[std::size_t(c)][2]);
+    if (!(glm::length(a[c]) > 0)) o.fail(key + "/" + std::to_string(c), "an axis must not be the zero vector");
+  }
+  return a;
+}
+
+RegionSpec parseRegion(JsonObject o, const Study& study) {
+  RegionSpec r;
+  r.path = o.path();
+  auto children = [&](const std::string& key) {
+    const json* list = o.raw(key);
+    if (!list->is_array() || list->empty()) o.fail(key, "expected a non-empty array of regions");
+    for (std::size_t i = 0; i < list->size(); ++i)
+      r.children.push_back(parseRegion(JsonObject((*list)[i], o.pathOf(key) + "/" + std::to_string(i), o.file()), study));
+  };
+  int forms = 0;
+  for (const char* k : {"plane", "box", "labels", "intersection", "union", "complement"}) forms += o.has(k) ? 1 : 0;
+  if (forms != 1)
+    o.fail("plane", "a region is exactly one of \"plane\", \"box\", \"labels\", \"intersection\", \"union\", \"complement\"");
+  if (auto p = o.object("plane")) {
+    r.kind = Region::Kind::Plane;
+    auto point = p->vec3("point"), normal = p->vec3("normal");
+    if (!point) p->fail("point", "missing");
+    if (!normal) p->fail("normal", "missing");
+    if (!(glm::length(*normal) > 0)) p->fail("normal", "must not be the zero vector");
+    r.point = *point;
+    r.normal = *normal;
+    p->finish();
+  } else if (auto b = o.object("box")) {
+    r.kind = Region::Kind::Box;
+    auto center = b->vec3("center"), size = b->vec3("size");
+    if (!center) b->fail("center", "missing");
+    if (!size) b->fail("size", "missing");
+    if (!(size->x > 0 && size->y > 0 && size->z > 0)) b->fail("size", "every size must be > 0 mm");
+    r.center = *center;
+    r.size = *size;
+    r.axes = parseAxes(*b, "axes");
+    b->finish();
+  } else if (auto l = o.object("labels")) {
+    r.kind = Region::Kind::Labels;
+    auto atlas = l->string("atlas");
+    if (!atlas) l->fail("atlas", "missing: a label atlas volume (NIfTI)");
+    r.atlas = study.resolve(*atlas);
+    if (auto names = l->string("names")) r.labelNames = study.resolve(*names);
+    if (const json* m = l->raw("match")) {
+      if (r.labelNames.empty()) l->fail("match", "needs \"names\", the atlas's label list");
+      if (!m->is_array() || m->empty()) l->fail("match", "expected a non-empty array of name patterns");
+      for (std::size_t i = 0; i < m->size(); ++i) {
+        if (!(*m)[i].is_string()) l->fail("match/" + std::to_string(i), "expected a name pattern");
+        r.match.push_back((*m)[i].get<std::string>());
+      }
+    }
+    if (const json* v = l->raw("values")) {
+      if (!v->is_array() || v->empty()) l->fail("values", "expected a non-empty array of label values");
+      for (std::size_t i = 0; i < v->size(); ++i) {
+        if (!(*v)[i].is_number_integer() || (*v)[i].get<long>() < 0 || (*v)[i].get<long>() > 65535)
+          l->fail("values/" + std::to_string(i), "expected a label value in [0, 65535]");
+        r.values.push_back((*v)[i].get<int>());
+      }
+    }
+    if (r.match.empty() && r.values.empty()) l->fail("match", "missing: give \"match\" (name patterns) or \"values\"");
+    l->finish();
+  } else if (o.has("intersection")) {
+    r.kind = Region::Kind::Intersection;
+    children("intersection");
+  } else if (o.has("union")) {
+    r.kind = Region::Kind::Union;
+    children("union");
+  } else {
+    r.kind = Region::Kind::Complement;
+    const json* c = o.raw("complement");
+    if (!c->is_object()) o.fail("complement", "expected one region");
+    r.children.push_back(parseRegion(JsonObject(*c, o.pathOf("complement"), o.file()), study));
+  }
+  o.finish();
+  return r;
+}
+
+TransformSpec parseTransform(JsonObject o, const Study& study) {
+  TransformSpec t;
+  t.path = o.path();
+  if (auto f = o.string("file")) t.file = study.resolve(*f);
+  if (auto rows = o.rows("matrix", 4)) {
+    if (rows->size() != 4) o.fail("matrix", "expected 4 rows of 4 numbers");
+    glm::dmat4 m(1.0);
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) m[c][r] = (*rows)[std::size_t(r)][std::size_t(c)];
+    if (m[0][3] != 0 || m[1][3] != 0 || m[2][3] != 0 || m[3][3] != 1) o.fail("matrix", "the last row must be [0, 0, 0, 1]");
+    if (!(std::abs(glm::determinant(glm::dmat3(m))) > 1e-12)) o.fail("matrix", "the matrix is singular");
+    t.matrix = m;
+  }
+  if (t.file.has_value() == t.matrix.has_value()) o.fail("file", "give exactly one of \"file\" and \"matrix\"");
+  t.invert = o.boolean("invert").value_or(false);
+  o.finish();
+  return t;
+}
+
+ModalitySpec parseModality(JsonObject o, std::size_t index, const Study& study) {
   ModalitySpec m;
   m.name = o.string("name").value_or("modality" + std::to_string(index));
   auto kind = o.choice("kind", modalityKindNames());
@@ -115,6 +226,7 @@ ModalitySpec parseModality(JsonObject o, std::size_t index) {
   m.source = *src;
   m.sourcePath = o.pathOf("source");
   if (auto tf = o.object("transfer_function")) m.transferFunction = parseTransferFunction(*tf);
+  if (auto t = o.object("transform")) m.transform = parseTransform(*t, study);
   o.finish();
   return m;
 }
@@ -174,11 +286,42 @@ Study Study::parse(const json& j, const fs::path& file) {
   if (!mods) o.fail("modalities", "missing");
   if (!mods->is_array() || mods->empty()) o.fail("modalities", "expected a non-empty array");
   for (std::size_t i = 0; i < mods->size(); ++i)
-    s.modalities.push_back(parseModality(JsonObject((*mods)[i], "/modalities/" + std::to_string(i), file.string()), i));
+    s.modalities.push_back(parseModality(JsonObject((*mods)[i], "/modalities/" + std::to_string(i), file.string()), i, s));
+  if (s.modalities.size() > std::size_t(kMaxModalities))
+    o.fail("modalities", "at most " + std::to_string(kMaxModalities) + " modalities in one study");
   for (std::size_t i = 0; i < s.modalities.size(); ++i)
     for (std::size_t k = 0; k < i; ++k)
       if (s.modalities[i].name == s.modalities[k].name)
         o.fail("modalities/" + std::to_string(i) + "/name", "duplicate modality name '" + s.modalities[i].name + "'");
+  if (auto f = o.choice("fusion", {"overlay", "mix"})) parseFusionMode(*f, s.fusion);
+  if (const json* regions = o.raw("regions")) {
+    if (!regions->is_array()) o.fail("regions", "expected an array of {\"apply_to\": [...], \"region\": {...}}");
+    for (std::size_t i = 0; i < regions->size(); ++i) {
+      JsonObject u((*regions)[i], "/regions/" + std::to_string(i), file.string());
+      RegionUse use;
+      use.path = u.path();
+      const json* names = u.raw("apply_to");
+      if (names) {
+        if (!names->is_array() || names->empty()) u.fail("apply_to", "expected a non-empty array of modality names");
+        for (std::size_t k = 0; k < names->size(); ++k) {
+          const std::string where = "apply_to/" + std::to_string(k);
+          if (!(*names)[k].is_string()) u.fail(where, "expected a modality name");
+          const std::string n = (*names)[k].get<std::string>();
+          bool known = false;
+          for (const auto& m : s.modalities) known = known || m.name == n;
+          if (!known) u.fail(where, "no modality is named '" + n + "'");
+          use.applyTo.push_back(n);
+        }
+      } else {
+        for (const auto& m : s.modalities) use.applyTo.push_back(m.name);
+      }
+      auto region = u.object("region");
+      if (!region) u.fail("region", "missing");
+      use.region = parseRegion(*region, s);
+      u.finish();
+      s.regions.push_back(std::move(use));
+    }
+  }
   if (auto c = o.object("camera")) s.camera = parseCamera(*c);
   if (auto r = o.object("render")) parseRender(*r, s);
   if (auto out = o.object("output")) parseOutput(*out, s);

@@ -6,7 +6,9 @@
 #include <vector>
 
 #include "camera.h"
+#include "fusion.h"
 #include "modality_kind.h"
+#include "region_spec.h"
 #include "render_settings.h"
 #include "transfer_function.h"
 
@@ -25,8 +27,19 @@ struct TransferFunctionSpec {
   TransferFunction over(TransferFunction preset) const;
 };
 
+// A registration transform of a modality, in ITK's convention: it maps points of the study's world
+// (the fixed image's physical space) to the modality's physical space, as `tvcast register` writes
+// it; `invert` when the given transform maps the modality into the world instead.
+struct TransformSpec {
+  std::optional<std::filesystem::path> file;  // ITK transform file (.tfm, .txt, .h5, .mat), resolved
+  std::optional<glm::dmat4> matrix;           // a 4x4 matrix, rows as given
+  bool invert = false;
+  std::string path;                           // JSON path, for errors
+};
+
 struct ModalitySpec {
   std::string name;
+  std::optional<TransformSpec> transform;
   ModalityKind kind = ModalityKind::MR;
   nlohmann::json source;    // interpreted by modalities/ (phantoms, files)
   std::string sourcePath;   // JSON path of `source`, for errors
@@ -56,6 +69,8 @@ struct Study {
   std::filesystem::path baseDir;  // relative paths resolve against it
   std::string name;
   std::vector<ModalitySpec> modalities;
+  FusionMode fusion = FusionMode::Overlay;
+  std::vector<RegionUse> regions;
   CameraSpec camera;
   RenderSettings render;
   int width = 800, height = 800;

@@ -71,8 +71,8 @@ struct BoxAccumulator {
 };
 
 template <class T>
-TrlData<T> buildTyped(const Sequence& seq, const TransferFunction& tf, double tolerance, TrlStats& stats,
-                      std::optional<Box>& nonEmpty, std::optional<Box>& selected) {
+TrlData<T> buildTyped(const Sequence& seq, const TransferFunction& tf, double tolerance, const std::uint8_t* inside,
+                      TrlStats& stats, std::optional<Box>& nonEmpty, std::optional<Box>& selected) {
   const Dims dims = seq.dims();
   const std::size_t nv = dims.count();
   const int nf = seq.frameCount();
@@ -104,7 +104,7 @@ TrlData<T> buildTyped(const Sequence& seq, const TransferFunction& tf, double to
       d.current.assign(x, x + nv);
       coded = d.current;
       for (std::size_t v = 0; v < nv; ++v) {
-        const std::uint8_t cls = classOf(x[v]);
+        const std::uint8_t cls = inside && !inside[v] ? 0 : classOf(x[v]);
         ever[v] = cls;
         selectedNow += cls >> 1;
       }
@@ -113,6 +113,7 @@ TrlData<T> buildTyped(const Sequence& seq, const TransferFunction& tf, double to
       for (std::size_t v = 0; v < nv; ++v) {
         const T c = coded[v];
         if (x[v] == c) continue;
+        if (inside && !inside[v]) continue;  // outside the region: empty, its changes are not coded
         const double xv = double(x[v]), cv = double(c);
         const bool bothEmpty = xv < thr && cv < thr;
         const bool small = std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
@@ -192,7 +193,10 @@ TrlData<T> buildTyped(const Sequence& seq, const TransferFunction& tf, double to
 
 }  // namespace
 
-Trl Trl::build(const Sequence& seq, const TransferFunction& tf, double tolerance) {
+Trl Trl::build(const Sequence& seq, const TransferFunction& tf, double tolerance,
+               const std::vector<std::uint8_t>* inside) {
+  if (inside && inside->size() != seq.dims().count())
+    throw std::invalid_argument("sequence '" + seq.name() + "': the region mask does not match the grid");
   if (seq.frameCount() > kMaxFrames)
     throw std::invalid_argument("sequence '" + seq.name() + "': " + std::to_string(seq.frameCount()) +
                                 " frames exceed the TRL's limit of " + std::to_string(kMaxFrames));
@@ -201,15 +205,16 @@ Trl Trl::build(const Sequence& seq, const TransferFunction& tf, double tolerance
   Trl trl;
   trl.layout_ = seq.layout();
   trl.frames_ = seq.frameCount();
+  const std::uint8_t* in = inside ? inside->data() : nullptr;
   switch (seq.type()) {
     case VoxelType::UInt8:
-      trl.data_ = buildTyped<std::uint8_t>(seq, tf, tolerance, trl.stats_, trl.nonEmpty_, trl.selected_);
+      trl.data_ = buildTyped<std::uint8_t>(seq, tf, tolerance, in, trl.stats_, trl.nonEmpty_, trl.selected_);
       break;
     case VoxelType::UInt16:
-      trl.data_ = buildTyped<std::uint16_t>(seq, tf, tolerance, trl.stats_, trl.nonEmpty_, trl.selected_);
+      trl.data_ = buildTyped<std::uint16_t>(seq, tf, tolerance, in, trl.stats_, trl.nonEmpty_, trl.selected_);
       break;
     case VoxelType::Float32:
-      trl.data_ = buildTyped<float>(seq, tf, tolerance, trl.stats_, trl.nonEmpty_, trl.selected_);
+      trl.data_ = buildTyped<float>(seq, tf, tolerance, in, trl.stats_, trl.nonEmpty_, trl.selected_);
       break;
   }
   return trl;  // the cursors sit at frame 0

@@ -70,8 +70,10 @@ class Trl {
   static constexpr int kMaxFrames = 65535;
 
   // One pass over the frames, reading one frame at a time. tf gives the empty threshold and the
-  // selection (for the "selected at some frame" box and r_sel).
-  static Trl build(const Sequence& seq, const TransferFunction& tf, double tolerance = 0.0);
+  // selection (for the "selected at some frame" box and r_sel). With `inside` (per voxel, 1 inside
+  // a region), voxels outside are empty at every frame: none of their changes is coded.
+  static Trl build(const Sequence& seq, const TransferFunction& tf, double tolerance = 0.0,
+                   const std::vector<std::uint8_t>* inside = nullptr);
 
   int frames() const { return frames_; }
   const GridLayout& layout() const { return layout_; }

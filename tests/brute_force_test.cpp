@@ -10,7 +10,9 @@ namespace {
 std::vector<Image> renderAll(const Sequence& seq, const TransferFunction& tf, const Camera& cam, RenderSettings rs,
                              Method m, std::vector<FrameStats>* stats = nullptr) {
   rs.method = m;
-  BruteForceRenderer r(seq, tf, cam, rs);
+  Scene scene;
+  scene.modalities.push_back(makeModalityData(seq, tf));
+  BruteForceRenderer r(scene, cam, rs);
   r.preprocess();
   std::vector<Image> out;
   for (int f = 0; f < seq.frameCount(); ++f) {

@@ -121,7 +121,7 @@ TEST(Cli, UsageErrorsAndHelp) {
 
 TEST(Cli, ShippedStudiesParse) {
   TempDir t;
-  for (const char* s : {"fireball", "movingball", "ch2bet-mr", "brain-spect"}) {
+  for (const char* s : {"fireball", "movingball", "ch2bet-mr", "brain-spect", "brain-spect-mr", "brain-spect-left-hemisphere", "multiball", "fmri-over-mr"}) {
     const fs::path study = fs::path(TVCAST_SOURCE_DIR) / "studies" / (std::string(s) + ".json");
     // A tiny render of each shipped study proves it loads and renders.
     EXPECT_EQ(run("render " + study.string() + " --out " + (t.path / s).string() + " --size 24x24 --frames 0:0",

@@ -6,13 +6,14 @@
 
 namespace tvcast::scenes {
 
-RandomScene makeRandomScene(unsigned seed) {
+RandomScene makeRandomScene(unsigned seed, int fixedFrames) {
   std::mt19937 rng(seed);
   auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
   auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
 
   const Dims d{pick(1, 9), pick(1, 9), pick(1, 9)};
-  const int frames = pick(1, 6);
+  const int randomFrames = pick(1, 6);
+  const int frames = fixedFrames > 0 ? fixedFrames : randomFrames;
   const VoxelType type = std::array{VoxelType::UInt8, VoxelType::UInt16, VoxelType::Float32}[std::size_t(pick(0, 2))];
   const double vmax = type == VoxelType::UInt8 ? 255 : type == VoxelType::UInt16 ? 4000 : 10.0;
 

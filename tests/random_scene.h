@@ -17,7 +17,8 @@ struct RandomScene {
   RenderSettings settings;
 };
 
-RandomScene makeRandomScene(unsigned seed);
+// frames > 0 fixes the number of frames (else 1 to 6 at random).
+RandomScene makeRandomScene(unsigned seed, int frames = 0);
 
 // The fireball study's transfer function (hot, selection [60, 255]) and an oblique view of the
 // phantoms (centred on the world origin) from `distance` mm, size x size pixels.

@@ -1,0 +1,16 @@
+#pragma once
+#include "loaded_study.h"
+#include "region_spec.h"
+#include "study.h"
+
+namespace tvcast {
+
+// Reads every modality of a study (sources, registration transforms, transfer functions over the
+// modality presets) and resolves its regions (reading atlases and label lists). Throws with the
+// file and the JSON path on bad input; nothing is written.
+LoadedStudy loadStudy(const Study& study);
+
+// A region of the study, atlases read. `studyFile` names the study in errors.
+Region loadRegion(const RegionSpec& spec, const std::string& studyFile);
+
+}  // namespace tvcast

@@ -1,0 +1,28 @@
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "region.h"
+#include "renderer.h"
+#include "sequence.h"
+#include "study.h"
+#include "transfer_function.h"
+
+namespace tvcast {
+
+// A study with its modalities read: each modality's frames on its own grid (its registration
+// transform already in its worldFromIndex), its transfer function, and the region that clips it.
+struct LoadedStudy {
+  Study study;
+  std::vector<Sequence> sequences;
+  std::vector<TransferFunction> tfs;
+  std::vector<std::shared_ptr<const Region>> regions;  // per modality; nullptr: not clipped
+
+  // The study's frames (those of its time-varying modalities).
+  int frames() const;
+  // Builds every modality's TRL with its region applied: what every method renders. Throws
+  // InputError naming the study file when the modalities do not fit together.
+  Scene makeScene(double tolerance = 0.0) const;
+};
+
+}  // namespace tvcast
