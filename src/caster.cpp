@@ -3,6 +3,7 @@
 #include <climits>
 
 #include <cmath>
+#include <type_traits>
 
 #include "brick_grid.h"
 #include "cell_activity.h"
@@ -39,25 +40,29 @@ VolumeView VolumeView::of(const Volume& v) {
   return view;
 }
 
-RayResult castScene(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
-                    const RenderSettings& settings) {
+namespace {
+
+template <class T0>
+RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
+                     const RenderSettings& settings) {
   RayResult out;
   Rgba acc;
   const float maxA = settings.maxOpacity;
   const Interpolation interp = settings.interpolation;
-  RayIntervals intervals(ranges, scene.count, settings.step_mm);
+  const int n = kSingle<T0> ? 1 : scene.count;
+  RayIntervals intervals(ranges, n, settings.step_mm);
   while (const auto iv = intervals.next()) {
     for (int k = iv->samples.k0; k <= iv->samples.k1; ++k) {
       Rgba s[kMaxModalities];
-      for (int m = 0; m < scene.count; ++m) {
+      for (int m = 0; m < n; ++m) {
         if (!((iv->modalities >> m) & 1u)) continue;
         const ModalitySampler& ms = scene.modality[m];
         const CellPosition c = locate(ms.volume.dims, ray.modality[m].position(k));
         if (ms.region && !ms.region->at(cellIndex(ms.region->cells, c))) continue;
-        s[m] = ms.classifier->classify(sampleView(ms.volume, c, interp));
+        s[m] = ms.classifier->classify(sampleOf<T0>(ms, c, interp));
         ++out.samples;
       }
-      if (compositeSample(acc, fuseSamples(scene.fusion, s, iv->modalities), maxA)) {
+      if (compositeSample(acc, fusedSample<T0>(scene, s, iv->modalities), maxA)) {
         out.color = acc;
         return out;
       }
@@ -65,6 +70,13 @@ RayResult castScene(const SceneSampler& scene, const SceneRay& ray, const Sample
   }
   out.color = acc;
   return out;
+}
+
+}  // namespace
+
+RayResult castScene(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
+                    const RenderSettings& settings) {
+  return dispatchScene(scene, [&]<class T0>() { return castSceneT<T0>(scene, ray, ranges, settings); });
 }
 
 RayResult castRay(const VolumeView& v, const IndexRay& ray, SampleRange range, const Classifier& classifier,
@@ -78,10 +90,13 @@ RayResult castRay(const VolumeView& v, const IndexRay& ray, SampleRange range, c
   return castScene(scene, r, &range, settings);
 }
 
-RayPrediction castScenePredict(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
-                               const RenderSettings& settings, int frame, const RayResume& from, SampleRange* refined) {
+namespace {
+
+template <class T0>
+RayPrediction predictT(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
+                       const RenderSettings& settings, int frame, const RayResume& from, SampleRange* refined) {
   RayPrediction out;
-  const int n = scene.count;
+  const int n = kSingle<T0> ? 1 : scene.count;
   const int frames = scene.modality[0].activity->frames;
   Rgba acc = from.acc;
   const float maxA = settings.maxOpacity;
@@ -140,10 +155,10 @@ RayPrediction castScenePredict(const SceneSampler& scene, const SceneRay& ray, c
       for (int m = 0; m < n; ++m) {
         if (!((active >> m) & 1u)) continue;
         const ModalitySampler& ms = scene.modality[m];
-        s[m] = ms.classifier->classify(sampleView(ms.volume, cp[m], interp));
+        s[m] = ms.classifier->classify(sampleOf<T0>(ms, cp[m], interp));
         ++out.samples;
       }
-      if (compositeSample(acc, fuseSamples(scene.fusion, s, active), maxA)) {
+      if (compositeSample(acc, fusedSample<T0>(scene, s, active), maxA)) {
         terminated = true;
         stop = k;
         break;
@@ -172,6 +187,13 @@ RayPrediction castScenePredict(const SceneSampler& scene, const SceneRay& ray, c
     }
   }
   return out;
+}
+
+}  // namespace
+
+RayPrediction castScenePredict(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
+                               const RenderSettings& settings, int frame, const RayResume& from, SampleRange* refined) {
+  return dispatchScene(scene, [&]<class T0>() { return predictT<T0>(scene, ray, ranges, settings, frame, from, refined); });
 }
 
 }  // namespace tvcast

@@ -2,6 +2,7 @@
 #include <glm/glm.hpp>
 
 #include <climits>
+#include <type_traits>
 
 #include "box.h"
 #include "classifier.h"
@@ -80,6 +81,37 @@ inline float sampleView(const VolumeView& v, const CellPosition& c, Interpolatio
     case VoxelType::Float32: return sampleAt(static_cast<const float*>(v.data), v.dims, c, interp);
   }
   return 0.0f;
+}
+
+// The casters' loops are compiled twice: for any modalities (T0 = void) and for a study of one
+// modality of voxel type T0, where the modality loop, the type dispatch and the fusion vanish.
+// A single modality's fused sample is its own sample, so both give the same bits.
+template <class T0>
+constexpr bool kSingle = !std::is_void_v<T0>;
+
+template <class T0>
+inline float sampleOf(const ModalitySampler& ms, const CellPosition& c, Interpolation interp) {
+  if constexpr (kSingle<T0>) return sampleAt(static_cast<const T0*>(ms.volume.data), ms.volume.dims, c, interp);
+  else return sampleView(ms.volume, c, interp);
+}
+
+template <class T0>
+inline Rgba fusedSample(const SceneSampler& scene, const Rgba* s, ModalityMask mask) {
+  if constexpr (kSingle<T0>) return s[0];
+  else return fuseSamples(scene.fusion, s, mask);
+}
+
+// Calls f.template operator()<T0>() with T0 the voxel type of a one-modality scene, else void.
+template <class F>
+decltype(auto) dispatchScene(const SceneSampler& scene, F&& f) {
+  if (scene.count == 1) {
+    switch (scene.modality[0].volume.type) {
+      case VoxelType::UInt8: return f.template operator()<std::uint8_t>();
+      case VoxelType::UInt16: return f.template operator()<std::uint16_t>();
+      case VoxelType::Float32: return f.template operator()<float>();
+    }
+  }
+  return f.template operator()<void>();
 }
 
 // Brute force: front-to-back compositing over the ray's interval list (ranges[m]: the samples of

@@ -35,11 +35,12 @@ struct SpanResult {
 
 // Runs one span at its frame (every TRL's and activity's cursor frame), pushing the later spans it
 // splits off.
+template <class T0>
 SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges, Continuation c,
                    const RenderSettings& settings, std::vector<int>& events, std::vector<Continuation>& later) {
   const float maxA = settings.maxOpacity;
   const Interpolation interp = settings.interpolation;
-  const int a = c.frame, n = scene.count;
+  const int a = c.frame, n = kSingle<T0> ? 1 : scene.count;
   Rgba acc = c.acc;
   int last = c.last, samples = 0;
   RayIntervals intervals(ranges, n, settings.step_mm, c.k);
@@ -84,10 +85,10 @@ SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleR
       for (int m = 0; m < n; ++m) {
         if (!((active >> m) & 1u)) continue;
         const ModalitySampler& ms = scene.modality[m];
-        s[m] = ms.classifier->classify(sampleView(ms.volume, cp[m], interp));
+        s[m] = ms.classifier->classify(sampleOf<T0>(ms, cp[m], interp));
         ++samples;
       }
-      if (compositeSample(acc, fuseSamples(scene.fusion, s, active), maxA)) return {acc, samples};
+      if (compositeSample(acc, fusedSample<T0>(scene, s, active), maxA)) return {acc, samples};
     }
   }
   return {acc, samples};
@@ -133,7 +134,9 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
         ++cs.raysMissed;
         return;
       }
-      const SpanResult r = runSpan(scene, ray, ranges, c, settings_, events, later[std::size_t(item)]);
+      const SpanResult r = dispatchScene(scene, [&]<class T0>() {
+        return runSpan<T0>(scene, ray, ranges, c, settings_, events, later[std::size_t(item)]);
+      });
       ++cs.raysCast;
       cs.samples += r.samples;
       image.pixels[c.pixel] = r.color;

@@ -162,6 +162,21 @@ TEST(Cli, BenchRunsEveryMethodAndWritesJson) {
   EXPECT_TRUE(j["machine"].contains("cpu"));
 }
 
+// Every method renders the multimodal studies (several grids, a registration, an atlas region)
+// with brute force's frames, bit for bit: bench exits 1 when any frame differs.
+TEST(Cli, EveryMethodEqualsBruteForceOnTheShippedMultimodalStudies) {
+  TempDir t;
+  for (const char* s : {"brain-spect-mr", "brain-spect-left-hemisphere", "multiball", "fmri-over-mr"}) {
+    const fs::path study = fs::path(TVCAST_SOURCE_DIR) / "studies" / (std::string(s) + ".json");
+    const fs::path json = t.path / (std::string(s) + ".json");
+    ASSERT_EQ(run("bench " + study.string() + " --size 56x56 --json " + json.string(), t.path / "log"), 0)
+        << s << ": " << slurp(t.path / "log");
+    const auto j = nlohmann::json::parse(slurp(json));
+    ASSERT_EQ(j["methods"].size(), 6u) << s;
+    for (const auto& m : j["methods"]) EXPECT_TRUE(m["identical_to_bf_sl1"].get<bool>()) << s << " " << m["method"];
+  }
+}
+
 TEST(Cli, CoherentMethodWritesTheSameFramesAsBruteForce) {
   TempDir t;
   writeStudy(t.path / "s.json");

@@ -103,3 +103,63 @@ TEST(Study, FittedCameraSeesTheWholeBox) {
   EXPECT_GE(std::asin(r / glm::length(c.eye - c.center)), 0);
   EXPECT_LE(std::asin(r / glm::length(c.eye - c.center)), glm::radians(15.0));
 }
+
+namespace {
+json twoModalities() {
+  return json::parse(R"({"modalities": [{"name": "mr", "kind": "MR", "source": {"phantom": "fireball"}},
+                                        {"name": "spect", "kind": "SPECT", "source": {"phantom": "movingball"}}]})");
+}
+}  // namespace
+
+TEST(Study, FusionRegionsAndTransformsAreRead) {
+  json j = twoModalities();
+  j["fusion"] = "mix";
+  j["modalities"][1]["transform"] = {{"matrix", {{1, 0, 0, 5}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}}, {"invert", true}};
+  j["regions"] = json::parse(R"([{"apply_to": ["spect"], "region": {"intersection": [
+      {"plane": {"point": [0, 0, 0], "normal": [1, 0, 0]}},
+      {"complement": {"box": {"center": [0, 0, 0], "size": [10, 10, 10]}}},
+      {"labels": {"atlas": "aal.nii.gz", "names": "aal.txt", "match": ["*_L"]}}]}},
+      {"region": {"labels": {"atlas": "/abs/aal.nii.gz", "values": [3, 4]}}}])");
+  const Study s = Study::parse(j, "/d/test.json");
+  EXPECT_EQ(s.fusion, FusionMode::Mix);
+  ASSERT_TRUE(s.modalities[1].transform);
+  EXPECT_TRUE(s.modalities[1].transform->invert);
+  EXPECT_DOUBLE_EQ((*s.modalities[1].transform->matrix)[3][0], 5.0);  // glm: column 3, row 0
+  ASSERT_EQ(s.regions.size(), 2u);
+  EXPECT_EQ(s.regions[0].applyTo, std::vector<std::string>{"spect"});
+  EXPECT_EQ(s.regions[1].applyTo, (std::vector<std::string>{"mr", "spect"}));  // default: every modality
+  const RegionSpec& r = s.regions[0].region;
+  EXPECT_EQ(r.kind, Region::Kind::Intersection);
+  ASSERT_EQ(r.children.size(), 3u);
+  EXPECT_EQ(r.children[1].kind, Region::Kind::Complement);
+  EXPECT_EQ(r.children[2].atlas, std::filesystem::path("/d/aal.nii.gz"));
+  EXPECT_EQ(r.children[2].match, std::vector<std::string>{"*_L"});
+  EXPECT_EQ(s.regions[1].region.values, (std::vector<int>{3, 4}));
+}
+
+TEST(Study, BadFusionRegionsAndTransformsNameTheirPath) {
+  json j = twoModalities();
+  j["fusion"] = "blend";
+  EXPECT_NE(errorOf(j).find("/fusion"), std::string::npos);
+  j = twoModalities();
+  j["regions"] = json::parse(R"([{"apply_to": ["ct"], "region": {"plane": {"point": [0, 0, 0], "normal": [1, 0, 0]}}}])");
+  EXPECT_NE(errorOf(j).find("/regions/0/apply_to/0: no modality is named 'ct'"), std::string::npos);
+  j["regions"] = json::parse(R"([{"region": {"plane": {"point": [0, 0, 0], "normal": [0, 0, 0]}}}])");
+  EXPECT_NE(errorOf(j).find("/regions/0/region/plane/normal: must not be the zero vector"), std::string::npos);
+  j["regions"] = json::parse(R"([{"region": {"box": {"center": [0, 0, 0], "size": [1, 0, 1]}}}])");
+  EXPECT_NE(errorOf(j).find("/regions/0/region/box/size"), std::string::npos);
+  j["regions"] = json::parse(R"([{"region": {"plane": {"point": [0, 0, 0], "normal": [1, 0, 0]}, "box": {}}}])");
+  EXPECT_NE(errorOf(j).find("a region is exactly one of"), std::string::npos);
+  j["regions"] = json::parse(R"([{"region": {"union": [{"labels": {"atlas": "a.nii", "match": ["*_L"]}}]}}])");
+  EXPECT_NE(errorOf(j).find("/regions/0/region/union/0/labels/match: needs \"names\""), std::string::npos);
+  j = twoModalities();
+  j["modalities"][0]["transform"] = {{"matrix", {{1, 0, 0}, {0, 1, 0}}}};
+  EXPECT_NE(errorOf(j).find("/modalities/0/transform/matrix"), std::string::npos);
+  j["modalities"][0]["transform"] = {{"matrix", {{0, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}}};
+  EXPECT_NE(errorOf(j).find("/modalities/0/transform/matrix: the matrix is singular"), std::string::npos);
+  j["modalities"][0]["transform"] = json::object();
+  EXPECT_NE(errorOf(j).find("/modalities/0/transform/file: give exactly one of"), std::string::npos);
+  j = twoModalities();
+  for (int i = 0; i < 4; ++i) j["modalities"].push_back({{"name", "m" + std::to_string(i)}, {"kind", "MR"}, {"source", {{"phantom", "fireball"}}}});
+  EXPECT_NE(errorOf(j).find("/modalities: at most 4 modalities"), std::string::npos);
+}
