@@ -9,6 +9,7 @@
 #include "cell_activity.h"
 #include "cell_grid.h"
 #include "compositing.h"
+#include "modality_visit.h"
 #include "ray_intervals.h"
 
 namespace tvcast {
@@ -120,20 +121,9 @@ RayPrediction predictT(const SceneSampler& scene, const SceneRay& ray, const Sam
       for (int m = 0; m < n; ++m) {
         if (!((mask >> m) & 1u)) continue;
         const ModalitySampler& ms = scene.modality[m];
-        cp[m] = locate(ms.volume.dims, ray.modality[m].position(k));
-        if (ms.bricks) {
-          const int skip = ms.bricks->skipFrom(ray.modality[m], cp[m], k, frame);
-          if (skip >= 0) {
-            leapTo = std::min(leapTo, skip);
-            continue;
-          }
-        }
-        leapTo = k + 1;
-        const CellActivity& act = *ms.activity;
-        const std::size_t cell = cellIndex(act.cells, cp[m]);
-        if (!act.everActive(cell)) continue;               // exactly zero at every frame
-        const CellActivity::State cs = act.state[cell];    // cursor at `frame`
-        if (!CellActivity::activeFrom(cs, frame)) continue;  // zero now and at every later frame
+        const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], k, frame, cp[m], leapTo);
+        if (cell < 0) continue;
+        const CellActivity::State cs = ms.activity->state[std::size_t(cell)];  // cursor at `frame`
         active |= ModalityMask(1u << m);
         sampleNext = std::min(sampleNext, int(cs.next));
         if (CellActivity::activeFrom(cs, frame + 1)) {

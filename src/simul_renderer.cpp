@@ -7,6 +7,7 @@
 #include <climits>
 
 #include "compositing.h"
+#include "modality_visit.h"
 #include "ray_intervals.h"
 
 namespace tvcast {
@@ -53,20 +54,11 @@ SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleR
       for (int m = 0; m < n; ++m) {
         if (!((mask >> m) & 1u)) continue;
         const ModalitySampler& ms = scene.modality[m];
-        cp[m] = locate(ms.volume.dims, ray.modality[m].position(k));
-        const int skip = ms.bricks->skipFrom(ray.modality[m], cp[m], k, a);
-        if (skip >= 0) {
-          leapTo = std::min(leapTo, skip);
-          continue;
-        }
-        leapTo = k + 1;
-        const CellActivity& act = *ms.activity;
-        const std::size_t cell = cellIndex(act.cells, cp[m]);
-        if (!act.everActive(cell)) continue;             // exactly zero at every frame
-        const CellActivity::State cs = act.state[cell];  // cursor at a
-        if (!CellActivity::activeFrom(cs, a)) continue;  // exactly zero at every frame of the span
+        const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], k, a, cp[m], leapTo);
+        if (cell < 0) continue;  // exactly zero at every frame of the span
         active |= ModalityMask(1u << m);
-        if (cs.next <= last) act.relevantChangesIn(cell, a, last, events);
+        if (ms.activity->state[std::size_t(cell)].next <= last)
+          ms.activity->relevantChangesIn(std::size_t(cell), a, last, events);
       }
       if (!active) {
         k = leapTo - 1;
