@@ -19,7 +19,7 @@ BruteForceRenderer::BruteForceRenderer(const Scene& scene, const Camera& camera,
   scene.check();
   for (const auto& m : scene.modalities)
     modalities_.push_back(Modality{m.decoded, m.tf, m.region, makeClassifier(m.decoded, m.tf, settings.step_mm),
-                                   ViewRays(camera, glm::inverse(m.decoded.worldFromIndex()), settings.step_mm), {}});
+                                   ViewRays(camera, glm::inverse(m.decoded.worldFromIndex()), settings.step_mm), TemporalSummary()});
 }
 
 void BruteForceRenderer::preprocess() {

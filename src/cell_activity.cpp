@@ -133,6 +133,17 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
   a.everActiveBits.assign((nc + 63) / 64, 0);
   for (std::size_t c = 0; c < nc; ++c)
     if (a.state[c].lastActive != CellActivity::kNever) a.everActiveBits[c >> 6] |= std::uint64_t(1) << (c & 63);
+  // Cells by their last active frame, for the live bits' updates as the cursor moves on.
+  a.byLastActiveStart.assign(std::size_t(a.frames) + 1, 0);
+  for (std::size_t c = 0; c < nc; ++c)
+    if (a.state[c].lastActive != CellActivity::kNever) ++a.byLastActiveStart[std::size_t(a.state[c].lastActive) + 1];
+  for (std::size_t f = 1; f < a.byLastActiveStart.size(); ++f) a.byLastActiveStart[f] += a.byLastActiveStart[f - 1];
+  a.byLastActive.resize(a.byLastActiveStart.back());
+  {
+    std::vector<std::uint32_t> at(a.byLastActiveStart.begin(), a.byLastActiveStart.end() - 1);
+    for (std::size_t c = 0; c < nc; ++c)
+      if (a.state[c].lastActive != CellActivity::kNever) a.byLastActive[at[a.state[c].lastActive]++] = std::uint32_t(c);
+  }
   a.cursor = -1;
   a.seek(0);
   return a;
@@ -161,6 +172,18 @@ std::size_t CellActivity::rank(std::size_t cell) const {
 
 void CellActivity::seek(int t) {
   if (t == cursor) return;
+  if (t > cursor && cursor >= 0) {  // forward: the cells last active before t die
+    for (std::uint32_t i = byLastActiveStart[std::size_t(cursor)]; i < byLastActiveStart[std::size_t(t)]; ++i) {
+      const std::uint32_t c = byLastActive[i];
+      liveBits[c >> 6] &= ~(std::uint64_t(1) << (c & 63));
+    }
+  } else {
+    liveBits = everActiveBits;
+    for (std::uint32_t i = 0; i < byLastActiveStart[std::size_t(t)]; ++i) {
+      const std::uint32_t c = byLastActive[i];
+      liveBits[c >> 6] &= ~(std::uint64_t(1) << (c & 63));
+    }
+  }
   cursor = t;
   std::size_t r = 0;
   for (std::size_t w = 0; w < hasEvents.size(); ++w) {
@@ -198,7 +221,8 @@ void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector
 }
 
 std::size_t CellActivity::bytes() const {
-  return state.size() * sizeof(State) + everActiveBits.size() * 8 + hasEvents.size() * 8 + rankBase.size() * 4 + eventStart.size() * 4 +
+  return state.size() * sizeof(State) + everActiveBits.size() * 8 + liveBits.size() * 8 + byLastActiveStart.size() * 4 +
+         byLastActive.size() * 4 + hasEvents.size() * 8 + rankBase.size() * 4 + eventStart.size() * 4 +
          eventFrame.size() * 2;
 }
 

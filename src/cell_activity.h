@@ -32,7 +32,10 @@ struct CellActivity {
   int frames = 0;
   int cursor = 0;
   std::vector<State> state;               // per cell
-  std::vector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame (a small first test)
+  std::vector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame
+  std::vector<std::uint64_t> liveBits;        // bit per cell: active at some frame >= cursor
+  std::vector<std::uint32_t> byLastActiveStart;  // cells whose last active frame is f: [start[f], start[f+1])
+  std::vector<std::uint32_t> byLastActive;
   std::vector<std::uint64_t> hasEvents;   // bit per cell: it has a relevant change
   std::vector<std::uint32_t> rankBase;    // set bits of hasEvents before word w
   std::vector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
@@ -46,6 +49,9 @@ struct CellActivity {
   void seek(int t);
 
   bool everActive(std::size_t cell) const { return (everActiveBits[cell >> 6] >> (cell & 63)) & 1u; }
+  // Active at some frame >= the cursor frame (activeFrom(cell, cursor), from a bit: the casters'
+  // first test, on an array 32 times smaller than `state`).
+  bool live(std::size_t cell) const { return (liveBits[cell >> 6] >> (cell & 63)) & 1u; }
   // Active at some frame >= t.
   static bool activeFrom(State s, int t) { return s.lastActive != kNever && int(s.lastActive) >= t; }
   bool activeFrom(std::size_t cell, int t) const { return activeFrom(state[cell], t); }

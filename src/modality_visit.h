@@ -26,8 +26,7 @@ inline std::ptrdiff_t visitModality(const ModalitySampler& ms, const IndexRay& r
   leapTo = k + 1;
   const CellActivity& act = *ms.activity;
   const std::size_t cell = cellIndex(act.cells, cp);
-  if (!act.everActive(cell)) return -1;                          // exactly zero at every frame
-  if (!CellActivity::activeFrom(act.state[cell], frame)) return -1;  // zero now and at every later frame
+  if (!act.live(cell)) return -1;  // zero now and at every later frame (the cursor is at `frame`)
   return std::ptrdiff_t(cell);
 }
 
