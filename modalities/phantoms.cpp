@@ -78,4 +78,37 @@ Sequence makeMovingball(int n, int frames) {
 
 std::vector<Sequence> makeMultiball(int n, int frames) { return {makeFireball(n, frames), makeMovingball(n, frames)}; }
 
+Sequence makeNoise(const Dims& d, int frames, double change, double empty, std::uint32_t seed,
+                   const glm::dvec3& spacing) {
+  for (int n : {d.x, d.y, d.z})
+    if (n < 1 || n > kMaxPhantomSize)
+      throw std::invalid_argument("noise: every dimension must be in [1, " + std::to_string(kMaxPhantomSize) + "]");
+  check("noise", 2, frames);
+  if (!(change >= 0 && change <= 1) || !(empty >= 0 && empty <= 1))
+    throw std::invalid_argument("noise: change and empty must be in [0, 1]");
+  const glm::dvec3 origin = -0.5 * glm::dvec3(d.x - 1, d.y - 1, d.z - 1) * spacing;
+  const GridLayout layout{d, VoxelType::UInt8, makeWorldFromIndex(spacing, origin)};
+  // Frame t is made by replaying the generator from frame 0: any frame can be read, in any order.
+  auto reader = [d, change, empty, seed](int t) {
+    Volume v(d, VoxelType::UInt8);
+    std::uint8_t* p = v.data<std::uint8_t>();
+    std::uint64_t state = 0x9E3779B97F4A7C15ull ^ seed;
+    auto next = [&state]() {  // splitmix64
+      std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+      return z ^ (z >> 31);
+    };
+    auto uniform = [&next]() { return double(next() >> 11) * (1.0 / 9007199254740992.0); };
+    auto draw = [&]() { return uniform() < empty ? std::uint8_t(0) : std::uint8_t(1 + next() % 255); };
+    const std::size_t n = d.count();
+    for (std::size_t i = 0; i < n; ++i) p[i] = draw();
+    for (int f = 1; f <= t; ++f)
+      for (std::size_t i = 0; i < n; ++i)
+        if (uniform() < change) p[i] = draw();
+    return v;
+  };
+  return Sequence("noise", layout, uniformTiming(frames), reader);
+}
+
 }  // namespace tvcast

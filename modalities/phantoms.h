@@ -1,4 +1,5 @@
 #pragma once
+#include <cstdint>
 #include <vector>
 
 #include "sequence.h"
@@ -15,6 +16,12 @@ Sequence makeFireball(int size = 100, int frames = 10);
 // A ball of constant values (a radial profile 255 at the centre to 100 at the rim, radius
 // 0.15*size) moving across the volume from one side to the other in whole-voxel steps.
 Sequence makeMovingball(int size = 128, int frames = 20);
+
+// Random uint8 values for the stability suite: dims voxels of `spacing` mm centred on the origin,
+// each voxel's value drawn from a seeded generator (a share `empty` of them 0), and at each frame
+// every voxel redrawn with probability `change` (1: every voxel changes at every frame).
+Sequence makeNoise(const Dims& dims, int frames, double change, double empty, std::uint32_t seed,
+                   const glm::dvec3& spacing = glm::dvec3(1.0));
 
 // Fireball and movingball as two modalities of one study.
 std::vector<Sequence> makeMultiball(int size = 100, int frames = 10);

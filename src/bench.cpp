@@ -10,6 +10,7 @@
 
 #include "animation.h"
 #include "parallel.h"
+#include "brute_force_renderer.h"
 #include "renderer.h"
 
 namespace tvcast {
@@ -26,37 +27,45 @@ std::uint64_t hashImage(const Image& im) {
   return h;
 }
 
-Sequence materialize(const Sequence& s) {
-  std::vector<Volume> frames;
-  for (int f = 0; f < s.frameCount(); ++f) frames.push_back(s.frame(f));
-  Sequence m = Sequence::fromFrames(s.name(), std::move(frames), s.timing());
-  m.setValueRange(s.valueRange());
-  return m;
-}
 }  // namespace
+
+std::uint64_t imageHash(const Image& image) { return hashImage(image); }
+
+LoadedStudy inMemory(const LoadedStudy& loaded) {
+  LoadedStudy out = loaded;
+  for (auto& s : out.sequences) {
+    std::vector<Volume> frames;
+    for (int f = 0; f < s.frameCount(); ++f) frames.push_back(s.frame(f));
+    Sequence m = Sequence::fromFrames(s.name(), std::move(frames), s.timing());
+    m.setValueRange(s.valueRange());
+    s = m;
+  }
+  return out;
+}
 
 BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
   const Study& study = loaded.study;
-  LoadedStudy inMemory = loaded;
-  for (auto& s : inMemory.sequences) s = materialize(s);
+  const LoadedStudy memory = inMemory(loaded);
   glm::dvec3 lo, hi;
-  worldBounds(inMemory.sequences, lo, hi);
+  worldBounds(memory.sequences, lo, hi);
   const Camera camera = fitCamera(study.camera, lo, hi, study.width, study.height);
 
   BenchResult out;
   out.study = study.name;
   out.width = study.width;
   out.height = study.height;
-  out.frames = inMemory.frames();
+  out.frames = memory.frames();
   out.threads = resolveThreads(study.render.threads);
   const auto t0 = Clock::now();
-  const Scene data = inMemory.makeScene();
+  const Scene data = memory.makeScene();
   out.trl_s = since(t0);
 
   std::vector<Method> methods{Method::BfSl1};
   for (Method m : opt.methods)
     if (m != Method::BfSl1) methods.push_back(m);
+  const std::size_t pixels = std::size_t(study.width) * std::size_t(study.height);
   std::vector<std::uint64_t> reference;
+  std::vector<std::vector<std::uint8_t>> changed;  // per frame >= 1: BF-SL1's pixel differs from the frame before
   for (Method m : methods) {
     MethodTiming best;
     for (int rep = 0; rep < std::max(1, opt.repeat); ++rep) {
@@ -65,13 +74,32 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
       MethodTiming run;
       run.method = m;
       auto renderer = makeRenderer(data, camera, rs);
+      std::vector<std::uint8_t> cast;
+      renderer->recordCasts(&cast);
       const auto p0 = Clock::now();
       renderer->preprocess();
       run.preprocess_s = out.trl_s + since(p0);
       std::vector<std::uint64_t> hashes;
-      renderer->render(0, out.frames - 1, [&](int, const Image& image, const FrameStats& stats) {
+      const bool isReference = m == Method::BfSl1 && changed.empty();
+      Image previous;
+      double castNext = 0, castChanged = 0, changedAll = 0;
+      renderer->render(0, out.frames - 1, [&](int f, const Image& image, const FrameStats& stats) {
         run.frames.push_back(stats);
         hashes.push_back(hashImage(image));
+        if (isReference) {
+          std::vector<std::uint8_t> c(pixels, 0);
+          if (f > 0)
+            for (std::size_t p = 0; p < pixels; ++p) c[p] = image.pixels[p] == previous.pixels[p] ? 0 : 1;
+          changed.push_back(std::move(c));
+          previous = image;
+        }
+        if (f == 0) return;
+        const auto& c = changed[std::size_t(f)];
+        for (std::size_t p = 0; p < pixels; ++p) {
+          castNext += cast[p];
+          castChanged += cast[p] & c[p];
+          changedAll += c[p];
+        }
       });
       if (m == Method::BfSl1 && reference.empty()) reference = hashes;
       run.identical = hashes == reference;
@@ -80,12 +108,42 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
       for (std::size_t f = 1; f < run.frames.size(); ++f) next += run.frames[f].seconds;
       run.nextFrames_s = run.frames.size() > 1 ? next / double(run.frames.size() - 1) : 0.0;
       run.total_s = run.preprocess_s + run.firstFrame_s + next;
+      const double nextPixels = double(pixels) * double(std::max(out.frames - 1, 0));
+      run.recastShare = nextPixels > 0 ? castNext / nextPixels : 0.0;
+      run.precision = castNext > 0 ? castChanged / castNext : 1.0;
+      run.recall = changedAll > 0 ? castChanged / changedAll : 1.0;
       if (rep == 0 || run.total_s < best.total_s) best = run;
       if (!run.identical) best.identical = false;
     }
     out.methods.push_back(best);
   }
-  for (auto& m : out.methods) m.gain = m.total_s / out.methods.front().total_s;
+  // The oracle: BF-SL2's intervals, exactly the changed rays.
+  {
+    RenderSettings rs = study.render;
+    rs.method = Method::BfSl2;
+    BruteForceRenderer oracle(data, camera, rs);
+    oracle.preprocess();
+    double changedPixels = 0;
+    for (int f = 0; f < out.frames; ++f) {
+      FrameStats st;
+      const auto t = Clock::now();
+      oracle.renderFrame(f, st, f == 0 ? nullptr : &changed[std::size_t(f)]);
+      const double s = since(t);
+      if (f == 0) out.oracle.firstFrame_s = s;
+      else out.oracle.nextFrames_s += s;
+      if (f > 0)
+        for (auto c : changed[std::size_t(f)]) changedPixels += c;
+    }
+    out.oracle.total_s = out.oracle.firstFrame_s + out.oracle.nextFrames_s;
+    if (out.frames > 1) {
+      out.oracle.nextFrames_s /= double(out.frames - 1);
+      out.oracle.changedShare = changedPixels / (double(pixels) * double(out.frames - 1));
+    }
+  }
+  for (auto& m : out.methods) {
+    m.gain = m.total_s / out.methods.front().total_s;
+    m.vsOracle = out.oracle.total_s > 0 ? m.total_s / out.oracle.total_s : 0.0;
+  }
   return out;
 }
 
@@ -98,6 +156,8 @@ nlohmann::json BenchResult::toJson() const {
   j["threads"] = threads;
   j["trl_s"] = trl_s;
   j["machine"] = machineInfo();
+  j["oracle"] = {{"first_frame_s", oracle.firstFrame_s}, {"next_frames_s", oracle.nextFrames_s},
+                 {"total_s", oracle.total_s}, {"changed_share", oracle.changedShare}};
   for (const auto& m : methods) {
     nlohmann::json r;
     r["method"] = toString(m.method);
@@ -107,6 +167,10 @@ nlohmann::json BenchResult::toJson() const {
     r["total_s"] = m.total_s;
     r["gain"] = m.gain;
     r["identical_to_bf_sl1"] = m.identical;
+    r["recast_share"] = m.recastShare;
+    r["precision"] = m.precision;
+    r["recall"] = m.recall;
+    r["vs_oracle"] = m.vsOracle;
     for (const auto& f : m.frames) r["per_frame"].push_back(tvcast::toJson(f));
     j["methods"].push_back(r);
   }
@@ -119,7 +183,7 @@ std::string BenchResult::table() const {
   std::snprintf(line, sizeof line, "%s: %dx%d, %d frames, %d threads, TRL built in %.3f s\n", study.c_str(), width,
                 height, frames, threads, trl_s);
   s << line;
-  s << "Method    PP (s)  First fr. (s)  next fr. (s)  gain   skipped rays  samples      = BF-SL1\n";
+  s << "Method    PP (s)  First fr. (s)  next fr. (s)  gain   skipped rays  samples      = BF-SL1  recast  precision  x oracle\n";
   for (const auto& m : methods) {
     double cast = 0, all = 0, samples = 0;
     for (const auto& f : m.frames) {
@@ -127,11 +191,17 @@ std::string BenchResult::table() const {
       all += double(f.raysCast + f.raysMissed + f.raysUnchanged);
       samples += double(f.samples);
     }
-    std::snprintf(line, sizeof line, "%-8s  %6.3f  %13.4f  %12.4f  %5.3f  %11.1f%%  %11.0f  %s\n",
+    std::snprintf(line, sizeof line, "%-8s  %6.3f  %13.4f  %12.4f  %5.3f  %11.1f%%  %11.0f  %-6s  %5.1f%%  %8.1f%%  %8.2f\n",
                   toString(m.method).c_str(), m.preprocess_s, m.firstFrame_s, m.nextFrames_s, m.gain,
-                  all > 0 ? 100.0 * (1.0 - cast / all) : 0.0, samples, m.identical ? "yes" : "NO");
+                  all > 0 ? 100.0 * (1.0 - cast / all) : 0.0, samples, m.identical ? "yes" : "NO",
+                  100.0 * m.recastShare, 100.0 * m.precision, m.vsOracle);
     s << line;
   }
+  std::snprintf(line, sizeof line,
+                "oracle    (exactly the changed rays, BF-SL2 intervals): first %.4f s, next %.4f s, total %.3f s; "
+                "%.1f%% of the pixels change per frame\n",
+                oracle.firstFrame_s, oracle.nextFrames_s, oracle.total_s, 100.0 * oracle.changedShare);
+  s << line;
   return s.str();
 }
 

@@ -50,7 +50,7 @@ void BruteForceRenderer::render(int first, int last, const FrameSink& sink) {
   }
 }
 
-Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats) const {
+Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only) const {
   if (!prepared_) throw std::logic_error("BruteForceRenderer::renderFrame before preprocess");
   const auto start = std::chrono::steady_clock::now();
   const int n = int(modalities_.size());
@@ -67,6 +67,7 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats) const {
   const int w = modalities_.front().view.camera.width, h = modalities_.front().view.camera.height;
   const int tile = settings_.tileSize;
   Image image(w, h);
+  beginCasts(std::size_t(w) * std::size_t(h));
   const bool sl2 = settings_.method == Method::BfSl2;
   const int tilesX = (w + tile - 1) / tile, tilesY = (h + tile - 1) / tile;
   std::vector<FrameStats> perTile(std::size_t(tilesX) * std::size_t(tilesY));
@@ -75,6 +76,10 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats) const {
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+        if (only && !(*only)[p]) {
+          ++ts.raysUnchanged;
+          continue;
+        }
         SceneRay ray;
         SampleRange ranges[kMaxModalities];
         bool empty = true;
@@ -89,6 +94,7 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats) const {
           continue;
         }
         const RayResult res = castScene(scene, ray, ranges, settings_);
+        markCast(p);
         ++ts.raysCast;
         ts.samples += res.samples;
         image.at(x, y) = res.color;

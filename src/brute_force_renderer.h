@@ -19,8 +19,9 @@ class BruteForceRenderer : public Renderer {
 
   void preprocess() override;
   void render(int first, int last, const FrameSink& sink) override;
-  // 0 <= frame < the scene's frames; preprocess() first.
-  Image renderFrame(int frame, FrameStats& stats) const;
+  // 0 <= frame < the scene's frames; preprocess() first. With `only` (a byte per pixel), only the
+  // pixels set there are cast; the others stay transparent (the benchmark's oracle).
+  Image renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only = nullptr) const;
 
  private:
   struct Modality {

@@ -1,5 +1,7 @@
 #include "coherent_model.h"
 
+#include <algorithm>
+
 #include "brute_force_renderer.h"
 
 namespace tvcast {
@@ -34,7 +36,7 @@ void CoherentModel::seek(int t) {
   }
 }
 
-SceneSampler CoherentModel::sampler(bool withBricks) const {
+SceneSampler CoherentModel::sampler(bool withBricks, bool regions) const {
   SceneSampler s;
   s.count = count();
   s.fusion = fusion;
@@ -45,6 +47,7 @@ SceneSampler CoherentModel::sampler(bool withBricks) const {
     o.classifier = &m.classifier;
     o.activity = &m.activity;
     o.bricks = withBricks ? &m.bricks : nullptr;
+    o.region = regions ? m.region.get() : nullptr;
   }
   return s;
 }

@@ -33,9 +33,13 @@ struct CoherentModel {
   bool prepared() const { return prepared_; }
   // Moves every time-varying modality's TRL and activity cursor to frame t (static ones stay).
   void seek(int t);
-  // The modalities at the cursor frame, bricks included when `withBricks`.
-  SceneSampler sampler(bool withBricks) const;
+  // The modalities at the cursor frame, bricks included when `withBricks`; with `regions`, the
+  // region cells brute force's caster needs (castScene), for frames cast without prediction.
+  SceneSampler sampler(bool withBricks, bool regions = false) const;
   SceneRay ray(int x, int y) const;
+  // When a prediction leaves at least this share of the rays due at the next frame, it did not
+  // pay for itself: frames are cast without prediction for a while (as brute force casts them).
+  static constexpr double kPlainShare = 0.95;
   // SL1: per modality the samples inside its sample box.
   void sl1(const SceneRay& ray, SampleRange* out) const;
 

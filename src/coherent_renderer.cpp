@@ -47,10 +47,28 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
   Image image(w, h);
   const int tilesX = (w + tile - 1) / tile, tilesY = (h + tile - 1) / tile;
   std::vector<FrameStats> perTile(std::size_t(tilesX) * std::size_t(tilesY));
+  bool predicted = false;           // the frame before was cast with prediction
+  std::int64_t castBefore = 0;      // rays cast at the frame before
+  int plainUntil = first - 1, backoff = 2;
   for (int t = first; t <= last; ++t) {
     const auto start = std::chrono::steady_clock::now();
     model_.seek(t);
-    const SceneSampler scene = model_.sampler(refine);
+    // No prediction at the last frame, nor for a while after a prediction that left nearly every
+    // ray due (incoherent data): the due rays are cast as brute force casts them (the same samples,
+    // the same bits) and are due again at the next frame. The while doubles at each such probe.
+    if (predicted) {
+      std::int64_t due = 0;
+      for (std::size_t p = 0; p < tbuf.next.size(); ++p) due += tbuf.next[p] == t ? 1 : 0;
+      if (double(due) >= CoherentModel::kPlainShare * double(castBefore)) {
+        plainUntil = t + backoff - 1;
+        backoff *= 2;
+      } else {
+        backoff = 2;
+      }
+    }
+    const bool plain = t == last || t <= plainUntil;
+    const SceneSampler scene = model_.sampler(refine && !plain, plain);
+    beginCasts(std::size_t(w) * std::size_t(h));
     std::fill(perTile.begin(), perTile.end(), FrameStats{});
     forEachTile(w, h, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
       FrameStats& ts = perTile[std::size_t(y0 / tile) * std::size_t(tilesX) + std::size_t(x0 / tile)];
@@ -70,9 +88,20 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
             continue;
           }
           SampleRange* ranges = tbuf.rangesOf(p);
+          if (plain) {
+            const RayResult r = castScene(scene, model_.ray(x, y), ranges, settings_);
+            ++ts.raysCast;
+            markCast(p);
+            ts.samples += r.samples;
+            image.pixels[p] = r.color;
+            tbuf.next[p] = std::uint16_t(t + 1);
+            tbuf.resume[p] = RayResume::fromStart(frames);
+            continue;
+          }
           const RayPrediction r = castScenePredict(scene, model_.ray(x, y), ranges, settings_, t, tbuf.resume[p],
                                                    refine ? refined : nullptr);
           ++ts.raysCast;
+          markCast(p);
           ts.samples += r.samples;
           image.pixels[p] = r.color;
           tbuf.next[p] = r.next >= frames ? TBuffer::kNever : std::uint16_t(r.next);
@@ -83,6 +112,8 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
     FrameStats stats;
     stats.frame = t;
     for (const auto& s : perTile) stats += s;
+    predicted = !plain;
+    castBefore = stats.raysCast;
     stats.tbufferBytes = std::int64_t(tbuf.bytes());
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     sink(t, image, stats);

@@ -12,7 +12,7 @@ int LoadedStudy::frames() const {
   return f;
 }
 
-Scene LoadedStudy::makeScene(double tolerance) const {
+Scene LoadedStudy::makeScene(double toleranceFraction) const {
   Scene scene;
   scene.fusion = study.fusion;
   for (std::size_t i = 0; i < sequences.size(); ++i) {
@@ -22,6 +22,8 @@ Scene LoadedStudy::makeScene(double tolerance) const {
                        "' has " + std::to_string(s.frameCount()) + " frames, another modality has " +
                        std::to_string(frames()) + ": the time-varying modalities of a study must have the same frames");
     const Region* region = i < regions.size() ? regions[i].get() : nullptr;
+    const ValueRange range = s.valueRange();
+    const double tolerance = toleranceFraction * (range.hi - range.lo);
     if (region) {
       const std::vector<std::uint8_t> inside = voxelsInside(*region, s.layout());
       scene.modalities.push_back(makeModalityData(s, tfs[i], tolerance, &inside));

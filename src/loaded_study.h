@@ -20,9 +20,10 @@ struct LoadedStudy {
 
   // The study's frames (those of its time-varying modalities).
   int frames() const;
-  // Builds every modality's TRL with its region applied: what every method renders. Throws
-  // InputError naming the study file when the modalities do not fit together.
-  Scene makeScene(double tolerance = 0.0) const;
+  // Builds every modality's TRL with its region applied: what every method renders. Changes of at
+  // most toleranceFraction times a modality's value range are not coded (the lossy TRL's epsilon;
+  // 0: lossless). Throws InputError naming the study file when the modalities do not fit together.
+  Scene makeScene(double toleranceFraction = 0.0) const;
 };
 
 }  // namespace tvcast

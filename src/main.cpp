@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "animation.h"
+#include "accuracy_sweep.h"
 #include "bench.h"
 #include "trl.h"
 #include "json_object.h"
@@ -37,6 +38,7 @@ usage:
   tvcast info STUDY.json | FILE.nii[.gz] [FILE ...] | DICOM_FOLDER | FILE.dcm
                                        geometry, frames with times, value range, TRL (the paper's Table 1)
   tvcast bench STUDY.json [--methods all|M,M,...] [--repeat N] [--json FILE] [--size WxH] [--threads N]
+                         [--sweep [--quick]]
                                        run the methods in one process and print the paper's Table 2
   tvcast simulate spect|pet --out FILE.nii.gz [--atlas AAL.nii.gz] [--labels AAL.txt] [--frames N]
                 [--size N] [--spacing MM] [--fwhm MM] [--noise] [--seed N]
@@ -179,6 +181,7 @@ int info(const std::vector<std::string>& args) {
 int bench(const std::vector<std::string>& args) {
   std::optional<std::string> studyPath, methods, json, size, threads;
   int repeat = 1;
+  bool sweep = false, quick = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](std::optional<std::string>& dst) {
@@ -186,6 +189,8 @@ int bench(const std::vector<std::string>& args) {
       dst = args[++i];
     };
     if (a == "--methods") value(methods);
+    else if (a == "--sweep") sweep = true;
+    else if (a == "--quick") quick = true;
     else if (a == "--json") value(json);
     else if (a == "--size") value(size);
     else if (a == "--threads") value(threads);
@@ -216,22 +221,32 @@ int bench(const std::vector<std::string>& args) {
     }
   }
   const StudyData d = loadStudyData(study);
-  const BenchResult r = runBench(d, opt);
-  std::fputs(r.table().c_str(), stdout);
+  nlohmann::json result;
+  if (sweep) {
+    SweepOptions so;
+    so.quick = quick;
+    if (methods && *methods != "all") so.methods = opt.methods;
+    result = runAccuracySweep(d, so);
+  } else {
+    const BenchResult r = runBench(d, opt);
+    std::fputs(r.table().c_str(), stdout);
+    result = r.toJson();
+  }
   const std::filesystem::path out = json ? std::filesystem::path(*json)
-                                         : std::filesystem::path("out") / study.name / "bench.json";
+                                         : std::filesystem::path("out") / study.name / (sweep ? "sweep.json" : "bench.json");
   if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
   const auto tmp = std::filesystem::path(out.string() + ".partial");
   {
     std::ofstream f(tmp);
-    f << r.toJson().dump(2) << "\n";
+    f << result.dump(2) << "\n";
     if (!f) throw std::runtime_error(out.string() + ": cannot write the benchmark JSON");
   }
   std::filesystem::rename(tmp, out);
   std::printf("wrote %s\n", out.string().c_str());
-  for (const auto& m : r.methods)
-    if (!m.identical) {
-      std::fprintf(stderr, "tvcast: error: %s frames differ from BF-SL1's\n", toString(m.method).c_str());
+  const char* list = sweep ? "points" : "methods";
+  for (const auto& m : result[list])
+    if (!m["identical_to_bf_sl1"].get<bool>()) {
+      std::fprintf(stderr, "tvcast: error: %s frames differ from BF-SL1's\n", m["method"].get<std::string>().c_str());
       return 1;
     }
   return 0;

@@ -26,6 +26,21 @@ class Renderer {
   virtual void preprocess() = 0;
   // Renders frames first..last (inclusive) in order, handing each to `sink`.
   virtual void render(int first, int last, const FrameSink& sink) = 0;
+
+  // With a mask, every frame handed to the sink comes with the mask holding one byte per pixel
+  // (row-major): 1 for the rays cast at that frame, 0 for the others (the benchmark's accounting).
+  void recordCasts(std::vector<std::uint8_t>* mask) { castMask_ = mask; }
+
+ protected:
+  void beginCasts(std::size_t pixels) const {
+    if (castMask_) castMask_->assign(pixels, 0);
+  }
+  void markCast(std::size_t pixel) const {
+    if (castMask_) (*castMask_)[pixel] = 1;
+  }
+
+ private:
+  std::vector<std::uint8_t>* castMask_ = nullptr;
 };
 
 // The data every method renders for one modality: its TRL (a static modality's has one frame),

@@ -88,6 +88,46 @@ SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleR
 
 }  // namespace
 
+void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
+  const int w = model_.camera().width, h = model_.camera().height, tile = settings_.tileSize, n = model_.count();
+  const int tilesX = (w + tile - 1) / tile, tilesY = (h + tile - 1) / tile;
+  std::vector<FrameStats> perTile(std::size_t(tilesX) * std::size_t(tilesY));
+  for (int a = first; a <= last; ++a) {
+    const auto start = std::chrono::steady_clock::now();
+    model_.seek(a);
+    const SceneSampler scene = model_.sampler(false, true);
+    beginCasts(std::size_t(w) * std::size_t(h));
+    Image image(w, h);
+    std::fill(perTile.begin(), perTile.end(), FrameStats{});
+    forEachTile(w, h, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
+      FrameStats& ts = perTile[std::size_t(y0 / tile) * std::size_t(tilesX) + std::size_t(x0 / tile)];
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          const SceneRay ray = model_.ray(x, y);
+          SampleRange ranges[kMaxModalities];
+          model_.sl1(ray, ranges);
+          bool empty = true;
+          for (int m = 0; m < n; ++m) empty = empty && ranges[m].empty();
+          if (empty) {
+            ++ts.raysMissed;
+            continue;
+          }
+          const RayResult r = castScene(scene, ray, ranges, settings_);
+          const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+          markCast(p);
+          ++ts.raysCast;
+          ts.samples += r.samples;
+          image.pixels[p] = r.color;
+        }
+    });
+    FrameStats fs;
+    fs.frame = a;
+    for (const auto& t : perTile) fs += t;
+    fs.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    sink(a, image, fs);
+  }
+}
+
 void SimulRenderer::render(int first, int last, const FrameSink& sink) {
   if (!model_.prepared()) throw std::logic_error("SimulRenderer::render before preprocess");
   const int w = model_.camera().width, h = model_.camera().height, tile = settings_.tileSize;
@@ -100,7 +140,6 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
   std::vector<Continuation> queue;
   constexpr int kChunk = 2048;  // continuations per work item after the first frame
   const int tilesX = (w + tile - 1) / tile, tilesY = (h + tile - 1) / tile;
-
   const int n = model_.count();
   for (int a = first; a <= last; ++a) {
     const auto start = std::chrono::steady_clock::now();
@@ -108,6 +147,7 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
     fs.frame = a;
     model_.seek(a);
     const SceneSampler scene = model_.sampler(true);
+    beginCasts(std::size_t(w) * std::size_t(h));
     queue.swap(pending[std::size_t(a - first)]);
     pending[std::size_t(a - first)].clear();
     // Work items: image tiles at the first frame (every ray starts there), queue chunks after.
@@ -130,6 +170,7 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
         return runSpan<T0>(scene, ray, ranges, c, settings_, events, later[std::size_t(item)]);
       });
       ++cs.raysCast;
+      markCast(c.pixel);
       cs.samples += r.samples;
       image.pixels[c.pixel] = r.color;
     };
@@ -159,6 +200,13 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
     }
     fs.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     sink(a, image, fs);
+    // Incoherent data: when nearly every ray's span splits already at the next frame, the spans
+    // would split at every frame; the frames after are then cast in full without prediction.
+    if (a == first && a < last &&
+        double(pending[1].size()) >= CoherentModel::kPlainShare * double(std::max<std::int64_t>(fs.raysCast, 1))) {
+      renderPlain(a + 1, last, sink);
+      return;
+    }
   }
 }
 

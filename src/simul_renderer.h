@@ -24,6 +24,8 @@ class SimulRenderer : public Renderer {
   void render(int first, int last, const FrameSink& sink) override;
 
  private:
+  // Every frame cast in full without prediction (when most cells change at most frames).
+  void renderPlain(int first, int last, const FrameSink& sink);
   CoherentModel model_;
   RenderSettings settings_;
 };

@@ -1,0 +1,140 @@
+#include "accuracy_sweep.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <limits>
+
+#include "animation.h"
+#include "bench.h"
+#include "image_error.h"
+#include "parallel.h"
+#include "renderer.h"
+
+namespace tvcast {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct Setting {
+  std::string knob, value;
+  RenderSettings render;
+  double epsilon = 0;  // fraction of the value range
+};
+
+double finestSpacing(const LoadedStudy& s) {
+  double out = std::numeric_limits<double>::infinity();
+  for (const auto& q : s.sequences) {
+    const glm::dmat4& w = q.worldFromIndex();
+    for (int a = 0; a < 3; ++a) out = std::min(out, glm::length(glm::dvec3(w[a])));
+  }
+  return out;
+}
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+}  // namespace
+
+nlohmann::json runAccuracySweep(const LoadedStudy& loaded, const SweepOptions& opt) {
+  const Study& study = loaded.study;
+  const LoadedStudy memory = inMemory(loaded);
+  glm::dvec3 lo, hi;
+  worldBounds(memory.sequences, lo, hi);
+  const Camera camera = fitCamera(study.camera, lo, hi, study.width, study.height);
+  const int frames = memory.frames();
+  const glm::dvec3 bg = study.output.background;
+
+  // The reference: brute force on the raw frames, fine step, no early termination, trilinear.
+  nlohmann::json out;
+  out["study"] = study.name;
+  out["width"] = study.width;
+  out["height"] = study.height;
+  out["frames"] = frames;
+  out["threads"] = resolveThreads(study.render.threads);
+  out["machine"] = machineInfo();
+  std::vector<RgbImage> reference;
+  {
+    Scene raw = memory.makeScene();
+    for (std::size_t i = 0; i < raw.modalities.size(); ++i) raw.modalities[i].decoded = memory.sequences[i];
+    RenderSettings rs = study.render;
+    rs.method = Method::BfSl1;
+    rs.step_mm = finestSpacing(memory) / 8.0;
+    rs.maxOpacity = 1.0f;
+    rs.interpolation = Interpolation::Trilinear;
+    const auto t0 = Clock::now();
+    auto r = makeRenderer(raw, camera, rs);
+    r->preprocess();
+    r->render(0, frames - 1, [&](int, const Image& im, const FrameStats&) { reference.push_back(RgbImage::over(im, bg)); });
+    out["reference"] = {{"method", "bf-sl1 on the raw frames"}, {"step_mm", rs.step_mm}, {"max_opacity", 1.0},
+                        {"interpolation", "trilinear"}, {"seconds", since(t0)}};
+  }
+
+  // One knob at a time around the study's settings.
+  std::vector<Setting> settings;
+  const RenderSettings base = study.render;
+  settings.push_back({"base", "study", base, 0.0});
+  const std::vector<double> steps = opt.quick ? std::vector<double>{2.0} : std::vector<double>{0.5, 2.0, 4.0};
+  for (double f : steps) {
+    Setting s{"step_mm", fmt(base.step_mm * f), base, 0.0};
+    s.render.step_mm = base.step_mm * f;
+    settings.push_back(s);
+  }
+  const std::vector<float> opacities = opt.quick ? std::vector<float>{0.9f} : std::vector<float>{0.9f, 0.95f, 1.0f};
+  for (float a : opacities) {
+    if (a == base.maxOpacity) continue;
+    Setting s{"max_opacity", fmt(a), base, 0.0};
+    s.render.maxOpacity = a;
+    settings.push_back(s);
+  }
+  {
+    Setting s{"interpolation", base.interpolation == Interpolation::Trilinear ? "nearest" : "trilinear", base, 0.0};
+    s.render.interpolation = base.interpolation == Interpolation::Trilinear ? Interpolation::Nearest : Interpolation::Trilinear;
+    settings.push_back(s);
+  }
+  const std::vector<double> epsilons = opt.quick ? std::vector<double>{0.04} : std::vector<double>{0.01, 0.04, 0.1};
+  for (double e : epsilons) settings.push_back({"epsilon", fmt(e), base, e});
+
+  std::vector<Method> methods = opt.methods.empty() ? std::vector<Method>(std::begin(kAllMethods), std::end(kAllMethods)) : opt.methods;
+  out["points"] = nlohmann::json::array();
+  for (const Setting& set : settings) {
+    const auto t0 = Clock::now();
+    const Scene scene = memory.makeScene(set.epsilon);
+    const double trl_s = since(t0);
+    std::vector<std::uint64_t> bfHashes;
+    for (Method m : methods) {
+      RenderSettings rs = set.render;
+      rs.method = m;
+      auto r = makeRenderer(scene, camera, rs);
+      const auto p0 = Clock::now();
+      r->preprocess();
+      double total = trl_s + since(p0);
+      std::vector<ImageError> errors;
+      std::vector<std::uint64_t> hashes;
+      r->render(0, frames - 1, [&](int f, const Image& im, const FrameStats& st) {
+        total += st.seconds;
+        hashes.push_back(imageHash(im));
+        errors.push_back(ImageError::between(reference[std::size_t(f)], RgbImage::over(im, bg)));
+      });
+      if (bfHashes.empty()) bfHashes = hashes;  // the first method run is the setting's BF-SL1
+      double psnr = 0, minPsnr = ImageError::kPerfect, ssim = 0, maxAbs = 0;
+      for (const auto& e : errors) {
+        psnr += e.psnr_dB / double(errors.size());
+        minPsnr = std::min(minPsnr, e.psnr_dB);
+        ssim += e.ssim / double(errors.size());
+        maxAbs = std::max(maxAbs, e.maxAbs);
+      }
+      out["points"].push_back({{"knob", set.knob}, {"value", set.value}, {"method", toString(m)},
+                               {"total_s", total}, {"trl_s", trl_s}, {"psnr_db", psnr}, {"min_psnr_db", minPsnr},
+                               {"ssim", ssim}, {"max_abs", maxAbs}, {"identical_to_bf_sl1", hashes == bfHashes}});
+      std::fprintf(stderr, "sweep %s: %s=%s %-7s %.3f s  PSNR %.2f dB  SSIM %.4f\n", study.name.c_str(), set.knob.c_str(),
+                   set.value.c_str(), toString(m).c_str(), total, psnr, ssim);
+    }
+  }
+  return out;
+}
+
+}  // namespace tvcast
