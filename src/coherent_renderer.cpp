@@ -49,7 +49,7 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
   std::vector<FrameStats> perTile(std::size_t(tilesX) * std::size_t(tilesY));
   bool predicted = false;           // the frame before was cast with prediction
   std::int64_t castBefore = 0;      // rays cast at the frame before
-  int plainUntil = first - 1, backoff = 2;
+  int plainUntil = first - 1, backoff = 1;
   for (int t = first; t <= last; ++t) {
     const auto start = std::chrono::steady_clock::now();
     model_.seek(t);
@@ -63,7 +63,7 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
         plainUntil = t + backoff - 1;
         backoff *= 2;
       } else {
-        backoff = 2;
+        backoff = 1;
       }
     }
     const bool plain = t == last || t <= plainUntil;

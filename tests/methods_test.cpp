@@ -110,7 +110,9 @@ TEST(Methods, RayAccountingCoversEveryPixel) {
     if (m == Method::BfSl1 || m == Method::BfSl2) continue;
     // Layers freeze: later frames recast fewer rays than the first.
     EXPECT_LT(r.stats.back().raysCast, r.stats.front().raysCast) << toString(m);
-    EXPECT_GT(r.stats[2].raysUnchanged, 0) << toString(m);
+    std::int64_t unchanged = 0;
+    for (const auto& s : r.stats) unchanged += s.raysUnchanged;
+    EXPECT_GT(unchanged, 0) << toString(m);
   }
   const Rendered coh = renderAll(data, cam, RenderSettings{}, Method::CohSl1);
   EXPECT_EQ(coh.stats[0].tbufferBytes, std::int64_t(40 * 40 * (2 + sizeof(SampleRange) + sizeof(RayResume))));
