@@ -1,6 +1,7 @@
 #include "rigid_registration.h"
 
 #include <itkAffineTransform.h>
+#include <itkMultiThreaderBase.h>
 #include <itkCenteredTransformInitializer.h>
 #include <itkEuler3DTransform.h>
 #include <itkImage.h>
@@ -120,6 +121,9 @@ RegistrationResult run(const Volume& fixedVolume, const Volume& movingVolume, co
 }  // namespace
 
 RegistrationResult registerVolumes(const Volume& fixed, const Volume& moving, const RegistrationOptions& o) {
+  // ITK's default pool threader hands out work dynamically, so the metric's sums (and the result)
+  // could depend on scheduling; the platform threader splits the work the same way every run.
+  itk::MultiThreaderBase::SetGlobalDefaultThreader(itk::MultiThreaderBase::ThreaderEnum::Platform);
   return o.affine ? run<itk::AffineTransform<double, 3>>(fixed, moving, o) : run<itk::Euler3DTransform<double>>(fixed, moving, o);
 }
 

@@ -23,6 +23,7 @@ void CoherentModel::prepare(bool withBricks) {
     const Box grid = gridBox(m.trl->dims());
     m.sampleBox.reset();
     if (m.trl->nonEmptyVoxels()) m.sampleBox = sampleBoxAround(*m.trl->nonEmptyVoxels(), grid.lo, grid.hi);
+    if (frames == 1) continue;  // one frame: cast once, nothing to predict (no cell activity)
     m.activity = CellActivity::build(*m.trl, m.classifier, m.region.get(), frames);
     if (withBricks) m.bricks = BrickGrid::build(m.activity);
   }
@@ -32,7 +33,7 @@ void CoherentModel::prepare(bool withBricks) {
 void CoherentModel::seek(int t) {
   for (auto& m : modalities) {
     if (m.trl->frames() > 1) m.trl->seek(t);
-    m.activity.seek(t);
+    if (frames > 1) m.activity.seek(t);
   }
 }
 

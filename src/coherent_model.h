@@ -28,7 +28,8 @@ struct CoherentModality {
 struct CoherentModel {
   CoherentModel(const Scene& scene, const Camera& camera, const RenderSettings& settings);
 
-  // The method's pre-processing: sample boxes, cell activity and, with `withBricks`, brick grids.
+  // The method's pre-processing: sample boxes, cell activity and, with `withBricks`, brick grids
+  // (a study of one frame needs no activity: its only frame is cast without prediction).
   void prepare(bool withBricks);
   bool prepared() const { return prepared_; }
   // Moves every time-varying modality's TRL and activity cursor to frame t (static ones stay).

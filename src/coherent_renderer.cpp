@@ -16,7 +16,7 @@ void CoherentRenderer::preprocess() {
   const int w = model_.camera().width, h = model_.camera().height, n = model_.count();
   const std::size_t pixels = std::size_t(w) * std::size_t(h);
   baseRanges_.assign(pixels * std::size_t(n), {});
-  if (settings_.method == Method::CohSl2) {
+  if (settings_.method == Method::CohSl2 && model_.frames > 1) {
     for (int m = 0; m < n; ++m) {
       const CoherentModality& mod = model_.modalities[std::size_t(m)];
       const std::vector<SampleRange> r =
@@ -83,6 +83,7 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
           }
           if (empty) {  // SL3 may leave a due ray nothing to sample: it is transparent now
             image.pixels[p] = {};
+            markCast(p);
             tbuf.next[p] = TBuffer::kNever;
             ++ts.raysMissed;
             continue;

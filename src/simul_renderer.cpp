@@ -130,6 +130,10 @@ void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
 
 void SimulRenderer::render(int first, int last, const FrameSink& sink) {
   if (!model_.prepared()) throw std::logic_error("SimulRenderer::render before preprocess");
+  if (model_.frames == 1) {  // one frame: nothing to predict
+    renderPlain(first, last, sink);
+    return;
+  }
   const int w = model_.camera().width, h = model_.camera().height, tile = settings_.tileSize;
   const int nf = last - first + 1;
   // Frame a's image is final once frame a's spans have run: every span covering a starts at or

@@ -101,6 +101,21 @@ TEST(Methods, SameFramesForAnyThreadCount) {
   }
 }
 
+// Every voxel changing at every frame: the coherent methods fall back to plain casts, with the
+// same frames.
+TEST(Methods, EveryMethodEqualsBruteForceOnIncoherentData) {
+  TransferFunction tf;
+  tf.colormap = "hot";
+  tf.emptyThreshold = 1;
+  tf.opacity = {{1, 0.0}, {255, 0.3}};
+  for (double change : {1.0, 0.5}) {
+    const ModalityData data = makeModalityData(makeNoise(Dims{14, 12, 10}, 7, change, 0.4, 3), tf);
+    RenderSettings rs;
+    rs.step_mm = 0.6;
+    expectSameAsBruteForce(data, scenes::obliqueCamera(40, 30), rs, "noise " + std::to_string(change));
+  }
+}
+
 TEST(Methods, RayAccountingCoversEveryPixel) {
   const ModalityData data = makeModalityData(makeFireball(32, 6), scenes::fireballTf());
   const Camera cam = scenes::obliqueCamera(90, 40);

@@ -65,3 +65,23 @@ TEST(Phantoms, AbsurdSizesAreRefused) {
   EXPECT_THROW(makeFireball(100000, 10), std::invalid_argument);
   EXPECT_THROW(makeMovingball(64, 0), std::invalid_argument);
 }
+
+TEST(Phantoms, NoiseChangesTheRequestedShareOfVoxels) {
+  const Sequence s = makeNoise(Dims{20, 10, 5}, 4, 0.25, 0.5, 9, glm::dvec3(1, 1, 3));
+  ASSERT_EQ(s.frameCount(), 4);
+  EXPECT_NEAR(glm::length(glm::dvec3(s.worldFromIndex()[2])), 3.0, 1e-12);
+  const Volume a = s.frame(1), b = s.frame(2), again = s.frame(1);
+  EXPECT_TRUE(a.storage() == again.storage());  // any frame, any order, the same values
+  int changed = 0, empty = 0;
+  for (std::size_t v = 0; v < a.dims().count(); ++v) {
+    changed += a.get(v) != b.get(v) ? 1 : 0;
+    empty += a.get(v) == 0 ? 1 : 0;
+  }
+  // About 25% redrawn (some redraws give the same value), about half empty.
+  EXPECT_GT(changed, 150);
+  EXPECT_LT(changed, 300);
+  EXPECT_GT(empty, 400);
+  EXPECT_LT(empty, 600);
+  EXPECT_ANY_THROW(makeNoise(Dims{0, 1, 1}, 2, 0.5, 0.5, 1));
+  EXPECT_ANY_THROW(makeNoise(Dims{2, 2, 2}, 2, 1.5, 0.5, 1));
+}

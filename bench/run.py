@@ -1,0 +1,365 @@
+#!/usr/bin/python3
+"""tvcast's benchmark report: runs tvcast on the shipped studies and on generated stability and
+scaling scenes (one tvcast process per study and setting), then writes DIR/REPORT.md with tables
+and PNG charts (matplotlib) and the raw figures as JSON and CSV.
+
+    scripts/bench [--quick] [--out DIR]
+
+Every figure in the report comes from the runs of this command on this machine.
+"""
+import argparse
+import csv
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TVCAST = os.path.join(ROOT, "build", "tvcast")
+METHODS = ["bf-sl1", "bf-sl2", "coh-sl1", "coh-sl2", "coh-sl3", "simul"]
+
+# The paper's published figures (Tables 1-3), for the side-by-side columns.
+PAPER_TABLE1 = {"fireball": (0.52, 0.52, 0.61), "movingball": (0.19, 0.03, 0.36), "brain-spect-mr": (0.19, 0.14, 0.49)}
+PAPER_TABLE2 = {"bf-sl1": (0.31, 6.62, 7.38, 1.0), "bf-sl2": (2.53, 3.51, 4.29, 0.61), "coh-sl1": (0.31, 6.52, 2.74, 0.43),
+                "coh-sl2": (2.53, 3.50, 2.20, 0.36), "coh-sl3": (0.48, 7.15, 1.85, 0.33), "simul": (0.47, 0.99, 0.99, 0.14)}
+PAPER_TABLE3 = {"fireball": {"bf-sl1": 1.0, "bf-sl2": 0.61, "coh-sl1": 0.43, "coh-sl2": 0.36, "coh-sl3": 0.33, "simul": 0.14},
+                "multiball": {"bf-sl1": 1.0, "coh-sl1": 0.04, "coh-sl3": 0.04, "simul": 0.03},
+                "brain-spect-mr": {"bf-sl1": 1.0, "bf-sl2": 0.41, "coh-sl1": 0.71, "coh-sl2": 0.37, "coh-sl3": 0.34, "simul": 0.35}}
+
+
+def log(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def run(args):
+    """Runs tvcast; a failure stops the report (a method whose frames differ fails its bench)."""
+    t = time.time()
+    p = subprocess.run([TVCAST] + args, capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit("scripts/bench: tvcast %s failed (%d):\n%s%s" % (" ".join(args), p.returncode, p.stdout, p.stderr))
+    log("  tvcast %s  (%.1f s)" % (" ".join(os.path.relpath(a, ROOT) if a.startswith(ROOT) else a for a in args), time.time() - t))
+    return p.stdout
+
+
+def study_path(name):
+    return os.path.join(ROOT, "studies", name + ".json")
+
+
+def write_study(path, study):
+    with open(path, "w") as f:
+        json.dump(study, f, indent=1)
+    return path
+
+
+def bench(study, out, name, size=None, repeat=1):
+    path = os.path.join(out, "raw", "bench-%s.json" % name)
+    args = ["bench", study, "--json", path, "--repeat", str(repeat)]
+    if size:
+        args += ["--size", size]
+    run(args)
+    with open(path) as f:
+        return json.load(f)
+
+
+def table1(studies):
+    rows = []
+    for name in studies:
+        text = run(["info", study_path(name)])
+        for block in text.split("\n\n")[1:]:
+            head = block.strip().split("\n")[0]
+            m = re.search(r"Table 1: size (\S+)\s+nb (\d+)\s+nf (\d+)\s+r_sel ([\d.]+)\s+r_coh ([\d.]+)\s+r_occ ([\d.]+)", block)
+            b = re.search(r"TRL bytes: (\d+) actual .*formula: (\d+) \(r_occ ([\d.]+)\)", block)
+            if not m:
+                continue
+            rows.append({"study": name, "modality": head.split(" ")[0], "size": m.group(1), "nb": int(m.group(2)),
+                         "nf": int(m.group(3)), "r_sel": float(m.group(4)), "r_coh": float(m.group(5)),
+                         "r_occ": float(m.group(6)), "trl_bytes": int(b.group(1)), "paper_formula_bytes": int(b.group(2)),
+                         "r_occ_formula": float(b.group(3))})
+    return rows
+
+
+def pareto(points):
+    """Points (time, psnr) not dominated by a faster and at least as accurate one."""
+    front, best = [], -1.0
+    for t, q in sorted(points):
+        if q > best:
+            front.append((t, q))
+            best = q
+    return front
+
+
+def chart_sweep(sweep, png):
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    allpts = []
+    for m in METHODS:
+        pts = [(p["total_s"], p["psnr_db"], p["knob"] + "=" + p["value"]) for p in sweep["points"] if p["method"] == m]
+        if not pts:
+            continue
+        pts.sort()
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=4, lw=1, label=m)
+        allpts += [(p[0], p[1]) for p in pts]
+    front = pareto(allpts)
+    ax.plot([p[0] for p in front], [p[1] for p in front], "k--", lw=1.5, label="Pareto front")
+    ax.set_xscale("log")
+    ax.set_xlabel("total animation time (s, log)")
+    ax.set_ylabel("mean PSNR against the reference (dB)")
+    ax.set_title("%s: speed against accuracy" % sweep["study"])
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return front
+
+
+def chart_scaling(series, xlabel, png, title, logx=False):
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for m in METHODS:
+        pts = [(x, r[m]) for x, r in series if m in r]
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=4, label=m)
+    if logx:
+        ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("total animation time (s, log)")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def totals(b):
+    return {m["method"]: m["total_s"] for m in b["methods"]}
+
+
+def fireball_variant(out, name, frames=10, size=100):
+    s = json.load(open(study_path("fireball")))
+    s["name"] = name
+    s["modalities"][0]["source"] = {"phantom": "fireball", "size": size, "frames": frames}
+    return write_study(os.path.join(out, "studies", name + ".json"), s)
+
+
+def noise_study(out, name, change=1.0, dims=(48, 48, 48), spacing=(1, 1, 1), frames=8, tf=None, camera=None, render=None):
+    tf = tf or {"colormap": "hot", "colormap_range": [0, 255], "empty_threshold": 1, "opacity": [[1, 0.0], [255, 0.3]]}
+    s = {"name": name,
+         "modalities": [{"name": "noise", "kind": "SPECT", "transfer_function": tf,
+                         "source": {"phantom": "noise", "dims": list(dims), "spacing": list(spacing), "frames": frames,
+                                    "change": change, "empty": 0.5, "seed": 7}}],
+         "camera": camera or {"view": "oblique"},
+         "render": render or {"step_mm": 0.5, "width": 400, "height": 400}}
+    return write_study(os.path.join(out, "studies", name + ".json"), s)
+
+
+def stability_scenes(out, quick):
+    fb = json.load(open(study_path("fireball")))
+    scenes = []
+
+    def variant(name, what, edit, size=None):
+        s = json.loads(json.dumps(fb))
+        s["name"] = name
+        s["modalities"][0]["source"]["size"] = 64
+        edit(s)
+        scenes.append((name, what, write_study(os.path.join(out, "studies", name + ".json"), s), size))
+
+    scenes.append(("every-voxel-changes", "noise, every voxel redrawn at every frame (r_coh about 1)",
+                   noise_study(out, "every-voxel-changes", 1.0), None))
+    scenes.append(("noisy-30", "noise, 30% of the voxels redrawn per frame", noise_study(out, "noisy-30", 0.3), None))
+    variant("empty-selection", "a selection no value reaches", lambda s: s["modalities"][0]["transfer_function"].update(selection=[[300, 400]]))
+    variant("all-opaque", "opacity 1 for every non-empty value",
+            lambda s: s["modalities"][0]["transfer_function"].update(opacity=[[1, 1.0], [255, 1.0]], selection=[[1, 255]]))
+    variant("one-frame", "a single frame", lambda s: s["modalities"][0]["source"].update(frames=1))
+    variant("camera-inside", "the eye at the centre of the volume",
+            lambda s: s.update(camera={"eye": [1, 2, 3], "center": [30, 10, 5], "fov_deg": 90}))
+    scenes.append(("one-voxel-slab", "a slab one voxel thick (64 x 64 x 1)",
+                   noise_study(out, "one-voxel-slab", 0.3, dims=(64, 64, 1), camera={"view": "superior"}), None))
+    scenes.append(("anisotropic", "spacing 0.3 x 0.3 x 8 mm",
+                   noise_study(out, "anisotropic", 0.3, dims=(96, 96, 6), spacing=(0.3, 0.3, 8)), None))
+    variant("tiny-image", "a 4 x 4 image", lambda s: None, "4x4")
+    variant("huge-image", "a 1600 x 1600 image" if not quick else "a 1024 x 1024 image", lambda s: None,
+            "1600x1600" if not quick else "1024x1024")
+    scenes.append(("noisy-brain-spect", "the simulated SPECT with Poisson noise, over the MR",
+                   study_path("brain-spect-mr-noisy"), "128x128" if quick else "256x256"))
+    return scenes
+
+
+def md_table(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="smaller images and fewer settings (about 3 minutes)")
+    ap.add_argument("--out", default=os.path.join(ROOT, "out", "bench"), help="report folder (out/bench)")
+    a = ap.parse_args()
+    out = os.path.abspath(a.out)
+    for d in ("raw", "studies", "charts"):
+        os.makedirs(os.path.join(out, d), exist_ok=True)
+    t0 = time.time()
+    quick = a.quick
+    size = "400x400" if quick else None  # the studies' own 800x800 / 512x512 in the full run
+    repeat = 1 if quick else 2
+
+    log("Table 1")
+    t1 = table1(["fireball", "movingball", "multiball", "brain-spect-mr", "fmri-over-mr"])
+
+    log("Tables 2 and 3, ray accounting, oracle")
+    gains = {}
+    benches = {}
+    for name in ["fireball", "movingball", "multiball", "brain-spect-mr", "brain-spect-mr-noisy", "brain-spect-left-hemisphere"]:
+        if quick and name in ("movingball", "brain-spect-left-hemisphere"):
+            continue
+        benches[name] = bench(study_path(name), out, name, size, repeat)
+        gains[name] = {m["method"]: m["gain"] for m in benches[name]["methods"]}
+
+    log("Speed against accuracy")
+    sweeps = {}
+    for name in ["fireball", "brain-spect-mr", "brain-spect-mr-noisy"]:
+        path = os.path.join(out, "raw", "sweep-%s.json" % name)
+        args = ["bench", study_path(name), "--sweep", "--json", path]
+        if quick:
+            args += ["--quick", "--size", "200x200"]
+        run(args)
+        sweeps[name] = json.load(open(path))
+    fronts = {n: chart_sweep(s, os.path.join(out, "charts", "speed-accuracy-%s.png" % n)) for n, s in sweeps.items()}
+
+    log("Stability")
+    stability = []
+    for name, what, path, sz in stability_scenes(out, quick):
+        b = bench(path, out, "stability-" + name, sz if sz else ("200x200" if quick else None))
+        bf = b["methods"][0]["total_s"]
+        stability.append((name, what, {m["method"]: (m["total_s"] / bf, m["identical_to_bf_sl1"]) for m in b["methods"]}))
+
+    log("Scaling")
+    scaling = {}
+    sizes = [100, 200, 400] if quick else [200, 400, 800, 1600]
+    scaling["image"] = [(s, totals(bench(study_path("fireball"), out, "scale-image-%d" % s, "%dx%d" % (s, s)))) for s in sizes]
+    frames = [5, 10, 20] if quick else [5, 10, 20, 40]
+    scaling["frames"] = [(f, totals(bench(fireball_variant(out, "fireball-%df" % f, frames=f), out, "scale-frames-%d" % f,
+                                          "200x200" if quick else "400x400"))) for f in frames]
+    vols = [32, 64, 96] if quick else [64, 128, 256]
+    mb = json.load(open(study_path("movingball")))
+    series = []
+    for n in vols:
+        s = json.loads(json.dumps(mb))
+        s["name"] = "movingball-%d" % n
+        s["modalities"][0]["source"] = {"phantom": "movingball", "size": n, "frames": 20}
+        series.append((n, totals(bench(write_study(os.path.join(out, "studies", s["name"] + ".json"), s), out,
+                                       "scale-volume-%d" % n, "200x200" if quick else "400x400"))))
+    scaling["volume"] = series
+    changes = [0.01, 0.1, 1.0] if quick else [0.01, 0.03, 0.1, 0.3, 1.0]
+    scaling["r_coh"] = [(c, totals(bench(noise_study(out, "noise-%g" % c, c), out, "scale-change-%g" % c,
+                                         "200x200" if quick else None))) for c in changes]
+    chart_scaling(scaling["image"], "image side (pixels)", os.path.join(out, "charts", "scaling-image.png"), "fireball: image size", True)
+    chart_scaling(scaling["frames"], "frames", os.path.join(out, "charts", "scaling-frames.png"), "fireball: frame count", True)
+    chart_scaling(scaling["volume"], "movingball side (voxels)", os.path.join(out, "charts", "scaling-volume.png"), "movingball: volume size", True)
+    chart_scaling(scaling["r_coh"], "share of voxels redrawn per frame", os.path.join(out, "charts", "scaling-coherence.png"),
+                  "noise: temporal coherence", True)
+
+    # ---- the report ----
+    fb = benches["fireball"]
+    machine = fb["machine"]
+    r = ["# tvcast benchmark report", "",
+         "Machine: %s, %s cores; date %s; %s threads. Command: `scripts/bench%s`; %.0f s in all. "
+         "Every figure below comes from this run; times vary by about 30%% on this shared VM, ratios less."
+         % (machine["cpu"], machine["cores"], machine["date"], fb["threads"], " --quick" if quick else "", time.time() - t0), ""]
+    r += ["## Table 1 — datasets", "",
+          "r_sel, r_coh and r_occ as the paper defines them; TRL bytes: this layout's actual bytes and the paper's "
+          "Occup(TRL) formula. Paper columns: the paper's dataset of the same kind (Fireball, Movingball 512³, SPECT of MR-SPECT).", "",
+          md_table(["study", "modality", "size", "nb", "nf", "r_sel", "r_coh", "r_occ", "TRL bytes", "formula bytes",
+                    "paper r_sel / r_coh / r_occ"],
+                   [[x["study"], x["modality"], x["size"], x["nb"], x["nf"], "%.2f" % x["r_sel"], "%.2f" % x["r_coh"],
+                     "%.2f" % x["r_occ"], x["trl_bytes"], x["paper_formula_bytes"],
+                     " / ".join("%.2f" % v for v in PAPER_TABLE1[x["study"]]) if x["study"] in PAPER_TABLE1 else "—"]
+                    for x in t1]), ""]
+    r += ["## Table 2 — fireball (%dx%d, %d frames)" % (fb["width"], fb["height"], fb["frames"]), "",
+          md_table(["method", "PP (s)", "first fr. (s)", "next fr. (s)", "gain", "paper PP / first / next", "paper gain"],
+                   [[m["method"], "%.3f" % m["preprocess_s"], "%.4f" % m["first_frame_s"], "%.4f" % m["next_frames_s"],
+                     "%.3f" % m["gain"], " / ".join("%.2f" % v for v in PAPER_TABLE2[m["method"]][:3]),
+                     "%.2f" % PAPER_TABLE2[m["method"]][3]] for m in fb["methods"]]), ""]
+    r += ["## Table 3 — gain per method per dataset (total animation time relative to BF-SL1)", "",
+          md_table(["method"] + list(gains) + ["paper fireball", "paper multiball", "paper MR-SPECT"],
+                   [[m] + ["%.3f" % gains[n].get(m, float("nan")) for n in gains] +
+                    [("%.2f" % PAPER_TABLE3[p][m]) if m in PAPER_TABLE3[p] else "—" for p in ("fireball", "multiball", "brain-spect-mr")]
+                    for m in METHODS]), ""]
+    r += ["## Ray accounting and the oracle", "",
+          "Over the frames after the first: rays recast (share of all pixels), the prediction's precision (of the rays "
+          "recast, the share whose pixel changed in BF-SL1's frames) and recall (of the changed pixels, the share recast: "
+          "1 for an exact method). The paper skips 60–88 % of the rays. The oracle casts the first frame in full and then "
+          "exactly the changed rays over their BF-SL2 intervals, without pre-processing: a lower bound. "
+          "`x oracle`: total time over the oracle's.", ""]
+    rows = []
+    for n, b in benches.items():
+        for m in b["methods"]:
+            rows.append([n, m["method"], "%.1f%%" % (100 * (1 - m["recast_share"])), "%.1f%%" % (100 * m["recast_share"]),
+                         "%.1f%%" % (100 * m["precision"]), "%.3f" % m["recall"], "%.2f" % m["vs_oracle"],
+                         "yes" if m["identical_to_bf_sl1"] else "NO"])
+    r += [md_table(["study", "method", "skipped", "recast", "precision", "recall", "x oracle", "= BF-SL1"], rows), ""]
+    r += [md_table(["study", "oracle total (s)", "changed pixels per frame"],
+                   [[n, "%.3f" % b["oracle"]["total_s"], "%.1f%%" % (100 * b["oracle"]["changed_share"])] for n, b in benches.items()]), ""]
+    r += ["## Speed against accuracy", "",
+          "Reference: BF-SL1 on the raw frames (no TRL), step 1/8 of the finest voxel spacing, no early termination, trilinear. "
+          "Knobs, one at a time around each study's settings: step, early-termination opacity, interpolation and the lossy TRL's "
+          "epsilon (changes of at most epsilon times the value range are not coded; new here, the paper has none). At one setting "
+          "every method gives the same frames (checked), so the methods differ in time only. Dashed: the Pareto front.", ""]
+    for n, s in sweeps.items():
+        r += ["### %s (%dx%d)" % (n, s["width"], s["height"]), "", "![%s](charts/speed-accuracy-%s.png)" % (n, n), ""]
+        rows = []
+        for p in s["points"]:
+            if p["method"] in ("bf-sl1", "coh-sl3", "simul"):
+                rows.append([p["knob"], p["value"], p["method"], "%.3f" % p["total_s"], "%.2f" % p["psnr_db"],
+                             "%.2f" % p["min_psnr_db"], "%.4f" % p["ssim"], "%.3f" % p["max_abs"]])
+        r += [md_table(["knob", "value", "method", "total (s)", "PSNR (dB)", "min PSNR", "SSIM", "max abs"], rows), ""]
+        r += ["Pareto front (time s, PSNR dB): " + ", ".join("(%.3f, %.2f)" % p for p in fronts[n]), ""]
+    r += ["## Stability where methods fail", "",
+          "Each scene with every method: `=` the frames equal BF-SL1's bit for bit; the figure is the total time relative to "
+          "BF-SL1. Where the coherent methods cannot win they fall back to plain casts (a prediction that leaves at least 95 % "
+          "of the rays due is not repeated for a while; Simul casts every frame in full when 95 % of its spans split at the "
+          "second frame). Bold: more than 1.1x brute force.", ""]
+    rows = []
+    for name, what, res in stability:
+        row = [name, what]
+        for m in METHODS:
+            ratio, same = res[m]
+            cell = "%.2f" % ratio
+            row.append(("**%s**" % cell if ratio > 1.1 else cell) + (" =" if same else " DIFFERS"))
+        rows.append(row)
+    r += [md_table(["scene", "what"] + METHODS, rows), "",
+          "Not in the suite: a camera or a transfer function that changes during the sequence (tvcast's animations have "
+          "one view and one transfer function).", ""]
+    r += ["## Scaling", "",
+          "![image size](charts/scaling-image.png) ![frames](charts/scaling-frames.png)", "",
+          "![volume size](charts/scaling-volume.png) ![coherence](charts/scaling-coherence.png)", ""]
+    for key, label in (("image", "image side"), ("frames", "frames"), ("volume", "movingball side"), ("r_coh", "voxels redrawn per frame")):
+        r += [md_table([label] + METHODS, [[x] + ["%.3f" % t.get(m, float("nan")) for m in METHODS] for x, t in scaling[key]]), ""]
+    r += ["## Peers", "", "Not measured in this report: the VTK harness (`bench/peers/`) is not written yet.", ""]
+    with open(os.path.join(out, "REPORT.md"), "w") as f:
+        f.write("\n".join(r))
+    with open(os.path.join(out, "summary.csv"), "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["study", "method", "preprocess_s", "first_frame_s", "next_frames_s", "total_s", "gain", "recast_share",
+                    "precision", "recall", "vs_oracle", "identical"])
+        for n, b in benches.items():
+            for m in b["methods"]:
+                w.writerow([n, m["method"], m["preprocess_s"], m["first_frame_s"], m["next_frames_s"], m["total_s"], m["gain"],
+                            m["recast_share"], m["precision"], m["recall"], m["vs_oracle"], m["identical_to_bf_sl1"]])
+    with open(os.path.join(out, "raw", "stability.json"), "w") as f:
+        json.dump([{"scene": n, "what": w, "ratios": {m: v[0] for m, v in res.items()},
+                    "identical": {m: v[1] for m, v in res.items()}} for n, w, res in stability], f, indent=1)
+    with open(os.path.join(out, "raw", "scaling.json"), "w") as f:
+        json.dump(scaling, f, indent=1)
+    log("wrote %s (%.0f s)" % (os.path.join(out, "REPORT.md"), time.time() - t0))
+
+
+if __name__ == "__main__":
+    main()
