@@ -177,6 +177,11 @@ def stability_scenes(out, quick):
     variant("all-opaque", "opacity 1 for every non-empty value",
             lambda s: s["modalities"][0]["transfer_function"].update(opacity=[[1, 1.0], [255, 1.0]], selection=[[1, 255]]))
     variant("one-frame", "a single frame", lambda s: s["modalities"][0]["source"].update(frames=1))
+    variant("camera-orbit", "the camera turning 10 degrees at every frame",
+            lambda s: s["camera"].update(orbit_deg_per_frame=10))
+    variant("tf-change", "the selection and opacity changing at frame 5",
+            lambda s: s["modalities"][0].update(transfer_function_changes=[
+                {"frame": 5, "transfer_function": {"selection": [[120, 255]], "opacity": [[1, 0.0], [120, 0.1], [255, 0.9]]}}]))
     variant("camera-inside", "the eye at the centre of the volume",
             lambda s: s.update(camera={"eye": [1, 2, 3], "center": [30, 10, 5], "fov_deg": 90}))
     scenes.append(("one-voxel-slab", "a slab one voxel thick (64 x 64 x 1)",
@@ -191,6 +196,56 @@ def stability_scenes(out, quick):
     return scenes
 
 
+def peers_section(out, fb_bench):
+    """VTK's vtkFixedPointVolumeRayCastMapper on fireball: time per frame and image difference."""
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    log("Peers")
+    build = os.path.join(ROOT, "build-peers")
+    subprocess.run(["cmake", "-S", os.path.join(ROOT, "bench", "peers"), "-B", build, "-DCMAKE_BUILD_TYPE=Release"],
+                   check=True, capture_output=True)
+    subprocess.run(["cmake", "--build", build, "-j", "2"], check=True, capture_output=True)
+    export, vtk_out, ours = (os.path.join(out, "peer", d) for d in ("export", "vtk", "tvcast"))
+    size = "%dx%d" % (fb_bench["width"], fb_bench["height"])
+    for d in (export, ours):
+        if os.path.isdir(d):
+            subprocess.run(["rm", "-rf", d], check=True)
+    run(["export", study_path("fireball"), "--out", export, "--size", size])
+    run(["render", study_path("fireball"), "--method", "simul", "--out", ours, "--size", size, "--no-gif"])
+    t = time.time()
+    p = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1920x1080x24", os.path.join(build, "vtk_peer"), export, vtk_out,
+                        "--threads", str(fb_bench["threads"])], capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit("scripts/bench: the VTK peer failed:\n" + p.stdout + p.stderr)
+    log("  vtk_peer (%.1f s)" % (time.time() - t))
+    peer = json.load(open(os.path.join(vtk_out, "peer.json")))
+    vtk_s = sum(peer["seconds"]) / len(peer["seconds"])
+    diffs, psnrs = [], []
+    for f in range(len(peer["seconds"])):
+        a_img = mpimg.imread(os.path.join(vtk_out, "frame_%04d.png" % f))[..., :3].astype(float)
+        b_img = mpimg.imread(os.path.join(ours, "frame_%04d.png" % f))[..., :3].astype(float)
+        d = np.abs(a_img - b_img)
+        diffs.append(d.mean() * 255)
+        mse = (d ** 2).mean()
+        psnrs.append(10 * np.log10(1 / mse) if mse > 0 else 100)
+    methods = {m["method"]: m for m in fb_bench["methods"]}
+    frames = fb_bench["frames"]
+    rows = [["VTK vtkFixedPointVolumeRayCastMapper (%d threads)" % peer["threads"], "%.4f" % vtk_s, "1.00"]]
+    for m in METHODS:
+        per = methods[m]["total_s"] / frames
+        rows.append(["tvcast " + m + " (total / frames, pre-processing included)", "%.4f" % per, "%.2f" % (per / vtk_s)])
+    return ["## Peers", "",
+            "VTK 9.1 (Debian libvtk9-dev), vtkFixedPointVolumeRayCastMapper, offscreen under Xvfb, fireball at %s: the "
+            "frames tvcast exports (`tvcast export`), the same transfer function tabulated on 256 values (selection and "
+            "empty threshold applied), camera, step and image size; the data changed at every frame. VTK re-casts every ray "
+            "of every frame." % size, "",
+            md_table(["renderer", "seconds per frame", "relative to VTK"], rows), "",
+            "Image difference, VTK against tvcast's frames (8-bit PNG): mean absolute %.2f of 255, PSNR %.1f dB (mean over "
+            "frames). VTK composites its own way (fixed-point, its own sample placement and opacity correction), so the images "
+            "agree in content, not bit for bit." % (sum(diffs) / len(diffs), sum(psnrs) / len(psnrs)), ""]
+
+
 def md_table(header, rows):
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
@@ -201,6 +256,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="smaller images and fewer settings (about 3 minutes)")
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "bench"), help="report folder (out/bench)")
+    ap.add_argument("--peers", action="store_true", help="also build and run the VTK peer (bench/peers)")
     a = ap.parse_args()
     out = os.path.abspath(a.out)
     for d in ("raw", "studies", "charts"):
@@ -335,14 +391,15 @@ def main():
             row.append(("**%s**" % cell if ratio > 1.1 else cell) + (" =" if same else " DIFFERS"))
         rows.append(row)
     r += [md_table(["scene", "what"] + METHODS, rows), "",
-          "Not in the suite: a camera or a transfer function that changes during the sequence (tvcast's animations have "
-          "one view and one transfer function).", ""]
+          "A camera or transfer function that changes cuts the animation into runs of frames with one view; each run has its "
+          "own renderer (and pre-processing), and a run of one frame is cast by brute force: nothing is left to predict.", ""]
     r += ["## Scaling", "",
           "![image size](charts/scaling-image.png) ![frames](charts/scaling-frames.png)", "",
           "![volume size](charts/scaling-volume.png) ![coherence](charts/scaling-coherence.png)", ""]
     for key, label in (("image", "image side"), ("frames", "frames"), ("volume", "movingball side"), ("r_coh", "voxels redrawn per frame")):
         r += [md_table([label] + METHODS, [[x] + ["%.3f" % t.get(m, float("nan")) for m in METHODS] for x, t in scaling[key]]), ""]
-    r += ["## Peers", "", "Not measured in this report: the VTK harness (`bench/peers/`) is not written yet.", ""]
+    r += peers_section(out, benches["fireball"]) if a.peers else [
+        "## Peers", "", "Not measured in this run: `scripts/bench --peers` builds and runs the VTK harness (`bench/peers/`).", ""]
     with open(os.path.join(out, "REPORT.md"), "w") as f:
         f.write("\n".join(r))
     with open(os.path.join(out, "summary.csv"), "w", newline="") as f:

@@ -73,12 +73,19 @@ Region loadRegion(const RegionSpec& spec, const std::string& studyFile) {
 }
 
 LoadedStudy loadStudy(const Study& study) {
-  LoadedStudy d{study, {}, {}, {}};
+  LoadedStudy d{study, {}, {}, {}, {}};
   for (std::size_t i = 0; i < study.modalities.size(); ++i) {
     const ModalitySpec& m = study.modalities[i];
     Sequence s = loadSource(study, m);
     if (m.transform) s = s.withWorldFromIndex(registered(study, *m.transform, s.worldFromIndex()));
     d.tfs.push_back(m.transferFunction.over(presetTransferFunction(m.kind, s.valueRange())));
+    std::vector<LoadedStudy::TransferFunctionChange> changes;
+    TransferFunction current = d.tfs.back();
+    for (const auto& c : m.transferFunctionChanges) {
+      current = c.spec.over(current);
+      changes.push_back({c.frame, current});
+    }
+    d.tfChanges.push_back(std::move(changes));
     d.sequences.push_back(std::move(s));
   }
   // Each modality's regions, intersected.

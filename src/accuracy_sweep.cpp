@@ -10,6 +10,7 @@
 #include "image_error.h"
 #include "parallel.h"
 #include "renderer.h"
+#include "view_segments.h"
 
 namespace tvcast {
 
@@ -66,9 +67,9 @@ nlohmann::json runAccuracySweep(const LoadedStudy& loaded, const SweepOptions& o
     rs.maxOpacity = 1.0f;
     rs.interpolation = Interpolation::Trilinear;
     const auto t0 = Clock::now();
-    auto r = makeRenderer(raw, camera, rs);
-    r->preprocess();
-    r->render(0, frames - 1, [&](int, const Image& im, const FrameStats&) { reference.push_back(RgbImage::over(im, bg)); });
+    double pp = 0;
+    renderSegments(raw, viewSegments(memory, camera, 0, frames - 1), rs,
+                   [&](int, const Image& im, const FrameStats&) { reference.push_back(RgbImage::over(im, bg)); }, pp);
     out["reference"] = {{"method", "bf-sl1 on the raw frames"}, {"step_mm", rs.step_mm}, {"max_opacity", 1.0},
                         {"interpolation", "trilinear"}, {"seconds", since(t0)}};
   }
@@ -98,6 +99,7 @@ nlohmann::json runAccuracySweep(const LoadedStudy& loaded, const SweepOptions& o
   const std::vector<double> epsilons = opt.quick ? std::vector<double>{0.04} : std::vector<double>{0.01, 0.04, 0.1};
   for (double e : epsilons) settings.push_back({"epsilon", fmt(e), base, e});
 
+  const std::vector<ViewSegment> segments = viewSegments(memory, camera, 0, frames - 1);
   std::vector<Method> methods = opt.methods.empty() ? std::vector<Method>(std::begin(kAllMethods), std::end(kAllMethods)) : opt.methods;
   out["points"] = nlohmann::json::array();
   for (const Setting& set : settings) {
@@ -108,17 +110,14 @@ nlohmann::json runAccuracySweep(const LoadedStudy& loaded, const SweepOptions& o
     for (Method m : methods) {
       RenderSettings rs = set.render;
       rs.method = m;
-      auto r = makeRenderer(scene, camera, rs);
-      const auto p0 = Clock::now();
-      r->preprocess();
-      double total = trl_s + since(p0);
+      double total = trl_s;
       std::vector<ImageError> errors;
       std::vector<std::uint64_t> hashes;
-      r->render(0, frames - 1, [&](int f, const Image& im, const FrameStats& st) {
+      renderSegments(scene, segments, rs, [&](int f, const Image& im, const FrameStats& st) {
         total += st.seconds;
         hashes.push_back(imageHash(im));
         errors.push_back(ImageError::between(reference[std::size_t(f)], RgbImage::over(im, bg)));
-      });
+      }, total);
       if (bfHashes.empty()) bfHashes = hashes;  // the first method run is the setting's BF-SL1
       double psnr = 0, minPsnr = ImageError::kPerfect, ssim = 0, maxAbs = 0;
       for (const auto& e : errors) {

@@ -11,6 +11,7 @@
 #include "output_stage.h"
 #include "parallel.h"
 #include "renderer.h"
+#include "view_segments.h"
 
 namespace tvcast {
 
@@ -84,14 +85,13 @@ AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOption
   const auto t0 = std::chrono::steady_clock::now();
   const Scene scene = loaded.makeScene();
   result.trlSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  auto renderer = makeRenderer(scene, camera, study.render);
-  renderer->preprocess();
-  result.preprocessSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.preprocessSeconds = result.trlSeconds;
 
   std::vector<std::vector<unsigned char>> gifFrames;
   const int total = last - opt.firstFrame + 1;
   if (opt.progress) progressBar(0, total);
-  renderer->render(opt.firstFrame, last, [&](int f, const Image& image, const FrameStats& stats) {
+  const std::vector<ViewSegment> segments = viewSegments(loaded, camera, opt.firstFrame, last);
+  renderSegments(scene, segments, study.render, [&](int f, const Image& image, const FrameStats& stats) {
     result.frames.push_back(stats);
     char name[64];
     frameName(name, sizeof name, f, "png");
@@ -102,7 +102,7 @@ AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOption
     }
     if (study.output.gif) gifFrames.push_back(toRgb8(image, study.output.background));
     if (opt.progress) progressBar(f - opt.firstFrame + 1, total);
-  });
+  }, result.preprocessSeconds);
   if (study.output.gif) writeGif(stage.path("animation.gif"), gifFrames, study.width, study.height, study.output.gifFps);
   if (opt.statsFile) writeStats(*opt.statsFile, study, result, resolveThreads(study.render.threads));
   stage.commit();

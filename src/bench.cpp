@@ -12,6 +12,7 @@
 #include "parallel.h"
 #include "brute_force_renderer.h"
 #include "renderer.h"
+#include "view_segments.h"
 
 namespace tvcast {
 
@@ -60,6 +61,7 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
   const Scene data = memory.makeScene();
   out.trl_s = since(t0);
 
+  const std::vector<ViewSegment> segments = viewSegments(memory, camera, 0, out.frames - 1);
   std::vector<Method> methods{Method::BfSl1};
   for (Method m : opt.methods)
     if (m != Method::BfSl1) methods.push_back(m);
@@ -73,17 +75,13 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
       rs.method = m;
       MethodTiming run;
       run.method = m;
-      auto renderer = makeRenderer(data, camera, rs);
       std::vector<std::uint8_t> cast;
-      renderer->recordCasts(&cast);
-      const auto p0 = Clock::now();
-      renderer->preprocess();
-      run.preprocess_s = out.trl_s + since(p0);
+      run.preprocess_s = out.trl_s;
       std::vector<std::uint64_t> hashes;
       const bool isReference = m == Method::BfSl1 && changed.empty();
       Image previous;
       double castNext = 0, castChanged = 0, changedAll = 0;
-      renderer->render(0, out.frames - 1, [&](int f, const Image& image, const FrameStats& stats) {
+      renderSegments(data, segments, rs, [&](int f, const Image& image, const FrameStats& stats) {
         run.frames.push_back(stats);
         hashes.push_back(hashImage(image));
         if (isReference) {
@@ -100,7 +98,7 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
           castChanged += cast[p] & c[p];
           changedAll += c[p];
         }
-      });
+      }, run.preprocess_s, &cast);
       if (m == Method::BfSl1 && reference.empty()) reference = hashes;
       run.identical = hashes == reference;
       run.firstFrame_s = run.frames.front().seconds;
@@ -121,13 +119,20 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
   {
     RenderSettings rs = study.render;
     rs.method = Method::BfSl2;
-    BruteForceRenderer oracle(data, camera, rs);
-    oracle.preprocess();
     double changedPixels = 0;
+    std::unique_ptr<BruteForceRenderer> oracle;
+    std::size_t segment = 0;
     for (int f = 0; f < out.frames; ++f) {
+      if (!oracle || f > segments[segment].last) {
+        if (oracle) ++segment;
+        oracle = std::make_unique<BruteForceRenderer>(withTransferFunctions(data, segments[segment].tfs), segments[segment].camera, rs);
+        oracle->preprocess();
+      }
       FrameStats st;
       const auto t = Clock::now();
-      oracle.renderFrame(f, st, f == 0 ? nullptr : &changed[std::size_t(f)]);
+      // A new view or transfer function changes every pixel: the segment's first frame is cast in full.
+      const bool full = f == segments[segment].first;
+      oracle->renderFrame(f, st, full ? nullptr : &changed[std::size_t(f)]);
       const double s = since(t);
       if (f == 0) out.oracle.firstFrame_s = s;
       else out.oracle.nextFrames_s += s;

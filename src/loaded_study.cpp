@@ -1,5 +1,6 @@
 #include "loaded_study.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "json_object.h"
@@ -10,6 +11,14 @@ int LoadedStudy::frames() const {
   int f = 1;
   for (const auto& s : sequences) f = std::max(f, s.frameCount());
   return f;
+}
+
+std::vector<TransferFunction> LoadedStudy::transferFunctionsAt(int t) const {
+  std::vector<TransferFunction> out = tfs;
+  for (std::size_t i = 0; i < tfChanges.size() && i < out.size(); ++i)
+    for (const auto& c : tfChanges[i])
+      if (c.first <= t) out[i] = c.tf;
+  return out;
 }
 
 Scene LoadedStudy::makeScene(double toleranceFraction) const {
@@ -24,12 +33,18 @@ Scene LoadedStudy::makeScene(double toleranceFraction) const {
     const Region* region = i < regions.size() ? regions[i].get() : nullptr;
     const ValueRange range = s.valueRange();
     const double tolerance = toleranceFraction * (range.hi - range.lo);
+    // The TRL codes the changes of every voxel that is non-empty under any of the modality's
+    // transfer functions during the animation.
+    TransferFunction coding = tfs[i];
+    if (i < tfChanges.size())
+      for (const auto& c : tfChanges[i]) coding.emptyThreshold = std::min(coding.emptyThreshold, c.tf.emptyThreshold);
     if (region) {
       const std::vector<std::uint8_t> inside = voxelsInside(*region, s.layout());
-      scene.modalities.push_back(makeModalityData(s, tfs[i], tolerance, &inside));
+      scene.modalities.push_back(makeModalityData(s, coding, tolerance, &inside));
     } else {
-      scene.modalities.push_back(makeModalityData(s, tfs[i], tolerance));
+      scene.modalities.push_back(makeModalityData(s, coding, tolerance));
     }
+    scene.modalities.back().tf = tfs[i];
   }
   scene.check();
   return scene;

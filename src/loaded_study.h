@@ -17,6 +17,15 @@ struct LoadedStudy {
   std::vector<Sequence> sequences;
   std::vector<TransferFunction> tfs;
   std::vector<std::shared_ptr<const Region>> regions;  // per modality; nullptr: not clipped
+  // Per modality: from frame `first` on, `tf` (ascending; the study's transfer_function_changes).
+  struct TransferFunctionChange {
+    int first;
+    TransferFunction tf;
+  };
+  std::vector<std::vector<TransferFunctionChange>> tfChanges;
+
+  // Every modality's transfer function at frame t.
+  std::vector<TransferFunction> transferFunctionsAt(int t) const;
 
   // The study's frames (those of its time-varying modalities).
   int frames() const;

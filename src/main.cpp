@@ -21,6 +21,7 @@
 #include "dicom_loader.h"
 #include "nifti_loader.h"
 #include "rigid_registration.h"
+#include "study_export.h"
 #include "study_loader.h"
 #include "transform_io.h"
 #include "tracer_simulator.h"
@@ -44,6 +45,8 @@ usage:
                 [--size N] [--spacing MM] [--fwhm MM] [--noise] [--seed N]
                                        write a SIMULATED dynamic brain SPECT/PET (4D NIfTI + BIDS sidecar)
   tvcast register --fixed F --moving M -o T.tfm [--affine] [--levels N]
+  tvcast export STUDY.json --out DIR [--size WxH]     the frames, transfer functions and camera, for
+                                                      a peer renderer (bench/peers)
                                        rigid (or affine) Mattes-MI registration of M onto F (NIfTI or
                                        DICOM; 4D: the first frame); writes an ITK transform file
   tvcast --help | --version
@@ -259,6 +262,28 @@ Sequence loadImage(const std::string& path) {
   throw UsageError(path + ": expected a NIfTI file (.nii, .nii.gz), a DICOM file (.dcm) or a DICOM folder");
 }
 
+int exportCommand(const std::vector<std::string>& args) {
+  std::optional<std::string> studyPath, out, size;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](std::optional<std::string>& dst) {
+      if (i + 1 >= args.size()) throw UsageError(a + ": missing value");
+      dst = args[++i];
+    };
+    if (a == "--out") value(out);
+    else if (a == "--size") value(size);
+    else if (!a.empty() && a[0] == '-') throw UsageError("export: unknown option " + a);
+    else if (studyPath) throw UsageError("export: more than one study given");
+    else studyPath = a;
+  }
+  if (!studyPath || !out) throw UsageError("export: a study and --out DIR are required");
+  Study study = Study::load(*studyPath);
+  if (size) parseSize(*size, study);
+  exportStudy(loadStudyData(study), *out);
+  std::printf("exported %s to %s\n", study.name.c_str(), out->c_str());
+  return 0;
+}
+
 int registerCommand(const std::vector<std::string>& args) {
   std::optional<std::string> fixed, moving, out;
   RegistrationOptions o;
@@ -399,6 +424,7 @@ int main(int argc, char** argv) {
     if (args[0] == "render") return render({args.begin() + 1, args.end()});
     if (args[0] == "info") return info({args.begin() + 1, args.end()});
     if (args[0] == "bench") return bench({args.begin() + 1, args.end()});
+    if (args[0] == "export") return exportCommand({args.begin() + 1, args.end()});
     if (args[0] == "simulate") return simulate({args.begin() + 1, args.end()});
     if (args[0] == "register") return registerCommand({args.begin() + 1, args.end()});
     throw UsageError("unknown command '" + args[0] + "' (see tvcast --help)");

@@ -227,6 +227,23 @@ ModalitySpec parseModality(JsonObject o, std::size_t index, const Study& study) 
   m.sourcePath = o.pathOf("source");
   if (auto tf = o.object("transfer_function")) m.transferFunction = parseTransferFunction(*tf);
   if (auto t = o.object("transform")) m.transform = parseTransform(*t, study);
+  if (const json* changes = o.raw("transfer_function_changes")) {
+    if (!changes->is_array()) o.fail("transfer_function_changes", "expected an array of {\"frame\": F, \"transfer_function\": {...}}");
+    for (std::size_t i = 0; i < changes->size(); ++i) {
+      JsonObject c((*changes)[i], o.pathOf("transfer_function_changes") + "/" + std::to_string(i), o.file());
+      ModalitySpec::TransferFunctionChange ch;
+      auto frame = c.integer("frame", 1, 1 << 20);
+      if (!frame) c.fail("frame", "missing: the first frame (>= 1) the change applies to");
+      if (!m.transferFunctionChanges.empty() && *frame <= m.transferFunctionChanges.back().frame)
+        c.fail("frame", "changes must come in ascending frames");
+      ch.frame = *frame;
+      auto tf = c.object("transfer_function");
+      if (!tf) c.fail("transfer_function", "missing");
+      ch.spec = parseTransferFunction(*tf);
+      c.finish();
+      m.transferFunctionChanges.push_back(std::move(ch));
+    }
+  }
   o.finish();
   return m;
 }
@@ -242,6 +259,7 @@ CameraSpec parseCamera(JsonObject o) {
     c.view = *v;
   c.distance_mm = o.number("distance_mm", 1e-3, 1e7);
   c.fovY_deg = o.number("fov_deg", 30.0, 0.1, 170.0);
+  c.orbitDegPerFrame = o.number("orbit_deg_per_frame", 0.0, -360.0, 360.0);
   c.orthoHeight_mm = o.number("ortho_height_mm", 1e-3, 1e7);
   if (c.up && glm::length(*c.up) == 0) o.fail("up", "must not be the zero vector");
   if (c.eye && c.center && glm::length(*c.eye - *c.center) == 0) o.fail("eye", "must differ from center");

@@ -44,6 +44,12 @@ struct ModalitySpec {
   nlohmann::json source;    // interpreted by modalities/ (phantoms, files)
   std::string sourcePath;   // JSON path of `source`, for errors
   TransferFunctionSpec transferFunction;
+  // From frame `frame` on, `spec` over the transfer function in effect before; ascending frames.
+  struct TransferFunctionChange {
+    int frame = 0;
+    TransferFunctionSpec spec;
+  };
+  std::vector<TransferFunctionChange> transferFunctionChanges;
 };
 
 // The camera as the study gives it; left-out parts are fitted to the modalities' world box.
@@ -54,6 +60,7 @@ struct CameraSpec {
   std::optional<double> distance_mm;
   double fovY_deg = 30.0;
   std::optional<double> orthoHeight_mm;
+  double orbitDegPerFrame = 0.0;  // the eye turns about `up` through the centre, degrees per frame
 };
 
 struct OutputSpec {

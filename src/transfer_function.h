@@ -12,8 +12,15 @@ namespace tvcast {
 // Per modality: piecewise-linear opacity and colour over the voxel value, an empty threshold and a
 // selection. Opacity is given per `opacityUnit_mm` of ray length and corrected for the step.
 struct TransferFunction {
-  struct OpacityPoint { double value, opacity; };             // opacity in [0, 1]
-  struct ColorPoint { double value; glm::dvec3 rgb; };        // rgb in [0, 1]
+  struct OpacityPoint {  // opacity in [0, 1]
+    double value, opacity;
+    bool operator==(const OpacityPoint&) const = default;
+  };
+  struct ColorPoint {  // rgb in [0, 1]
+    double value;
+    glm::dvec3 rgb;
+    bool operator==(const ColorPoint&) const = default;
+  };
 
   std::vector<OpacityPoint> opacity;   // value ascending; constant beyond the ends
   std::vector<ColorPoint> colors;      // value ascending; empty: use `colormap` over `colormapRange`
@@ -27,6 +34,7 @@ struct TransferFunction {
   glm::dvec3 colorAt(double v) const;
   bool selected(double v) const;
   bool empty(double v) const { return v < emptyThreshold; }
+  bool operator==(const TransferFunction&) const = default;
 };
 
 }  // namespace tvcast

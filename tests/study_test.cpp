@@ -163,3 +163,22 @@ TEST(Study, BadFusionRegionsAndTransformsNameTheirPath) {
   for (int i = 0; i < 4; ++i) j["modalities"].push_back({{"name", "m" + std::to_string(i)}, {"kind", "MR"}, {"source", {{"phantom", "fireball"}}}});
   EXPECT_NE(errorOf(j).find("/modalities: at most 4 modalities"), std::string::npos);
 }
+
+TEST(Study, OrbitAndTransferFunctionChangesAreRead) {
+  json j = minimal();
+  j["camera"] = {{"orbit_deg_per_frame", 12.5}};
+  j["modalities"][0]["transfer_function_changes"] =
+      json::parse(R"([{"frame": 3, "transfer_function": {"selection": [[100, 255]]}},
+                      {"frame": 7, "transfer_function": {"empty_threshold": 5}}])");
+  const Study s = Study::parse(j, "studies/test.json");
+  EXPECT_DOUBLE_EQ(s.camera.orbitDegPerFrame, 12.5);
+  ASSERT_EQ(s.modalities[0].transferFunctionChanges.size(), 2u);
+  EXPECT_EQ(s.modalities[0].transferFunctionChanges[1].frame, 7);
+  EXPECT_EQ(*s.modalities[0].transferFunctionChanges[1].spec.emptyThreshold, 5.0);
+  j["modalities"][0]["transfer_function_changes"] =
+      json::parse(R"([{"frame": 7, "transfer_function": {}}, {"frame": 3, "transfer_function": {}}])");
+  EXPECT_NE(errorOf(j).find("/modalities/0/transfer_function_changes/1/frame: changes must come in ascending frames"),
+            std::string::npos);
+  j["modalities"][0]["transfer_function_changes"] = json::parse(R"([{"frame": 0, "transfer_function": {}}])");
+  EXPECT_NE(errorOf(j).find("/modalities/0/transfer_function_changes/0/frame"), std::string::npos);
+}
