@@ -218,3 +218,35 @@ TEST(Cli, BadDataFileFailsNamingItAndWritesNothing) {
   EXPECT_NE(slurp(t.path / "log").find("rtstruct.dcm: "), std::string::npos);
   EXPECT_FALSE(fs::exists(out));
 }
+
+TEST(Cli, ExportWritesTheFramesAndTheViewForAPeer) {
+  TempDir t;
+  writeStudy(t.path / "s.json");
+  const fs::path out = t.path / "export";
+  ASSERT_EQ(run("export " + (t.path / "s.json").string() + " --out " + out.string(), t.path / "log"), 0) << slurp(t.path / "log");
+  const auto j = nlohmann::json::parse(slurp(out / "export.json"));
+  EXPECT_EQ(j["width"].get<int>(), 40);
+  EXPECT_EQ(j["frames"].get<int>(), 3);
+  const auto& m = j["modalities"][0];
+  ASSERT_EQ(m["files"].size(), 3u);
+  EXPECT_EQ(fs::file_size(out / m["files"][2].get<std::string>()), 20u * 20u * 20u);  // uint8 voxels
+  EXPECT_EQ(m["table"].size(), 256u);
+  EXPECT_EQ(m["table"][0][1].get<double>(), 0.0);  // value 0 is empty: no opacity
+  // Bad input: no output folder, an existing file is not overwritten by a failed export.
+  EXPECT_EQ(run("export " + (t.path / "s.json").string(), t.path / "log"), 2);
+  EXPECT_EQ(run("export /nonexistent.json --out " + (t.path / "x").string(), t.path / "log"), 1);
+  EXPECT_FALSE(fs::exists(t.path / "x"));
+}
+
+TEST(Cli, AnOrbitingStudyRendersTheSameFramesWithEveryMethod) {
+  TempDir t;
+  std::ofstream(t.path / "s.json") << R"({"name": "orbit", "modalities": [{"kind": "SPECT",
+    "source": {"phantom": "fireball", "size": 20, "frames": 4},
+    "transfer_function": {"empty_threshold": 1, "opacity": [[1, 0], [255, 0.5]]},
+    "transfer_function_changes": [{"frame": 2, "transfer_function": {"selection": [[120, 255]]}}]}],
+    "camera": {"orbit_deg_per_frame": 20}, "render": {"width": 24, "height": 20}})";
+  ASSERT_EQ(run("bench " + (t.path / "s.json").string() + " --json " + (t.path / "b.json").string(), t.path / "log"), 0)
+      << slurp(t.path / "log");
+  for (const auto& m : nlohmann::json::parse(slurp(t.path / "b.json"))["methods"])
+    EXPECT_TRUE(m["identical_to_bf_sl1"].get<bool>()) << m["method"];
+}

@@ -7,6 +7,10 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
+# Debian's VTK 9.1 config names MPI::MPI_C in VTK::mpi's link interface; the peer does not use MPI.
+if(NOT TARGET MPI::MPI_C)
+  add_library(MPI::MPI_C INTERFACE IMPORTED)
+endif()
 find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel RenderingCore RenderingOpenGL2
              RenderingVolume RenderingVolumeOpenGL2 IOImage InteractionStyle)
 find_package(nlohmann_json REQUIRED)
