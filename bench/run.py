@@ -95,8 +95,15 @@ def pareto(points):
     return front
 
 
+def stamp(fig, machine):
+    """Every chart records the machine and the date."""
+    fig.text(0.99, 0.01, "%s, %s cores, %s" % (machine["cpu"], machine["cores"], machine["date"]), ha="right", va="bottom",
+             fontsize=6, color="0.4")
+
+
 def chart_sweep(sweep, png):
     fig, ax = plt.subplots(figsize=(7, 4.5))
+    stamp(fig, sweep["machine"])
     allpts = []
     for m in METHODS:
         pts = [(p["total_s"], p["psnr_db"], p["knob"] + "=" + p["value"]) for p in sweep["points"] if p["method"] == m]
@@ -119,8 +126,9 @@ def chart_sweep(sweep, png):
     return front
 
 
-def chart_scaling(series, xlabel, png, title, logx=False):
+def chart_scaling(series, xlabel, png, title, machine, logx=False):
     fig, ax = plt.subplots(figsize=(6.5, 4))
+    stamp(fig, machine)
     for m in METHODS:
         pts = [(x, r[m]) for x, r in series if m in r]
         ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=4, label=m)
@@ -137,7 +145,11 @@ def chart_scaling(series, xlabel, png, title, logx=False):
     plt.close(fig)
 
 
+MACHINE = {}
+
+
 def totals(b):
+    MACHINE.update(b["machine"])
     return {m["method"]: m["total_s"] for m in b["methods"]}
 
 
@@ -316,11 +328,11 @@ def main():
     changes = [0.01, 0.1, 1.0] if quick else [0.01, 0.03, 0.1, 0.3, 1.0]
     scaling["r_coh"] = [(c, totals(bench(noise_study(out, "noise-%g" % c, c), out, "scale-change-%g" % c,
                                          "200x200" if quick else None))) for c in changes]
-    chart_scaling(scaling["image"], "image side (pixels)", os.path.join(out, "charts", "scaling-image.png"), "fireball: image size", True)
-    chart_scaling(scaling["frames"], "frames", os.path.join(out, "charts", "scaling-frames.png"), "fireball: frame count", True)
-    chart_scaling(scaling["volume"], "movingball side (voxels)", os.path.join(out, "charts", "scaling-volume.png"), "movingball: volume size", True)
+    chart_scaling(scaling["image"], "image side (pixels)", os.path.join(out, "charts", "scaling-image.png"), "fireball: image size", MACHINE, True)
+    chart_scaling(scaling["frames"], "frames", os.path.join(out, "charts", "scaling-frames.png"), "fireball: frame count", MACHINE, True)
+    chart_scaling(scaling["volume"], "movingball side (voxels)", os.path.join(out, "charts", "scaling-volume.png"), "movingball: volume size", MACHINE, True)
     chart_scaling(scaling["r_coh"], "share of voxels redrawn per frame", os.path.join(out, "charts", "scaling-coherence.png"),
-                  "noise: temporal coherence", True)
+                  "noise: temporal coherence", MACHINE, True)
 
     # ---- the report ----
     fb = benches["fireball"]
