@@ -377,7 +377,8 @@ def main():
                    [[n, "%.3f" % b["oracle"]["total_s"], "%.1f%%" % (100 * b["oracle"]["changed_share"])] for n, b in benches.items()]), ""]
     r += ["## Speed against accuracy", "",
           "Reference: BF-SL1 on the raw frames (no TRL), step 1/8 of the finest voxel spacing, no early termination, trilinear. "
-          "Knobs, one at a time around each study's settings: step, early-termination opacity, interpolation and the lossy TRL's "
+          "Knobs, one at a time around each study's settings: step, early-termination opacity, interpolation, image size "
+          "(rendered smaller, compared after nearest-pixel enlargement) and the lossy TRL's "
           "epsilon (changes of at most epsilon times the value range are not coded; new here, the paper has none). At one setting "
           "every method gives the same frames (checked), so the methods differ in time only. Dashed: the Pareto front.", ""]
     for n, s in sweeps.items():

@@ -22,7 +22,18 @@ struct Setting {
   std::string knob, value;
   RenderSettings render;
   double epsilon = 0;  // fraction of the value range
+  int downscale = 1;   // the image is rendered this many times smaller on each side
 };
+
+// A smaller image brought to w x h by nearest-pixel lookup, to compare with the reference.
+Image upsampled(const Image& im, int w, int h) {
+  if (im.width == w && im.height == h) return im;
+  Image out(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      out.at(x, y) = im.at(std::min(im.width - 1, x * im.width / w), std::min(im.height - 1, y * im.height / h));
+  return out;
+}
 
 double finestSpacing(const LoadedStudy& s) {
   double out = std::numeric_limits<double>::infinity();
@@ -98,14 +109,20 @@ nlohmann::json runAccuracySweep(const LoadedStudy& loaded, const SweepOptions& o
   }
   const std::vector<double> epsilons = opt.quick ? std::vector<double>{0.04} : std::vector<double>{0.01, 0.04, 0.1};
   for (double e : epsilons) settings.push_back({"epsilon", fmt(e), base, e});
+  for (int d : opt.quick ? std::vector<int>{2} : std::vector<int>{2, 4}) {
+    if (study.width / d < 1 || study.height / d < 1) continue;
+    settings.push_back({"image_size", std::to_string(study.width / d) + "x" + std::to_string(study.height / d), base, 0.0, d});
+  }
 
-  const std::vector<ViewSegment> segments = viewSegments(memory, camera, 0, frames - 1);
   std::vector<Method> methods = opt.methods.empty() ? std::vector<Method>(std::begin(kAllMethods), std::end(kAllMethods)) : opt.methods;
   out["points"] = nlohmann::json::array();
   for (const Setting& set : settings) {
     const auto t0 = Clock::now();
     const Scene scene = memory.makeScene(set.epsilon);
     const double trl_s = since(t0);
+    const Camera cam = fitCamera(study.camera, lo, hi, std::max(1, study.width / set.downscale),
+                                 std::max(1, study.height / set.downscale));
+    const std::vector<ViewSegment> segments = viewSegments(memory, cam, 0, frames - 1);
     std::vector<std::uint64_t> bfHashes;
     for (Method m : methods) {
       RenderSettings rs = set.render;
@@ -116,7 +133,8 @@ nlohmann::json runAccuracySweep(const LoadedStudy& loaded, const SweepOptions& o
       renderSegments(scene, segments, rs, [&](int f, const Image& im, const FrameStats& st) {
         total += st.seconds;
         hashes.push_back(imageHash(im));
-        errors.push_back(ImageError::between(reference[std::size_t(f)], RgbImage::over(im, bg)));
+        errors.push_back(ImageError::between(reference[std::size_t(f)],
+                                             RgbImage::over(upsampled(im, study.width, study.height), bg)));
       }, total);
       if (bfHashes.empty()) bfHashes = hashes;  // the first method run is the setting's BF-SL1
       double psnr = 0, minPsnr = ImageError::kPerfect, ssim = 0, maxAbs = 0;
