@@ -102,22 +102,24 @@ def stamp(fig, machine):
 
 
 def chart_sweep(sweep, png):
+    """Per method its points over the knob settings and its own Pareto curve; the overall front dashed."""
     fig, ax = plt.subplots(figsize=(7, 4.5))
     stamp(fig, sweep["machine"])
     allpts = []
     for m in METHODS:
-        pts = [(p["total_s"], p["psnr_db"], p["knob"] + "=" + p["value"]) for p in sweep["points"] if p["method"] == m]
+        pts = [(p["total_s"], p["psnr_db"]) for p in sweep["points"] if p["method"] == m]
         if not pts:
             continue
-        pts.sort()
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=4, lw=1, label=m)
-        allpts += [(p[0], p[1]) for p in pts]
+        line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], "o", ms=4, alpha=0.6)
+        own = pareto(pts)
+        ax.plot([p[0] for p in own], [p[1] for p in own], "-", lw=1.2, color=line.get_color(), label=m)
+        allpts += pts
     front = pareto(allpts)
-    ax.plot([p[0] for p in front], [p[1] for p in front], "k--", lw=1.5, label="Pareto front")
+    ax.plot([p[0] for p in front], [p[1] for p in front], "k--", lw=1.5, label="Pareto front (all)")
     ax.set_xscale("log")
     ax.set_xlabel("total animation time (s, log)")
     ax.set_ylabel("mean PSNR against the reference (dB)")
-    ax.set_title("%s: speed against accuracy" % sweep["study"])
+    ax.set_title("%s: speed against accuracy (%dx%d)" % (sweep["study"], sweep["width"], sweep["height"]))
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -269,8 +271,14 @@ def main():
     ap.add_argument("--quick", action="store_true", help="smaller images and fewer settings (about 3 minutes)")
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "bench"), help="report folder (out/bench)")
     ap.add_argument("--peers", action="store_true", help="also build and run the VTK peer (bench/peers)")
+    ap.add_argument("--sweep-charts", action="store_true", help="only redraw the speed-accuracy charts from DIR/raw")
     a = ap.parse_args()
     out = os.path.abspath(a.out)
+    if a.sweep_charts:
+        for name in ("fireball", "brain-spect-mr", "brain-spect-mr-noisy"):
+            chart_sweep(json.load(open(os.path.join(out, "raw", "sweep-%s.json" % name))),
+                        os.path.join(out, "charts", "speed-accuracy-%s.png" % name))
+        return
     for d in ("raw", "studies", "charts"):
         os.makedirs(os.path.join(out, d), exist_ok=True)
     t0 = time.time()
