@@ -323,13 +323,13 @@ def main():
     frames = [5, 10, 20] if quick else [5, 10, 20, 40]
     scaling["frames"] = [(f, totals(bench(fireball_variant(out, "fireball-%df" % f, frames=f), out, "scale-frames-%d" % f,
                                           "200x200" if quick else "400x400"))) for f in frames]
-    vols = [32, 64, 96] if quick else [64, 128, 256]
+    vols = [32, 64, 96] if quick else [64, 128, 256, 512]
     mb = json.load(open(study_path("movingball")))
     series = []
     for n in vols:
         s = json.loads(json.dumps(mb))
         s["name"] = "movingball-%d" % n
-        s["modalities"][0]["source"] = {"phantom": "movingball", "size": n, "frames": 20}
+        s["modalities"][0]["source"] = {"phantom": "movingball", "size": n, "frames": 10}
         series.append((n, totals(bench(write_study(os.path.join(out, "studies", s["name"] + ".json"), s), out,
                                        "scale-volume-%d" % n, "200x200" if quick else "400x400"))))
     scaling["volume"] = series
