@@ -247,6 +247,7 @@ TEST(Cli, AnOrbitingStudyRendersTheSameFramesWithEveryMethod) {
     "camera": {"orbit_deg_per_frame": 20}, "render": {"width": 24, "height": 20}})";
   ASSERT_EQ(run("bench " + (t.path / "s.json").string() + " --json " + (t.path / "b.json").string(), t.path / "log"), 0)
       << slurp(t.path / "log");
-  for (const auto& m : nlohmann::json::parse(slurp(t.path / "b.json"))["methods"])
+  const auto bench = nlohmann::json::parse(slurp(t.path / "b.json"));
+  for (const auto& m : bench["methods"])
     EXPECT_TRUE(m["identical_to_bf_sl1"].get<bool>()) << m["method"];
 }
