@@ -59,8 +59,13 @@ SceneRay CoherentModel::ray(int x, int y) const {
   return r;
 }
 
-void CoherentModel::sl1(const SceneRay& ray, SampleRange* out) const {
-  for (std::size_t i = 0; i < modalities.size(); ++i) out[i] = modalities[i].view.sl1(ray.modality[i], modalities[i].sampleBox);
+bool CoherentModel::sl1(const SceneRay& ray, SampleRange* out) const {
+  bool any = false;
+  for (std::size_t i = 0; i < modalities.size(); ++i) {
+    out[i] = modalities[i].view.sl1(ray.modality[i], modalities[i].sampleBox);
+    any = any || !out[i].empty();
+  }
+  return any;
 }
 
 }  // namespace tvcast

@@ -41,8 +41,8 @@ struct CoherentModel {
   // When a prediction leaves at least this share of the rays due at the next frame, it did not
   // pay for itself: frames are cast without prediction for a while (as brute force casts them).
   static constexpr double kPlainShare = 0.95;
-  // SL1: per modality the samples inside its sample box.
-  void sl1(const SceneRay& ray, SampleRange* out) const;
+  // SL1: per modality the samples inside its sample box; false when every range is empty.
+  bool sl1(const SceneRay& ray, SampleRange* out) const;
 
   const Camera& camera() const { return modalities.front().view.camera; }
   int count() const { return int(modalities.size()); }

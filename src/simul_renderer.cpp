@@ -89,7 +89,7 @@ SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleR
 }  // namespace
 
 void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
-  const int w = model_.camera().width, h = model_.camera().height, tile = settings_.tileSize, n = model_.count();
+  const int w = model_.camera().width, h = model_.camera().height, tile = settings_.tileSize;
   const int tilesX = (w + tile - 1) / tile, tilesY = (h + tile - 1) / tile;
   std::vector<FrameStats> perTile(std::size_t(tilesX) * std::size_t(tilesY));
   for (int a = first; a <= last; ++a) {
@@ -105,10 +105,7 @@ void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
         for (int x = x0; x < x1; ++x) {
           const SceneRay ray = model_.ray(x, y);
           SampleRange ranges[kMaxModalities];
-          model_.sl1(ray, ranges);
-          bool empty = true;
-          for (int m = 0; m < n; ++m) empty = empty && ranges[m].empty();
-          if (empty) {
+          if (!model_.sl1(ray, ranges)) {
             ++ts.raysMissed;
             continue;
           }
@@ -144,7 +141,6 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
   std::vector<Continuation> queue;
   constexpr int kChunk = 2048;  // continuations per work item after the first frame
   const int tilesX = (w + tile - 1) / tile, tilesY = (h + tile - 1) / tile;
-  const int n = model_.count();
   for (int a = first; a <= last; ++a) {
     const auto start = std::chrono::steady_clock::now();
     FrameStats fs;
@@ -163,10 +159,7 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
       const int x = int(c.pixel % std::uint32_t(w)), y = int(c.pixel / std::uint32_t(w));
       const SceneRay ray = model_.ray(x, y);
       SampleRange ranges[kMaxModalities];
-      model_.sl1(ray, ranges);
-      bool empty = true;
-      for (int m = 0; m < n; ++m) empty = empty && ranges[m].empty();
-      if (empty) {
+      if (!model_.sl1(ray, ranges)) {
         ++cs.raysMissed;
         return;
       }
