@@ -20,17 +20,15 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// A hash of the frame's bits, 32 at a time (FNV-1a style): equal frames, equal hashes.
-std::uint64_t hashImage(const Image& im) {
+}  // namespace
+
+// The frame's bits, 32 at a time (FNV-1a style).
+std::uint64_t imageHash(const Image& im) {
   std::uint64_t h = 1469598103934665603ull;
   for (const Rgba& p : im.pixels)
     for (float c : {p.r, p.g, p.b, p.a}) h = (h ^ std::bit_cast<std::uint32_t>(c)) * 1099511628211ull;
   return h;
 }
-
-}  // namespace
-
-std::uint64_t imageHash(const Image& image) { return hashImage(image); }
 
 LoadedStudy inMemory(const LoadedStudy& loaded) {
   LoadedStudy out = loaded;
@@ -83,7 +81,7 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
       double castNext = 0, castChanged = 0, changedAll = 0;
       renderSegments(data, segments, rs, [&](int f, const Image& image, const FrameStats& stats) {
         run.frames.push_back(stats);
-        hashes.push_back(hashImage(image));
+        hashes.push_back(imageHash(image));
         if (isReference) {
           std::vector<std::uint8_t> c(pixels, 0);
           if (f > 0)

@@ -54,7 +54,7 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
   RayIntervals intervals(ranges, n, settings.step_mm);
   while (const auto iv = intervals.next()) {
     for (int k = iv->samples.k0; k <= iv->samples.k1; ++k) {
-      Rgba s[kMaxModalities];
+      Rgba s[kSlots<T0>];
       for (int m = 0; m < n; ++m) {
         if (!((iv->modalities >> m) & 1u)) continue;
         const ModalitySampler& ms = scene.modality[m];
@@ -115,7 +115,7 @@ RayPrediction predictT(const SceneSampler& scene, const SceneRay& ray, const Sam
     if (!iv) break;
     const ModalityMask mask = iv->modalities;
     for (int k = iv->samples.k0; k <= iv->samples.k1; ++k) {
-      CellPosition cp[kMaxModalities];
+      CellPosition cp[kSlots<T0>];
       ModalityMask active = 0;
       int leapTo = INT_MAX, sampleNext = frames;
       for (int m = 0; m < n; ++m) {
@@ -141,7 +141,7 @@ RayPrediction predictT(const SceneSampler& scene, const SceneRay& ray, const Sam
         bestK = k;
         accBeforeBest = acc;
       }
-      Rgba s[kMaxModalities];
+      Rgba s[kSlots<T0>];
       for (int m = 0; m < n; ++m) {
         if (!((active >> m) & 1u)) continue;
         const ModalitySampler& ms = scene.modality[m];

@@ -88,6 +88,9 @@ inline float sampleView(const VolumeView& v, const CellPosition& c, Interpolatio
 // A single modality's fused sample is its own sample, so both give the same bits.
 template <class T0>
 constexpr bool kSingle = !std::is_void_v<T0>;
+// The modalities a loop over one sample keeps samples for.
+template <class T0>
+constexpr int kSlots = kSingle<T0> ? 1 : kMaxModalities;
 
 template <class T0>
 inline float sampleOf(const ModalitySampler& ms, const CellPosition& c, Interpolation interp) {

@@ -38,7 +38,6 @@ void Scene::check() const {
 }
 
 std::unique_ptr<Renderer> makeRenderer(const Scene& scene, const Camera& camera, const RenderSettings& s) {
-  scene.check();
   switch (s.method) {
     case Method::BfSl1:
     case Method::BfSl2: return std::make_unique<BruteForceRenderer>(scene, camera, s);

@@ -48,7 +48,7 @@ SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleR
   while (const auto iv = intervals.next()) {
     const ModalityMask mask = iv->modalities;
     for (int k = iv->samples.k0; k <= iv->samples.k1; ++k) {
-      CellPosition cp[kMaxModalities];
+      CellPosition cp[kSlots<T0>];
       ModalityMask active = 0;
       int leapTo = INT_MAX;
       for (int m = 0; m < n; ++m) {
@@ -73,7 +73,7 @@ SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleR
         }
         events.clear();
       }
-      Rgba s[kMaxModalities];
+      Rgba s[kSlots<T0>];
       for (int m = 0; m < n; ++m) {
         if (!((active >> m) & 1u)) continue;
         const ModalitySampler& ms = scene.modality[m];
