@@ -40,13 +40,18 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 set(TVCAST_WARNINGS -Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
 
+# ---- zstd (block payloads of the out-of-core store) -------------------------
+find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
+find_library(ZSTD_LIBRARY zstd REQUIRED)
+
 # ---- core: no ITK headers ---------------------------------------------------
 file(GLOB TVCAST_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM TVCAST_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp)
 add_library(tvcast_core STATIC ${TVCAST_CORE_SOURCES})
 target_include_directories(tvcast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(tvcast_core PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE tvcast_oiio)
+  PRIVATE tvcast_oiio ${ZSTD_LIBRARY})
+target_include_directories(tvcast_core PRIVATE ${ZSTD_INCLUDE_DIR})
 target_compile_options(tvcast_core PRIVATE ${TVCAST_WARNINGS})
 target_compile_definitions(tvcast_core PUBLIC TVCAST_VERSION="${PROJECT_VERSION}"
   GLM_FORCE_XYZW_ONLY)

@@ -3,13 +3,22 @@
 namespace tvcast {
 
 nlohmann::json toJson(const FrameStats& f) {
-  return {{"frame", f.frame},
+  nlohmann::json j = {{"frame", f.frame},
           {"seconds", f.seconds},
           {"rays_cast", f.raysCast},
           {"rays_missed", f.raysMissed},
           {"rays_unchanged", f.raysUnchanged},
           {"samples", f.samples},
           {"tbuffer_bytes", f.tbufferBytes}};
+  if (f.blocksRendered >= 0) {
+    j["blocks_rendered"] = f.blocksRendered;
+    j["blocks_skipped_opaque"] = f.blocksSkippedOpaque;
+    j["blocks_skipped_unchanged"] = f.blocksSkippedUnchanged;
+    j["blocks_read"] = f.blocksRead;
+    j["bytes_read"] = f.bytesRead;
+    j["resident_bytes"] = f.residentBytes;
+  }
+  return j;
 }
 
 }  // namespace tvcast

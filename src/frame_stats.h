@@ -12,6 +12,11 @@ struct FrameStats {
   std::int64_t raysUnchanged = 0;  // rays skipped: predicted unchanged since their last cast
   std::int64_t samples = 0;        // samples taken (interpolated and classified)
   std::int64_t tbufferBytes = 0;   // size of the T-Buffer (coherent frame-to-frame methods)
+  // Out-of-core rendering (-1: rendered in core): blocks (units of blocks of every modality)
+  // rendered, skipped because every pixel of their footprint was opaque, skipped because none of
+  // their pixels was due; block files read and their bytes; resident bytes at the frame's end.
+  std::int64_t blocksRendered = -1, blocksSkippedOpaque = 0, blocksSkippedUnchanged = 0;
+  std::int64_t blocksRead = 0, bytesRead = 0, residentBytes = 0;
   FrameStats& operator+=(const FrameStats& o) {
     raysCast += o.raysCast;
     raysMissed += o.raysMissed;

@@ -10,8 +10,8 @@
 namespace tvcast {
 
 ModalityData makeModalityData(const Sequence& raw, const TransferFunction& tf, double tolerance,
-                              const std::vector<std::uint8_t>* inside) {
-  auto trl = std::make_shared<Trl>(Trl::build(raw, tf, tolerance, inside));
+                              const std::vector<std::uint8_t>* inside, int spanFrames) {
+  auto trl = std::make_shared<Trl>(Trl::build(raw, tf, tolerance, inside, spanFrames));
   Sequence decoded = Trl::decodedSequence(trl, raw.name());
   decoded.setValueRange(raw.valueRange());  // decoded values are raw values
   std::shared_ptr<const CellGrid> region;

@@ -54,8 +54,10 @@ struct ModalityData {
 };
 
 // `inside`: per voxel of the grid, 1 inside the study's region for this modality (nullptr: all).
+// spanFrames > 0: the TRL restarts at every time span's first frame (Trl::build), so the frames
+// are those of an out-of-core store with spans of that length.
 ModalityData makeModalityData(const Sequence& raw, const TransferFunction& tf, double tolerance = 0.0,
-                              const std::vector<std::uint8_t>* inside = nullptr);
+                              const std::vector<std::uint8_t>* inside = nullptr, int spanFrames = 0);
 
 // The modalities of a study, each on its own grid, and how their samples fuse.
 struct Scene {

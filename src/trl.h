@@ -1,4 +1,5 @@
 #pragma once
+#include <bit>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -57,6 +58,12 @@ struct TrlData {
   FrameArray cursor;                     // per changing voxel: its current code within its list
   std::vector<T> codeValue;              // per code
   FrameArray codeNext;                   // per code: first frame of the next code; `frames` on the last
+
+  // Rank of voxel v among the changing voxels (valid when its bit is set).
+  std::size_t rank(std::size_t v) const {
+    const std::uint64_t below = (v & 63) ? changing[v >> 6] & ((std::uint64_t(1) << (v & 63)) - 1) : 0;
+    return rankBase[v >> 6] + std::size_t(std::popcount(below));
+  }
 };
 
 struct TrlStats {
@@ -71,9 +78,12 @@ class Trl {
 
   // One pass over the frames, reading one frame at a time. tf gives the empty threshold and the
   // selection (for the "selected at some frame" box and r_sel). With `inside` (per voxel, 1 inside
-  // a region), voxels outside are empty at every frame: none of their changes is coded.
+  // a region), voxels outside are empty at every frame: none of their changes is coded. With
+  // spanFrames > 0 the sequence is cut into time spans of that many frames (out-of-core): at each
+  // span's first frame every voxel restarts from its raw value, so a span decodes as if encoded
+  // alone.
   static Trl build(const Sequence& seq, const TransferFunction& tf, double tolerance = 0.0,
-                   const std::vector<std::uint8_t>* inside = nullptr);
+                   const std::vector<std::uint8_t>* inside = nullptr, int spanFrames = 0);
 
   int frames() const { return frames_; }
   const GridLayout& layout() const { return layout_; }
@@ -125,6 +135,8 @@ class Trl {
   const Data& data() const { return data_; }
 
  private:
+  friend class TrlEncoder;
+  friend class TrlCodec;
   GridLayout layout_;
   int frames_ = 0;
   int frame_ = 0;

@@ -129,35 +129,6 @@ Rendered renderAll(const Scene& scene, const Camera& cam, RenderSettings rs, Met
   return out;
 }
 
-// A random region around a point: planes, boxes and an atlas of random labels, combined.
-Region randomRegion(std::mt19937& rng, const glm::dvec3& centre, double radius, int depth = 0) {
-  auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
-  auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
-  auto near = [&]() { return centre + glm::dvec3(uni(-1, 1), uni(-1, 1), uni(-1, 1)) * radius * 0.5; };
-  auto direction = [&]() { return glm::normalize(glm::dvec3(uni(-1, 1), uni(-1, 1), uni(-1, 1)) + 1e-3); };
-  switch (depth < 2 ? pick(0, 5) : pick(0, 2)) {
-    case 0: return Region::plane(near(), direction());
-    case 1: {
-      const glm::dvec3 a = direction(), b = glm::normalize(glm::cross(a, direction()));
-      return Region::box(near(), glm::dvec3(uni(0.2, 1.5), uni(0.2, 1.5), uni(0.2, 1.5)) * radius, glm::dmat3(a, b, glm::cross(a, b)));
-    }
-    case 2: {
-      const double s = uni(0.5, 3.0);
-      auto atlas = std::make_shared<Volume>(Dims{pick(2, 8), pick(2, 8), pick(2, 8)}, VoxelType::UInt8,
-                                            makeWorldFromIndex({s, s, s}, centre - glm::dvec3(radius)));
-      for (std::size_t v = 0; v < atlas->dims().count(); ++v) atlas->set(v, pick(0, 3));
-      return Region::labels(atlas, {1, 3});
-    }
-    case 3: return Region::combine(Region::Kind::Complement, {randomRegion(rng, centre, radius, depth + 1)});
-    case 4:
-      return Region::combine(Region::Kind::Union,
-                             {randomRegion(rng, centre, radius, depth + 1), randomRegion(rng, centre, radius, depth + 1)});
-    default:
-      return Region::combine(Region::Kind::Intersection,
-                             {randomRegion(rng, centre, radius, depth + 1), randomRegion(rng, centre, radius, depth + 1)});
-  }
-}
-
 // 2 or 3 modalities on their own random grids (rotated, anisotropic, offset), some static, with
 // random regions and a random fusion mode.
 struct MultiScene {
@@ -184,7 +155,7 @@ MultiScene makeMultiScene(unsigned seed) {
       const Dims d = s.sequence.dims();
       const glm::dvec3 centre(s.sequence.worldFromIndex() * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1));
       const double radius = glm::length(glm::dvec3(s.sequence.worldFromIndex() * glm::dvec4(d.x, d.y, d.z, 0))) * 0.5;
-      inside = voxelsInside(randomRegion(rng, centre, radius), s.sequence.layout());
+      inside = voxelsInside(scenes::randomRegion(rng, centre, radius), s.sequence.layout());
     }
     out.scene.modalities.push_back(makeModalityData(s.sequence, s.tf, 0.0, inside.empty() ? nullptr : &inside));
   }

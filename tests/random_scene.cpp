@@ -110,4 +110,33 @@ Camera obliqueCamera(double distance, int size) {
   return c;
 }
 
+// A random region around a point: planes, boxes and an atlas of random labels, combined.
+Region randomRegion(std::mt19937& rng, const glm::dvec3& centre, double radius, int depth) {
+  auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
+  auto near = [&]() { return centre + glm::dvec3(uni(-1, 1), uni(-1, 1), uni(-1, 1)) * radius * 0.5; };
+  auto direction = [&]() { return glm::normalize(glm::dvec3(uni(-1, 1), uni(-1, 1), uni(-1, 1)) + 1e-3); };
+  switch (depth < 2 ? pick(0, 5) : pick(0, 2)) {
+    case 0: return Region::plane(near(), direction());
+    case 1: {
+      const glm::dvec3 a = direction(), b = glm::normalize(glm::cross(a, direction()));
+      return Region::box(near(), glm::dvec3(uni(0.2, 1.5), uni(0.2, 1.5), uni(0.2, 1.5)) * radius, glm::dmat3(a, b, glm::cross(a, b)));
+    }
+    case 2: {
+      const double s = uni(0.5, 3.0);
+      auto atlas = std::make_shared<Volume>(Dims{pick(2, 8), pick(2, 8), pick(2, 8)}, VoxelType::UInt8,
+                                            makeWorldFromIndex({s, s, s}, centre - glm::dvec3(radius)));
+      for (std::size_t v = 0; v < atlas->dims().count(); ++v) atlas->set(v, pick(0, 3));
+      return Region::labels(atlas, {1, 3});
+    }
+    case 3: return Region::combine(Region::Kind::Complement, {randomRegion(rng, centre, radius, depth + 1)});
+    case 4:
+      return Region::combine(Region::Kind::Union,
+                             {randomRegion(rng, centre, radius, depth + 1), randomRegion(rng, centre, radius, depth + 1)});
+    default:
+      return Region::combine(Region::Kind::Intersection,
+                             {randomRegion(rng, centre, radius, depth + 1), randomRegion(rng, centre, radius, depth + 1)});
+  }
+}
+
 }  // namespace tvcast::scenes

@@ -4,6 +4,7 @@
 #include <random>
 
 #include "camera.h"
+#include "region.h"
 #include "render_settings.h"
 #include "sequence.h"
 #include "transfer_function.h"
@@ -24,5 +25,8 @@ RandomScene makeRandomScene(unsigned seed, int frames = 0);
 // phantoms (centred on the world origin) from `distance` mm, size x size pixels.
 TransferFunction fireballTf();
 Camera obliqueCamera(double distance, int size);
+
+// A random region around a point (world mm): planes, boxes and an atlas of random labels, combined.
+Region randomRegion(std::mt19937& rng, const glm::dvec3& centre, double radius, int depth = 0);
 
 }  // namespace tvcast::scenes

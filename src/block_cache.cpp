@@ -1,0 +1,46 @@
+#include "block_cache.h"
+
+#include "region.h"
+
+namespace tvcast {
+
+void ResidentBlock::seek(int t) {
+  if (block.trl.frames() > 1) block.trl.seek(t);
+  if (activity.frames > 1) activity.seek(t);
+}
+
+std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block, int frames,
+                                               const Classifier& classifier) {
+  const Key key{modality, span, block, frames};
+  if (auto it = entries_.find(key); it != entries_.end()) {
+    lru_.splice(lru_.begin(), lru_, it->second.lru);
+    return it->second.block;
+  }
+  auto rb = std::make_shared<ResidentBlock>();
+  rb->block = store_->read(modality, span, block);
+  const StoredModality& m = store_->modalities()[std::size_t(modality)];
+  rb->info = &m.spans[std::size_t(span)].blocks[std::size_t(block)];
+  ++reads_;
+  bytesRead_ += std::int64_t(rb->info->bytes);
+  if (!rb->block.inside.empty())
+    rb->region = std::make_shared<const CellGrid>(cellsInside(rb->block.inside, rb->block.trl.dims()));
+  rb->activity = CellActivity::build(rb->block.trl, classifier, rb->region.get(), frames);
+  rb->bytes = rb->block.trl.bytes() + rb->activity.bytes() + rb->block.inside.size() +
+              (rb->region ? rb->region->flag.size() : 0);
+  // Evict the least recently used blocks nobody else holds until the new one fits.
+  for (auto it = lru_.end(); it != lru_.begin() && resident_ + rb->bytes > budget_;) {
+    --it;
+    auto e = entries_.find(*it);
+    if (e->second.block.use_count() > 1) continue;  // pinned by the unit being rendered
+    resident_ -= e->second.block->bytes;
+    entries_.erase(e);
+    it = lru_.erase(it);
+  }
+  lru_.push_front(key);
+  entries_[key] = Entry{rb, lru_.begin()};
+  resident_ += rb->bytes;
+  peak_ = std::max(peak_, resident_);
+  return rb;
+}
+
+}  // namespace tvcast

@@ -1,0 +1,57 @@
+#pragma once
+#include <cstdint>
+#include <list>
+#include <map>
+#include <memory>
+#include <tuple>
+
+#include "block_store.h"
+#include "cell_activity.h"
+#include "cell_grid.h"
+#include "classifier.h"
+
+namespace tvcast {
+
+// A block in memory as the out-of-core casters sample it: its TRL and the cell activity of its
+// cells for the classifier (cursors at the same span frame), and its region's cells.
+struct ResidentBlock {
+  LoadedBlock block;
+  CellActivity activity;
+  std::shared_ptr<const CellGrid> region;  // nullptr: no region
+  const BlockInfo* info = nullptr;
+  std::size_t bytes = 0;
+  // Moves the TRL and activity cursors to span frame t (static blocks: activity only).
+  void seek(int t);
+};
+
+// The blocks resident under a byte budget, least recently used evicted first. Blocks in use by the
+// unit being rendered are pinned: a unit whose blocks exceed the budget on their own still loads.
+class BlockCache {
+ public:
+  BlockCache(std::shared_ptr<const BlockStore> store, std::size_t budget) : store_(std::move(store)), budget_(budget) {}
+
+  // The block, read and prepared when not resident; `frames`: the span's frames (a static
+  // modality's blocks keep their activity for that many).
+  std::shared_ptr<ResidentBlock> get(int modality, int span, int block, int frames, const Classifier& classifier);
+
+  std::size_t residentBytes() const { return resident_; }
+  std::size_t peakBytes() const { return peak_; }
+  std::int64_t reads() const { return reads_; }
+  std::int64_t bytesRead() const { return bytesRead_; }
+  std::size_t budget() const { return budget_; }
+
+ private:
+  using Key = std::tuple<int, int, int, int>;
+  struct Entry {
+    std::shared_ptr<ResidentBlock> block;
+    std::list<Key>::iterator lru;
+  };
+  std::shared_ptr<const BlockStore> store_;
+  std::size_t budget_;
+  std::map<Key, Entry> entries_;
+  std::list<Key> lru_;  // most recent first
+  std::size_t resident_ = 0, peak_ = 0;
+  std::int64_t reads_ = 0, bytesRead_ = 0;
+};
+
+}  // namespace tvcast

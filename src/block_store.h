@@ -1,0 +1,117 @@
+#pragma once
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "bon_octree.h"
+#include "sequence.h"
+#include "transfer_function.h"
+#include "trl.h"
+
+namespace tvcast {
+
+// A store that cannot be read: names the store and the block or manifest entry.
+struct BlockStoreError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// One stored block: the TRL of a span over the cells lo..hi-1 of its modality's grid (index
+// space of the full grid); its voxels are lo..min(hi, n-1), so the +1 voxels trilinear
+// interpolation needs across the block's high faces are inside it.
+struct BlockInfo {
+  std::string path;          // octree path
+  glm::ivec3 lo{0}, hi{0};   // cells, full grid
+  std::string file;          // relative to the store
+  std::uint64_t bytes = 0;   // file size
+  std::uint64_t rawBytes = 0;  // payload after decompression
+  std::uint64_t trlBytes = 0;  // the block's TRL in memory
+  std::uint64_t checksum = 0;  // FNV-1a 64 of the file
+  std::optional<Box> nonEmpty;  // voxels non-empty at some frame of the span, full grid index space
+  glm::ivec3 voxelLo() const { return lo; }
+  Dims voxelDims(const Dims& grid) const;
+};
+
+struct SpanInfo {
+  int first = 0, frames = 1;  // frames first .. first+frames-1 of the study
+  std::vector<BlockInfo> blocks;  // octree path order
+  std::optional<Box> nonEmpty;    // union of the blocks'
+};
+
+struct StoredModality {
+  std::string name;
+  GridLayout layout;
+  int frames = 1;
+  ValueRange valueRange;
+  int grain = 1;  // octree grain, cells
+  bool region = false;  // blocks carry a region mask
+  std::vector<SpanInfo> spans;
+  int spanOf(int frame) const;  // the span holding a study frame (a static modality: 0)
+};
+
+// What the store encodes for one modality: its raw frames (read one at a time), the transfer
+// function whose empty threshold the TRL uses, the lossy TRL's tolerance and the region mask
+// (per voxel, 1 inside; nullptr: no region).
+struct StoreInput {
+  Sequence raw;
+  TransferFunction coding;
+  double tolerance = 0.0;
+  std::shared_ptr<const std::vector<std::uint8_t>> inside;
+};
+
+struct StoreOptions {
+  int spanFrames = 0;                     // frames per time span; 0: one span
+  std::size_t blockBytes = 64u << 20;     // a node is split while its TRL and cell activity exceed this
+  std::size_t buildBytes = 512u << 20;    // memory for the block encoders of one pass over a span
+};
+
+// A block read back: its TRL (cursors at the span's first frame) and region mask.
+struct LoadedBlock {
+  Trl trl;
+  std::vector<std::uint8_t> inside;  // per block voxel; empty: no region
+};
+
+// The out-of-core store of a study (../shared/paper, section 6): per modality, time spans, each
+// split in space by a branch-on-need octree into blocks whose encoded size fits the block budget;
+// only the leaves are stored, one zstd-compressed file per block named by its octree path, listed
+// with bounds, sizes and checksums in manifest.json.
+class BlockStore {
+ public:
+  static constexpr int kEncoderVersion = 1;
+
+  // Streams every modality's frames into a new store at `dir` (a span is read once per pass of
+  // block encoders that fit buildBytes). The store is built beside `dir` and renamed into place
+  // when complete, so an interrupted build leaves no store. `fingerprint` names the inputs.
+  static BlockStore build(const std::filesystem::path& dir, const std::vector<StoreInput>& inputs,
+                          const StoreOptions& options, const std::string& fingerprint);
+  // The store at `dir` when it is complete and was built from `fingerprint` by this encoder;
+  // otherwise nullopt with the reason.
+  static std::optional<BlockStore> open(const std::filesystem::path& dir, const std::string& fingerprint,
+                                        std::string* whyNot = nullptr);
+
+  const std::filesystem::path& dir() const { return dir_; }
+  const std::vector<StoredModality>& modalities() const { return modalities_; }
+  const StoreOptions& options() const { return options_; }
+  double buildSeconds() const { return buildSeconds_; }
+  std::uint64_t fileBytes() const;
+  std::size_t blockCount() const;
+
+  // Reads, checks (size, checksum) and decodes one block; BlockStoreError naming it otherwise.
+  LoadedBlock read(int modality, int span, int block) const;
+
+ private:
+  std::filesystem::path dir_;
+  std::vector<StoredModality> modalities_;
+  StoreOptions options_;
+  double buildSeconds_ = 0.0;
+};
+
+// Sizes as "64M", "2G", "512K" or bytes; throws std::invalid_argument naming `what`.
+std::size_t parseByteSize(const std::string& text, const std::string& what);
+
+}  // namespace tvcast

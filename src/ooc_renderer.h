@@ -1,0 +1,80 @@
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "block_cache.h"
+#include "block_store.h"
+#include "classifier.h"
+#include "fusion.h"
+#include "renderer.h"
+#include "view_rays.h"
+
+namespace tvcast {
+
+// Out-of-core rendering (../shared/paper, section 6) from a BlockStore under a memory budget.
+//
+// Each modality's blocks are visited front to back (its octree's children ordered by the side of
+// their split planes the rays start on); with several modalities a unit is one block of each
+// modality (or "before"/"after" its samples), visited in the nested order, which is front to back
+// along every ray because each modality's octree is a BSP of its own index space. A unit renders
+// its sub-image: every due ray continues over its samples whose cells lie in the unit's blocks,
+// from the colour accumulated in front of it, so the frame is the in-core frame bit for bit (the
+// same samples, composited in the same order). A unit is skipped when every due ray of its
+// footprint is opaque, or when none of its pixels is due.
+//
+// Methods: bf-sl1 (every ray at every frame), coh-sl1 and coh-sl3 (only the due rays of the
+// T-Buffer, SL3 refining each modality's range), simul (per span, each unit's blocks read once and
+// every frame of the span rendered through them; a ray's run through a unit is recast only when
+// the colour in front of it or one of its samples changed). BF-SL2 and Coh-SL2 need a per-view
+// pass over the whole grid and are not available out of core, as in the paper.
+class OutOfCoreRenderer : public Renderer {
+ public:
+  // tfs: per stored modality; memoryBudget: bytes for the image, the T-Buffer and resident
+  // blocks (0: unlimited). Throws std::invalid_argument when the budget cannot hold the image and
+  // its per-pixel state.
+  OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, const std::vector<TransferFunction>& tfs,
+                    FusionMode fusion, const Camera& camera, const RenderSettings& settings,
+                    std::size_t memoryBudget);
+  void preprocess() override;
+  void render(int first, int last, const FrameSink& sink) override;
+
+  static bool supports(Method m) {
+    return m == Method::BfSl1 || m == Method::CohSl1 || m == Method::CohSl3 || m == Method::Simul;
+  }
+  int frames() const { return frames_; }
+  std::size_t peakResidentBytes() const { return cache_.peakBytes(); }
+  std::size_t cacheBudget() const { return cache_.budget(); }
+  // Bytes of the image and per-pixel state the budget must hold besides the blocks.
+  std::size_t fixedBytes() const { return fixedBytes_; }
+
+  struct Unit {
+    int leaf[kMaxModalities];  // per modality: a block of the span, or kBefore / kAfter
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // footprint, pixels [x0, x1) x [y0, y1)
+  };
+  static constexpr int kBefore = -1, kAfter = -2;
+
+ private:
+  struct Span {
+    int first = 0, frames = 1;
+    std::vector<Unit> units;                             // front to back
+    std::optional<Box> sampleBox[kMaxModalities];        // SL1, index space
+    int modalitySpan[kMaxModalities] = {};
+  };
+  void renderFrames(int first, int last, const FrameSink& sink);
+  void renderSimul(int first, int last, const FrameSink& sink);
+  int spanOf(int frame) const;
+
+  std::shared_ptr<const BlockStore> store_;
+  FusionMode fusion_;
+  RenderSettings settings_;
+  Camera camera_;
+  std::vector<Classifier> classifiers_;
+  std::vector<ViewRays> views_;
+  std::vector<Span> spans_;
+  int frames_ = 1;
+  std::size_t fixedBytes_ = 0;
+  BlockCache cache_;
+  bool prepared_ = false;
+};
+
+}  // namespace tvcast

@@ -1,0 +1,258 @@
+#include "trl_encoder.h"
+
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace tvcast {
+
+namespace {
+
+template <class T>
+struct Event {
+  std::uint32_t voxel;
+  std::uint16_t frame;
+  T value;
+};
+
+struct BoxAccumulator {
+  glm::ivec3 lo{INT_MAX}, hi{INT_MIN};
+  void add(int i, int j, int k) {
+    lo = glm::min(lo, glm::ivec3(i, j, k));
+    hi = glm::max(hi, glm::ivec3(i, j, k));
+  }
+  std::optional<Box> box() const {
+    if (lo.x > hi.x) return std::nullopt;
+    return Box{glm::dvec3(lo), glm::dvec3(hi)};
+  }
+};
+
+// One voxel type's encoding state.
+template <class T>
+struct Typed {
+  Dims dims;
+  std::size_t nv = 0;
+  int nf = 0, span = 0, t = 0;
+  double thr = 0, tolerance = 0;
+  TransferFunction tf;
+  std::vector<std::uint8_t> inside;  // empty: no region
+  TrlData<T> d;
+  std::vector<T> coded;  // decoded value at the frame being read
+  // Events by frame, each frame's list allocated once at its exact size.
+  std::vector<std::vector<Event<T>>> eventsByFrame;
+  std::vector<Event<T>> scratch;
+  double maxErr = 0.0, sumSq = 0.0;
+  // Voxel classes of the decoded values: bit 0 non-empty, bit 1 selected (a table for integers).
+  std::vector<std::uint8_t> table;
+  std::vector<std::uint8_t> ever;  // classes a voxel's decoded value had at some frame
+  std::int64_t selectedNow = 0;    // decoded voxels selected at the frame being read
+  std::size_t selectedValues = 0;
+
+  std::uint8_t classOf(T x) const {
+    if constexpr (std::is_integral_v<T>) return table[std::size_t(x)];
+    else return double(x) < thr ? 0 : (tf.selected(double(x)) ? 3 : 1);
+  }
+
+  void init() {
+    nv = dims.count();
+    thr = tf.emptyThreshold;
+    eventsByFrame.resize(std::size_t(nf));
+    if constexpr (std::is_integral_v<T>) {
+      table.resize(std::size_t(std::numeric_limits<T>::max()) + 1);
+      for (std::size_t x = 0; x < table.size(); ++x)
+        table[x] = double(x) < thr ? 0 : (tf.selected(double(x)) ? 3 : 1);
+    }
+  }
+
+  void add(const T* x) {
+    const std::uint8_t* in = inside.empty() ? nullptr : inside.data();
+    if (t == 0) {
+      d.current.assign(x, x + nv);
+      coded = d.current;
+      ever.assign(nv, 0);
+      for (std::size_t v = 0; v < nv; ++v) {
+        const std::uint8_t cls = in && !in[v] ? 0 : classOf(x[v]);
+        ever[v] = cls;
+        selectedNow += cls >> 1;
+      }
+    } else {
+      // A span's first frame: every voxel restarts from its raw value (outside the region too,
+      // so that the span decodes as if encoded alone).
+      const bool restart = span > 0 && t % span == 0;
+      scratch.clear();
+      for (std::size_t v = 0; v < nv; ++v) {
+        const T c = coded[v];
+        if (x[v] == c) continue;
+        const bool out = in && !in[v];
+        if (!restart) {
+          if (out) continue;  // outside the region: empty, its changes are not coded
+          const double xv = double(x[v]), cv = double(c);
+          const bool bothEmpty = xv < thr && cv < thr;
+          const bool small = std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
+          if (bothEmpty || small) {  // not coded: the decoded value stays
+            const double err = std::abs(xv - cv);
+            maxErr = std::max(maxErr, err);
+            sumSq += err * err;
+            continue;
+          }
+        }
+        scratch.push_back({std::uint32_t(v), std::uint16_t(t), x[v]});
+        const std::uint8_t cls = out ? 0 : classOf(x[v]);
+        ever[v] |= cls;
+        selectedNow += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(c) >> 1);
+        coded[v] = x[v];
+      }
+      eventsByFrame[std::size_t(t)].assign(scratch.begin(), scratch.end());
+    }
+    selectedValues += std::size_t(selectedNow);
+    ++t;
+  }
+
+  void finish(TrlStats& stats, std::optional<Box>& nonEmpty, std::optional<Box>& selected) {
+    BoxAccumulator nonEmptyBox, selectedBox;
+    std::size_t voxel = 0;
+    for (int k = 0; k < dims.z; ++k)
+      for (int j = 0; j < dims.y; ++j)
+        for (int i = 0; i < dims.x; ++i, ++voxel) {
+          if (ever[voxel] & 1) nonEmptyBox.add(i, j, k);
+          if (ever[voxel] & 2) selectedBox.add(i, j, k);
+        }
+    ever = {};
+    coded = {};
+    nonEmpty = nonEmptyBox.box();
+    selected = selectedBox.box();
+    stats.voxels = nv;
+    stats.selectedValues = selectedValues;
+    stats.maxDecodeError = maxErr;
+    stats.rmsDecodeError = std::sqrt(sumSq / (double(nv) * nf));
+
+    // Group the events by voxel (stable: each voxel's events stay in frame order).
+    std::vector<std::uint16_t> count(nv, 0);
+    for (const auto& frameEvents : eventsByFrame)
+      for (const auto& e : frameEvents) ++count[e.voxel];
+    const std::size_t words = (nv + 63) / 64;
+    d.changing.assign(words, 0);
+    d.rankBase.assign(words, 0);
+    d.codeBase.assign(words + 1, 0);
+    std::size_t changingVoxels = 0, codes = 0;
+    for (std::size_t w = 0; w < words; ++w) {
+      d.rankBase[w] = std::uint32_t(changingVoxels);
+      d.codeBase[w] = std::uint32_t(codes);
+      for (std::size_t v = w * 64; v < std::min(nv, w * 64 + 64); ++v)
+        if (count[v]) {
+          d.changing[w] |= std::uint64_t(1) << (v & 63);
+          ++changingVoxels;
+          codes += std::size_t(count[v]) + 1;
+        }
+    }
+    d.codeBase[words] = std::uint32_t(codes);
+    const bool wide = nf > 255;
+    d.cursor.assign(changingVoxels, wide);
+    d.codeValue.resize(codes);
+    d.codeNext.assign(codes, wide);
+    // Each voxel: its frame-0 code, then one code per event; the last code never ends.
+    std::vector<std::uint32_t> fill(changingVoxels);
+    std::size_t code = 0, r = 0;
+    for (std::size_t v = 0; v < nv; ++v)
+      if (count[v]) {
+        fill[r++] = std::uint32_t(code);
+        d.codeValue[code] = d.current[v];
+        code += std::size_t(count[v]) + 1;
+        d.codeNext.set(code - 1, nf);
+      }
+    for (const auto& frameEvents : eventsByFrame)
+      for (const auto& e : frameEvents) {
+        std::uint32_t& f = fill[d.rank(e.voxel)];
+        d.codeNext.set(f, e.frame);
+        d.codeValue[++f] = e.value;
+      }
+    eventsByFrame = {};
+    stats.changingVoxels = changingVoxels;
+    stats.codes = (nv - changingVoxels) + codes;
+  }
+};
+
+}  // namespace
+
+struct TrlEncoder::State {
+  std::string name;
+  GridLayout layout;
+  int frames = 0;
+  std::variant<Typed<std::uint8_t>, Typed<std::uint16_t>, Typed<float>> typed;
+};
+
+TrlEncoder::TrlEncoder(std::string name, const GridLayout& layout, int frames, const TransferFunction& tf,
+                       double tolerance, const std::uint8_t* inside, int spanFrames)
+    : state_(std::make_unique<State>()) {
+  if (frames < 1 || frames > Trl::kMaxFrames)
+    throw std::invalid_argument("sequence '" + name + "': " + std::to_string(frames) +
+                                " frames, the TRL takes 1 to " + std::to_string(Trl::kMaxFrames));
+  if (layout.dims.count() >= std::size_t(UINT32_MAX))
+    throw std::invalid_argument("sequence '" + name + "': too many voxels for the TRL");
+  State& s = *state_;
+  s.name = std::move(name);
+  s.layout = layout;
+  s.frames = frames;
+  auto setUp = [&](auto& t) {
+    t.dims = layout.dims;
+    t.nf = frames;
+    t.span = spanFrames;
+    t.tf = tf;
+    t.tolerance = tolerance;
+    if (inside) t.inside.assign(inside, inside + layout.dims.count());
+    t.init();
+  };
+  switch (layout.type) {
+    case VoxelType::UInt8: s.typed.emplace<0>(); break;
+    case VoxelType::UInt16: s.typed.emplace<1>(); break;
+    case VoxelType::Float32: s.typed.emplace<2>(); break;
+  }
+  std::visit(setUp, s.typed);
+}
+
+TrlEncoder::~TrlEncoder() = default;
+TrlEncoder::TrlEncoder(TrlEncoder&&) noexcept = default;
+TrlEncoder& TrlEncoder::operator=(TrlEncoder&&) noexcept = default;
+
+int TrlEncoder::framesAdded() const {
+  return std::visit([](const auto& t) { return t.t; }, state_->typed);
+}
+
+void TrlEncoder::add(const void* voxels) {
+  std::visit(
+      [&](auto& t) {
+        using T = typename std::decay_t<decltype(t.d.current)>::value_type;
+        if (t.t >= t.nf)
+          throw std::logic_error("sequence '" + state_->name + "': more than " + std::to_string(t.nf) + " frames");
+        t.add(static_cast<const T*>(voxels));
+      },
+      state_->typed);
+}
+
+void TrlEncoder::add(const Volume& frame) {
+  if (!(frame.dims() == state_->layout.dims) || frame.type() != state_->layout.type)
+    throw std::invalid_argument("sequence '" + state_->name + "': frame " + std::to_string(framesAdded()) +
+                                " does not match the first frame's grid");
+  std::visit([&](const auto& s) { add(static_cast<const void*>(s.data())); }, frame.storage());
+}
+
+Trl TrlEncoder::finish() {
+  if (framesAdded() != state_->frames)
+    throw std::logic_error("sequence '" + state_->name + "': " + std::to_string(framesAdded()) + " of " +
+                           std::to_string(state_->frames) + " frames encoded");
+  Trl trl;
+  trl.layout_ = state_->layout;
+  trl.frames_ = state_->frames;
+  std::visit(
+      [&](auto& t) {
+        t.finish(trl.stats_, trl.nonEmpty_, trl.selected_);
+        trl.data_ = std::move(t.d);
+      },
+      state_->typed);
+  state_.reset();
+  return trl;
+}
+
+}  // namespace tvcast

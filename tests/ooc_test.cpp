@@ -1,0 +1,296 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "block_store.h"
+#include "bon_octree.h"
+#include "ooc_renderer.h"
+#include "random_scene.h"
+#include "region.h"
+#include "renderer.h"
+#include "trl_codec.h"
+
+using namespace tvcast;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct StoreDir {
+  fs::path path;
+  StoreDir() {
+    static int n = 0;
+    path = fs::temp_directory_path() / ("tvcast_ooc_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
+    fs::remove_all(path);
+  }
+  ~StoreDir() {
+    fs::remove_all(path);
+    for (const auto& e : fs::directory_iterator(path.parent_path()))
+      if (e.path().filename().string().rfind(path.filename().string() + ".partial-", 0) == 0) fs::remove_all(e.path());
+  }
+};
+
+// 1 to 3 modalities on their own random grids, some static, some clipped by random regions; the
+// raw inputs for a store and the same scene in core with the store's time spans.
+struct OocScene {
+  std::vector<StoreInput> inputs;
+  Scene scene;
+  Camera camera;
+  RenderSettings settings;
+  StoreOptions options;
+};
+
+OocScene makeOocScene(unsigned seed) {
+  std::mt19937 rng(seed * 104729u);
+  auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
+  const int n = pick(1, 3), frames = pick(1, 6);
+  OocScene out;
+  out.scene.fusion = pick(0, 1) ? FusionMode::Overlay : FusionMode::Mix;
+  out.options.spanFrames = pick(0, 1) ? 0 : pick(1, frames);
+  // Blocks from a single cell to the whole grid.
+  out.options.blockBytes = std::size_t(pick(0, 3) == 0 ? 1 << 20 : pick(40, 3000));
+  out.options.buildBytes = std::size_t(pick(0, 1) ? 1 << 20 : pick(1, 4000));
+  for (int m = 0; m < n; ++m) {
+    const bool isStatic = n > 1 && pick(0, 2) == 0;
+    const auto s = scenes::makeRandomScene(seed * 31u + unsigned(m) + 7u, isStatic ? 1 : frames);
+    if (m == 0) {
+      out.camera = s.camera;
+      out.settings = s.settings;
+    }
+    std::shared_ptr<std::vector<std::uint8_t>> inside;
+    if (pick(0, 2) == 0) {
+      const Dims d = s.sequence.dims();
+      const glm::dvec3 centre(s.sequence.worldFromIndex() * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1));
+      const double radius = glm::length(glm::dvec3(s.sequence.worldFromIndex() * glm::dvec4(d.x, d.y, d.z, 0))) * 0.5;
+      inside = std::make_shared<std::vector<std::uint8_t>>(
+          voxelsInside(scenes::randomRegion(rng, centre, radius), s.sequence.layout()));
+    }
+    out.inputs.push_back(StoreInput{s.sequence, s.tf, 0.0, inside});
+    out.scene.modalities.push_back(makeModalityData(s.sequence, s.tf, 0.0, inside.get(), out.options.spanFrames));
+  }
+  return out;
+}
+
+std::vector<Image> renderInCore(const Scene& scene, const Camera& cam, RenderSettings rs) {
+  rs.method = Method::BfSl1;
+  auto r = makeRenderer(scene, cam, rs);
+  r->preprocess();
+  std::vector<Image> out;
+  r->render(0, scene.frames() - 1, [&](int, const Image& im, const FrameStats&) { out.push_back(im); });
+  return out;
+}
+
+std::vector<Image> renderOutOfCore(std::shared_ptr<const BlockStore> store, const OocScene& s, Method m,
+                                   std::size_t budget, std::vector<FrameStats>* stats = nullptr) {
+  RenderSettings rs = s.settings;
+  rs.method = m;
+  std::vector<TransferFunction> tfs;
+  for (const auto& md : s.scene.modalities) tfs.push_back(md.tf);
+  OutOfCoreRenderer r(store, tfs, s.scene.fusion, s.camera, rs, budget);
+  r.preprocess();
+  std::vector<Image> out;
+  r.render(0, r.frames() - 1, [&](int, const Image& im, const FrameStats& st) {
+    out.push_back(im);
+    if (stats) stats->push_back(st);
+  });
+  return out;
+}
+
+}  // namespace
+
+TEST(OutOfCore, EveryMethodEqualsInCoreOnRandomScenesAndBudgets) {
+  int nonEmpty = 0, multiBlock = 0, evicting = 0;
+  for (unsigned seed = 1; seed <= 160; ++seed) {
+    const OocScene s = makeOocScene(seed);
+    StoreDir dir;
+    auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "test"));
+    multiBlock += store->blockCount() > s.inputs.size() ? 1 : 0;
+    const std::vector<Image> ref = renderInCore(s.scene, s.camera, s.settings);
+    for (const Image& im : ref)
+      for (const Rgba& p : im.pixels) nonEmpty += p.a > 0 ? 1 : 0;
+    std::mt19937 rng(seed);
+    for (Method m : {Method::BfSl1, Method::CohSl1, Method::CohSl3, Method::Simul}) {
+      // Unlimited, or a budget that holds about one block: blocks are evicted and read again.
+      std::size_t budget = 0;
+      if (std::uniform_int_distribution<int>(0, 1)(rng)) {
+        RenderSettings rs = s.settings;
+        rs.method = m;
+        std::vector<TransferFunction> tfs;
+        for (const auto& md : s.scene.modalities) tfs.push_back(md.tf);
+        const OutOfCoreRenderer probe(store, tfs, s.scene.fusion, s.camera, rs, 0);
+        budget = probe.fixedBytes() * 2 + std::size_t(std::uniform_int_distribution<int>(1, 3000)(rng));
+      }
+      std::vector<FrameStats> stats;
+      const std::vector<Image> got = renderOutOfCore(store, s, m, budget, &stats);
+      ASSERT_EQ(got.size(), ref.size());
+      for (std::size_t f = 0; f < ref.size(); ++f)
+        ASSERT_TRUE(got[f] == ref[f]) << "seed " << seed << ": " << toString(m) << " frame " << f << " of "
+                                      << ref.size() << ", " << store->blockCount() << " blocks, budget " << budget;
+      std::int64_t reads = 0;
+      for (const auto& st : stats) reads += st.blocksRead;
+      evicting += std::size_t(reads) > store->blockCount() ? 1 : 0;
+    }
+  }
+  EXPECT_GT(nonEmpty, 1000);  // the scenes are not all empty
+  EXPECT_GT(multiBlock, 80);  // most stores split into several blocks
+  EXPECT_GT(evicting, 20);    // and some budgets make blocks be read more than once
+}
+
+TEST(OutOfCore, TheStoreSplitsWhereTheDataChanges) {
+  // A 32^3 volume whose changes are all in one corner: the octree splits there and not elsewhere.
+  std::vector<Volume> frames;
+  for (int f = 0; f < 4; ++f) {
+    Volume v(Dims{32, 32, 32}, VoxelType::UInt8);
+    for (int k = 0; k < 32; ++k)
+      for (int j = 0; j < 32; ++j)
+        for (int i = 0; i < 32; ++i) v.set(i, j, k, 50 + ((i < 8 && j < 8 && k < 8) ? (i * 7 + j * 3 + k + f * 11) % 200 : 0));
+    frames.push_back(std::move(v));
+  }
+  TransferFunction tf;
+  tf.emptyThreshold = 10;
+  StoreDir dir;
+  StoreOptions o;
+  o.blockBytes = 30000;  // a 16^3 octant fits unless it holds the changing corner
+  const BlockStore store = BlockStore::build(dir.path, {StoreInput{Sequence::fromFrames("corner", frames), tf}}, o, "t");
+  const auto& blocks = store.modalities()[0].spans[0].blocks;
+  ASSERT_GT(blocks.size(), 8u);
+  std::size_t cornerCells = SIZE_MAX, farCells = 0;
+  for (const auto& b : blocks) {
+    const glm::ivec3 e = b.hi - b.lo;
+    const std::size_t cells = std::size_t(e.x) * std::size_t(e.y) * std::size_t(e.z);
+    if (b.lo == glm::ivec3(0)) cornerCells = cells;
+    if (b.hi == glm::ivec3(31)) farCells = cells;
+  }
+  EXPECT_LT(cornerCells * 8, farCells);  // the changing corner has far smaller blocks
+  for (const auto& b : blocks) EXPECT_TRUE(fs::exists(dir.path / b.file)) << b.file;
+}
+
+TEST(OutOfCore, CorruptTruncatedAndMissingBlocksAreErrorsNamingTheBlock) {
+  const OocScene s = makeOocScene(3);
+  StoreDir dir;
+  StoreOptions o = s.options;
+  o.blockBytes = 200;
+  auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, o, "t"));
+  ASSERT_GT(store->blockCount(), 2u);
+  const BlockInfo& b = store->modalities()[0].spans[0].blocks[1];
+  const fs::path file = dir.path / b.file;
+  std::vector<char> bytes(fs::file_size(file));
+  std::ifstream(file, std::ios::binary).read(bytes.data(), std::streamsize(bytes.size()));
+  auto expectError = [&](const char* what) {
+    try {
+      store->read(0, 0, 1);
+      ADD_FAILURE() << "no error for a " << what << " block";
+    } catch (const BlockStoreError& e) {
+      EXPECT_NE(std::string(e.what()).find(b.file), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  bytes[bytes.size() / 2] ^= 0x5a;  // one flipped byte
+  std::ofstream(file, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size()));
+  expectError("corrupted");
+  bytes[bytes.size() / 2] ^= 0x5a;
+  std::ofstream(file, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size() - 3));
+  expectError("truncated");
+  fs::remove(file);
+  expectError("missing");
+  // A renderer meeting the missing block fails instead of rendering a wrong frame.
+  EXPECT_THROW(renderOutOfCore(store, s, Method::BfSl1, 0), BlockStoreError);
+}
+
+TEST(OutOfCore, AStoreFromOtherInputsOrAnotherEncoderIsNotOpened) {
+  const OocScene s = makeOocScene(4);
+  StoreDir dir;
+  BlockStore::build(dir.path, s.inputs, s.options, "inputs-a");
+  std::string why;
+  EXPECT_TRUE(BlockStore::open(dir.path, "inputs-a", &why).has_value()) << why;
+  EXPECT_FALSE(BlockStore::open(dir.path, "inputs-b", &why).has_value());
+  EXPECT_NE(why.find("fingerprint"), std::string::npos) << why;
+  // Another encoder version.
+  std::ifstream in(dir.path / "manifest.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  in.close();
+  j["encoder_version"] = BlockStore::kEncoderVersion + 1;
+  std::ofstream(dir.path / "manifest.json") << j.dump();
+  EXPECT_FALSE(BlockStore::open(dir.path, "inputs-a", &why).has_value());
+  EXPECT_NE(why.find("encoder_version"), std::string::npos) << why;
+  // Rebuilding over it gives a store that opens again.
+  BlockStore::build(dir.path, s.inputs, s.options, "inputs-a");
+  EXPECT_TRUE(BlockStore::open(dir.path, "inputs-a").has_value());
+}
+
+TEST(OutOfCore, AnInterruptedBuildLeavesNoStore) {
+  const auto r = scenes::makeRandomScene(11, 5);
+  const Sequence& good = r.sequence;
+  // A source that fails while the store streams its fourth frame.
+  Sequence failing("failing", good.layout(), good.timing(), [good](int t) {
+    if (t == 3) throw std::runtime_error("read error at frame 3");
+    return good.frame(t);
+  });
+  StoreDir dir;
+  StoreOptions o;
+  o.blockBytes = 100;
+  EXPECT_THROW(BlockStore::build(dir.path, {StoreInput{failing, r.tf}}, o, "t"), std::runtime_error);
+  EXPECT_FALSE(fs::exists(dir.path));
+  EXPECT_FALSE(BlockStore::open(dir.path, "t").has_value());
+  // An existing folder that is not a store is never overwritten.
+  fs::create_directories(dir.path);
+  std::ofstream(dir.path / "notes.txt") << "mine";
+  EXPECT_THROW(BlockStore::build(dir.path, {StoreInput{good, r.tf}}, o, "t"), BlockStoreError);
+  EXPECT_TRUE(fs::exists(dir.path / "notes.txt"));
+}
+
+TEST(OutOfCore, SlTwoMethodsAreRefused) {
+  const OocScene s = makeOocScene(5);
+  StoreDir dir;
+  auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "t"));
+  std::vector<TransferFunction> tfs;
+  for (const auto& md : s.scene.modalities) tfs.push_back(md.tf);
+  RenderSettings rs = s.settings;
+  for (Method m : {Method::BfSl2, Method::CohSl2}) {
+    rs.method = m;
+    EXPECT_THROW(OutOfCoreRenderer(store, tfs, s.scene.fusion, s.camera, rs, 0), std::invalid_argument);
+  }
+}
+
+TEST(Trl, SpansDecodeAsIfEncodedAlone) {
+  for (unsigned seed = 1; seed <= 40; ++seed) {
+    const auto r = scenes::makeRandomScene(seed, 6);
+    const int span = int(seed % 3) + 2;
+    const Trl whole = Trl::build(r.sequence, r.tf, 0.0, nullptr, span);
+    for (int first = 0; first < 6; first += span) {
+      const int n = std::min(span, 6 - first);
+      std::vector<Volume> part;
+      for (int t = 0; t < n; ++t) part.push_back(r.sequence.frame(first + t));
+      const Trl alone = Trl::build(Sequence::fromFrames("part", part), r.tf);
+      for (int t = 0; t < n; ++t) {
+        const Volume a = whole.decode(first + t), b = alone.decode(t);
+        for (std::size_t v = 0; v < a.dims().count(); ++v) ASSERT_EQ(a.get(v), b.get(v)) << seed << " " << first + t;
+      }
+    }
+  }
+}
+
+TEST(TrlCodec, RoundTripAndTruncation) {
+  const auto r = scenes::makeRandomScene(9, 5);
+  const Trl trl = Trl::build(r.sequence, r.tf);
+  const std::vector<std::uint8_t> bytes = TrlCodec::serialize(trl);
+  const Trl back = TrlCodec::deserialize(bytes);
+  EXPECT_EQ(back.bytes(), trl.bytes());
+  EXPECT_EQ(back.stats().codes, trl.stats().codes);
+  for (int t = 0; t < trl.frames(); ++t) {
+    const Volume a = trl.decode(t), b = back.decode(t);
+    for (std::size_t v = 0; v < a.dims().count(); ++v) ASSERT_EQ(a.get(v), b.get(v));
+  }
+  EXPECT_THROW(TrlCodec::deserialize({bytes.data(), bytes.size() - 1}), std::runtime_error);
+}
+
+TEST(BonOctree, FrontToBackPutsTheEyeSideFirst) {
+  const std::vector<OctreeLeaf> leaves = buildBonOctree({8, 8, 8}, 1, 1.0, [](auto, auto) { return 2.0; });
+  ASSERT_EQ(leaves.size(), 512u);  // split to single cells
+  const auto order = frontToBack(leaves, {8, 8, 8}, 1, true, glm::vec3(9.5f, -3.0f, 4.2f), {});
+  // The first leaf is the cell nearest the eye: x high, y low, z at 4.
+  EXPECT_EQ(leaves[order.front()].lo, glm::ivec3(7, 0, 4));
+  EXPECT_EQ(leaves[order.back()].lo, glm::ivec3(0, 7, 0));
+}
