@@ -6,7 +6,10 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include <sstream>
+
 #include "caster.h"
+#include "ooc_study.h"
 #include "image_io.h"
 #include "output_stage.h"
 #include "parallel.h"
@@ -51,6 +54,11 @@ void writeStats(const std::filesystem::path& file, const Study& study, const Ani
   j["height"] = study.height;
   j["preprocess_s"] = r.preprocessSeconds;
   j["trl_s"] = r.trlSeconds;
+  if (r.outOfCore) {
+    j["out_of_core"] = true;
+    j["store_s"] = r.storeSeconds;
+    j["peak_resident_bytes"] = r.peakResidentBytes;
+  }
   double total = r.preprocessSeconds;
   j["frames"] = nlohmann::json::array();
   for (const auto& f : r.frames) {
@@ -82,16 +90,10 @@ AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOption
 
   OutputStage stage(opt.outDir);
   AnimationResult result;
-  const auto t0 = std::chrono::steady_clock::now();
-  const Scene scene = loaded.makeScene();
-  result.trlSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  result.preprocessSeconds = result.trlSeconds;
-
+  const bool outOfCore = study.outOfCore || opt.memoryBudget > 0;
   std::vector<std::vector<unsigned char>> gifFrames;
   const int total = last - opt.firstFrame + 1;
-  if (opt.progress) progressBar(0, total);
-  const std::vector<ViewSegment> segments = viewSegments(loaded, camera, opt.firstFrame, last);
-  renderSegments(scene, segments, study.render, [&](int f, const Image& image, const FrameStats& stats) {
+  const FrameSink sink = [&](int f, const Image& image, const FrameStats& stats) {
     result.frames.push_back(stats);
     char name[64];
     frameName(name, sizeof name, f, "png");
@@ -102,7 +104,31 @@ AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOption
     }
     if (study.output.gif) gifFrames.push_back(toRgb8(image, study.output.background));
     if (opt.progress) progressBar(f - opt.firstFrame + 1, total);
-  }, result.preprocessSeconds);
+  };
+  if (outOfCore) {
+    result.outOfCore = true;
+    const OutOfCorePlan plan = planOutOfCore(loaded, opt.memoryBudget);
+    auto t0 = std::chrono::steady_clock::now();
+    std::ostringstream log;
+    auto store = openOrBuildStore(loaded, plan, &log);
+    std::fputs(log.str().c_str(), stderr);
+    result.storeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    t0 = std::chrono::steady_clock::now();
+    auto renderer = makeOutOfCoreRenderer(loaded, store, camera, study.render, plan.memoryBudget);
+    renderer->preprocess();
+    result.preprocessSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (opt.progress) progressBar(0, total);
+    renderer->render(opt.firstFrame, last, sink);
+    result.peakResidentBytes = renderer->peakResidentBytes();
+  } else {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Scene scene = loaded.makeScene();
+    result.trlSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    result.preprocessSeconds = result.trlSeconds;
+    if (opt.progress) progressBar(0, total);
+    const std::vector<ViewSegment> segments = viewSegments(loaded, camera, opt.firstFrame, last);
+    renderSegments(scene, segments, study.render, sink, result.preprocessSeconds);
+  }
   if (study.output.gif) writeGif(stage.path("animation.gif"), gifFrames, study.width, study.height, study.output.gifFps);
   if (opt.statsFile) writeStats(*opt.statsFile, study, result, resolveThreads(study.render.threads));
   stage.commit();

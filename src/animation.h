@@ -16,11 +16,17 @@ struct AnimationOptions {
   bool floatFrames = false;
   std::optional<std::filesystem::path> statsFile;
   bool progress = false;                // a progress bar on stderr
+  // Out of core (a block store under this many bytes; --memory-budget): also when the study has
+  // an out_of_core section. 0: as the study says.
+  std::size_t memoryBudget = 0;
 };
 
 struct AnimationResult {
   double trlSeconds = 0.0;         // building the TRL (part of the pre-processing)
   double preprocessSeconds = 0.0;  // the TRL and the method's own pre-processing
+  bool outOfCore = false;
+  double storeSeconds = 0.0;       // opening or building the block store (out of core)
+  std::size_t peakResidentBytes = 0;  // resident blocks at most (out of core)
   std::vector<FrameStats> frames;
 };
 

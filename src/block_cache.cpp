@@ -10,8 +10,8 @@ void ResidentBlock::seek(int t) {
 }
 
 std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block, int frames,
-                                               const Classifier& classifier) {
-  const Key key{modality, span, block, frames};
+                                               const Classifier& classifier, bool withActivity) {
+  const Key key{modality, span, block, frames, withActivity};
   if (auto it = entries_.find(key); it != entries_.end()) {
     lru_.splice(lru_.begin(), lru_, it->second.lru);
     return it->second.block;
@@ -24,7 +24,7 @@ std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block
   bytesRead_ += std::int64_t(rb->info->bytes);
   if (!rb->block.inside.empty())
     rb->region = std::make_shared<const CellGrid>(cellsInside(rb->block.inside, rb->block.trl.dims()));
-  rb->activity = CellActivity::build(rb->block.trl, classifier, rb->region.get(), frames);
+  if (withActivity) rb->activity = CellActivity::build(rb->block.trl, classifier, rb->region.get(), frames);
   rb->bytes = rb->block.trl.bytes() + rb->activity.bytes() + rb->block.inside.size() +
               (rb->region ? rb->region->flag.size() : 0);
   // Evict the least recently used blocks nobody else holds until the new one fits.

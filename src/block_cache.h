@@ -31,8 +31,10 @@ class BlockCache {
   BlockCache(std::shared_ptr<const BlockStore> store, std::size_t budget) : store_(std::move(store)), budget_(budget) {}
 
   // The block, read and prepared when not resident; `frames`: the span's frames (a static
-  // modality's blocks keep their activity for that many).
-  std::shared_ptr<ResidentBlock> get(int modality, int span, int block, int frames, const Classifier& classifier);
+  // modality's blocks keep their activity for that many). Without `withActivity` (brute force)
+  // no cell activity is built.
+  std::shared_ptr<ResidentBlock> get(int modality, int span, int block, int frames, const Classifier& classifier,
+                                     bool withActivity = true);
 
   std::size_t residentBytes() const { return resident_; }
   std::size_t peakBytes() const { return peak_; }
@@ -41,7 +43,7 @@ class BlockCache {
   std::size_t budget() const { return budget_; }
 
  private:
-  using Key = std::tuple<int, int, int, int>;
+  using Key = std::tuple<int, int, int, int, bool>;
   struct Entry {
     std::shared_ptr<ResidentBlock> block;
     std::list<Key>::iterator lru;

@@ -21,7 +21,20 @@ std::vector<TransferFunction> LoadedStudy::transferFunctionsAt(int t) const {
   return out;
 }
 
-Scene LoadedStudy::makeScene(double toleranceFraction) const {
+TransferFunction LoadedStudy::codingTransferFunction(std::size_t i) const {
+  TransferFunction coding = tfs[i];
+  if (i < tfChanges.size())
+    for (const auto& c : tfChanges[i]) coding.emptyThreshold = std::min(coding.emptyThreshold, c.tf.emptyThreshold);
+  return coding;
+}
+
+std::vector<std::uint8_t> LoadedStudy::insideMask(std::size_t i) const {
+  const Region* region = i < regions.size() ? regions[i].get() : nullptr;
+  if (!region) return {};
+  return voxelsInside(*region, sequences[i].layout());
+}
+
+Scene LoadedStudy::makeScene(double toleranceFraction, int spanFrames) const {
   Scene scene;
   scene.fusion = study.fusion;
   for (std::size_t i = 0; i < sequences.size(); ++i) {
@@ -30,20 +43,13 @@ Scene LoadedStudy::makeScene(double toleranceFraction) const {
       throw InputError(study.file.string() + ": /modalities/" + std::to_string(i) + ": '" + study.modalities[i].name +
                        "' has " + std::to_string(s.frameCount()) + " frames, another modality has " +
                        std::to_string(frames()) + ": the time-varying modalities of a study must have the same frames");
-    const Region* region = i < regions.size() ? regions[i].get() : nullptr;
     const ValueRange range = s.valueRange();
     const double tolerance = toleranceFraction * (range.hi - range.lo);
     // The TRL codes the changes of every voxel that is non-empty under any of the modality's
     // transfer functions during the animation.
-    TransferFunction coding = tfs[i];
-    if (i < tfChanges.size())
-      for (const auto& c : tfChanges[i]) coding.emptyThreshold = std::min(coding.emptyThreshold, c.tf.emptyThreshold);
-    if (region) {
-      const std::vector<std::uint8_t> inside = voxelsInside(*region, s.layout());
-      scene.modalities.push_back(makeModalityData(s, coding, tolerance, &inside));
-    } else {
-      scene.modalities.push_back(makeModalityData(s, coding, tolerance));
-    }
+    const TransferFunction coding = codingTransferFunction(i);
+    const std::vector<std::uint8_t> inside = insideMask(i);
+    scene.modalities.push_back(makeModalityData(s, coding, tolerance, inside.empty() ? nullptr : &inside, spanFrames));
     scene.modalities.back().tf = tfs[i];
   }
   scene.check();

@@ -32,7 +32,14 @@ struct LoadedStudy {
   // Builds every modality's TRL with its region applied: what every method renders. Changes of at
   // most toleranceFraction times a modality's value range are not coded (the lossy TRL's epsilon;
   // 0: lossless). Throws InputError naming the study file when the modalities do not fit together.
-  Scene makeScene(double toleranceFraction = 0.0) const;
+  // spanFrames > 0: the TRLs restart at every time span (as an out-of-core store with those spans).
+  Scene makeScene(double toleranceFraction = 0.0, int spanFrames = 0) const;
+
+  // The transfer function modality i's TRL is coded with: its empty threshold is the lowest of
+  // the modality's transfer functions during the animation.
+  TransferFunction codingTransferFunction(std::size_t i) const;
+  // Per voxel of modality i's grid, 1 inside its region; empty when it is not clipped.
+  std::vector<std::uint8_t> insideMask(std::size_t i) const;
 };
 
 }  // namespace tvcast

@@ -14,6 +14,9 @@
 #include "animation.h"
 #include "accuracy_sweep.h"
 #include "bench.h"
+#include "block_store.h"
+#include "ooc_bench.h"
+#include "ooc_study.h"
 #include "trl.h"
 #include "json_object.h"
 #include "memory_tuning.h"
@@ -39,12 +42,14 @@ usage:
   tvcast info STUDY.json | FILE.nii[.gz] [FILE ...] | DICOM_FOLDER | FILE.dcm
                                        geometry, frames with times, value range, TRL (the paper's Table 1)
   tvcast bench STUDY.json [--methods all|M,M,...] [--repeat N] [--json FILE] [--size WxH] [--threads N]
-                         [--sweep [--quick]]
+                         [--sweep [--quick]] [--memory-budget SIZE]
                                        run the methods in one process and print the paper's Table 2
   tvcast simulate spect|pet --out FILE.nii.gz [--atlas AAL.nii.gz] [--labels AAL.txt] [--frames N]
                 [--size N] [--spacing MM] [--fwhm MM] [--noise] [--seed N]
                                        write a SIMULATED dynamic brain SPECT/PET (4D NIfTI + BIDS sidecar)
   tvcast register --fixed F --moving M -o T.tfm [--affine] [--levels N]
+  tvcast store STUDY.json [--memory-budget SIZE] [--store DIR]
+                                       open or build the study's out-of-core block store
   tvcast export STUDY.json --out DIR [--size WxH]     the frames, transfer functions and camera, for
                                                       a peer renderer (bench/peers)
                                        rigid (or affine) Mattes-MI registration of M onto F (NIfTI or
@@ -60,6 +65,11 @@ render options:
   --threads N       worker threads, 0 = all cores (default: the study's, else 0)
   --float           also write float frames (EXR) for accuracy work
   --stats FILE      write per-frame statistics as JSON
+  --memory-budget SIZE
+                    render out of core from the study's block store (built on first use) within
+                    SIZE bytes (e.g. 512M, 2G; also the study's out_of_core.memory_budget)
+  --store DIR       the block store's folder (default: the study's out_of_core.store, else
+                    out/<study name>/store)
   --no-gif          do not write animation.gif
 
 outputs: DIR/frame_0000.png ... and DIR/animation.gif; written together, or not at all.
@@ -181,8 +191,22 @@ int info(const std::vector<std::string>& args) {
   return 0;
 }
 
+// --store DIR: the block store's folder (out of core).
+void setStore(Study& study, const std::string& dir) {
+  if (!study.outOfCore) study.outOfCore = OutOfCoreSpec{};
+  study.outOfCore->store = std::filesystem::path(dir);
+}
+
+std::size_t parseBudget(const std::string& text) {
+  try {
+    return parseByteSize(text, "--memory-budget");
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+}
+
 int bench(const std::vector<std::string>& args) {
-  std::optional<std::string> studyPath, methods, json, size, threads;
+  std::optional<std::string> studyPath, methods, json, size, threads, budget, storeDir;
   int repeat = 1;
   bool sweep = false, quick = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -192,6 +216,8 @@ int bench(const std::vector<std::string>& args) {
       dst = args[++i];
     };
     if (a == "--methods") value(methods);
+    else if (a == "--memory-budget") value(budget);
+    else if (a == "--store") value(storeDir);
     else if (a == "--sweep") sweep = true;
     else if (a == "--quick") quick = true;
     else if (a == "--json") value(json);
@@ -223,9 +249,15 @@ int bench(const std::vector<std::string>& args) {
       opt.methods.push_back(parsed);
     }
   }
+  const std::size_t memoryBudget = budget ? parseBudget(*budget) : 0;
+  if (storeDir) setStore(study, *storeDir);
   const StudyData d = loadStudyData(study);
   nlohmann::json result;
-  if (sweep) {
+  if (!sweep && (memoryBudget > 0 || study.outOfCore)) {
+    const OutOfCoreBenchResult r = runOutOfCoreBench(d, opt, memoryBudget);
+    std::fputs(r.table().c_str(), stdout);
+    result = r.toJson();
+  } else if (sweep) {
     SweepOptions so;
     so.quick = quick;
     if (methods && *methods != "all") so.methods = opt.methods;
@@ -356,7 +388,7 @@ int simulate(const std::vector<std::string>& args) {
 int render(const std::vector<std::string>& args) {
   std::optional<std::string> studyPath;
   Study study;
-  std::optional<std::string> method, out, size, frames, threads, stats;
+  std::optional<std::string> method, out, size, frames, threads, stats, budget, storeDir;
   bool floatFrames = false, noGif = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -370,6 +402,8 @@ int render(const std::vector<std::string>& args) {
     else if (a == "--frames") value(frames);
     else if (a == "--threads") value(threads);
     else if (a == "--stats") value(stats);
+    else if (a == "--memory-budget") value(budget);
+    else if (a == "--store") value(storeDir);
     else if (a == "--float") floatFrames = true;
     else if (a == "--no-gif") noGif = true;
     else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a);
@@ -397,13 +431,55 @@ int render(const std::vector<std::string>& args) {
   opt.outDir = out ? std::filesystem::path(*out)
                    : study.output.dir ? study.resolve(*study.output.dir) : std::filesystem::path("out") / study.name;
   opt.progress = ::isatty(2);
+  if (budget) opt.memoryBudget = parseBudget(*budget);
+  if (storeDir) setStore(study, *storeDir);
 
   const StudyData d = loadStudyData(study);
   const AnimationResult r = renderAnimation(d, opt);
   double total = r.preprocessSeconds;
   for (const auto& f : r.frames) total += f.seconds;
-  std::printf("%s: %zu frames with %s in %.3f s (pre-processing %.3f s) -> %s\n", study.name.c_str(), r.frames.size(),
-              toString(study.render.method).c_str(), total, r.preprocessSeconds, opt.outDir.string().c_str());
+  std::printf("%s: %zu frames with %s%s in %.3f s (pre-processing %.3f s) -> %s\n", study.name.c_str(), r.frames.size(),
+              toString(study.render.method).c_str(), r.outOfCore ? " out of core" : "", total, r.preprocessSeconds,
+              opt.outDir.string().c_str());
+  return 0;
+}
+
+// tvcast store STUDY [--memory-budget SIZE]: opens the study's block store, or builds it by
+// streaming the frames, and prints its blocks.
+int storeCommand(const std::vector<std::string>& args) {
+  std::optional<std::string> studyPath, budget, storeDir;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--memory-budget" || a == "--store") {
+      if (i + 1 >= args.size()) throw UsageError(a + ": missing value");
+      (a == "--store" ? storeDir : budget) = args[++i];
+    } else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a);
+    else if (studyPath) throw UsageError("more than one study given");
+    else studyPath = a;
+  }
+  if (!studyPath) throw UsageError("store: no study file given");
+  Study study = Study::load(*studyPath);
+  if (storeDir) setStore(study, *storeDir);
+  const StudyData d = loadStudyData(study);
+  const OutOfCorePlan plan = planOutOfCore(d, budget ? parseBudget(*budget) : 0);
+  const auto store = openOrBuildStore(d, plan, &std::cout);
+  for (const auto& m : store->modalities()) {
+    std::size_t blocks = 0, smallest = SIZE_MAX, largest = 0;
+    std::uint64_t bytes = 0;
+    for (const auto& s : m.spans)
+      for (const auto& b : s.blocks) {
+        ++blocks;
+        bytes += b.bytes;
+        const glm::ivec3 e = b.hi - b.lo;
+        const std::size_t cells = std::size_t(e.x) * std::size_t(e.y) * std::size_t(e.z);
+        smallest = std::min(smallest, cells);
+        largest = std::max(largest, cells);
+      }
+    std::printf("  %s: %dx%dx%d, %d frames in %zu span(s), %zu blocks of %zu to %zu cells, %.1f MiB on disk\n",
+                m.name.c_str(), m.layout.dims.x, m.layout.dims.y, m.layout.dims.z, m.frames, m.spans.size(), blocks,
+                smallest, largest, double(bytes) / (1 << 20));
+  }
+  std::printf("peak RSS %.1f MiB\n", double(peakRssBytes()) / (1 << 20));
   return 0;
 }
 
@@ -425,6 +501,7 @@ int main(int argc, char** argv) {
     if (args[0] == "info") return info({args.begin() + 1, args.end()});
     if (args[0] == "bench") return bench({args.begin() + 1, args.end()});
     if (args[0] == "export") return exportCommand({args.begin() + 1, args.end()});
+    if (args[0] == "store") return storeCommand({args.begin() + 1, args.end()});
     if (args[0] == "simulate") return simulate({args.begin() + 1, args.end()});
     if (args[0] == "register") return registerCommand({args.begin() + 1, args.end()});
     throw UsageError("unknown command '" + args[0] + "' (see tvcast --help)");

@@ -228,11 +228,11 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
     fixedBytes_ += pixels * (std::size_t(longest) * (sizeof(Rgba) + 2) + 2 * sizeof(Rgba) + 3 * sizeof(int));
   }
   if (memoryBudget > 0) {
-    if (memoryBudget <= fixedBytes_ + fixedBytes_ / 4)
-      throw std::invalid_argument("memory budget of " + std::to_string(memoryBudget >> 20) + " MiB cannot hold a " +
+    auto kib = [](std::size_t b) { return std::to_string((b + 1023) / 1024) + " KiB"; };
+    if (memoryBudget <= fixedBytes_)
+      throw std::invalid_argument("memory budget of " + kib(memoryBudget) + " cannot hold a " +
                                   std::to_string(camera.width) + "x" + std::to_string(camera.height) +
-                                  " image and its per-pixel state (" + std::to_string(fixedBytes_ >> 20) +
-                                  " MiB) with room for blocks");
+                                  " image and its per-pixel state (" + kib(fixedBytes_) + ") with room for blocks");
     cache_ = BlockCache(store_, memoryBudget - fixedBytes_);
   }
 }
@@ -405,7 +405,7 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
         UnitModality& um = ub.mod[m];
         um.status = u.leaf[m];
         if (um.status < 0) continue;
-        auto rb = cache_.get(m, sp.modalitySpan[m], u.leaf[m], sp.frames, classifiers_[std::size_t(m)]);
+        auto rb = cache_.get(m, sp.modalitySpan[m], u.leaf[m], sp.frames, classifiers_[std::size_t(m)], !bf);
         rb->seek(lt);
         um.data = rb->block.trl.currentData();
         um.type = rb->block.trl.type();

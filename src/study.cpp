@@ -1,5 +1,8 @@
 #include "study.h"
 
+#include "block_store.h"
+#include "trl.h"
+
 #include <cmath>
 #include <fstream>
 
@@ -292,6 +295,27 @@ void parseOutput(JsonObject o, Study& s) {
   }
   o.finish();
 }
+// A byte size given as a number of bytes or a string such as "512M", "2G".
+std::size_t byteSize(JsonObject& o, const std::string& key) {
+  const json* v = o.raw(key);
+  if (v->is_number_unsigned() || (v->is_number_integer() && v->get<long long>() > 0)) return v->get<std::size_t>();
+  if (!v->is_string()) o.fail(key, "expected a size such as \"512M\" or \"2G\"");
+  try {
+    return parseByteSize(v->get<std::string>(), key);
+  } catch (const std::invalid_argument& e) {
+    o.fail(key, e.what());
+  }
+}
+
+OutOfCoreSpec parseOutOfCore(JsonObject o, const Study& s) {
+  OutOfCoreSpec spec;
+  if (auto d = o.string("store")) spec.store = s.resolve(*d);
+  spec.spanFrames = o.integer("span_frames", 0, 0, Trl::kMaxFrames);
+  if (o.has("memory_budget")) spec.memoryBudget = byteSize(o, "memory_budget");
+  if (o.has("block_bytes")) spec.blockBytes = byteSize(o, "block_bytes");
+  o.finish();
+  return spec;
+}
 }  // namespace
 
 Study Study::parse(const json& j, const fs::path& file) {
@@ -343,6 +367,7 @@ Study Study::parse(const json& j, const fs::path& file) {
   if (auto c = o.object("camera")) s.camera = parseCamera(*c);
   if (auto r = o.object("render")) parseRender(*r, s);
   if (auto out = o.object("output")) parseOutput(*out, s);
+  if (auto ooc = o.object("out_of_core")) s.outOfCore = parseOutOfCore(*ooc, s);
   o.finish();
   return s;
 }

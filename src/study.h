@@ -71,6 +71,14 @@ struct OutputSpec {
   glm::dvec3 background{0.0};
 };
 
+// Out-of-core rendering (a block store under a memory budget), as the study gives it.
+struct OutOfCoreSpec {
+  std::optional<std::filesystem::path> store;  // the store's folder, resolved; default: <output>/store
+  int spanFrames = 0;                          // frames per time span; 0: one span
+  std::size_t memoryBudget = 0;                // bytes; 0: no budget (blocks stay resident)
+  std::optional<std::size_t> blockBytes;       // octree split criterion; default from the budget
+};
+
 struct Study {
   std::filesystem::path file;     // the study file as given
   std::filesystem::path baseDir;  // relative paths resolve against it
@@ -82,6 +90,7 @@ struct Study {
   RenderSettings render;
   int width = 800, height = 800;
   OutputSpec output;
+  std::optional<OutOfCoreSpec> outOfCore;  // absent: rendered in core
 
   // Throws InputError naming the file and the JSON path.
   static Study load(const std::filesystem::path& file);

@@ -251,3 +251,60 @@ TEST(Cli, AnOrbitingStudyRendersTheSameFramesWithEveryMethod) {
   for (const auto& m : bench["methods"])
     EXPECT_TRUE(m["identical_to_bf_sl1"].get<bool>()) << m["method"];
 }
+
+TEST(Cli, TheOutOfCoreStudyRendersAndEveryMethodEqualsBruteForce) {
+  TempDir t;
+  const fs::path study = fs::path(TVCAST_SOURCE_DIR) / "studies" / "movingball-ooc.json";
+  const fs::path store = t.path / "store", json = t.path / "bench.json";
+  ASSERT_EQ(run("bench " + study.string() + " --store " + store.string() + " --json " + json.string(), t.path / "log"), 0)
+      << slurp(t.path / "log");
+  const auto j = nlohmann::json::parse(slurp(json));
+  EXPECT_TRUE(j["out_of_core"].get<bool>());
+  EXPECT_GT(j["store"]["blocks"].get<int>(), 100);  // the tiny budget splits it into many blocks
+  ASSERT_EQ(j["methods"].size(), 4u);
+  for (const auto& m : j["methods"]) {
+    EXPECT_TRUE(m["identical_to_bf_sl1"].get<bool>()) << m["method"];
+    EXPECT_GT(m["blocks_rendered"].get<long long>(), 0) << m["method"];
+  }
+  // The coherent methods skip blocks none of whose pixels is due.
+  EXPECT_GT(j["methods"][2]["blocks_skipped_unchanged"].get<long long>(),
+            j["methods"][0]["blocks_skipped_unchanged"].get<long long>());
+  // The store is reused, and a render from it writes its frames and block counts.
+  ASSERT_EQ(run("render " + study.string() + " --store " + store.string() + " --out " + (t.path / "o").string() +
+                    " --stats " + (t.path / "stats.json").string(),
+                t.path / "log"),
+            0)
+      << slurp(t.path / "log");
+  EXPECT_EQ(slurp(t.path / "log").find("building"), std::string::npos) << slurp(t.path / "log");
+  EXPECT_TRUE(fs::exists(t.path / "o" / "frame_0011.png"));
+  const auto stats = nlohmann::json::parse(slurp(t.path / "stats.json"));
+  EXPECT_TRUE(stats["out_of_core"].get<bool>());
+  EXPECT_GE(stats["frames"][1]["blocks_skipped_unchanged"].get<long long>(), 0);
+}
+
+TEST(Cli, OutOfCoreErrorsNameTheirSource) {
+  TempDir t;
+  writeStudy(t.path / "s.json");
+  EXPECT_EQ(run("render " + (t.path / "s.json").string() + " --memory-budget lots --out " + (t.path / "o").string(),
+                t.path / "log"),
+            2);
+  EXPECT_NE(slurp(t.path / "log").find("--memory-budget"), std::string::npos) << slurp(t.path / "log");
+  // A budget too small for the image.
+  EXPECT_EQ(run("render " + (t.path / "s.json").string() + " --memory-budget 10K --store " + (t.path / "st").string() +
+                    " --out " + (t.path / "o").string(),
+                t.path / "log"),
+            1);
+  EXPECT_NE(slurp(t.path / "log").find("memory budget"), std::string::npos) << slurp(t.path / "log");
+  EXPECT_FALSE(fs::exists(t.path / "o"));
+  // A bad out_of_core entry names the file and the JSON path.
+  std::ofstream(t.path / "b.json") << R"({"modalities": [{"kind": "SPECT", "source": {"phantom": "fireball", "size": 20, "frames": 3}}],
+    "out_of_core": {"memory_budget": "12Q"}})";
+  EXPECT_EQ(run("render " + (t.path / "b.json").string(), t.path / "log"), 1);
+  EXPECT_NE(slurp(t.path / "log").find("/out_of_core/memory_budget"), std::string::npos) << slurp(t.path / "log");
+  // SL2 is not available out of core.
+  EXPECT_EQ(run("render " + (t.path / "s.json").string() + " --memory-budget 64M --method bf-sl2 --store " +
+                    (t.path / "st").string() + " --out " + (t.path / "o").string(),
+                t.path / "log"),
+            1);
+  EXPECT_NE(slurp(t.path / "log").find("SL2"), std::string::npos) << slurp(t.path / "log");
+}

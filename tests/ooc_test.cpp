@@ -8,6 +8,7 @@
 #include "block_store.h"
 #include "bon_octree.h"
 #include "ooc_renderer.h"
+#include "phantoms.h"
 #include "random_scene.h"
 #include "region.h"
 #include "renderer.h"
@@ -293,4 +294,38 @@ TEST(BonOctree, FrontToBackPutsTheEyeSideFirst) {
   // The first leaf is the cell nearest the eye: x high, y low, z at 4.
   EXPECT_EQ(leaves[order.front()].lo, glm::ivec3(7, 0, 4));
   EXPECT_EQ(leaves[order.back()].lo, glm::ivec3(0, 7, 0));
+}
+
+TEST(OutOfCore, PhantomsEqualInCoreWithSpansAndATinyBudget) {
+  for (int which = 0; which < 2; ++which) {
+    const Sequence seq = which == 0 ? makeFireball(24, 7) : makeMovingball(28, 7);
+    const TransferFunction tf = scenes::fireballTf();
+    OocScene s;
+    s.options.spanFrames = 3;
+    s.options.blockBytes = 6000;
+    s.inputs.push_back(StoreInput{seq, tf, 0.0, nullptr});
+    s.scene.modalities.push_back(makeModalityData(seq, tf, 0.0, nullptr, 3));
+    s.camera = scenes::obliqueCamera(80, 40);
+    s.settings.step_mm = 0.7;
+    StoreDir dir;
+    auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "p"));
+    EXPECT_GT(store->blockCount(), 3u * 8u);
+    const std::vector<Image> ref = renderInCore(s.scene, s.camera, s.settings);
+    for (Method m : {Method::BfSl1, Method::CohSl1, Method::CohSl3, Method::Simul}) {
+      RenderSettings rs = s.settings;
+      rs.method = m;
+      const std::size_t fixed = OutOfCoreRenderer(store, {tf}, s.scene.fusion, s.camera, rs, 0).fixedBytes();
+      const std::size_t blocks = 30000;  // a few blocks at a time
+      std::vector<FrameStats> stats;
+      const std::vector<Image> got = renderOutOfCore(store, s, m, fixed + blocks, &stats);
+      ASSERT_EQ(got.size(), ref.size());
+      for (std::size_t f = 0; f < ref.size(); ++f) ASSERT_TRUE(got[f] == ref[f]) << toString(m) << " frame " << f;
+      std::int64_t reads = 0;
+      for (const auto& st : stats) {
+        EXPECT_LE(st.residentBytes, std::int64_t(blocks)) << toString(m);
+        reads += st.blocksRead;
+      }
+      EXPECT_GT(reads, 0);
+    }
+  }
 }

@@ -182,3 +182,22 @@ TEST(Study, OrbitAndTransferFunctionChangesAreRead) {
   j["modalities"][0]["transfer_function_changes"] = json::parse(R"([{"frame": 0, "transfer_function": {}}])");
   EXPECT_NE(errorOf(j).find("/modalities/0/transfer_function_changes/0/frame"), std::string::npos);
 }
+
+TEST(Study, OutOfCoreSettingsParse) {
+  const auto s = Study::parse(nlohmann::json::parse(R"({"modalities": [{"kind": "SPECT", "source": {"phantom": "fireball"}}],
+    "out_of_core": {"store": "st", "span_frames": 10, "memory_budget": "2G", "block_bytes": 65536}})"),
+                              "dir/s.json");
+  ASSERT_TRUE(s.outOfCore.has_value());
+  EXPECT_EQ(s.outOfCore->spanFrames, 10);
+  EXPECT_EQ(s.outOfCore->memoryBudget, std::size_t(2) << 30);
+  EXPECT_EQ(*s.outOfCore->blockBytes, 65536u);
+  EXPECT_EQ(s.outOfCore->store->string(), (std::filesystem::path("dir") / "st").string());
+  try {
+    Study::parse(nlohmann::json::parse(R"({"modalities": [{"kind": "SPECT", "source": {"phantom": "fireball"}}],
+      "out_of_core": {"span_frames": -1}})"),
+                 "s.json");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/out_of_core/span_frames"), std::string::npos) << e.what();
+  }
+}
