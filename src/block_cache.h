@@ -36,6 +36,9 @@ class BlockCache {
   std::shared_ptr<ResidentBlock> get(int modality, int span, int block, int frames, const Classifier& classifier,
                                      bool withActivity = true);
 
+  // Evicts the blocks of a modality's other spans (a time-varying modality never goes back).
+  void dropOtherSpans(int modality, int span);
+
   std::size_t residentBytes() const { return resident_; }
   std::size_t peakBytes() const { return peak_; }
   std::int64_t reads() const { return reads_; }
@@ -43,6 +46,7 @@ class BlockCache {
   std::size_t budget() const { return budget_; }
 
  private:
+  void evictFor(std::size_t bytes);
   using Key = std::tuple<int, int, int, int, bool>;
   struct Entry {
     std::shared_ptr<ResidentBlock> block;

@@ -263,6 +263,7 @@ json manifestJson(const std::vector<StoredModality>& mods, const StoreOptions& o
   json j;
   j["format"] = "tvcast-block-store";
   j["encoder_version"] = BlockStore::kEncoderVersion;
+  j["tvcast_version"] = TVCAST_VERSION;
   j["fingerprint"] = fingerprint;
   j["span_frames"] = o.spanFrames;
   j["block_bytes"] = o.blockBytes;
@@ -415,6 +416,8 @@ std::optional<BlockStore> BlockStore::open(const fs::path& dir, const std::strin
     if (j.value("encoder_version", -1) != kEncoderVersion)
       return no(mp.string() + ": /encoder_version " + std::to_string(j.value("encoder_version", -1)) +
                 " is not this encoder's " + std::to_string(kEncoderVersion));
+    if (j.value("tvcast_version", "") != TVCAST_VERSION)
+      return no(mp.string() + ": /tvcast_version " + j.value("tvcast_version", "?") + " is not this build's " + TVCAST_VERSION);
     if (j.value("fingerprint", "") != fingerprint) return no(mp.string() + ": built from other inputs (/fingerprint)");
     BlockStore s;
     s.dir_ = dir;

@@ -89,8 +89,8 @@ class BlockStore {
   // when complete, so an interrupted build leaves no store. `fingerprint` names the inputs.
   static BlockStore build(const std::filesystem::path& dir, const std::vector<StoreInput>& inputs,
                           const StoreOptions& options, const std::string& fingerprint);
-  // The store at `dir` when it is complete and was built from `fingerprint` by this encoder;
-  // otherwise nullopt with the reason.
+  // The store at `dir` when it is complete and was built from `fingerprint` by this encoder
+  // (kEncoderVersion and this tvcast version); otherwise nullopt with the reason.
   static std::optional<BlockStore> open(const std::filesystem::path& dir, const std::string& fingerprint,
                                         std::string* whyNot = nullptr);
 

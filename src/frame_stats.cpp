@@ -14,6 +14,7 @@ nlohmann::json toJson(const FrameStats& f) {
     j["blocks_rendered"] = f.blocksRendered;
     j["blocks_skipped_opaque"] = f.blocksSkippedOpaque;
     j["blocks_skipped_unchanged"] = f.blocksSkippedUnchanged;
+    j["blocks_empty"] = f.blocksEmpty;
     j["blocks_read"] = f.blocksRead;
     j["bytes_read"] = f.bytesRead;
     j["resident_bytes"] = f.residentBytes;

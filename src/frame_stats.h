@@ -16,6 +16,7 @@ struct FrameStats {
   // rendered, skipped because every pixel of their footprint was opaque, skipped because none of
   // their pixels was due; block files read and their bytes; resident bytes at the frame's end.
   std::int64_t blocksRendered = -1, blocksSkippedOpaque = 0, blocksSkippedUnchanged = 0;
+  std::int64_t blocksEmpty = 0;  // blocks of rendered units left unread: nothing in them is non-empty
   std::int64_t blocksRead = 0, bytesRead = 0, residentBytes = 0;
   FrameStats& operator+=(const FrameStats& o) {
     raysCast += o.raysCast;

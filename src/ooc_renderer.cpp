@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "brute_force_renderer.h"
+#include "memory_tuning.h"
 #include "compositing.h"
 #include "parallel.h"
 
@@ -32,6 +33,7 @@ struct UnitModality {
   const CellActivity* activity = nullptr;
   const CellGrid* region = nullptr;
   const Classifier* classifier = nullptr;
+  bool empty = false;   // no voxel of the block is non-empty in the span: its samples are zero
 };
 
 struct WalkState {
@@ -93,6 +95,7 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
     for (int m = 0; m < n; ++m) {
       if (!((present >> m) & 1u)) continue;
       const UnitModality& um = u[m];
+      if (um.empty) continue;
       if constexpr (Predict) {
         const std::size_t cell = cellIndex(um.cells, cp[m]);
         if (!um.activity->live(cell)) continue;  // zero from t on
@@ -176,6 +179,8 @@ void worldBox(const glm::dmat4& worldFromIndex, const glm::dvec3& lo, const glm:
 // Runs fn(x0, y0, x1, y1) over the tiles of a pixel rectangle.
 void forEachTileIn(int x0, int y0, int x1, int y1, int tile, int threads, const std::function<void(int, int, int, int)>& fn) {
   if (x1 <= x0 || y1 <= y0) return;
+  // Small footprints run on this thread: starting workers would cost more than they save.
+  if (std::int64_t(x1 - x0) * (y1 - y0) < 8192) threads = 1;
   forEachTile(x1 - x0, y1 - y0, tile, threads,
               [&](int a0, int b0, int a1, int b1) { fn(x0 + a0, y0 + b0, x0 + a1, y0 + b1); });
 }
@@ -184,7 +189,7 @@ void forEachTileIn(int x0, int y0, int x1, int y1, int tile, int threads, const 
 
 OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, const std::vector<TransferFunction>& tfs,
                                      FusionMode fusion, const Camera& camera, const RenderSettings& settings,
-                                     std::size_t memoryBudget)
+                                     std::size_t memoryBudget, bool countProcess)
     : store_(store), fusion_(fusion), settings_(settings), camera_(camera), cache_(store, SIZE_MAX) {
   if (!supports(settings.method))
     throw std::invalid_argument(std::string("out-of-core rendering supports bf-sl1, coh-sl1, coh-sl3 and simul; ") +
@@ -229,11 +234,14 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
   }
   if (memoryBudget > 0) {
     auto kib = [](std::size_t b) { return std::to_string((b + 1023) / 1024) + " KiB"; };
-    if (memoryBudget <= fixedBytes_)
+    if (countProcess) processBytes_ = residentSetBytes();
+    if (memoryBudget <= fixedBytes_ + processBytes_)
       throw std::invalid_argument("memory budget of " + kib(memoryBudget) + " cannot hold a " +
                                   std::to_string(camera.width) + "x" + std::to_string(camera.height) +
-                                  " image and its per-pixel state (" + kib(fixedBytes_) + ") with room for blocks");
-    cache_ = BlockCache(store_, memoryBudget - fixedBytes_);
+                                  " image and its per-pixel state (" + kib(fixedBytes_) + ")" +
+                                  (countProcess ? " besides what the process holds (" + kib(processBytes_) + ")" : "") +
+                                  " with room for blocks");
+    cache_ = BlockCache(store_, memoryBudget - fixedBytes_ - processBytes_);
   }
 }
 
@@ -259,9 +267,13 @@ void OutOfCoreRenderer::preprocess() {
     for (int m = 0; m < n; ++m) {
       const StoredModality& sm = mods[std::size_t(m)];
       const SpanInfo& si = sm.spans[std::size_t(span.modalitySpan[m])];
+      // SL1: the temporal bounding box over the whole sequence, as in core.
       const Box grid = gridBox(sm.layout.dims);
+      std::optional<Box> all;
+      for (const SpanInfo& other : sm.spans)
+        if (other.nonEmpty) all = all ? Box{glm::min(all->lo, other.nonEmpty->lo), glm::max(all->hi, other.nonEmpty->hi)} : other.nonEmpty;
       span.sampleBox[m].reset();
-      if (si.nonEmpty) span.sampleBox[m] = sampleBoxAround(*si.nonEmpty, grid.lo, grid.hi);
+      if (all) span.sampleBox[m] = sampleBoxAround(*all, grid.lo, grid.hi);
       std::vector<OctreeLeaf> leaves;
       for (const auto& b : si.blocks) leaves.push_back({b.path, b.lo, b.hi});
       const IndexRay r = views_[std::size_t(m)].ray(0, 0);
@@ -348,6 +360,8 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
     const int lt = t - sp.first;
     if (s != span) {  // a span's first frame (or the first rendered): every ray from its SL1 range
       span = s;
+      for (int m = 0; m < n; ++m)
+        if (mods[std::size_t(m)].frames > 1) cache_.dropOtherSpans(m, sp.modalitySpan[m]);
       forEachTile(w, h, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
         for (int y = y0; y < y1; ++y)
           for (int x = x0; x < x1; ++x) {
@@ -405,6 +419,15 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
         UnitModality& um = ub.mod[m];
         um.status = u.leaf[m];
         if (um.status < 0) continue;
+        const BlockInfo& bi = mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
+        um.grid = mods[std::size_t(m)].layout.dims;
+        um.lo = bi.lo;
+        um.hi = bi.hi;
+        if (!bi.nonEmpty) {  // never read: every sample in it is zero
+          um.empty = true;
+          ++stats.blocksEmpty;
+          continue;
+        }
         auto rb = cache_.get(m, sp.modalitySpan[m], u.leaf[m], sp.frames, classifiers_[std::size_t(m)], !bf);
         rb->seek(lt);
         um.data = rb->block.trl.currentData();
@@ -488,6 +511,8 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
     const std::int64_t reads0 = cache_.reads(), bytes0 = cache_.bytesRead();
     const Span& sp = spans_[std::size_t(s)];
     const int L = sp.frames;
+    for (int m = 0; m < n; ++m)
+      if (mods[std::size_t(m)].frames > 1) cache_.dropOtherSpans(m, sp.modalitySpan[m]);
     const int t0 = std::max(first, sp.first) - sp.first, t1 = std::min(last, sp.first + L - 1) - sp.first;
     std::vector<Rgba> acc(pixels * std::size_t(L));
     std::vector<std::uint8_t> done(pixels * std::size_t(L)), cast(pixels * std::size_t(L));
@@ -528,6 +553,15 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
         UnitModality& um = ub.mod[m];
         um.status = u.leaf[m];
         if (um.status < 0) continue;
+        const BlockInfo& bi = mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
+        um.grid = mods[std::size_t(m)].layout.dims;
+        um.lo = bi.lo;
+        um.hi = bi.hi;
+        if (!bi.nonEmpty) {  // never read: every sample in it is zero
+          um.empty = true;
+          ++spanStats.blocksEmpty;
+          continue;
+        }
         auto rb = cache_.get(m, sp.modalitySpan[m], u.leaf[m], L, classifiers_[std::size_t(m)]);
         um.type = rb->block.trl.type();
         um.voxels = rb->block.trl.dims();

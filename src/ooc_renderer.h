@@ -30,11 +30,12 @@ namespace tvcast {
 class OutOfCoreRenderer : public Renderer {
  public:
   // tfs: per stored modality; memoryBudget: bytes for the image, the T-Buffer and resident
-  // blocks (0: unlimited). Throws std::invalid_argument when the budget cannot hold the image and
-  // its per-pixel state.
+  // blocks (0: unlimited); with `countProcess`, also for what the process holds already (its
+  // resident set when the renderer is made, freed heap returned first). Throws
+  // std::invalid_argument when the budget cannot hold that, the image and its per-pixel state.
   OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, const std::vector<TransferFunction>& tfs,
                     FusionMode fusion, const Camera& camera, const RenderSettings& settings,
-                    std::size_t memoryBudget);
+                    std::size_t memoryBudget, bool countProcess = false);
   void preprocess() override;
   void render(int first, int last, const FrameSink& sink) override;
 
@@ -46,6 +47,8 @@ class OutOfCoreRenderer : public Renderer {
   std::size_t cacheBudget() const { return cache_.budget(); }
   // Bytes of the image and per-pixel state the budget must hold besides the blocks.
   std::size_t fixedBytes() const { return fixedBytes_; }
+  // The process's resident bytes when the renderer was made (with countProcess; else 0).
+  std::size_t processBytes() const { return processBytes_; }
 
   struct Unit {
     int leaf[kMaxModalities];  // per modality: a block of the span, or kBefore / kAfter
@@ -72,7 +75,7 @@ class OutOfCoreRenderer : public Renderer {
   std::vector<ViewRays> views_;
   std::vector<Span> spans_;
   int frames_ = 1;
-  std::size_t fixedBytes_ = 0;
+  std::size_t fixedBytes_ = 0, processBytes_ = 0;
   BlockCache cache_;
   bool prepared_ = false;
 };

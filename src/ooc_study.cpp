@@ -120,7 +120,7 @@ std::unique_ptr<OutOfCoreRenderer> makeOutOfCoreRenderer(const LoadedStudy& load
                                                          std::shared_ptr<const BlockStore> store, const Camera& camera,
                                                          const RenderSettings& settings, std::size_t memoryBudget) {
   return std::make_unique<OutOfCoreRenderer>(std::move(store), loaded.tfs, loaded.study.fusion, camera, settings,
-                                             memoryBudget);
+                                             memoryBudget, true);
 }
 
 }  // namespace tvcast

@@ -201,3 +201,13 @@ TEST(Study, OutOfCoreSettingsParse) {
     EXPECT_NE(std::string(e.what()).find("/out_of_core/span_frames"), std::string::npos) << e.what();
   }
 }
+
+TEST(Study, EveryShippedStudyParses) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(TVCAST_SOURCE_DIR) / "studies")) {
+    if (e.path().extension() != ".json") continue;
+    EXPECT_NO_THROW(Study::load(e.path())) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 12);
+}
