@@ -90,7 +90,7 @@ glm::ivec3 cellCount(const Dims& d) {
 // tables, for the octree's size estimate.
 struct SpanEstimate {
   glm::ivec3 bricks{0};
-  std::vector<double> changes, changing;  // (bx+1)(by+1)(bz+1) prefix sums
+  std::vector<double> changes, changing, nonEmpty;  // (bx+1)(by+1)(bz+1) prefix sums
   std::size_t at(int i, int j, int k) const {
     return (std::size_t(k) * std::size_t(bricks.y + 1) + std::size_t(j)) * std::size_t(bricks.x + 1) + std::size_t(i);
   }
@@ -99,6 +99,12 @@ struct SpanEstimate {
            s[at(lo.x, lo.y, hi.z)] + s[at(lo.x, hi.y, lo.z)] + s[at(hi.x, lo.y, lo.z)] - s[at(lo.x, lo.y, lo.z)];
   }
 };
+
+template <class T>
+void markNonEmpty(const T* x, std::size_t n, double thr, std::vector<std::uint64_t>& bits) {
+  for (std::size_t v = 0; v < n; ++v)
+    if (!(double(x[v]) < thr)) bits[v >> 6] |= std::uint64_t(1) << (v & 63);
+}
 
 template <class T>
 void countChanges(const T* prev, const T* x, const Dims& d, double thr, int grain, const glm::ivec3& bricks,
@@ -135,11 +141,13 @@ SpanEstimate estimateSpan(const StoreInput& in, int first, int frames, int grain
   SpanEstimate e;
   e.bricks = (cells + grain - 1) / grain;
   const std::size_t nb = std::size_t(e.bricks.x) * std::size_t(e.bricks.y) * std::size_t(e.bricks.z);
-  std::vector<double> changes(nb, 0.0), changing(nb, 0.0);
-  std::vector<std::uint64_t> changedBits((d.count() + 63) / 64, 0);
+  std::vector<double> changes(nb, 0.0), changing(nb, 0.0), nonEmpty(nb, 0.0);
+  std::vector<std::uint64_t> changedBits((d.count() + 63) / 64, 0), nonEmptyBits((d.count() + 63) / 64, 0);
   Volume prev;
   for (int t = 0; t < frames; ++t) {
     Volume f = in.raw.frame(first + t);
+    std::visit([&](const auto& s) { markNonEmpty(s.data(), d.count(), in.coding.emptyThreshold, nonEmptyBits); },
+               f.storage());
     if (t > 0) {
       std::visit(
           [&](const auto& s) {
@@ -154,13 +162,17 @@ SpanEstimate estimateSpan(const StoreInput& in, int first, int frames, int grain
   for (int k = 0; k < d.z; ++k)
     for (int j = 0; j < d.y; ++j)
       for (int i = 0; i < d.x; ++i, ++v)
-        if ((changedBits[v >> 6] >> (v & 63)) & 1u) {
+        if ((changedBits[v >> 6] | nonEmptyBits[v >> 6]) >> (v & 63) & 1u) {
           const int bi = std::min(i / grain, e.bricks.x - 1), bj = std::min(j / grain, e.bricks.y - 1),
                     bk = std::min(k / grain, e.bricks.z - 1);
-          changing[(std::size_t(bk) * std::size_t(e.bricks.y) + std::size_t(bj)) * std::size_t(e.bricks.x) + std::size_t(bi)] += 1;
+          const std::size_t b =
+              (std::size_t(bk) * std::size_t(e.bricks.y) + std::size_t(bj)) * std::size_t(e.bricks.x) + std::size_t(bi);
+          if ((changedBits[v >> 6] >> (v & 63)) & 1u) changing[b] += 1;
+          if ((nonEmptyBits[v >> 6] >> (v & 63)) & 1u) nonEmpty[b] += 1;
         }
   prefixSums(changes, e.bricks, e.changes, e);
   prefixSums(changing, e.bricks, e.changing, e);
+  prefixSums(nonEmpty, e.bricks, e.nonEmpty, e);
   return e;
 }
 
@@ -173,6 +185,19 @@ double residentEstimate(const StoredModality& m, const SpanEstimate& e, const gl
   const glm::ivec3 blo = lo / m.grain, bhi = glm::min((hi + m.grain - 1) / m.grain, e.bricks);
   const double changes = e.sum(e.changes, blo, bhi), changing = e.sum(e.changing, blo, bhi);
   return voxels * (bpv + 4.5) + changing * (bpv + 2.0) + changes * (bpv + 1.0 + 2.0 * 8.0 / 8.0) + 256.0;
+}
+
+// Empty space is split off: a node of at least kEmptySplitCells cells of which fewer than an
+// eighth hold a voxel non-empty at some frame of the span, but not none, is split, so that the
+// blocks read (and their cell activity) cover little empty space; empty blocks are never read.
+constexpr double kEmptySplitCells = 32.0 * 32.0 * 32.0;
+bool separatesEmptySpace(const StoredModality& m, const SpanEstimate& e, const glm::ivec3& lo, const glm::ivec3& hi) {
+  const glm::dvec3 ext = glm::dvec3(hi - lo);
+  const double cells = ext.x * ext.y * ext.z;
+  if (cells < kEmptySplitCells) return false;
+  const glm::ivec3 blo = lo / m.grain, bhi = glm::min((hi + m.grain - 1) / m.grain, e.bricks);
+  const double nonEmpty = e.sum(e.nonEmpty, blo, bhi);
+  return nonEmpty > 0 && nonEmpty < cells / 8.0;
 }
 
 // Memory of a block's encoder over a span.
@@ -326,9 +351,10 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
       si.first = first;
       si.frames = std::min(span, m.frames - first);
       const SpanEstimate est = estimateSpan(in, first, si.frames, m.grain);
-      const std::vector<OctreeLeaf> leaves =
-          buildBonOctree(cells, m.grain, double(options.blockBytes),
-                         [&](const glm::ivec3& lo, const glm::ivec3& hi) { return residentEstimate(m, est, lo, hi); });
+      const std::vector<OctreeLeaf> leaves = buildBonOctree(
+          cells, m.grain, double(options.blockBytes),
+          [&](const glm::ivec3& lo, const glm::ivec3& hi) { return residentEstimate(m, est, lo, hi); },
+          [&](const glm::ivec3& lo, const glm::ivec3& hi) { return separatesEmptySpace(m, est, lo, hi); });
       si.blocks.resize(leaves.size());
       // Passes over the span, each feeding the encoders of leaves that fit buildBytes together.
       std::size_t next = 0;

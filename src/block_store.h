@@ -82,7 +82,7 @@ struct LoadedBlock {
 // with bounds, sizes and checksums in manifest.json.
 class BlockStore {
  public:
-  static constexpr int kEncoderVersion = 1;
+  static constexpr int kEncoderVersion = 2;
 
   // Streams every modality's frames into a new store at `dir` (a span is read once per pass of
   // block encoders that fit buildBytes). The store is built beside `dir` and renamed into place

@@ -15,10 +15,11 @@ int octreeSplit(int lo, int hi, int grain) {
 namespace {
 
 void splitNode(const std::string& path, const glm::ivec3& lo, const glm::ivec3& hi, int grain, double budget,
-               const std::function<double(const glm::ivec3&, const glm::ivec3&)>& cost, std::vector<OctreeLeaf>& out) {
+               const std::function<double(const glm::ivec3&, const glm::ivec3&)>& cost, const OctreeBoxTest& alsoSplit,
+               std::vector<OctreeLeaf>& out) {
   const glm::ivec3 s{octreeSplit(lo.x, hi.x, grain), octreeSplit(lo.y, hi.y, grain), octreeSplit(lo.z, hi.z, grain)};
   const bool splits = s.x >= 0 || s.y >= 0 || s.z >= 0;
-  if (!splits || cost(lo, hi) <= budget) {
+  if (!splits || (cost(lo, hi) <= budget && !(alsoSplit && alsoSplit(lo, hi)))) {
     out.push_back({path, lo, hi});
     return;
   }
@@ -34,17 +35,18 @@ void splitNode(const std::string& path, const glm::ivec3& lo, const glm::ivec3& 
       if (high) clo[a] = s[a];
       else chi[a] = s[a];
     }
-    if (exists) splitNode(path + char('0' + c), clo, chi, grain, budget, cost, out);
+    if (exists) splitNode(path + char('0' + c), clo, chi, grain, budget, cost, alsoSplit, out);
   }
 }
 
 }  // namespace
 
 std::vector<OctreeLeaf> buildBonOctree(const glm::ivec3& cells, int grain, double budget,
-                                       const std::function<double(const glm::ivec3&, const glm::ivec3&)>& cost) {
+                                       const std::function<double(const glm::ivec3&, const glm::ivec3&)>& cost,
+                                       const OctreeBoxTest& alsoSplit) {
   if (cells.x < 1 || cells.y < 1 || cells.z < 1 || grain < 1) throw std::invalid_argument("buildBonOctree: empty grid");
   std::vector<OctreeLeaf> out;
-  splitNode("r", glm::ivec3(0), cells, grain, budget, cost, out);
+  splitNode("r", glm::ivec3(0), cells, grain, budget, cost, alsoSplit, out);
   return out;
 }
 

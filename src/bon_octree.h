@@ -21,10 +21,12 @@ struct OctreeLeaf {
 int octreeSplit(int lo, int hi, int grain);
 
 // The BON octree of a grid of `cells`: a node is split while cost(lo, hi) (its bytes when stored)
-// exceeds `budget` and some axis is longer than `grain`; only the leaves are returned, in path
-// order.
+// exceeds `budget`, or `alsoSplit(lo, hi)` says so, and some axis is longer than `grain`; only the
+// leaves are returned, in path order.
+using OctreeBoxTest = std::function<bool(const glm::ivec3&, const glm::ivec3&)>;
 std::vector<OctreeLeaf> buildBonOctree(const glm::ivec3& cells, int grain, double budget,
-                                       const std::function<double(const glm::ivec3&, const glm::ivec3&)>& cost);
+                                       const std::function<double(const glm::ivec3&, const glm::ivec3&)>& cost,
+                                       const OctreeBoxTest& alsoSplit = nullptr);
 
 // The leaves' front-to-back order for every ray of a view (indices into `leaves`): at every node
 // the children on the side of the ray's start come first. For a perspective view `eye` is the eye

@@ -50,9 +50,17 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
   auto may = [&](std::size_t c, float lo, float hi) { return (!region || region->at(c)) && mayValues(lo, hi); };
   std::vector<std::uint8_t> active(nc);
   a.state.assign(nc, CellActivity::State{std::uint16_t(a.frames), CellActivity::kNever});
-  for (int k = 0; k < a.cells.z; ++k)
-    for (int j = 0; j < a.cells.y; ++j)
-      for (int i = 0; i < a.cells.x; ++i) {
+  // Only cells with a corner among the voxels non-empty at some frame can be active: every value
+  // of the others is below the empty threshold at every frame.
+  glm::ivec3 clo(0), chi(-1);  // inclusive cell box
+  if (const auto& ne = trl.nonEmptyVoxels()) {
+    const glm::ivec3 cmax(a.cells.x - 1, a.cells.y - 1, a.cells.z - 1);
+    clo = glm::clamp(glm::ivec3(ne->lo) - 1, glm::ivec3(0), cmax);
+    chi = glm::clamp(glm::ivec3(ne->hi), glm::ivec3(0), cmax);
+  }
+  for (int k = clo.z; k <= chi.z; ++k)
+    for (int j = clo.y; j <= chi.y; ++j)
+      for (int i = clo.x; i <= chi.x; ++i) {
         float lo, hi;
         cellRange(v, d, i, j, k, lo, hi);
         const std::size_t c = a.cells.linear(i, j, k);
@@ -74,8 +82,8 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
     scratch.clear();
     for (const std::uint32_t v : changed) voxelChanged[v] = 1;
     // The cells with a changed corner lie in the cell planes next to the changed voxel planes.
-    const int kLo = std::max(int(changed.front() / planeVoxels) - 1, 0);
-    const int kHi = std::min(int(changed.back() / planeVoxels), a.cells.z - 1);
+    const int kLo = std::max(int(changed.front() / planeVoxels) - 1, clo.z);
+    const int kHi = std::min(int(changed.back() / planeVoxels), chi.z);
     for (int ck = kLo; ck <= kHi; ++ck) {
       // Separable OR over the 2x2x2 corners: x and z into `plane`, then y into `cellChanged`.
       const std::uint8_t* f0 = voxelChanged.data() + std::size_t(ck) * planeVoxels;
@@ -93,8 +101,8 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
         std::uint8_t* out = cellChanged.data() + std::size_t(j) * std::size_t(a.cells.x);
         for (int i = 0; i < a.cells.x; ++i) out[i] = std::uint8_t(p0[i] | p0[std::size_t(i) + sy]);
       }
-      for (int cj = 0; cj < a.cells.y; ++cj)
-        for (int ci = 0; ci < a.cells.x; ++ci) {
+      for (int cj = clo.y; cj <= chi.y; ++cj)
+        for (int ci = clo.x; ci <= chi.x; ++ci) {
           if (!cellChanged[std::size_t(cj) * std::size_t(a.cells.x) + std::size_t(ci)]) continue;
           const std::size_t c = a.cells.linear(ci, cj, ck);
           float lo, hi;
