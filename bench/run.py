@@ -260,6 +260,38 @@ def peers_section(out, fb_bench):
             "agree in content, not bit for bit." % (sum(diffs) / len(diffs), sum(psnrs) / len(psnrs)), ""]
 
 
+def out_of_core_section(out, large):
+    """Out-of-core benches: the CI study (many blocks, small budget) and, with --large, movingball 512^3."""
+    log("Out of core")
+    rows = []
+    runs = [("movingball-ooc", [], None)]
+    if large:
+        runs.append(("movingball-512", ["--memory-budget", "2G"], None))
+    for name, extra, size in runs:
+        path = os.path.join(out, "raw", "bench-%s.json" % name)
+        args = ["bench", study_path(name), "--json", path] + extra
+        if size:
+            args += ["--size", size]
+        run(args)
+        with open(path) as f:
+            b = json.load(f)
+        for m in b["methods"]:
+            rows.append([name, "%dx%d, %d fr." % (b["width"], b["height"], b["frames"]),
+                         "%d blocks, %d spans, %.1f MiB" % (b["store"]["blocks"], b["store"]["spans"], b["store"]["bytes"] / 2**20),
+                         "%.0f MiB" % (b["memory_budget_bytes"] / 2**20), "%.0f MiB" % (b["peak_rss_bytes"] / 2**20),
+                         m["method"], "%.3f" % m["total_s"], "%.3f" % m["gain"], m["blocks_read"], m["blocks_rendered"],
+                         "%d / %d" % (m["blocks_skipped_opaque"], m["blocks_skipped_unchanged"]),
+                         "yes" if m["identical_to_bf_sl1"] else "NO"])
+    r = ["## Out of core", "",
+         "`tvcast bench STUDY [--memory-budget SIZE]` from the study's block store (time spans x BON-octree blocks). Gains are "
+         "relative to out-of-core BF-SL1 from the same store; peak RSS is the whole process's (store build included when "
+         "it was built in the run). Paper (Table 3, out of core): multiball Coh-SL1 0.04, Coh-SL3 0.04, Simul 0.03." +
+         ("" if large else " `scripts/bench --large` adds movingball 512^3 x 100 under 2 GiB."), "",
+         md_table(["study", "render", "store", "budget", "peak RSS", "method", "total (s)", "gain", "blocks read",
+                   "rendered", "skipped opaque / unchanged", "= BF-SL1"], rows), ""]
+    return r
+
+
 def md_table(header, rows):
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
@@ -272,6 +304,8 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "bench"), help="report folder (out/bench)")
     ap.add_argument("--peers", action="store_true", help="also build and run the VTK peer (bench/peers)")
     ap.add_argument("--sweep-charts", action="store_true", help="only redraw the speed-accuracy charts from DIR/raw")
+    ap.add_argument("--large", action="store_true",
+                    help="also the out-of-core movingball 512^3 x 100 under 2 GiB (about 6 minutes, a 110 MB store)")
     a = ap.parse_args()
     out = os.path.abspath(a.out)
     if a.sweep_charts:
@@ -419,6 +453,7 @@ def main():
           "![volume size](charts/scaling-volume.png) ![coherence](charts/scaling-coherence.png)", ""]
     for key, label in (("image", "image side"), ("frames", "frames"), ("volume", "movingball side"), ("r_coh", "voxels redrawn per frame")):
         r += [md_table([label] + METHODS, [[x] + ["%.3f" % t.get(m, float("nan")) for m in METHODS] for x, t in scaling[key]]), ""]
+    r += out_of_core_section(out, a.large)
     r += peers_section(out, benches["fireball"]) if a.peers else [
         "## Peers", "", "Not measured in this run: `scripts/bench --peers` builds and runs the VTK harness (`bench/peers/`).", ""]
     with open(os.path.join(out, "REPORT.md"), "w") as f:

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <climits>
 #include <stdexcept>
 
 #include "cell_grid.h"
@@ -81,28 +82,36 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
     if (changed.empty()) continue;
     scratch.clear();
     for (const std::uint32_t v : changed) voxelChanged[v] = 1;
-    // The cells with a changed corner lie in the cell planes next to the changed voxel planes.
-    const int kLo = std::max(int(changed.front() / planeVoxels) - 1, clo.z);
-    const int kHi = std::min(int(changed.back() / planeVoxels), chi.z);
-    for (int ck = kLo; ck <= kHi; ++ck) {
+    // The cells with a changed corner lie in the box of the changed voxels, one cell wider below,
+    // within the cells that can be active at all.
+    glm::ivec3 vlo(INT_MAX), vhi(INT_MIN);
+    for (const std::uint32_t v : changed) {
+      const int i = int(v % std::uint32_t(d.x)), j = int((v / std::uint32_t(d.x)) % std::uint32_t(d.y)),
+                k = int(v / std::uint32_t(planeVoxels));
+      vlo = glm::min(vlo, glm::ivec3(i, j, k));
+      vhi = glm::max(vhi, glm::ivec3(i, j, k));
+    }
+    const glm::ivec3 blo = glm::max(vlo - 1, clo), bhi = glm::min(vhi, chi);
+    for (int ck = blo.z; ck <= bhi.z; ++ck) {
       // Separable OR over the 2x2x2 corners: x and z into `plane`, then y into `cellChanged`.
       const std::uint8_t* f0 = voxelChanged.data() + std::size_t(ck) * planeVoxels;
       const std::uint8_t* f1 = f0 + sz;
-      for (int j = 0; j < d.y; ++j) {
+      const int rowHi = std::min(bhi.y + 1, d.y - 1);
+      for (int j = blo.y; j <= rowHi; ++j) {
         const std::size_t row = std::size_t(j) * std::size_t(d.x);
         std::uint8_t* out = plane.data() + std::size_t(j) * std::size_t(a.cells.x);
-        for (int i = 0; i < a.cells.x; ++i)
+        for (int i = blo.x; i <= bhi.x; ++i)
           out[i] = std::uint8_t(f0[row + std::size_t(i)] | f0[row + std::size_t(i) + sx] | f1[row + std::size_t(i)] |
                                 f1[row + std::size_t(i) + sx]);
       }
       const std::size_t sy = d.y > 1 ? std::size_t(a.cells.x) : 0;
-      for (int j = 0; j < a.cells.y; ++j) {
-        const std::uint8_t* p0 = plane.data() + std::size_t(j) * std::size_t(a.cells.x);
-        std::uint8_t* out = cellChanged.data() + std::size_t(j) * std::size_t(a.cells.x);
-        for (int i = 0; i < a.cells.x; ++i) out[i] = std::uint8_t(p0[i] | p0[std::size_t(i) + sy]);
+      for (int cj = blo.y; cj <= bhi.y; ++cj) {
+        const std::uint8_t* p0 = plane.data() + std::size_t(cj) * std::size_t(a.cells.x);
+        std::uint8_t* out = cellChanged.data() + std::size_t(cj) * std::size_t(a.cells.x);
+        for (int i = blo.x; i <= bhi.x; ++i) out[i] = std::uint8_t(p0[i] | p0[std::size_t(i) + sy]);
       }
-      for (int cj = clo.y; cj <= chi.y; ++cj)
-        for (int ci = clo.x; ci <= chi.x; ++ci) {
+      for (int cj = blo.y; cj <= bhi.y; ++cj)
+        for (int ci = blo.x; ci <= bhi.x; ++ci) {
           if (!cellChanged[std::size_t(cj) * std::size_t(a.cells.x) + std::size_t(ci)]) continue;
           const std::size_t c = a.cells.linear(ci, cj, ck);
           float lo, hi;
