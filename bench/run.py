@@ -304,6 +304,8 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "bench"), help="report folder (out/bench)")
     ap.add_argument("--peers", action="store_true", help="also build and run the VTK peer (bench/peers)")
     ap.add_argument("--sweep-charts", action="store_true", help="only redraw the speed-accuracy charts from DIR/raw")
+    ap.add_argument("--out-of-core-only", action="store_true",
+                    help="only the out-of-core benches, written to DIR/OUT_OF_CORE.md")
     ap.add_argument("--large", action="store_true",
                     help="also the out-of-core movingball 512^3 x 100 under 2 GiB (about 6 minutes, a 110 MB store)")
     a = ap.parse_args()
@@ -316,6 +318,17 @@ def main():
     for d in ("raw", "studies", "charts"):
         os.makedirs(os.path.join(out, d), exist_ok=True)
     t0 = time.time()
+    if a.out_of_core_only:
+        section = out_of_core_section(out, a.large)
+        with open(os.path.join(out, "raw", "bench-movingball-ooc.json")) as f:
+            machine = json.load(f)["machine"]
+        r = ["# tvcast out-of-core benchmark", "", "Made by `scripts/bench --out-of-core-only%s --out DIR` on %s (%s cores), %s, "
+             "in %.0f s." % (" --large" if a.large else "", machine["cpu"], machine["cores"], machine["date"], time.time() - t0),
+             ""] + section
+        with open(os.path.join(out, "OUT_OF_CORE.md"), "w") as f:
+            f.write("\n".join(r))
+        log("wrote %s (%.0f s)" % (os.path.join(out, "OUT_OF_CORE.md"), time.time() - t0))
+        return
     quick = a.quick
     size = "400x400" if quick else None  # the studies' own 800x800 / 512x512 in the full run
     repeat = 1 if quick else 2

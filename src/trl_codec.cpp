@@ -56,7 +56,7 @@ struct Reader {
     if (n > limit) throw std::runtime_error("the TRL image has an array longer than its grid allows");
     need(std::size_t(n) * sizeof(T));
     v.resize(std::size_t(n));
-    std::memcpy(v.data(), in.data() + at, std::size_t(n) * sizeof(T));
+    if (n) std::memcpy(v.data(), in.data() + at, std::size_t(n) * sizeof(T));
     at += std::size_t(n) * sizeof(T);
   }
   void frames(FrameArray& a, bool wide, std::size_t limit) {
