@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <bit>
-#include <climits>
 #include <stdexcept>
 
 #include "cell_grid.h"
@@ -82,16 +81,10 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
     if (changed.empty()) continue;
     scratch.clear();
     for (const std::uint32_t v : changed) voxelChanged[v] = 1;
-    // The cells with a changed corner lie in the box of the changed voxels, one cell wider below,
-    // within the cells that can be active at all.
-    glm::ivec3 vlo(INT_MAX), vhi(INT_MIN);
-    for (const std::uint32_t v : changed) {
-      const int i = int(v % std::uint32_t(d.x)), j = int((v / std::uint32_t(d.x)) % std::uint32_t(d.y)),
-                k = int(v / std::uint32_t(planeVoxels));
-      vlo = glm::min(vlo, glm::ivec3(i, j, k));
-      vhi = glm::max(vhi, glm::ivec3(i, j, k));
-    }
-    const glm::ivec3 blo = glm::max(vlo - 1, clo), bhi = glm::min(vhi, chi);
+    // The cells with a changed corner lie in the cell planes next to the changed voxel planes
+    // (`changed` ascends), within the cells that can be active at all.
+    const glm::ivec3 blo(clo.x, clo.y, std::max(int(changed.front() / planeVoxels) - 1, clo.z));
+    const glm::ivec3 bhi(chi.x, chi.y, std::min(int(changed.back() / planeVoxels), chi.z));
     for (int ck = blo.z; ck <= bhi.z; ++ck) {
       // Separable OR over the 2x2x2 corners: x and z into `plane`, then y into `cellChanged`.
       const std::uint8_t* f0 = voxelChanged.data() + std::size_t(ck) * planeVoxels;

@@ -325,11 +325,41 @@ void OutOfCoreRenderer::render(int first, int last, const FrameSink& sink) {
 
 namespace {
 
-// The walk's view of a unit's blocks at span frame t (loaded through the cache, cursors moved).
+// The walk's view of a unit's blocks (loaded through the cache; the caller moves their cursors).
 struct UnitBlocks {
   UnitModality mod[kMaxModalities];
   std::shared_ptr<ResidentBlock> held[kMaxModalities];
 };
+
+// Reads the unit's blocks that hold a non-empty voxel (a block without one is never read: every
+// sample in it is zero) and describes every block of the unit for the walk.
+void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const std::vector<Classifier>& classifiers,
+              const OutOfCoreRenderer::Unit& u, int n, const int* modalitySpan, int frames, bool withActivity,
+              UnitBlocks& ub, std::int64_t& emptyBlocks) {
+  for (int m = 0; m < n; ++m) {
+    UnitModality& um = ub.mod[m];
+    um.status = u.leaf[m];
+    if (um.status < 0) continue;
+    const StoredModality& sm = mods[std::size_t(m)];
+    const BlockInfo& bi = sm.spans[std::size_t(modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
+    um.grid = sm.layout.dims;
+    um.lo = bi.lo;
+    um.hi = bi.hi;
+    if (!bi.nonEmpty) {
+      um.empty = true;
+      ++emptyBlocks;
+      continue;
+    }
+    auto rb = cache.get(m, modalitySpan[m], u.leaf[m], frames, classifiers[std::size_t(m)], withActivity);
+    um.type = rb->block.trl.type();
+    um.voxels = rb->block.trl.dims();
+    um.cells = CellGrid::cellDims(um.voxels);
+    um.activity = &rb->activity;
+    um.region = rb->region.get();
+    um.classifier = &classifiers[std::size_t(m)];
+    ub.held[m] = std::move(rb);
+  }
+}
 
 }  // namespace
 
@@ -415,33 +445,12 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
       }
       ++stats.blocksRendered;
       UnitBlocks ub;
-      for (int m = 0; m < n; ++m) {
-        UnitModality& um = ub.mod[m];
-        um.status = u.leaf[m];
-        if (um.status < 0) continue;
-        const BlockInfo& bi = mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
-        um.grid = mods[std::size_t(m)].layout.dims;
-        um.lo = bi.lo;
-        um.hi = bi.hi;
-        if (!bi.nonEmpty) {  // never read: every sample in it is zero
-          um.empty = true;
-          ++stats.blocksEmpty;
-          continue;
+      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, sp.frames, !bf, ub, stats.blocksEmpty);
+      for (int m = 0; m < n; ++m)
+        if (ub.held[m]) {
+          ub.held[m]->seek(lt);
+          ub.mod[m].data = ub.held[m]->block.trl.currentData();
         }
-        auto rb = cache_.get(m, sp.modalitySpan[m], u.leaf[m], sp.frames, classifiers_[std::size_t(m)], !bf);
-        rb->seek(lt);
-        um.data = rb->block.trl.currentData();
-        um.type = rb->block.trl.type();
-        um.voxels = rb->block.trl.dims();
-        um.cells = CellGrid::cellDims(um.voxels);
-        um.lo = rb->info->lo;
-        um.hi = rb->info->hi;
-        um.grid = mods[std::size_t(m)].layout.dims;
-        um.activity = &rb->activity;
-        um.region = rb->region.get();
-        um.classifier = &classifiers_[std::size_t(m)];
-        ub.held[m] = std::move(rb);
-      }
       forEachTileIn(u.x0, u.y0, u.x1, u.y1, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
         for (int y = y0; y < y1; ++y)
           for (int x = x0; x < x1; ++x) {
@@ -506,6 +515,15 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
   std::vector<Rgba> prevIn(pixels), prevOut(pixels);  // the unit's run at the frame before
   std::vector<int> prevFrame(pixels), runNext(pixels);
   std::vector<std::uint8_t> prevDone(pixels);
+  std::vector<Rgba> acc;
+  std::vector<std::uint8_t> done, cast;
+  {
+    int longest = 1;
+    for (const Span& sp : spans_) longest = std::max(longest, sp.frames);
+    acc.reserve(pixels * std::size_t(longest));
+    done.reserve(pixels * std::size_t(longest));
+    cast.reserve(pixels * std::size_t(longest));
+  }
   for (int s = spanOf(first); s <= spanOf(last); ++s) {
     const auto start = std::chrono::steady_clock::now();
     const std::int64_t reads0 = cache_.reads(), bytes0 = cache_.bytesRead();
@@ -514,8 +532,10 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
     for (int m = 0; m < n; ++m)
       if (mods[std::size_t(m)].frames > 1) cache_.dropOtherSpans(m, sp.modalitySpan[m]);
     const int t0 = std::max(first, sp.first) - sp.first, t1 = std::min(last, sp.first + L - 1) - sp.first;
-    std::vector<Rgba> acc(pixels * std::size_t(L));
-    std::vector<std::uint8_t> done(pixels * std::size_t(L)), cast(pixels * std::size_t(L));
+    // Per pixel and span frame (allocated once for the longest span: no page faults per span).
+    acc.assign(pixels * std::size_t(L), Rgba{});
+    done.assign(pixels * std::size_t(L), 0);
+    cast.assign(pixels * std::size_t(L), 0);
     std::vector<std::atomic<std::int64_t>> samplesAt(static_cast<std::size_t>(L));
     FrameStats spanStats;
     spanStats.blocksRendered = 0;
@@ -549,31 +569,7 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
       }
       ++spanStats.blocksRendered;
       UnitBlocks ub;
-      for (int m = 0; m < n; ++m) {
-        UnitModality& um = ub.mod[m];
-        um.status = u.leaf[m];
-        if (um.status < 0) continue;
-        const BlockInfo& bi = mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
-        um.grid = mods[std::size_t(m)].layout.dims;
-        um.lo = bi.lo;
-        um.hi = bi.hi;
-        if (!bi.nonEmpty) {  // never read: every sample in it is zero
-          um.empty = true;
-          ++spanStats.blocksEmpty;
-          continue;
-        }
-        auto rb = cache_.get(m, sp.modalitySpan[m], u.leaf[m], L, classifiers_[std::size_t(m)]);
-        um.type = rb->block.trl.type();
-        um.voxels = rb->block.trl.dims();
-        um.cells = CellGrid::cellDims(um.voxels);
-        um.lo = rb->info->lo;
-        um.hi = rb->info->hi;
-        um.grid = mods[std::size_t(m)].layout.dims;
-        um.activity = &rb->activity;
-        um.region = rb->region.get();
-        um.classifier = &classifiers_[std::size_t(m)];
-        ub.held[m] = std::move(rb);
-      }
+      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, L, true, ub, spanStats.blocksEmpty);
       for (int y = u.y0; y < u.y1; ++y)
         for (int x = u.x0; x < u.x1; ++x) {
           const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);

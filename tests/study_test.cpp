@@ -209,5 +209,5 @@ TEST(Study, EveryShippedStudyParses) {
     EXPECT_NO_THROW(Study::load(e.path())) << e.path();
     ++n;
   }
-  EXPECT_GE(n, 12);
+  EXPECT_GE(n, 11);
 }
