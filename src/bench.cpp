@@ -99,11 +99,7 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
       }, run.preprocess_s, &cast);
       if (m == Method::BfSl1 && reference.empty()) reference = hashes;
       run.identical = hashes == reference;
-      run.firstFrame_s = run.frames.front().seconds;
-      double next = 0;
-      for (std::size_t f = 1; f < run.frames.size(); ++f) next += run.frames[f].seconds;
-      run.nextFrames_s = run.frames.size() > 1 ? next / double(run.frames.size() - 1) : 0.0;
-      run.total_s = run.preprocess_s + run.firstFrame_s + next;
+      summarizeTiming(run);
       const double nextPixels = double(pixels) * double(std::max(out.frames - 1, 0));
       run.recastShare = nextPixels > 0 ? castNext / nextPixels : 0.0;
       run.precision = castNext > 0 ? castChanged / castNext : 1.0;
@@ -150,6 +146,27 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
   return out;
 }
 
+void summarizeTiming(MethodTiming& run) {
+  run.firstFrame_s = run.frames.empty() ? 0.0 : run.frames.front().seconds;
+  double next = 0;
+  for (std::size_t f = 1; f < run.frames.size(); ++f) next += run.frames[f].seconds;
+  run.nextFrames_s = run.frames.size() > 1 ? next / double(run.frames.size() - 1) : 0.0;
+  run.total_s = run.preprocess_s + run.firstFrame_s + next;
+}
+
+nlohmann::json timingJson(const MethodTiming& m) {
+  nlohmann::json r;
+  r["method"] = toString(m.method);
+  r["preprocess_s"] = m.preprocess_s;
+  r["first_frame_s"] = m.firstFrame_s;
+  r["next_frames_s"] = m.nextFrames_s;
+  r["total_s"] = m.total_s;
+  r["gain"] = m.gain;
+  r["identical_to_bf_sl1"] = m.identical;
+  for (const auto& f : m.frames) r["per_frame"].push_back(tvcast::toJson(f));
+  return r;
+}
+
 nlohmann::json BenchResult::toJson() const {
   nlohmann::json j;
   j["study"] = study;
@@ -162,19 +179,11 @@ nlohmann::json BenchResult::toJson() const {
   j["oracle"] = {{"first_frame_s", oracle.firstFrame_s}, {"next_frames_s", oracle.nextFrames_s},
                  {"total_s", oracle.total_s}, {"changed_share", oracle.changedShare}};
   for (const auto& m : methods) {
-    nlohmann::json r;
-    r["method"] = toString(m.method);
-    r["preprocess_s"] = m.preprocess_s;
-    r["first_frame_s"] = m.firstFrame_s;
-    r["next_frames_s"] = m.nextFrames_s;
-    r["total_s"] = m.total_s;
-    r["gain"] = m.gain;
-    r["identical_to_bf_sl1"] = m.identical;
+    nlohmann::json r = timingJson(m);
     r["recast_share"] = m.recastShare;
     r["precision"] = m.precision;
     r["recall"] = m.recall;
     r["vs_oracle"] = m.vsOracle;
-    for (const auto& f : m.frames) r["per_frame"].push_back(tvcast::toJson(f));
     j["methods"].push_back(r);
   }
   return j;

@@ -29,6 +29,11 @@ struct MethodTiming {
   std::vector<FrameStats> frames;
 };
 
+// Sets a run's first-frame, mean next-frame and total times from its frames and preprocess_s.
+void summarizeTiming(MethodTiming& run);
+// A method's timing record in the benches' JSON (per-frame stats included).
+nlohmann::json timingJson(const MethodTiming& m);
+
 struct BenchOptions {
   std::vector<Method> methods;  // BF-SL1 is always run first, as the reference
   int repeat = 1;               // each method runs this many times; the fastest run counts

@@ -70,11 +70,7 @@ OutOfCoreBenchResult runOutOfCoreBench(const LoadedStudy& loaded, const BenchOpt
       });
       if (m == Method::BfSl1 && reference.empty()) reference = hashes;
       run.identical = hashes == reference;
-      run.firstFrame_s = run.frames.front().seconds;
-      double next = 0;
-      for (std::size_t f = 1; f < run.frames.size(); ++f) next += run.frames[f].seconds;
-      run.nextFrames_s = run.frames.size() > 1 ? next / double(run.frames.size() - 1) : 0.0;
-      run.total_s = run.preprocess_s + run.firstFrame_s + next;
+      summarizeTiming(run);
       if (rep == 0 || run.total_s < best.total_s) {
         best = run;
         bestPeak = renderer->peakResidentBytes();
@@ -109,20 +105,12 @@ nlohmann::json OutOfCoreBenchResult::toJson() const {
   j["peak_rss_bytes"] = peakRssBytes;
   for (std::size_t i = 0; i < methods.size(); ++i) {
     const MethodTiming& m = methods[i];
-    nlohmann::json r;
-    r["method"] = toString(m.method);
-    r["preprocess_s"] = m.preprocess_s;
-    r["first_frame_s"] = m.firstFrame_s;
-    r["next_frames_s"] = m.nextFrames_s;
-    r["total_s"] = m.total_s;
-    r["gain"] = m.gain;
-    r["identical_to_bf_sl1"] = m.identical;
+    nlohmann::json r = timingJson(m);
     r["peak_resident_block_bytes"] = peakResident[i];
     r["blocks_read"] = blocksRead[i];
     r["blocks_rendered"] = blocksRendered[i];
     r["blocks_skipped_opaque"] = blocksSkippedOpaque[i];
     r["blocks_skipped_unchanged"] = blocksSkippedUnchanged[i];
-    for (const auto& f : m.frames) r["per_frame"].push_back(tvcast::toJson(f));
     j["methods"].push_back(r);
   }
   return j;
