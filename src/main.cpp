@@ -42,18 +42,18 @@ usage:
   tvcast info STUDY.json | FILE.nii[.gz] [FILE ...] | DICOM_FOLDER | FILE.dcm
                                        geometry, frames with times, value range, TRL (the paper's Table 1)
   tvcast bench STUDY.json [--methods all|M,M,...] [--repeat N] [--json FILE] [--size WxH] [--threads N]
-                         [--sweep [--quick]] [--memory-budget SIZE]
+                         [--sweep [--quick]] [--memory-budget SIZE] [--store DIR]
                                        run the methods in one process and print the paper's Table 2
   tvcast simulate spect|pet --out FILE.nii.gz [--atlas AAL.nii.gz] [--labels AAL.txt] [--frames N]
                 [--size N] [--spacing MM] [--fwhm MM] [--noise] [--seed N]
                                        write a SIMULATED dynamic brain SPECT/PET (4D NIfTI + BIDS sidecar)
   tvcast register --fixed F --moving M -o T.tfm [--affine] [--levels N]
+                                       rigid (or affine) Mattes-MI registration of M onto F (NIfTI or
+                                       DICOM; 4D: the first frame); writes an ITK transform file
   tvcast store STUDY.json [--memory-budget SIZE] [--store DIR]
                                        open or build the study's out-of-core block store
   tvcast export STUDY.json --out DIR [--size WxH]     the frames, transfer functions and camera, for
                                                       a peer renderer (bench/peers)
-                                       rigid (or affine) Mattes-MI registration of M onto F (NIfTI or
-                                       DICOM; 4D: the first frame); writes an ITK transform file
   tvcast --help | --version
 
 render options:
