@@ -167,15 +167,14 @@ nlohmann::json timingJson(const MethodTiming& m) {
   return r;
 }
 
+nlohmann::json benchRecordHead(const std::string& study, int width, int height, int frames, int threads) {
+  return {{"study", study}, {"width", width}, {"height", height}, {"frames", frames}, {"threads", threads},
+          {"machine", machineInfo()}};
+}
+
 nlohmann::json BenchResult::toJson() const {
-  nlohmann::json j;
-  j["study"] = study;
-  j["width"] = width;
-  j["height"] = height;
-  j["frames"] = frames;
-  j["threads"] = threads;
+  nlohmann::json j = benchRecordHead(study, width, height, frames, threads);
   j["trl_s"] = trl_s;
-  j["machine"] = machineInfo();
   j["oracle"] = {{"first_frame_s", oracle.firstFrame_s}, {"next_frames_s", oracle.nextFrames_s},
                  {"total_s", oracle.total_s}, {"changed_share", oracle.changedShare}};
   for (const auto& m : methods) {

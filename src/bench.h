@@ -68,5 +68,7 @@ std::uint64_t imageHash(const Image& image);
 
 // Machine description for benchmark records: CPU model, cores, date.
 nlohmann::json machineInfo();
+// The head of a bench record: study, image size, frames, threads and the machine.
+nlohmann::json benchRecordHead(const std::string& study, int width, int height, int frames, int threads);
 
 }  // namespace tvcast

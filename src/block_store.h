@@ -33,7 +33,6 @@ struct BlockInfo {
   std::uint64_t trlBytes = 0;  // the block's TRL in memory
   std::uint64_t checksum = 0;  // FNV-1a 64 of the file
   std::optional<Box> nonEmpty;  // voxels non-empty at some frame of the span, full grid index space
-  glm::ivec3 voxelLo() const { return lo; }
   Dims voxelDims(const Dims& grid) const;
 };
 

@@ -91,14 +91,8 @@ OutOfCoreBenchResult runOutOfCoreBench(const LoadedStudy& loaded, const BenchOpt
 }
 
 nlohmann::json OutOfCoreBenchResult::toJson() const {
-  nlohmann::json j;
-  j["study"] = study;
+  nlohmann::json j = benchRecordHead(study, width, height, frames, threads);
   j["out_of_core"] = true;
-  j["width"] = width;
-  j["height"] = height;
-  j["frames"] = frames;
-  j["threads"] = threads;
-  j["machine"] = machineInfo();
   j["store"] = {{"dir", storeDir}, {"blocks", blocks}, {"spans", spans}, {"bytes", storeBytes},
                 {"seconds", store_s}, {"built", storeBuilt}};
   j["memory_budget_bytes"] = memoryBudget;

@@ -361,6 +361,32 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
   }
 }
 
+// Moves the unit's resident blocks to span frame t.
+void seekUnit(UnitBlocks& ub, int n, int t) {
+  for (int m = 0; m < n; ++m)
+    if (ub.held[m]) {
+      ub.held[m]->seek(t);
+      ub.mod[m].data = ub.held[m]->block.trl.currentData();
+    }
+}
+
+// Whether a unit has work: a ray of its footprint that `pending(p)` (due, or not past its last
+// sample) and `live(p)` (not opaque yet). Counts the skip in `stats` when it has none.
+template <class Pending, class Live>
+bool unitHasWork(const OutOfCoreRenderer::Unit& u, int width, const Pending& pending, const Live& live,
+                 FrameStats& stats) {
+  bool anyPending = false;
+  for (int y = u.y0; y < u.y1; ++y)
+    for (int x = u.x0; x < u.x1; ++x) {
+      const std::size_t p = std::size_t(y) * std::size_t(width) + std::size_t(x);
+      if (!pending(p)) continue;
+      anyPending = true;
+      if (live(p)) return true;
+    }
+  ++(anyPending ? stats.blocksSkippedOpaque : stats.blocksSkippedUnchanged);
+  return false;
+}
+
 }  // namespace
 
 void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink) {
@@ -428,29 +454,13 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
     }
     std::int64_t samples = 0;
     for (const Unit& u : sp.units) {
-      bool anyDue = false, anyLive = false;
-      for (int y = u.y0; y < u.y1 && !anyLive; ++y)
-        for (int x = u.x0; x < u.x1; ++x) {
-          const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
-          if (!due[p]) continue;
-          anyDue = true;
-          if (!state[p].done) {
-            anyLive = true;
-            break;
-          }
-        }
-      if (!anyLive) {
-        ++(anyDue ? stats.blocksSkippedOpaque : stats.blocksSkippedUnchanged);
+      if (!unitHasWork(u, w, [&](std::size_t p) { return due[p] != 0; }, [&](std::size_t p) { return !state[p].done; },
+                       stats))
         continue;
-      }
       ++stats.blocksRendered;
       UnitBlocks ub;
       loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, sp.frames, !bf, ub, stats.blocksEmpty);
-      for (int m = 0; m < n; ++m)
-        if (ub.held[m]) {
-          ub.held[m]->seek(lt);
-          ub.mod[m].data = ub.held[m]->block.trl.currentData();
-        }
+      seekUnit(ub, n, lt);
       forEachTileIn(u.x0, u.y0, u.x1, u.y1, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
         for (int y = y0; y < y1; ++y)
           for (int x = x0; x < x1; ++x) {
@@ -551,22 +561,12 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
         }
     });
     for (const Unit& u : sp.units) {
-      bool anyRay = false, anyLive = false;
-      for (int y = u.y0; y < u.y1 && !anyLive; ++y)
-        for (int x = u.x0; x < u.x1 && !anyLive; ++x) {
-          const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
-          if (finished[p]) continue;
-          anyRay = true;
-          for (int lt = t0; lt <= t1; ++lt)
-            if (!done[std::size_t(lt) * pixels + p]) {
-              anyLive = true;
-              break;
-            }
-        }
-      if (!anyLive) {
-        ++(anyRay ? spanStats.blocksSkippedOpaque : spanStats.blocksSkippedUnchanged);
-        continue;
-      }
+      const auto liveAtSomeFrame = [&](std::size_t p) {
+        for (int lt = t0; lt <= t1; ++lt)
+          if (!done[std::size_t(lt) * pixels + p]) return true;
+        return false;
+      };
+      if (!unitHasWork(u, w, [&](std::size_t p) { return !finished[p]; }, liveAtSomeFrame, spanStats)) continue;
       ++spanStats.blocksRendered;
       UnitBlocks ub;
       loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, L, true, ub, spanStats.blocksEmpty);
@@ -578,11 +578,7 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
           finishedOut[p] = finished[p];
         }
       for (int lt = t0; lt <= t1; ++lt) {
-        for (int m = 0; m < n; ++m)
-          if (ub.held[m]) {
-            ub.held[m]->seek(lt);
-            ub.mod[m].data = ub.held[m]->block.trl.currentData();
-          }
+        seekUnit(ub, n, lt);
         forEachTileIn(u.x0, u.y0, u.x1, u.y1, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
           std::int64_t tileSamples = 0;
           for (int y = y0; y < y1; ++y)

@@ -44,11 +44,8 @@ class OutOfCoreRenderer : public Renderer {
   }
   int frames() const { return frames_; }
   std::size_t peakResidentBytes() const { return cache_.peakBytes(); }
-  std::size_t cacheBudget() const { return cache_.budget(); }
   // Bytes of the image and per-pixel state the budget must hold besides the blocks.
   std::size_t fixedBytes() const { return fixedBytes_; }
-  // The process's resident bytes when the renderer was made (with countProcess; else 0).
-  std::size_t processBytes() const { return processBytes_; }
 
   struct Unit {
     int leaf[kMaxModalities];  // per modality: a block of the span, or kBefore / kAfter

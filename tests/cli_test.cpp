@@ -279,7 +279,9 @@ TEST(Cli, TheOutOfCoreStudyRendersAndEveryMethodEqualsBruteForce) {
   EXPECT_TRUE(fs::exists(t.path / "o" / "frame_0011.png"));
   const auto stats = nlohmann::json::parse(slurp(t.path / "stats.json"));
   EXPECT_TRUE(stats["out_of_core"].get<bool>());
-  EXPECT_GE(stats["frames"][1]["blocks_skipped_unchanged"].get<long long>(), 0);
+  long long skippedUnchanged = 0;
+  for (const auto& f : stats["frames"]) skippedUnchanged += f["blocks_skipped_unchanged"].get<long long>();
+  EXPECT_GT(skippedUnchanged, 0);  // coh-sl3 leaves blocks none of whose pixels is due
 }
 
 TEST(Cli, OutOfCoreErrorsNameTheirSource) {
