@@ -11,6 +11,8 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 
 #include "json_object.h"
@@ -140,78 +142,173 @@ NiftiHeader readNiftiHeader(const fs::path& file) {
   return h;
 }
 
-Sequence loadNifti(const fs::path& file, std::size_t memoryLimit) {
-  const NiftiHeader h = readNiftiHeader(file);
-  // Refuse absurd sizes before allocating: the float read buffer of every frame.
-  const double bytes = double(h.dims.count()) * double(h.frames) * 4.0;
-  if (h.dims.x < 1 || h.dims.y < 1 || h.dims.z < 1 || h.frames < 1 || bytes > double(memoryLimit))
-    fail(file, "dims " + std::to_string(h.dims.x) + "x" + std::to_string(h.dims.y) + "x" + std::to_string(h.dims.z) +
-                   "x" + std::to_string(h.frames) + " need " + std::to_string(bytes / 1e9) +
-                   " GB, more than the memory limit of " + std::to_string(double(memoryLimit) / 1e9) + " GB");
-  const double secondsPerUnit = checkNiftiData(file);
-  using Image4 = itk::Image<float, 4>;
+namespace {
+
+using Image4 = itk::Image<float, 4>;
+
+// Frames [f0, f0 + n) of a NIfTI file as ITK reads them (floats, scl_slope/scl_inter applied),
+// frame after frame, x fastest. ITK's NIfTI reader reads only the requested region: a seek in a
+// .nii, a decompression up to the region's end in a .nii.gz.
+struct FramesRead {
+  Image4::Pointer image;     // owns the voxels
+  const float* px = nullptr;  // the first frame asked for
+};
+FramesRead readFrames(const fs::path& file, int f0, int n) {
   auto reader = itk::ImageFileReader<Image4>::New();
   reader->SetImageIO(itk::NiftiImageIO::New());
   reader->SetFileName(file.string());
+  Image4::RegionType wanted;
   try {
+    reader->UpdateOutputInformation();
+    wanted = reader->GetOutput()->GetLargestPossibleRegion();
+    wanted.SetIndex(3, f0);
+    wanted.SetSize(3, std::size_t(n));
+    reader->GetOutput()->SetRequestedRegion(wanted);
     reader->Update();
   } catch (const itk::ExceptionObject& e) {
-    fail(file, std::string("cannot read the voxels (corrupt or truncated file?): ") + e.GetDescription());
+    fail(file, "cannot read the voxels of frames " + std::to_string(f0) + " to " + std::to_string(f0 + n - 1) +
+                   " (corrupt or truncated file?): " + e.GetDescription());
   }
   const Image4* image = reader->GetOutput();
-  const float* px = image->GetBufferPointer();
-  const std::size_t perFrame = h.dims.count(), total = perFrame * std::size_t(h.frames);
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  if (!image->GetBufferedRegion().IsInside(wanted)) fail(file, "the reader did not return the frames asked for");
+  Image4::Pointer owned = reader->GetOutput();
+  return {owned, image->GetBufferPointer() + image->ComputeOffset(wanted.GetIndex())};
+}
+
+// Min, max and whether all values are integers over frames starting at frame f0; refuses NaN
+// and infinities naming the voxel and frame.
+struct ValueScan {
+  double lo = std::numeric_limits<double>::infinity(), hi = -std::numeric_limits<double>::infinity();
   bool integral = true;
-  for (std::size_t i = 0; i < total; ++i) {
-    const float v = px[i];
-    if (!std::isfinite(v)) fail(file, "voxel " + std::to_string(i % perFrame) + " of frame " + std::to_string(i / perFrame) +
-                                          " is NaN or infinite after scaling: tvcast refuses such data");
-    lo = std::min(lo, double(v));
-    hi = std::max(hi, double(v));
-    integral = integral && v == std::floor(v);
+  void add(const fs::path& file, const float* px, std::size_t perFrame, int f0, int frames) {
+    const std::size_t total = perFrame * std::size_t(frames);
+    for (std::size_t i = 0; i < total; ++i) {
+      const float v = px[i];
+      if (!std::isfinite(v))
+        fail(file, "voxel " + std::to_string(i % perFrame) + " of frame " + std::to_string(f0 + int(i / perFrame)) +
+                       " is NaN or infinite after scaling: tvcast refuses such data");
+      lo = std::min(lo, double(v));
+      hi = std::max(hi, double(v));
+      integral = integral && v == std::floor(v);
+    }
   }
-  const VoxelType type = storageType(h, lo, hi, integral);
-  std::vector<Volume> frames;
-  frames.reserve(std::size_t(h.frames));
-  for (int f = 0; f < h.frames; ++f) {
-    Volume v(h.dims, type, h.worldFromIndex);
-    const float* src = px + std::size_t(f) * perFrame;
-    for (std::size_t i = 0; i < perFrame; ++i) v.set(i, src[i]);
-    frames.push_back(std::move(v));
+};
+
+Volume toVolume(const NiftiHeader& h, VoxelType type, const float* src) {
+  Volume v(h.dims, type, h.worldFromIndex);
+  for (std::size_t i = 0; i < h.dims.count(); ++i) v.set(i, src[i]);
+  return v;
+}
+
+// The frames of a streamed 4D file: at most one chunk of consecutive frames, converted, kept.
+struct FrameChunks {
+  fs::path file;
+  NiftiHeader header;
+  VoxelType type;
+  int chunkFrames = 1;
+  std::mutex mutex;
+  int first = 0;
+  std::vector<Volume> chunk;
+
+  Volume frame(int f) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (f < first || f >= first + int(chunk.size())) {
+      chunk.clear();  // the old chunk goes before the new one is read
+      const int n = std::min(chunkFrames, header.frames - f);
+      const FramesRead r = readFrames(file, f, n);
+      for (int i = 0; i < n; ++i) chunk.push_back(toVolume(header, type, r.px + std::size_t(i) * header.dims.count()));
+      first = f;
+    }
+    return chunk[std::size_t(f - first)];
   }
+};
+
+}  // namespace
+
+Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t holdBytes) {
+  const NiftiHeader h = readNiftiHeader(file);
+  // Refuse absurd sizes before allocating: the float read buffer of every frame, or of one frame
+  // when the file is streamed.
+  const double frameBytes = double(h.dims.count()) * 4.0, bytes = frameBytes * double(h.frames);
+  const bool streamed = h.frames > 1 && bytes > double(holdBytes);
+  const double need = streamed ? frameBytes : bytes;
+  if (h.dims.x < 1 || h.dims.y < 1 || h.dims.z < 1 || h.frames < 1 || need > double(memoryLimit))
+    fail(file, "dims " + std::to_string(h.dims.x) + "x" + std::to_string(h.dims.y) + "x" + std::to_string(h.dims.z) +
+                   "x" + std::to_string(h.frames) + " need " + std::to_string(need / 1e9) +
+                   " GB, more than the memory limit of " + std::to_string(double(memoryLimit) / 1e9) + " GB");
+  const double secondsPerUnit = checkNiftiData(file);
   std::vector<FrameTiming> timing = uniformTiming(h.frames, h.timeStep_s * secondsPerUnit);
   if (auto t = sidecarTiming(file, h.frames)) timing = *t;
+  const std::size_t perFrame = h.dims.count();
+  ValueScan scan;
+  if (streamed) {
+    // A first pass in chunks of frames finds the value range and the voxel type; the frames are
+    // then read again, a chunk at a time, when asked for.
+    auto chunks = std::make_shared<FrameChunks>();
+    chunks->chunkFrames = int(std::clamp(double(holdBytes) / frameBytes, 1.0, double(h.frames)));
+    for (int f = 0; f < h.frames; f += chunks->chunkFrames) {
+      const int n = std::min(chunks->chunkFrames, h.frames - f);
+      scan.add(file, readFrames(file, f, n).px, perFrame, f, n);
+    }
+    chunks->file = file;
+    chunks->header = h;
+    chunks->type = storageType(h, scan.lo, scan.hi, scan.integral);
+    Sequence s(file.filename().string(), GridLayout{h.dims, chunks->type, h.worldFromIndex}, timing,
+               [chunks](int f) { return chunks->frame(f); });
+    s.setValueRange({scan.lo, scan.hi});
+    return s;
+  }
+  const FramesRead whole = readFrames(file, 0, h.frames);
+  const float* px = whole.px;
+  scan.add(file, px, perFrame, 0, h.frames);
+  const VoxelType type = storageType(h, scan.lo, scan.hi, scan.integral);
+  std::vector<Volume> frames;
+  frames.reserve(std::size_t(h.frames));
+  for (int f = 0; f < h.frames; ++f) frames.push_back(toVolume(h, type, px + std::size_t(f) * perFrame));
   Sequence s = Sequence::fromFrames(file.filename().string(), std::move(frames), timing);
-  s.setValueRange({lo, hi});
+  s.setValueRange({scan.lo, scan.hi});
   return s;
 }
 
-Sequence loadNiftiFrames(const std::vector<fs::path>& files, std::size_t memoryLimit) {
+Sequence loadNiftiFrames(const std::vector<fs::path>& files, std::size_t memoryLimit, std::size_t holdBytes) {
   if (files.empty()) throw InputError("a frame list needs at least one file");
+  // One pass over the files, one at a time: geometry, value range and the widest storage type.
+  std::optional<Volume> firstFrame;
+  VoxelType widest = VoxelType::UInt8;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo, bytes = 0;
   std::vector<Volume> frames;
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const auto& f : files) {
-    Sequence one = loadNifti(f, memoryLimit);
+    Sequence one = loadNifti(f, memoryLimit, holdBytes);
     if (one.frameCount() != 1) fail(f, "a frame of a frame list must be 3D, this file has " + std::to_string(one.frameCount()) + " frames");
     Volume v = one.frame(0);
-    if (!frames.empty() && !v.sameGeometry(frames.front(), 1e-4))
+    if (firstFrame && !v.sameGeometry(*firstFrame, 1e-4))
       fail(f, "dims or geometry differ from the first frame, " + files.front().string());
     lo = std::min(lo, one.valueRange().lo);
     hi = std::max(hi, one.valueRange().hi);
-    frames.push_back(std::move(v));
-  }
-  // One storage type for all frames: the widest any frame needed.
-  VoxelType widest = VoxelType::UInt8;
-  for (const auto& v : frames)
     if (int(v.type()) > int(widest)) widest = v.type();
-  for (auto& v : frames)
-    if (v.type() != widest) {
-      Volume w(v.dims(), widest, v.worldFromIndex());
-      for (std::size_t i = 0; i < v.dims().count(); ++i) w.set(i, v.get(i));
-      v = std::move(w);
-    }
-  Sequence s = Sequence::fromFrames(files.front().filename().string(), std::move(frames));
+    bytes += double(v.dims().count()) * 4.0;
+    if (!firstFrame) firstFrame = v;
+    frames.push_back(std::move(v));
+    // Past the hold limit the frames are not kept: they are read again, one file at a time.
+    if (bytes > double(holdBytes)) frames.clear();
+  }
+  auto widen = [widest](Volume v) {
+    if (v.type() == widest) return v;
+    Volume w(v.dims(), widest, v.worldFromIndex());
+    for (std::size_t i = 0; i < v.dims().count(); ++i) w.set(i, v.get(i));
+    return w;
+  };
+  if (bytes <= double(holdBytes)) {
+    for (auto& v : frames) v = widen(std::move(v));
+    Sequence s = Sequence::fromFrames(files.front().filename().string(), std::move(frames));
+    s.setValueRange({lo, hi});
+    return s;
+  }
+  const GridLayout layout{firstFrame->dims(), widest, firstFrame->worldFromIndex()};
+  Sequence s(files.front().filename().string(), layout, uniformTiming(int(files.size())),
+             [files, memoryLimit, holdBytes, widen](int f) {
+               return widen(loadNifti(files[std::size_t(f)], memoryLimit, holdBytes).frame(0));
+             });
   s.setValueRange({lo, hi});
   return s;
 }

@@ -17,6 +17,9 @@ struct NiftiHeader {
   bool integerFile = false;         // the stored values are integers
 };
 
+// holdBytes for loaders: keep every frame in memory.
+inline constexpr std::size_t kHoldAll = ~std::size_t(0);
+
 // Reads the header of a .nii or .nii.gz through ITK; throws InputError naming the file.
 NiftiHeader readNiftiHeader(const std::filesystem::path& file);
 
@@ -28,10 +31,17 @@ NiftiHeader readNiftiHeader(const std::filesystem::path& file);
 // NaN or infinite voxels are refused with an error (never passed to the caster).
 // Frame timing: a BIDS sidecar (same name, .json) with FrameTimesStart and FrameDuration when
 // present, else the NIfTI time step. `memoryLimit` (bytes) refuses absurd sizes before allocating.
-Sequence loadNifti(const std::filesystem::path& file, std::size_t memoryLimit);
+// A 4D file whose voxels as floats exceed `holdBytes` is streamed: a first pass reads it in chunks
+// of frames (at most holdBytes each) for the value range and the voxel type, and the sequence
+// then reads a chunk of frames when a frame outside the chunk it keeps is asked for (ITK reads only
+// those frames' part of the file), so the file is never held whole.
+Sequence loadNifti(const std::filesystem::path& file, std::size_t memoryLimit,
+                   std::size_t holdBytes = kHoldAll);
 
 // A list of 3D NIfTI files as the frames of one sequence; all must share dims and geometry.
-Sequence loadNiftiFrames(const std::vector<std::filesystem::path>& files, std::size_t memoryLimit);
+// Beyond `holdBytes` of float voxels in all, each frame's file is read when the frame is asked for.
+Sequence loadNiftiFrames(const std::vector<std::filesystem::path>& files, std::size_t memoryLimit,
+                         std::size_t holdBytes = kHoldAll);
 
 // Physical memory of this machine in bytes (for the refusal of absurd sizes).
 std::size_t physicalMemory();

@@ -1,5 +1,6 @@
 #include "source_loader.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "dicom_loader.h"
@@ -8,6 +9,12 @@
 #include "phantoms.h"
 
 namespace tvcast {
+
+std::size_t sourceHoldBytes(const Study& study) {
+  std::size_t hold = physicalMemory() / 4;
+  if (study.outOfCore && study.outOfCore->memoryBudget > 0) hold = std::min(hold, study.outOfCore->memoryBudget / 4);
+  return hold;
+}
 
 Sequence loadSource(const Study& study, const ModalitySpec& m) {
   JsonObject o(m.source, m.sourcePath, study.file.string());
@@ -40,10 +47,10 @@ Sequence loadSource(const Study& study, const ModalitySpec& m) {
     o.finish();
     return fire ? makeFireball(size, frames) : makeMovingball(size, frames);
   }
-  const std::size_t memoryLimit = physicalMemory() / 10 * 8;
+  const std::size_t memoryLimit = physicalMemory() / 10 * 8, hold = sourceHoldBytes(study);
   if (auto file = o.string("nifti")) {
     o.finish();
-    return loadNifti(study.resolve(*file), memoryLimit);
+    return loadNifti(study.resolve(*file), memoryLimit, hold);
   }
   if (auto dir = o.string("dicom")) {
     const std::string series = o.string("series").value_or("");
@@ -58,7 +65,7 @@ Sequence loadSource(const Study& study, const ModalitySpec& m) {
       files.push_back(study.resolve((*list)[i].get<std::string>()));
     }
     o.finish();
-    return loadNiftiFrames(files, memoryLimit);
+    return loadNiftiFrames(files, memoryLimit, hold);
   }
   o.fail("phantom", "missing: a source needs \"phantom\", \"nifti\", \"frames\" or \"dicom\"");
 }

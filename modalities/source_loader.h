@@ -13,4 +13,8 @@ namespace tvcast {
 // or the data file and what is wrong with it.
 Sequence loadSource(const Study& study, const ModalitySpec& modality);
 
+// A NIfTI source whose voxels (as floats) exceed this is streamed, frame chunks read when asked
+// for (loadNifti): a quarter of the machine's memory, and of the study's out-of-core budget.
+std::size_t sourceHoldBytes(const Study& study);
+
 }  // namespace tvcast

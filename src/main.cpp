@@ -197,6 +197,12 @@ void setStore(Study& study, const std::string& dir) {
   study.outOfCore->store = std::filesystem::path(dir);
 }
 
+// The budget given on the command line also bounds what the loaders keep of the sources.
+void setBudget(Study& study, std::size_t budget) {
+  if (!study.outOfCore) study.outOfCore = OutOfCoreSpec{};
+  study.outOfCore->memoryBudget = budget;
+}
+
 std::size_t parseBudget(const std::string& text) {
   try {
     return parseByteSize(text, "--memory-budget");
@@ -250,6 +256,7 @@ int bench(const std::vector<std::string>& args) {
     }
   }
   const std::size_t memoryBudget = budget ? parseBudget(*budget) : 0;
+  if (memoryBudget > 0) setBudget(study, memoryBudget);
   if (storeDir) setStore(study, *storeDir);
   const StudyData d = loadStudyData(study);
   nlohmann::json result;
@@ -432,6 +439,7 @@ int render(const std::vector<std::string>& args) {
                    : study.output.dir ? study.resolve(*study.output.dir) : std::filesystem::path("out") / study.name;
   opt.progress = ::isatty(2);
   if (budget) opt.memoryBudget = parseBudget(*budget);
+  if (opt.memoryBudget > 0) setBudget(study, opt.memoryBudget);
   if (storeDir) setStore(study, *storeDir);
 
   const StudyData d = loadStudyData(study);
@@ -459,9 +467,11 @@ int storeCommand(const std::vector<std::string>& args) {
   }
   if (!studyPath) throw UsageError("store: no study file given");
   Study study = Study::load(*studyPath);
+  const std::size_t memoryBudget = budget ? parseBudget(*budget) : 0;
+  if (memoryBudget > 0) setBudget(study, memoryBudget);
   if (storeDir) setStore(study, *storeDir);
   const StudyData d = loadStudyData(study);
-  const OutOfCorePlan plan = planOutOfCore(d, budget ? parseBudget(*budget) : 0);
+  const OutOfCorePlan plan = planOutOfCore(d, memoryBudget);
   const auto store = openOrBuildStore(d, plan, &std::cout);
   for (const auto& m : store->modalities()) {
     std::size_t blocks = 0, smallest = SIZE_MAX, largest = 0;

@@ -6,6 +6,7 @@
 #include "json_object.h"
 #include "nifti_loader.h"
 #include "nifti_writer.h"
+#include "source_loader.h"
 #include "test_data.h"
 
 using namespace tvcast;
@@ -194,4 +195,84 @@ TEST(NiftiLoader, SingularDirectionIsRefused) {
   EXPECT_NE(e.find(p.string() + ": "), std::string::npos) << e;
   EXPECT_NE(e.find("direction"), std::string::npos) << e;  // ITK: "only supports orthonormal direction cosines"
   fs::remove(p);
+}
+
+namespace {
+void expectSameSequence(const Sequence& a, const Sequence& b, const std::vector<int>& order) {
+  ASSERT_EQ(a.frameCount(), b.frameCount());
+  EXPECT_EQ(a.type(), b.type());
+  EXPECT_TRUE(a.dims() == b.dims());
+  EXPECT_EQ(a.valueRange().lo, b.valueRange().lo);
+  EXPECT_EQ(a.valueRange().hi, b.valueRange().hi);
+  for (int f = 0; f < a.frameCount(); ++f) EXPECT_DOUBLE_EQ(a.timing()[std::size_t(f)].start_s, b.timing()[std::size_t(f)].start_s);
+  for (int f : order) {
+    const Volume x = a.frame(f), y = b.frame(f);
+    EXPECT_TRUE(x.sameGeometry(y, 1e-9)) << "frame " << f;
+    for (std::size_t i = 0; i < x.dims().count(); ++i)
+      if (x.get(i) != y.get(i)) {
+        ADD_FAILURE() << "frame " << f << " voxel " << i << ": " << x.get(i) << " != " << y.get(i);
+        break;
+      }
+  }
+}
+}  // namespace
+
+TEST(NiftiLoader, StreamedFileGivesTheFramesOfAWholeRead) {
+  const glm::dmat4 w = makeWorldFromIndex({1.5, 1.0, 2.0}, {3, -4, 5}, glm::dmat3(1.0));
+  const Dims d{9, 7, 5};
+  for (VoxelType t : {VoxelType::UInt8, VoxelType::UInt16, VoxelType::Float32})
+    for (const char* name : {"stream.nii", "stream.nii.gz"}) {
+      std::vector<Volume> frames;
+      for (int f = 0; f < 6; ++f) {
+        Volume v(d, t, w);
+        for (std::size_t i = 0; i < d.count(); ++i) v.set(i, double((i * 7 + std::size_t(f) * 31) % 250) + (t == VoxelType::Float32 ? 0.5 : 0.0));
+        frames.push_back(std::move(v));
+      }
+      const fs::path p = temp(name);
+      writeNifti(p, frames, 2.0);
+      const Sequence whole = loadNifti(p, kLimit);
+      const double frameBytes = double(d.count()) * 4.0;
+      // Chunks of one frame and of two, frames asked for in order and out of order.
+      for (std::size_t hold : {std::size_t(1), std::size_t(2 * frameBytes)}) {
+        const Sequence streamed = loadNifti(p, kLimit, hold);
+        expectSameSequence(whole, streamed, {0, 1, 2, 3, 4, 5, 5, 2, 0, 3});
+      }
+      fs::remove(p);
+    }
+  // A real 4D file (int16 with negative values: float).
+  const fs::path real = testdata::nibabel("example4d.nii.gz");
+  expectSameSequence(loadNifti(real, kLimit), loadNifti(real, kLimit, 1), {1, 0, 1});
+}
+
+TEST(NiftiLoader, StreamedFileNamesItselfWhenAFrameCannotBeRead) {
+  std::vector<Volume> frames(4, ramp({6, 6, 6}, VoxelType::UInt16, glm::dmat4(1.0)));
+  const fs::path p = temp("vanishing.nii");
+  writeNifti(p, frames);
+  const Sequence s = loadNifti(p, kLimit, 1);
+  EXPECT_EQ(s.frame(0).get(5), frames[0].get(5));
+  fs::remove(p);  // the file goes away after its first pass
+  const std::string e = testdata::errorOf([&] { s.frame(3); });
+  EXPECT_NE(e.find(p.string() + ": cannot read the voxels of frames 3 to 3"), std::string::npos) << e;
+}
+
+TEST(NiftiLoader, StreamedFrameListGivesTheFramesOfAHeldOne) {
+  const fs::path a = temp("l0.nii"), b = temp("l1.nii.gz"), c = temp("l2.nii");
+  writeNifti(a, {ramp({5, 4, 3}, VoxelType::UInt8, glm::dmat4(1.0))});
+  Volume wide = ramp({5, 4, 3}, VoxelType::UInt16, glm::dmat4(1.0));
+  wide.set(2, 4000);
+  writeNifti(b, {wide});
+  writeNifti(c, {ramp({5, 4, 3}, VoxelType::UInt8, glm::dmat4(1.0))});
+  const Sequence held = loadNiftiFrames({a, b, c}, kLimit), streamed = loadNiftiFrames({a, b, c}, kLimit, 1);
+  EXPECT_EQ(streamed.type(), VoxelType::UInt16) << "the widest frame's type";
+  expectSameSequence(held, streamed, {2, 0, 1});
+  for (const auto& p : {a, b, c}) fs::remove(p);
+}
+
+TEST(NiftiLoader, StudyBudgetBoundsWhatTheLoaderHolds) {
+  Study study;
+  const std::size_t machine = sourceHoldBytes(study);
+  EXPECT_EQ(machine, physicalMemory() / 4);
+  study.outOfCore = OutOfCoreSpec{};
+  study.outOfCore->memoryBudget = std::size_t(1) << 30;
+  EXPECT_EQ(sourceHoldBytes(study), std::min(machine, std::size_t(1) << 28));
 }
