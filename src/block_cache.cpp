@@ -31,7 +31,7 @@ std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block
   bytesRead_ += std::int64_t(rb->info->bytes);
   if (!rb->block.inside.empty())
     rb->region = std::make_shared<const CellGrid>(cellsInside(rb->block.inside, rb->block.trl.dims()));
-  if (withActivity) rb->activity = CellActivity::build(rb->block.trl, classifier, rb->region.get(), frames);
+  if (withActivity) rb->activity = CellActivity::build(rb->block.trl, classifier, rb->region.get(), frames, threads_);
   rb->bytes = rb->block.trl.bytes() + rb->activity.bytes() + rb->block.inside.size() +
               (rb->region ? rb->region->flag.size() : 0);
   evictFor(rb->bytes);

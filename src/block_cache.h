@@ -28,7 +28,9 @@ struct ResidentBlock {
 // unit being rendered are pinned: a unit whose blocks exceed the budget on their own still loads.
 class BlockCache {
  public:
-  BlockCache(std::shared_ptr<const BlockStore> store, std::size_t budget) : store_(std::move(store)), budget_(budget) {}
+  // threads: for each block's cell activity (0: all cores).
+  BlockCache(std::shared_ptr<const BlockStore> store, std::size_t budget, int threads = 0)
+      : store_(std::move(store)), budget_(budget), threads_(threads) {}
 
   // The block, read and prepared when not resident; `frames`: the span's frames (a static
   // modality's blocks keep their activity for that many). Without `withActivity` (brute force)
@@ -54,6 +56,7 @@ class BlockCache {
   };
   std::shared_ptr<const BlockStore> store_;
   std::size_t budget_;
+  int threads_ = 0;
   std::map<Key, Entry> entries_;
   std::list<Key> lru_;  // most recent first
   std::size_t resident_ = 0, peak_ = 0;

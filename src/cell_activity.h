@@ -40,11 +40,14 @@ struct CellActivity {
   std::vector<std::uint32_t> rankBase;    // set bits of hasEvents before word w
   std::vector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
   std::vector<std::uint16_t> eventFrame;  // relevant change frames, ascending per cell
+  std::vector<std::uint16_t> wordNext;    // per 64-cell word of hasEvents: min of its cells' `next`
 
   // Seeks `trl` through every frame and leaves it and the cursor at frame 0. With `region`, cells
   // outside it (flag 0) are never active. `frames` > trl.frames() (a static modality, one frame, in
-  // a study of `frames` frames) keeps the cells' state for every frame.
-  static CellActivity build(Trl& trl, const Classifier& classifier, const CellGrid* region = nullptr, int frames = 0);
+  // a study of `frames` frames) keeps the cells' state for every frame. `threads` (0: all cores)
+  // share the cell planes; the result is the same for any number.
+  static CellActivity build(Trl& trl, const Classifier& classifier, const CellGrid* region = nullptr, int frames = 0,
+                            int threads = 0);
   // Moves the cursor to frame t (any direction).
   void seek(int t);
 

@@ -13,7 +13,7 @@ CoherentModality::CoherentModality(const ModalityData& data, const Camera& camer
       view(camera, glm::inverse(data.trl->layout().worldFromIndex), settings.step_mm) {}
 
 CoherentModel::CoherentModel(const Scene& scene, const Camera& camera, const RenderSettings& settings)
-    : fusion(scene.fusion), frames(scene.frames()) {
+    : fusion(scene.fusion), frames(scene.frames()), threads_(settings.threads) {
   scene.check();
   for (const auto& m : scene.modalities) modalities.emplace_back(m, camera, settings);
 }
@@ -24,7 +24,7 @@ void CoherentModel::prepare(bool withBricks) {
     m.sampleBox.reset();
     if (m.trl->nonEmptyVoxels()) m.sampleBox = sampleBoxAround(*m.trl->nonEmptyVoxels(), grid.lo, grid.hi);
     if (frames == 1) continue;  // one frame: cast once, nothing to predict (no cell activity)
-    m.activity = CellActivity::build(*m.trl, m.classifier, m.region.get(), frames);
+    m.activity = CellActivity::build(*m.trl, m.classifier, m.region.get(), frames, threads_);
     if (withBricks) m.bricks = BrickGrid::build(m.activity);
   }
   prepared_ = true;

@@ -52,6 +52,7 @@ struct CoherentModel {
   int frames;
 
  private:
+  int threads_ = 0;
   bool prepared_ = false;
 };
 

@@ -190,7 +190,7 @@ void forEachTileIn(int x0, int y0, int x1, int y1, int tile, int threads, const 
 OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, const std::vector<TransferFunction>& tfs,
                                      FusionMode fusion, const Camera& camera, const RenderSettings& settings,
                                      std::size_t memoryBudget, bool countProcess)
-    : store_(store), fusion_(fusion), settings_(settings), camera_(camera), cache_(store, SIZE_MAX) {
+    : store_(store), fusion_(fusion), settings_(settings), camera_(camera), cache_(store, SIZE_MAX, settings.threads) {
   if (!supports(settings.method))
     throw std::invalid_argument(std::string("out-of-core rendering supports bf-sl1, coh-sl1, coh-sl3 and simul; ") +
                                 "SL2 needs a pass over the whole grid per view");
@@ -241,7 +241,7 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
                                   " image and its per-pixel state (" + kib(fixedBytes_) + ")" +
                                   (countProcess ? " besides what the process holds (" + kib(processBytes_) + ")" : "") +
                                   " with room for blocks");
-    cache_ = BlockCache(store_, memoryBudget - fixedBytes_ - processBytes_);
+    cache_ = BlockCache(store_, memoryBudget - fixedBytes_ - processBytes_, settings.threads);
   }
 }
 

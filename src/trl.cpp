@@ -102,17 +102,42 @@ void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
             d.current[v] = d.codeValue[first];
           });
           frame_ = 0;
+          wordNext_.clear();
+        }
+        if (frame_ == t) return;
+        const std::size_t words = d.changing.size();
+        if (wordNext_.size() != words) {  // per word, the first change after the cursor frame
+          wordNext_.assign(words, std::uint16_t(frames_));
+          forEachChanging(d, frames_, [&](std::size_t v, std::size_t r, std::size_t first) {
+            std::uint16_t& n = wordNext_[v >> 6];
+            n = std::min<std::uint16_t>(n, d.codeNext[first + d.cursor[r]]);
+          });
         }
         while (frame_ < t) {
           const int next = frame_ + 1;
-          forEachChanging(d, frames_, [&](std::size_t v, std::size_t r, std::size_t first) {
-            const std::size_t i = first + d.cursor[r];
-            if (d.codeNext[i] == next) {
-              d.cursor.set(r, d.cursor[r] + 1);
-              d.current[v] = d.codeValue[i + 1];
-              if (changed) changed->push_back(std::uint32_t(v));
+          // Only the words with a voxel changing at `next` are walked (their codes from the
+          // word's first), in voxel order.
+          for (std::size_t w = 0; w < words; ++w) {
+            if (wordNext_[w] != next) continue;
+            std::uint64_t bits = d.changing[w];
+            std::size_t code = d.codeBase[w], r = d.rankBase[w];
+            int soonest = frames_;
+            while (bits) {
+              const std::size_t v = w * 64 + std::size_t(std::countr_zero(bits));
+              const std::size_t i = code + d.cursor[r];
+              if (d.codeNext[i] == next) {
+                d.cursor.set(r, d.cursor[r] + 1);
+                d.current[v] = d.codeValue[i + 1];
+                if (changed) changed->push_back(std::uint32_t(v));
+              }
+              soonest = std::min<int>(soonest, d.codeNext[code + d.cursor[r]]);
+              while (d.codeNext[code] != frames_) ++code;  // to the voxel's last code
+              ++code;
+              ++r;
+              bits &= bits - 1;
             }
-          });
+            wordNext_[w] = std::uint16_t(soonest);
+          }
           frame_ = next;
         }
       },

@@ -140,6 +140,7 @@ class Trl {
   GridLayout layout_;
   int frames_ = 0;
   int frame_ = 0;
+  std::vector<std::uint16_t> wordNext_;  // per 64-voxel word: its first change after frame_ (seek's cache)
   Data data_;
   std::optional<Box> nonEmpty_, selected_;
   TrlStats stats_;

@@ -6,16 +6,11 @@
 #include <limits>
 #include <stdexcept>
 
+#include "ascending_indices.h"
+
 namespace tvcast {
 
 namespace {
-
-template <class T>
-struct Event {
-  std::uint32_t voxel;
-  std::uint16_t frame;
-  T value;
-};
 
 struct BoxAccumulator {
   glm::ivec3 lo{INT_MAX}, hi{INT_MIN};
@@ -40,9 +35,13 @@ struct Typed {
   std::vector<std::uint8_t> inside;  // empty: no region
   TrlData<T> d;
   std::vector<T> coded;  // decoded value at the frame being read
-  // Events by frame, each frame's list allocated once at its exact size.
-  std::vector<std::vector<Event<T>>> eventsByFrame;
-  std::vector<Event<T>> scratch;
+  // The coded changes by frame: the voxels (ascending) and their new values, in that order.
+  struct FrameChanges {
+    AscendingIndices voxels;
+    std::vector<T> values;
+  };
+  std::vector<FrameChanges> changesByFrame;
+  FrameChanges scratch;  // the frame being read; copied at its exact size
   double maxErr = 0.0, sumSq = 0.0;
   // Voxel classes of the decoded values: bit 0 non-empty, bit 1 selected (a table for integers).
   std::vector<std::uint8_t> table;
@@ -58,7 +57,7 @@ struct Typed {
   void init() {
     nv = dims.count();
     thr = tf.emptyThreshold;
-    eventsByFrame.resize(std::size_t(nf));
+    changesByFrame.resize(std::size_t(nf));
     if constexpr (std::is_integral_v<T>) {
       table.resize(std::size_t(std::numeric_limits<T>::max()) + 1);
       for (std::size_t x = 0; x < table.size(); ++x)
@@ -81,7 +80,9 @@ struct Typed {
       // A span's first frame: every voxel restarts from its raw value (outside the region too,
       // so that the span decodes as if encoded alone).
       const bool restart = span > 0 && t % span == 0;
-      scratch.clear();
+      FrameChanges& changes = scratch;
+      changes.voxels.clear();
+      changes.values.clear();
       for (std::size_t v = 0; v < nv; ++v) {
         const T c = coded[v];
         if (x[v] == c) continue;
@@ -98,13 +99,14 @@ struct Typed {
             continue;
           }
         }
-        scratch.push_back({std::uint32_t(v), std::uint16_t(t), x[v]});
+        changes.voxels.push(std::uint32_t(v));
+        changes.values.push_back(x[v]);
         const std::uint8_t cls = out ? 0 : classOf(x[v]);
         ever[v] |= cls;
         selectedNow += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(c) >> 1);
         coded[v] = x[v];
       }
-      eventsByFrame[std::size_t(t)].assign(scratch.begin(), scratch.end());
+      changesByFrame[std::size_t(t)] = changes;
     }
     selectedValues += std::size_t(selectedNow);
     ++t;
@@ -130,8 +132,7 @@ struct Typed {
 
     // Group the events by voxel (stable: each voxel's events stay in frame order).
     std::vector<std::uint16_t> count(nv, 0);
-    for (const auto& frameEvents : eventsByFrame)
-      for (const auto& e : frameEvents) ++count[e.voxel];
+    for (const auto& frame : changesByFrame) frame.voxels.forEach([&](std::uint32_t v) { ++count[v]; });
     const std::size_t words = (nv + 63) / 64;
     d.changing.assign(words, 0);
     d.rankBase.assign(words, 0);
@@ -162,13 +163,16 @@ struct Typed {
         code += std::size_t(count[v]) + 1;
         d.codeNext.set(code - 1, nf);
       }
-    for (const auto& frameEvents : eventsByFrame)
-      for (const auto& e : frameEvents) {
-        std::uint32_t& f = fill[d.rank(e.voxel)];
-        d.codeNext.set(f, e.frame);
-        d.codeValue[++f] = e.value;
-      }
-    eventsByFrame = {};
+    for (std::size_t t = 1; t < changesByFrame.size(); ++t) {
+      const FrameChanges& frame = changesByFrame[t];
+      std::size_t e = 0;
+      frame.voxels.forEach([&](std::uint32_t v) {
+        std::uint32_t& f = fill[d.rank(v)];
+        d.codeNext.set(f, int(t));
+        d.codeValue[++f] = frame.values[e++];
+      });
+    }
+    changesByFrame = {};
     stats.changingVoxels = changingVoxels;
     stats.codes = (nv - changingVoxels) + codes;
   }

@@ -103,3 +103,41 @@ TEST(CellActivity, ChangesAmongNonSelectedValuesAreIrrelevant) {
   EXPECT_EQ(act.nextRelevantChange(0, 0), 2);  // 30 -> 40 changes nothing that is shown
   EXPECT_EQ(int(act.state[0].lastActive), 2);
 }
+
+// The cursor moved in any order gives what a cursor moved straight there gives.
+TEST(CellActivity, SeeksInAnyOrderMatchAFreshCursor) {
+  for (unsigned seed = 1; seed <= 60; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    Trl trl = Trl::build(scene.sequence, scene.tf);
+    const Classifier cl = makeClassifier(scene.sequence, scene.tf, scene.settings.step_mm);
+    CellActivity act = CellActivity::build(trl, cl, nullptr, 0, 1 + int(seed % 3));
+    const int nf = trl.frames();
+    std::uint32_t state = seed * 2246822519u;
+    for (int step = 0; step < 12; ++step) {
+      state = state * 1664525u + 1013904223u;
+      const int t = int((state >> 8) % std::uint32_t(nf));
+      act.seek(t);
+      CellActivity fresh = act;
+      fresh.cursor = -1;
+      fresh.seek(t);
+      for (std::size_t c = 0; c < act.cells.count(); ++c) {
+        ASSERT_EQ(act.state[c].next, fresh.state[c].next) << "seed " << seed << " frame " << t << " cell " << c;
+        ASSERT_EQ(act.live(c), fresh.live(c)) << "seed " << seed << " frame " << t << " cell " << c;
+      }
+    }
+  }
+}
+
+// The same activity for any thread count.
+TEST(CellActivity, BuildDoesNotDependOnTheThreadCount) {
+  for (unsigned seed = 1; seed <= 40; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    Trl trl = Trl::build(scene.sequence, scene.tf);
+    const Classifier cl = makeClassifier(scene.sequence, scene.tf, scene.settings.step_mm);
+    const CellActivity one = CellActivity::build(trl, cl, nullptr, 0, 1), three = CellActivity::build(trl, cl, nullptr, 0, 3);
+    ASSERT_EQ(one.eventStart, three.eventStart) << "seed " << seed;
+    ASSERT_EQ(one.eventFrame, three.eventFrame) << "seed " << seed;
+    ASSERT_EQ(one.everActiveBits, three.everActiveBits) << "seed " << seed;
+    for (std::size_t c = 0; c < one.cells.count(); ++c) ASSERT_EQ(one.state[c].lastActive, three.state[c].lastActive);
+  }
+}

@@ -142,3 +142,39 @@ TEST(Trl, ToleranceLeavesSmallChangesUncoded) {
   EXPECT_EQ(trl.decode(2).get(1), 130.0);
   EXPECT_DOUBLE_EQ(trl.stats().maxDecodeError, 2.0);
 }
+
+// Seeks in any order (forward by one or more frames, back through a rewind) leave the cursors
+// where a fresh TRL seeking straight there would, and report exactly the voxels whose code changes.
+TEST(Trl, SeeksInAnyOrderMatchTheDecodedFrames) {
+  for (unsigned seed = 1; seed <= 60; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    Trl trl = Trl::build(scene.sequence, scene.tf);
+    const int nf = trl.frames();
+    std::vector<Volume> dec;
+    for (int t = 0; t < nf; ++t) dec.push_back(trl.decode(t));
+    std::uint32_t state = seed * 2654435761u;
+    for (int step = 0; step < 12; ++step) {
+      state = state * 1664525u + 1013904223u;
+      const int from = trl.cursorFrame(), t = int((state >> 8) % std::uint32_t(nf));
+      std::vector<std::uint32_t> changed;
+      trl.seek(t, &changed);
+      ASSERT_EQ(trl.cursorFrame(), t);
+      std::vector<std::uint32_t> expected;
+      for (std::size_t v = 0; v < dec[0].dims().count(); ++v) {
+        ASSERT_EQ(trl.valueAtCursor(v), dec[std::size_t(t)].get(v)) << "seed " << seed << " " << from << " -> " << t;
+        int next = nf;
+        for (int u = t + 1; u < nf; ++u)
+          if (dec[std::size_t(u)].get(v) != dec[std::size_t(t)].get(v)) {
+            next = u;
+            break;
+          }
+        ASSERT_EQ(trl.nextChange(v), next);
+      }
+      if (t == from + 1) {  // one frame forward: the voxels whose decoded value changes, ascending
+        for (std::size_t v = 0; v < dec[0].dims().count(); ++v)
+          if (dec[std::size_t(t)].get(v) != dec[std::size_t(from)].get(v)) expected.push_back(std::uint32_t(v));
+        ASSERT_EQ(changed, expected) << "seed " << seed;
+      }
+    }
+  }
+}
