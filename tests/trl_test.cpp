@@ -17,6 +17,28 @@ Sequence smallSequence(const std::vector<std::vector<double>>& frames, VoxelType
   }
   return Sequence::fromFrames("s", std::move(vols));
 }
+
+std::vector<Volume> decodedFrames(const Trl& trl) {
+  std::vector<Volume> dec;
+  for (int t = 0; t < trl.frames(); ++t) dec.push_back(trl.decode(t));
+  return dec;
+}
+
+// The cursor at frame t: every voxel's value is frame t's, and its next change the first later
+// frame whose decoded value differs (frames() if none).
+void expectCursorAt(const Trl& trl, const std::vector<Volume>& dec, int t, const std::string& where) {
+  const int nf = trl.frames();
+  for (std::size_t v = 0; v < dec[0].dims().count(); ++v) {
+    ASSERT_EQ(trl.valueAtCursor(v), dec[std::size_t(t)].get(v)) << where << " voxel " << v;
+    int expected = nf;
+    for (int u = t + 1; u < nf; ++u)
+      if (dec[std::size_t(u)].get(v) != dec[std::size_t(t)].get(v)) {
+        expected = u;
+        break;
+      }
+    ASSERT_EQ(trl.nextChange(v), expected) << where << " voxel " << v;
+  }
+}
 }  // namespace
 
 TEST(Trl, DecodingEveryFrameGivesTheFramesBack) {
@@ -43,21 +65,10 @@ TEST(Trl, NextChangeMatchesDecodedFrames) {
   for (unsigned seed = 1; seed <= 80; ++seed) {
     const auto scene = scenes::makeRandomScene(seed);
     Trl trl = Trl::build(scene.sequence, scene.tf);
-    const int nf = trl.frames();
-    std::vector<Volume> dec;
-    for (int t = 0; t < nf; ++t) dec.push_back(trl.decode(t));
-    for (int t = 0; t < nf; ++t) {
+    const std::vector<Volume> dec = decodedFrames(trl);
+    for (int t = 0; t < trl.frames(); ++t) {
       trl.seek(t);
-      for (std::size_t v = 0; v < dec[0].dims().count(); ++v) {
-        ASSERT_EQ(trl.valueAtCursor(v), dec[std::size_t(t)].get(v));
-        int expected = nf;
-        for (int u = t + 1; u < nf; ++u)
-          if (dec[std::size_t(u)].get(v) != dec[std::size_t(t)].get(v)) {
-            expected = u;
-            break;
-          }
-        ASSERT_EQ(trl.nextChange(v), expected) << "seed " << seed << " frame " << t << " voxel " << v;
-      }
+      expectCursorAt(trl, dec, t, "seed " + std::to_string(seed) + " frame " + std::to_string(t));
     }
     // Back to the start through a rewind.
     trl.seek(0);
@@ -150,8 +161,7 @@ TEST(Trl, SeeksInAnyOrderMatchTheDecodedFrames) {
     const auto scene = scenes::makeRandomScene(seed);
     Trl trl = Trl::build(scene.sequence, scene.tf);
     const int nf = trl.frames();
-    std::vector<Volume> dec;
-    for (int t = 0; t < nf; ++t) dec.push_back(trl.decode(t));
+    const std::vector<Volume> dec = decodedFrames(trl);
     std::uint32_t state = seed * 2654435761u;
     for (int step = 0; step < 12; ++step) {
       state = state * 1664525u + 1013904223u;
@@ -159,18 +169,9 @@ TEST(Trl, SeeksInAnyOrderMatchTheDecodedFrames) {
       std::vector<std::uint32_t> changed;
       trl.seek(t, &changed);
       ASSERT_EQ(trl.cursorFrame(), t);
-      std::vector<std::uint32_t> expected;
-      for (std::size_t v = 0; v < dec[0].dims().count(); ++v) {
-        ASSERT_EQ(trl.valueAtCursor(v), dec[std::size_t(t)].get(v)) << "seed " << seed << " " << from << " -> " << t;
-        int next = nf;
-        for (int u = t + 1; u < nf; ++u)
-          if (dec[std::size_t(u)].get(v) != dec[std::size_t(t)].get(v)) {
-            next = u;
-            break;
-          }
-        ASSERT_EQ(trl.nextChange(v), next);
-      }
+      expectCursorAt(trl, dec, t, "seed " + std::to_string(seed) + " " + std::to_string(from) + " -> " + std::to_string(t));
       if (t == from + 1) {  // one frame forward: the voxels whose decoded value changes, ascending
+        std::vector<std::uint32_t> expected;
         for (std::size_t v = 0; v < dec[0].dims().count(); ++v)
           if (dec[std::size_t(t)].get(v) != dec[std::size_t(from)].get(v)) expected.push_back(std::uint32_t(v));
         ASSERT_EQ(changed, expected) << "seed " << seed;
