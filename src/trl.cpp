@@ -55,11 +55,11 @@ std::size_t rankOf(const TrlData<T>& d, std::size_t v) {
 }  // namespace
 
 Trl Trl::build(const Sequence& seq, const TransferFunction& tf, double tolerance,
-               const std::vector<std::uint8_t>* inside, int spanFrames) {
+               const std::vector<std::uint8_t>* inside, int spanFrames, int threads) {
   if (inside && inside->size() != seq.dims().count())
     throw std::invalid_argument("sequence '" + seq.name() + "': the region mask does not match the grid");
   TrlEncoder encoder(seq.name(), seq.layout(), seq.frameCount(), tf, tolerance, inside ? inside->data() : nullptr,
-                     spanFrames);
+                     spanFrames, threads);
   for (int t = 0; t < seq.frameCount(); ++t) encoder.add(seq.frame(t));
   return encoder.finish();  // the cursors sit at frame 0
 }

@@ -81,9 +81,9 @@ class Trl {
   // a region), voxels outside are empty at every frame: none of their changes is coded. With
   // spanFrames > 0 the sequence is cut into time spans of that many frames (out-of-core): at each
   // span's first frame every voxel restarts from its raw value, so a span decodes as if encoded
-  // alone.
+  // alone. `threads` (0: all cores) share the voxels of a large grid; the TRL is the same for any.
   static Trl build(const Sequence& seq, const TransferFunction& tf, double tolerance = 0.0,
-                   const std::vector<std::uint8_t>* inside = nullptr, int spanFrames = 0);
+                   const std::vector<std::uint8_t>* inside = nullptr, int spanFrames = 0, int threads = 0);
 
   int frames() const { return frames_; }
   const GridLayout& layout() const { return layout_; }

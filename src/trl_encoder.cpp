@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "ascending_indices.h"
+#include "parallel.h"
 
 namespace tvcast {
 
@@ -41,7 +42,16 @@ struct Typed {
     std::vector<T> values;
   };
   std::vector<FrameChanges> changesByFrame;
-  FrameChanges scratch;  // the frame being read; copied at its exact size
+  // The frame being read, per chunk of kChunkVoxels voxels.
+  static constexpr std::size_t kChunkVoxels = std::size_t(1) << 18;
+  struct ChunkChanges {
+    AscendingIndices voxels;
+    std::vector<T> values;
+    double maxErr = 0.0, sumSq = 0.0;
+    std::int64_t selected = 0;  // change of the count of selected voxels
+  };
+  std::vector<ChunkChanges> chunkOut;
+  int threads = 0;
   double maxErr = 0.0, sumSq = 0.0;
   // Voxel classes of the decoded values: bit 0 non-empty, bit 1 selected (a table for integers).
   std::vector<std::uint8_t> table;
@@ -65,6 +75,42 @@ struct Typed {
     }
   }
 
+  // Codes the changes of frame t (> 0) of the voxels of chunk c into chunkOut[c].
+  void codeChunk(const T* x, std::size_t c) {
+    const std::uint8_t* in = inside.empty() ? nullptr : inside.data();
+    // A span's first frame: every voxel restarts from its raw value (outside the region too,
+    // so that the span decodes as if encoded alone).
+    const bool restart = span > 0 && t % span == 0;
+    ChunkChanges& o = chunkOut[c];
+    o = ChunkChanges{std::move(o.voxels), std::move(o.values)};
+    o.voxels.clear();
+    o.values.clear();
+    const std::size_t v1 = std::min(nv, (c + 1) * kChunkVoxels);
+    for (std::size_t v = c * kChunkVoxels; v < v1; ++v) {
+      const T cv0 = coded[v];
+      if (x[v] == cv0) continue;
+      const bool out = in && !in[v];
+      if (!restart) {
+        if (out) continue;  // outside the region: empty, its changes are not coded
+        const double xv = double(x[v]), cv = double(cv0);
+        const bool bothEmpty = xv < thr && cv < thr;
+        const bool small = std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
+        if (bothEmpty || small) {  // not coded: the decoded value stays
+          const double err = std::abs(xv - cv);
+          o.maxErr = std::max(o.maxErr, err);
+          o.sumSq += err * err;
+          continue;
+        }
+      }
+      o.voxels.push(std::uint32_t(v));
+      o.values.push_back(x[v]);
+      const std::uint8_t cls = out ? 0 : classOf(x[v]);
+      ever[v] |= cls;
+      o.selected += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(cv0) >> 1);
+      coded[v] = x[v];
+    }
+  }
+
   void add(const T* x) {
     const std::uint8_t* in = inside.empty() ? nullptr : inside.data();
     if (t == 0) {
@@ -77,36 +123,29 @@ struct Typed {
         selectedNow += cls >> 1;
       }
     } else {
-      // A span's first frame: every voxel restarts from its raw value (outside the region too,
-      // so that the span decodes as if encoded alone).
-      const bool restart = span > 0 && t % span == 0;
-      FrameChanges& changes = scratch;
-      changes.voxels.clear();
-      changes.values.clear();
-      for (std::size_t v = 0; v < nv; ++v) {
-        const T c = coded[v];
-        if (x[v] == c) continue;
-        const bool out = in && !in[v];
-        if (!restart) {
-          if (out) continue;  // outside the region: empty, its changes are not coded
-          const double xv = double(x[v]), cv = double(c);
-          const bool bothEmpty = xv < thr && cv < thr;
-          const bool small = std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
-          if (bothEmpty || small) {  // not coded: the decoded value stays
-            const double err = std::abs(xv - cv);
-            maxErr = std::max(maxErr, err);
-            sumSq += err * err;
-            continue;
-          }
-        }
-        changes.voxels.push(std::uint32_t(v));
-        changes.values.push_back(x[v]);
-        const std::uint8_t cls = out ? 0 : classOf(x[v]);
-        ever[v] |= cls;
-        selectedNow += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(c) >> 1);
-        coded[v] = x[v];
+      // Fixed chunks of voxels, coded by the threads and joined in voxel order: the result does
+      // not depend on the thread count (and a small grid is one chunk, coded here).
+      const std::size_t chunks = (nv + kChunkVoxels - 1) / kChunkVoxels;
+      chunkOut.resize(chunks);
+      if (chunks == 1) {
+        codeChunk(x, 0);
+      } else {
+        forEachTile(int(chunks), 1, 1, threads, [&](int c0, int, int c1, int) {
+          for (int c = c0; c < c1; ++c) codeChunk(x, std::size_t(c));
+        });
       }
-      changesByFrame[std::size_t(t)] = changes;
+      FrameChanges& changes = changesByFrame[std::size_t(t)];
+      std::size_t total = 0, bytes = 0;
+      for (const auto& o : chunkOut) total += o.values.size(), bytes += o.voxels.bytes() + 5;  // a re-coded gap: <= 5 bytes
+      changes.values.reserve(total);
+      changes.voxels.reserveBytes(bytes);
+      for (const auto& o : chunkOut) {
+        changes.voxels.append(o.voxels);
+        changes.values.insert(changes.values.end(), o.values.begin(), o.values.end());
+        maxErr = std::max(maxErr, o.maxErr);
+        sumSq += o.sumSq;
+        selectedNow += o.selected;
+      }
     }
     selectedValues += std::size_t(selectedNow);
     ++t;
@@ -188,7 +227,7 @@ struct TrlEncoder::State {
 };
 
 TrlEncoder::TrlEncoder(std::string name, const GridLayout& layout, int frames, const TransferFunction& tf,
-                       double tolerance, const std::uint8_t* inside, int spanFrames)
+                       double tolerance, const std::uint8_t* inside, int spanFrames, int threads)
     : state_(std::make_unique<State>()) {
   if (frames < 1 || frames > Trl::kMaxFrames)
     throw std::invalid_argument("sequence '" + name + "': " + std::to_string(frames) +
@@ -203,6 +242,7 @@ TrlEncoder::TrlEncoder(std::string name, const GridLayout& layout, int frames, c
     t.dims = layout.dims;
     t.nf = frames;
     t.span = spanFrames;
+    t.threads = threads;
     t.tf = tf;
     t.tolerance = tolerance;
     if (inside) t.inside.assign(inside, inside + layout.dims.count());

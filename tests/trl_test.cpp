@@ -3,7 +3,9 @@
 #include <random>
 
 #include "random_scene.h"
+#include "phantoms.h"
 #include "trl.h"
+#include "trl_codec.h"
 
 using namespace tvcast;
 
@@ -112,7 +114,7 @@ TEST(Trl, TableOneRatiosAsThePaperDefinesThem) {
   const Sequence s = smallSequence({{0, 100, 200, 30}, {0, 100, 200, 40}});
   TransferFunction tf;
   tf.emptyThreshold = 1;
-  tf.selection = {{150, 255}};
+  tf.selection = {ValueRange{150, 255}};
   const Trl trl = Trl::build(s, tf);
   EXPECT_DOUBLE_EQ(trl.rSel(), 2.0 / 8.0);              // voxel 2 at both frames
   EXPECT_DOUBLE_EQ(trl.rCoh(), 5.0 / 8.0);              // 1 + 1 + 1 + 2 codes
@@ -176,6 +178,32 @@ TEST(Trl, SeeksInAnyOrderMatchTheDecodedFrames) {
           if (dec[std::size_t(t)].get(v) != dec[std::size_t(from)].get(v)) expected.push_back(std::uint32_t(v));
         ASSERT_EQ(changed, expected) << "seed " << seed;
       }
+    }
+  }
+}
+
+// A grid of several voxel chunks is coded by the threads: the TRL is the same for any number of
+// them, and still decodes to the frames.
+TEST(Trl, ThreadsCodeTheSameTrl) {
+  const Sequence s = makeNoise(Dims{90, 64, 64}, 6, 0.3, 0.4, 7, glm::dvec3(1.0));  // 368640 voxels: 2 chunks
+  TransferFunction tf;
+  tf.emptyThreshold = 100;
+  tf.selection = {ValueRange{150, 255}};
+  for (double tolerance : {0.0, 4.0}) {
+    const Trl one = Trl::build(s, tf, tolerance, nullptr, 0, 1), three = Trl::build(s, tf, tolerance, nullptr, 4, 3),
+              oneSpans = Trl::build(s, tf, tolerance, nullptr, 4, 1), threeNoSpans = Trl::build(s, tf, tolerance, nullptr, 0, 3);
+    EXPECT_EQ(TrlCodec::serialize(one), TrlCodec::serialize(threeNoSpans));
+    EXPECT_EQ(TrlCodec::serialize(oneSpans), TrlCodec::serialize(three));
+    EXPECT_EQ(one.stats().codes, threeNoSpans.stats().codes);
+    EXPECT_EQ(one.stats().selectedValues, threeNoSpans.stats().selectedValues);
+    EXPECT_EQ(one.stats().maxDecodeError, threeNoSpans.stats().maxDecodeError);
+    EXPECT_EQ(one.stats().rmsDecodeError, threeNoSpans.stats().rmsDecodeError);
+    EXPECT_EQ(one.nonEmptyVoxels()->lo, threeNoSpans.nonEmptyVoxels()->lo);
+    for (int t = 0; t < s.frameCount(); ++t) {
+      const Volume raw = s.frame(t), dec = threeNoSpans.decode(t);
+      for (std::size_t v = 0; v < raw.dims().count(); ++v)
+        if (raw.get(v) >= tf.emptyThreshold && dec.get(v) >= tf.emptyThreshold)
+          ASSERT_LE(std::abs(raw.get(v) - dec.get(v)), tolerance) << "frame " << t << " voxel " << v;
     }
   }
 }
