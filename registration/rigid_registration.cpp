@@ -43,6 +43,8 @@ Image::Pointer toItk(const Volume& v) {
   return image;
 }
 
+constexpr int kSamplingSeed = 121212;
+
 template <class Transform>
 RegistrationResult run(const Volume& fixedVolume, const Volume& movingVolume, const RegistrationOptions& o) {
   const auto fixed = toItk(fixedVolume), moving = toItk(movingVolume);
@@ -89,6 +91,10 @@ RegistrationResult run(const Volume& fixedVolume, const Volume& movingVolume, co
   reg->SetSmoothingSigmasPerLevel(sigmas);
   reg->SetMetricSamplingStrategy(Registration::MetricSamplingStrategyEnum::REGULAR);
   reg->SetMetricSamplingPercentage(o.samplingRate);
+  // The regular grid's samples are jittered; ITK seeds the jitter from a process-wide counter by
+  // default, so a result would depend on what the process registered before. A fixed seed: the
+  // same samples, and the same transform, in every run.
+  reg->MetricSamplingReinitializeSeed(kSamplingSeed);
 
   RegistrationResult r;
   {
