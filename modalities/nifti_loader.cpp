@@ -169,10 +169,9 @@ FramesRead readFrames(const fs::path& file, int f0, int n) {
     fail(file, "cannot read the voxels of frames " + std::to_string(f0) + " to " + std::to_string(f0 + n - 1) +
                    " (corrupt or truncated file?): " + e.GetDescription());
   }
-  const Image4* image = reader->GetOutput();
+  Image4::Pointer image = reader->GetOutput();
   if (!image->GetBufferedRegion().IsInside(wanted)) fail(file, "the reader did not return the frames asked for");
-  Image4::Pointer owned = reader->GetOutput();
-  return {owned, image->GetBufferPointer() + image->ComputeOffset(wanted.GetIndex())};
+  return {image, image->GetBufferPointer() + image->ComputeOffset(wanted.GetIndex())};
 }
 
 // Min, max and whether all values are integers over frames starting at frame f0; refuses NaN

@@ -63,12 +63,11 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
   // Cell planes are handed to the threads in fixed chunks, and each chunk's changes are kept
   // apart and joined in plane order: the result does not depend on the thread count.
   constexpr int kPlanesPerChunk = 4;
+  auto planeChunks = [](int z0, int z1) { return z1 < z0 ? 0 : (z1 - z0) / kPlanesPerChunk + 1; };
   auto forPlaneChunks = [&](int z0, int z1, const auto& fn) {
-    const int chunks = z1 < z0 ? 0 : (z1 - z0) / kPlanesPerChunk + 1;
-    forEachTile(chunks, 1, 1, threads, [&](int c0, int, int c1, int) {
+    forEachTile(planeChunks(z0, z1), 1, 1, threads, [&](int c0, int, int c1, int) {
       for (int c = c0; c < c1; ++c) fn(c, z0 + c * kPlanesPerChunk, std::min(z1, z0 + c * kPlanesPerChunk + kPlanesPerChunk - 1));
     });
-    return chunks;
   };
   forPlaneChunks(clo.z, chi.z, [&](int, int k0, int k1) {
     for (int k = k0; k <= k1; ++k)
@@ -97,7 +96,7 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
     // (`changed` ascends), within the cells that can be active at all.
     const glm::ivec3 blo(clo.x, clo.y, std::max(int(changed.front() / planeVoxels) - 1, clo.z));
     const glm::ivec3 bhi(chi.x, chi.y, std::min(int(changed.back() / planeVoxels), chi.z));
-    chunkEvents.assign(std::size_t(std::max(0, (bhi.z - blo.z) / kPlanesPerChunk + 1)), {});
+    chunkEvents.assign(std::size_t(planeChunks(blo.z, bhi.z)), {});
     forPlaneChunks(blo.z, bhi.z, [&](int chunk, int k0, int k1) {
       AscendingIndices& events = chunkEvents[std::size_t(chunk)];
       std::vector<std::uint8_t> plane(std::size_t(a.cells.x) * std::size_t(d.y)),
@@ -137,7 +136,7 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
     });
     for (const std::uint32_t v : changed) voxelChanged[v] = 0;
     AscendingIndices& events = eventsByFrame[std::size_t(tau)];
-    for (const auto& part : chunkEvents) part.forEach([&](std::uint32_t c) { events.push(c); });
+    for (const auto& part : chunkEvents) events.append(part);
   }
   trl.seek(0);
 

@@ -197,18 +197,24 @@ void setStore(Study& study, const std::string& dir) {
   study.outOfCore->store = std::filesystem::path(dir);
 }
 
-// The budget given on the command line also bounds what the loaders keep of the sources.
-void setBudget(Study& study, std::size_t budget) {
-  if (!study.outOfCore) study.outOfCore = OutOfCoreSpec{};
-  study.outOfCore->memoryBudget = budget;
-}
-
 std::size_t parseBudget(const std::string& text) {
   try {
     return parseByteSize(text, "--memory-budget");
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
+}
+
+// --memory-budget (0 when absent). The budget given on the command line also bounds what the
+// loaders keep of the sources: it becomes the study's out-of-core budget.
+std::size_t applyBudget(Study& study, const std::optional<std::string>& text) {
+  if (!text) return 0;
+  const std::size_t budget = parseBudget(*text);
+  if (budget > 0) {
+    if (!study.outOfCore) study.outOfCore = OutOfCoreSpec{};
+    study.outOfCore->memoryBudget = budget;
+  }
+  return budget;
 }
 
 int bench(const std::vector<std::string>& args) {
@@ -255,8 +261,7 @@ int bench(const std::vector<std::string>& args) {
       opt.methods.push_back(parsed);
     }
   }
-  const std::size_t memoryBudget = budget ? parseBudget(*budget) : 0;
-  if (memoryBudget > 0) setBudget(study, memoryBudget);
+  const std::size_t memoryBudget = applyBudget(study, budget);
   if (storeDir) setStore(study, *storeDir);
   const StudyData d = loadStudyData(study);
   nlohmann::json result;
@@ -438,8 +443,7 @@ int render(const std::vector<std::string>& args) {
   opt.outDir = out ? std::filesystem::path(*out)
                    : study.output.dir ? study.resolve(*study.output.dir) : std::filesystem::path("out") / study.name;
   opt.progress = ::isatty(2);
-  if (budget) opt.memoryBudget = parseBudget(*budget);
-  if (opt.memoryBudget > 0) setBudget(study, opt.memoryBudget);
+  opt.memoryBudget = applyBudget(study, budget);
   if (storeDir) setStore(study, *storeDir);
 
   const StudyData d = loadStudyData(study);
@@ -467,8 +471,7 @@ int storeCommand(const std::vector<std::string>& args) {
   }
   if (!studyPath) throw UsageError("store: no study file given");
   Study study = Study::load(*studyPath);
-  const std::size_t memoryBudget = budget ? parseBudget(*budget) : 0;
-  if (memoryBudget > 0) setBudget(study, memoryBudget);
+  const std::size_t memoryBudget = applyBudget(study, budget);
   if (storeDir) setStore(study, *storeDir);
   const StudyData d = loadStudyData(study);
   const OutOfCorePlan plan = planOutOfCore(d, memoryBudget);

@@ -18,21 +18,24 @@ bool changingBit(const TrlData<T>& d, std::size_t v) {
   return (d.changing[v >> 6] >> (v & 63)) & 1u;
 }
 
-// Calls fn(voxel, rank, firstCode) for every changing voxel in rank order; O(codes).
+// Calls fn(voxel, rank, firstCode) for every changing voxel of 64-voxel word w, in voxel order;
+// O(codes of the word).
+template <class T, class F>
+void forEachChangingInWord(const TrlData<T>& d, int frames, std::size_t w, F&& fn) {
+  std::uint64_t bits = d.changing[w];
+  std::size_t code = d.codeBase[w], r = d.rankBase[w];
+  while (bits) {
+    fn(w * 64 + std::size_t(std::countr_zero(bits)), r++, code);
+    while (d.codeNext[code] != frames) ++code;  // to the voxel's last code
+    ++code;
+    bits &= bits - 1;
+  }
+}
+
+// The same for every changing voxel, in rank order; O(codes).
 template <class T, class F>
 void forEachChanging(const TrlData<T>& d, int frames, F fn) {
-  std::size_t r = 0;
-  for (std::size_t w = 0; w < d.changing.size(); ++w) {
-    std::uint64_t bits = d.changing[w];
-    std::size_t code = d.codeBase[w];
-    while (bits) {
-      const int b = std::countr_zero(bits);
-      fn(w * 64 + std::size_t(b), r++, code);
-      while (d.codeNext[code] != frames) ++code;  // to the voxel's last code
-      ++code;
-      bits &= bits - 1;
-    }
-  }
+  for (std::size_t w = 0; w < d.changing.size(); ++w) forEachChangingInWord(d, frames, w, fn);
 }
 
 template <class T>
@@ -119,23 +122,16 @@ void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
           // word's first), in voxel order.
           for (std::size_t w = 0; w < words; ++w) {
             if (wordNext_[w] != next) continue;
-            std::uint64_t bits = d.changing[w];
-            std::size_t code = d.codeBase[w], r = d.rankBase[w];
             int soonest = frames_;
-            while (bits) {
-              const std::size_t v = w * 64 + std::size_t(std::countr_zero(bits));
-              const std::size_t i = code + d.cursor[r];
+            forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t first) {
+              const std::size_t i = first + d.cursor[r];
               if (d.codeNext[i] == next) {
                 d.cursor.set(r, d.cursor[r] + 1);
                 d.current[v] = d.codeValue[i + 1];
                 if (changed) changed->push_back(std::uint32_t(v));
               }
-              soonest = std::min<int>(soonest, d.codeNext[code + d.cursor[r]]);
-              while (d.codeNext[code] != frames_) ++code;  // to the voxel's last code
-              ++code;
-              ++r;
-              bits &= bits - 1;
-            }
+              soonest = std::min<int>(soonest, d.codeNext[first + d.cursor[r]]);
+            });
             wordNext_[w] = std::uint16_t(soonest);
           }
           frame_ = next;

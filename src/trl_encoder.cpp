@@ -44,9 +44,7 @@ struct Typed {
   std::vector<FrameChanges> changesByFrame;
   // The frame being read, per chunk of kChunkVoxels voxels.
   static constexpr std::size_t kChunkVoxels = std::size_t(1) << 18;
-  struct ChunkChanges {
-    AscendingIndices voxels;
-    std::vector<T> values;
+  struct ChunkChanges : FrameChanges {
     double maxErr = 0.0, sumSq = 0.0;
     std::int64_t selected = 0;  // change of the count of selected voxels
   };
@@ -81,10 +79,11 @@ struct Typed {
     // A span's first frame: every voxel restarts from its raw value (outside the region too,
     // so that the span decodes as if encoded alone).
     const bool restart = span > 0 && t % span == 0;
-    ChunkChanges& o = chunkOut[c];
-    o = ChunkChanges{std::move(o.voxels), std::move(o.values)};
+    ChunkChanges& o = chunkOut[c];  // its buffers are kept from frame to frame
     o.voxels.clear();
     o.values.clear();
+    o.maxErr = o.sumSq = 0.0;
+    o.selected = 0;
     const std::size_t v1 = std::min(nv, (c + 1) * kChunkVoxels);
     for (std::size_t v = c * kChunkVoxels; v < v1; ++v) {
       const T cv0 = coded[v];
@@ -136,7 +135,10 @@ struct Typed {
       }
       FrameChanges& changes = changesByFrame[std::size_t(t)];
       std::size_t total = 0, bytes = 0;
-      for (const auto& o : chunkOut) total += o.values.size(), bytes += o.voxels.bytes() + 5;  // a re-coded gap: <= 5 bytes
+      for (const auto& o : chunkOut) {
+        total += o.values.size();
+        bytes += o.voxels.bytes() + 5;  // its first gap is re-coded: at most 5 bytes
+      }
       changes.values.reserve(total);
       changes.voxels.reserveBytes(bytes);
       for (const auto& o : chunkOut) {
