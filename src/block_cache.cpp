@@ -11,7 +11,7 @@ void ResidentBlock::seek(int t) {
 
 std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block, int frames,
                                                const Classifier& classifier, bool withActivity) {
-  const Key key{modality, span, block, frames, withActivity};
+  const Key key{modality, span, block, frames, withActivity ? 1 : 0};
   if (auto it = entries_.find(key); it != entries_.end()) {
     lru_.splice(lru_.begin(), lru_, it->second.lru);
     return it->second.block;
@@ -34,12 +34,40 @@ std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block
   if (withActivity) rb->activity = CellActivity::build(rb->block.trl, classifier, rb->region.get(), frames, threads_);
   rb->bytes = rb->block.trl.bytes() + rb->activity.bytes() + rb->block.inside.size() +
               (rb->region ? rb->region->flag.size() : 0);
-  evictFor(rb->bytes);
-  lru_.push_front(key);
-  entries_[key] = Entry{rb, lru_.begin()};
-  resident_ += rb->bytes;
-  peak_ = std::max(peak_, resident_);
+  insert(key, Entry{rb, nullptr, rb->bytes, {}});
   return rb;
+}
+
+std::shared_ptr<FrameBlock> BlockCache::getFrame(int modality, int span, int block, int t) {
+  const Key key{modality, span, block, 0, 2};
+  const BlockInfo& info = store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
+  std::shared_ptr<FrameBlock> fb;
+  if (auto it = entries_.find(key); it != entries_.end()) {
+    lru_.splice(lru_.begin(), lru_, it->second.lru);
+    fb = it->second.frame;
+  } else {
+    // Room for the block and its file while it is decoded.
+    evictFor(std::size_t(info.base->rawBytes * 2 + info.base->bytes));
+    fb = store_->readBase(modality, span, block);
+    ++reads_;
+    bytesRead_ += std::int64_t(info.base->bytes);
+    insert(key, Entry{nullptr, fb, fb->bytes(), {}});
+  }
+  if (fb->frame() != t) {
+    store_->readSlice(modality, span, block, t, *fb);
+    ++reads_;
+    bytesRead_ += std::int64_t(info.slices[std::size_t(t)].bytes);
+  }
+  return fb;
+}
+
+void BlockCache::insert(const Key& key, Entry e) {
+  evictFor(e.bytes);
+  lru_.push_front(key);
+  e.lru = lru_.begin();
+  resident_ += e.bytes;
+  entries_[key] = std::move(e);
+  peak_ = std::max(peak_, resident_);
 }
 
 void BlockCache::evictFor(std::size_t bytes) {
@@ -47,8 +75,8 @@ void BlockCache::evictFor(std::size_t bytes) {
   for (auto it = lru_.end(); it != lru_.begin() && resident_ + bytes > budget_;) {
     --it;
     auto e = entries_.find(*it);
-    if (e->second.block.use_count() > 1) continue;  // pinned by the unit being rendered
-    resident_ -= e->second.block->bytes;
+    if (e->second.users() > 1) continue;  // pinned by the unit being rendered
+    resident_ -= e->second.bytes;
     entries_.erase(e);
     it = lru_.erase(it);
   }
@@ -56,8 +84,8 @@ void BlockCache::evictFor(std::size_t bytes) {
 
 void BlockCache::dropOtherSpans(int modality, int span) {
   for (auto it = entries_.begin(); it != entries_.end();) {
-    if (std::get<0>(it->first) == modality && std::get<1>(it->first) != span && it->second.block.use_count() == 1) {
-      resident_ -= it->second.block->bytes;
+    if (std::get<0>(it->first) == modality && std::get<1>(it->first) != span && it->second.users() == 1) {
+      resident_ -= it->second.bytes;
       lru_.erase(it->second.lru);
       it = entries_.erase(it);
     } else {

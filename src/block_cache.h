@@ -38,6 +38,10 @@ class BlockCache {
   std::shared_ptr<ResidentBlock> get(int modality, int span, int block, int frames, const Classifier& classifier,
                                      bool withActivity = true);
 
+  // The block at span frame t from its frame-to-frame files (FrameBlock): its base when it is not
+  // resident, then its slice of frame t unless it is at t already.
+  std::shared_ptr<FrameBlock> getFrame(int modality, int span, int block, int t);
+
   // Evicts the blocks of a modality's other spans (a time-varying modality never goes back).
   void dropOtherSpans(int modality, int span);
 
@@ -49,11 +53,16 @@ class BlockCache {
 
  private:
   void evictFor(std::size_t bytes);
-  using Key = std::tuple<int, int, int, int, bool>;
+  // modality, span, block, frames, kind (0: TRL only, 1: with activity, 2: frame block)
+  using Key = std::tuple<int, int, int, int, int>;
   struct Entry {
-    std::shared_ptr<ResidentBlock> block;
+    std::shared_ptr<ResidentBlock> block;  // or
+    std::shared_ptr<FrameBlock> frame;
+    std::size_t bytes = 0;
     std::list<Key>::iterator lru;
+    long users() const { return block ? block.use_count() : frame.use_count(); }
   };
+  void insert(const Key& key, Entry e);
   std::shared_ptr<const BlockStore> store_;
   std::size_t budget_;
   int threads_ = 0;

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "cell_grid.h"
+#include "region.h"
 #include "trl_codec.h"
 #include "trl_encoder.h"
 
@@ -253,7 +254,11 @@ void writeFile(const fs::path& p, const std::vector<std::uint8_t>& bytes) {
   if (!f) throw BlockStoreError(p.string() + ": cannot write the block");
 }
 
-std::string modalityDir(std::size_t m) { return "m" + std::to_string(m); }
+std::string modalityDir(std::size_t m) {
+  char b[24];
+  std::snprintf(b, sizeof b, "m%zu", m);
+  return b;
+}
 std::string spanDir(std::size_t s) {
   char b[16];
   std::snprintf(b, sizeof b, "s%04zu", s);
@@ -283,6 +288,15 @@ GridLayout layoutOf(const json& j) {
   return l;
 }
 
+json fileJson(const StoredFile& f) {
+  return {{"file", f.file}, {"bytes", f.bytes}, {"raw_bytes", f.rawBytes}, {"checksum", hex(f.checksum)}};
+}
+
+StoredFile fileOf(const json& j) {
+  return {j.at("file").get<std::string>(), j.at("bytes").get<std::uint64_t>(), j.at("raw_bytes").get<std::uint64_t>(),
+          unhex(j.at("checksum").get<std::string>())};
+}
+
 json manifestJson(const std::vector<StoredModality>& mods, const StoreOptions& o, const std::string& fingerprint,
                   double seconds) {
   json j;
@@ -297,21 +311,56 @@ json manifestJson(const std::vector<StoredModality>& mods, const StoreOptions& o
   j["modalities"] = json::array();
   for (const auto& m : mods) {
     json jm = {{"name", m.name}, {"layout", layoutJson(m.layout)}, {"frames", m.frames},
-               {"value_range", {m.valueRange.lo, m.valueRange.hi}}, {"grain", m.grain}, {"region", m.region}};
+               {"value_range", {m.valueRange.lo, m.valueRange.hi}}, {"grain", m.grain}, {"region", m.region},
+               {"activity_threshold", m.activityThreshold}};
+    jm["activity_selection"] = json::array();
+    for (const auto& r : m.activitySelection) jm["activity_selection"].push_back({r.lo, r.hi});
     jm["spans"] = json::array();
     for (const auto& s : m.spans) {
       json js = {{"first", s.first}, {"frames", s.frames}, {"non_empty", boxJson(s.nonEmpty)}};
       js["blocks"] = json::array();
-      for (const auto& b : s.blocks)
+      for (const auto& b : s.blocks) {
         js["blocks"].push_back({{"path", b.path}, {"lo", {b.lo.x, b.lo.y, b.lo.z}}, {"hi", {b.hi.x, b.hi.y, b.hi.z}},
                                 {"file", b.file}, {"bytes", b.bytes}, {"raw_bytes", b.rawBytes},
                                 {"trl_bytes", b.trlBytes}, {"checksum", hex(b.checksum)},
                                 {"non_empty", boxJson(b.nonEmpty)}});
+        json& jb = js["blocks"].back();
+        if (b.base) {
+          jb["base"] = fileJson(*b.base);
+          jb["slices"] = json::array();
+          for (const auto& f : b.slices) jb["slices"].push_back(fileJson(f));
+        }
+      }
       jm["spans"].push_back(js);
     }
     j["modalities"].push_back(jm);
   }
   return j;
+}
+
+StoredFile writeCompressed(const fs::path& store, const std::string& name, const std::vector<std::uint8_t>& payload) {
+  const std::vector<std::uint8_t> file = compressBlock(payload);
+  writeFile(store / name, file);
+  return {name, file.size(), payload.size(), fnv1a64(file)};
+}
+
+// The block's frame-to-frame base and slices (FrameBlock), from its TRL (cursors at frame 0,
+// left at the span's last frame).
+void writeFrameFiles(const fs::path& store, const StoreInput& in, const StoredModality& m, Trl& trl,
+                     const std::vector<std::uint8_t>& inside, BlockInfo& bi) {
+  std::optional<CellGrid> region;
+  if (!inside.empty()) region = cellsInside(inside, trl.dims());
+  CellActivity a = CellActivity::build(trl, coarseClassifier(in.coding, m.valueRange, m.layout.type),
+                                       region ? &*region : nullptr);
+  const std::string stem = bi.file.substr(0, bi.file.size() - 4);  // without ".blk"
+  bi.base = writeCompressed(store, stem + ".base", FrameBlock::basePayload(trl, a, inside));
+  for (int t = 0; t < trl.frames(); ++t) {
+    trl.seek(t);
+    a.seek(t);
+    char suffix[16];
+    std::snprintf(suffix, sizeof suffix, ".f%04d", t);
+    bi.slices.push_back(writeCompressed(store, stem + suffix, FrameBlock::slicePayload(trl, a)));
+  }
 }
 
 }  // namespace
@@ -341,6 +390,8 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
     m.valueRange = in.raw.type() == VoxelType::UInt8 ? ValueRange{0.0, 255.0} : in.raw.valueRange();
     m.grain = grainFor(m.layout.dims);
     m.region = in.inside != nullptr;
+    m.activityThreshold = in.coding.emptyThreshold;
+    m.activitySelection = in.coding.selection;
     if (in.inside && in.inside->size() != m.layout.dims.count())
       throw std::invalid_argument("modality '" + m.name + "': the region mask does not match the grid");
     const int span = m.frames == 1 || options.spanFrames == 0 ? m.frames : std::min(options.spanFrames, m.frames);
@@ -387,7 +438,7 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
           }
         }
         for (std::size_t b = next; b < end; ++b) {
-          const Trl trl = encoders[b - next].finish();
+          Trl trl = encoders[b - next].finish();
           const std::vector<std::uint8_t> payload = blockPayload(trl, insides[b - next]);
           const std::vector<std::uint8_t> file = compressBlock(payload);
           BlockInfo& bi = si.blocks[b];
@@ -403,6 +454,7 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
             bi.nonEmpty = Box{trl.nonEmptyVoxels()->lo + glm::dvec3(bi.lo), trl.nonEmptyVoxels()->hi + glm::dvec3(bi.lo)};
           si.nonEmpty = unite(si.nonEmpty, bi.nonEmpty);
           writeFile(tmp / bi.file, file);
+          if (m.hasSlices() && bi.nonEmpty) writeFrameFiles(tmp, in, m, trl, insides[b - next], bi);
         }
         next = end;
       }
@@ -459,6 +511,9 @@ std::optional<BlockStore> BlockStore::open(const fs::path& dir, const std::strin
       m.valueRange = {jm.at("value_range").at(0).get<double>(), jm.at("value_range").at(1).get<double>()};
       m.grain = jm.at("grain").get<int>();
       m.region = jm.at("region").get<bool>();
+      m.activityThreshold = jm.at("activity_threshold").get<double>();
+      for (const auto& r : jm.at("activity_selection"))
+        m.activitySelection.push_back({r.at(0).get<double>(), r.at(1).get<double>()});
       for (const auto& js : jm.at("spans")) {
         SpanInfo si;
         si.first = js.at("first").get<int>();
@@ -477,6 +532,13 @@ std::optional<BlockStore> BlockStore::open(const fs::path& dir, const std::strin
           b.trlBytes = jb.at("trl_bytes").get<std::uint64_t>();
           b.checksum = unhex(jb.at("checksum").get<std::string>());
           b.nonEmpty = boxOf(jb.at("non_empty"));
+          if (jb.contains("base")) {
+            b.base = fileOf(jb.at("base"));
+            for (const auto& jf : jb.at("slices")) b.slices.push_back(fileOf(jf));
+            if (b.slices.size() != std::size_t(si.frames))
+              return no(mp.string() + ": block " + b.file + " has " + std::to_string(b.slices.size()) +
+                        " frame slices for a span of " + std::to_string(si.frames) + " frames");
+          }
           si.blocks.push_back(std::move(b));
         }
         m.spans.push_back(std::move(si));
@@ -493,7 +555,10 @@ std::uint64_t BlockStore::fileBytes() const {
   std::uint64_t n = 0;
   for (const auto& m : modalities_)
     for (const auto& s : m.spans)
-      for (const auto& b : s.blocks) n += b.bytes;
+      for (const auto& b : s.blocks) {
+        n += b.bytes + (b.base ? b.base->bytes : 0);
+        for (const auto& f : b.slices) n += f.bytes;
+      }
   return n;
 }
 
@@ -504,32 +569,70 @@ std::size_t BlockStore::blockCount() const {
   return n;
 }
 
-LoadedBlock BlockStore::read(int mi, int span, int block) const {
+std::string BlockStore::describe(int mi, int span, int block, const std::string& file) const {
   const StoredModality& m = modalities_.at(std::size_t(mi));
   const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
-  const fs::path p = dir_ / b.file;
-  const std::string what = "block store " + dir_.string() + ": block " + b.file + " (modality '" + m.name + "', span " +
-                           std::to_string(span) + ", octree path " + b.path + ")";
+  return "block store " + dir_.string() + ": " + file + " (modality '" + m.name + "', span " + std::to_string(span) +
+         ", octree path " + b.path + ")";
+}
+
+std::vector<std::uint8_t> BlockStore::readPayload(const StoredFile& sf, const std::string& what) const {
+  const fs::path p = dir_ / sf.file;
   std::ifstream f(p, std::ios::binary | std::ios::ate);
   if (!f) throw BlockStoreError(what + ": missing");
   const std::streamoff size = f.tellg();
-  if (size < 0 || std::uint64_t(size) != b.bytes)
-    throw BlockStoreError(what + ": " + std::to_string(size) + " bytes, the manifest says " + std::to_string(b.bytes) +
+  if (size < 0 || std::uint64_t(size) != sf.bytes)
+    throw BlockStoreError(what + ": " + std::to_string(size) + " bytes, the manifest says " + std::to_string(sf.bytes) +
                           " (truncated or replaced)");
-  std::vector<std::uint8_t> bytes(std::size_t(b.bytes));
+  std::vector<std::uint8_t> bytes(std::size_t(sf.bytes));
   f.seekg(0);
   f.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size()));
   if (!f) throw BlockStoreError(what + ": cannot be read");
-  if (fnv1a64(bytes) != b.checksum) throw BlockStoreError(what + ": checksum mismatch (corrupted)");
+  if (fnv1a64(bytes) != sf.checksum) throw BlockStoreError(what + ": checksum mismatch (corrupted)");
   if (bytes.size() < sizeof kBlockMagic + 8 || std::memcmp(bytes.data(), kBlockMagic, sizeof kBlockMagic) != 0)
     throw BlockStoreError(what + ": not a tvcast block");
   std::uint64_t raw = 0;
   std::memcpy(&raw, bytes.data() + sizeof kBlockMagic, 8);
-  if (raw != b.rawBytes) throw BlockStoreError(what + ": payload size differs from the manifest's");
+  if (raw != sf.rawBytes) throw BlockStoreError(what + ": payload size differs from the manifest's");
   std::vector<std::uint8_t> payload(static_cast<std::size_t>(raw));
   const std::size_t n = ZSTD_decompress(payload.data(), payload.size(), bytes.data() + sizeof kBlockMagic + 8,
                                         bytes.size() - sizeof kBlockMagic - 8);
   if (ZSTD_isError(n) || n != raw) throw BlockStoreError(what + ": cannot be decompressed");
+  return payload;
+}
+
+std::shared_ptr<FrameBlock> BlockStore::readBase(int mi, int span, int block) const {
+  const StoredModality& m = modalities_.at(std::size_t(mi));
+  const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
+  if (!b.base) throw std::logic_error("BlockStore::readBase: block " + b.file + " has no frame files");
+  const std::string what = describe(mi, span, block, "block base " + b.base->file);
+  const std::vector<std::uint8_t> payload = readPayload(*b.base, what);
+  try {
+    return FrameBlock::fromBase(payload, b.voxelDims(m.layout.dims), m.layout.type,
+                                m.spans.at(std::size_t(span)).frames, m.region);
+  } catch (const std::exception& e) {
+    throw BlockStoreError(what + ": " + e.what());
+  }
+}
+
+void BlockStore::readSlice(int mi, int span, int block, int t, FrameBlock& into) const {
+  const BlockInfo& b = modalities_.at(std::size_t(mi)).spans.at(std::size_t(span)).blocks.at(std::size_t(block));
+  if (t < 0 || std::size_t(t) >= b.slices.size())
+    throw std::logic_error("BlockStore::readSlice: block " + b.file + " has no slice of frame " + std::to_string(t));
+  const std::string what = describe(mi, span, block, "frame slice " + b.slices[std::size_t(t)].file);
+  const std::vector<std::uint8_t> payload = readPayload(b.slices[std::size_t(t)], what);
+  try {
+    into.applySlice(t, payload);
+  } catch (const std::exception& e) {
+    throw BlockStoreError(what + ": " + e.what());
+  }
+}
+
+LoadedBlock BlockStore::read(int mi, int span, int block) const {
+  const StoredModality& m = modalities_.at(std::size_t(mi));
+  const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
+  const std::string what = describe(mi, span, block, "block " + b.file);
+  const std::vector<std::uint8_t> payload = readPayload(StoredFile{b.file, b.bytes, b.rawBytes, b.checksum}, what);
   LoadedBlock out;
   try {
     if (payload.size() < 8) throw std::runtime_error("no region entry");

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "bon_octree.h"
+#include "frame_block.h"
 #include "sequence.h"
 #include "transfer_function.h"
 #include "trl.h"
@@ -19,6 +20,14 @@ namespace tvcast {
 // A store that cannot be read: names the store and the block or manifest entry.
 struct BlockStoreError : std::runtime_error {
   using std::runtime_error::runtime_error;
+};
+
+// One file of the store (relative to the store), checked when read.
+struct StoredFile {
+  std::string file;
+  std::uint64_t bytes = 0;     // file size
+  std::uint64_t rawBytes = 0;  // payload after decompression
+  std::uint64_t checksum = 0;  // FNV-1a 64 of the file
 };
 
 // One stored block: the TRL of a span over the cells lo..hi-1 of its modality's grid (index
@@ -33,6 +42,10 @@ struct BlockInfo {
   std::uint64_t trlBytes = 0;  // the block's TRL in memory
   std::uint64_t checksum = 0;  // FNV-1a 64 of the file
   std::optional<Box> nonEmpty;  // voxels non-empty at some frame of the span, full grid index space
+  // Frame-to-frame files (FrameBlock) of a non-empty block of a time-varying modality: its base
+  // and one slice per span frame; none otherwise.
+  std::optional<StoredFile> base;
+  std::vector<StoredFile> slices;
   Dims voxelDims(const Dims& grid) const;
 };
 
@@ -49,6 +62,11 @@ struct StoredModality {
   ValueRange valueRange;
   int grain = 1;  // octree grain, cells
   bool region = false;  // blocks carry a region mask
+  // The empty threshold and selection of the cell activity in the blocks' slices (FrameBlock):
+  // exact for a transfer function with both the same.
+  double activityThreshold = 0.0;
+  std::vector<ValueRange> activitySelection;
+  bool hasSlices() const { return frames > 1; }
   std::vector<SpanInfo> spans;
   int spanOf(int frame) const;  // the span holding a study frame (a static modality: 0)
 };
@@ -78,10 +96,12 @@ struct LoadedBlock {
 // The out-of-core store of a study (../shared/paper, section 6): per modality, time spans, each
 // split in space by a branch-on-need octree into blocks whose encoded size fits the block budget;
 // only the leaves are stored, one zstd-compressed file per block named by its octree path, listed
-// with bounds, sizes and checksums in manifest.json.
+// with bounds, sizes and checksums in manifest.json. Simul reads that file once per span; the
+// frame-to-frame methods read a block's base and, at each frame, only its slice of that frame
+// (FrameBlock), also zstd-compressed files named by the octree path and the frame.
 class BlockStore {
  public:
-  static constexpr int kEncoderVersion = 2;
+  static constexpr int kEncoderVersion = 3;
 
   // Streams every modality's frames into a new store at `dir` (a span is read once per pass of
   // block encoders that fit buildBytes). The store is built beside `dir` and renamed into place
@@ -102,8 +122,16 @@ class BlockStore {
 
   // Reads, checks (size, checksum) and decodes one block; BlockStoreError naming it otherwise.
   LoadedBlock read(int modality, int span, int block) const;
+  // A block's frame-to-frame base, at no frame yet, and its slice of span frame t; checked and
+  // decoded, BlockStoreError naming the file otherwise. Only for blocks with `base`.
+  std::shared_ptr<FrameBlock> readBase(int modality, int span, int block) const;
+  void readSlice(int modality, int span, int block, int t, FrameBlock& into) const;
 
  private:
+  // The checked, decompressed payload of one file; `what` names it in errors.
+  std::vector<std::uint8_t> readPayload(const StoredFile& f, const std::string& what) const;
+  std::string describe(int modality, int span, int block, const std::string& file) const;
+
   std::filesystem::path dir_;
   std::vector<StoredModality> modalities_;
   StoreOptions options_;

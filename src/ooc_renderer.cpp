@@ -199,6 +199,9 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
     throw std::invalid_argument("out-of-core rendering: one transfer function per stored modality, 1 to 4 modalities");
   for (std::size_t m = 0; m < mods.size(); ++m) {
     classifiers_.push_back(classifierFor(mods[m], tfs[m], settings.step_mm));
+    // The frame files' cell activity is exact for this transfer function (FrameBlock).
+    fromSlices_[m] = mods[m].hasSlices() && tfs[m].emptyThreshold == mods[m].activityThreshold &&
+                     tfs[m].selection == mods[m].activitySelection;
     views_.emplace_back(camera, glm::inverse(mods[m].layout.worldFromIndex), settings.step_mm);
     frames_ = std::max(frames_, mods[m].frames);
   }
@@ -329,13 +332,15 @@ namespace {
 struct UnitBlocks {
   UnitModality mod[kMaxModalities];
   std::shared_ptr<ResidentBlock> held[kMaxModalities];
+  std::shared_ptr<FrameBlock> frameHeld[kMaxModalities];
 };
 
 // Reads the unit's blocks that hold a non-empty voxel (a block without one is never read: every
-// sample in it is zero) and describes every block of the unit for the walk.
+// sample in it is zero) and describes every block of the unit for the walk. With `sliceFrame` >= 0,
+// the modalities flagged in `fromSlices` are read at that span frame from their frame files.
 void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const std::vector<Classifier>& classifiers,
               const OutOfCoreRenderer::Unit& u, int n, const int* modalitySpan, int frames, bool withActivity,
-              UnitBlocks& ub, std::int64_t& emptyBlocks) {
+              const bool* fromSlices, int sliceFrame, UnitBlocks& ub, std::int64_t& emptyBlocks) {
   for (int m = 0; m < n; ++m) {
     UnitModality& um = ub.mod[m];
     um.status = u.leaf[m];
@@ -350,13 +355,24 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
       ++emptyBlocks;
       continue;
     }
+    um.classifier = &classifiers[std::size_t(m)];
+    if (sliceFrame >= 0 && fromSlices[m]) {
+      auto fb = cache.getFrame(m, modalitySpan[m], u.leaf[m], sliceFrame);
+      um.type = fb->type();
+      um.voxels = fb->dims();
+      um.cells = CellGrid::cellDims(um.voxels);
+      um.activity = &fb->activity();
+      um.region = fb->region();
+      um.data = fb->data();
+      ub.frameHeld[m] = std::move(fb);
+      continue;
+    }
     auto rb = cache.get(m, modalitySpan[m], u.leaf[m], frames, classifiers[std::size_t(m)], withActivity);
     um.type = rb->block.trl.type();
     um.voxels = rb->block.trl.dims();
     um.cells = CellGrid::cellDims(um.voxels);
     um.activity = &rb->activity;
     um.region = rb->region.get();
-    um.classifier = &classifiers[std::size_t(m)];
     ub.held[m] = std::move(rb);
   }
 }
@@ -459,7 +475,8 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
         continue;
       ++stats.blocksRendered;
       UnitBlocks ub;
-      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, sp.frames, !bf, ub, stats.blocksEmpty);
+      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, sp.frames, !bf, fromSlices_, lt, ub,
+               stats.blocksEmpty);
       seekUnit(ub, n, lt);
       forEachTileIn(u.x0, u.y0, u.x1, u.y1, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
         for (int y = y0; y < y1; ++y)
@@ -569,7 +586,7 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
       if (!unitHasWork(u, w, [&](std::size_t p) { return !finished[p]; }, liveAtSomeFrame, spanStats)) continue;
       ++spanStats.blocksRendered;
       UnitBlocks ub;
-      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, L, true, ub, spanStats.blocksEmpty);
+      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, L, true, fromSlices_, -1, ub, spanStats.blocksEmpty);
       for (int y = u.y0; y < u.y1; ++y)
         for (int x = u.x0; x < u.x1; ++x) {
           const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);

@@ -23,7 +23,9 @@ namespace tvcast {
 // footprint is opaque, or when none of its pixels is due.
 //
 // Methods: bf-sl1 (every ray at every frame), coh-sl1 and coh-sl3 (only the due rays of the
-// T-Buffer, SL3 refining each modality's range), simul (per span, each unit's blocks read once and
+// T-Buffer, SL3 refining each modality's range), all three reading a time-varying block at each
+// frame from its frame files (its base while it is not resident, and that frame's slice: only
+// the voxels' current values and the cells' next changes, FrameBlock), simul (per span, each unit's blocks read once and
 // every frame of the span rendered through them; a ray's run through a unit is recast only when
 // the colour in front of it or one of its samples changed). BF-SL2 and Coh-SL2 need a per-view
 // pass over the whole grid and are not available out of core, as in the paper.
@@ -71,6 +73,7 @@ class OutOfCoreRenderer : public Renderer {
   std::vector<Classifier> classifiers_;
   std::vector<ViewRays> views_;
   std::vector<Span> spans_;
+  bool fromSlices_[kMaxModalities] = {};  // frame-to-frame methods read the modality's frame files
   int frames_ = 1;
   std::size_t fixedBytes_ = 0, processBytes_ = 0;
   BlockCache cache_;

@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "byte_io.h"
+
 namespace tvcast {
 
 std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes, std::uint64_t h) {
@@ -14,17 +16,7 @@ std::uint64_t fnv1a64(std::span<const std::uint8_t> bytes, std::uint64_t h) {
 
 namespace {
 
-struct Writer {
-  std::vector<std::uint8_t> out;
-  template <class T> void pod(const T& v) {
-    const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
-    out.insert(out.end(), p, p + sizeof(T));
-  }
-  template <class T> void array(const std::vector<T>& v) {
-    pod(std::uint64_t(v.size()));
-    const auto* p = reinterpret_cast<const std::uint8_t*>(v.data());
-    out.insert(out.end(), p, p + v.size() * sizeof(T));
-  }
+struct Writer : ByteWriter {
   void frames(const FrameArray& a, bool wide) {
     pod(std::uint64_t(a.size()));
     for (std::size_t i = 0; i < a.size(); ++i) {
@@ -38,30 +30,10 @@ struct Writer {
   }
 };
 
-struct Reader {
-  std::span<const std::uint8_t> in;
-  std::size_t at = 0;
-  void need(std::size_t n) const {
-    if (n > in.size() - at) throw std::runtime_error("the TRL image ends early");
-  }
-  template <class T> T pod() {
-    need(sizeof(T));
-    T v;
-    std::memcpy(&v, in.data() + at, sizeof(T));
-    at += sizeof(T);
-    return v;
-  }
-  template <class T> void array(std::vector<T>& v, std::size_t limit) {
-    const std::uint64_t n = pod<std::uint64_t>();
-    if (n > limit) throw std::runtime_error("the TRL image has an array longer than its grid allows");
-    need(std::size_t(n) * sizeof(T));
-    v.resize(std::size_t(n));
-    if (n) std::memcpy(v.data(), in.data() + at, std::size_t(n) * sizeof(T));
-    at += std::size_t(n) * sizeof(T);
-  }
+struct Reader : ByteReader {
   void frames(FrameArray& a, bool wide, std::size_t limit) {
     const std::uint64_t n = pod<std::uint64_t>();
-    if (n > limit) throw std::runtime_error("the TRL image has an array longer than its grid allows");
+    if (n > limit) throw std::runtime_error(what + " has an array longer than its grid allows");
     a.assign(std::size_t(n), wide);
     for (std::size_t i = 0; i < n; ++i) a.set(i, wide ? pod<std::uint16_t>() : pod<std::uint8_t>());
   }
@@ -102,7 +74,7 @@ std::vector<std::uint8_t> TrlCodec::serialize(const Trl& trl) {
 }
 
 Trl TrlCodec::deserialize(std::span<const std::uint8_t> bytes) {
-  Reader r{bytes};
+  Reader r{{bytes, "the TRL image"}};
   if (r.pod<std::uint32_t>() != kMagic) throw std::runtime_error("not a TRL image");
   Trl trl;
   trl.layout_.dims = r.pod<Dims>();

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 
 #include "block_store.h"
@@ -139,6 +140,78 @@ TEST(OutOfCore, EveryMethodEqualsInCoreOnRandomScenesAndBudgets) {
   EXPECT_GT(evicting, 20);    // and some budgets make blocks be read more than once
 }
 
+TEST(OutOfCore, FrameToFrameReadsOnlyEachFramesSlices) {
+  // The fireball changes everywhere at every frame until its layers freeze: a span's block files
+  // hold every code of the span, a frame's slices only the current ones.
+  const Sequence seq = makeFireball(24, 16);
+  const TransferFunction tf = scenes::fireballTf();
+  OocScene s;
+  s.options.spanFrames = 8;
+  s.options.blockBytes = 12000;
+  s.inputs.push_back(StoreInput{seq, tf, 0.0, nullptr});
+  s.scene.modalities.push_back(makeModalityData(seq, tf, 0.0, nullptr, 8));
+  s.camera = scenes::obliqueCamera(80, 40);
+  s.settings.step_mm = 0.7;
+  StoreDir dir;
+  auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "f"));
+  const StoredModality& sm = store->modalities()[0];
+  for (Method m : {Method::BfSl1, Method::CohSl1, Method::CohSl3}) {
+    std::vector<FrameStats> stats;
+    renderOutOfCore(store, s, m, 0, &stats);
+    for (const FrameStats& st : stats) {
+      const int span = sm.spanOf(st.frame), t = st.frame - sm.spans[std::size_t(span)].first;
+      std::int64_t slices = 0, bases = 0, blockFiles = 0, nonEmpty = 0;
+      for (const BlockInfo& b : sm.spans[std::size_t(span)].blocks) {
+        if (!b.nonEmpty) continue;
+        ++nonEmpty;
+        slices += std::int64_t(b.slices[std::size_t(t)].bytes);
+        bases += std::int64_t(b.base->bytes);
+        blockFiles += std::int64_t(b.bytes);
+      }
+      // The blocks stay resident (no budget): after a span's first frame only slices of this frame are read.
+      if (t > 0) {
+        EXPECT_LE(st.bytesRead, slices) << toString(m) << " frame " << st.frame;
+        EXPECT_LE(st.blocksRead, nonEmpty) << toString(m) << " frame " << st.frame;
+      } else {
+        EXPECT_LE(st.bytesRead, slices + bases) << toString(m) << " frame " << st.frame;
+      }
+      if (m == Method::BfSl1) EXPECT_GT(st.bytesRead, 0) << "frame " << st.frame;
+      EXPECT_LT(3 * slices, blockFiles) << "frame " << st.frame;  // the data make the difference real
+    }
+  }
+}
+
+TEST(OutOfCore, FrameFilesAreExactForAnyOpacity) {
+  // The slices' cell activity ignores opacity: a store coded with a transfer function that is
+  // transparent over random stretches, rendered with the same threshold and selection but other
+  // opacities (opaque where the store's was transparent, or transparent elsewhere), still gives
+  // the in-core frames of the rendered transfer function.
+  int differing = 0;
+  for (unsigned seed = 200; seed < 240; ++seed) {
+    OocScene s = makeOocScene(seed);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    auto randomOpacity = [&](TransferFunction& tf, double zeros) {
+      const double lo = tf.emptyThreshold, hi = lo + 255.0;
+      tf.opacity.clear();
+      for (int i = 0; i < 8; ++i) tf.opacity.push_back({lo + (hi - lo) * i / 7.0, u(rng) < zeros ? 0.0 : 0.05 + u(rng)});
+    };
+    for (auto& in : s.inputs) randomOpacity(in.coding, 0.5);
+    StoreDir dir;
+    auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "o"));
+    for (auto& md : s.scene.modalities) randomOpacity(md.tf, seed % 2 ? 0.0 : 0.5);
+    const std::vector<Image> ref = renderInCore(s.scene, s.camera, s.settings);
+    for (Method m : {Method::BfSl1, Method::CohSl1, Method::CohSl3}) {
+      const std::vector<Image> got = renderOutOfCore(store, s, m, 0);
+      ASSERT_EQ(got.size(), ref.size());
+      for (std::size_t f = 0; f < ref.size(); ++f)
+        ASSERT_TRUE(got[f] == ref[f]) << "seed " << seed << ": " << toString(m) << " frame " << f;
+    }
+    differing += s.inputs[0].coding.opacity != s.scene.modalities[0].tf.opacity ? 1 : 0;
+  }
+  EXPECT_EQ(differing, 40);
+}
+
 TEST(OutOfCore, TheStoreSplitsWhereTheDataChanges) {
   // A 32^3 volume whose changes are all in one corner: the octree splits there and not elsewhere.
   std::vector<Volume> frames;
@@ -175,29 +248,55 @@ TEST(OutOfCore, CorruptTruncatedAndMissingBlocksAreErrorsNamingTheBlock) {
   o.blockBytes = 200;
   auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, o, "t"));
   ASSERT_GT(store->blockCount(), 2u);
-  const BlockInfo& b = store->modalities()[0].spans[0].blocks[1];
-  const fs::path file = dir.path / b.file;
-  std::vector<char> bytes(fs::file_size(file));
-  std::ifstream(file, std::ios::binary).read(bytes.data(), std::streamsize(bytes.size()));
-  auto expectError = [&](const char* what) {
-    try {
-      store->read(0, 0, 1);
-      ADD_FAILURE() << "no error for a " << what << " block";
-    } catch (const BlockStoreError& e) {
-      EXPECT_NE(std::string(e.what()).find(b.file), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-    }
+  const StoredModality& sm = store->modalities()[0];
+  ASSERT_TRUE(sm.hasSlices());
+  // A non-empty block: it has frame files, and every method reads it.
+  int bi = -1;
+  for (std::size_t i = 0; i < sm.spans[0].blocks.size() && bi < 0; ++i)
+    if (sm.spans[0].blocks[i].nonEmpty) bi = int(i);
+  ASSERT_GE(bi, 0);
+  const BlockInfo& b = sm.spans[0].blocks[std::size_t(bi)];
+  ASSERT_TRUE(b.base.has_value());
+  ASSERT_EQ(b.slices.size(), std::size_t(sm.spans[0].frames));
+  // The span's file (Simul), the base and a slice (the frame-to-frame methods).
+  const std::string lastSlice = b.slices.back().file;
+  const int lastFrame = sm.spans[0].frames - 1;
+  struct Case {
+    std::string file;
+    std::function<void()> read;
+    Method method;
+  } cases[] = {
+      {b.file, [&] { store->read(0, 0, bi); }, Method::Simul},
+      {b.base->file, [&] { store->readBase(0, 0, bi); }, Method::CohSl1},
+      {lastSlice, [&] { store->readSlice(0, 0, bi, lastFrame, *store->readBase(0, 0, bi)); }, Method::BfSl1},
   };
-  bytes[bytes.size() / 2] ^= 0x5a;  // one flipped byte
-  std::ofstream(file, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size()));
-  expectError("corrupted");
-  bytes[bytes.size() / 2] ^= 0x5a;
-  std::ofstream(file, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size() - 3));
-  expectError("truncated");
-  fs::remove(file);
-  expectError("missing");
-  // A renderer meeting the missing block fails instead of rendering a wrong frame.
-  EXPECT_THROW(renderOutOfCore(store, s, Method::BfSl1, 0), BlockStoreError);
+  for (const Case& c : cases) {
+    const fs::path file = dir.path / c.file;
+    std::vector<char> bytes(fs::file_size(file));
+    std::ifstream(file, std::ios::binary).read(bytes.data(), std::streamsize(bytes.size()));
+    auto expectError = [&](const char* what) {
+      try {
+        c.read();
+        ADD_FAILURE() << "no error for a " << what << " " << c.file;
+      } catch (const BlockStoreError& e) {
+        EXPECT_NE(std::string(e.what()).find(c.file), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+      }
+    };
+    bytes[bytes.size() / 2] ^= 0x5a;  // one flipped byte
+    std::ofstream(file, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size()));
+    expectError("corrupted");
+    bytes[bytes.size() / 2] ^= 0x5a;
+    std::ofstream(file, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size() - 3));
+    expectError("truncated");
+    fs::remove(file);
+    expectError("missing");
+    // A renderer meeting the missing file fails instead of rendering a wrong frame.
+    EXPECT_THROW(renderOutOfCore(store, s, c.method, 0), BlockStoreError) << c.file;
+    std::ofstream(file, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size()));
+  }
+  // Restored, every file reads again.
+  EXPECT_NO_THROW(renderOutOfCore(store, s, Method::CohSl3, 0));
 }
 
 TEST(OutOfCore, AStoreFromOtherInputsOrAnotherEncoderIsNotOpened) {
