@@ -96,9 +96,10 @@ struct LoadedBlock {
 // The out-of-core store of a study (../shared/paper, section 6): per modality, time spans, each
 // split in space by a branch-on-need octree into blocks whose encoded size fits the block budget;
 // only the leaves are stored, one zstd-compressed file per block named by its octree path, listed
-// with bounds, sizes and checksums in manifest.json. Simul reads that file once per span; the
-// frame-to-frame methods read a block's base and, at each frame, only its slice of that frame
-// (FrameBlock), also zstd-compressed files named by the octree path and the frame.
+// with bounds, sizes and checksums in manifest.json. Beside it, a non-empty block of a
+// time-varying modality has a base and one slice per span frame (FrameBlock), zstd-compressed
+// files named by the octree path (and the frame), which the renderers read instead: at each frame
+// only that frame's slice.
 class BlockStore {
  public:
   static constexpr int kEncoderVersion = 3;

@@ -377,12 +377,17 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
   }
 }
 
-// Moves the unit's resident blocks to span frame t.
-void seekUnit(UnitBlocks& ub, int n, int t) {
+// Moves the unit's blocks to span frame t: a TRL block by its cursors, a frame block by reading
+// its slice of t.
+void seekUnit(BlockCache& cache, UnitBlocks& ub, const OutOfCoreRenderer::Unit& u, int n, const int* modalitySpan, int t) {
   for (int m = 0; m < n; ++m)
     if (ub.held[m]) {
       ub.held[m]->seek(t);
       ub.mod[m].data = ub.held[m]->block.trl.currentData();
+    } else if (ub.frameHeld[m] && ub.frameHeld[m]->frame() != t) {
+      ub.frameHeld[m] = cache.getFrame(m, modalitySpan[m], u.leaf[m], t);
+      ub.mod[m].data = ub.frameHeld[m]->data();
+      ub.mod[m].activity = &ub.frameHeld[m]->activity();
     }
 }
 
@@ -477,7 +482,7 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
       UnitBlocks ub;
       loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, sp.frames, !bf, fromSlices_, lt, ub,
                stats.blocksEmpty);
-      seekUnit(ub, n, lt);
+      seekUnit(cache_, ub, u, n, sp.modalitySpan, lt);
       forEachTileIn(u.x0, u.y0, u.x1, u.y1, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
         for (int y = y0; y < y1; ++y)
           for (int x = x0; x < x1; ++x) {
@@ -586,7 +591,7 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
       if (!unitHasWork(u, w, [&](std::size_t p) { return !finished[p]; }, liveAtSomeFrame, spanStats)) continue;
       ++spanStats.blocksRendered;
       UnitBlocks ub;
-      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, L, true, fromSlices_, -1, ub, spanStats.blocksEmpty);
+      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, L, true, fromSlices_, t0, ub, spanStats.blocksEmpty);
       for (int y = u.y0; y < u.y1; ++y)
         for (int x = u.x0; x < u.x1; ++x) {
           const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
@@ -595,7 +600,7 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
           finishedOut[p] = finished[p];
         }
       for (int lt = t0; lt <= t1; ++lt) {
-        seekUnit(ub, n, lt);
+        seekUnit(cache_, ub, u, n, sp.modalitySpan, lt);
         forEachTileIn(u.x0, u.y0, u.x1, u.y1, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
           std::int64_t tileSamples = 0;
           for (int y = y0; y < y1; ++y)

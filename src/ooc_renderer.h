@@ -23,12 +23,15 @@ namespace tvcast {
 // footprint is opaque, or when none of its pixels is due.
 //
 // Methods: bf-sl1 (every ray at every frame), coh-sl1 and coh-sl3 (only the due rays of the
-// T-Buffer, SL3 refining each modality's range), all three reading a time-varying block at each
-// frame from its frame files (its base while it is not resident, and that frame's slice: only
-// the voxels' current values and the cells' next changes, FrameBlock), simul (per span, each unit's blocks read once and
-// every frame of the span rendered through them; a ray's run through a unit is recast only when
-// the colour in front of it or one of its samples changed). BF-SL2 and Coh-SL2 need a per-view
-// pass over the whole grid and are not available out of core, as in the paper.
+// T-Buffer, SL3 refining each modality's range), simul (per span, every frame of the span rendered
+// through each unit's blocks before the next unit; a ray's run through a unit is recast only when
+// the colour in front of it or one of its samples changed). A time-varying block is read from its
+// frame files (FrameBlock): its base while it is not resident, and at each frame only that
+// frame's slice (the changing voxels' values and the cells' next changes), so Simul reads each of
+// a span's files once. Only when the transfer function's empty threshold or selection differ from
+// the store's (whose cell activity is then not exact for it) are the span's whole block files read,
+// with the activity built as they are. BF-SL2 and Coh-SL2 need a per-view pass over the whole grid
+// and are not available out of core, as in the paper.
 class OutOfCoreRenderer : public Renderer {
  public:
   // tfs: per stored modality; memoryBudget: bytes for the image, the T-Buffer and resident

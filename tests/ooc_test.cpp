@@ -179,6 +179,19 @@ TEST(OutOfCore, FrameToFrameReadsOnlyEachFramesSlices) {
       EXPECT_LT(3 * slices, blockFiles) << "frame " << st.frame;  // the data make the difference real
     }
   }
+  // Simul reads each file of a span at most once.
+  std::vector<FrameStats> stats;
+  renderOutOfCore(store, s, Method::Simul, 0, &stats);
+  std::int64_t read = 0, files = 0;
+  for (const FrameStats& st : stats) read += st.bytesRead;
+  for (const SpanInfo& si : sm.spans)
+    for (const BlockInfo& b : si.blocks)
+      if (b.nonEmpty) {
+        files += std::int64_t(b.base->bytes);
+        for (const StoredFile& f : b.slices) files += std::int64_t(f.bytes);
+      }
+  EXPECT_GT(read, 0);
+  EXPECT_LE(read, files);
 }
 
 TEST(OutOfCore, FrameFilesAreExactForAnyOpacity) {
@@ -199,9 +212,13 @@ TEST(OutOfCore, FrameFilesAreExactForAnyOpacity) {
     for (auto& in : s.inputs) randomOpacity(in.coding, 0.5);
     StoreDir dir;
     auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "o"));
-    for (auto& md : s.scene.modalities) randomOpacity(md.tf, seed % 2 ? 0.0 : 0.5);
+    for (auto& md : s.scene.modalities) {
+      randomOpacity(md.tf, seed % 2 ? 0.0 : 0.5);
+      // Another threshold: the store's activity is not exact for it, the span files are read.
+      if (seed % 4 == 3) md.tf.emptyThreshold += 3.0;
+    }
     const std::vector<Image> ref = renderInCore(s.scene, s.camera, s.settings);
-    for (Method m : {Method::BfSl1, Method::CohSl1, Method::CohSl3}) {
+    for (Method m : {Method::BfSl1, Method::CohSl1, Method::CohSl3, Method::Simul}) {
       const std::vector<Image> got = renderOutOfCore(store, s, m, 0);
       ASSERT_EQ(got.size(), ref.size());
       for (std::size_t f = 0; f < ref.size(); ++f)
@@ -261,14 +278,19 @@ TEST(OutOfCore, CorruptTruncatedAndMissingBlocksAreErrorsNamingTheBlock) {
   // The span's file (Simul), the base and a slice (the frame-to-frame methods).
   const std::string lastSlice = b.slices.back().file;
   const int lastFrame = sm.spans[0].frames - 1;
+  // The span's file is read when the transfer function's threshold is not the store's.
+  OocScene other = s;
+  other.scene.modalities[0].tf.emptyThreshold += 0.5;
   struct Case {
     std::string file;
     std::function<void()> read;
     Method method;
+    const OocScene* scene;
   } cases[] = {
-      {b.file, [&] { store->read(0, 0, bi); }, Method::Simul},
-      {b.base->file, [&] { store->readBase(0, 0, bi); }, Method::CohSl1},
-      {lastSlice, [&] { store->readSlice(0, 0, bi, lastFrame, *store->readBase(0, 0, bi)); }, Method::BfSl1},
+      {b.file, [&] { store->read(0, 0, bi); }, Method::Simul, &other},
+      {b.base->file, [&] { store->readBase(0, 0, bi); }, Method::CohSl1, &s},
+      {lastSlice, [&] { store->readSlice(0, 0, bi, lastFrame, *store->readBase(0, 0, bi)); }, Method::BfSl1, &s},
+      {b.slices.front().file, [&] { store->readSlice(0, 0, bi, 0, *store->readBase(0, 0, bi)); }, Method::Simul, &s},
   };
   for (const Case& c : cases) {
     const fs::path file = dir.path / c.file;
@@ -292,11 +314,12 @@ TEST(OutOfCore, CorruptTruncatedAndMissingBlocksAreErrorsNamingTheBlock) {
     fs::remove(file);
     expectError("missing");
     // A renderer meeting the missing file fails instead of rendering a wrong frame.
-    EXPECT_THROW(renderOutOfCore(store, s, c.method, 0), BlockStoreError) << c.file;
+    EXPECT_THROW(renderOutOfCore(store, *c.scene, c.method, 0), BlockStoreError) << c.file;
     std::ofstream(file, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size()));
   }
   // Restored, every file reads again.
   EXPECT_NO_THROW(renderOutOfCore(store, s, Method::CohSl3, 0));
+  EXPECT_NO_THROW(renderOutOfCore(store, other, Method::Simul, 0));
 }
 
 TEST(OutOfCore, AStoreFromOtherInputsOrAnotherEncoderIsNotOpened) {
