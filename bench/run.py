@@ -267,6 +267,7 @@ def out_of_core_section(out, large):
     runs = [("movingball-ooc", [], None)]
     if large:
         runs.append(("movingball-512", ["--memory-budget", "2G"], None))
+        runs.append(("multiball-512", [], None))
     for name, extra, size in runs:
         path = os.path.join(out, "raw", "bench-%s.json" % name)
         args = ["bench", study_path(name), "--json", path] + extra

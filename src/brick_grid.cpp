@@ -53,17 +53,25 @@ int BrickGrid::leap(const IndexRay& ray, const CellPosition& c, int k, int radiu
   const int ci[3] = {c.i / kSize, c.j / kSize, c.k / kSize};
   const int nb[3] = {bricks.x, bricks.y, bricks.z};
   constexpr double inf = std::numeric_limits<double>::infinity();
-  double tExit = inf, exitDir = 0.0;
+  double lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
     const int blo = ci[a] - (radius - 1), bhi = ci[a] + (radius - 1);
-    const double lo = blo <= 0 ? -inf : double(blo * kSize);
-    const double hi = bhi >= nb[a] - 1 ? inf : double((bhi + 1) * kSize);
+    lo[a] = blo <= 0 ? -inf : double(blo * kSize);
+    hi[a] = bhi >= nb[a] - 1 ? inf : double((bhi + 1) * kSize);
+  }
+  return leapOutOf(ray, lo, hi, k);
+}
+
+int leapOutOf(const IndexRay& ray, const double lo[3], const double hi[3], int k) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  double tExit = inf, exitDir = 0.0;
+  for (int a = 0; a < 3; ++a) {
     const double d = ray.d[a], o = ray.o[a];
-    if (d > 0 && hi < inf) {
-      const double t = (hi - o) / d;
+    if (d > 0 && hi[a] < inf) {
+      const double t = (hi[a] - o) / d;
       if (t < tExit) tExit = t, exitDir = d;
-    } else if (d < 0 && lo > -inf) {
-      const double t = (lo - o) / d;
+    } else if (d < 0 && lo[a] > -inf) {
+      const double t = (lo[a] - o) / d;
       if (t < tExit) tExit = t, exitDir = -d;
     }
   }

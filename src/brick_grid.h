@@ -34,4 +34,9 @@ struct BrickGrid {
   }
 };
 
+// Sample k lies in the index-space region lo..hi (per axis, -inf / inf where it is open): the next
+// sample that may lie outside it, > k. The samples in between lie inside it, with a margin for the
+// float positions.
+int leapOutOf(const IndexRay& ray, const double lo[3], const double hi[3], int k);
+
 }  // namespace tvcast

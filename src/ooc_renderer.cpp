@@ -6,8 +6,10 @@
 #include <climits>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <stdexcept>
 
+#include "brick_grid.h"
 #include "brute_force_renderer.h"
 #include "memory_tuning.h"
 #include "compositing.h"
@@ -34,7 +36,16 @@ struct UnitModality {
   const CellGrid* region = nullptr;
   const Classifier* classifier = nullptr;
   bool empty = false;   // no voxel of the block is non-empty in the span: its samples are zero
+  bool dead = false;    // no cell of the block is active from the walk's frame on (with activity)
+  double boxLo[3], boxHi[3];  // index-space region of the block's cells (open at the grid's faces)
 };
+
+// Whether no cell is active at some frame >= the activity's cursor.
+bool noCellLive(const CellActivity& a) {
+  for (const std::uint64_t w : a.liveBits)
+    if (w) return false;
+  return true;
+}
 
 struct WalkState {
   Rgba acc;
@@ -89,6 +100,23 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
       c.j -= um.lo.y;
       c.k -= um.lo.z;
       cp[m] = c;
+    }
+    // Every present modality's block is empty, or inactive from t on: every sample until one of
+    // them may leave its block (or a modality's range starts or ends) is zero. Leap there.
+    bool leap = true;
+    for (int m = 0; m < n && leap; ++m)
+      if ((present >> m) & 1u) leap = u[m].empty || (Predict && u[m].dead);
+    if (leap) {
+      int to = INT_MAX;
+      for (int m = 0; m < n; ++m) {
+        const SampleRange& r = ranges[m];
+        if ((present >> m) & 1u) to = std::min(to, leapOutOf(ray.modality[m], u[m].boxLo, u[m].boxHi, k));
+        if (r.empty()) continue;
+        if (r.k0 > k) to = std::min(to, r.k0);
+        if (r.k1 >= k) to = std::min(to, r.k1 + 1);
+      }
+      st.k = to;
+      continue;
     }
     Rgba s[kMaxModalities];
     ModalityMask active = 0;
@@ -350,6 +378,12 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
     um.grid = sm.layout.dims;
     um.lo = bi.lo;
     um.hi = bi.hi;
+    const Dims gc = CellGrid::cellDims(um.grid);
+    const int gn[3] = {gc.x, gc.y, gc.z};
+    for (int a = 0; a < 3; ++a) {
+      um.boxLo[a] = bi.lo[a] <= 0 ? -std::numeric_limits<double>::infinity() : double(bi.lo[a]);
+      um.boxHi[a] = bi.hi[a] >= gn[a] ? std::numeric_limits<double>::infinity() : double(bi.hi[a]);
+    }
     if (!bi.nonEmpty) {
       um.empty = true;
       ++emptyBlocks;
@@ -364,6 +398,7 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
       um.activity = &fb->activity();
       um.region = fb->region();
       um.data = fb->data();
+      um.dead = noCellLive(fb->activity());
       ub.frameHeld[m] = std::move(fb);
       continue;
     }
@@ -384,10 +419,12 @@ void seekUnit(BlockCache& cache, UnitBlocks& ub, const OutOfCoreRenderer::Unit& 
     if (ub.held[m]) {
       ub.held[m]->seek(t);
       ub.mod[m].data = ub.held[m]->block.trl.currentData();
+      ub.mod[m].dead = ub.mod[m].activity && noCellLive(*ub.mod[m].activity);
     } else if (ub.frameHeld[m] && ub.frameHeld[m]->frame() != t) {
       ub.frameHeld[m] = cache.getFrame(m, modalitySpan[m], u.leaf[m], t);
       ub.mod[m].data = ub.frameHeld[m]->data();
       ub.mod[m].activity = &ub.frameHeld[m]->activity();
+      ub.mod[m].dead = noCellLive(ub.frameHeld[m]->activity());
     }
 }
 
