@@ -1,5 +1,7 @@
 #include "block_cache.h"
 
+#include <climits>
+
 #include "region.h"
 
 namespace tvcast {
@@ -58,6 +60,36 @@ std::shared_ptr<FrameBlock> BlockCache::getFrame(int modality, int span, int blo
     ++reads_;
     bytesRead_ += std::int64_t(info.slices[std::size_t(t)].bytes);
   }
+  return fb;
+}
+
+std::shared_ptr<FrameBlock> BlockCache::getFrameCopy(int modality, int span, int block, int t) {
+  const Key key{modality, span, block, t + 1, 3};
+  if (auto it = entries_.find(key); it != entries_.end()) {
+    lru_.splice(lru_.begin(), lru_, it->second.lru);
+    return it->second.frame;
+  }
+  const BlockInfo& info = store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
+  // A resident state of the block: its frame block or another frame's copy (the keys sort by block).
+  std::shared_ptr<FrameBlock> from;
+  for (auto it = entries_.lower_bound(Key{modality, span, block, INT_MIN, INT_MIN});
+       it != entries_.end() && std::get<0>(it->first) == modality && std::get<1>(it->first) == span &&
+       std::get<2>(it->first) == block && !from;
+       ++it)
+    if (it->second.frame && it->second.frame->frame() >= 0) from = it->second.frame;
+  evictFor(from ? from->bytes() : std::size_t(info.base->rawBytes * 2 + info.base->bytes));
+  std::shared_ptr<FrameBlock> fb;
+  if (from) {
+    fb = std::make_shared<FrameBlock>(*from);
+  } else {
+    fb = store_->readBase(modality, span, block);
+    ++reads_;
+    bytesRead_ += std::int64_t(info.base->bytes);
+  }
+  store_->readSlice(modality, span, block, t, *fb);
+  ++reads_;
+  bytesRead_ += std::int64_t(info.slices[std::size_t(t)].bytes);
+  insert(key, Entry{nullptr, fb, fb->bytes(), {}});
   return fb;
 }
 

@@ -42,6 +42,12 @@ class BlockCache {
   // resident, then its slice of frame t unless it is at t already.
   std::shared_ptr<FrameBlock> getFrame(int modality, int span, int block, int t);
 
+  // The block at span frame t as a copy of its own, for a block that several units share (Simul
+  // renders every frame of a span through one unit before the next): one copy per frame, each
+  // made from a resident state of the block (any slice applies to any state) or its base, while
+  // the budget holds them.
+  std::shared_ptr<FrameBlock> getFrameCopy(int modality, int span, int block, int t);
+
   // Evicts the blocks of a modality's other spans (a time-varying modality never goes back).
   void dropOtherSpans(int modality, int span);
 
@@ -53,7 +59,8 @@ class BlockCache {
 
  private:
   void evictFor(std::size_t bytes);
-  // modality, span, block, frames, kind (0: TRL only, 1: with activity, 2: frame block)
+  // modality, span, block, frames (a frame copy: its frame + 1), kind (0: TRL only, 1: with
+  // activity, 2: frame block, 3: frame copy)
   using Key = std::tuple<int, int, int, int, int>;
   struct Entry {
     std::shared_ptr<ResidentBlock> block;  // or

@@ -365,10 +365,12 @@ struct UnitBlocks {
 
 // Reads the unit's blocks that hold a non-empty voxel (a block without one is never read: every
 // sample in it is zero) and describes every block of the unit for the walk. With `sliceFrame` >= 0,
-// the modalities flagged in `fromSlices` are read at that span frame from their frame files.
+// the modalities flagged in `fromSlices` are read at that span frame from their frame files (as a
+// copy per frame for those flagged in `copies`, nullptr: none).
 void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const std::vector<Classifier>& classifiers,
               const OutOfCoreRenderer::Unit& u, int n, const int* modalitySpan, int frames, bool withActivity,
-              const bool* fromSlices, int sliceFrame, UnitBlocks& ub, std::int64_t& emptyBlocks) {
+              const bool* fromSlices, int sliceFrame, const bool* copies, UnitBlocks& ub,
+              std::int64_t& emptyBlocks) {
   for (int m = 0; m < n; ++m) {
     UnitModality& um = ub.mod[m];
     um.status = u.leaf[m];
@@ -391,7 +393,8 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
     }
     um.classifier = &classifiers[std::size_t(m)];
     if (sliceFrame >= 0 && fromSlices[m]) {
-      auto fb = cache.getFrame(m, modalitySpan[m], u.leaf[m], sliceFrame);
+      auto fb = copies && copies[m] ? cache.getFrameCopy(m, modalitySpan[m], u.leaf[m], sliceFrame)
+                                    : cache.getFrame(m, modalitySpan[m], u.leaf[m], sliceFrame);
       um.type = fb->type();
       um.voxels = fb->dims();
       um.cells = CellGrid::cellDims(um.voxels);
@@ -414,14 +417,16 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
 
 // Moves the unit's blocks to span frame t: a TRL block by its cursors, a frame block by reading
 // its slice of t.
-void seekUnit(BlockCache& cache, UnitBlocks& ub, const OutOfCoreRenderer::Unit& u, int n, const int* modalitySpan, int t) {
+void seekUnit(BlockCache& cache, UnitBlocks& ub, const OutOfCoreRenderer::Unit& u, int n, const int* modalitySpan, int t,
+              const bool* copies = nullptr) {
   for (int m = 0; m < n; ++m)
     if (ub.held[m]) {
       ub.held[m]->seek(t);
       ub.mod[m].data = ub.held[m]->block.trl.currentData();
       ub.mod[m].dead = ub.mod[m].activity && noCellLive(*ub.mod[m].activity);
     } else if (ub.frameHeld[m] && ub.frameHeld[m]->frame() != t) {
-      ub.frameHeld[m] = cache.getFrame(m, modalitySpan[m], u.leaf[m], t);
+      ub.frameHeld[m] = copies && copies[m] ? cache.getFrameCopy(m, modalitySpan[m], u.leaf[m], t)
+                                            : cache.getFrame(m, modalitySpan[m], u.leaf[m], t);
       ub.mod[m].data = ub.frameHeld[m]->data();
       ub.mod[m].activity = &ub.frameHeld[m]->activity();
       ub.mod[m].dead = noCellLive(ub.frameHeld[m]->activity());
@@ -517,7 +522,7 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
         continue;
       ++stats.blocksRendered;
       UnitBlocks ub;
-      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, sp.frames, !bf, fromSlices_, lt, ub,
+      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, sp.frames, !bf, fromSlices_, lt, nullptr, ub,
                stats.blocksEmpty);
       seekUnit(cache_, ub, u, n, sp.modalitySpan, lt);
       forEachTileIn(u.x0, u.y0, u.x1, u.y1, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
@@ -608,6 +613,11 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
     std::vector<std::atomic<std::int64_t>> samplesAt(static_cast<std::size_t>(L));
     FrameStats spanStats;
     spanStats.blocksRendered = 0;
+    std::vector<std::vector<int>> uses(static_cast<std::size_t>(n));  // per modality and block: units holding it
+    for (int m = 0; m < n; ++m) uses[std::size_t(m)].assign(mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks.size(), 0);
+    for (const Unit& u : sp.units)
+      for (int m = 0; m < n; ++m)
+        if (u.leaf[m] >= 0) ++uses[std::size_t(m)][std::size_t(u.leaf[m])];
     forEachTile(w, h, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
       for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
@@ -628,7 +638,17 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
       if (!unitHasWork(u, w, [&](std::size_t p) { return !finished[p]; }, liveAtSomeFrame, spanStats)) continue;
       ++spanStats.blocksRendered;
       UnitBlocks ub;
-      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, L, true, fromSlices_, t0, ub, spanStats.blocksEmpty);
+      // A block several units share goes through every frame once per unit. When its slices are
+      // large against the block (most voxels change), a copy per frame costs less than reading
+      // them again; else they are read again.
+      bool copies[kMaxModalities] = {};
+      for (int m = 0; m < n; ++m) {
+        if (u.leaf[m] < 0 || uses[std::size_t(m)][std::size_t(u.leaf[m])] < 2) continue;
+        const BlockInfo& b = mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
+        copies[m] = b.base && b.slices[std::size_t(t0)].rawBytes * 4 > b.base->rawBytes;
+      }
+      loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, L, true, fromSlices_, t0, copies, ub,
+               spanStats.blocksEmpty);
       for (int y = u.y0; y < u.y1; ++y)
         for (int x = u.x0; x < u.x1; ++x) {
           const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
@@ -637,7 +657,7 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
           finishedOut[p] = finished[p];
         }
       for (int lt = t0; lt <= t1; ++lt) {
-        seekUnit(cache_, ub, u, n, sp.modalitySpan, lt);
+        seekUnit(cache_, ub, u, n, sp.modalitySpan, lt, copies);
         forEachTileIn(u.x0, u.y0, u.x1, u.y1, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
           std::int64_t tileSamples = 0;
           for (int y = y0; y < y1; ++y)
