@@ -208,7 +208,7 @@ void worldBox(const glm::dmat4& worldFromIndex, const glm::dvec3& lo, const glm:
 void forEachTileIn(int x0, int y0, int x1, int y1, int tile, int threads, const std::function<void(int, int, int, int)>& fn) {
   if (x1 <= x0 || y1 <= y0) return;
   // Small footprints run on this thread: starting workers would cost more than they save.
-  if (std::int64_t(x1 - x0) * (y1 - y0) < 8192) threads = 1;
+  if (std::int64_t(x1 - x0) * (y1 - y0) < 1024) threads = 1;
   forEachTile(x1 - x0, y1 - y0, tile, threads,
               [&](int a0, int b0, int a1, int b1) { fn(x0 + a0, y0 + b0, x0 + a1, y0 + b1); });
 }
