@@ -325,6 +325,7 @@ json manifestJson(const std::vector<StoredModality>& mods, const StoreOptions& o
                                 {"trl_bytes", b.trlBytes}, {"checksum", hex(b.checksum)},
                                 {"non_empty", boxJson(b.nonEmpty)}});
         json& jb = js["blocks"].back();
+        jb["changed_at_start"] = b.changedAtStart;
         if (b.base) {
           jb["base"] = fileJson(*b.base);
           jb["slices"] = json::array();
@@ -344,16 +345,25 @@ StoredFile writeCompressed(const fs::path& store, const std::string& name, const
   return {name, file.size(), payload.size(), fnv1a64(file)};
 }
 
+// Writes the block's voxels into a full frame (the inverse of crop).
+void uncrop(const void* block, std::size_t bpv, const Dims& d, const glm::ivec3& lo, const Dims& bd,
+            std::vector<std::uint8_t>& full) {
+  const auto* src = static_cast<const std::uint8_t*>(block);
+  std::size_t o = 0;
+  for (int k = 0; k < bd.z; ++k)
+    for (int j = 0; j < bd.y; ++j) {
+      std::memcpy(full.data() + d.linear(lo.x, lo.y + j, lo.z + k) * bpv, src + o, std::size_t(bd.x) * bpv);
+      o += std::size_t(bd.x) * bpv;
+    }
+}
+
 // The block's frame-to-frame base and slices (FrameBlock), from its TRL (cursors at frame 0,
 // left at the span's last frame).
-void writeFrameFiles(const fs::path& store, const StoreInput& in, const StoredModality& m, Trl& trl,
-                     const std::vector<std::uint8_t>& inside, BlockInfo& bi) {
-  std::optional<CellGrid> region;
-  if (!inside.empty()) region = cellsInside(inside, trl.dims());
-  CellActivity a = CellActivity::build(trl, coarseClassifier(in.coding, m.valueRange, m.layout.type),
-                                       region ? &*region : nullptr);
+void writeFrameFiles(const fs::path& store, const Classifier& coarse, Trl& trl, const std::vector<std::uint8_t>& inside,
+                     const CellGrid* region, const std::vector<std::uint64_t>& changedAtStart, BlockInfo& bi) {
+  CellActivity a = CellActivity::build(trl, coarse, region);
   const std::string stem = bi.file.substr(0, bi.file.size() - 4);  // without ".blk"
-  bi.base = writeCompressed(store, stem + ".base", FrameBlock::basePayload(trl, a, inside));
+  bi.base = writeCompressed(store, stem + ".base", FrameBlock::basePayload(trl, a, inside, changedAtStart));
   for (int t = 0; t < trl.frames(); ++t) {
     trl.seek(t);
     a.seek(t);
@@ -397,6 +407,12 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
     const int span = m.frames == 1 || options.spanFrames == 0 ? m.frames : std::min(options.spanFrames, m.frames);
     const glm::ivec3 cells = cellCount(m.layout.dims);
     const std::size_t bpv = bytesPerVoxel(m.layout.type);
+    const Classifier coarse = coarseClassifier(in.coding, m.valueRange, m.layout.type);
+    // With several spans, the previous span's last decoded frame and this span's, whole: a span's
+    // blocks mark the cells that change relevantly at its first frame.
+    const bool acrossSpans = m.hasSlices() && span < m.frames;
+    std::vector<std::uint8_t> lastDecoded, decodedNow, scratchBefore;
+    if (acrossSpans) decodedNow.assign(m.layout.dims.count() * bpv, 0);
     for (int first = 0; first < m.frames; first += span) {
       SpanInfo si;
       si.first = first;
@@ -454,11 +470,27 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
             bi.nonEmpty = Box{trl.nonEmptyVoxels()->lo + glm::dvec3(bi.lo), trl.nonEmptyVoxels()->hi + glm::dvec3(bi.lo)};
           si.nonEmpty = unite(si.nonEmpty, bi.nonEmpty);
           writeFile(tmp / bi.file, file);
-          if (m.hasSlices() && bi.nonEmpty) writeFrameFiles(tmp, in, m, trl, insides[b - next], bi);
+          if (!m.hasSlices()) continue;
+          const Dims bd = trl.dims();
+          std::optional<CellGrid> region;
+          if (in.inside) region = cellsInside(insides[b - next], bd);
+          std::vector<std::uint64_t> changed;
+          if (!lastDecoded.empty()) {
+            crop(lastDecoded.data(), bpv, m.layout.dims, bi.lo, bd, scratchBefore);
+            changed = FrameBlock::changedCells(scratchBefore.data(), trl.currentData(), bd, m.layout.type, coarse,
+                                               region ? &*region : nullptr);
+            bi.changedAtStart = !changed.empty();
+          }
+          if (bi.nonEmpty) writeFrameFiles(tmp, coarse, trl, insides[b - next], region ? &*region : nullptr, changed, bi);
+          if (acrossSpans) {
+            trl.seek(trl.frames() - 1);
+            uncrop(trl.currentData(), bpv, m.layout.dims, bi.lo, bd, decodedNow);
+          }
         }
         next = end;
       }
       m.spans.push_back(std::move(si));
+      if (acrossSpans) lastDecoded = decodedNow;
     }
     store.modalities_.push_back(std::move(m));
   }
@@ -532,6 +564,7 @@ std::optional<BlockStore> BlockStore::open(const fs::path& dir, const std::strin
           b.trlBytes = jb.at("trl_bytes").get<std::uint64_t>();
           b.checksum = unhex(jb.at("checksum").get<std::string>());
           b.nonEmpty = boxOf(jb.at("non_empty"));
+          b.changedAtStart = jb.at("changed_at_start").get<bool>();
           if (jb.contains("base")) {
             b.base = fileOf(jb.at("base"));
             for (const auto& jf : jb.at("slices")) b.slices.push_back(fileOf(jf));

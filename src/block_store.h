@@ -46,6 +46,10 @@ struct BlockInfo {
   // and one slice per span frame; none otherwise.
   std::optional<StoredFile> base;
   std::vector<StoredFile> slices;
+  // A cell of the block changes relevantly (for the activity's classifier) at the span's first
+  // frame from the previous span's last decoded frame (its base has the cells; an empty block
+  // only this flag).
+  bool changedAtStart = false;
   Dims voxelDims(const Dims& grid) const;
 };
 
@@ -102,7 +106,7 @@ struct LoadedBlock {
 // only that frame's slice.
 class BlockStore {
  public:
-  static constexpr int kEncoderVersion = 3;
+  static constexpr int kEncoderVersion = 4;
 
   // Streams every modality's frames into a new store at `dir` (a span is read once per pass of
   // block encoders that fit buildBytes). The store is built beside `dir` and renamed into place

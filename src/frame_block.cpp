@@ -1,5 +1,6 @@
 #include "frame_block.h"
 
+#include <algorithm>
 #include <bit>
 #include <stdexcept>
 
@@ -29,7 +30,8 @@ void forEachBit(const std::vector<std::uint64_t>& bits, const Fn& fn) {
 }  // namespace
 
 std::vector<std::uint8_t> FrameBlock::basePayload(const Trl& trl, const CellActivity& a,
-                                                  const std::vector<std::uint8_t>& inside) {
+                                                  const std::vector<std::uint8_t>& inside,
+                                                  const std::vector<std::uint64_t>& changedAtStart) {
   if (trl.cursorFrame() != 0 || a.cursor != 0) throw std::logic_error("FrameBlock::basePayload: cursors not at frame 0");
   ByteWriter w;
   w.pod(kBaseMagic);
@@ -43,7 +45,56 @@ std::vector<std::uint8_t> FrameBlock::basePayload(const Trl& trl, const CellActi
   w.array(lastActive);
   w.array(a.hasEvents);
   w.array(inside);
+  w.array(changedAtStart);
   return std::move(w.out);
+}
+
+namespace {
+
+template <class T>
+std::vector<std::uint64_t> changedTyped(const T* before, const T* now, const Dims& d, const Classifier& cl,
+                                        const CellGrid* region) {
+  const Dims cells = CellGrid::cellDims(d);
+  std::vector<std::uint64_t> bits((cells.count() + 63) / 64, 0);
+  const std::size_t sx = d.x > 1 ? 1 : 0, sy = d.y > 1 ? std::size_t(d.x) : 0;
+  const std::size_t sz = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
+  bool any = false;
+  for (int k = 0; k < cells.z; ++k)
+    for (int j = 0; j < cells.y; ++j)
+      for (int i = 0; i < cells.x; ++i) {
+        const std::size_t b = d.linear(i, j, k);
+        const std::size_t o[8] = {b, b + sx, b + sy, b + sx + sy, b + sz, b + sx + sz, b + sy + sz, b + sx + sy + sz};
+        bool changed = false;
+        for (int c = 0; c < 8 && !changed; ++c) changed = before[o[c]] != now[o[c]];
+        if (!changed) continue;
+        const std::size_t cell = cells.linear(i, j, k);
+        if (region && !region->at(cell)) continue;
+        float blo = float(before[o[0]]), bhi = blo, nlo = float(now[o[0]]), nhi = nlo;
+        for (int c = 1; c < 8; ++c) {
+          blo = std::min(blo, float(before[o[c]])), bhi = std::max(bhi, float(before[o[c]]));
+          nlo = std::min(nlo, float(now[o[c]])), nhi = std::max(nhi, float(now[o[c]]));
+        }
+        if (!cl.mayContribute(blo, bhi) && !cl.mayContribute(nlo, nhi)) continue;
+        bits[cell >> 6] |= std::uint64_t(1) << (cell & 63);
+        any = true;
+      }
+  if (!any) bits.clear();
+  return bits;
+}
+
+}  // namespace
+
+std::vector<std::uint64_t> FrameBlock::changedCells(const void* before, const void* now, const Dims& d, VoxelType type,
+                                                    const Classifier& cl, const CellGrid* region) {
+  switch (type) {
+    case VoxelType::UInt8:
+      return changedTyped(static_cast<const std::uint8_t*>(before), static_cast<const std::uint8_t*>(now), d, cl, region);
+    case VoxelType::UInt16:
+      return changedTyped(static_cast<const std::uint16_t*>(before), static_cast<const std::uint16_t*>(now), d, cl, region);
+    case VoxelType::Float32:
+      return changedTyped(static_cast<const float*>(before), static_cast<const float*>(now), d, cl, region);
+  }
+  return {};
 }
 
 std::vector<std::uint8_t> FrameBlock::slicePayload(const Trl& trl, const CellActivity& a) {
@@ -89,8 +140,10 @@ std::shared_ptr<FrameBlock> FrameBlock::fromBase(std::span<const std::uint8_t> b
   r.array(a.hasEvents, cellWords);
   std::vector<std::uint8_t> inside;
   r.array(inside, nv);
+  r.array(fb->changedAtStart_, cellWords);
   if (fb->changing_.size() != (nv + 63) / 64 || lastActive.size() != nc || a.hasEvents.size() != cellWords ||
-      inside.size() != (region ? nv : 0) || !r.done())
+      inside.size() != (region ? nv : 0) || (!fb->changedAtStart_.empty() && fb->changedAtStart_.size() != cellWords) ||
+      !r.done())
     throw std::runtime_error("the block's base arrays do not fit its grid");
   a.state.resize(nc);
   for (std::size_t c = 0; c < nc; ++c) {
@@ -133,7 +186,7 @@ void FrameBlock::applySlice(int t, std::span<const std::uint8_t> slice) {
 }
 
 std::size_t FrameBlock::bytes() const {
-  return values_.size() + changing_.size() * 8 + activity_.state.size() * sizeof(CellActivity::State) +
+  return values_.size() + (changing_.size() + changedAtStart_.size()) * 8 + activity_.state.size() * sizeof(CellActivity::State) +
          (activity_.liveBits.size() + activity_.hasEvents.size()) * 8 + (region_ ? region_->flag.size() : 0);
 }
 

@@ -17,7 +17,8 @@ namespace tvcast {
 // from disk at a given frame"). The store keeps per block
 // - a base, read once while the block stays resident: the values at the span's first frame (the
 //   only value of every voxel that does not change in the span), which voxels change, per cell
-//   its last active frame and whether it has relevant changes, and the region mask;
+//   its last active frame and whether it has relevant changes, the region mask, and which cells
+//   change relevantly at the span's first frame from the previous span's last (changedCells);
 // - per span frame t a slice: the values at t of the changing voxels, the first relevant change
 //   after t of each cell that has relevant changes, and which cells are active at some frame >= t.
 // A slice holds the whole current state, not a difference: any slice applies to any base.
@@ -31,7 +32,13 @@ class FrameBlock {
   // The payloads the store writes; `trl` and `activity` with their cursors at frame 0 (base) or
   // at the slice's frame t. `inside`: per block voxel, empty without a region.
   static std::vector<std::uint8_t> basePayload(const Trl& trl, const CellActivity& activity,
-                                               const std::vector<std::uint8_t>& inside);
+                                               const std::vector<std::uint8_t>& inside,
+                                               const std::vector<std::uint64_t>& changedAtStart);
+  // Bit per cell of a grid of `voxels` whose values go from `before` to `now` (x fastest, typed as
+  // `type`): the change is relevant unless the cell is inactive (classifier, region) at both.
+  static std::vector<std::uint64_t> changedCells(const void* before, const void* now, const Dims& voxels,
+                                                 VoxelType type, const Classifier& classifier,
+                                                 const CellGrid* region);
   static std::vector<std::uint8_t> slicePayload(const Trl& trl, const CellActivity& activity);
 
   // The block from its base payload, at no frame yet; std::runtime_error saying what does not fit.
@@ -47,6 +54,9 @@ class FrameBlock {
   // Valid for the casters' cursor queries (live, state); not to be seeked.
   const CellActivity& activity() const { return activity_; }
   const CellGrid* region() const { return region_.get(); }
+  // Bit per cell: a relevant change at the span's first frame from the previous span's last
+  // (empty for a span without a previous one, or without such changes).
+  const std::vector<std::uint64_t>& changedAtStart() const { return changedAtStart_; }
   std::size_t bytes() const;
 
  private:
@@ -57,6 +67,7 @@ class FrameBlock {
   std::size_t changingCount_ = 0, eventCells_ = 0;
   CellActivity activity_;                 // cells, frames, cursor, state, liveBits, hasEvents
   std::shared_ptr<const CellGrid> region_;
+  std::vector<std::uint64_t> changedAtStart_;
 };
 
 // The classifier the store builds its cell activity for: the transfer function's empty threshold

@@ -37,6 +37,10 @@ struct UnitModality {
   const Classifier* classifier = nullptr;
   bool empty = false;   // no voxel of the block is non-empty in the span: its samples are zero
   bool dead = false;    // no cell of the block is active from the walk's frame on (with activity)
+  // At a span's first frame: bit per cell changing relevantly from the previous span's last frame
+  // (nullptr: none), and whether any cell of the block does.
+  const std::uint64_t* changed = nullptr;
+  bool changedAny = false;
   double boxLo[3], boxHi[3];  // index-space region of the block's cells (open at the grid's faces)
 };
 
@@ -55,6 +59,7 @@ struct WalkState {
   int samples = 0;
   int stop = INT_MAX;   // the sample of early termination
   int firstActive[kMaxModalities], lastActive[kMaxModalities];
+  bool changed = false;  // probe: a sample's cell changed at the span's first frame
 };
 
 // Continues a ray over its samples in the unit, from st.k, onto st.acc. Stops at the first sample
@@ -148,6 +153,93 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
       st.stop = k;
       return;
     }
+  }
+}
+
+// At a span's first frame (span frame 0), goes over a ray's samples in the unit from st.k through
+// st.stop (its last composited sample at the previous span's last frame, INT_MAX: all) without
+// sampling them. Stops with st.changed when a sample's cell changes relevantly at the span's start
+// (the ray is then recast); otherwise takes st.next and the SL3 bounds as a cast at frame 0 would.
+// The samples the previous cast composited up to st.stop are then unchanged, and so is the colour.
+void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange* ranges, WalkState& st) {
+  for (;;) {
+    const int k = st.k;
+    if (k > st.stop) {
+      st.done = true;
+      return;
+    }
+    ModalityMask present = 0;
+    int nextStart = INT_MAX;
+    for (int m = 0; m < n; ++m) {
+      const SampleRange& r = ranges[m];
+      if (r.empty()) continue;
+      if (k < r.k0) nextStart = std::min(nextStart, r.k0);
+      else if (k <= r.k1) present |= ModalityMask(1u << m);
+    }
+    if (!present) {
+      if (nextStart == INT_MAX) {
+        st.done = true;
+        return;
+      }
+      st.k = nextStart;
+      continue;
+    }
+    CellPosition cp[kMaxModalities];
+    for (int m = 0; m < n; ++m) {
+      const UnitModality& um = u[m];
+      if (!((present >> m) & 1u)) {
+        const bool before = ranges[m].empty() || k < ranges[m].k0;
+        if (um.status != (before ? OutOfCoreRenderer::kBefore : OutOfCoreRenderer::kAfter)) return;
+        continue;
+      }
+      if (um.status < 0) return;
+      CellPosition c = locate(um.grid, ray.modality[m].position(k));
+      if (c.i < um.lo.x || c.i >= um.hi.x || c.j < um.lo.y || c.j >= um.hi.y || c.k < um.lo.z || c.k >= um.hi.z) return;
+      c.i -= um.lo.x;
+      c.j -= um.lo.y;
+      c.k -= um.lo.z;
+      cp[m] = c;
+    }
+    bool leap = true;
+    for (int m = 0; m < n; ++m) {
+      if (!((present >> m) & 1u)) continue;
+      const UnitModality& um = u[m];
+      if (um.empty && um.changedAny) {  // an empty block with a change: conservatively changed
+        st.changed = st.done = true;
+        return;
+      }
+      leap = leap && !um.changedAny && (um.empty || um.dead);
+    }
+    if (leap) {
+      int to = st.stop == INT_MAX ? INT_MAX : st.stop + 1;
+      for (int m = 0; m < n; ++m) {
+        const SampleRange& r = ranges[m];
+        if ((present >> m) & 1u) to = std::min(to, leapOutOf(ray.modality[m], u[m].boxLo, u[m].boxHi, k));
+        if (r.empty()) continue;
+        if (r.k0 > k) to = std::min(to, r.k0);
+        if (r.k1 >= k) to = std::min(to, r.k1 + 1);
+      }
+      st.k = std::max(to, k + 1);
+      continue;
+    }
+    for (int m = 0; m < n; ++m) {
+      if (!((present >> m) & 1u)) continue;
+      const UnitModality& um = u[m];
+      if (um.empty) continue;
+      const std::size_t cell = cellIndex(um.cells, cp[m]);
+      if (um.changed && ((um.changed[cell >> 6] >> (cell & 63)) & 1u)) {
+        st.changed = st.done = true;
+        return;
+      }
+      if (!um.activity->live(cell)) continue;
+      const CellActivity::State cs = um.activity->state[cell];
+      st.next = std::min(st.next, int(cs.next));
+      if (CellActivity::activeFrom(cs, 1)) {
+        if (st.firstActive[m] == INT_MAX) st.firstActive[m] = k;
+        st.lastActive[m] = k;
+      }
+    }
+    st.k = k + 1;
   }
 }
 
@@ -386,6 +478,7 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
       um.boxLo[a] = bi.lo[a] <= 0 ? -std::numeric_limits<double>::infinity() : double(bi.lo[a]);
       um.boxHi[a] = bi.hi[a] >= gn[a] ? std::numeric_limits<double>::infinity() : double(bi.hi[a]);
     }
+    um.changedAny = bi.changedAtStart;
     if (!bi.nonEmpty) {
       um.empty = true;
       ++emptyBlocks;
@@ -402,6 +495,7 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
       um.region = fb->region();
       um.data = fb->data();
       um.dead = noCellLive(fb->activity());
+      um.changed = fb->changedAtStart().empty() ? nullptr : fb->changedAtStart().data();
       ub.frameHeld[m] = std::move(fb);
       continue;
     }
@@ -468,6 +562,27 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
     for (int m = 0; m < n; ++m) r.modality[m] = views_[std::size_t(m)].ray(x, y);
     return r;
   };
+  // SL3: a ray's ranges after its samples were walked at span frame `lt` (cast or probed).
+  auto refineRanges = [&](std::size_t p, const WalkState& st) {
+    SampleRange* rp = ranges.data() + p * std::size_t(n);
+    for (int m = 0; m < n; ++m) {
+      const SampleRange r = rp[m];
+      const bool terminated = st.stop != INT_MAX;
+      if (r.empty() || (terminated && st.stop < r.k0)) continue;
+      const bool cut = terminated && st.stop < r.k1;
+      SampleRange o;
+      o.k0 = st.firstActive[m] != INT_MAX ? st.firstActive[m] : cut ? st.stop + 1 : r.k1 + 1;
+      o.k1 = cut ? r.k1 : st.lastActive[m];
+      rp[m] = o;
+    }
+  };
+  // Across a span boundary the rays are probed (every time-varying modality read from frame files,
+  // whose bases mark the cells that change at the span's start).
+  bool canProbe = !bf;
+  for (int m = 0; m < n; ++m) canProbe = canProbe && (mods[std::size_t(m)].frames == 1 || fromSlices_[m]);
+  std::vector<std::uint8_t> probing;  // per pixel at a span's first frame: 1 probed, 2 kept its colour
+  std::vector<WalkState> pst;
+  int lastRendered = INT_MIN;
   for (int t = first; t <= last; ++t) {
     const auto start = std::chrono::steady_clock::now();
     const std::int64_t reads0 = cache_.reads(), bytes0 = cache_.bytesRead();
@@ -491,13 +606,60 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
             next[p] = t;
           }
       });
+      // Following the previous span's last frame: a ray keeps its colour unless a sample it
+      // composited then changes at this frame.
+      probing.clear();
+      if (canProbe && t == lastRendered + 1) {
+        probing.assign(pixels, 0);
+        pst.assign(pixels, WalkState{});
+        for (std::size_t p = 0; p < pixels; ++p) {
+          const SampleRange* rp = ranges.data() + p * std::size_t(n);
+          if (noSamples(rp, n)) continue;
+          probing[p] = 1;
+          WalkState& st = pst[p];
+          st.k = startOf(rp, n);
+          st.stop = state[p].stop;
+          st.next = sp.frames;
+          for (int m = 0; m < n; ++m) st.firstActive[m] = INT_MAX, st.lastActive[m] = -1;
+        }
+        FrameStats unused;
+        for (const Unit& u : sp.units) {
+          if (!unitHasWork(u, w, [&](std::size_t p) { return probing[p] != 0; }, [&](std::size_t p) { return !pst[p].done; },
+                           unused))
+            continue;
+          UnitBlocks ub;
+          loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, sp.frames, true, fromSlices_, lt, nullptr, ub,
+                   unused.blocksEmpty);
+          seekUnit(cache_, ub, u, n, sp.modalitySpan, lt);
+          forEachTileIn(u.x0, u.y0, u.x1, u.y1, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
+            for (int y = y0; y < y1; ++y)
+              for (int x = x0; x < x1; ++x) {
+                const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+                if (probing[p] && !pst[p].done) probe(ub.mod, n, rayOf(x, y), ranges.data() + p * std::size_t(n), pst[p]);
+              }
+          });
+        }
+        for (std::size_t p = 0; p < pixels; ++p) {
+          if (!probing[p]) continue;
+          const WalkState& st = pst[p];
+          if (!st.done)
+            throw std::logic_error("out-of-core rendering: a probed ray's samples were not all visited");
+          if (st.changed) continue;  // due now
+          next[p] = sp.first + std::min(st.next, sp.frames);
+          probing[p] = 2;  // its ranges are refined with the frame's casts
+        }
+      }
     }
+    lastRendered = t;
     beginCasts(pixels);
     for (std::size_t p = 0; p < pixels; ++p) {
       const SampleRange* rp = ranges.data() + p * std::size_t(n);
       due[p] = 0;
       if (noSamples(rp, n)) {
-        if (next[p] == t) image.pixels[p] = {};  // nothing left to sample: transparent
+        if (next[p] == t) {  // nothing left to sample: transparent, nothing composited
+          image.pixels[p] = {};
+          state[p].stop = INT_MAX;
+        }
         next[p] = INT_MAX;
         ++stats.raysMissed;
         continue;
@@ -550,20 +712,12 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
       }
       // Next cast: at the first relevant change, or at the next span's first frame.
       next[p] = sp.first + std::min(st.next, sp.frames);
-      if (refine) {
-        SampleRange* rp = ranges.data() + p * std::size_t(n);
-        for (int m = 0; m < n; ++m) {
-          const SampleRange r = rp[m];
-          const bool terminated = st.stop != INT_MAX;
-          if (r.empty() || (terminated && st.stop < r.k0)) continue;
-          const bool cut = terminated && st.stop < r.k1;
-          SampleRange o;
-          o.k0 = st.firstActive[m] != INT_MAX ? st.firstActive[m] : cut ? st.stop + 1 : r.k1 + 1;
-          o.k1 = cut ? r.k1 : st.lastActive[m];
-          rp[m] = o;
-        }
-      }
+      if (refine) refineRanges(p, st);
     }
+    if (refine && !probing.empty())
+      for (std::size_t p = 0; p < pixels; ++p)
+        if (probing[p] == 2) refineRanges(p, pst[p]);
+    probing.clear();
     stats.samples = samples;
     stats.tbufferBytes = std::int64_t(pixels * (sizeof(int) + std::size_t(n) * sizeof(SampleRange)));
     stats.blocksRead = cache_.reads() - reads0;

@@ -23,7 +23,9 @@ namespace tvcast {
 // footprint is opaque, or when none of its pixels is due.
 //
 // Methods: bf-sl1 (every ray at every frame), coh-sl1 and coh-sl3 (only the due rays of the
-// T-Buffer, SL3 refining each modality's range), simul (per span, every frame of the span rendered
+// T-Buffer, SL3 refining each modality's range; at a span's first frame that follows the previous
+// span's last, a ray keeps its colour unless a sample it composited there changes, which the
+// blocks' bases mark, and is otherwise only walked for its next prediction), simul (per span, every frame of the span rendered
 // through each unit's blocks before the next unit; a ray's run through a unit is recast only when
 // the colour in front of it or one of its samples changed). A time-varying block is read from its
 // frame files (FrameBlock): its base while it is not resident, and at each frame only that

@@ -229,6 +229,85 @@ TEST(OutOfCore, FrameFilesAreExactForAnyOpacity) {
   EXPECT_EQ(differing, 40);
 }
 
+TEST(OutOfCore, RaysKeepTheirColourAcrossSpansUnlessTheirSamplesChange) {
+  // The moving ball leaves blocks at span starts (empty in the new span, not in the last frame of
+  // the previous one) and enters others; a ray is recast at a span's first frame only when a
+  // sample it composited changes there.
+  const Sequence seq = makeMovingball(64, 9);
+  const TransferFunction tf = scenes::fireballTf();
+  OocScene s;
+  s.options.spanFrames = 2;
+  s.options.blockBytes = 20000;
+  s.inputs.push_back(StoreInput{seq, tf, 0.0, nullptr});
+  s.scene.modalities.push_back(makeModalityData(seq, tf, 0.0, nullptr, 2));
+  s.camera = scenes::obliqueCamera(160, 60);
+  s.settings.step_mm = 0.9;
+  StoreDir dir;
+  auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "x"));
+  int leftBlocks = 0, enteredBlocks = 0;
+  for (std::size_t si = 1; si < store->modalities()[0].spans.size(); ++si)
+    for (const BlockInfo& b : store->modalities()[0].spans[si].blocks) {
+      leftBlocks += b.changedAtStart && !b.nonEmpty ? 1 : 0;
+      enteredBlocks += b.changedAtStart && b.nonEmpty ? 1 : 0;
+    }
+  EXPECT_GT(leftBlocks, 0);
+  EXPECT_GT(enteredBlocks, 0);
+  const std::vector<Image> ref = renderInCore(s.scene, s.camera, s.settings);
+  std::vector<FrameStats> bf;
+  renderOutOfCore(store, s, Method::BfSl1, 0, &bf);
+  for (Method m : {Method::CohSl1, Method::CohSl3}) {
+    std::vector<FrameStats> stats;
+    const std::vector<Image> got = renderOutOfCore(store, s, m, 0, &stats);
+    ASSERT_EQ(got.size(), ref.size());
+    for (std::size_t f = 0; f < ref.size(); ++f) ASSERT_TRUE(got[f] == ref[f]) << toString(m) << " frame " << f;
+    // At a later span's first frame far fewer rays are cast than brute force casts.
+    for (std::size_t f = 2; f < stats.size(); f += 2)
+      EXPECT_LT(stats[f].raysCast * 2, bf[f].raysCast) << toString(m) << " frame " << f;
+  }
+}
+
+TEST(OutOfCore, ARayThroughWhatVanishesIsRecastAtOrAfterASpanStart) {
+  // A cube that vanishes at the second span's first frame (its blocks are then empty in that span,
+  // and only their flag says that they changed) or at its second frame (a ray that keeps its colour
+  // at the span's start must still be recast then); another cube stays.
+  for (const int vanishAt : {3, 4}) {
+    std::vector<Volume> frames;
+    for (int f = 0; f < 6; ++f) {
+      Volume v(Dims{48, 48, 48}, VoxelType::UInt8);
+      for (int k = 0; k < 48; ++k)
+        for (int j = 0; j < 48; ++j)
+          for (int i = 0; i < 48; ++i) {
+            const bool vanishing = f < vanishAt && i >= 8 && i < 14 && j >= 8 && j < 14 && k >= 8 && k < 14;
+            const bool staying = i >= 30 && i < 40 && j >= 30 && j < 40 && k >= 30 && k < 40;
+            v.set(i, j, k, vanishing ? 200 : staying ? 150 : 0);
+          }
+      frames.push_back(std::move(v));
+    }
+    const Sequence seq = Sequence::fromFrames("vanishing", frames);
+    const TransferFunction tf = scenes::fireballTf();
+    OocScene s;
+    s.options.spanFrames = 3;
+    s.options.blockBytes = 4000;
+    s.inputs.push_back(StoreInput{seq, tf, 0.0, nullptr});
+    s.scene.modalities.push_back(makeModalityData(seq, tf, 0.0, nullptr, 3));
+    s.camera = scenes::obliqueCamera(120, 50);
+    s.settings.step_mm = 0.8;
+    StoreDir dir;
+    auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "v"));
+    int vanished = 0;
+    for (const BlockInfo& b : store->modalities()[0].spans[1].blocks) vanished += b.changedAtStart && !b.nonEmpty ? 1 : 0;
+    if (vanishAt == 3) EXPECT_GT(vanished, 0);
+    const std::vector<Image> ref = renderInCore(s.scene, s.camera, s.settings);
+    EXPECT_FALSE(ref[std::size_t(vanishAt) - 1] == ref[std::size_t(vanishAt)]);
+    for (Method m : {Method::CohSl1, Method::CohSl3}) {
+      const std::vector<Image> got = renderOutOfCore(store, s, m, 0);
+      ASSERT_EQ(got.size(), ref.size());
+      for (std::size_t f = 0; f < ref.size(); ++f)
+        ASSERT_TRUE(got[f] == ref[f]) << toString(m) << " frame " << f << ", vanishing at " << vanishAt;
+    }
+  }
+}
+
 TEST(OutOfCore, TheStoreSplitsWhereTheDataChanges) {
   // A 32^3 volume whose changes are all in one corner: the octree splits there and not elsewhere.
   std::vector<Volume> frames;
