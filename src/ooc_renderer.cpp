@@ -62,6 +62,58 @@ struct WalkState {
   bool changed = false;  // probe: a sample's cell changed at the span's first frame
 };
 
+// Where the ray's next sample stands in a unit, from sample k on: moved to the next sample that
+// some modality's range holds (kDone when there is none), then kOutside when it lies outside the
+// unit, else kIn with the cell positions of the modalities present (`present`) in their blocks.
+enum class SampleAt { kIn, kDone, kOutside };
+SampleAt locateSample(const UnitModality* u, int n, const SceneRay& ray, const SampleRange* ranges, int& k,
+                      ModalityMask& present, CellPosition* cp) {
+  for (;;) {
+    present = 0;
+    int nextStart = INT_MAX;
+    for (int m = 0; m < n; ++m) {
+      const SampleRange& r = ranges[m];
+      if (r.empty()) continue;
+      if (k < r.k0) nextStart = std::min(nextStart, r.k0);
+      else if (k <= r.k1) present |= ModalityMask(1u << m);
+    }
+    if (present) break;
+    if (nextStart == INT_MAX) return SampleAt::kDone;
+    k = nextStart;
+  }
+  for (int m = 0; m < n; ++m) {
+    const UnitModality& um = u[m];
+    if (!((present >> m) & 1u)) {
+      const bool before = ranges[m].empty() || k < ranges[m].k0;
+      if (um.status != (before ? OutOfCoreRenderer::kBefore : OutOfCoreRenderer::kAfter)) return SampleAt::kOutside;
+      continue;
+    }
+    if (um.status < 0) return SampleAt::kOutside;
+    CellPosition c = locate(um.grid, ray.modality[m].position(k));
+    if (c.i < um.lo.x || c.i >= um.hi.x || c.j < um.lo.y || c.j >= um.hi.y || c.k < um.lo.z || c.k >= um.hi.z)
+      return SampleAt::kOutside;
+    c.i -= um.lo.x;
+    c.j -= um.lo.y;
+    c.k -= um.lo.z;
+    cp[m] = c;
+  }
+  return SampleAt::kIn;
+}
+
+// From sample k, whose present modalities' samples are all zero while each stays in its block:
+// the next sample where one of them may leave its block or a modality's range starts or ends.
+int leapTarget(const UnitModality* u, int n, const SceneRay& ray, const SampleRange* ranges, ModalityMask present, int k) {
+  int to = INT_MAX;
+  for (int m = 0; m < n; ++m) {
+    const SampleRange& r = ranges[m];
+    if ((present >> m) & 1u) to = std::min(to, leapOutOf(ray.modality[m], u[m].boxLo, u[m].boxHi, k));
+    if (r.empty()) continue;
+    if (r.k0 > k) to = std::min(to, r.k0);
+    if (r.k1 >= k) to = std::min(to, r.k1 + 1);
+  }
+  return to;
+}
+
 // Continues a ray over its samples in the unit, from st.k, onto st.acc. Stops at the first sample
 // outside the unit (st.k is then that sample), at early termination or past the ray's last sample
 // (st.done). With Predict (the TRL methods at span frame t), samples of cells inactive from t on
@@ -73,54 +125,19 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
   const float maxA = settings.maxOpacity;
   const Interpolation interp = settings.interpolation;
   for (;;) {
-    const int k = st.k;
-    ModalityMask present = 0;
-    int nextStart = INT_MAX;
-    for (int m = 0; m < n; ++m) {
-      const SampleRange& r = ranges[m];
-      if (r.empty()) continue;
-      if (k < r.k0) nextStart = std::min(nextStart, r.k0);
-      else if (k <= r.k1) present |= ModalityMask(1u << m);
-    }
-    if (!present) {
-      if (nextStart == INT_MAX) {
-        st.done = true;
-        return;
-      }
-      st.k = nextStart;
-      continue;
-    }
+    ModalityMask present;
     CellPosition cp[kMaxModalities];
-    for (int m = 0; m < n; ++m) {
-      const UnitModality& um = u[m];
-      if (!((present >> m) & 1u)) {
-        const bool before = ranges[m].empty() || k < ranges[m].k0;
-        if (um.status != (before ? OutOfCoreRenderer::kBefore : OutOfCoreRenderer::kAfter)) return;
-        continue;
-      }
-      if (um.status < 0) return;
-      CellPosition c = locate(um.grid, ray.modality[m].position(k));
-      if (c.i < um.lo.x || c.i >= um.hi.x || c.j < um.lo.y || c.j >= um.hi.y || c.k < um.lo.z || c.k >= um.hi.z) return;
-      c.i -= um.lo.x;
-      c.j -= um.lo.y;
-      c.k -= um.lo.z;
-      cp[m] = c;
-    }
+    const SampleAt at = locateSample(u, n, ray, ranges, st.k, present, cp);
+    if (at == SampleAt::kDone) st.done = true;
+    if (at != SampleAt::kIn) return;
+    const int k = st.k;
     // Every present modality's block is empty, or inactive from t on: every sample until one of
     // them may leave its block (or a modality's range starts or ends) is zero. Leap there.
     bool leap = true;
     for (int m = 0; m < n && leap; ++m)
       if ((present >> m) & 1u) leap = u[m].empty || (Predict && u[m].dead);
     if (leap) {
-      int to = INT_MAX;
-      for (int m = 0; m < n; ++m) {
-        const SampleRange& r = ranges[m];
-        if ((present >> m) & 1u) to = std::min(to, leapOutOf(ray.modality[m], u[m].boxLo, u[m].boxHi, k));
-        if (r.empty()) continue;
-        if (r.k0 > k) to = std::min(to, r.k0);
-        if (r.k1 >= k) to = std::min(to, r.k1 + 1);
-      }
-      st.k = to;
+      st.k = leapTarget(u, n, ray, ranges, present, k);
       continue;
     }
     Rgba s[kMaxModalities];
@@ -163,43 +180,15 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
 // The samples the previous cast composited up to st.stop are then unchanged, and so is the colour.
 void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange* ranges, WalkState& st) {
   for (;;) {
-    const int k = st.k;
-    if (k > st.stop) {
+    ModalityMask present;
+    CellPosition cp[kMaxModalities];
+    const SampleAt at = locateSample(u, n, ray, ranges, st.k, present, cp);
+    if (at == SampleAt::kDone || st.k > st.stop) {
       st.done = true;
       return;
     }
-    ModalityMask present = 0;
-    int nextStart = INT_MAX;
-    for (int m = 0; m < n; ++m) {
-      const SampleRange& r = ranges[m];
-      if (r.empty()) continue;
-      if (k < r.k0) nextStart = std::min(nextStart, r.k0);
-      else if (k <= r.k1) present |= ModalityMask(1u << m);
-    }
-    if (!present) {
-      if (nextStart == INT_MAX) {
-        st.done = true;
-        return;
-      }
-      st.k = nextStart;
-      continue;
-    }
-    CellPosition cp[kMaxModalities];
-    for (int m = 0; m < n; ++m) {
-      const UnitModality& um = u[m];
-      if (!((present >> m) & 1u)) {
-        const bool before = ranges[m].empty() || k < ranges[m].k0;
-        if (um.status != (before ? OutOfCoreRenderer::kBefore : OutOfCoreRenderer::kAfter)) return;
-        continue;
-      }
-      if (um.status < 0) return;
-      CellPosition c = locate(um.grid, ray.modality[m].position(k));
-      if (c.i < um.lo.x || c.i >= um.hi.x || c.j < um.lo.y || c.j >= um.hi.y || c.k < um.lo.z || c.k >= um.hi.z) return;
-      c.i -= um.lo.x;
-      c.j -= um.lo.y;
-      c.k -= um.lo.z;
-      cp[m] = c;
-    }
+    if (at == SampleAt::kOutside) return;
+    const int k = st.k;
     bool leap = true;
     for (int m = 0; m < n; ++m) {
       if (!((present >> m) & 1u)) continue;
@@ -211,15 +200,7 @@ void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange*
       leap = leap && !um.changedAny && (um.empty || um.dead);
     }
     if (leap) {
-      int to = st.stop == INT_MAX ? INT_MAX : st.stop + 1;
-      for (int m = 0; m < n; ++m) {
-        const SampleRange& r = ranges[m];
-        if ((present >> m) & 1u) to = std::min(to, leapOutOf(ray.modality[m], u[m].boxLo, u[m].boxHi, k));
-        if (r.empty()) continue;
-        if (r.k0 > k) to = std::min(to, r.k0);
-        if (r.k1 >= k) to = std::min(to, r.k1 + 1);
-      }
-      st.k = std::max(to, k + 1);
+      st.k = leapTarget(u, n, ray, ranges, present, k);
       continue;
     }
     for (int m = 0; m < n; ++m) {

@@ -75,6 +75,20 @@ OocScene makeOocScene(unsigned seed) {
   return out;
 }
 
+// One modality with the fireball's transfer function, spans of `spanFrames`, an oblique camera.
+OocScene singleModalityScene(const Sequence& seq, int spanFrames, std::size_t blockBytes, double distance, int size,
+                             double step_mm) {
+  const TransferFunction tf = scenes::fireballTf();
+  OocScene s;
+  s.options.spanFrames = spanFrames;
+  s.options.blockBytes = blockBytes;
+  s.inputs.push_back(StoreInput{seq, tf, 0.0, nullptr});
+  s.scene.modalities.push_back(makeModalityData(seq, tf, 0.0, nullptr, spanFrames));
+  s.camera = scenes::obliqueCamera(distance, size);
+  s.settings.step_mm = step_mm;
+  return s;
+}
+
 std::vector<Image> renderInCore(const Scene& scene, const Camera& cam, RenderSettings rs) {
   rs.method = Method::BfSl1;
   auto r = makeRenderer(scene, cam, rs);
@@ -144,14 +158,7 @@ TEST(OutOfCore, FrameToFrameReadsOnlyEachFramesSlices) {
   // The fireball changes everywhere at every frame until its layers freeze: a span's block files
   // hold every code of the span, a frame's slices only the current ones.
   const Sequence seq = makeFireball(24, 16);
-  const TransferFunction tf = scenes::fireballTf();
-  OocScene s;
-  s.options.spanFrames = 8;
-  s.options.blockBytes = 12000;
-  s.inputs.push_back(StoreInput{seq, tf, 0.0, nullptr});
-  s.scene.modalities.push_back(makeModalityData(seq, tf, 0.0, nullptr, 8));
-  s.camera = scenes::obliqueCamera(80, 40);
-  s.settings.step_mm = 0.7;
+  const OocScene s = singleModalityScene(seq, 8, 12000, 80, 40, 0.7);
   StoreDir dir;
   auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "f"));
   const StoredModality& sm = store->modalities()[0];
@@ -234,14 +241,7 @@ TEST(OutOfCore, RaysKeepTheirColourAcrossSpansUnlessTheirSamplesChange) {
   // the previous one) and enters others; a ray is recast at a span's first frame only when a
   // sample it composited changes there.
   const Sequence seq = makeMovingball(64, 9);
-  const TransferFunction tf = scenes::fireballTf();
-  OocScene s;
-  s.options.spanFrames = 2;
-  s.options.blockBytes = 20000;
-  s.inputs.push_back(StoreInput{seq, tf, 0.0, nullptr});
-  s.scene.modalities.push_back(makeModalityData(seq, tf, 0.0, nullptr, 2));
-  s.camera = scenes::obliqueCamera(160, 60);
-  s.settings.step_mm = 0.9;
+  const OocScene s = singleModalityScene(seq, 2, 20000, 160, 60, 0.9);
   StoreDir dir;
   auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "x"));
   int leftBlocks = 0, enteredBlocks = 0;
@@ -284,14 +284,7 @@ TEST(OutOfCore, ARayThroughWhatVanishesIsRecastAtOrAfterASpanStart) {
       frames.push_back(std::move(v));
     }
     const Sequence seq = Sequence::fromFrames("vanishing", frames);
-    const TransferFunction tf = scenes::fireballTf();
-    OocScene s;
-    s.options.spanFrames = 3;
-    s.options.blockBytes = 4000;
-    s.inputs.push_back(StoreInput{seq, tf, 0.0, nullptr});
-    s.scene.modalities.push_back(makeModalityData(seq, tf, 0.0, nullptr, 3));
-    s.camera = scenes::obliqueCamera(120, 50);
-    s.settings.step_mm = 0.8;
+    const OocScene s = singleModalityScene(seq, 3, 4000, 120, 50, 0.8);
     StoreDir dir;
     auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "v"));
     int vanished = 0;
@@ -500,14 +493,7 @@ TEST(BonOctree, FrontToBackPutsTheEyeSideFirst) {
 TEST(OutOfCore, PhantomsEqualInCoreWithSpansAndATinyBudget) {
   for (int which = 0; which < 2; ++which) {
     const Sequence seq = which == 0 ? makeFireball(24, 7) : makeMovingball(28, 7);
-    const TransferFunction tf = scenes::fireballTf();
-    OocScene s;
-    s.options.spanFrames = 3;
-    s.options.blockBytes = 6000;
-    s.inputs.push_back(StoreInput{seq, tf, 0.0, nullptr});
-    s.scene.modalities.push_back(makeModalityData(seq, tf, 0.0, nullptr, 3));
-    s.camera = scenes::obliqueCamera(80, 40);
-    s.settings.step_mm = 0.7;
+    const OocScene s = singleModalityScene(seq, 3, 6000, 80, 40, 0.7);
     StoreDir dir;
     auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "p"));
     EXPECT_GT(store->blockCount(), 3u * 8u);
@@ -515,7 +501,7 @@ TEST(OutOfCore, PhantomsEqualInCoreWithSpansAndATinyBudget) {
     for (Method m : {Method::BfSl1, Method::CohSl1, Method::CohSl3, Method::Simul}) {
       RenderSettings rs = s.settings;
       rs.method = m;
-      const std::size_t fixed = OutOfCoreRenderer(store, {tf}, s.scene.fusion, s.camera, rs, 0).fixedBytes();
+      const std::size_t fixed = OutOfCoreRenderer(store, {s.scene.modalities[0].tf}, s.scene.fusion, s.camera, rs, 0).fixedBytes();
       const std::size_t blocks = 30000;  // a few blocks at a time
       std::vector<FrameStats> stats;
       const std::vector<Image> got = renderOutOfCore(store, s, m, fixed + blocks, &stats);
