@@ -726,6 +726,7 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
   std::vector<std::uint8_t> prevDone(pixels);
   std::vector<Rgba> acc;
   std::vector<std::uint8_t> done, cast;
+  std::vector<std::uint32_t> unitPixels;
   {
     int longest = 1;
     for (const Span& sp : spans_) longest = std::max(longest, sp.frames);
@@ -784,22 +785,27 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
       }
       loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, L, true, fromSlices_, t0, copies, ub,
                spanStats.blocksEmpty);
+      // The footprint's rays not past their last sample: the frames below go through these only.
+      unitPixels.clear();
       for (int y = u.y0; y < u.y1; ++y)
         for (int x = u.x0; x < u.x1; ++x) {
           const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
           prevFrame[p] = INT_MIN;
           kOut[p] = kAt[p];
           finishedOut[p] = finished[p];
+          if (!finished[p]) unitPixels.push_back(std::uint32_t(p));
         }
+      const int count = int(unitPixels.size());
       for (int lt = t0; lt <= t1; ++lt) {
         seekUnit(cache_, ub, u, n, sp.modalitySpan, lt, copies);
-        forEachTileIn(u.x0, u.y0, u.x1, u.y1, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
+        // Chunks of the list for the threads; a short list runs on this thread.
+        forEachTile(count, 1, 256, count < 1024 ? 1 : settings_.threads, [&](int i0, int, int i1, int) {
           std::int64_t tileSamples = 0;
-          for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) {
-              const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+          for (int i = i0; i < i1; ++i) {
+              const std::size_t p = unitPixels[std::size_t(i)];
+              const int x = int(p % std::size_t(w)), y = int(p / std::size_t(w));
               const std::size_t q = std::size_t(lt) * pixels + p;
-              if (finished[p] || done[q]) continue;
+              if (done[q]) continue;
               const Rgba in = acc[q];
               // The run gives the same colour as at the frame before when the colour in front of it
               // is the same and none of its samples changed since.
