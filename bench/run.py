@@ -287,7 +287,7 @@ def out_of_core_section(out, large):
          "`tvcast bench STUDY [--memory-budget SIZE]` from the study's block store (time spans x BON-octree blocks). Gains are "
          "relative to out-of-core BF-SL1 from the same store; peak RSS is the whole process's (store build included when "
          "it was built in the run). Paper (Table 3, out of core): multiball Coh-SL1 0.04, Coh-SL3 0.04, Simul 0.03." +
-         ("" if large else " `scripts/bench --large` adds movingball 512^3 x 100 under 2 GiB."), "",
+         ("" if large else " `scripts/bench --large` adds movingball-512 and multiball-512 under 2 GiB."), "",
          md_table(["study", "render", "store", "budget", "peak RSS", "method", "total (s)", "gain", "blocks read",
                    "rendered", "skipped opaque / unchanged", "= BF-SL1"], rows), ""]
     return r
@@ -308,7 +308,7 @@ def main():
     ap.add_argument("--out-of-core-only", action="store_true",
                     help="only the out-of-core benches, written to DIR/OUT_OF_CORE.md")
     ap.add_argument("--large", action="store_true",
-                    help="also the out-of-core movingball 512^3 x 100 under 2 GiB (about 6 minutes, a 110 MB store)")
+                    help="also the out-of-core movingball-512 and multiball-512 under 2 GiB (about a minute, three more to build their stores)")
     a = ap.parse_args()
     out = os.path.abspath(a.out)
     if a.sweep_charts:
