@@ -21,7 +21,7 @@ namespace tvcast {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-Dims BlockInfo::voxelDims(const Dims& grid) const {
+Dims BlockInfo::voxelDimsOf(const glm::ivec3& lo, const glm::ivec3& hi, const Dims& grid) {
   auto axis = [](int lo, int hi, int n) { return std::min(hi, n - 1) - lo + 1; };
   return {axis(lo.x, hi.x, grid.x), axis(lo.y, hi.y, grid.y), axis(lo.z, hi.z, grid.z)};
 }
@@ -180,7 +180,7 @@ SpanEstimate estimateSpan(const StoreInput& in, int first, int frames, int grain
 // Bytes of a block in memory: its TRL (values, bits, cursors, codes) and the cell activity built
 // from it at load (a state per cell, bit sets, relevant change frames).
 double residentEstimate(const StoredModality& m, const SpanEstimate& e, const glm::ivec3& lo, const glm::ivec3& hi) {
-  const Dims vd = BlockInfo{"", lo, hi}.voxelDims(m.layout.dims);
+  const Dims vd = BlockInfo::voxelDimsOf(lo, hi, m.layout.dims);
   const double voxels = double(vd.count());
   const double bpv = double(bytesPerVoxel(m.layout.type));
   const glm::ivec3 blo = lo / m.grain, bhi = glm::min((hi + m.grain - 1) / m.grain, e.bricks);
@@ -203,7 +203,7 @@ bool separatesEmptySpace(const StoredModality& m, const SpanEstimate& e, const g
 
 // Memory of a block's encoder over a span.
 double encoderEstimate(const StoredModality& m, const SpanEstimate& e, const OctreeLeaf& leaf) {
-  const Dims vd = BlockInfo{"", leaf.lo, leaf.hi}.voxelDims(m.layout.dims);
+  const Dims vd = BlockInfo::voxelDimsOf(leaf.lo, leaf.hi, m.layout.dims);
   const double bpv = double(bytesPerVoxel(m.layout.type));
   const glm::ivec3 blo = leaf.lo / m.grain, bhi = glm::min((leaf.hi + m.grain - 1) / m.grain, e.bricks);
   return double(vd.count()) * (3.0 * bpv + 2.0) + e.sum(e.changes, blo, bhi) * 12.0 + 1024.0;
@@ -434,7 +434,7 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
         std::vector<std::vector<std::uint8_t>> insides(end - next);
         std::vector<std::uint8_t> scratch;
         for (std::size_t b = next; b < end; ++b) {
-          const Dims bd = BlockInfo{"", leaves[b].lo, leaves[b].hi}.voxelDims(m.layout.dims);
+          const Dims bd = BlockInfo::voxelDimsOf(leaves[b].lo, leaves[b].hi, m.layout.dims);
           GridLayout bl{bd, m.layout.type, m.layout.worldFromIndex};
           if (in.inside) crop(in.inside->data(), 1, m.layout.dims, leaves[b].lo, bd, insides[b - next]);
           encoders.emplace_back(m.name + " block " + leaves[b].path, bl, si.frames, in.coding, in.tolerance,
@@ -448,7 +448,7 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
           const void* data = nullptr;
           std::visit([&](const auto& s) { data = s.data(); }, f.storage());
           for (std::size_t b = next; b < end; ++b) {
-            const Dims bd = BlockInfo{"", leaves[b].lo, leaves[b].hi}.voxelDims(m.layout.dims);
+            const Dims bd = BlockInfo::voxelDimsOf(leaves[b].lo, leaves[b].hi, m.layout.dims);
             crop(data, bpv, m.layout.dims, leaves[b].lo, bd, scratch);
             encoders[b - next].add(scratch.data());
           }
@@ -490,7 +490,11 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
         next = end;
       }
       m.spans.push_back(std::move(si));
-      if (acrossSpans) lastDecoded = decodedNow;
+      // Every voxel of decodedNow is written again by the next span's blocks.
+      if (acrossSpans) {
+        lastDecoded.swap(decodedNow);
+        decodedNow.resize(lastDecoded.size());
+      }
     }
     store.modalities_.push_back(std::move(m));
   }
@@ -665,7 +669,7 @@ LoadedBlock BlockStore::read(int mi, int span, int block) const {
   const StoredModality& m = modalities_.at(std::size_t(mi));
   const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
   const std::string what = describe(mi, span, block, "block " + b.file);
-  const std::vector<std::uint8_t> payload = readPayload(StoredFile{b.file, b.bytes, b.rawBytes, b.checksum}, what);
+  const std::vector<std::uint8_t> payload = readPayload(b, what);
   LoadedBlock out;
   try {
     if (payload.size() < 8) throw std::runtime_error("no region entry");

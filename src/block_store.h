@@ -32,15 +32,12 @@ struct StoredFile {
 
 // One stored block: the TRL of a span over the cells lo..hi-1 of its modality's grid (index
 // space of the full grid); its voxels are lo..min(hi, n-1), so the +1 voxels trilinear
-// interpolation needs across the block's high faces are inside it.
-struct BlockInfo {
+// interpolation needs across the block's high faces are inside it. The StoredFile is the span's
+// block file (`<octree path>.blk`).
+struct BlockInfo : StoredFile {
   std::string path;          // octree path
   glm::ivec3 lo{0}, hi{0};   // cells, full grid
-  std::string file;          // relative to the store
-  std::uint64_t bytes = 0;   // file size
-  std::uint64_t rawBytes = 0;  // payload after decompression
   std::uint64_t trlBytes = 0;  // the block's TRL in memory
-  std::uint64_t checksum = 0;  // FNV-1a 64 of the file
   std::optional<Box> nonEmpty;  // voxels non-empty at some frame of the span, full grid index space
   // Frame-to-frame files (FrameBlock) of a non-empty block of a time-varying modality: its base
   // and one slice per span frame; none otherwise.
@@ -50,7 +47,8 @@ struct BlockInfo {
   // frame from the previous span's last decoded frame (its base has the cells; an empty block
   // only this flag).
   bool changedAtStart = false;
-  Dims voxelDims(const Dims& grid) const;
+  Dims voxelDims(const Dims& grid) const { return voxelDimsOf(lo, hi, grid); }
+  static Dims voxelDimsOf(const glm::ivec3& lo, const glm::ivec3& hi, const Dims& grid);
 };
 
 struct SpanInfo {

@@ -15,10 +15,8 @@ namespace {
 // Per-cell range of the 8 corner voxels (edge voxels repeat on axes of one voxel), typed values.
 template <class T>
 void cellRange(const T* v, const Dims& d, int i, int j, int k, float& lo, float& hi) {
-  const std::size_t sx = d.x > 1 ? 1 : 0, sy = d.y > 1 ? std::size_t(d.x) : 0;
-  const std::size_t sz = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
-  const std::size_t b = d.linear(i, j, k);
-  const std::size_t o[8] = {b, b + sx, b + sy, b + sx + sy, b + sz, b + sx + sz, b + sy + sz, b + sx + sy + sz};
+  std::size_t o[8];
+  CellGrid::corners(d, i, j, k, o);
   lo = hi = float(v[o[0]]);
   for (int c = 1; c < 8; ++c) {
     const float x = float(v[o[c]]);

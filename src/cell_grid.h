@@ -17,6 +17,16 @@ struct CellGrid {
   }
   explicit CellGrid(const Dims& voxels = {1, 1, 1}) : cells(cellDims(voxels)), flag(cells.count(), 0) {}
   bool at(std::size_t cell) const { return flag[cell] != 0; }
+
+  // Linear indices of the 8 corner voxels of cell (i, j, k) of a grid of `voxels` (edge voxels
+  // repeat on axes of one voxel).
+  static void corners(const Dims& voxels, int i, int j, int k, std::size_t o[8]) {
+    const std::size_t sx = voxels.x > 1 ? 1 : 0, sy = voxels.y > 1 ? std::size_t(voxels.x) : 0;
+    const std::size_t sz = voxels.z > 1 ? std::size_t(voxels.x) * std::size_t(voxels.y) : 0;
+    const std::size_t b = voxels.linear(i, j, k);
+    o[0] = b, o[1] = b + sx, o[2] = b + sy, o[3] = b + sx + sy;
+    o[4] = b + sz, o[5] = b + sx + sz, o[6] = b + sy + sz, o[7] = b + sx + sy + sz;
+  }
 };
 
 }  // namespace tvcast

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cstring>
 #include <stdexcept>
 
 #include "byte_io.h"
@@ -56,14 +57,12 @@ std::vector<std::uint64_t> changedTyped(const T* before, const T* now, const Dim
                                         const CellGrid* region) {
   const Dims cells = CellGrid::cellDims(d);
   std::vector<std::uint64_t> bits((cells.count() + 63) / 64, 0);
-  const std::size_t sx = d.x > 1 ? 1 : 0, sy = d.y > 1 ? std::size_t(d.x) : 0;
-  const std::size_t sz = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
   bool any = false;
   for (int k = 0; k < cells.z; ++k)
     for (int j = 0; j < cells.y; ++j)
       for (int i = 0; i < cells.x; ++i) {
-        const std::size_t b = d.linear(i, j, k);
-        const std::size_t o[8] = {b, b + sx, b + sy, b + sx + sy, b + sz, b + sx + sz, b + sy + sz, b + sx + sy + sz};
+        std::size_t o[8];
+        CellGrid::corners(d, i, j, k, o);
         bool changed = false;
         for (int c = 0; c < 8 && !changed; ++c) changed = before[o[c]] != now[o[c]];
         if (!changed) continue;
@@ -182,6 +181,8 @@ void FrameBlock::applySlice(int t, std::span<const std::uint8_t> slice) {
   });
   if (bad) throw std::runtime_error("the slice has a change outside the span");
   std::memcpy(a.liveBits.data(), live, a.liveBits.size() * sizeof(std::uint64_t));
+  anyLive_ = false;
+  for (const std::uint64_t word : a.liveBits) anyLive_ = anyLive_ || word != 0;
   a.cursor = t;
 }
 

@@ -54,6 +54,8 @@ class FrameBlock {
   // Valid for the casters' cursor queries (live, state); not to be seeked.
   const CellActivity& activity() const { return activity_; }
   const CellGrid* region() const { return region_.get(); }
+  // Some cell is active at a frame >= frame().
+  bool anyLive() const { return anyLive_; }
   // Bit per cell: a relevant change at the span's first frame from the previous span's last
   // (empty for a span without a previous one, or without such changes).
   const std::vector<std::uint64_t>& changedAtStart() const { return changedAtStart_; }
@@ -68,6 +70,7 @@ class FrameBlock {
   CellActivity activity_;                 // cells, frames, cursor, state, liveBits, hasEvents
   std::shared_ptr<const CellGrid> region_;
   std::vector<std::uint64_t> changedAtStart_;
+  bool anyLive_ = false;
 };
 
 // The classifier the store builds its cell activity for: the transfer function's empty threshold

@@ -44,7 +44,8 @@ struct UnitModality {
   double boxLo[3], boxHi[3];  // index-space region of the block's cells (open at the grid's faces)
 };
 
-// Whether no cell is active at some frame >= the activity's cursor.
+// Whether no cell is active at some frame >= the activity's cursor (a TRL block's; a frame block
+// keeps this with its slice).
 bool noCellLive(const CellActivity& a) {
   for (const std::uint64_t w : a.liveBits)
     if (w) return false;
@@ -475,7 +476,7 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
       um.activity = &fb->activity();
       um.region = fb->region();
       um.data = fb->data();
-      um.dead = noCellLive(fb->activity());
+      um.dead = !fb->anyLive();
       um.changed = fb->changedAtStart().empty() ? nullptr : fb->changedAtStart().data();
       ub.frameHeld[m] = std::move(fb);
       continue;
@@ -504,7 +505,7 @@ void seekUnit(BlockCache& cache, UnitBlocks& ub, const OutOfCoreRenderer::Unit& 
                                             : cache.getFrame(m, modalitySpan[m], u.leaf[m], t);
       ub.mod[m].data = ub.frameHeld[m]->data();
       ub.mod[m].activity = &ub.frameHeld[m]->activity();
-      ub.mod[m].dead = noCellLive(ub.frameHeld[m]->activity());
+      ub.mod[m].dead = !ub.frameHeld[m]->anyLive();
     }
 }
 
@@ -802,40 +803,40 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
         forEachTile(count, 1, 256, count < 1024 ? 1 : settings_.threads, [&](int i0, int, int i1, int) {
           std::int64_t tileSamples = 0;
           for (int i = i0; i < i1; ++i) {
-              const std::size_t p = unitPixels[std::size_t(i)];
-              const int x = int(p % std::size_t(w)), y = int(p / std::size_t(w));
-              const std::size_t q = std::size_t(lt) * pixels + p;
-              if (done[q]) continue;
-              const Rgba in = acc[q];
-              // The run gives the same colour as at the frame before when the colour in front of it
-              // is the same and none of its samples changed since.
-              if (prevFrame[p] == lt - 1 && lt < runNext[p] && std::memcmp(&in, &prevIn[p], sizeof in) == 0) {
-                acc[q] = prevOut[p];
-                done[q] = prevDone[p];
-                prevFrame[p] = lt;
-                continue;
-              }
-              WalkState st;
-              st.acc = in;
-              st.k = kAt[p];
-              st.next = L;
-              for (int m = 0; m < n; ++m) st.firstActive[m] = INT_MAX, st.lastActive[m] = -1;
-              walk<true>(ub.mod, n, fusion_, rayOf(x, y), ranges.data() + p * std::size_t(n), settings_, lt, st);
-              cast[q] = 1;
-              tileSamples += st.samples;
-              acc[q] = st.acc;
-              const bool opaque = st.done && st.stop != INT_MAX;
-              done[q] = opaque;
-              prevIn[p] = in;
-              prevOut[p] = st.acc;
-              prevDone[p] = opaque;
+            const std::size_t p = unitPixels[std::size_t(i)];
+            const int x = int(p % std::size_t(w)), y = int(p / std::size_t(w));
+            const std::size_t q = std::size_t(lt) * pixels + p;
+            if (done[q]) continue;
+            const Rgba in = acc[q];
+            // The run gives the same colour as at the frame before when the colour in front of it
+            // is the same and none of its samples changed since.
+            if (prevFrame[p] == lt - 1 && lt < runNext[p] && std::memcmp(&in, &prevIn[p], sizeof in) == 0) {
+              acc[q] = prevOut[p];
+              done[q] = prevDone[p];
               prevFrame[p] = lt;
-              runNext[p] = st.next;
-              if (!opaque) {
-                kOut[p] = st.k;
-                finishedOut[p] = st.done;
-              }
+              continue;
             }
+            WalkState st;
+            st.acc = in;
+            st.k = kAt[p];
+            st.next = L;
+            for (int m = 0; m < n; ++m) st.firstActive[m] = INT_MAX, st.lastActive[m] = -1;
+            walk<true>(ub.mod, n, fusion_, rayOf(x, y), ranges.data() + p * std::size_t(n), settings_, lt, st);
+            cast[q] = 1;
+            tileSamples += st.samples;
+            acc[q] = st.acc;
+            const bool opaque = st.done && st.stop != INT_MAX;
+            done[q] = opaque;
+            prevIn[p] = in;
+            prevOut[p] = st.acc;
+            prevDone[p] = opaque;
+            prevFrame[p] = lt;
+            runNext[p] = st.next;
+            if (!opaque) {
+              kOut[p] = st.k;
+              finishedOut[p] = st.done;
+            }
+          }
           samplesAt[std::size_t(lt)] += tileSamples;
         });
       }
