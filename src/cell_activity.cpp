@@ -1,6 +1,7 @@
 #include "cell_activity.h"
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <stdexcept>
 
@@ -48,7 +49,9 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
   };
   // A cell outside the region is never active: its changes are never relevant.
   auto may = [&](std::size_t c, float lo, float hi) { return (!region || region->at(c)) && mayValues(lo, hi); };
-  std::vector<std::uint8_t> active(nc);
+  // While frame tau is read, a cell is active at tau exactly when its last active frame is still
+  // the last frame (a cell that stops being active gets tau - 1 < frames - 1).
+  const std::uint16_t stillActive = std::uint16_t(a.frames - 1);
   a.state.assign(nc, CellActivity::State{std::uint16_t(a.frames), CellActivity::kNever});
   // Only cells with a corner among the voxels non-empty at some frame can be active: every value
   // of the others is below the empty threshold at every frame.
@@ -58,13 +61,19 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
     clo = glm::clamp(glm::ivec3(ne->lo) - 1, glm::ivec3(0), cmax);
     chi = glm::clamp(glm::ivec3(ne->hi), glm::ivec3(0), cmax);
   }
-  // Cell planes are handed to the threads in fixed chunks, and each chunk's changes are kept
-  // apart and joined in plane order: the result does not depend on the thread count.
+  // Cell planes clo.z..chi.z are handed to the threads in fixed chunks of kPlanesPerChunk planes;
+  // each chunk keeps its own changes, so the result does not depend on the thread count.
   constexpr int kPlanesPerChunk = 4;
-  auto planeChunks = [](int z0, int z1) { return z1 < z0 ? 0 : (z1 - z0) / kPlanesPerChunk + 1; };
+  const int chunks = chi.z < clo.z ? 0 : (chi.z - clo.z) / kPlanesPerChunk + 1;
+  // fn(chunk, k0, k1) for the chunks that hold planes of z0..z1, with their planes clipped to it.
   auto forPlaneChunks = [&](int z0, int z1, const auto& fn) {
-    forEachTile(planeChunks(z0, z1), 1, 1, threads, [&](int c0, int, int c1, int) {
-      for (int c = c0; c < c1; ++c) fn(c, z0 + c * kPlanesPerChunk, std::min(z1, z0 + c * kPlanesPerChunk + kPlanesPerChunk - 1));
+    if (z1 < z0) return;
+    const int first = (z0 - clo.z) / kPlanesPerChunk, last = (z1 - clo.z) / kPlanesPerChunk;
+    forEachTile(last - first + 1, 1, 1, threads, [&](int c0, int, int c1, int) {
+      for (int c = first + c0; c < first + c1; ++c) {
+        const int k0 = clo.z + c * kPlanesPerChunk;
+        fn(c, std::max(z0, k0), std::min(z1, k0 + kPlanesPerChunk - 1));
+      }
     });
   };
   forPlaneChunks(clo.z, chi.z, [&](int, int k0, int k1) {
@@ -74,13 +83,11 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
           float lo, hi;
           cellRange(v, d, i, j, k, lo, hi);
           const std::size_t c = a.cells.linear(i, j, k);
-          active[c] = may(c, lo, hi);
-          if (active[c]) a.state[c].lastActive = std::uint16_t(a.frames - 1);
+          if (may(c, lo, hi)) a.state[c].lastActive = stillActive;
         }
   });
-  // Relevant changes by frame: the cells, ascending.
-  std::vector<AscendingIndices> eventsByFrame(static_cast<std::size_t>(nf));
-  std::vector<AscendingIndices> chunkEvents;  // per chunk of the frame being read
+  // Relevant changes of chunk c at frame tau: its cells, ascending, at c * nf + tau.
+  std::vector<AscendingIndices> chunkEvents(std::size_t(chunks) * std::size_t(nf));
   std::vector<std::uint8_t> voxelChanged(d.count(), 0);
   std::vector<std::uint32_t> changed;
   const std::size_t planeVoxels = std::size_t(d.x) * std::size_t(d.y);
@@ -94,9 +101,8 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
     // (`changed` ascends), within the cells that can be active at all.
     const glm::ivec3 blo(clo.x, clo.y, std::max(int(changed.front() / planeVoxels) - 1, clo.z));
     const glm::ivec3 bhi(chi.x, chi.y, std::min(int(changed.back() / planeVoxels), chi.z));
-    chunkEvents.assign(std::size_t(planeChunks(blo.z, bhi.z)), {});
     forPlaneChunks(blo.z, bhi.z, [&](int chunk, int k0, int k1) {
-      AscendingIndices& events = chunkEvents[std::size_t(chunk)];
+      AscendingIndices& events = chunkEvents[std::size_t(chunk) * std::size_t(nf) + std::size_t(tau)];
       std::vector<std::uint8_t> plane(std::size_t(a.cells.x) * std::size_t(d.y)),
           cellChanged(std::size_t(a.cells.x) * std::size_t(a.cells.y));
       for (int ck = k0; ck <= k1; ++ck) {
@@ -123,50 +129,99 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
             const std::size_t c = a.cells.linear(ci, cj, ck);
             float lo, hi;
             cellRange(v, d, ci, cj, ck, lo, hi);
-            const bool now = may(c, lo, hi), before = active[c] != 0;
+            const bool now = may(c, lo, hi), before = a.state[c].lastActive == stillActive;
             if (!now && !before) continue;
             events.push(std::uint32_t(c));
             if (before && !now) a.state[c].lastActive = std::uint16_t(tau - 1);
-            if (!before && now) a.state[c].lastActive = std::uint16_t(a.frames - 1);
-            active[c] = now;
+            if (!before && now) a.state[c].lastActive = stillActive;
           }
       }
     });
     for (const std::uint32_t v : changed) voxelChanged[v] = 0;
-    AscendingIndices& events = eventsByFrame[std::size_t(tau)];
-    for (const auto& part : chunkEvents) events.append(part);
   }
   trl.seek(0);
 
-  // Group the events by cell (stable: frames stay ascending).
+  // Group the events by cell, frames ascending: per chunk, its cells' event counts; then each
+  // chunk's first rank and first event; then per chunk its list starts and, frame by frame, lists.
+  const std::size_t planeCells = std::size_t(a.cells.x) * std::size_t(a.cells.y);
+  auto chunkCells = [&](int c) {  // the chunk's cells [first, second)
+    const int k0 = clo.z + c * kPlanesPerChunk, k1 = std::min(chi.z, k0 + kPlanesPerChunk - 1);
+    return std::pair<std::size_t, std::size_t>(std::size_t(k0) * planeCells, std::size_t(k1 + 1) * planeCells);
+  };
+  std::vector<std::vector<std::uint16_t>> counts(static_cast<std::size_t>(chunks));  // per chunk, per cell
+  // Per chunk: its cells with events and its events, then (prefix sums) the rank and the event
+  // index of its first.
+  std::vector<std::uint32_t> chunkRank(std::size_t(chunks) + 1, 0), chunkEvent(std::size_t(chunks) + 1, 0);
   a.hasEvents.assign((nc + 63) / 64, 0);
+  forEachTile(chunks, 1, 1, threads, [&](int c0, int, int c1, int) {
+    for (int c = c0; c < c1; ++c) {
+      const auto [first, end] = chunkCells(c);
+      std::vector<std::uint16_t>& n = counts[std::size_t(c)];
+      n.assign(end - first, 0);
+      for (int tau = 1; tau < nf; ++tau)
+        chunkEvents[std::size_t(c) * std::size_t(nf) + std::size_t(tau)].forEach([&](std::uint32_t cell) { ++n[cell - first]; });
+      std::uint32_t cellsWith = 0, events = 0;
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        if (!n[i]) continue;
+        ++cellsWith;
+        events += n[i];
+        const std::size_t cell = first + i;
+        // Chunks share the words at their ends; OR commutes, so the bits are the same for any order.
+        std::atomic_ref<std::uint64_t>(a.hasEvents[cell >> 6]).fetch_or(std::uint64_t(1) << (cell & 63),
+                                                                        std::memory_order_relaxed);
+      }
+      chunkRank[std::size_t(c) + 1] = cellsWith;
+      chunkEvent[std::size_t(c) + 1] = events;
+    }
+  });
+  for (int c = 0; c < chunks; ++c) {
+    chunkRank[std::size_t(c) + 1] += chunkRank[std::size_t(c)];
+    chunkEvent[std::size_t(c) + 1] += chunkEvent[std::size_t(c)];
+  }
   a.rankBase.assign(a.hasEvents.size(), 0);
-  for (const auto& events : eventsByFrame)
-    events.forEach([&](std::uint32_t c) { a.hasEvents[c >> 6] |= std::uint64_t(1) << (c & 63); });
   std::uint32_t running = 0;
   for (std::size_t w = 0; w < a.hasEvents.size(); ++w) {
     a.rankBase[w] = running;
     running += std::uint32_t(std::popcount(a.hasEvents[w]));
   }
-  a.eventStart.assign(std::size_t(running) + 1, 0);
-  for (const auto& events : eventsByFrame) events.forEach([&](std::uint32_t c) { ++a.eventStart[a.rank(c) + 1]; });
-  for (std::size_t r = 1; r < a.eventStart.size(); ++r) a.eventStart[r] += a.eventStart[r - 1];
-  a.eventFrame.resize(a.eventStart.back());
-  std::vector<std::uint32_t> fill(a.eventStart.begin(), a.eventStart.end() - 1);
-  for (int tau = 1; tau < nf; ++tau)
-    eventsByFrame[std::size_t(tau)].forEach([&](std::uint32_t c) { a.eventFrame[fill[a.rank(c)]++] = std::uint16_t(tau); });
+  a.eventStart.resize(std::size_t(chunkRank.back()) + 1);
+  a.eventStart.back() = chunkEvent.back();
+  a.eventFrame.resize(chunkEvent.back());
+  forEachTile(chunks, 1, 1, threads, [&](int c0, int, int c1, int) {
+    std::vector<std::uint32_t> at;  // per cell of the chunk: where its next event goes
+    for (int c = c0; c < c1; ++c) {
+      const std::size_t first = chunkCells(c).first;
+      const std::vector<std::uint16_t>& n = counts[std::size_t(c)];
+      at.assign(n.size(), 0);
+      std::uint32_t r = chunkRank[std::size_t(c)], e = chunkEvent[std::size_t(c)];
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        if (!n[i]) continue;
+        a.eventStart[r++] = e;
+        at[i] = e;
+        e += n[i];
+      }
+      for (int tau = 1; tau < nf; ++tau)
+        chunkEvents[std::size_t(c) * std::size_t(nf) + std::size_t(tau)].forEach(
+            [&](std::uint32_t cell) { a.eventFrame[at[cell - first]++] = std::uint16_t(tau); });
+    }
+  });
+  // Only the cells of the box's planes can be active. Cells by their last active frame, for the
+  // live bits' updates as the cursor moves on.
+  const std::size_t boxBegin = chunks ? std::size_t(clo.z) * planeCells : 0;
+  const std::size_t boxEnd = chunks ? std::size_t(chi.z + 1) * planeCells : 0;
   a.everActiveBits.assign((nc + 63) / 64, 0);
-  for (std::size_t c = 0; c < nc; ++c)
-    if (a.state[c].lastActive != CellActivity::kNever) a.everActiveBits[c >> 6] |= std::uint64_t(1) << (c & 63);
-  // Cells by their last active frame, for the live bits' updates as the cursor moves on.
   a.byLastActiveStart.assign(std::size_t(a.frames) + 1, 0);
-  for (std::size_t c = 0; c < nc; ++c)
-    if (a.state[c].lastActive != CellActivity::kNever) ++a.byLastActiveStart[std::size_t(a.state[c].lastActive) + 1];
+  for (std::size_t c = boxBegin; c < boxEnd; ++c) {
+    const std::uint16_t last = a.state[c].lastActive;
+    if (last == CellActivity::kNever) continue;
+    a.everActiveBits[c >> 6] |= std::uint64_t(1) << (c & 63);
+    ++a.byLastActiveStart[std::size_t(last) + 1];
+  }
   for (std::size_t f = 1; f < a.byLastActiveStart.size(); ++f) a.byLastActiveStart[f] += a.byLastActiveStart[f - 1];
   a.byLastActive.resize(a.byLastActiveStart.back());
   {
     std::vector<std::uint32_t> at(a.byLastActiveStart.begin(), a.byLastActiveStart.end() - 1);
-    for (std::size_t c = 0; c < nc; ++c)
+    for (std::size_t c = boxBegin; c < boxEnd; ++c)
       if (a.state[c].lastActive != CellActivity::kNever) a.byLastActive[at[a.state[c].lastActive]++] = std::uint32_t(c);
   }
   a.cursor = -1;

@@ -6,6 +6,7 @@
 #include "classifier.h"
 #include "dims.h"
 #include "trl.h"
+#include "uninitialized_allocator.h"
 
 namespace tvcast {
 
@@ -38,8 +39,8 @@ struct CellActivity {
   std::vector<std::uint32_t> byLastActive;
   std::vector<std::uint64_t> hasEvents;   // bit per cell: it has a relevant change
   std::vector<std::uint32_t> rankBase;    // set bits of hasEvents before word w
-  std::vector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
-  std::vector<std::uint16_t> eventFrame;  // relevant change frames, ascending per cell
+  UninitializedVector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
+  UninitializedVector<std::uint16_t> eventFrame;  // relevant change frames, ascending per cell
   std::vector<std::uint16_t> wordNext;    // per 64-cell word of hasEvents: min of its cells' `next`
 
   // Seeks `trl` through every frame and leaves it and the cursor at frame 0. With `region`, cells

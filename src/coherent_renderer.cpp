@@ -1,5 +1,6 @@
 #include "coherent_renderer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
@@ -14,32 +15,55 @@ CoherentRenderer::CoherentRenderer(const Scene& scene, const Camera& camera, con
 void CoherentRenderer::preprocess() {
   model_.prepare(settings_.method == Method::CohSl3);
   const int w = model_.camera().width, h = model_.camera().height, n = model_.count();
-  const std::size_t pixels = std::size_t(w) * std::size_t(h);
-  baseRanges_.assign(pixels * std::size_t(n), {});
-  if (settings_.method == Method::CohSl2 && model_.frames > 1) {
+  std::vector<std::vector<SampleRange>> sl2;  // per modality, per pixel
+  if (settings_.method == Method::CohSl2 && model_.frames > 1)
     for (int m = 0; m < n; ++m) {
       const CoherentModality& mod = model_.modalities[std::size_t(m)];
-      const std::vector<SampleRange> r =
-          sl2Intervals(mod.view, mod.sampleBox, mod.trl->dims(), mod.activity.cells, settings_,
-                       [&mod](std::size_t c) { return mod.activity.everActive(c); });
-      for (std::size_t p = 0; p < pixels; ++p) baseRanges_[p * std::size_t(n) + std::size_t(m)] = r[p];
+      sl2.push_back(sl2Intervals(mod.view, mod.sampleBox, mod.trl->dims(), mod.activity.cells, settings_,
+                                 [&mod](std::size_t c) { return mod.activity.everActive(c); }));
     }
-  } else {
-    forEachTile(w, h, settings_.tileSize, settings_.threads, [&](int x0, int y0, int x1, int y1) {
-      for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-          const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
-          model_.sl1(model_.ray(x, y), baseRanges_.data() + p * std::size_t(n));
-        }
-    });
-  }
+  // Pixel (x, y)'s ranges into out[0..n); false when all are empty.
+  auto rangesAt = [&](int x, int y, SampleRange* out) {
+    if (sl2.empty()) return model_.sl1(model_.ray(x, y), out);
+    bool any = false;
+    const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+    for (int m = 0; m < n; ++m) {
+      out[m] = sl2[std::size_t(m)][p];
+      any = any || !out[m].empty();
+    }
+    return any;
+  };
+  footprint_ = Footprint{w, h, std::vector<int>(std::size_t(h), 0), std::vector<int>(std::size_t(h), 0),
+                         std::vector<std::size_t>(std::size_t(h) + 1, 0)};
+  constexpr int kRows = 8;  // rows per work item
+  forEachTile(1, h, kRows, settings_.threads, [&](int, int y0, int, int y1) {
+    SampleRange r[kMaxModalities];
+    for (int y = y0; y < y1; ++y) {
+      int x0 = 0, x1 = w;
+      while (x0 < w && !rangesAt(x0, y, r)) ++x0;
+      if (x0 == w) x0 = x1 = 0;
+      else
+        while (!rangesAt(x1 - 1, y, r)) --x1;
+      footprint_.rowX0[std::size_t(y)] = x0;
+      footprint_.rowX1[std::size_t(y)] = x1;
+    }
+  });
+  for (int y = 0; y < h; ++y)
+    footprint_.rowSlot[std::size_t(y) + 1] =
+        footprint_.rowSlot[std::size_t(y)] + std::size_t(footprint_.rowX1[std::size_t(y)] - footprint_.rowX0[std::size_t(y)]);
+  baseRanges_.assign(footprint_.slots() * std::size_t(n), {});
+  forEachTile(1, h, kRows, settings_.threads, [&](int, int y0, int, int y1) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = footprint_.rowX0[std::size_t(y)]; x < footprint_.rowX1[std::size_t(y)]; ++x)
+        rangesAt(x, y, baseRanges_.data() + footprint_.slot(x, y) * std::size_t(n));
+  });
 }
 
 void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
   if (!model_.prepared()) throw std::logic_error("CoherentRenderer::render before preprocess");
   const int w = model_.camera().width, h = model_.camera().height, tile = settings_.tileSize, n = model_.count();
   const bool refine = settings_.method == Method::CohSl3;
-  TBuffer tbuf(w, h, n);
+  TBuffer tbuf(footprint_.slots(), n);
   tbuf.ranges = baseRanges_;
   std::fill(tbuf.next.begin(), tbuf.next.end(), std::uint16_t(first));
   const int frames = model_.frames;
@@ -73,42 +97,46 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
     forEachTile(w, h, tile, settings_.threads, [&](int x0, int y0, int x1, int y1) {
       FrameStats& ts = perTile[std::size_t(y0 / tile) * std::size_t(tilesX) + std::size_t(x0 / tile)];
       SampleRange refined[kMaxModalities];
-      for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-          const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
-          const bool empty = tbuf.empty(p);
-          if (tbuf.next[p] != t) {
+      for (int y = y0; y < y1; ++y) {
+        const int fx0 = std::clamp(footprint_.rowX0[std::size_t(y)], x0, x1);
+        const int fx1 = std::clamp(footprint_.rowX1[std::size_t(y)], fx0, x1);
+        ts.raysMissed += (fx0 - x0) + (x1 - fx1);  // outside the footprint: never cast
+        for (int x = fx0; x < fx1; ++x) {
+          const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x), s = footprint_.slot(x, y);
+          const bool empty = tbuf.empty(s);
+          if (tbuf.next[s] != t) {
             ++(empty ? ts.raysMissed : ts.raysUnchanged);
             continue;
           }
           if (empty) {  // SL3 may leave a due ray nothing to sample: it is transparent now
             image.pixels[p] = {};
             markCast(p);
-            tbuf.next[p] = TBuffer::kNever;
+            tbuf.next[s] = TBuffer::kNever;
             ++ts.raysMissed;
             continue;
           }
-          SampleRange* ranges = tbuf.rangesOf(p);
+          SampleRange* ranges = tbuf.rangesOf(s);
           if (plain) {
             const RayResult r = castScene(scene, model_.ray(x, y), ranges, settings_);
             ++ts.raysCast;
             markCast(p);
             ts.samples += r.samples;
             image.pixels[p] = r.color;
-            tbuf.next[p] = std::uint16_t(t + 1);
-            tbuf.resume[p] = RayResume::fromStart(frames);
+            tbuf.next[s] = std::uint16_t(t + 1);
+            tbuf.resume[s] = RayResume::fromStart(frames);
             continue;
           }
-          const RayPrediction r = castScenePredict(scene, model_.ray(x, y), ranges, settings_, t, tbuf.resume[p],
+          const RayPrediction r = castScenePredict(scene, model_.ray(x, y), ranges, settings_, t, tbuf.resume[s],
                                                    refine ? refined : nullptr);
           ++ts.raysCast;
           markCast(p);
           ts.samples += r.samples;
           image.pixels[p] = r.color;
-          tbuf.next[p] = r.next >= frames ? TBuffer::kNever : std::uint16_t(r.next);
+          tbuf.next[s] = r.next >= frames ? TBuffer::kNever : std::uint16_t(r.next);
           if (refine) std::copy(refined, refined + n, ranges);
-          tbuf.resume[p] = r.restart ? RayResume::fromStart(frames) : r.resume;
+          tbuf.resume[s] = r.restart ? RayResume::fromStart(frames) : r.resume;
         }
+      }
     });
     FrameStats stats;
     stats.frame = t;

@@ -27,7 +27,8 @@ class CoherentRenderer : public Renderer {
  private:
   CoherentModel model_;  // bricks for Coh-SL3 only
   RenderSettings settings_;
-  std::vector<SampleRange> baseRanges_;  // pixel p, modality m at p * modalities + m: SL1 or SL2
+  Footprint footprint_;                  // the pixels whose SL1 (SL2) interval list is not empty
+  std::vector<SampleRange> baseRanges_;  // footprint slot s, modality m at s * modalities + m: SL1 or SL2
 };
 
 }  // namespace tvcast

@@ -16,6 +16,14 @@ namespace tvcast {
 inline std::ptrdiff_t visitModality(const ModalitySampler& ms, const IndexRay& ray, int k, int frame,
                                     CellPosition& cp, int& leapTo) {
   cp = locate(ms.volume.dims, ray.position(k));
+  const CellActivity& act = *ms.activity;
+  const std::size_t cell = cellIndex(act.cells, cp);
+  // A live cell's brick is live too (the cursor is at `frame`): the brick is looked at only for
+  // the samples it may let the ray leap.
+  if (act.live(cell)) {
+    leapTo = k + 1;
+    return std::ptrdiff_t(cell);
+  }
   if (ms.bricks) {
     const int skip = ms.bricks->skipFrom(ray, cp, k, frame);
     if (skip >= 0) {
@@ -24,10 +32,7 @@ inline std::ptrdiff_t visitModality(const ModalitySampler& ms, const IndexRay& r
     }
   }
   leapTo = k + 1;
-  const CellActivity& act = *ms.activity;
-  const std::size_t cell = cellIndex(act.cells, cp);
-  if (!act.live(cell)) return -1;  // zero now and at every later frame (the cursor is at `frame`)
-  return std::ptrdiff_t(cell);
+  return -1;  // zero now and at every later frame
 }
 
 }  // namespace tvcast

@@ -7,26 +7,38 @@
 
 namespace tvcast {
 
-// The paper's T-Buffer: per pixel the next frame at which the pixel must be recast, its sampling
-// interval list and where that cast may resume. The list is kept as one sample range per modality
-// (samples k0..k1 of the ray's lattice inside that modality's box); RayIntervals cuts it into the
-// intervals of each modality combination, e.g. [MR], [MR+SPECT], [MR].
+// The rows of an image that a view's rays may sample: per row y the pixels rowX0[y] <= x <
+// rowX1[y] (from the first to the last whose interval list is not empty; none when equal), and
+// their slots, rowSlot[y] + x - rowX0[y], numbered row by row. Pixels outside are never cast.
+struct Footprint {
+  int width = 0, height = 0;
+  std::vector<int> rowX0, rowX1;
+  std::vector<std::size_t> rowSlot;  // height + 1 entries; the last is the number of slots
+  std::size_t slots() const { return rowSlot.empty() ? 0 : rowSlot.back(); }
+  std::size_t slot(int x, int y) const { return rowSlot[std::size_t(y)] + std::size_t(x - rowX0[std::size_t(y)]); }
+  bool inside(int x, int y) const { return x >= rowX0[std::size_t(y)] && x < rowX1[std::size_t(y)]; }
+};
+
+// The paper's T-Buffer, over a view's footprint (the pixels outside it are never cast): per pixel
+// the next frame at which the pixel must be recast, its sampling interval list and where that cast
+// may resume. The list is kept as one sample range per modality (samples k0..k1 of the ray's
+// lattice inside that modality's box); RayIntervals cuts it into the intervals of each modality
+// combination, e.g. [MR], [MR+SPECT], [MR]. Entries are by footprint slot.
 struct TBuffer {
   static constexpr std::uint16_t kNever = 0xFFFF;
-  int width = 0, height = 0, modalities = 1;
-  std::vector<std::uint16_t> next;     // row-major; kNever: never again
-  std::vector<SampleRange> ranges;     // pixel p, modality m at p * modalities + m
+  int modalities = 1;
+  std::vector<std::uint16_t> next;     // kNever: never again
+  std::vector<SampleRange> ranges;     // slot s, modality m at s * modalities + m
   std::vector<RayResume> resume;
 
   TBuffer() = default;
-  TBuffer(int w, int h, int n)
-      : width(w), height(h), modalities(n), next(std::size_t(w) * std::size_t(h), kNever),
-        ranges(std::size_t(w) * std::size_t(h) * std::size_t(n)), resume(std::size_t(w) * std::size_t(h)) {}
-  SampleRange* rangesOf(std::size_t pixel) { return ranges.data() + pixel * std::size_t(modalities); }
+  TBuffer(std::size_t slots, int n)
+      : modalities(n), next(slots, kNever), ranges(slots * std::size_t(n)), resume(slots) {}
+  SampleRange* rangesOf(std::size_t slot) { return ranges.data() + slot * std::size_t(modalities); }
   // No interval at all: nothing to sample.
-  bool empty(std::size_t pixel) const {
+  bool empty(std::size_t slot) const {
     for (int m = 0; m < modalities; ++m)
-      if (!ranges[pixel * std::size_t(modalities) + std::size_t(m)].empty()) return false;
+      if (!ranges[slot * std::size_t(modalities) + std::size_t(m)].empty()) return false;
     return true;
   }
   std::size_t bytes() const {

@@ -130,7 +130,12 @@ TEST(Methods, RayAccountingCoversEveryPixel) {
     EXPECT_GT(unchanged, 0) << toString(m);
   }
   const Rendered coh = renderAll(data, cam, RenderSettings{}, Method::CohSl1);
-  EXPECT_EQ(coh.stats[0].tbufferBytes, std::int64_t(40 * 40 * (2 + sizeof(SampleRange) + sizeof(RayResume))));
+  // The T-Buffer covers the footprint's row spans only: every ray cast at the first frame, and
+  // less than the image, which the ball does not fill.
+  const std::int64_t perSlot = std::int64_t(2 + sizeof(SampleRange) + sizeof(RayResume));
+  EXPECT_EQ(coh.stats[0].tbufferBytes % perSlot, 0);
+  EXPECT_GE(coh.stats[0].tbufferBytes / perSlot, coh.stats[0].raysCast);
+  EXPECT_LT(coh.stats[0].tbufferBytes / perSlot, 40 * 40);
 }
 
 TEST(Methods, StaticSequenceCastsOnlyTheFirstFrame) {
