@@ -118,7 +118,7 @@ AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOption
     renderer->preprocess();
     result.preprocessSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (opt.progress) progressBar(0, total);
-    renderer->render(opt.firstFrame, last, sink);
+    renderer->render(opt.firstFrame, last, wallClockFrames(sink, std::chrono::steady_clock::now()));
     result.peakResidentBytes = renderer->peakResidentBytes();
   } else {
     const auto t0 = std::chrono::steady_clock::now();

@@ -66,9 +66,12 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
   const std::size_t pixels = std::size_t(study.width) * std::size_t(study.height);
   std::vector<std::uint64_t> reference;
   std::vector<std::vector<std::uint8_t>> changed;  // per frame >= 1: BF-SL1's pixel differs from the frame before
-  for (Method m : methods) {
-    MethodTiming best;
-    for (int rep = 0; rep < std::max(1, opt.repeat); ++rep) {
+  // Repeats run in rounds, every method once per round (BF-SL1 first), so that a slow or fast
+  // spell of the machine falls on all methods alike; each method keeps its best round.
+  std::vector<MethodTiming> best(methods.size());
+  for (int rep = 0; rep < std::max(1, opt.repeat); ++rep) {
+    for (std::size_t mi = 0; mi < methods.size(); ++mi) {
+      const Method m = methods[mi];
       RenderSettings rs = study.render;
       rs.method = m;
       MethodTiming run;
@@ -104,11 +107,12 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
       run.recastShare = nextPixels > 0 ? castNext / nextPixels : 0.0;
       run.precision = castNext > 0 ? castChanged / castNext : 1.0;
       run.recall = changedAll > 0 ? castChanged / changedAll : 1.0;
-      if (rep == 0 || run.total_s < best.total_s) best = run;
-      if (!run.identical) best.identical = false;
+      const bool identical = run.identical && (rep == 0 || best[mi].identical);
+      if (rep == 0 || run.total_s < best[mi].total_s) best[mi] = run;
+      best[mi].identical = identical;
     }
-    out.methods.push_back(best);
   }
+  out.methods = best;
   // The oracle: BF-SL2's intervals, exactly the changed rays.
   {
     RenderSettings rs = study.render;

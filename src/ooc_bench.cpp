@@ -63,11 +63,11 @@ OutOfCoreBenchResult runOutOfCoreBench(const LoadedStudy& loaded, const BenchOpt
       renderer->preprocess();
       run.preprocess_s = since(t0);
       std::int64_t r = 0, b = 0, o = 0, u = 0;
-      renderer->render(0, out.frames - 1, [&](int, const Image& image, const FrameStats& stats) {
+      renderer->render(0, out.frames - 1, wallClockFrames([&](int, const Image& image, const FrameStats& stats) {
         run.frames.push_back(stats);
         hashes.push_back(imageHash(image));
         r += stats.blocksRead, b += stats.blocksRendered, o += stats.blocksSkippedOpaque, u += stats.blocksSkippedUnchanged;
-      });
+      }, Clock::now()));
       if (m == Method::BfSl1 && reference.empty()) reference = hashes;
       run.identical = hashes == reference;
       summarizeTiming(run);

@@ -19,6 +19,15 @@ ModalityData makeModalityData(const Sequence& raw, const TransferFunction& tf, d
   return {trl, decoded, tf, region};
 }
 
+FrameSink wallClockFrames(const FrameSink& sink, std::chrono::steady_clock::time_point start) {
+  return [sink, since = start](int frame, const Image& image, const FrameStats& stats) mutable {
+    FrameStats timed = stats;
+    timed.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+    sink(frame, image, timed);
+    since = std::chrono::steady_clock::now();
+  };
+}
+
 int Scene::frames() const {
   int f = 1;
   for (const auto& m : modalities) f = std::max(f, m.trl->frames());

@@ -1,4 +1,5 @@
 #pragma once
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <string>
@@ -17,6 +18,12 @@
 namespace tvcast {
 
 using FrameSink = std::function<void(int frame, const Image& image, const FrameStats& stats)>;
+
+// `sink`, with each frame's seconds replaced by the wall-clock time since the frame before was
+// handed on (the first frame: since `start`, when render() is called), outside the sink. So the
+// frames' seconds add up to all the time render() takes: the set-up it does before its first
+// frame (the T-Buffer, for instance) counts in the first frame.
+FrameSink wallClockFrames(const FrameSink& sink, std::chrono::steady_clock::time_point start);
 
 // One of the paper's methods, set up for one view of a study's modalities.
 class Renderer {

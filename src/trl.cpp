@@ -1,5 +1,6 @@
 #include "trl.h"
 
+#include "parallel.h"
 #include "trl_encoder.h"
 
 #include <algorithm>
@@ -64,7 +65,9 @@ Trl Trl::build(const Sequence& seq, const TransferFunction& tf, double tolerance
   TrlEncoder encoder(seq.name(), seq.layout(), seq.frameCount(), tf, tolerance, inside ? inside->data() : nullptr,
                      spanFrames, threads);
   for (int t = 0; t < seq.frameCount(); ++t) encoder.add(seq.frame(t));
-  return encoder.finish();  // the cursors sit at frame 0
+  Trl trl = encoder.finish();  // the cursors sit at frame 0
+  trl.threads_ = threads;
+  return trl;
 }
 
 std::size_t Trl::firstCode(std::size_t v) const {
@@ -116,23 +119,44 @@ void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
             n = std::min<std::uint16_t>(n, d.codeNext[first + d.cursor[r]]);
           });
         }
+        // Words are walked in fixed chunks, by the threads on a large grid; each chunk's changed
+        // voxels are kept apart and joined in chunk order, so `changed` ascends for any thread count.
+        constexpr std::size_t kWordsPerChunk = 2048;
+        const std::size_t chunks = (words + kWordsPerChunk - 1) / kWordsPerChunk;
+        const bool parallel = chunks > 1 && resolveThreads(threads_) > 1;
+        if (parallel && changed && seekParts_.size() != chunks) seekParts_.assign(chunks, {});
         while (frame_ < t) {
           const int next = frame_ + 1;
           // Only the words with a voxel changing at `next` are walked (their codes from the
           // word's first), in voxel order.
-          for (std::size_t w = 0; w < words; ++w) {
-            if (wordNext_[w] != next) continue;
-            int soonest = frames_;
-            forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t first) {
-              const std::size_t i = first + d.cursor[r];
-              if (d.codeNext[i] == next) {
-                d.cursor.set(r, d.cursor[r] + 1);
-                d.current[v] = d.codeValue[i + 1];
-                if (changed) changed->push_back(std::uint32_t(v));
+          auto walk = [&](std::size_t w0, std::size_t w1, std::vector<std::uint32_t>* out) {
+            for (std::size_t w = w0; w < w1; ++w) {
+              if (wordNext_[w] != next) continue;
+              int soonest = frames_;
+              forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t first) {
+                const std::size_t i = first + d.cursor[r];
+                if (d.codeNext[i] == next) {
+                  d.cursor.set(r, d.cursor[r] + 1);
+                  d.current[v] = d.codeValue[i + 1];
+                  if (out) out->push_back(std::uint32_t(v));
+                }
+                soonest = std::min<int>(soonest, d.codeNext[first + d.cursor[r]]);
+              });
+              wordNext_[w] = std::uint16_t(soonest);
+            }
+          };
+          if (!parallel) {
+            walk(0, words, changed);
+          } else {
+            forEachTile(int(chunks), 1, 1, threads_, [&](int c0, int, int c1, int) {
+              for (int c = c0; c < c1; ++c) {
+                std::vector<std::uint32_t>* out = changed ? &seekParts_[std::size_t(c)] : nullptr;
+                if (out) out->clear();
+                walk(std::size_t(c) * kWordsPerChunk, std::min(words, std::size_t(c + 1) * kWordsPerChunk), out);
               }
-              soonest = std::min<int>(soonest, d.codeNext[first + d.cursor[r]]);
             });
-            wordNext_[w] = std::uint16_t(soonest);
+            if (changed)
+              for (const auto& part : seekParts_) changed->insert(changed->end(), part.begin(), part.end());
           }
           frame_ = next;
         }

@@ -99,7 +99,8 @@ class Trl {
   double valueAt(std::size_t voxel, int frame) const;
 
   // Moves every cursor to frame t (forward, or back through a rewind). With `changed`, appends the
-  // voxels whose code changes on the way forward, ascending per frame stepped.
+  // voxels whose code changes on the way forward, ascending per frame stepped. A large grid is
+  // walked by the threads given to build().
   void seek(int t, std::vector<std::uint32_t>* changed = nullptr);
   // The decoded frame t, without moving the cursors.
   Volume decode(int t) const;
@@ -141,6 +142,8 @@ class Trl {
   int frames_ = 0;
   int frame_ = 0;
   std::vector<std::uint16_t> wordNext_;  // per 64-voxel word: its first change after frame_ (seek's cache)
+  int threads_ = 0;                      // seek's threads on a large grid (build's; 0: all cores)
+  std::vector<std::vector<std::uint32_t>> seekParts_;  // seek's changed voxels per word chunk, kept for reuse
   Data data_;
   std::optional<Box> nonEmpty_, selected_;
   TrlStats stats_;

@@ -33,7 +33,6 @@ Scene withTransferFunctions(const Scene& scene, const std::vector<TransferFuncti
 void renderSegments(const Scene& scene, const std::vector<ViewSegment>& segments, const RenderSettings& settings,
                     const FrameSink& sink, double& preprocess_s, std::vector<std::uint8_t>* casts) {
   using Clock = std::chrono::steady_clock;
-  auto seconds = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); };
   for (const ViewSegment& seg : segments) {
     RenderSettings rs = settings;
     if (seg.first == seg.last && segments.size() > 1) rs.method = Method::BfSl1;
@@ -42,17 +41,8 @@ void renderSegments(const Scene& scene, const std::vector<ViewSegment>& segments
     renderer->recordCasts(casts);
     renderer->preprocess();
     const auto t1 = Clock::now();
-    preprocess_s += seconds(t0, t1);
-    // A frame's time is the wall-clock time of render() since the frame before was handed on (for
-    // the first, since render() began), outside the sink: the set-up render() does before its first
-    // frame (the T-Buffer, for instance) counts in the first frame.
-    Clock::time_point since = t1;
-    renderer->render(seg.first, seg.last, [&](int frame, const Image& image, const FrameStats& stats) {
-      FrameStats timed = stats;
-      timed.seconds = seconds(since, Clock::now());
-      sink(frame, image, timed);
-      since = Clock::now();
-    });
+    preprocess_s += std::chrono::duration<double>(t1 - t0).count();
+    renderer->render(seg.first, seg.last, wallClockFrames(sink, t1));
   }
 }
 
