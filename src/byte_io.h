@@ -20,7 +20,7 @@ struct ByteWriter {
     const auto* p = static_cast<const std::uint8_t*>(data);
     out.insert(out.end(), p, p + n);
   }
-  template <class T> void array(const std::vector<T>& v) {
+  template <class T, class A> void array(const std::vector<T, A>& v) {
     pod(std::uint64_t(v.size()));
     bytes(v.data(), v.size() * sizeof(T));
   }
@@ -48,7 +48,7 @@ struct ByteReader {
     return p;
   }
   // An array of at most `limit` elements.
-  template <class T> void array(std::vector<T>& v, std::size_t limit) {
+  template <class T, class A> void array(std::vector<T, A>& v, std::size_t limit) {
     const std::uint64_t n = pod<std::uint64_t>();
     if (n > limit) throw std::runtime_error(what + " has an array longer than its grid allows");
     need(std::size_t(n) * sizeof(T));

@@ -89,18 +89,15 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
   // Relevant changes of chunk c at frame tau: its cells, ascending, at c * nf + tau.
   std::vector<AscendingIndices> chunkEvents(std::size_t(chunks) * std::size_t(nf));
   std::vector<std::uint8_t> voxelChanged(d.count(), 0);
-  std::vector<std::uint32_t> changed;
   const std::size_t planeVoxels = std::size_t(d.x) * std::size_t(d.y);
   const std::size_t sx = d.x > 1 ? 1 : 0, sz = d.z > 1 ? planeVoxels : 0;
   for (int tau = 1; tau < nf; ++tau) {
-    changed.clear();
-    trl.seek(tau, &changed);
-    if (changed.empty()) continue;
-    for (const std::uint32_t v : changed) voxelChanged[v] = 1;
-    // The cells with a changed corner lie in the cell planes next to the changed voxel planes
-    // (`changed` ascends), within the cells that can be active at all.
-    const glm::ivec3 blo(clo.x, clo.y, std::max(int(changed.front() / planeVoxels) - 1, clo.z));
-    const glm::ivec3 bhi(chi.x, chi.y, std::min(int(changed.back() / planeVoxels), chi.z));
+    const auto changed = trl.seekMarking(tau, voxelChanged.data());  // lowest and highest changed voxel
+    if (!changed) continue;
+    // The cells with a changed corner lie in the cell planes next to the changed voxel planes,
+    // within the cells that can be active at all.
+    const glm::ivec3 blo(clo.x, clo.y, std::max(int(changed->first / planeVoxels) - 1, clo.z));
+    const glm::ivec3 bhi(chi.x, chi.y, std::min(int(changed->second / planeVoxels), chi.z));
     forPlaneChunks(blo.z, bhi.z, [&](int chunk, int k0, int k1) {
       AscendingIndices& events = chunkEvents[std::size_t(chunk) * std::size_t(nf) + std::size_t(tau)];
       std::vector<std::uint8_t> plane(std::size_t(a.cells.x) * std::size_t(d.y)),
@@ -137,7 +134,8 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
           }
       }
     });
-    for (const std::uint32_t v : changed) voxelChanged[v] = 0;
+    std::fill(voxelChanged.begin() + std::ptrdiff_t(changed->first), voxelChanged.begin() + std::ptrdiff_t(changed->second) + 1,
+              std::uint8_t(0));
   }
   trl.seek(0);
 

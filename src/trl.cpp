@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <bit>
 #include <climits>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -98,7 +99,14 @@ double Trl::valueAt(std::size_t v, int frame) const {
       data_);
 }
 
-void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
+std::size_t Trl::seekChunks() const {
+  const std::size_t words = std::visit([](const auto& d) { return d.changing.size(); }, data_);
+  const std::size_t chunks = (words + kSeekWordsPerChunk - 1) / kSeekWordsPerChunk;
+  return chunks > 1 && resolveThreads(threads_) > 1 ? chunks : 1;
+}
+
+template <class OnChange, class AfterStep>
+void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) {
   if (t < 0 || t >= frames_) throw std::out_of_range("TRL seek to frame " + std::to_string(t));
   std::visit(
       [&](auto& d) {
@@ -119,17 +127,14 @@ void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
             n = std::min<std::uint16_t>(n, d.codeNext[first + d.cursor[r]]);
           });
         }
-        // Words are walked in fixed chunks, by the threads on a large grid; each chunk's changed
-        // voxels are kept apart and joined in chunk order, so `changed` ascends for any thread count.
-        constexpr std::size_t kWordsPerChunk = 2048;
-        const std::size_t chunks = (words + kWordsPerChunk - 1) / kWordsPerChunk;
-        const bool parallel = chunks > 1 && resolveThreads(threads_) > 1;
-        if (parallel && changed && seekParts_.size() != chunks) seekParts_.assign(chunks, {});
+        // Words are walked in fixed chunks of kSeekWordsPerChunk, by the threads on a large grid;
+        // onChange(chunk, voxel) is called in voxel order within a chunk.
+        const std::size_t chunks = seekChunks();
         while (frame_ < t) {
           const int next = frame_ + 1;
           // Only the words with a voxel changing at `next` are walked (their codes from the
           // word's first), in voxel order.
-          auto walk = [&](std::size_t w0, std::size_t w1, std::vector<std::uint32_t>* out) {
+          auto walk = [&](std::size_t chunk, std::size_t w0, std::size_t w1) {
             for (std::size_t w = w0; w < w1; ++w) {
               if (wordNext_[w] != next) continue;
               int soonest = frames_;
@@ -138,30 +143,70 @@ void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
                 if (d.codeNext[i] == next) {
                   d.cursor.set(r, d.cursor[r] + 1);
                   d.current[v] = d.codeValue[i + 1];
-                  if (out) out->push_back(std::uint32_t(v));
+                  onChange(chunk, v);
                 }
                 soonest = std::min<int>(soonest, d.codeNext[first + d.cursor[r]]);
               });
               wordNext_[w] = std::uint16_t(soonest);
             }
           };
-          if (!parallel) {
-            walk(0, words, changed);
+          if (chunks == 1) {
+            walk(0, 0, words);
           } else {
             forEachTile(int(chunks), 1, 1, threads_, [&](int c0, int, int c1, int) {
-              for (int c = c0; c < c1; ++c) {
-                std::vector<std::uint32_t>* out = changed ? &seekParts_[std::size_t(c)] : nullptr;
-                if (out) out->clear();
-                walk(std::size_t(c) * kWordsPerChunk, std::min(words, std::size_t(c + 1) * kWordsPerChunk), out);
-              }
+              for (int c = c0; c < c1; ++c)
+                walk(std::size_t(c), std::size_t(c) * kSeekWordsPerChunk,
+                     std::min(words, std::size_t(c + 1) * kSeekWordsPerChunk));
             });
-            if (changed)
-              for (const auto& part : seekParts_) changed->insert(changed->end(), part.begin(), part.end());
           }
+          afterStep();
           frame_ = next;
         }
       },
       data_);
+}
+
+void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
+  if (!changed) {
+    seekWalk(t, [](std::size_t, std::size_t) {}, [] {});
+    return;
+  }
+  if (seekChunks() == 1) {
+    seekWalk(t, [&](std::size_t, std::size_t v) { changed->push_back(std::uint32_t(v)); }, [] {});
+    return;
+  }
+  // Each chunk's changed voxels are kept apart and joined in chunk order after each frame
+  // stepped, so `changed` ascends per frame for any thread count.
+  seekParts_.resize(seekChunks());
+  for (auto& part : seekParts_) part.voxels.clear();
+  seekWalk(
+      t, [&](std::size_t chunk, std::size_t v) { seekParts_[chunk].voxels.push_back(std::uint32_t(v)); },
+      [&] {
+        for (auto& part : seekParts_) {
+          changed->insert(changed->end(), part.voxels.begin(), part.voxels.end());
+          part.voxels.clear();
+        }
+      });
+}
+
+std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::uint8_t* mask) {
+  struct alignas(64) Range {  // one cache line per chunk: the threads do not share them
+    std::size_t lo = SIZE_MAX, hi = 0;
+  };
+  std::vector<Range> range(seekChunks());
+  seekWalk(
+      t,
+      [&](std::size_t chunk, std::size_t v) {
+        mask[v] = 1;
+        Range& r = range[chunk];
+        r.lo = std::min(r.lo, v);
+        r.hi = std::max(r.hi, v);
+      },
+      [] {});
+  Range all;
+  for (const Range& r : range) all.lo = std::min(all.lo, r.lo), all.hi = std::max(all.hi, r.hi);
+  if (all.lo == SIZE_MAX) return std::nullopt;
+  return std::pair<std::size_t, std::size_t>(all.lo, all.hi);
 }
 
 Volume Trl::decode(int t) const {

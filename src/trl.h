@@ -3,12 +3,14 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <utility>
 #include <variant>
 #include <vector>
 
 #include "box.h"
 #include "sequence.h"
 #include "transfer_function.h"
+#include "uninitialized_allocator.h"
 
 namespace tvcast {
 
@@ -20,6 +22,12 @@ class FrameArray {
     if (wide) wideData_.assign(n, 0);
     else narrow_.assign(n, 0);
   }
+  // n entries left unset, for a caller that sets every one (by several threads, each its own).
+  void allocate(std::size_t n, bool wide) {
+    wide_ = wide;
+    if (wide) wideData_.resize(n);
+    else narrow_.resize(n);
+  }
   std::uint16_t operator[](std::size_t i) const { return wide_ ? wideData_[i] : narrow_[i]; }
   void set(std::size_t i, int v) {
     if (wide_) wideData_[i] = std::uint16_t(v);
@@ -30,8 +38,8 @@ class FrameArray {
 
  private:
   bool wide_ = false;
-  std::vector<std::uint8_t> narrow_;
-  std::vector<std::uint16_t> wideData_;
+  UninitializedVector<std::uint8_t> narrow_;
+  UninitializedVector<std::uint16_t> wideData_;
 };
 
 // Temporal run-length encoding of one modality (the paper's TRL, section 4).
@@ -56,7 +64,7 @@ struct TrlData {
   std::vector<std::uint32_t> rankBase;   // set bits before word w
   std::vector<std::uint32_t> codeBase;   // first code of word w's changing voxels, plus an end entry
   FrameArray cursor;                     // per changing voxel: its current code within its list
-  std::vector<T> codeValue;              // per code
+  UninitializedVector<T> codeValue;      // per code
   FrameArray codeNext;                   // per code: first frame of the next code; `frames` on the last
 
   // Rank of voxel v among the changing voxels (valid when its bit is set).
@@ -102,6 +110,9 @@ class Trl {
   // voxels whose code changes on the way forward, ascending per frame stepped. A large grid is
   // walked by the threads given to build().
   void seek(int t, std::vector<std::uint32_t>* changed = nullptr);
+  // seek(t), setting mask[v] = 1 (one byte per voxel) for the voxels whose code changes on the
+  // way forward; returns the lowest and the highest of them, nullopt when none changes.
+  std::optional<std::pair<std::size_t, std::size_t>> seekMarking(int t, std::uint8_t* mask);
   // The decoded frame t, without moving the cursors.
   Volume decode(int t) const;
   // A sequence of the decoded frames (for brute force, which must render the same data); it reads
@@ -143,7 +154,15 @@ class Trl {
   int frame_ = 0;
   std::vector<std::uint16_t> wordNext_;  // per 64-voxel word: its first change after frame_ (seek's cache)
   int threads_ = 0;                      // seek's threads on a large grid (build's; 0: all cores)
-  std::vector<std::vector<std::uint32_t>> seekParts_;  // seek's changed voxels per word chunk, kept for reuse
+  struct alignas(64) SeekPart {  // one chunk's changed voxels, on cache lines of its own
+    std::vector<std::uint32_t> voxels;
+  };
+  std::vector<SeekPart> seekParts_;  // seek's, per word chunk, kept for reuse
+  static constexpr std::size_t kSeekWordsPerChunk = 2048;
+  // Word chunks seek walks in parallel; 1: one walk, on the calling thread.
+  std::size_t seekChunks() const;
+  template <class OnChange, class AfterStep>
+  void seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep);
   Data data_;
   std::optional<Box> nonEmpty_, selected_;
   TrlStats stats_;

@@ -36,19 +36,24 @@ struct Typed {
   std::vector<std::uint8_t> inside;  // empty: no region
   TrlData<T> d;
   std::vector<T> coded;  // decoded value at the frame being read
-  // The coded changes by frame: the voxels (ascending) and their new values, in that order.
+  // Voxels are coded and grouped in fixed chunks of kChunkVoxels (whole 64-voxel words), by the
+  // threads: the TRL does not depend on their number.
+  static constexpr std::size_t kChunkVoxels = std::size_t(1) << 18;
+  std::size_t chunks = 0;
+  // The coded changes of chunk c at frame t, at c * nf + t: the voxels (ascending) and their new
+  // values, in that order.
   struct FrameChanges {
     AscendingIndices voxels;
     std::vector<T> values;
   };
-  std::vector<FrameChanges> changesByFrame;
-  // The frame being read, per chunk of kChunkVoxels voxels.
-  static constexpr std::size_t kChunkVoxels = std::size_t(1) << 18;
-  struct ChunkChanges : FrameChanges {
+  std::vector<FrameChanges> changes;
+  // The frame being read, per chunk: what its changes not coded cost and the change of the count
+  // of selected voxels.
+  struct alignas(64) ChunkStats {
     double maxErr = 0.0, sumSq = 0.0;
-    std::int64_t selected = 0;  // change of the count of selected voxels
+    std::int64_t selected = 0;
   };
-  std::vector<ChunkChanges> chunkOut;
+  std::vector<ChunkStats> chunkOut;
   int threads = 0;
   double maxErr = 0.0, sumSq = 0.0;
   // Voxel classes of the decoded values: bit 0 non-empty, bit 1 selected (a table for integers).
@@ -65,7 +70,9 @@ struct Typed {
   void init() {
     nv = dims.count();
     thr = tf.emptyThreshold;
-    changesByFrame.resize(std::size_t(nf));
+    chunks = (nv + kChunkVoxels - 1) / kChunkVoxels;
+    changes.resize(chunks * std::size_t(nf));
+    chunkOut.resize(chunks);
     if constexpr (std::is_integral_v<T>) {
       table.resize(std::size_t(std::numeric_limits<T>::max()) + 1);
       for (std::size_t x = 0; x < table.size(); ++x)
@@ -79,11 +86,9 @@ struct Typed {
     // A span's first frame: every voxel restarts from its raw value (outside the region too,
     // so that the span decodes as if encoded alone).
     const bool restart = span > 0 && t % span == 0;
-    ChunkChanges& o = chunkOut[c];  // its buffers are kept from frame to frame
-    o.voxels.clear();
-    o.values.clear();
-    o.maxErr = o.sumSq = 0.0;
-    o.selected = 0;
+    FrameChanges& o = changes[c * std::size_t(nf) + std::size_t(t)];
+    ChunkStats& st = chunkOut[c];
+    st = ChunkStats{};
     const std::size_t v1 = std::min(nv, (c + 1) * kChunkVoxels);
     for (std::size_t v = c * kChunkVoxels; v < v1; ++v) {
       const T cv0 = coded[v];
@@ -96,8 +101,8 @@ struct Typed {
         const bool small = std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
         if (bothEmpty || small) {  // not coded: the decoded value stays
           const double err = std::abs(xv - cv);
-          o.maxErr = std::max(o.maxErr, err);
-          o.sumSq += err * err;
+          st.maxErr = std::max(st.maxErr, err);
+          st.sumSq += err * err;
           continue;
         }
       }
@@ -105,7 +110,7 @@ struct Typed {
       o.values.push_back(x[v]);
       const std::uint8_t cls = out ? 0 : classOf(x[v]);
       ever[v] |= cls;
-      o.selected += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(cv0) >> 1);
+      st.selected += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(cv0) >> 1);
       coded[v] = x[v];
     }
   }
@@ -122,10 +127,7 @@ struct Typed {
         selectedNow += cls >> 1;
       }
     } else {
-      // Fixed chunks of voxels, coded by the threads and joined in voxel order: the result does
-      // not depend on the thread count (and a small grid is one chunk, coded here).
-      const std::size_t chunks = (nv + kChunkVoxels - 1) / kChunkVoxels;
-      chunkOut.resize(chunks);
+      // A small grid is one chunk, coded here.
       if (chunks == 1) {
         codeChunk(x, 0);
       } else {
@@ -133,20 +135,10 @@ struct Typed {
           for (int c = c0; c < c1; ++c) codeChunk(x, std::size_t(c));
         });
       }
-      FrameChanges& changes = changesByFrame[std::size_t(t)];
-      std::size_t total = 0, bytes = 0;
-      for (const auto& o : chunkOut) {
-        total += o.values.size();
-        bytes += o.voxels.bytes() + 5;  // its first gap is re-coded: at most 5 bytes
-      }
-      changes.values.reserve(total);
-      changes.voxels.reserveBytes(bytes);
-      for (const auto& o : chunkOut) {
-        changes.voxels.append(o.voxels);
-        changes.values.insert(changes.values.end(), o.values.begin(), o.values.end());
-        maxErr = std::max(maxErr, o.maxErr);
-        sumSq += o.sumSq;
-        selectedNow += o.selected;
+      for (const ChunkStats& st : chunkOut) {
+        maxErr = std::max(maxErr, st.maxErr);
+        sumSq += st.sumSq;
+        selectedNow += st.selected;
       }
     }
     selectedValues += std::size_t(selectedNow);
@@ -171,49 +163,79 @@ struct Typed {
     stats.maxDecodeError = maxErr;
     stats.rmsDecodeError = std::sqrt(sumSq / (double(nv) * nf));
 
-    // Group the events by voxel (stable: each voxel's events stay in frame order).
-    std::vector<std::uint16_t> count(nv, 0);
-    for (const auto& frame : changesByFrame) frame.voxels.forEach([&](std::uint32_t v) { ++count[v]; });
+    // Group the changes by voxel, frames ascending, chunk by chunk on the threads: each chunk's
+    // per-voxel counts, its words' bits, ranks and code starts from 0; then (prefix sums over the
+    // chunks) each chunk's first rank and code, and per chunk its codes.
     const std::size_t words = (nv + 63) / 64;
     d.changing.assign(words, 0);
     d.rankBase.assign(words, 0);
     d.codeBase.assign(words + 1, 0);
-    std::size_t changingVoxels = 0, codes = 0;
-    for (std::size_t w = 0; w < words; ++w) {
-      d.rankBase[w] = std::uint32_t(changingVoxels);
-      d.codeBase[w] = std::uint32_t(codes);
-      for (std::size_t v = w * 64; v < std::min(nv, w * 64 + 64); ++v)
-        if (count[v]) {
-          d.changing[w] |= std::uint64_t(1) << (v & 63);
-          ++changingVoxels;
-          codes += std::size_t(count[v]) + 1;
-        }
+    std::vector<std::vector<std::uint16_t>> count(chunks);  // per chunk, per voxel: its changes
+    std::vector<std::size_t> chunkRank(chunks + 1, 0), chunkCode(chunks + 1, 0);
+    auto chunkVoxels = [&](std::size_t c) { return std::pair<std::size_t, std::size_t>(c * kChunkVoxels, std::min(nv, (c + 1) * kChunkVoxels)); };
+    auto forChunks = [&](const auto& fn) {
+      if (chunks == 1) fn(std::size_t(0));
+      else forEachTile(int(chunks), 1, 1, threads, [&](int c0, int, int c1, int) {
+        for (int c = c0; c < c1; ++c) fn(std::size_t(c));
+      });
+    };
+    forChunks([&](std::size_t c) {
+      const auto [v0, v1] = chunkVoxels(c);
+      std::vector<std::uint16_t>& n = count[c];
+      n.assign(v1 - v0, 0);
+      for (int f = 1; f < nf; ++f) changes[c * std::size_t(nf) + std::size_t(f)].voxels.forEach([&](std::uint32_t v) { ++n[v - v0]; });
+      std::size_t changing = 0, codes = 0;
+      for (std::size_t w = v0 / 64; w < (v1 + 63) / 64; ++w) {
+        d.rankBase[w] = std::uint32_t(changing);
+        d.codeBase[w] = std::uint32_t(codes);
+        for (std::size_t v = w * 64; v < std::min(v1, w * 64 + 64); ++v)
+          if (n[v - v0]) {
+            d.changing[w] |= std::uint64_t(1) << (v & 63);
+            ++changing;
+            codes += std::size_t(n[v - v0]) + 1;
+          }
+      }
+      chunkRank[c + 1] = changing;
+      chunkCode[c + 1] = codes;
+    });
+    for (std::size_t c = 0; c < chunks; ++c) {
+      chunkRank[c + 1] += chunkRank[c];
+      chunkCode[c + 1] += chunkCode[c];
     }
+    const std::size_t changingVoxels = chunkRank[chunks], codes = chunkCode[chunks];
     d.codeBase[words] = std::uint32_t(codes);
     const bool wide = nf > 255;
     d.cursor.assign(changingVoxels, wide);
-    d.codeValue.resize(codes);
-    d.codeNext.assign(codes, wide);
-    // Each voxel: its frame-0 code, then one code per event; the last code never ends.
-    std::vector<std::uint32_t> fill(changingVoxels);
-    std::size_t code = 0, r = 0;
-    for (std::size_t v = 0; v < nv; ++v)
-      if (count[v]) {
-        fill[r++] = std::uint32_t(code);
-        d.codeValue[code] = d.current[v];
-        code += std::size_t(count[v]) + 1;
-        d.codeNext.set(code - 1, nf);
+    d.codeValue.resize(codes);       // every code is set below
+    d.codeNext.allocate(codes, wide);
+    forChunks([&](std::size_t c) {
+      const auto [v0, v1] = chunkVoxels(c);
+      for (std::size_t w = v0 / 64; w < (v1 + 63) / 64; ++w) {
+        d.rankBase[w] += std::uint32_t(chunkRank[c]);
+        d.codeBase[w] += std::uint32_t(chunkCode[c]);
       }
-    for (std::size_t t = 1; t < changesByFrame.size(); ++t) {
-      const FrameChanges& frame = changesByFrame[t];
-      std::size_t e = 0;
-      frame.voxels.forEach([&](std::uint32_t v) {
-        std::uint32_t& f = fill[d.rank(v)];
-        d.codeNext.set(f, int(t));
-        d.codeValue[++f] = frame.values[e++];
-      });
-    }
-    changesByFrame = {};
+      // Each voxel: its frame-0 code, then one code per change; the last code never ends.
+      const std::vector<std::uint16_t>& n = count[c];
+      std::vector<std::uint32_t> fill(chunkRank[c + 1] - chunkRank[c]);  // per changing voxel: its next code
+      std::size_t code = chunkCode[c], r = 0;
+      for (std::size_t v = v0; v < v1; ++v)
+        if (n[v - v0]) {
+          fill[r++] = std::uint32_t(code);
+          d.codeValue[code] = d.current[v];
+          code += std::size_t(n[v - v0]) + 1;
+          d.codeNext.set(code - 1, nf);
+        }
+      for (int f = 1; f < nf; ++f) {
+        const FrameChanges& frame = changes[c * std::size_t(nf) + std::size_t(f)];
+        std::size_t e = 0;
+        frame.voxels.forEach([&](std::uint32_t v) {
+          std::uint32_t& at = fill[d.rank(v) - chunkRank[c]];
+          d.codeNext.set(at, f);
+          d.codeValue[++at] = frame.values[e++];
+        });
+      }
+    });
+    changes = {};
     stats.changingVoxels = changingVoxels;
     stats.codes = (nv - changingVoxels) + codes;
   }

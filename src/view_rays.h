@@ -33,8 +33,7 @@ class ViewRays {
       r.o = origin_ + sx * indexRight_ + sy * indexUp_;
       r.d = indexForward_;
     }
-    r.of = glm::vec3(r.o);
-    r.df = glm::vec3(r.d);
+    r.finish();
     return r;
   }
   // SL1: the samples inside the sample box (nullopt: none).

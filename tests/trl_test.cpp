@@ -182,6 +182,41 @@ TEST(Trl, SeeksInAnyOrderMatchTheDecodedFrames) {
   }
 }
 
+// On a grid of several word chunks seek walks them on the threads: for any number of threads,
+// every forward step reports (seek) or marks (seekMarking) exactly the voxels whose decoded value
+// changes, ascending, and the cursor values are the decoded frame's.
+TEST(Trl, ThreadsSeekAndMarkTheChangedVoxels) {
+  const Sequence s = makeNoise(Dims{90, 64, 64}, 6, 0.3, 0.4, 7, glm::dvec3(1.0));  // 5760 words: 3 chunks
+  TransferFunction tf;
+  tf.emptyThreshold = 100;
+  for (int threads : {1, 2, 3}) {
+    Trl listing = Trl::build(s, tf, 0.0, nullptr, 0, threads), marking = Trl::build(s, tf, 0.0, nullptr, 0, threads);
+    const std::vector<Volume> dec = decodedFrames(listing);
+    const std::size_t nv = dec[0].dims().count();
+    std::vector<std::uint8_t> mask(nv, 0);
+    for (int t = 1; t < listing.frames(); ++t) {
+      std::vector<std::uint32_t> expected, changed;
+      for (std::size_t v = 0; v < nv; ++v)
+        if (dec[std::size_t(t)].get(v) != dec[std::size_t(t - 1)].get(v)) expected.push_back(std::uint32_t(v));
+      ASSERT_FALSE(expected.empty());
+      listing.seek(t, &changed);
+      EXPECT_EQ(changed, expected) << threads << " threads, frame " << t;
+      std::fill(mask.begin(), mask.end(), std::uint8_t(0));
+      const auto range = marking.seekMarking(t, mask.data());
+      ASSERT_TRUE(range.has_value());
+      EXPECT_EQ(range->first, expected.front());
+      EXPECT_EQ(range->second, expected.back());
+      std::size_t marked = 0;
+      for (std::size_t v = 0; v < nv; ++v) marked += mask[v];
+      EXPECT_EQ(marked, expected.size());
+      for (const std::uint32_t v : expected) ASSERT_EQ(mask[v], 1) << threads << " threads, frame " << t;
+      expectCursorAt(marking, dec, t, std::to_string(threads) + " threads");
+    }
+    std::vector<std::uint8_t> none(nv, 0);
+    EXPECT_FALSE(marking.seekMarking(marking.frames() - 1, none.data()).has_value());  // no step, no change
+  }
+}
+
 // A grid of several voxel chunks is coded by the threads: the TRL is the same for any number of
 // them, and still decodes to the frames.
 TEST(Trl, ThreadsCodeTheSameTrl) {
