@@ -52,7 +52,14 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
   // While frame tau is read, a cell is active at tau exactly when its last active frame is still
   // the last frame (a cell that stops being active gets tau - 1 < frames - 1).
   const std::uint16_t stillActive = std::uint16_t(a.frames - 1);
-  a.state.assign(nc, CellActivity::State{std::uint16_t(a.frames), CellActivity::kNever});
+  // Filled by the threads, so that they share the first touch of its pages.
+  a.state.resize(nc);
+  constexpr int kCellsPerItem = 1 << 16;
+  forEachTile(int((nc + kCellsPerItem - 1) / kCellsPerItem), 1, 1, threads, [&](int i0, int, int i1, int) {
+    std::fill(a.state.begin() + std::ptrdiff_t(i0) * kCellsPerItem,
+              a.state.begin() + std::ptrdiff_t(std::min(nc, std::size_t(i1) * kCellsPerItem)),
+              CellActivity::State{std::uint16_t(a.frames), CellActivity::kNever});
+  });
   // Only cells with a corner among the voxels non-empty at some frame can be active: every value
   // of the others is below the empty threshold at every frame.
   glm::ivec3 clo(0), chi(-1);  // inclusive cell box

@@ -32,7 +32,7 @@ struct CellActivity {
   Dims cells;
   int frames = 0;
   int cursor = 0;
-  std::vector<State> state;               // per cell
+  UninitializedVector<State> state;       // per cell
   std::vector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame
   std::vector<std::uint64_t> liveBits;        // bit per cell: active at some frame >= cursor
   std::vector<std::uint32_t> byLastActiveStart;  // cells whose last active frame is f: [start[f], start[f+1])
