@@ -66,13 +66,12 @@ int leapOutOf(const IndexRay& ray, const double lo[3], const double hi[3], int k
   constexpr double inf = std::numeric_limits<double>::infinity();
   double tExit = inf, exitDir = 0.0;
   for (int a = 0; a < 3; ++a) {
-    // (bound - o) / d, by the reciprocal: its rounding is far below the margin below.
     const double d = ray.d[a], o = ray.o[a];
     if (d > 0 && hi[a] < inf) {
-      const double t = (hi[a] - o) * ray.invD[a];
+      const double t = (hi[a] - o) / d;
       if (t < tExit) tExit = t, exitDir = d;
     } else if (d < 0 && lo[a] > -inf) {
-      const double t = (lo[a] - o) * ray.invD[a];
+      const double t = (lo[a] - o) / d;
       if (t < tExit) tExit = t, exitDir = -d;
     }
   }

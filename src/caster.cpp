@@ -18,7 +18,8 @@ IndexRay toIndexRay(const Ray& ray, const glm::dmat4& indexFromWorld, double ste
   IndexRay r;
   r.o = glm::dvec3(indexFromWorld * glm::dvec4(ray.origin, 1.0));
   r.d = glm::dvec3(indexFromWorld * glm::dvec4(ray.direction * step_mm, 0.0));
-  r.finish();
+  r.of = glm::vec3(r.o);
+  r.df = glm::vec3(r.d);
   return r;
 }
 

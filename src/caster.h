@@ -20,14 +20,7 @@ namespace tvcast {
 struct IndexRay {
   glm::dvec3 o{0.0}, d{0.0};  // index space; d is the index-space step per sample
   glm::vec3 of{0.0f}, df{0.0f};
-  glm::dvec3 invD{0.0};       // 1 / d per axis (0 where d is 0), for the leaps; finish() sets it
   glm::vec3 position(int k) const { return of + float(k) * df; }
-  // Sets the float copies and invD from o and d.
-  void finish() {
-    of = glm::vec3(o);
-    df = glm::vec3(d);
-    for (int a = 0; a < 3; ++a) invD[a] = d[a] != 0.0 ? 1.0 / d[a] : 0.0;
-  }
 };
 IndexRay toIndexRay(const Ray& ray, const glm::dmat4& indexFromWorld, double step_mm);
 

@@ -55,9 +55,9 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
   // Filled by the threads, so that they share the first touch of its pages.
   a.state.resize(nc);
   constexpr int kCellsPerItem = 1 << 16;
-  forEachTile(int((nc + kCellsPerItem - 1) / kCellsPerItem), 1, 1, threads, [&](int i0, int, int i1, int) {
-    std::fill(a.state.begin() + std::ptrdiff_t(i0) * kCellsPerItem,
-              a.state.begin() + std::ptrdiff_t(std::min(nc, std::size_t(i1) * kCellsPerItem)),
+  forEachIndex(int((nc + kCellsPerItem - 1) / kCellsPerItem), threads, [&](int i) {
+    std::fill(a.state.begin() + std::ptrdiff_t(i) * kCellsPerItem,
+              a.state.begin() + std::ptrdiff_t(std::min(nc, std::size_t(i + 1) * kCellsPerItem)),
               CellActivity::State{std::uint16_t(a.frames), CellActivity::kNever});
   });
   // Only cells with a corner among the voxels non-empty at some frame can be active: every value
@@ -76,11 +76,9 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
   auto forPlaneChunks = [&](int z0, int z1, const auto& fn) {
     if (z1 < z0) return;
     const int first = (z0 - clo.z) / kPlanesPerChunk, last = (z1 - clo.z) / kPlanesPerChunk;
-    forEachTile(last - first + 1, 1, 1, threads, [&](int c0, int, int c1, int) {
-      for (int c = first + c0; c < first + c1; ++c) {
-        const int k0 = clo.z + c * kPlanesPerChunk;
-        fn(c, std::max(z0, k0), std::min(z1, k0 + kPlanesPerChunk - 1));
-      }
+    forEachIndex(last - first + 1, threads, [&](int i) {
+      const int c = first + i, k0 = clo.z + c * kPlanesPerChunk;
+      fn(c, std::max(z0, k0), std::min(z1, k0 + kPlanesPerChunk - 1));
     });
   };
   forPlaneChunks(clo.z, chi.z, [&](int, int k0, int k1) {
@@ -147,68 +145,58 @@ CellActivity buildTyped(Trl& trl, const Classifier& cl, const CellGrid* region, 
   trl.seek(0);
 
   // Group the events by cell, frames ascending: per chunk, its cells' event counts; then each
-  // chunk's first rank and first event; then per chunk its list starts and, frame by frame, lists.
+  // chunk's first event; then per chunk its list starts and, frame by frame, lists.
   const std::size_t planeCells = std::size_t(a.cells.x) * std::size_t(a.cells.y);
   auto chunkCells = [&](int c) {  // the chunk's cells [first, second)
     const int k0 = clo.z + c * kPlanesPerChunk, k1 = std::min(chi.z, k0 + kPlanesPerChunk - 1);
     return std::pair<std::size_t, std::size_t>(std::size_t(k0) * planeCells, std::size_t(k1 + 1) * planeCells);
   };
   std::vector<std::vector<std::uint16_t>> counts(static_cast<std::size_t>(chunks));  // per chunk, per cell
-  // Per chunk: its cells with events and its events, then (prefix sums) the rank and the event
-  // index of its first.
-  std::vector<std::uint32_t> chunkRank(std::size_t(chunks) + 1, 0), chunkEvent(std::size_t(chunks) + 1, 0);
+  // Per chunk its events, then (prefix sums) the index of its first.
+  std::vector<std::uint32_t> chunkEvent(std::size_t(chunks) + 1, 0);
   a.hasEvents.assign((nc + 63) / 64, 0);
-  forEachTile(chunks, 1, 1, threads, [&](int c0, int, int c1, int) {
-    for (int c = c0; c < c1; ++c) {
-      const auto [first, end] = chunkCells(c);
-      std::vector<std::uint16_t>& n = counts[std::size_t(c)];
-      n.assign(end - first, 0);
-      for (int tau = 1; tau < nf; ++tau)
-        chunkEvents[std::size_t(c) * std::size_t(nf) + std::size_t(tau)].forEach([&](std::uint32_t cell) { ++n[cell - first]; });
-      std::uint32_t cellsWith = 0, events = 0;
-      for (std::size_t i = 0; i < n.size(); ++i) {
-        if (!n[i]) continue;
-        ++cellsWith;
-        events += n[i];
-        const std::size_t cell = first + i;
-        // Chunks share the words at their ends; OR commutes, so the bits are the same for any order.
-        std::atomic_ref<std::uint64_t>(a.hasEvents[cell >> 6]).fetch_or(std::uint64_t(1) << (cell & 63),
-                                                                        std::memory_order_relaxed);
-      }
-      chunkRank[std::size_t(c) + 1] = cellsWith;
-      chunkEvent[std::size_t(c) + 1] = events;
+  forEachIndex(chunks, threads, [&](int c) {
+    const auto [first, end] = chunkCells(c);
+    std::vector<std::uint16_t>& n = counts[std::size_t(c)];
+    n.assign(end - first, 0);
+    for (int tau = 1; tau < nf; ++tau)
+      chunkEvents[std::size_t(c) * std::size_t(nf) + std::size_t(tau)].forEach([&](std::uint32_t cell) { ++n[cell - first]; });
+    std::uint32_t events = 0;
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      if (!n[i]) continue;
+      events += n[i];
+      const std::size_t cell = first + i;
+      // Chunks share the words at their ends; OR commutes, so the bits are the same for any order.
+      std::atomic_ref<std::uint64_t>(a.hasEvents[cell >> 6]).fetch_or(std::uint64_t(1) << (cell & 63),
+                                                                      std::memory_order_relaxed);
     }
+    chunkEvent[std::size_t(c) + 1] = events;
   });
-  for (int c = 0; c < chunks; ++c) {
-    chunkRank[std::size_t(c) + 1] += chunkRank[std::size_t(c)];
-    chunkEvent[std::size_t(c) + 1] += chunkEvent[std::size_t(c)];
-  }
+  for (int c = 0; c < chunks; ++c) chunkEvent[std::size_t(c) + 1] += chunkEvent[std::size_t(c)];
   a.rankBase.assign(a.hasEvents.size(), 0);
   std::uint32_t running = 0;
   for (std::size_t w = 0; w < a.hasEvents.size(); ++w) {
     a.rankBase[w] = running;
     running += std::uint32_t(std::popcount(a.hasEvents[w]));
   }
-  a.eventStart.resize(std::size_t(chunkRank.back()) + 1);
+  a.eventStart.resize(std::size_t(running) + 1);
   a.eventStart.back() = chunkEvent.back();
   a.eventFrame.resize(chunkEvent.back());
-  forEachTile(chunks, 1, 1, threads, [&](int c0, int, int c1, int) {
-    std::vector<std::uint32_t> at;  // per cell of the chunk: where its next event goes
-    for (int c = c0; c < c1; ++c) {
-      const std::size_t first = chunkCells(c).first;
-      const std::vector<std::uint16_t>& n = counts[std::size_t(c)];
-      at.assign(n.size(), 0);
-      std::uint32_t r = chunkRank[std::size_t(c)], e = chunkEvent[std::size_t(c)];
-      for (std::size_t i = 0; i < n.size(); ++i) {
-        if (!n[i]) continue;
-        a.eventStart[r++] = e;
-        at[i] = e;
-        e += n[i];
-      }
-      for (int tau = 1; tau < nf; ++tau)
-        chunkEvents[std::size_t(c) * std::size_t(nf) + std::size_t(tau)].forEach(
-            [&](std::uint32_t cell) { a.eventFrame[at[cell - first]++] = std::uint16_t(tau); });
+  forEachIndex(chunks, threads, [&](int c) {
+    const std::size_t first = chunkCells(c).first;
+    const std::vector<std::uint16_t>& n = counts[std::size_t(c)];
+    std::vector<std::uint32_t> at(n.size(), 0);  // per cell of the chunk: where its next event goes
+    std::size_t r = a.rank(first);
+    std::uint32_t e = chunkEvent[std::size_t(c)];
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      if (!n[i]) continue;
+      a.eventStart[r++] = e;
+      at[i] = e;
+      e += n[i];
     }
+    for (int tau = 1; tau < nf; ++tau)
+      chunkEvents[std::size_t(c) * std::size_t(nf) + std::size_t(tau)].forEach(
+          [&](std::uint32_t cell) { a.eventFrame[at[cell - first]++] = std::uint16_t(tau); });
   });
   // Only the cells of the box's planes can be active. Cells by their last active frame, for the
   // live bits' updates as the cursor moves on.

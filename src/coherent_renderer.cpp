@@ -33,7 +33,7 @@ void CoherentRenderer::preprocess() {
     }
     return any;
   };
-  footprint_ = Footprint{w, h, std::vector<int>(std::size_t(h), 0), std::vector<int>(std::size_t(h), 0),
+  footprint_ = Footprint{std::vector<int>(std::size_t(h), 0), std::vector<int>(std::size_t(h), 0),
                          std::vector<std::size_t>(std::size_t(h) + 1, 0)};
   constexpr int kRows = 8;  // rows per work item
   forEachTile(1, h, kRows, settings_.threads, [&](int, int y0, int, int y1) {
@@ -101,8 +101,9 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
         const int fx0 = std::clamp(footprint_.rowX0[std::size_t(y)], x0, x1);
         const int fx1 = std::clamp(footprint_.rowX1[std::size_t(y)], fx0, x1);
         ts.raysMissed += (fx0 - x0) + (x1 - fx1);  // outside the footprint: never cast
+        const std::size_t rowPixel = std::size_t(y) * std::size_t(w), rowSlot = fx0 < fx1 ? footprint_.slot(fx0, y) : 0;
         for (int x = fx0; x < fx1; ++x) {
-          const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x), s = footprint_.slot(x, y);
+          const std::size_t p = rowPixel + std::size_t(x), s = rowSlot + std::size_t(x - fx0);
           const bool empty = tbuf.empty(s);
           if (tbuf.next[s] != t) {
             ++(empty ? ts.raysMissed : ts.raysUnchanged);

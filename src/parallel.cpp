@@ -113,4 +113,8 @@ void forEachTile(int width, int height, int tileSize, int threads,
   if (error) std::rethrow_exception(error);
 }
 
+void forEachIndex(int count, int threads, const std::function<void(int)>& fn) {
+  forEachTile(count, 1, 1, threads, [&](int i, int, int, int) { fn(i); });
+}
+
 }  // namespace tvcast

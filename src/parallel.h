@@ -9,6 +9,10 @@ namespace tvcast {
 void forEachTile(int width, int height, int tileSize, int threads,
                  const std::function<void(int, int, int, int)>& fn);
 
+// Runs fn(i) for 0 <= i < count on `threads` threads, the indices handed out dynamically (one
+// work item each; a single item runs on the calling thread). fn must only write what item i owns.
+void forEachIndex(int count, int threads, const std::function<void(int)>& fn);
+
 int resolveThreads(int threads);
 
 }  // namespace tvcast

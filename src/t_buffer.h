@@ -11,12 +11,10 @@ namespace tvcast {
 // rowX1[y] (from the first to the last whose interval list is not empty; none when equal), and
 // their slots, rowSlot[y] + x - rowX0[y], numbered row by row. Pixels outside are never cast.
 struct Footprint {
-  int width = 0, height = 0;
   std::vector<int> rowX0, rowX1;
-  std::vector<std::size_t> rowSlot;  // height + 1 entries; the last is the number of slots
+  std::vector<std::size_t> rowSlot;  // rows + 1 entries; the last is the number of slots
   std::size_t slots() const { return rowSlot.empty() ? 0 : rowSlot.back(); }
   std::size_t slot(int x, int y) const { return rowSlot[std::size_t(y)] + std::size_t(x - rowX0[std::size_t(y)]); }
-  bool inside(int x, int y) const { return x >= rowX0[std::size_t(y)] && x < rowX1[std::size_t(y)]; }
 };
 
 // The paper's T-Buffer, over a view's footprint (the pixels outside it are never cast): per pixel

@@ -101,8 +101,7 @@ double Trl::valueAt(std::size_t v, int frame) const {
 
 std::size_t Trl::seekChunks() const {
   const std::size_t words = std::visit([](const auto& d) { return d.changing.size(); }, data_);
-  const std::size_t chunks = (words + kSeekWordsPerChunk - 1) / kSeekWordsPerChunk;
-  return chunks > 1 && resolveThreads(threads_) > 1 ? chunks : 1;
+  return (words + kSeekWordsPerChunk - 1) / kSeekWordsPerChunk;
 }
 
 template <class OnChange, class AfterStep>
@@ -150,15 +149,9 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
               wordNext_[w] = std::uint16_t(soonest);
             }
           };
-          if (chunks == 1) {
-            walk(0, 0, words);
-          } else {
-            forEachTile(int(chunks), 1, 1, threads_, [&](int c0, int, int c1, int) {
-              for (int c = c0; c < c1; ++c)
-                walk(std::size_t(c), std::size_t(c) * kSeekWordsPerChunk,
-                     std::min(words, std::size_t(c + 1) * kSeekWordsPerChunk));
-            });
-          }
+          forEachIndex(int(chunks), threads_, [&](int c) {
+            walk(std::size_t(c), std::size_t(c) * kSeekWordsPerChunk, std::min(words, std::size_t(c + 1) * kSeekWordsPerChunk));
+          });
           afterStep();
           frame_ = next;
         }
@@ -169,10 +162,6 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
 void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
   if (!changed) {
     seekWalk(t, [](std::size_t, std::size_t) {}, [] {});
-    return;
-  }
-  if (seekChunks() == 1) {
-    seekWalk(t, [&](std::size_t, std::size_t v) { changed->push_back(std::uint32_t(v)); }, [] {});
     return;
   }
   // Each chunk's changed voxels are kept apart and joined in chunk order after each frame

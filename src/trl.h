@@ -153,13 +153,13 @@ class Trl {
   int frames_ = 0;
   int frame_ = 0;
   std::vector<std::uint16_t> wordNext_;  // per 64-voxel word: its first change after frame_ (seek's cache)
-  int threads_ = 0;                      // seek's threads on a large grid (build's; 0: all cores)
+  int threads_ = 0;                      // seek's threads (build's; 0: all cores)
   struct alignas(64) SeekPart {  // one chunk's changed voxels, on cache lines of its own
     std::vector<std::uint32_t> voxels;
   };
   std::vector<SeekPart> seekParts_;  // seek's, per word chunk, kept for reuse
   static constexpr std::size_t kSeekWordsPerChunk = 2048;
-  // Word chunks seek walks in parallel; 1: one walk, on the calling thread.
+  // The word chunks seek walks, on the threads.
   std::size_t seekChunks() const;
   template <class OnChange, class AfterStep>
   void seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep);

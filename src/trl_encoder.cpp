@@ -127,14 +127,7 @@ struct Typed {
         selectedNow += cls >> 1;
       }
     } else {
-      // A small grid is one chunk, coded here.
-      if (chunks == 1) {
-        codeChunk(x, 0);
-      } else {
-        forEachTile(int(chunks), 1, 1, threads, [&](int c0, int, int c1, int) {
-          for (int c = c0; c < c1; ++c) codeChunk(x, std::size_t(c));
-        });
-      }
+      forEachIndex(int(chunks), threads, [&](int c) { codeChunk(x, std::size_t(c)); });
       for (const ChunkStats& st : chunkOut) {
         maxErr = std::max(maxErr, st.maxErr);
         sumSq += st.sumSq;
@@ -173,13 +166,8 @@ struct Typed {
     std::vector<std::vector<std::uint16_t>> count(chunks);  // per chunk, per voxel: its changes
     std::vector<std::size_t> chunkRank(chunks + 1, 0), chunkCode(chunks + 1, 0);
     auto chunkVoxels = [&](std::size_t c) { return std::pair<std::size_t, std::size_t>(c * kChunkVoxels, std::min(nv, (c + 1) * kChunkVoxels)); };
-    auto forChunks = [&](const auto& fn) {
-      if (chunks == 1) fn(std::size_t(0));
-      else forEachTile(int(chunks), 1, 1, threads, [&](int c0, int, int c1, int) {
-        for (int c = c0; c < c1; ++c) fn(std::size_t(c));
-      });
-    };
-    forChunks([&](std::size_t c) {
+    forEachIndex(int(chunks), threads, [&](int ci) {
+      const std::size_t c = std::size_t(ci);
       const auto [v0, v1] = chunkVoxels(c);
       std::vector<std::uint16_t>& n = count[c];
       n.assign(v1 - v0, 0);
@@ -208,7 +196,8 @@ struct Typed {
     d.cursor.assign(changingVoxels, wide);
     d.codeValue.resize(codes);       // every code is set below
     d.codeNext.allocate(codes, wide);
-    forChunks([&](std::size_t c) {
+    forEachIndex(int(chunks), threads, [&](int ci) {
+      const std::size_t c = std::size_t(ci);
       const auto [v0, v1] = chunkVoxels(c);
       for (std::size_t w = v0 / 64; w < (v1 + 63) / 64; ++w) {
         d.rankBase[w] += std::uint32_t(chunkRank[c]);

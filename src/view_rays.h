@@ -33,7 +33,8 @@ class ViewRays {
       r.o = origin_ + sx * indexRight_ + sy * indexUp_;
       r.d = indexForward_;
     }
-    r.finish();
+    r.of = glm::vec3(r.o);
+    r.df = glm::vec3(r.d);
     return r;
   }
   // SL1: the samples inside the sample box (nullopt: none).
