@@ -44,9 +44,8 @@ set(TVCAST_WARNINGS -Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
 find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
 find_library(ZSTD_LIBRARY zstd REQUIRED)
 
-# ---- core: no ITK headers ---------------------------------------------------
-file(GLOB TVCAST_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM TVCAST_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp)
+# ---- core: src/, in rooms (README, "Layout"); no ITK headers -------------------
+file(GLOB_RECURSE TVCAST_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(tvcast_core STATIC ${TVCAST_CORE_SOURCES})
 target_include_directories(tvcast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(tvcast_core PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads
@@ -73,9 +72,12 @@ target_link_libraries(tvcast_registration PUBLIC tvcast_core PRIVATE ${ITK_LIBRA
 target_include_directories(tvcast_registration SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
 target_compile_options(tvcast_registration PRIVATE ${TVCAST_WARNINGS})
 
-# ---- the executable ----------------------------------------------------------
-add_executable(tvcast src/main.cpp)
-target_link_libraries(tvcast PRIVATE tvcast_modalities tvcast_registration tvcast_core)
+# ---- the executable: app/ (the CLI's commands, the benches) ---------------------
+find_package(CLI11 CONFIG REQUIRED)
+file(GLOB TVCAST_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
+add_executable(tvcast ${TVCAST_APP_SOURCES})
+target_include_directories(tvcast PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)
+target_link_libraries(tvcast PRIVATE tvcast_modalities tvcast_registration tvcast_core CLI11::CLI11)
 target_compile_options(tvcast PRIVATE ${TVCAST_WARNINGS})
 
 # ---- tests -------------------------------------------------------------------
@@ -92,4 +94,9 @@ if(TVCAST_BUILD_TESTS)
     TVCAST_BINARY="$<TARGET_FILE:tvcast>")
   add_dependencies(tvcast_tests tvcast)
   gtest_discover_tests(tvcast_tests DISCOVERY_TIMEOUT 60)
+  # Every include in src/ points to its own room or below (scripts/check-layers).
+  add_test(NAME Layout.HeadersPointOnlyDownward
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check-layers ${CMAKE_CURRENT_SOURCE_DIR})
+  add_test(NAME Layout.CheckerFindsAnUpwardInclude
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check-layers --self-test)
 endif()

@@ -3,7 +3,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "json_object.h"
+#include "core/json_object.h"
 
 namespace tvcast {
 

@@ -17,7 +17,7 @@
 #include <limits>
 #include <sstream>
 
-#include "json_object.h"
+#include "core/json_object.h"
 
 namespace tvcast {
 

@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "sequence.h"
+#include "core/sequence.h"
 
 namespace tvcast {
 

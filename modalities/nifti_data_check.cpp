@@ -8,7 +8,7 @@
 #include <memory>
 #include <vector>
 
-#include "json_object.h"
+#include "core/json_object.h"
 
 namespace tvcast {
 

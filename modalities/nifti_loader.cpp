@@ -15,8 +15,9 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 
-#include "json_object.h"
+#include "core/json_object.h"
 #include "nifti_data_check.h"
+#include "core/memory.h"
 
 namespace tvcast {
 
@@ -97,11 +98,6 @@ VoxelType storageType(const NiftiHeader& h, double lo, double hi, bool integral)
 }
 
 }  // namespace
-
-std::size_t physicalMemory() {
-  const long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
-  return pages > 0 && size > 0 ? std::size_t(pages) * std::size_t(size) : std::size_t(1) << 34;
-}
 
 NiftiHeader readNiftiHeader(const fs::path& file) {
   auto io = openHeader(file);

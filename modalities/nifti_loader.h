@@ -2,7 +2,7 @@
 #include <filesystem>
 #include <optional>
 
-#include "sequence.h"
+#include "core/sequence.h"
 
 namespace tvcast {
 
@@ -42,8 +42,5 @@ Sequence loadNifti(const std::filesystem::path& file, std::size_t memoryLimit,
 // Beyond `holdBytes` of float voxels in all, each frame's file is read when the frame is asked for.
 Sequence loadNiftiFrames(const std::vector<std::filesystem::path>& files, std::size_t memoryLimit,
                          std::size_t holdBytes = kHoldAll);
-
-// Physical memory of this machine in bytes (for the refusal of absurd sizes).
-std::size_t physicalMemory();
 
 }  // namespace tvcast

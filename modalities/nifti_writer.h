@@ -2,7 +2,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "volume.h"
+#include "core/volume.h"
 
 namespace tvcast {
 

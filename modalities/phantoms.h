@@ -2,7 +2,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "sequence.h"
+#include "core/sequence.h"
 
 namespace tvcast {
 

@@ -4,9 +4,10 @@
 #include <cmath>
 
 #include "dicom_loader.h"
-#include "json_object.h"
+#include "core/json_object.h"
 #include "nifti_loader.h"
 #include "phantoms.h"
+#include "core/memory.h"
 
 namespace tvcast {
 
@@ -47,7 +48,7 @@ Sequence loadSource(const Study& study, const ModalitySpec& m) {
     o.finish();
     return fire ? makeFireball(size, frames) : makeMovingball(size, frames);
   }
-  const std::size_t memoryLimit = physicalMemory() / 10 * 8, hold = sourceHoldBytes(study);
+  const std::size_t memoryLimit = inputMemoryLimit(), hold = sourceHoldBytes(study);
   if (auto file = o.string("nifti")) {
     o.finish();
     return loadNifti(study.resolve(*file), memoryLimit, hold);

@@ -1,6 +1,6 @@
 #pragma once
-#include "sequence.h"
-#include "study.h"
+#include "core/sequence.h"
+#include "study/study.h"
 
 namespace tvcast {
 

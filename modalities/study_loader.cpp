@@ -3,17 +3,16 @@
 #include <cmath>
 
 #include "atlas_labels.h"
-#include "json_object.h"
+#include "core/json_object.h"
 #include "modality_presets.h"
 #include "nifti_loader.h"
 #include "source_loader.h"
 #include "transform_io.h"
+#include "core/memory.h"
 
 namespace tvcast {
 
 namespace {
-
-std::size_t memoryLimit() { return physicalMemory() / 10 * 8; }
 
 // worldFromIndex of a modality with its registration: the transform T maps world points to the
 // modality's physical points (ITK's fixed-to-moving), so worldFromIndex = T^-1 * physicalFromIndex.
@@ -43,7 +42,7 @@ Region loadRegion(const RegionSpec& spec, const std::string& studyFile) {
       case Region::Kind::Plane: return Region::plane(spec.point, spec.normal);
       case Region::Kind::Box: return Region::box(spec.center, spec.size, spec.axes);
       case Region::Kind::Labels: {
-        const Sequence atlas = loadNifti(spec.atlas, memoryLimit());
+        const Sequence atlas = loadNifti(spec.atlas, inputMemoryLimit());
         if (atlas.frameCount() != 1) throw fail(spec.atlas.string() + ": a label atlas must be one 3D volume");
         std::vector<int> inside = spec.values;
         if (!spec.match.empty()) {

@@ -1,7 +1,7 @@
 #pragma once
-#include "loaded_study.h"
-#include "region_spec.h"
-#include "study.h"
+#include "study/loaded_study.h"
+#include "study/region_spec.h"
+#include "study/study.h"
 
 namespace tvcast {
 

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "atlas_labels.h"
-#include "sequence.h"
+#include "core/sequence.h"
 
 namespace tvcast {
 

@@ -1,7 +1,7 @@
 #pragma once
 #include <glm/glm.hpp>
 
-#include "volume.h"
+#include "core/volume.h"
 
 namespace tvcast {
 

@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "box.h"
-#include "caster.h"
+#include "core/box.h"
+#include "render/index_ray.h"
 
 using namespace tvcast;
 

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "brute_force_renderer.h"
+#include "render/brute_force_renderer.h"
 #include "phantoms.h"
 #include "random_scene.h"
 

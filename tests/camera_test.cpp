@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "camera.h"
+#include "core/camera.h"
 
 using namespace tvcast;
 

@@ -1,9 +1,9 @@
 #include <gtest/gtest.h>
 
-#include "brute_force_renderer.h"
-#include "cell_activity.h"
+#include "classify/classifier.h"
+#include "trl/cell_activity.h"
 #include "random_scene.h"
-#include "temporal_summary.h"
+#include "render/temporal_summary.h"
 
 using namespace tvcast;
 
@@ -12,7 +12,7 @@ TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
   for (unsigned seed = 1; seed <= 150; ++seed) {
     const auto scene = scenes::makeRandomScene(seed);
     Trl trl = Trl::build(scene.sequence, scene.tf);
-    const Classifier cl = makeClassifier(scene.sequence, scene.tf, scene.settings.step_mm);
+    const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
     CellActivity act = CellActivity::build(trl, cl);
     const int nf = trl.frames();
     std::vector<std::vector<float>> lo(static_cast<std::size_t>(nf)), hi(static_cast<std::size_t>(nf));
@@ -109,7 +109,7 @@ TEST(CellActivity, SeeksInAnyOrderMatchAFreshCursor) {
   for (unsigned seed = 1; seed <= 60; ++seed) {
     const auto scene = scenes::makeRandomScene(seed);
     Trl trl = Trl::build(scene.sequence, scene.tf);
-    const Classifier cl = makeClassifier(scene.sequence, scene.tf, scene.settings.step_mm);
+    const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
     CellActivity act = CellActivity::build(trl, cl, nullptr, 0, 1 + int(seed % 3));
     const int nf = trl.frames();
     std::uint32_t state = seed * 2246822519u;
@@ -133,7 +133,7 @@ TEST(CellActivity, BuildDoesNotDependOnTheThreadCount) {
   for (unsigned seed = 1; seed <= 40; ++seed) {
     const auto scene = scenes::makeRandomScene(seed);
     Trl trl = Trl::build(scene.sequence, scene.tf);
-    const Classifier cl = makeClassifier(scene.sequence, scene.tf, scene.settings.step_mm);
+    const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
     const CellActivity one = CellActivity::build(trl, cl, nullptr, 0, 1), three = CellActivity::build(trl, cl, nullptr, 0, 3);
     ASSERT_EQ(one.eventStart, three.eventStart) << "seed " << seed;
     ASSERT_EQ(one.eventFrame, three.eventFrame) << "seed " << seed;

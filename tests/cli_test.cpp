@@ -4,7 +4,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "image_io.h"
+#include "output/image_io.h"
 
 namespace fs = std::filesystem;
 

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "caster.h"
-#include "classifier.h"
+#include "render/caster.h"
+#include "classify/classifier.h"
 
 using namespace tvcast;
 

@@ -2,12 +2,12 @@
 
 #include <random>
 
-#include "caster.h"
-#include "fusion.h"
+#include "render/scene_sampler.h"
+#include "render/fusion.h"
 #include "random_scene.h"
-#include "ray_intervals.h"
-#include "region.h"
-#include "renderer.h"
+#include "render/ray_intervals.h"
+#include "study/region.h"
+#include "render/renderer_factory.h"
 
 using namespace tvcast;
 

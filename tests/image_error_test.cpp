@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "image_error.h"
+#include "output/image_error.h"
 
 using namespace tvcast;
 

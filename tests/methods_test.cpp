@@ -2,8 +2,8 @@
 
 #include "phantoms.h"
 #include "random_scene.h"
-#include "caster.h"
-#include "renderer.h"
+#include "render/caster.h"
+#include "render/renderer_factory.h"
 
 using namespace tvcast;
 

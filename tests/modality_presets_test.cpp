@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "colormap.h"
+#include "classify/colormap.h"
 #include "modality_presets.h"
 
 using namespace tvcast;

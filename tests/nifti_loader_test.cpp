@@ -3,11 +3,12 @@
 #include <cmath>
 #include <fstream>
 
-#include "json_object.h"
+#include "core/json_object.h"
 #include "nifti_loader.h"
 #include "nifti_writer.h"
 #include "source_loader.h"
 #include "test_data.h"
+#include "core/memory.h"
 
 using namespace tvcast;
 namespace fs = std::filesystem;

@@ -6,14 +6,14 @@
 #include <functional>
 #include <random>
 
-#include "block_store.h"
-#include "bon_octree.h"
-#include "ooc_renderer.h"
+#include "ooc/block_store.h"
+#include "ooc/bon_octree.h"
+#include "ooc/ooc_renderer.h"
 #include "phantoms.h"
 #include "random_scene.h"
-#include "region.h"
-#include "renderer.h"
-#include "trl_codec.h"
+#include "study/region.h"
+#include "render/renderer_factory.h"
+#include "trl/trl_codec.h"
 
 using namespace tvcast;
 namespace fs = std::filesystem;

@@ -2,7 +2,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
-#include "caster.h"
+#include "render/index_ray.h"
 
 namespace tvcast::scenes {
 

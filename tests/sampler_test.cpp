@@ -2,8 +2,8 @@
 
 #include <random>
 
-#include "sampler.h"
-#include "volume.h"
+#include "render/sampler.h"
+#include "core/volume.h"
 
 using namespace tvcast;
 

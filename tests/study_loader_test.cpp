@@ -2,7 +2,7 @@
 
 #include <fstream>
 
-#include "json_object.h"
+#include "core/json_object.h"
 #include "study_loader.h"
 #include "test_data.h"
 #include "transform_io.h"

@@ -2,8 +2,8 @@
 
 #include <fstream>
 
-#include "json_object.h"
-#include "study.h"
+#include "core/json_object.h"
+#include "study/study.h"
 
 using namespace tvcast;
 using nlohmann::json;

@@ -2,9 +2,9 @@
 
 #include <random>
 
-#include "classifier.h"
-#include "colormap.h"
-#include "transfer_function.h"
+#include "classify/classifier.h"
+#include "classify/colormap.h"
+#include "classify/transfer_function.h"
 
 using namespace tvcast;
 

@@ -4,8 +4,8 @@
 
 #include "random_scene.h"
 #include "phantoms.h"
-#include "trl.h"
-#include "trl_codec.h"
+#include "trl/trl.h"
+#include "trl/trl_codec.h"
 
 using namespace tvcast;
 

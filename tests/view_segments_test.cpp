@@ -2,7 +2,7 @@
 
 #include "phantoms.h"
 #include "random_scene.h"
-#include "view_segments.h"
+#include "output/view_segments.h"
 
 using namespace tvcast;
 

@@ -1,0 +1,24 @@
+#pragma once
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "study/loaded_study.h"
+#include "render/render_settings.h"
+
+namespace tvcast {
+
+struct SweepOptions {
+  std::vector<Method> methods;  // every method by default
+  bool quick = false;           // fewer knob settings
+};
+
+// Speed against accuracy on one study, in one process. The reference is brute force on the raw
+// frames (no TRL), with a step of 1/8 of the finest voxel spacing, no early termination and
+// trilinear interpolation. Around the study's own settings one knob at a time is varied — the
+// step, the early-termination opacity, the interpolation and the lossy TRL's tolerance epsilon
+// (changes of at most epsilon times a modality's value range are not coded) — and every method
+// is timed at every setting (TRL, pre-processing and all frames) and its frames compared with the
+// reference: PSNR, SSIM and largest difference per frame. JSON: {"reference": {...}, "points": [...]}.
+nlohmann::json runAccuracySweep(const LoadedStudy& study, const SweepOptions& options);
+
+}  // namespace tvcast

@@ -1,0 +1,138 @@
+#include "ooc_bench.h"
+
+
+#include <chrono>
+#include <cstdio>
+#include <sstream>
+
+#include "output/animation.h"
+#include "study/ooc_study.h"
+#include "core/parallel.h"
+#include "core/memory.h"
+
+namespace tvcast {
+
+OutOfCoreBenchResult runOutOfCoreBench(const LoadedStudy& loaded, const BenchOptions& opt, std::size_t budgetOverride) {
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  const Study& study = loaded.study;
+  const OutOfCorePlan plan = planOutOfCore(loaded, budgetOverride);
+  OutOfCoreBenchResult out;
+  out.study = study.name;
+  out.width = study.width;
+  out.height = study.height;
+  out.frames = loaded.frames();
+  out.threads = resolveThreads(study.render.threads);
+  out.memoryBudget = plan.memoryBudget;
+  out.storeDir = plan.storeDir.string();
+  auto t0 = Clock::now();
+  std::ostringstream log;
+  auto store = openOrBuildStore(loaded, plan, &log);
+  out.store_s = since(t0);
+  out.storeBuilt = log.str().find("building") != std::string::npos;
+  std::fputs(log.str().c_str(), stderr);
+  out.blocks = store->blockCount();
+  out.storeBytes = store->fileBytes();
+  for (const auto& m : store->modalities()) out.spans = std::max(out.spans, m.spans.size());
+
+  glm::dvec3 lo, hi;
+  worldBounds(loaded.sequences, lo, hi);
+  const Camera camera = fitCamera(study.camera, lo, hi, study.width, study.height);
+  std::vector<Method> methods{Method::BfSl1};
+  for (Method m : opt.methods)
+    if (m != Method::BfSl1 && OutOfCoreRenderer::supports(m)) methods.push_back(m);
+  std::vector<std::uint64_t> reference;
+  for (Method m : methods) {
+    MethodTiming best;
+    std::size_t bestPeak = 0;
+    std::int64_t reads = 0, rendered = 0, opaque = 0, unchanged = 0;
+    for (int rep = 0; rep < std::max(1, opt.repeat); ++rep) {
+      RenderSettings rs = study.render;
+      rs.method = m;
+      MethodTiming run;
+      run.method = m;
+      std::vector<std::uint64_t> hashes;
+      t0 = Clock::now();
+      auto renderer = makeOutOfCoreRenderer(loaded, store, camera, rs, plan.memoryBudget);
+      renderer->preprocess();
+      run.preprocess_s = since(t0);
+      std::int64_t r = 0, b = 0, o = 0, u = 0;
+      renderer->render(0, out.frames - 1, wallClockFrames([&](int, const Image& image, const FrameStats& stats) {
+        run.frames.push_back(stats);
+        hashes.push_back(imageHash(image));
+        r += stats.blocksRead, b += stats.blocksRendered, o += stats.blocksSkippedOpaque, u += stats.blocksSkippedUnchanged;
+      }, Clock::now()));
+      if (m == Method::BfSl1 && reference.empty()) reference = hashes;
+      run.identical = hashes == reference;
+      summarizeTiming(run);
+      if (rep == 0 || run.total_s < best.total_s) {
+        best = run;
+        bestPeak = renderer->peakResidentBytes();
+        reads = r, rendered = b, opaque = o, unchanged = u;
+      }
+      if (!run.identical) best.identical = false;
+    }
+    out.methods.push_back(best);
+    out.peakResident.push_back(bestPeak);
+    out.blocksRead.push_back(reads);
+    out.blocksRendered.push_back(rendered);
+    out.blocksSkippedOpaque.push_back(opaque);
+    out.blocksSkippedUnchanged.push_back(unchanged);
+  }
+  for (auto& m : out.methods) m.gain = m.total_s / out.methods.front().total_s;
+  out.peakRssBytes = peakResidentSetBytes();
+  return out;
+}
+
+nlohmann::json OutOfCoreBenchResult::toJson() const {
+  nlohmann::json j = benchRecordHead(study, width, height, frames, threads);
+  j["out_of_core"] = true;
+  j["store"] = {{"dir", storeDir}, {"blocks", blocks}, {"spans", spans}, {"bytes", storeBytes},
+                {"seconds", store_s}, {"built", storeBuilt}};
+  j["memory_budget_bytes"] = memoryBudget;
+  j["peak_rss_bytes"] = peakRssBytes;
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const MethodTiming& m = methods[i];
+    nlohmann::json r = timingJson(m);
+    r["peak_resident_block_bytes"] = peakResident[i];
+    r["blocks_read"] = blocksRead[i];
+    r["blocks_rendered"] = blocksRendered[i];
+    r["blocks_skipped_opaque"] = blocksSkippedOpaque[i];
+    r["blocks_skipped_unchanged"] = blocksSkippedUnchanged[i];
+    j["methods"].push_back(r);
+  }
+  return j;
+}
+
+std::string OutOfCoreBenchResult::table() const {
+  std::ostringstream s;
+  char line[320];
+  std::snprintf(line, sizeof line,
+                "%s out of core: %dx%d, %d frames, %d threads; store %s: %zu blocks in %zu span(s), %.1f MiB on disk, "
+                "%s in %.2f s\nmemory budget %s, peak RSS %.1f MiB\n",
+                study.c_str(), width, height, frames, threads, storeDir.c_str(), blocks, spans,
+                double(storeBytes) / (1 << 20), storeBuilt ? "built" : "opened", store_s,
+                memoryBudget ? (std::to_string(memoryBudget >> 20) + " MiB").c_str() : "none",
+                double(peakRssBytes) / (1 << 20));
+  s << line;
+  s << "Method    PP (s)  First fr. (s)  next fr. (s)  gain   = BF-SL1  blocks read  rendered  skipped opaque/unchanged  peak blocks (MiB)\n";
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const MethodTiming& m = methods[i];
+    std::snprintf(line, sizeof line, "%-8s  %6.3f  %13.4f  %12.4f  %5.3f  %-6s  %11lld  %8lld  %9lld / %-9lld  %10.1f\n",
+                  toString(m.method).c_str(), m.preprocess_s, m.firstFrame_s, m.nextFrames_s, m.gain,
+                  m.identical ? "yes" : "NO", static_cast<long long>(blocksRead[i]),
+                  static_cast<long long>(blocksRendered[i]), static_cast<long long>(blocksSkippedOpaque[i]),
+                  static_cast<long long>(blocksSkippedUnchanged[i]), double(peakResident[i]) / (1 << 20));
+    s << line;
+  }
+  s << "Table 3 row (total relative to BF-SL1):";
+  for (const auto& m : methods)
+    if (m.method != Method::BfSl1) {
+      std::snprintf(line, sizeof line, " %s %.3f", toString(m.method).c_str(), m.gain);
+      s << line;
+    }
+  s << "\n";
+  return s.str();
+}
+
+}  // namespace tvcast

@@ -1,0 +1,34 @@
+#include "core/camera.h"
+
+#include <cmath>
+
+namespace tvcast {
+
+Camera::Basis Camera::basis() const {
+  Basis b;
+  b.forward = glm::normalize(center - eye);
+  b.right = glm::normalize(glm::cross(b.forward, up));
+  b.up = glm::cross(b.right, b.forward);
+  const double aspect = double(width) / double(height);
+  const double h = projection == Projection::Perspective ? std::tan(glm::radians(fovY_deg) * 0.5) : orthoHeight_mm * 0.5;
+  b.halfHeight = h;
+  b.halfWidth = h * aspect;
+  return b;
+}
+
+Ray Camera::ray(int px, int py, const Basis& b) const {
+  // Image-plane coordinates in [-1, 1] (y up).
+  const double sx = (2.0 * (px + 0.5) / width - 1.0);
+  const double sy = 1.0 - 2.0 * (py + 0.5) / height;
+  Ray r;
+  if (projection == Projection::Perspective) {
+    r.origin = eye;
+    r.direction = glm::normalize(b.forward + b.right * (sx * b.halfWidth) + b.up * (sy * b.halfHeight));
+  } else {
+    r.origin = eye + b.right * (sx * b.halfWidth) + b.up * (sy * b.halfHeight);
+    r.direction = b.forward;
+  }
+  return r;
+}
+
+}  // namespace tvcast

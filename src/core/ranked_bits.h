@@ -1,0 +1,42 @@
+#pragma once
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace tvcast {
+
+// Bit sets kept as 64-bit words (bit i in word i / 64, bit i % 64), with per word the number of set
+// bits before it (`rankBase`), so that the rank of a set bit among all set bits is O(1): how the TRL
+// numbers its changing voxels and the cell activity its cells with events.
+
+// The set bits of word i / 64 below bit i.
+inline std::size_t setBitsBelowInWord(std::uint64_t word, std::size_t i) {
+  const std::uint64_t below = (i & 63) ? word & ((std::uint64_t(1) << (i & 63)) - 1) : 0;
+  return std::size_t(std::popcount(below));
+}
+
+// The set bits before bit i, 0 <= i < 64 * words.size().
+inline std::size_t rankOf(const std::vector<std::uint64_t>& words, const std::vector<std::uint32_t>& rankBase,
+                          std::size_t i) {
+  return rankBase[i >> 6] + setBitsBelowInWord(words[i >> 6], i);
+}
+
+// rankBase[w] = the set bits in the words before w; returns the set bits in all.
+inline std::uint32_t fillRankBase(const std::vector<std::uint64_t>& words, std::vector<std::uint32_t>& rankBase) {
+  rankBase.resize(words.size());
+  std::uint32_t running = 0;
+  for (std::size_t w = 0; w < words.size(); ++w) {
+    rankBase[w] = running;
+    running += std::uint32_t(std::popcount(words[w]));
+  }
+  return running;
+}
+
+inline std::size_t countSetBits(const std::vector<std::uint64_t>& words) {
+  std::size_t n = 0;
+  for (const std::uint64_t w : words) n += std::size_t(std::popcount(w));
+  return n;
+}
+
+}  // namespace tvcast

@@ -1,0 +1,60 @@
+#include "core/sequence.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace tvcast {
+
+Sequence::Sequence(std::string name, const GridLayout& layout, std::vector<FrameTiming> timing, FrameReader reader)
+    : name_(std::move(name)),
+      layout_(layout),
+      timing_(std::move(timing)),
+      reader_(std::move(reader)) {
+  if (timing_.empty()) throw std::invalid_argument("sequence '" + name_ + "' has no frames");
+}
+
+Sequence Sequence::fromFrames(std::string name, std::vector<Volume> frames, std::vector<FrameTiming> timing) {
+  if (frames.empty()) throw std::invalid_argument("sequence '" + name + "' has no frames");
+  for (std::size_t f = 1; f < frames.size(); ++f)
+    if (!frames[f].sameGeometry(frames[0]) || frames[f].type() != frames[0].type())
+      throw std::invalid_argument("sequence '" + name + "': frame " + std::to_string(f) +
+                                  " differs in dims, type or geometry from frame 0");
+  if (timing.empty()) timing = uniformTiming(int(frames.size()));
+  if (timing.size() != frames.size())
+    throw std::invalid_argument("sequence '" + name + "': " + std::to_string(timing.size()) + " frame times for " +
+                                std::to_string(frames.size()) + " frames");
+  auto shared = std::make_shared<std::vector<Volume>>(std::move(frames));
+  const GridLayout layout = GridLayout::of((*shared)[0]);
+  return Sequence(std::move(name), layout, std::move(timing), [shared](int f) { return (*shared)[std::size_t(f)]; });
+}
+
+Volume Sequence::frame(int f) const {
+  if (f < 0 || f >= frameCount())
+    throw std::out_of_range("sequence '" + name_ + "': frame " + std::to_string(f) + " out of 0.." +
+                            std::to_string(frameCount() - 1));
+  Volume v = reader_(f);
+  if (!(v.dims() == layout_.dims) || v.type() != layout_.type)
+    throw std::runtime_error("sequence '" + name_ + "': frame " + std::to_string(f) + " has another layout");
+  v.setWorldFromIndex(layout_.worldFromIndex);
+  return v;
+}
+
+ValueRange Sequence::valueRange() const {
+  if (!*valueRange_) {
+    ValueRange r = frame(0).valueRange();
+    for (int f = 1; f < frameCount(); ++f) {
+      const ValueRange q = frame(f).valueRange();
+      r = {std::min(r.lo, q.lo), std::max(r.hi, q.hi)};
+    }
+    *valueRange_ = r;
+  }
+  return **valueRange_;
+}
+
+std::vector<FrameTiming> uniformTiming(int frames, double duration_s) {
+  std::vector<FrameTiming> t(std::size_t(std::max(frames, 0)));
+  for (int f = 0; f < frames; ++f) t[std::size_t(f)] = {f * duration_s, duration_s};
+  return t;
+}
+
+}  // namespace tvcast

@@ -1,0 +1,71 @@
+#pragma once
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/volume.h"
+
+namespace tvcast {
+
+// Dims, voxel type and geometry of a grid, without its voxels.
+struct GridLayout {
+  Dims dims;
+  VoxelType type = VoxelType::UInt8;
+  glm::dmat4 worldFromIndex{1.0};
+  static GridLayout of(const Volume& v) { return {v.dims(), v.type(), v.worldFromIndex()}; }
+};
+
+struct FrameTiming {
+  double start_s = 0.0;     // seconds from the start of the acquisition
+  double duration_s = 1.0;  // seconds
+};
+
+// The frames of one modality on one grid. Frames are produced one at a time by a reader,
+// so a long 4D series need not be held whole in memory.
+class Sequence {
+ public:
+  using FrameReader = std::function<Volume(int frame)>;
+
+  Sequence(std::string name, const GridLayout& layout, std::vector<FrameTiming> timing, FrameReader reader);
+  // A sequence over frames already in memory; all must share the first frame's layout.
+  static Sequence fromFrames(std::string name, std::vector<Volume> frames, std::vector<FrameTiming> timing = {});
+
+  const std::string& name() const { return name_; }
+  int frameCount() const { return int(timing_.size()); }
+  const std::vector<FrameTiming>& timing() const { return timing_; }
+  const GridLayout& layout() const { return layout_; }
+  const Dims& dims() const { return layout_.dims; }
+  VoxelType type() const { return layout_.type; }
+  const glm::dmat4& worldFromIndex() const { return layout_.worldFromIndex; }
+  bool isStatic() const { return frameCount() == 1; }
+  // The same frames placed elsewhere in the world (e.g. a registration applied).
+  Sequence withWorldFromIndex(const glm::dmat4& worldFromIndex) const {
+    Sequence s = *this;
+    s.layout_.worldFromIndex = worldFromIndex;
+    return s;
+  }
+
+  // 0 <= frame < frameCount(); throws std::out_of_range otherwise.
+  Volume frame(int frame) const;
+
+  // Minimum and maximum over all frames: as given by the source, else found by one pass.
+  ValueRange valueRange() const;
+  void setValueRange(ValueRange r) { *valueRange_ = r; }
+
+  // Bytes of one frame.
+  std::size_t frameBytes() const { return layout_.dims.count() * bytesPerVoxel(layout_.type); }
+
+ private:
+  std::string name_;
+  GridLayout layout_;
+  std::vector<FrameTiming> timing_;
+  FrameReader reader_;
+  std::shared_ptr<std::optional<ValueRange>> valueRange_ = std::make_shared<std::optional<ValueRange>>();
+};
+
+// Frame times 0, 1, 2, ... seconds with 1 s durations.
+std::vector<FrameTiming> uniformTiming(int frames, double duration_s = 1.0);
+
+}  // namespace tvcast

@@ -1,0 +1,76 @@
+#include "core/volume.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace tvcast {
+
+std::string toString(VoxelType t) {
+  switch (t) {
+    case VoxelType::UInt8: return "uint8";
+    case VoxelType::UInt16: return "uint16";
+    case VoxelType::Float32: return "float32";
+  }
+  return "?";
+}
+
+Volume::Volume(Dims dims, VoxelType type, const glm::dmat4& worldFromIndex)
+    : dims_(dims), type_(type), worldFromIndex_(worldFromIndex) {
+  if (dims.x < 1 || dims.y < 1 || dims.z < 1) throw std::invalid_argument("volume dims must be >= 1");
+  const std::size_t n = dims.count();
+  switch (type) {
+    case VoxelType::UInt8: storage_ = std::vector<std::uint8_t>(n, 0); break;
+    case VoxelType::UInt16: storage_ = std::vector<std::uint16_t>(n, 0); break;
+    case VoxelType::Float32: storage_ = std::vector<float>(n, 0.0f); break;
+  }
+}
+
+double Volume::get(std::size_t linear) const {
+  return std::visit([linear](const auto& v) { return double(v[linear]); }, storage_);
+}
+
+void Volume::set(std::size_t linear, double value) {
+  std::visit(
+      [linear, value](auto& v) {
+        using T = typename std::decay_t<decltype(v)>::value_type;
+        if constexpr (std::is_integral_v<T>) {
+          const double c = std::clamp(std::round(value), 0.0, double(std::numeric_limits<T>::max()));
+          v[linear] = T(c);
+        } else {
+          v[linear] = T(value);
+        }
+      },
+      storage_);
+}
+
+ValueRange Volume::valueRange() const {
+  return std::visit(
+      [](const auto& v) {
+        if (v.empty()) return ValueRange{};
+        auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+        return ValueRange{double(*lo), double(*hi)};
+      },
+      storage_);
+}
+
+bool Volume::sameGeometry(const Volume& o, double tolerance) const {
+  if (!(dims_ == o.dims_)) return false;
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (std::abs(worldFromIndex_[c][r] - o.worldFromIndex_[c][r]) > tolerance) return false;
+  return true;
+}
+
+glm::dmat4 makeWorldFromIndex(const glm::dvec3& spacing, const glm::dvec3& origin, const glm::dmat3& direction) {
+  glm::dmat4 m(1.0);
+  for (int c = 0; c < 3; ++c) {
+    glm::dvec3 axis = direction[c] * spacing[c];
+    m[c] = glm::dvec4(axis, 0.0);
+  }
+  m[3] = glm::dvec4(origin, 1.0);
+  return m;
+}
+
+}  // namespace tvcast

@@ -1,0 +1,129 @@
+#include "ooc/block_cache.h"
+
+#include <climits>
+
+#include "trl/cell_grid.h"
+
+namespace tvcast {
+
+void ResidentBlock::seek(int t) {
+  if (block.trl.frames() > 1) block.trl.seek(t);
+  if (activity.frames > 1) activity.seek(t);
+}
+
+std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block, int frames,
+                                               const Classifier& classifier, bool withActivity) {
+  const Key key{modality, span, block, frames, withActivity ? 1 : 0};
+  if (auto it = entries_.find(key); it != entries_.end()) {
+    lru_.splice(lru_.begin(), lru_, it->second.lru);
+    return it->second.block;
+  }
+  const StoredModality& m = store_->modalities()[std::size_t(modality)];
+  const BlockInfo& info = m.spans[std::size_t(span)].blocks[std::size_t(block)];
+  // Room for the block and for what reading it needs for a while (its file, payload and the
+  // activity's scratch): about twice its resident size.
+  const Dims cells = CellGrid::cellDims(info.voxelDims(m.layout.dims));
+  const std::size_t estimate = std::size_t(info.trlBytes + info.rawBytes + info.bytes) +
+                               (withActivity ? cells.count() * 6 : 0);
+  evictFor(estimate);
+  auto rb = std::make_shared<ResidentBlock>();
+  rb->block = store_->read(modality, span, block);
+  rb->info = &info;
+  ++reads_;
+  bytesRead_ += std::int64_t(rb->info->bytes);
+  if (!rb->block.inside.empty())
+    rb->region = std::make_shared<const CellGrid>(cellsInside(rb->block.inside, rb->block.trl.dims()));
+  if (withActivity) rb->activity = CellActivity::build(rb->block.trl, classifier, rb->region.get(), frames, threads_);
+  rb->bytes = rb->block.trl.bytes() + rb->activity.bytes() + rb->block.inside.size() +
+              (rb->region ? rb->region->flag.size() : 0);
+  insert(key, Entry{rb, nullptr, rb->bytes, {}});
+  return rb;
+}
+
+std::shared_ptr<FrameBlock> BlockCache::getFrame(int modality, int span, int block, int t) {
+  const Key key{modality, span, block, 0, 2};
+  const BlockInfo& info = store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
+  std::shared_ptr<FrameBlock> fb;
+  if (auto it = entries_.find(key); it != entries_.end()) {
+    lru_.splice(lru_.begin(), lru_, it->second.lru);
+    fb = it->second.frame;
+  } else {
+    // Room for the block and its file while it is decoded.
+    evictFor(std::size_t(info.base->rawBytes * 2 + info.base->bytes));
+    fb = store_->readBase(modality, span, block);
+    ++reads_;
+    bytesRead_ += std::int64_t(info.base->bytes);
+    insert(key, Entry{nullptr, fb, fb->bytes(), {}});
+  }
+  if (fb->frame() != t) {
+    store_->readSlice(modality, span, block, t, *fb);
+    ++reads_;
+    bytesRead_ += std::int64_t(info.slices[std::size_t(t)].bytes);
+  }
+  return fb;
+}
+
+std::shared_ptr<FrameBlock> BlockCache::getFrameCopy(int modality, int span, int block, int t) {
+  const Key key{modality, span, block, t + 1, 3};
+  if (auto it = entries_.find(key); it != entries_.end()) {
+    lru_.splice(lru_.begin(), lru_, it->second.lru);
+    return it->second.frame;
+  }
+  const BlockInfo& info = store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
+  // A resident state of the block: its frame block or another frame's copy (the keys sort by block).
+  std::shared_ptr<FrameBlock> from;
+  for (auto it = entries_.lower_bound(Key{modality, span, block, INT_MIN, INT_MIN});
+       it != entries_.end() && std::get<0>(it->first) == modality && std::get<1>(it->first) == span &&
+       std::get<2>(it->first) == block && !from;
+       ++it)
+    if (it->second.frame && it->second.frame->frame() >= 0) from = it->second.frame;
+  evictFor(from ? from->bytes() : std::size_t(info.base->rawBytes * 2 + info.base->bytes));
+  std::shared_ptr<FrameBlock> fb;
+  if (from) {
+    fb = std::make_shared<FrameBlock>(*from);
+  } else {
+    fb = store_->readBase(modality, span, block);
+    ++reads_;
+    bytesRead_ += std::int64_t(info.base->bytes);
+  }
+  store_->readSlice(modality, span, block, t, *fb);
+  ++reads_;
+  bytesRead_ += std::int64_t(info.slices[std::size_t(t)].bytes);
+  insert(key, Entry{nullptr, fb, fb->bytes(), {}});
+  return fb;
+}
+
+void BlockCache::insert(const Key& key, Entry e) {
+  evictFor(e.bytes);
+  lru_.push_front(key);
+  e.lru = lru_.begin();
+  resident_ += e.bytes;
+  entries_[key] = std::move(e);
+  peak_ = std::max(peak_, resident_);
+}
+
+void BlockCache::evictFor(std::size_t bytes) {
+  // The least recently used blocks nobody else holds go first, until `bytes` more fit.
+  for (auto it = lru_.end(); it != lru_.begin() && resident_ + bytes > budget_;) {
+    --it;
+    auto e = entries_.find(*it);
+    if (e->second.users() > 1) continue;  // pinned by the unit being rendered
+    resident_ -= e->second.bytes;
+    entries_.erase(e);
+    it = lru_.erase(it);
+  }
+}
+
+void BlockCache::dropOtherSpans(int modality, int span) {
+  for (auto it = entries_.begin(); it != entries_.end();) {
+    if (std::get<0>(it->first) == modality && std::get<1>(it->first) != span && it->second.users() == 1) {
+      resident_ -= it->second.bytes;
+      lru_.erase(it->second.lru);
+      it = entries_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+}  // namespace tvcast

@@ -1,0 +1,721 @@
+#include "ooc/block_store.h"
+
+#include <unistd.h>
+#include <zstd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "trl/cell_grid.h"
+#include "trl/cell_grid.h"
+#include "trl/trl_codec.h"
+#include "trl/trl_encoder.h"
+
+namespace tvcast {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+Dims BlockInfo::voxelDimsOf(const glm::ivec3& lo, const glm::ivec3& hi, const Dims& grid) {
+  auto axis = [](int lo, int hi, int n) { return std::min(hi, n - 1) - lo + 1; };
+  return {axis(lo.x, hi.x, grid.x), axis(lo.y, hi.y, grid.y), axis(lo.z, hi.z, grid.z)};
+}
+
+int StoredModality::spanOf(int frame) const {
+  if (frames == 1) return 0;
+  for (std::size_t s = 0; s < spans.size(); ++s)
+    if (frame >= spans[s].first && frame < spans[s].first + spans[s].frames) return int(s);
+  throw std::out_of_range("frame " + std::to_string(frame) + " is in no span of '" + name + "'");
+}
+
+namespace {
+
+std::string hex(std::uint64_t v) {
+  char b[17];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
+  return b;
+}
+
+std::uint64_t unhex(const std::string& s) { return std::stoull(s, nullptr, 16); }
+
+json boxJson(const std::optional<Box>& b) {
+  if (!b) return nullptr;
+  return json{{b->lo.x, b->lo.y, b->lo.z}, {b->hi.x, b->hi.y, b->hi.z}};
+}
+
+std::optional<Box> boxOf(const json& j) {
+  if (j.is_null()) return std::nullopt;
+  Box b;
+  for (int a = 0; a < 3; ++a) {
+    b.lo[a] = j.at(0).at(a).get<double>();
+    b.hi[a] = j.at(1).at(a).get<double>();
+  }
+  return b;
+}
+
+std::optional<Box> unite(const std::optional<Box>& a, const std::optional<Box>& b) {
+  if (!a) return b;
+  if (!b) return a;
+  return Box{glm::min(a->lo, b->lo), glm::max(a->hi, b->hi)};
+}
+
+glm::ivec3 cellCount(const Dims& d) {
+  const Dims c = CellGrid::cellDims(d);
+  return {c.x, c.y, c.z};
+}
+
+// Per brick of grain^3 cells: voxels, changes and changing voxels of one span, as summed-area
+// tables, for the octree's size estimate.
+struct SpanEstimate {
+  glm::ivec3 bricks{0};
+  std::vector<double> changes, changing, nonEmpty;  // (bx+1)(by+1)(bz+1) prefix sums
+  std::size_t at(int i, int j, int k) const {
+    return (std::size_t(k) * std::size_t(bricks.y + 1) + std::size_t(j)) * std::size_t(bricks.x + 1) + std::size_t(i);
+  }
+  double sum(const std::vector<double>& s, glm::ivec3 lo, glm::ivec3 hi) const {
+    return s[at(hi.x, hi.y, hi.z)] - s[at(lo.x, hi.y, hi.z)] - s[at(hi.x, lo.y, hi.z)] - s[at(hi.x, hi.y, lo.z)] +
+           s[at(lo.x, lo.y, hi.z)] + s[at(lo.x, hi.y, lo.z)] + s[at(hi.x, lo.y, lo.z)] - s[at(lo.x, lo.y, lo.z)];
+  }
+};
+
+template <class T>
+void markNonEmpty(const T* x, std::size_t n, double thr, std::vector<std::uint64_t>& bits) {
+  for (std::size_t v = 0; v < n; ++v)
+    if (!(double(x[v]) < thr)) bits[v >> 6] |= std::uint64_t(1) << (v & 63);
+}
+
+template <class T>
+void countChanges(const T* prev, const T* x, const Dims& d, double thr, int grain, const glm::ivec3& bricks,
+                  std::vector<double>& changes, std::vector<std::uint64_t>& changedBits) {
+  std::size_t v = 0;
+  for (int k = 0; k < d.z; ++k)
+    for (int j = 0; j < d.y; ++j)
+      for (int i = 0; i < d.x; ++i, ++v) {
+        if (x[v] == prev[v]) continue;
+        if (double(x[v]) < thr && double(prev[v]) < thr) continue;
+        const int bi = std::min(i / grain, bricks.x - 1), bj = std::min(j / grain, bricks.y - 1),
+                  bk = std::min(k / grain, bricks.z - 1);
+        changes[(std::size_t(bk) * std::size_t(bricks.y) + std::size_t(bj)) * std::size_t(bricks.x) + std::size_t(bi)] += 1;
+        changedBits[v >> 6] |= std::uint64_t(1) << (v & 63);
+      }
+}
+
+void prefixSums(std::vector<double>& raw, const glm::ivec3& b, std::vector<double>& out, const SpanEstimate& e) {
+  out.assign(std::size_t(b.x + 1) * std::size_t(b.y + 1) * std::size_t(b.z + 1), 0.0);
+  for (int k = 0; k < b.z; ++k)
+    for (int j = 0; j < b.y; ++j)
+      for (int i = 0; i < b.x; ++i) {
+        const double v = raw[(std::size_t(k) * std::size_t(b.y) + std::size_t(j)) * std::size_t(b.x) + std::size_t(i)];
+        out[e.at(i + 1, j + 1, k + 1)] = v + out[e.at(i, j + 1, k + 1)] + out[e.at(i + 1, j, k + 1)] +
+                                         out[e.at(i + 1, j + 1, k)] - out[e.at(i, j, k + 1)] - out[e.at(i, j + 1, k)] -
+                                         out[e.at(i + 1, j, k)] + out[e.at(i, j, k)];
+      }
+}
+
+// One pass over a span's frames: where its changes are.
+SpanEstimate estimateSpan(const StoreInput& in, int first, int frames, int grain) {
+  const Dims d = in.raw.dims();
+  const glm::ivec3 cells = cellCount(d);
+  SpanEstimate e;
+  e.bricks = (cells + grain - 1) / grain;
+  const std::size_t nb = std::size_t(e.bricks.x) * std::size_t(e.bricks.y) * std::size_t(e.bricks.z);
+  std::vector<double> changes(nb, 0.0), changing(nb, 0.0), nonEmpty(nb, 0.0);
+  std::vector<std::uint64_t> changedBits((d.count() + 63) / 64, 0), nonEmptyBits((d.count() + 63) / 64, 0);
+  Volume prev;
+  for (int t = 0; t < frames; ++t) {
+    Volume f = in.raw.frame(first + t);
+    std::visit([&](const auto& s) { markNonEmpty(s.data(), d.count(), in.coding.emptyThreshold, nonEmptyBits); },
+               f.storage());
+    if (t > 0) {
+      std::visit(
+          [&](const auto& s) {
+            using T = typename std::decay_t<decltype(s)>::value_type;
+            countChanges(prev.data<T>(), s.data(), d, in.coding.emptyThreshold, grain, e.bricks, changes, changedBits);
+          },
+          f.storage());
+    }
+    prev = std::move(f);
+  }
+  std::size_t v = 0;
+  for (int k = 0; k < d.z; ++k)
+    for (int j = 0; j < d.y; ++j)
+      for (int i = 0; i < d.x; ++i, ++v)
+        if ((changedBits[v >> 6] | nonEmptyBits[v >> 6]) >> (v & 63) & 1u) {
+          const int bi = std::min(i / grain, e.bricks.x - 1), bj = std::min(j / grain, e.bricks.y - 1),
+                    bk = std::min(k / grain, e.bricks.z - 1);
+          const std::size_t b =
+              (std::size_t(bk) * std::size_t(e.bricks.y) + std::size_t(bj)) * std::size_t(e.bricks.x) + std::size_t(bi);
+          if ((changedBits[v >> 6] >> (v & 63)) & 1u) changing[b] += 1;
+          if ((nonEmptyBits[v >> 6] >> (v & 63)) & 1u) nonEmpty[b] += 1;
+        }
+  prefixSums(changes, e.bricks, e.changes, e);
+  prefixSums(changing, e.bricks, e.changing, e);
+  prefixSums(nonEmpty, e.bricks, e.nonEmpty, e);
+  return e;
+}
+
+// Bytes of a block in memory: its TRL (values, bits, cursors, codes) and the cell activity built
+// from it at load (a state per cell, bit sets, relevant change frames).
+double residentEstimate(const StoredModality& m, const SpanEstimate& e, const glm::ivec3& lo, const glm::ivec3& hi) {
+  const Dims vd = BlockInfo::voxelDimsOf(lo, hi, m.layout.dims);
+  const double voxels = double(vd.count());
+  const double bpv = double(bytesPerVoxel(m.layout.type));
+  const glm::ivec3 blo = lo / m.grain, bhi = glm::min((hi + m.grain - 1) / m.grain, e.bricks);
+  const double changes = e.sum(e.changes, blo, bhi), changing = e.sum(e.changing, blo, bhi);
+  return voxels * (bpv + 4.5) + changing * (bpv + 2.0) + changes * (bpv + 1.0 + 2.0 * 8.0 / 8.0) + 256.0;
+}
+
+// Empty space is split off: a node of at least kEmptySplitCells cells of which fewer than an
+// eighth hold a voxel non-empty at some frame of the span, but not none, is split, so that the
+// blocks read (and their cell activity) cover little empty space; empty blocks are never read.
+constexpr double kEmptySplitCells = 32.0 * 32.0 * 32.0;
+bool separatesEmptySpace(const StoredModality& m, const SpanEstimate& e, const glm::ivec3& lo, const glm::ivec3& hi) {
+  const glm::dvec3 ext = glm::dvec3(hi - lo);
+  const double cells = ext.x * ext.y * ext.z;
+  if (cells < kEmptySplitCells) return false;
+  const glm::ivec3 blo = lo / m.grain, bhi = glm::min((hi + m.grain - 1) / m.grain, e.bricks);
+  const double nonEmpty = e.sum(e.nonEmpty, blo, bhi);
+  return nonEmpty > 0 && nonEmpty < cells / 8.0;
+}
+
+// Memory of a block's encoder over a span.
+double encoderEstimate(const StoredModality& m, const SpanEstimate& e, const OctreeLeaf& leaf) {
+  const Dims vd = BlockInfo::voxelDimsOf(leaf.lo, leaf.hi, m.layout.dims);
+  const double bpv = double(bytesPerVoxel(m.layout.type));
+  const glm::ivec3 blo = leaf.lo / m.grain, bhi = glm::min((leaf.hi + m.grain - 1) / m.grain, e.bricks);
+  return double(vd.count()) * (3.0 * bpv + 2.0) + e.sum(e.changes, blo, bhi) * 12.0 + 1024.0;
+}
+
+// Copies the block's voxels out of a full frame (x fastest).
+void crop(const void* full, std::size_t bpv, const Dims& d, const glm::ivec3& lo, const Dims& bd,
+          std::vector<std::uint8_t>& out) {
+  out.resize(bd.count() * bpv);
+  const auto* src = static_cast<const std::uint8_t*>(full);
+  std::size_t o = 0;
+  for (int k = 0; k < bd.z; ++k)
+    for (int j = 0; j < bd.y; ++j) {
+      const std::size_t s = d.linear(lo.x, lo.y + j, lo.z + k) * bpv;
+      std::memcpy(out.data() + o, src + s, std::size_t(bd.x) * bpv);
+      o += std::size_t(bd.x) * bpv;
+    }
+}
+
+constexpr char kBlockMagic[8] = {'T', 'V', 'C', 'B', 'L', 'K', '0', '1'};
+
+std::vector<std::uint8_t> blockPayload(const Trl& trl, const std::vector<std::uint8_t>& inside) {
+  std::vector<std::uint8_t> p = TrlCodec::serialize(trl);
+  const std::uint64_t n = inside.size();
+  const auto* np = reinterpret_cast<const std::uint8_t*>(&n);
+  p.insert(p.end(), np, np + sizeof n);
+  p.insert(p.end(), inside.begin(), inside.end());
+  return p;
+}
+
+std::vector<std::uint8_t> compressBlock(const std::vector<std::uint8_t>& payload) {
+  std::vector<std::uint8_t> out(sizeof kBlockMagic + 8 + ZSTD_compressBound(payload.size()));
+  std::memcpy(out.data(), kBlockMagic, sizeof kBlockMagic);
+  const std::uint64_t raw = payload.size();
+  std::memcpy(out.data() + sizeof kBlockMagic, &raw, 8);
+  const std::size_t n = ZSTD_compress(out.data() + sizeof kBlockMagic + 8, out.size() - sizeof kBlockMagic - 8,
+                                      payload.data(), payload.size(), 1);
+  if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n));
+  out.resize(sizeof kBlockMagic + 8 + n);
+  return out;
+}
+
+void writeFile(const fs::path& p, const std::vector<std::uint8_t>& bytes) {
+  fs::create_directories(p.parent_path());
+  std::ofstream f(p, std::ios::binary | std::ios::trunc);
+  f.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+  f.close();
+  if (!f) throw BlockStoreError(p.string() + ": cannot write the block");
+}
+
+std::string modalityDir(std::size_t m) {
+  char b[24];
+  std::snprintf(b, sizeof b, "m%zu", m);
+  return b;
+}
+std::string spanDir(std::size_t s) {
+  char b[16];
+  std::snprintf(b, sizeof b, "s%04zu", s);
+  return b;
+}
+
+int grainFor(const Dims& d) {
+  const glm::ivec3 c = cellCount(d);
+  int g = 1;
+  while (double((c.x + g - 1) / g) * double((c.y + g - 1) / g) * double((c.z + g - 1) / g) > double(1 << 21)) g *= 2;
+  return g;
+}
+
+json layoutJson(const GridLayout& l) {
+  json m = json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m.push_back(l.worldFromIndex[c][r]);
+  return {{"dims", {l.dims.x, l.dims.y, l.dims.z}}, {"type", int(l.type)}, {"world_from_index", m}};
+}
+
+GridLayout layoutOf(const json& j) {
+  GridLayout l;
+  l.dims = {j.at("dims").at(0).get<int>(), j.at("dims").at(1).get<int>(), j.at("dims").at(2).get<int>()};
+  l.type = VoxelType(j.at("type").get<int>());
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) l.worldFromIndex[c][r] = j.at("world_from_index").at(r * 4 + c).get<double>();
+  return l;
+}
+
+json fileJson(const StoredFile& f) {
+  return {{"file", f.file}, {"bytes", f.bytes}, {"raw_bytes", f.rawBytes}, {"checksum", hex(f.checksum)}};
+}
+
+StoredFile fileOf(const json& j) {
+  return {j.at("file").get<std::string>(), j.at("bytes").get<std::uint64_t>(), j.at("raw_bytes").get<std::uint64_t>(),
+          unhex(j.at("checksum").get<std::string>())};
+}
+
+json manifestJson(const std::vector<StoredModality>& mods, const StoreOptions& o, const std::string& fingerprint,
+                  double seconds) {
+  json j;
+  j["format"] = "tvcast-block-store";
+  j["encoder_version"] = BlockStore::kEncoderVersion;
+  j["tvcast_version"] = TVCAST_VERSION;
+  j["fingerprint"] = fingerprint;
+  j["span_frames"] = o.spanFrames;
+  j["block_bytes"] = o.blockBytes;
+  j["build_bytes"] = o.buildBytes;
+  j["build_seconds"] = seconds;
+  j["modalities"] = json::array();
+  for (const auto& m : mods) {
+    json jm = {{"name", m.name}, {"layout", layoutJson(m.layout)}, {"frames", m.frames},
+               {"value_range", {m.valueRange.lo, m.valueRange.hi}}, {"grain", m.grain}, {"region", m.region},
+               {"activity_threshold", m.activityThreshold}};
+    jm["activity_selection"] = json::array();
+    for (const auto& r : m.activitySelection) jm["activity_selection"].push_back({r.lo, r.hi});
+    jm["spans"] = json::array();
+    for (const auto& s : m.spans) {
+      json js = {{"first", s.first}, {"frames", s.frames}, {"non_empty", boxJson(s.nonEmpty)}};
+      js["blocks"] = json::array();
+      for (const auto& b : s.blocks) {
+        js["blocks"].push_back({{"path", b.path}, {"lo", {b.lo.x, b.lo.y, b.lo.z}}, {"hi", {b.hi.x, b.hi.y, b.hi.z}},
+                                {"file", b.file}, {"bytes", b.bytes}, {"raw_bytes", b.rawBytes},
+                                {"trl_bytes", b.trlBytes}, {"checksum", hex(b.checksum)},
+                                {"non_empty", boxJson(b.nonEmpty)}});
+        json& jb = js["blocks"].back();
+        jb["changed_at_start"] = b.changedAtStart;
+        if (b.base) {
+          jb["base"] = fileJson(*b.base);
+          jb["slices"] = json::array();
+          for (const auto& f : b.slices) jb["slices"].push_back(fileJson(f));
+        }
+      }
+      jm["spans"].push_back(js);
+    }
+    j["modalities"].push_back(jm);
+  }
+  return j;
+}
+
+StoredFile writeCompressed(const fs::path& store, const std::string& name, const std::vector<std::uint8_t>& payload) {
+  const std::vector<std::uint8_t> file = compressBlock(payload);
+  writeFile(store / name, file);
+  return {name, file.size(), payload.size(), fnv1a64(file)};
+}
+
+// Writes the block's voxels into a full frame (the inverse of crop).
+void uncrop(const void* block, std::size_t bpv, const Dims& d, const glm::ivec3& lo, const Dims& bd,
+            std::vector<std::uint8_t>& full) {
+  const auto* src = static_cast<const std::uint8_t*>(block);
+  std::size_t o = 0;
+  for (int k = 0; k < bd.z; ++k)
+    for (int j = 0; j < bd.y; ++j) {
+      std::memcpy(full.data() + d.linear(lo.x, lo.y + j, lo.z + k) * bpv, src + o, std::size_t(bd.x) * bpv);
+      o += std::size_t(bd.x) * bpv;
+    }
+}
+
+// The block's frame-to-frame base and slices (FrameBlock), from its TRL (cursors at frame 0,
+// left at the span's last frame).
+void writeFrameFiles(const fs::path& store, const Classifier& coarse, Trl& trl, const std::vector<std::uint8_t>& inside,
+                     const CellGrid* region, const std::vector<std::uint64_t>& changedAtStart, BlockInfo& bi) {
+  CellActivity a = CellActivity::build(trl, coarse, region);
+  const std::string stem = bi.file.substr(0, bi.file.size() - 4);  // without ".blk"
+  bi.base = writeCompressed(store, stem + ".base", FrameBlock::basePayload(trl, a, inside, changedAtStart));
+  for (int t = 0; t < trl.frames(); ++t) {
+    trl.seek(t);
+    a.seek(t);
+    char suffix[16];
+    std::snprintf(suffix, sizeof suffix, ".f%04d", t);
+    bi.slices.push_back(writeCompressed(store, stem + suffix, FrameBlock::slicePayload(trl, a)));
+  }
+}
+
+// The folder a store is built in, beside `dir` (renamed into place when complete), after the
+// leftovers of interrupted builds are removed. Refuses a `dir` that is not a store.
+fs::path prepareBuildFolder(const fs::path& dir) {
+  if (fs::exists(dir) && !fs::exists(dir / "manifest.json") && !fs::is_empty(dir))
+    throw BlockStoreError(dir.string() + ": exists and is not a block store (no manifest.json); not overwriting it");
+  const fs::path parent = dir.parent_path().empty() ? fs::path(".") : dir.parent_path();
+  if (fs::exists(parent))
+    for (const auto& e : fs::directory_iterator(parent))
+      if (e.path().filename().string().rfind(dir.filename().string() + ".partial-", 0) == 0) fs::remove_all(e.path());
+  const fs::path tmp = dir.string() + ".partial-" + std::to_string(::getpid());
+  fs::create_directories(tmp);
+  return tmp;
+}
+
+// Encodes one modality into the store being built at `tmp`: span by span, each split by its BON
+// octree into blocks, each block's TRL (and frame files) written as it is finished.
+class ModalityEncoder {
+ public:
+  ModalityEncoder(const fs::path& tmp, std::size_t index, const StoreInput& in, const StoreOptions& options)
+      : tmp_(tmp), index_(index), in_(in), options_(options) {
+    m_.name = in.raw.name();
+    m_.layout = in.raw.layout();
+    m_.frames = in.raw.frameCount();
+    m_.valueRange = in.raw.type() == VoxelType::UInt8 ? ValueRange{0.0, 255.0} : in.raw.valueRange();
+    m_.grain = grainFor(m_.layout.dims);
+    m_.region = in.inside != nullptr;
+    m_.activityThreshold = in.coding.emptyThreshold;
+    m_.activitySelection = in.coding.selection;
+    if (in.inside && in.inside->size() != m_.layout.dims.count())
+      throw std::invalid_argument("modality '" + m_.name + "': the region mask does not match the grid");
+    span_ = m_.frames == 1 || options.spanFrames == 0 ? m_.frames : std::min(options.spanFrames, m_.frames);
+    bpv_ = bytesPerVoxel(m_.layout.type);
+    coarse_ = coarseClassifier(in.coding, m_.valueRange, m_.layout.type);
+    // With several spans, the previous span's last decoded frame and this span's, whole: a span's
+    // blocks mark the cells that change relevantly at its first frame.
+    acrossSpans_ = m_.hasSlices() && span_ < m_.frames;
+    if (acrossSpans_) decodedNow_.assign(m_.layout.dims.count() * bpv_, 0);
+  }
+
+  StoredModality encode() {
+    for (int first = 0; first < m_.frames; first += span_) {
+      encodeSpan(first);
+      // Every voxel of decodedNow is written again by the next span's blocks.
+      if (acrossSpans_) {
+        lastDecoded_.swap(decodedNow_);
+        decodedNow_.resize(lastDecoded_.size());
+      }
+    }
+    return std::move(m_);
+  }
+
+ private:
+  // The span's octree, then passes over its frames, each feeding the encoders of leaves that fit
+  // buildBytes together.
+  void encodeSpan(int first) {
+    SpanInfo si;
+    si.first = first;
+    si.frames = std::min(span_, m_.frames - first);
+    const SpanEstimate est = estimateSpan(in_, first, si.frames, m_.grain);
+    const std::vector<OctreeLeaf> leaves = buildBonOctree(
+        cellCount(m_.layout.dims), m_.grain, double(options_.blockBytes),
+        [&](const glm::ivec3& lo, const glm::ivec3& hi) { return residentEstimate(m_, est, lo, hi); },
+        [&](const glm::ivec3& lo, const glm::ivec3& hi) { return separatesEmptySpace(m_, est, lo, hi); });
+    si.blocks.resize(leaves.size());
+    std::size_t next = 0;
+    while (next < leaves.size()) {
+      std::size_t end = next;
+      double bytes = 0;
+      while (end < leaves.size() &&
+             (end == next || bytes + encoderEstimate(m_, est, leaves[end]) <= double(options_.buildBytes)))
+        bytes += encoderEstimate(m_, est, leaves[end++]);
+      encodePass(si, leaves, next, end);
+      next = end;
+    }
+    m_.spans.push_back(std::move(si));
+  }
+
+  // One pass over the span's frames for leaves next..end-1, one frame in memory at a time.
+  void encodePass(SpanInfo& si, const std::vector<OctreeLeaf>& leaves, std::size_t next, std::size_t end) {
+    std::vector<TrlEncoder> encoders;
+    std::vector<std::vector<std::uint8_t>> insides(end - next);
+    std::vector<std::uint8_t> scratch;
+    for (std::size_t b = next; b < end; ++b) {
+      const Dims bd = BlockInfo::voxelDimsOf(leaves[b].lo, leaves[b].hi, m_.layout.dims);
+      GridLayout bl{bd, m_.layout.type, m_.layout.worldFromIndex};
+      if (in_.inside) crop(in_.inside->data(), 1, m_.layout.dims, leaves[b].lo, bd, insides[b - next]);
+      encoders.emplace_back(m_.name + " block " + leaves[b].path, bl, si.frames, in_.coding, in_.tolerance,
+                            in_.inside ? insides[b - next].data() : nullptr, 0);
+    }
+    for (int t = 0; t < si.frames; ++t) {
+      const Volume f = in_.raw.frame(si.first + t);
+      if (!(f.dims() == m_.layout.dims) || f.type() != m_.layout.type)
+        throw std::invalid_argument("modality '" + m_.name + "': frame " + std::to_string(si.first + t) +
+                                    " does not match the first frame's grid");
+      const void* data = nullptr;
+      std::visit([&](const auto& s) { data = s.data(); }, f.storage());
+      for (std::size_t b = next; b < end; ++b) {
+        const Dims bd = BlockInfo::voxelDimsOf(leaves[b].lo, leaves[b].hi, m_.layout.dims);
+        crop(data, bpv_, m_.layout.dims, leaves[b].lo, bd, scratch);
+        encoders[b - next].add(scratch.data());
+      }
+    }
+    for (std::size_t b = next; b < end; ++b) {
+      Trl trl = encoders[b - next].finish();
+      storeBlock(si, si.blocks[b], leaves[b], trl, insides[b - next]);
+    }
+  }
+
+  // Writes a finished block: its TRL file and, for a time-varying modality, its frame files.
+  void storeBlock(SpanInfo& si, BlockInfo& bi, const OctreeLeaf& leaf, Trl& trl, const std::vector<std::uint8_t>& inside) {
+    const std::vector<std::uint8_t> payload = blockPayload(trl, inside);
+    const std::vector<std::uint8_t> file = compressBlock(payload);
+    bi.path = leaf.path;
+    bi.lo = leaf.lo;
+    bi.hi = leaf.hi;
+    bi.file = modalityDir(index_) + "/" + spanDir(m_.spans.size()) + "/" + leaf.path + ".blk";
+    bi.bytes = file.size();
+    bi.rawBytes = payload.size();
+    bi.trlBytes = trl.bytes();
+    bi.checksum = fnv1a64(file);
+    if (trl.nonEmptyVoxels())
+      bi.nonEmpty = Box{trl.nonEmptyVoxels()->lo + glm::dvec3(bi.lo), trl.nonEmptyVoxels()->hi + glm::dvec3(bi.lo)};
+    si.nonEmpty = unite(si.nonEmpty, bi.nonEmpty);
+    writeFile(tmp_ / bi.file, file);
+    if (!m_.hasSlices()) return;
+    const Dims bd = trl.dims();
+    std::optional<CellGrid> region;
+    if (in_.inside) region = cellsInside(inside, bd);
+    std::vector<std::uint64_t> changed;
+    if (!lastDecoded_.empty()) {
+      crop(lastDecoded_.data(), bpv_, m_.layout.dims, bi.lo, bd, scratchBefore_);
+      changed = FrameBlock::changedCells(scratchBefore_.data(), trl.currentData(), bd, m_.layout.type, coarse_,
+                                         region ? &*region : nullptr);
+      bi.changedAtStart = !changed.empty();
+    }
+    if (bi.nonEmpty) writeFrameFiles(tmp_, coarse_, trl, inside, region ? &*region : nullptr, changed, bi);
+    if (acrossSpans_) {
+      trl.seek(trl.frames() - 1);
+      uncrop(trl.currentData(), bpv_, m_.layout.dims, bi.lo, bd, decodedNow_);
+    }
+  }
+
+  const fs::path& tmp_;
+  const std::size_t index_;
+  const StoreInput& in_;
+  const StoreOptions& options_;
+  StoredModality m_;
+  int span_ = 1;
+  std::size_t bpv_ = 1;
+  Classifier coarse_;
+  bool acrossSpans_ = false;
+  std::vector<std::uint8_t> lastDecoded_, decodedNow_, scratchBefore_;
+};
+
+}  // namespace
+
+BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>& inputs, const StoreOptions& options,
+                             const std::string& fingerprint) {
+  const auto start = std::chrono::steady_clock::now();
+  if (inputs.empty()) throw std::invalid_argument("a block store needs at least one modality");
+  if (options.spanFrames < 0) throw std::invalid_argument("span_frames must be >= 0");
+  const fs::path tmp = prepareBuildFolder(dir);
+  BlockStore store;
+  store.options_ = options;
+  for (std::size_t mi = 0; mi < inputs.size(); ++mi)
+    store.modalities_.push_back(ModalityEncoder(tmp, mi, inputs[mi], options).encode());
+  store.buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  {
+    std::ofstream f(tmp / "manifest.json");
+    f << manifestJson(store.modalities_, options, fingerprint, store.buildSeconds_).dump(1) << "\n";
+    f.close();
+    if (!f) throw BlockStoreError((tmp / "manifest.json").string() + ": cannot write the manifest");
+  }
+  if (fs::exists(dir)) fs::remove_all(dir);
+  fs::rename(tmp, dir);
+  store.dir_ = dir;
+  return store;
+}
+
+std::optional<BlockStore> BlockStore::open(const fs::path& dir, const std::string& fingerprint, std::string* whyNot) {
+  auto no = [&](const std::string& why) -> std::optional<BlockStore> {
+    if (whyNot) *whyNot = why;
+    return std::nullopt;
+  };
+  const fs::path mp = dir / "manifest.json";
+  if (!fs::exists(mp)) return no("no store at " + dir.string());
+  json j;
+  try {
+    std::ifstream f(mp);
+    j = json::parse(f);
+  } catch (const std::exception& e) {
+    return no(mp.string() + ": unreadable (" + e.what() + ")");
+  }
+  try {
+    if (j.value("format", "") != "tvcast-block-store") return no(mp.string() + ": /format is not tvcast-block-store");
+    if (j.value("encoder_version", -1) != kEncoderVersion)
+      return no(mp.string() + ": /encoder_version " + std::to_string(j.value("encoder_version", -1)) +
+                " is not this encoder's " + std::to_string(kEncoderVersion));
+    if (j.value("tvcast_version", "") != TVCAST_VERSION)
+      return no(mp.string() + ": /tvcast_version " + j.value("tvcast_version", "?") + " is not this build's " + TVCAST_VERSION);
+    if (j.value("fingerprint", "") != fingerprint) return no(mp.string() + ": built from other inputs (/fingerprint)");
+    BlockStore s;
+    s.dir_ = dir;
+    s.options_.spanFrames = j.at("span_frames").get<int>();
+    s.options_.blockBytes = j.at("block_bytes").get<std::size_t>();
+    s.options_.buildBytes = j.at("build_bytes").get<std::size_t>();
+    s.buildSeconds_ = j.value("build_seconds", 0.0);
+    for (const auto& jm : j.at("modalities")) {
+      StoredModality m;
+      m.name = jm.at("name").get<std::string>();
+      m.layout = layoutOf(jm.at("layout"));
+      m.frames = jm.at("frames").get<int>();
+      m.valueRange = {jm.at("value_range").at(0).get<double>(), jm.at("value_range").at(1).get<double>()};
+      m.grain = jm.at("grain").get<int>();
+      m.region = jm.at("region").get<bool>();
+      m.activityThreshold = jm.at("activity_threshold").get<double>();
+      for (const auto& r : jm.at("activity_selection"))
+        m.activitySelection.push_back({r.at(0).get<double>(), r.at(1).get<double>()});
+      for (const auto& js : jm.at("spans")) {
+        SpanInfo si;
+        si.first = js.at("first").get<int>();
+        si.frames = js.at("frames").get<int>();
+        si.nonEmpty = boxOf(js.at("non_empty"));
+        for (const auto& jb : js.at("blocks")) {
+          BlockInfo b;
+          b.path = jb.at("path").get<std::string>();
+          for (int a = 0; a < 3; ++a) {
+            b.lo[a] = jb.at("lo").at(a).get<int>();
+            b.hi[a] = jb.at("hi").at(a).get<int>();
+          }
+          b.file = jb.at("file").get<std::string>();
+          b.bytes = jb.at("bytes").get<std::uint64_t>();
+          b.rawBytes = jb.at("raw_bytes").get<std::uint64_t>();
+          b.trlBytes = jb.at("trl_bytes").get<std::uint64_t>();
+          b.checksum = unhex(jb.at("checksum").get<std::string>());
+          b.nonEmpty = boxOf(jb.at("non_empty"));
+          b.changedAtStart = jb.at("changed_at_start").get<bool>();
+          if (jb.contains("base")) {
+            b.base = fileOf(jb.at("base"));
+            for (const auto& jf : jb.at("slices")) b.slices.push_back(fileOf(jf));
+            if (b.slices.size() != std::size_t(si.frames))
+              return no(mp.string() + ": block " + b.file + " has " + std::to_string(b.slices.size()) +
+                        " frame slices for a span of " + std::to_string(si.frames) + " frames");
+          }
+          si.blocks.push_back(std::move(b));
+        }
+        m.spans.push_back(std::move(si));
+      }
+      s.modalities_.push_back(std::move(m));
+    }
+    return s;
+  } catch (const std::exception& e) {
+    return no(mp.string() + ": " + e.what());
+  }
+}
+
+std::uint64_t BlockStore::fileBytes() const {
+  std::uint64_t n = 0;
+  for (const auto& m : modalities_)
+    for (const auto& s : m.spans)
+      for (const auto& b : s.blocks) {
+        n += b.bytes + (b.base ? b.base->bytes : 0);
+        for (const auto& f : b.slices) n += f.bytes;
+      }
+  return n;
+}
+
+std::size_t BlockStore::blockCount() const {
+  std::size_t n = 0;
+  for (const auto& m : modalities_)
+    for (const auto& s : m.spans) n += s.blocks.size();
+  return n;
+}
+
+std::string BlockStore::describe(int mi, int span, int block, const std::string& file) const {
+  const StoredModality& m = modalities_.at(std::size_t(mi));
+  const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
+  return "block store " + dir_.string() + ": " + file + " (modality '" + m.name + "', span " + std::to_string(span) +
+         ", octree path " + b.path + ")";
+}
+
+std::vector<std::uint8_t> BlockStore::readPayload(const StoredFile& sf, const std::string& what) const {
+  const fs::path p = dir_ / sf.file;
+  std::ifstream f(p, std::ios::binary | std::ios::ate);
+  if (!f) throw BlockStoreError(what + ": missing");
+  const std::streamoff size = f.tellg();
+  if (size < 0 || std::uint64_t(size) != sf.bytes)
+    throw BlockStoreError(what + ": " + std::to_string(size) + " bytes, the manifest says " + std::to_string(sf.bytes) +
+                          " (truncated or replaced)");
+  std::vector<std::uint8_t> bytes(std::size_t(sf.bytes));
+  f.seekg(0);
+  f.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size()));
+  if (!f) throw BlockStoreError(what + ": cannot be read");
+  if (fnv1a64(bytes) != sf.checksum) throw BlockStoreError(what + ": checksum mismatch (corrupted)");
+  if (bytes.size() < sizeof kBlockMagic + 8 || std::memcmp(bytes.data(), kBlockMagic, sizeof kBlockMagic) != 0)
+    throw BlockStoreError(what + ": not a tvcast block");
+  std::uint64_t raw = 0;
+  std::memcpy(&raw, bytes.data() + sizeof kBlockMagic, 8);
+  if (raw != sf.rawBytes) throw BlockStoreError(what + ": payload size differs from the manifest's");
+  std::vector<std::uint8_t> payload(static_cast<std::size_t>(raw));
+  const std::size_t n = ZSTD_decompress(payload.data(), payload.size(), bytes.data() + sizeof kBlockMagic + 8,
+                                        bytes.size() - sizeof kBlockMagic - 8);
+  if (ZSTD_isError(n) || n != raw) throw BlockStoreError(what + ": cannot be decompressed");
+  return payload;
+}
+
+std::shared_ptr<FrameBlock> BlockStore::readBase(int mi, int span, int block) const {
+  const StoredModality& m = modalities_.at(std::size_t(mi));
+  const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
+  if (!b.base) throw std::logic_error("BlockStore::readBase: block " + b.file + " has no frame files");
+  const std::string what = describe(mi, span, block, "block base " + b.base->file);
+  const std::vector<std::uint8_t> payload = readPayload(*b.base, what);
+  try {
+    return FrameBlock::fromBase(payload, b.voxelDims(m.layout.dims), m.layout.type,
+                                m.spans.at(std::size_t(span)).frames, m.region);
+  } catch (const std::exception& e) {
+    throw BlockStoreError(what + ": " + e.what());
+  }
+}
+
+void BlockStore::readSlice(int mi, int span, int block, int t, FrameBlock& into) const {
+  const BlockInfo& b = modalities_.at(std::size_t(mi)).spans.at(std::size_t(span)).blocks.at(std::size_t(block));
+  if (t < 0 || std::size_t(t) >= b.slices.size())
+    throw std::logic_error("BlockStore::readSlice: block " + b.file + " has no slice of frame " + std::to_string(t));
+  const std::string what = describe(mi, span, block, "frame slice " + b.slices[std::size_t(t)].file);
+  const std::vector<std::uint8_t> payload = readPayload(b.slices[std::size_t(t)], what);
+  try {
+    into.applySlice(t, payload);
+  } catch (const std::exception& e) {
+    throw BlockStoreError(what + ": " + e.what());
+  }
+}
+
+LoadedBlock BlockStore::read(int mi, int span, int block) const {
+  const StoredModality& m = modalities_.at(std::size_t(mi));
+  const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
+  const std::string what = describe(mi, span, block, "block " + b.file);
+  const std::vector<std::uint8_t> payload = readPayload(b, what);
+  LoadedBlock out;
+  try {
+    if (payload.size() < 8) throw std::runtime_error("no region entry");
+    // The payload is the TRL image, then the region mask's length and bytes.
+    const Dims bd = b.voxelDims(m.layout.dims);
+    const std::uint64_t insideBytes = m.region ? bd.count() : 0;
+    if (payload.size() < insideBytes + 8) throw std::runtime_error("the region mask is cut off");
+    const std::size_t trlBytes = payload.size() - insideBytes - 8;
+    std::uint64_t stored = 0;
+    std::memcpy(&stored, payload.data() + trlBytes, 8);
+    if (stored != insideBytes) throw std::runtime_error("the region mask has the wrong size");
+    out.trl = TrlCodec::deserialize({payload.data(), trlBytes});
+    out.inside.assign(payload.begin() + std::ptrdiff_t(trlBytes + 8), payload.end());
+    if (!(out.trl.dims() == bd) || out.trl.type() != m.layout.type)
+      throw std::runtime_error("its grid is not the manifest's");
+    const int frames = m.spans.at(std::size_t(span)).frames;
+    if (out.trl.frames() != frames) throw std::runtime_error("its frames are not the span's");
+  } catch (const BlockStoreError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw BlockStoreError(what + ": " + e.what());
+  }
+  return out;
+}
+
+}  // namespace tvcast

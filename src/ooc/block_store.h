@@ -1,0 +1,144 @@
+#pragma once
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "ooc/bon_octree.h"
+#include "ooc/frame_block.h"
+#include "core/sequence.h"
+#include "classify/transfer_function.h"
+#include "trl/trl.h"
+
+namespace tvcast {
+
+// A store that cannot be read: names the store and the block or manifest entry.
+struct BlockStoreError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// One file of the store (relative to the store), checked when read.
+struct StoredFile {
+  std::string file;
+  std::uint64_t bytes = 0;     // file size
+  std::uint64_t rawBytes = 0;  // payload after decompression
+  std::uint64_t checksum = 0;  // FNV-1a 64 of the file
+};
+
+// One stored block: the TRL of a span over the cells lo..hi-1 of its modality's grid (index
+// space of the full grid); its voxels are lo..min(hi, n-1), so the +1 voxels trilinear
+// interpolation needs across the block's high faces are inside it. The StoredFile is the span's
+// block file (`<octree path>.blk`).
+struct BlockInfo : StoredFile {
+  std::string path;          // octree path
+  glm::ivec3 lo{0}, hi{0};   // cells, full grid
+  std::uint64_t trlBytes = 0;  // the block's TRL in memory
+  std::optional<Box> nonEmpty;  // voxels non-empty at some frame of the span, full grid index space
+  // Frame-to-frame files (FrameBlock) of a non-empty block of a time-varying modality: its base
+  // and one slice per span frame; none otherwise.
+  std::optional<StoredFile> base;
+  std::vector<StoredFile> slices;
+  // A cell of the block changes relevantly (for the activity's classifier) at the span's first
+  // frame from the previous span's last decoded frame (its base has the cells; an empty block
+  // only this flag).
+  bool changedAtStart = false;
+  Dims voxelDims(const Dims& grid) const { return voxelDimsOf(lo, hi, grid); }
+  static Dims voxelDimsOf(const glm::ivec3& lo, const glm::ivec3& hi, const Dims& grid);
+};
+
+struct SpanInfo {
+  int first = 0, frames = 1;  // frames first .. first+frames-1 of the study
+  std::vector<BlockInfo> blocks;  // octree path order
+  std::optional<Box> nonEmpty;    // union of the blocks'
+};
+
+struct StoredModality {
+  std::string name;
+  GridLayout layout;
+  int frames = 1;
+  ValueRange valueRange;
+  int grain = 1;  // octree grain, cells
+  bool region = false;  // blocks carry a region mask
+  // The empty threshold and selection of the cell activity in the blocks' slices (FrameBlock):
+  // exact for a transfer function with both the same.
+  double activityThreshold = 0.0;
+  std::vector<ValueRange> activitySelection;
+  bool hasSlices() const { return frames > 1; }
+  std::vector<SpanInfo> spans;
+  int spanOf(int frame) const;  // the span holding a study frame (a static modality: 0)
+};
+
+// What the store encodes for one modality: its raw frames (read one at a time), the transfer
+// function whose empty threshold the TRL uses, the lossy TRL's tolerance and the region mask
+// (per voxel, 1 inside; nullptr: no region).
+struct StoreInput {
+  Sequence raw;
+  TransferFunction coding;
+  double tolerance = 0.0;
+  std::shared_ptr<const std::vector<std::uint8_t>> inside;
+};
+
+struct StoreOptions {
+  int spanFrames = 0;                     // frames per time span; 0: one span
+  std::size_t blockBytes = 64u << 20;     // a node is split while its TRL and cell activity exceed this
+  std::size_t buildBytes = 512u << 20;    // memory for the block encoders of one pass over a span
+};
+
+// A block read back: its TRL (cursors at the span's first frame) and region mask.
+struct LoadedBlock {
+  Trl trl;
+  std::vector<std::uint8_t> inside;  // per block voxel; empty: no region
+};
+
+// The out-of-core store of a study (the paper's section 6; the files: docs/out-of-core.md): per modality, time spans, each
+// split in space by a branch-on-need octree into blocks whose encoded size fits the block budget;
+// only the leaves are stored, one zstd-compressed file per block named by its octree path, listed
+// with bounds, sizes and checksums in manifest.json. Beside it, a non-empty block of a
+// time-varying modality has a base and one slice per span frame (FrameBlock), zstd-compressed
+// files named by the octree path (and the frame), which the renderers read instead: at each frame
+// only that frame's slice.
+class BlockStore {
+ public:
+  static constexpr int kEncoderVersion = 4;
+
+  // Streams every modality's frames into a new store at `dir` (a span is read once per pass of
+  // block encoders that fit buildBytes). The store is built beside `dir` and renamed into place
+  // when complete, so an interrupted build leaves no store. `fingerprint` names the inputs.
+  static BlockStore build(const std::filesystem::path& dir, const std::vector<StoreInput>& inputs,
+                          const StoreOptions& options, const std::string& fingerprint);
+  // The store at `dir` when it is complete and was built from `fingerprint` by this encoder
+  // (kEncoderVersion and this tvcast version); otherwise nullopt with the reason.
+  static std::optional<BlockStore> open(const std::filesystem::path& dir, const std::string& fingerprint,
+                                        std::string* whyNot = nullptr);
+
+  const std::filesystem::path& dir() const { return dir_; }
+  const std::vector<StoredModality>& modalities() const { return modalities_; }
+  const StoreOptions& options() const { return options_; }
+  double buildSeconds() const { return buildSeconds_; }
+  std::uint64_t fileBytes() const;
+  std::size_t blockCount() const;
+
+  // Reads, checks (size, checksum) and decodes one block; BlockStoreError naming it otherwise.
+  LoadedBlock read(int modality, int span, int block) const;
+  // A block's frame-to-frame base, at no frame yet, and its slice of span frame t; checked and
+  // decoded, BlockStoreError naming the file otherwise. Only for blocks with `base`.
+  std::shared_ptr<FrameBlock> readBase(int modality, int span, int block) const;
+  void readSlice(int modality, int span, int block, int t, FrameBlock& into) const;
+
+ private:
+  // The checked, decompressed payload of one file; `what` names it in errors.
+  std::vector<std::uint8_t> readPayload(const StoredFile& f, const std::string& what) const;
+  std::string describe(int modality, int span, int block, const std::string& file) const;
+
+  std::filesystem::path dir_;
+  std::vector<StoredModality> modalities_;
+  StoreOptions options_;
+  double buildSeconds_ = 0.0;
+};
+
+}  // namespace tvcast

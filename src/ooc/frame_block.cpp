@@ -1,0 +1,196 @@
+#include "ooc/frame_block.h"
+
+#include <algorithm>
+#include <bit>
+#include <cstring>
+#include <stdexcept>
+
+#include "core/byte_io.h"
+#include "core/ranked_bits.h"
+#include "trl/cell_grid.h"
+
+namespace tvcast {
+
+namespace {
+
+constexpr std::uint32_t kBaseMagic = 0x42465654;   // "TVFB"
+constexpr std::uint32_t kSliceMagic = 0x53465654;  // "TVFS"
+
+// Calls fn(index) for every set bit, ascending.
+template <class Fn>
+void forEachBit(const std::vector<std::uint64_t>& bits, const Fn& fn) {
+  for (std::size_t w = 0; w < bits.size(); ++w)
+    for (std::uint64_t b = bits[w]; b; b &= b - 1) fn(w * 64 + std::size_t(std::countr_zero(b)));
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> FrameBlock::basePayload(const Trl& trl, const CellActivity& a,
+                                                  const std::vector<std::uint8_t>& inside,
+                                                  const std::vector<std::uint64_t>& changedAtStart) {
+  if (trl.cursorFrame() != 0 || a.cursor != 0) throw std::logic_error("FrameBlock::basePayload: cursors not at frame 0");
+  ByteWriter w;
+  w.pod(kBaseMagic);
+  w.pod(trl.dims());
+  w.pod(std::int32_t(trl.type()));
+  w.pod(std::int32_t(a.frames));
+  w.bytes(trl.currentData(), trl.dims().count() * bytesPerVoxel(trl.type()));
+  std::visit([&](const auto& d) { w.array(d.changing); }, trl.data());
+  std::vector<std::uint16_t> lastActive(a.state.size());
+  for (std::size_t c = 0; c < a.state.size(); ++c) lastActive[c] = a.state[c].lastActive;
+  w.array(lastActive);
+  w.array(a.hasEvents);
+  w.array(inside);
+  w.array(changedAtStart);
+  return std::move(w.out);
+}
+
+namespace {
+
+template <class T>
+std::vector<std::uint64_t> changedTyped(const T* before, const T* now, const Dims& d, const Classifier& cl,
+                                        const CellGrid* region) {
+  const Dims cells = CellGrid::cellDims(d);
+  std::vector<std::uint64_t> bits((cells.count() + 63) / 64, 0);
+  bool any = false;
+  for (int k = 0; k < cells.z; ++k)
+    for (int j = 0; j < cells.y; ++j)
+      for (int i = 0; i < cells.x; ++i) {
+        std::size_t o[8];
+        CellGrid::corners(d, i, j, k, o);
+        bool changed = false;
+        for (int c = 0; c < 8 && !changed; ++c) changed = before[o[c]] != now[o[c]];
+        if (!changed) continue;
+        const std::size_t cell = cells.linear(i, j, k);
+        if (region && !region->at(cell)) continue;
+        float blo = float(before[o[0]]), bhi = blo, nlo = float(now[o[0]]), nhi = nlo;
+        for (int c = 1; c < 8; ++c) {
+          blo = std::min(blo, float(before[o[c]])), bhi = std::max(bhi, float(before[o[c]]));
+          nlo = std::min(nlo, float(now[o[c]])), nhi = std::max(nhi, float(now[o[c]]));
+        }
+        if (!cl.mayContribute(blo, bhi) && !cl.mayContribute(nlo, nhi)) continue;
+        bits[cell >> 6] |= std::uint64_t(1) << (cell & 63);
+        any = true;
+      }
+  if (!any) bits.clear();
+  return bits;
+}
+
+}  // namespace
+
+std::vector<std::uint64_t> FrameBlock::changedCells(const void* before, const void* now, const Dims& d, VoxelType type,
+                                                    const Classifier& cl, const CellGrid* region) {
+  switch (type) {
+    case VoxelType::UInt8:
+      return changedTyped(static_cast<const std::uint8_t*>(before), static_cast<const std::uint8_t*>(now), d, cl, region);
+    case VoxelType::UInt16:
+      return changedTyped(static_cast<const std::uint16_t*>(before), static_cast<const std::uint16_t*>(now), d, cl, region);
+    case VoxelType::Float32:
+      return changedTyped(static_cast<const float*>(before), static_cast<const float*>(now), d, cl, region);
+  }
+  return {};
+}
+
+std::vector<std::uint8_t> FrameBlock::slicePayload(const Trl& trl, const CellActivity& a) {
+  const int t = trl.cursorFrame();
+  if (a.cursor != t) throw std::logic_error("FrameBlock::slicePayload: the TRL and the activity are at different frames");
+  ByteWriter w;
+  w.pod(kSliceMagic);
+  w.pod(std::int32_t(t));
+  const std::size_t bpv = bytesPerVoxel(trl.type());
+  const auto* values = static_cast<const std::uint8_t*>(trl.currentData());
+  std::visit([&](const auto& d) { forEachBit(d.changing, [&](std::size_t v) { w.bytes(values + v * bpv, bpv); }); },
+             trl.data());
+  // Frames in one byte while the span has at most 255 (as the TRL's).
+  forEachBit(a.hasEvents, [&](std::size_t c) {
+    if (a.frames > 255) w.pod(a.state[c].next);
+    else w.pod(std::uint8_t(a.state[c].next));
+  });
+  w.bytes(a.liveBits.data(), a.liveBits.size() * sizeof(std::uint64_t));
+  return std::move(w.out);
+}
+
+std::shared_ptr<FrameBlock> FrameBlock::fromBase(std::span<const std::uint8_t> base, const Dims& voxels, VoxelType type,
+                                                 int spanFrames, bool region) {
+  ByteReader r{base, "the block's base"};
+  if (r.pod<std::uint32_t>() != kBaseMagic) throw std::runtime_error("not a block base");
+  auto fb = std::make_shared<FrameBlock>();
+  fb->dims_ = r.pod<Dims>();
+  fb->type_ = VoxelType(r.pod<std::int32_t>());
+  const int frames = r.pod<std::int32_t>();
+  if (!(fb->dims_ == voxels) || fb->type_ != type) throw std::runtime_error("its grid is not the manifest's");
+  if (frames != spanFrames) throw std::runtime_error("its frames are not the span's");
+  const std::size_t nv = voxels.count(), bpv = bytesPerVoxel(type);
+  const std::uint8_t* values = r.bytes(nv * bpv);
+  fb->values_.assign(values, values + nv * bpv);
+  r.array(fb->changing_, (nv + 63) / 64);
+  CellActivity& a = fb->activity_;
+  a.cells = CellGrid::cellDims(voxels);
+  a.frames = frames;
+  a.cursor = -1;
+  const std::size_t nc = a.cells.count(), cellWords = (nc + 63) / 64;
+  std::vector<std::uint16_t> lastActive;
+  r.array(lastActive, nc);
+  r.array(a.hasEvents, cellWords);
+  std::vector<std::uint8_t> inside;
+  r.array(inside, nv);
+  r.array(fb->changedAtStart_, cellWords);
+  if (fb->changing_.size() != (nv + 63) / 64 || lastActive.size() != nc || a.hasEvents.size() != cellWords ||
+      inside.size() != (region ? nv : 0) || (!fb->changedAtStart_.empty() && fb->changedAtStart_.size() != cellWords) ||
+      !r.done())
+    throw std::runtime_error("the block's base arrays do not fit its grid");
+  a.state.resize(nc);
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (lastActive[c] != CellActivity::kNever && lastActive[c] >= frames)
+      throw std::runtime_error("the block's base has a cell active after the span");
+    a.state[c] = {std::uint16_t(frames), lastActive[c]};
+  }
+  a.liveBits.assign(cellWords, 0);
+  fb->changingCount_ = countSetBits(fb->changing_);
+  fb->eventCells_ = countSetBits(a.hasEvents);
+  if (region) fb->region_ = std::make_shared<const CellGrid>(cellsInside(inside, voxels));
+  return fb;
+}
+
+void FrameBlock::applySlice(int t, std::span<const std::uint8_t> slice) {
+  ByteReader r{slice, "the block's slice of frame " + std::to_string(t)};
+  if (r.pod<std::uint32_t>() != kSliceMagic) throw std::runtime_error("not a block slice");
+  if (r.pod<std::int32_t>() != t) throw std::runtime_error("the slice is of another frame");
+  CellActivity& a = activity_;
+  const std::size_t bpv = bytesPerVoxel(type_);
+  const std::uint8_t* changed = r.bytes(changingCount_ * bpv);
+  const std::size_t frameBytes = a.frames > 255 ? 2 : 1;
+  const std::uint8_t* nexts = r.bytes(eventCells_ * frameBytes);
+  const std::uint8_t* live = r.bytes(a.liveBits.size() * sizeof(std::uint64_t));
+  if (!r.done()) throw std::runtime_error("the slice has trailing bytes");
+  std::size_t i = 0;
+  forEachBit(changing_, [&](std::size_t v) { std::memcpy(values_.data() + v * bpv, changed + bpv * i++, bpv); });
+  i = 0;
+  bool bad = false;
+  forEachBit(a.hasEvents, [&](std::size_t c) {
+    std::uint16_t n = nexts[i];
+    if (frameBytes == 2) std::memcpy(&n, nexts + 2 * i, 2);
+    ++i;
+    bad |= int(n) <= t || int(n) > a.frames;
+    a.state[c].next = n;
+  });
+  if (bad) throw std::runtime_error("the slice has a change outside the span");
+  std::memcpy(a.liveBits.data(), live, a.liveBits.size() * sizeof(std::uint64_t));
+  anyLive_ = false;
+  for (const std::uint64_t word : a.liveBits) anyLive_ = anyLive_ || word != 0;
+  a.cursor = t;
+}
+
+std::size_t FrameBlock::bytes() const {
+  return values_.size() + (changing_.size() + changedAtStart_.size()) * 8 + activity_.state.size() * sizeof(CellActivity::State) +
+         (activity_.liveBits.size() + activity_.hasEvents.size()) * 8 + (region_ ? region_->flag.size() : 0);
+}
+
+Classifier coarseClassifier(const TransferFunction& tf, ValueRange domain, VoxelType type) {
+  TransferFunction coarse = tf;
+  if (type == VoxelType::UInt8) domain = {0.0, 255.0};
+  coarse.opacity = {{domain.lo, 1.0}, {domain.hi, 1.0}};
+  return Classifier(coarse, 1.0, domain, 2);
+}
+
+}  // namespace tvcast

@@ -1,0 +1,221 @@
+#include "ooc/ooc_renderer.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <climits>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <stdexcept>
+
+#include "render/brick_grid.h"
+#include "render/scene_sampler.h"
+#include "render/brute_force_renderer.h"
+#include "core/memory.h"
+#include "core/study_frames.h"
+#include "render/compositing.h"
+#include "core/parallel.h"
+
+namespace tvcast {
+
+namespace {
+
+// Pixel rectangle covering the projection of a world-space box, one pixel of margin; the whole
+// image when part of the box is behind a perspective eye.
+void footprint(const Camera& cam, const Camera::Basis& b, const glm::dvec3& lo, const glm::dvec3& hi, int& x0, int& y0,
+               int& x1, int& y1) {
+  double minX = 1e300, minY = 1e300, maxX = -1e300, maxY = -1e300;
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec3 v = Box{lo, hi}.corner(c) - cam.eye;
+    double sx, sy;
+    if (cam.projection == Projection::Perspective) {
+      const double z = glm::dot(v, b.forward);
+      if (z <= 1e-6) {
+        x0 = 0, y0 = 0, x1 = cam.width, y1 = cam.height;
+        return;
+      }
+      sx = glm::dot(v, b.right) / (z * b.halfWidth);
+      sy = glm::dot(v, b.up) / (z * b.halfHeight);
+    } else {
+      sx = glm::dot(v, b.right) / b.halfWidth;
+      sy = glm::dot(v, b.up) / b.halfHeight;
+    }
+    const double px = (sx + 1.0) * cam.width / 2.0 - 0.5, py = (1.0 - sy) * cam.height / 2.0 - 0.5;
+    minX = std::min(minX, px), maxX = std::max(maxX, px);
+    minY = std::min(minY, py), maxY = std::max(maxY, py);
+  }
+  auto clampTo = [](double v, int n) { return int(std::clamp(v, -1.0, double(n) + 1.0)); };
+  x0 = std::max(0, clampTo(std::floor(minX) - 1, cam.width));
+  y0 = std::max(0, clampTo(std::floor(minY) - 1, cam.height));
+  x1 = std::min(cam.width, clampTo(std::ceil(maxX) + 2, cam.width));
+  y1 = std::min(cam.height, clampTo(std::ceil(maxY) + 2, cam.height));
+}
+
+}  // namespace
+
+OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, const std::vector<TransferFunction>& tfs,
+                                     FusionMode fusion, const Camera& camera, const RenderSettings& settings,
+                                     std::size_t memoryBudget, bool countProcess)
+    : store_(store), fusion_(fusion), settings_(settings), camera_(camera), cache_(store, SIZE_MAX, settings.threads) {
+  if (!supports(settings.method))
+    throw std::invalid_argument(std::string("out-of-core rendering supports bf-sl1, coh-sl1, coh-sl3 and simul; ") +
+                                "SL2 needs a pass over the whole grid per view");
+  const auto& mods = store_->modalities();
+  if (mods.empty() || mods.size() > std::size_t(kMaxModalities) || tfs.size() != mods.size())
+    throw std::invalid_argument("out-of-core rendering: one transfer function per stored modality, 1 to 4 modalities");
+  for (std::size_t m = 0; m < mods.size(); ++m) {
+    classifiers_.push_back(Classifier::forVoxels(tfs[m], settings.step_mm, mods[m].layout.type, mods[m].valueRange));
+    // The frame files' cell activity is exact for this transfer function (FrameBlock).
+    fromSlices_[m] = mods[m].hasSlices() && tfs[m].emptyThreshold == mods[m].activityThreshold &&
+                     tfs[m].selection == mods[m].activitySelection;
+    views_.emplace_back(camera, glm::inverse(mods[m].layout.worldFromIndex), settings.step_mm);
+  }
+  std::vector<int> counts;
+  for (const auto& m : mods) counts.push_back(m.frames);
+  const StudyFrames f = StudyFrames::of(counts);
+  if (f.misfit >= 0)
+    throw std::invalid_argument("out-of-core rendering: " + f.why(mods[std::size_t(f.misfit)].name, mods[std::size_t(f.misfit)].frames));
+  frames_ = f.frames;
+  // Study spans: those of the first time-varying modality (all share the span length).
+  const StoredModality* tv = nullptr;
+  for (const auto& m : mods)
+    if (m.frames > 1) {
+      tv = &m;
+      break;
+    }
+  if (tv)
+    for (const auto& s : tv->spans) spans_.push_back(Span{s.first, s.frames});
+  else
+    spans_.push_back(Span{0, 1});
+  for (Span& s : spans_)
+    for (std::size_t m = 0; m < mods.size(); ++m) {
+      s.modalitySpan[m] = mods[m].frames == 1 ? 0 : mods[m].spanOf(s.first);
+      const SpanInfo& si = mods[m].spans[std::size_t(s.modalitySpan[m])];
+      if (mods[m].frames > 1 && (si.first != s.first || si.frames != s.frames))
+        throw std::invalid_argument("out-of-core rendering: the modalities' time spans differ");
+    }
+  const std::size_t pixels = std::size_t(camera.width) * std::size_t(camera.height);
+  const std::size_t n = mods.size();
+  // Image, T-Buffer (next frame, ranges, walk state) and, for Simul, a colour per pixel and frame.
+  fixedBytes_ = pixels * (sizeof(Rgba) * 2 + sizeof(int) * 3 + 2 + n * (sizeof(SampleRange) + 2 * sizeof(int)));
+  if (settings.method == Method::Simul) {
+    int longest = 1;
+    for (const Span& s : spans_) longest = std::max(longest, s.frames);
+    fixedBytes_ += pixels * (std::size_t(longest) * (sizeof(Rgba) + 2) + 2 * sizeof(Rgba) + 3 * sizeof(int));
+  }
+  if (memoryBudget > 0) {
+    auto kib = [](std::size_t b) { return std::to_string((b + 1023) / 1024) + " KiB"; };
+    if (countProcess) processBytes_ = residentSetBytes();
+    if (memoryBudget <= fixedBytes_ + processBytes_)
+      throw std::invalid_argument("memory budget of " + kib(memoryBudget) + " cannot hold a " +
+                                  std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+                                  " image and its per-pixel state (" + kib(fixedBytes_) + ")" +
+                                  (countProcess ? " besides what the process holds (" + kib(processBytes_) + ")" : "") +
+                                  " with room for blocks");
+    cache_ = BlockCache(store_, memoryBudget - fixedBytes_ - processBytes_, settings.threads);
+  }
+}
+
+int OutOfCoreRenderer::spanOf(int frame) const {
+  for (std::size_t s = 0; s < spans_.size(); ++s)
+    if (frame >= spans_[s].first && frame < spans_[s].first + spans_[s].frames) return int(s);
+  throw std::out_of_range("frame " + std::to_string(frame) + " is outside the study's " + std::to_string(frames_));
+}
+
+void OutOfCoreRenderer::preprocess() {
+  const auto& mods = store_->modalities();
+  const int n = int(mods.size());
+  const Camera::Basis basis = camera_.basis();
+  const bool perspective = camera_.projection == Projection::Perspective;
+  for (Span& span : spans_) {
+    // Per modality: leaves front to back, with their footprints and world boxes.
+    struct Leaf {
+      int block;
+      int x0, y0, x1, y1;
+      glm::dvec3 wlo, whi;
+    };
+    std::vector<std::vector<Leaf>> order(static_cast<std::size_t>(n));
+    for (int m = 0; m < n; ++m) {
+      const StoredModality& sm = mods[std::size_t(m)];
+      const SpanInfo& si = sm.spans[std::size_t(span.modalitySpan[m])];
+      // SL1: the temporal bounding box over the whole sequence, as in core.
+      const Box grid = gridBox(sm.layout.dims);
+      std::optional<Box> all;
+      for (const SpanInfo& other : sm.spans)
+        if (other.nonEmpty) all = all ? Box{glm::min(all->lo, other.nonEmpty->lo), glm::max(all->hi, other.nonEmpty->hi)} : other.nonEmpty;
+      span.sampleBox[m].reset();
+      if (all) span.sampleBox[m] = sampleBoxAround(*all, grid.lo, grid.hi);
+      std::vector<OctreeLeaf> leaves;
+      for (const auto& b : si.blocks) leaves.push_back({b.path, b.lo, b.hi});
+      const IndexRay r = views_[std::size_t(m)].ray(0, 0);
+      const Dims cd = CellGrid::cellDims(sm.layout.dims);
+      for (std::size_t i : frontToBack(leaves, {cd.x, cd.y, cd.z}, sm.grain, perspective, r.of, r.df)) {
+        const BlockInfo& b = si.blocks[i];
+        Leaf leaf{int(i), 0, 0, 0, 0, {}, {}};
+        // The samples whose cells are in the block lie in its cell box, within a voxel.
+        const Box world = Box{glm::dvec3(b.lo) - 1.0, glm::dvec3(b.hi) + 1.0}.transformed(sm.layout.worldFromIndex);
+        leaf.wlo = world.lo;
+        leaf.whi = world.hi;
+        footprint(camera_, basis, leaf.wlo, leaf.whi, leaf.x0, leaf.y0, leaf.x1, leaf.y1);
+        if (leaf.x0 < leaf.x1 && leaf.y0 < leaf.y1) order[std::size_t(m)].push_back(leaf);
+      }
+    }
+    // Units in the nested order: per modality before, its blocks front to back, after.
+    span.units.clear();
+    Unit u;
+    std::function<void(int, bool, int, int, int, int, glm::dvec3, glm::dvec3)> nest =
+        [&](int m, bool anyBlock, int x0, int y0, int x1, int y1, glm::dvec3 lo, glm::dvec3 hi) {
+          if (m == n) {
+            if (anyBlock) {
+              u.x0 = x0, u.y0 = y0, u.x1 = x1, u.y1 = y1;
+              span.units.push_back(u);
+            }
+            return;
+          }
+          u.leaf[m] = kBefore;
+          nest(m + 1, anyBlock, x0, y0, x1, y1, lo, hi);
+          for (const Leaf& l : order[std::size_t(m)]) {
+            const int a0 = std::max(x0, l.x0), b0 = std::max(y0, l.y0), a1 = std::min(x1, l.x1), b1 = std::min(y1, l.y1);
+            const glm::dvec3 nlo = glm::max(lo, l.wlo), nhi = glm::min(hi, l.whi);
+            if (a0 >= a1 || b0 >= b1 || nlo.x > nhi.x || nlo.y > nhi.y || nlo.z > nhi.z) continue;
+            u.leaf[m] = l.block;
+            nest(m + 1, true, a0, b0, a1, b1, nlo, nhi);
+          }
+          u.leaf[m] = kAfter;
+          nest(m + 1, anyBlock, x0, y0, x1, y1, lo, hi);
+        };
+    nest(0, false, 0, 0, camera_.width, camera_.height, glm::dvec3(-1e300), glm::dvec3(1e300));
+  }
+  prepared_ = true;
+}
+
+void OutOfCoreRenderer::render(int first, int last, const FrameSink& sink) {
+  if (!prepared_) throw std::logic_error("OutOfCoreRenderer::render before preprocess");
+  if (first < 0 || last >= frames_ || first > last) throw std::out_of_range("OutOfCoreRenderer::render: bad frames");
+  if (settings_.method == Method::Simul) renderSimul(first, last, sink);
+  else renderFrames(first, last, sink);
+}
+
+SceneRay OutOfCoreRenderer::rayOf(int x, int y) const {
+  SceneRay r;
+  for (std::size_t m = 0; m < views_.size(); ++m) r.modality[m] = views_[m].ray(x, y);
+  return r;
+}
+
+void OutOfCoreRenderer::sl1Ranges(const Span& sp, std::vector<SampleRange>& ranges,
+                                  const std::function<void(std::size_t, const SampleRange*)>& fn) {
+  const int w = camera_.width, n = int(views_.size());
+  forEachTile(w, camera_.height, settings_.tileSize, settings_.threads, [&](int x0, int y0, int x1, int y1) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+        const SceneRay r = rayOf(x, y);
+        SampleRange* rp = ranges.data() + p * std::size_t(n);
+        for (int m = 0; m < n; ++m) rp[m] = views_[std::size_t(m)].sl1(r.modality[m], sp.sampleBox[m]);
+        fn(p, rp);
+      }
+  });
+}
+
+}  // namespace tvcast

@@ -1,0 +1,195 @@
+// OutOfCoreRenderer's Simul: per time span, every frame of the span rendered through one unit's
+// blocks before the next unit; a ray's run through a unit is recast only when the colour in front
+// of it or one of its samples changed.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <climits>
+#include <cstring>
+
+#include "ooc/ooc_renderer.h"
+
+namespace tvcast {
+
+// Simul's per-pixel state over a span of L frames.
+struct OutOfCoreRenderer::SimulRays {
+  std::vector<SampleRange> ranges;            // pixel p, modality m at p * modalities + m: SL1
+  std::vector<int> kAt, kOut;                 // the ray's next sample before / after the unit
+  std::vector<std::uint8_t> finished, finishedOut;
+  std::vector<Rgba> prevIn, prevOut;          // the unit's run at the frame before
+  std::vector<int> prevFrame, runNext;
+  std::vector<std::uint8_t> prevDone;
+  std::vector<Rgba> acc;                      // per span frame and pixel, at lt * pixels + p
+  std::vector<std::uint8_t> done, cast;
+  std::vector<std::uint32_t> unitPixels;
+  std::vector<std::atomic<std::int64_t>> samplesAt;  // per span frame
+};
+
+void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) {
+  const auto& mods = store_->modalities();
+  const int n = int(mods.size());
+  const std::size_t pixels = std::size_t(camera_.width) * std::size_t(camera_.height);
+  SimulRays rays;
+  rays.ranges.resize(pixels * std::size_t(n));
+  for (auto* v : {&rays.kAt, &rays.kOut, &rays.prevFrame, &rays.runNext}) v->resize(pixels);
+  for (auto* v : {&rays.finished, &rays.finishedOut, &rays.prevDone}) v->resize(pixels);
+  rays.prevIn.resize(pixels);
+  rays.prevOut.resize(pixels);
+  {  // per pixel and span frame, allocated once for the longest span: no page faults per span
+    int longest = 1;
+    for (const Span& sp : spans_) longest = std::max(longest, sp.frames);
+    rays.acc.reserve(pixels * std::size_t(longest));
+    rays.done.reserve(pixels * std::size_t(longest));
+    rays.cast.reserve(pixels * std::size_t(longest));
+  }
+  for (int s = spanOf(first); s <= spanOf(last); ++s) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::int64_t reads0 = cache_.reads(), bytes0 = cache_.bytesRead();
+    const Span& sp = spans_[std::size_t(s)];
+    const int L = sp.frames;
+    for (int m = 0; m < n; ++m)
+      if (mods[std::size_t(m)].frames > 1) cache_.dropOtherSpans(m, sp.modalitySpan[m]);
+    const int t0 = std::max(first, sp.first) - sp.first, t1 = std::min(last, sp.first + L - 1) - sp.first;
+    rays.acc.assign(pixels * std::size_t(L), Rgba{});
+    rays.done.assign(pixels * std::size_t(L), 0);
+    rays.cast.assign(pixels * std::size_t(L), 0);
+    rays.samplesAt = std::vector<std::atomic<std::int64_t>>(static_cast<std::size_t>(L));
+    FrameStats spanStats;
+    spanStats.blocksRendered = 0;
+    std::vector<std::vector<int>> uses(static_cast<std::size_t>(n));  // per modality and block: units holding it
+    for (int m = 0; m < n; ++m) uses[std::size_t(m)].assign(mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks.size(), 0);
+    for (const Unit& u : sp.units)
+      for (int m = 0; m < n; ++m)
+        if (u.leaf[m] >= 0) ++uses[std::size_t(m)][std::size_t(u.leaf[m])];
+    sl1Ranges(sp, rays.ranges, [&](std::size_t p, const SampleRange* rp) {
+      rays.kAt[p] = startOf(rp, n);
+      rays.finished[p] = rays.kAt[p] == INT_MAX;
+    });
+    for (const Unit& u : sp.units) simulUnit(u, sp, t0, t1, uses, rays, spanStats);
+    const double spanSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    emitSimulFrames(sp, t0, t1, rays, spanStats, spanSeconds, reads0, bytes0, sink);
+  }
+}
+
+// Span frames t0..t1 of every ray of the unit's footprint not past its last sample, through the
+// unit's blocks.
+void OutOfCoreRenderer::simulUnit(const Unit& u, const Span& sp, int t0, int t1,
+                                  const std::vector<std::vector<int>>& uses, SimulRays& rays, FrameStats& spanStats) {
+  const auto& mods = store_->modalities();
+  const int n = int(mods.size()), w = camera_.width, L = sp.frames;
+  const std::size_t pixels = std::size_t(w) * std::size_t(camera_.height);
+  const auto liveAtSomeFrame = [&](std::size_t p) {
+    for (int lt = t0; lt <= t1; ++lt)
+      if (!rays.done[std::size_t(lt) * pixels + p]) return true;
+    return false;
+  };
+  if (!unitHasWork(u, w, [&](std::size_t p) { return !rays.finished[p]; }, liveAtSomeFrame, spanStats)) return;
+  ++spanStats.blocksRendered;
+  UnitBlocks ub;
+  // A block several units share goes through every frame once per unit. When its slices are
+  // large against the block (most voxels change), a copy per frame costs less than reading
+  // them again; else they are read again.
+  bool copies[kMaxModalities] = {};
+  for (int m = 0; m < n; ++m) {
+    if (u.leaf[m] < 0 || uses[std::size_t(m)][std::size_t(u.leaf[m])] < 2) continue;
+    const BlockInfo& b = mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
+    copies[m] = b.base && b.slices[std::size_t(t0)].rawBytes * 4 > b.base->rawBytes;
+  }
+  loadUnit(cache_, mods, classifiers_, u, n, sp.modalitySpan, L, true, fromSlices_, t0, copies, ub,
+           spanStats.blocksEmpty);
+  // The footprint's rays not past their last sample: the frames below go through these only.
+  rays.unitPixels.clear();
+  for (int y = u.y0; y < u.y1; ++y)
+    for (int x = u.x0; x < u.x1; ++x) {
+      const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+      rays.prevFrame[p] = INT_MIN;
+      rays.kOut[p] = rays.kAt[p];
+      rays.finishedOut[p] = rays.finished[p];
+      if (!rays.finished[p]) rays.unitPixels.push_back(std::uint32_t(p));
+    }
+  const int count = int(rays.unitPixels.size());
+  for (int lt = t0; lt <= t1; ++lt) {
+    seekUnit(cache_, ub, u, n, sp.modalitySpan, lt, copies);
+    // Chunks of the list for the threads; a short list runs on this thread.
+    forEachTile(count, 1, 256, count < 1024 ? 1 : settings_.threads, [&](int i0, int, int i1, int) {
+      std::int64_t tileSamples = 0;
+      for (int i = i0; i < i1; ++i) {
+        const std::size_t p = rays.unitPixels[std::size_t(i)];
+        const int x = int(p % std::size_t(w)), y = int(p / std::size_t(w));
+        const std::size_t q = std::size_t(lt) * pixels + p;
+        if (rays.done[q]) continue;
+        const Rgba in = rays.acc[q];
+        // The run gives the same colour as at the frame before when the colour in front of it
+        // is the same and none of its samples changed since.
+        if (rays.prevFrame[p] == lt - 1 && lt < rays.runNext[p] && std::memcmp(&in, &rays.prevIn[p], sizeof in) == 0) {
+          rays.acc[q] = rays.prevOut[p];
+          rays.done[q] = rays.prevDone[p];
+          rays.prevFrame[p] = lt;
+          continue;
+        }
+        WalkState st;
+        st.acc = in;
+        st.k = rays.kAt[p];
+        st.next = L;
+        for (int m = 0; m < n; ++m) st.firstActive[m] = INT_MAX, st.lastActive[m] = -1;
+        walk<true>(ub.mod, n, fusion_, rayOf(x, y), rays.ranges.data() + p * std::size_t(n), settings_, lt, st);
+        rays.cast[q] = 1;
+        tileSamples += st.samples;
+        rays.acc[q] = st.acc;
+        const bool opaque = st.done && st.stop != INT_MAX;
+        rays.done[q] = opaque;
+        rays.prevIn[p] = in;
+        rays.prevOut[p] = st.acc;
+        rays.prevDone[p] = opaque;
+        rays.prevFrame[p] = lt;
+        rays.runNext[p] = st.next;
+        if (!opaque) {
+          rays.kOut[p] = st.k;
+          rays.finishedOut[p] = st.done;
+        }
+      }
+      rays.samplesAt[std::size_t(lt)] += tileSamples;
+    });
+  }
+  for (int y = u.y0; y < u.y1; ++y)
+    for (int x = u.x0; x < u.x1; ++x) {
+      const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+      rays.kAt[p] = rays.kOut[p];
+      rays.finished[p] = rays.finishedOut[p];
+    }
+}
+
+// The span's frames t0..t1 to the sink; the span's work is reported with its first frame.
+void OutOfCoreRenderer::emitSimulFrames(const Span& sp, int t0, int t1, const SimulRays& rays,
+                                        const FrameStats& spanStats, double spanSeconds, std::int64_t reads0,
+                                        std::int64_t bytes0, const FrameSink& sink) {
+  const int n = int(views_.size());
+  const std::size_t pixels = std::size_t(camera_.width) * std::size_t(camera_.height);
+  Image image(camera_.width, camera_.height);
+  for (int lt = t0; lt <= t1; ++lt) {
+    FrameStats stats = spanStats;
+    stats.frame = sp.first + lt;
+    stats.samples = rays.samplesAt[std::size_t(lt)];
+    beginCasts(pixels);
+    for (std::size_t p = 0; p < pixels; ++p) {
+      const std::size_t q = std::size_t(lt) * pixels + p;
+      image.pixels[p] = rays.acc[q];
+      if (rays.cast[q]) {
+        ++stats.raysCast;
+        markCast(p);
+      } else if (noSamples(rays.ranges.data() + p * std::size_t(n), n)) {
+        ++stats.raysMissed;
+      } else {
+        ++stats.raysUnchanged;
+      }
+    }
+    stats.seconds = lt == t0 ? spanSeconds : 0.0;
+    if (lt != t0) stats.blocksRendered = stats.blocksSkippedOpaque = stats.blocksSkippedUnchanged = 0;
+    stats.blocksRead = lt == t0 ? cache_.reads() - reads0 : 0;
+    stats.bytesRead = lt == t0 ? cache_.bytesRead() - bytes0 : 0;
+    stats.residentBytes = std::int64_t(cache_.residentBytes());
+    sink(sp.first + lt, image, stats);
+  }
+}
+
+}  // namespace tvcast

@@ -1,0 +1,130 @@
+#include "ooc/unit_walk.h"
+
+#include <algorithm>
+#include <limits>
+
+#include "core/parallel.h"
+
+namespace tvcast {
+
+void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange* ranges, WalkState& st) {
+  for (;;) {
+    ModalityMask present;
+    CellPosition cp[kMaxModalities];
+    const SampleAt at = locateSample(u, n, ray, ranges, st.k, present, cp);
+    if (at == SampleAt::kDone || st.k > st.stop) {
+      st.done = true;
+      return;
+    }
+    if (at == SampleAt::kOutside) return;
+    const int k = st.k;
+    bool leap = true;
+    for (int m = 0; m < n; ++m) {
+      if (!((present >> m) & 1u)) continue;
+      const UnitModality& um = u[m];
+      if (um.empty && um.changedAny) {  // an empty block with a change: conservatively changed
+        st.changed = st.done = true;
+        return;
+      }
+      leap = leap && !um.changedAny && (um.empty || um.dead);
+    }
+    if (leap) {
+      st.k = leapTarget(u, n, ray, ranges, present, k);
+      continue;
+    }
+    for (int m = 0; m < n; ++m) {
+      if (!((present >> m) & 1u)) continue;
+      const UnitModality& um = u[m];
+      if (um.empty) continue;
+      const std::size_t cell = cellIndex(um.cells, cp[m]);
+      if (um.changed && ((um.changed[cell >> 6] >> (cell & 63)) & 1u)) {
+        st.changed = st.done = true;
+        return;
+      }
+      if (!um.activity->live(cell)) continue;
+      const CellActivity::State cs = um.activity->state[cell];
+      st.next = std::min(st.next, int(cs.next));
+      if (CellActivity::activeFrom(cs, 1)) {
+        if (st.firstActive[m] == INT_MAX) st.firstActive[m] = k;
+        st.lastActive[m] = k;
+      }
+    }
+    st.k = k + 1;
+  }
+}
+
+void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const std::vector<Classifier>& classifiers,
+              const BlockUnit& u, int n, const int* modalitySpan, int frames, bool withActivity,
+              const bool* fromSlices, int sliceFrame, const bool* copies, UnitBlocks& ub,
+              std::int64_t& emptyBlocks) {
+  for (int m = 0; m < n; ++m) {
+    UnitModality& um = ub.mod[m];
+    um.status = u.leaf[m];
+    if (um.status < 0) continue;
+    const StoredModality& sm = mods[std::size_t(m)];
+    const BlockInfo& bi = sm.spans[std::size_t(modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
+    um.grid = sm.layout.dims;
+    um.lo = bi.lo;
+    um.hi = bi.hi;
+    const Dims gc = CellGrid::cellDims(um.grid);
+    const int gn[3] = {gc.x, gc.y, gc.z};
+    for (int a = 0; a < 3; ++a) {
+      um.boxLo[a] = bi.lo[a] <= 0 ? -std::numeric_limits<double>::infinity() : double(bi.lo[a]);
+      um.boxHi[a] = bi.hi[a] >= gn[a] ? std::numeric_limits<double>::infinity() : double(bi.hi[a]);
+    }
+    um.changedAny = bi.changedAtStart;
+    if (!bi.nonEmpty) {
+      um.empty = true;
+      ++emptyBlocks;
+      continue;
+    }
+    um.classifier = &classifiers[std::size_t(m)];
+    if (sliceFrame >= 0 && fromSlices[m]) {
+      auto fb = copies && copies[m] ? cache.getFrameCopy(m, modalitySpan[m], u.leaf[m], sliceFrame)
+                                    : cache.getFrame(m, modalitySpan[m], u.leaf[m], sliceFrame);
+      um.type = fb->type();
+      um.voxels = fb->dims();
+      um.cells = CellGrid::cellDims(um.voxels);
+      um.activity = &fb->activity();
+      um.region = fb->region();
+      um.data = fb->data();
+      um.dead = !fb->anyLive();
+      um.changed = fb->changedAtStart().empty() ? nullptr : fb->changedAtStart().data();
+      ub.frameHeld[m] = std::move(fb);
+      continue;
+    }
+    auto rb = cache.get(m, modalitySpan[m], u.leaf[m], frames, classifiers[std::size_t(m)], withActivity);
+    um.type = rb->block.trl.type();
+    um.voxels = rb->block.trl.dims();
+    um.cells = CellGrid::cellDims(um.voxels);
+    um.activity = &rb->activity;
+    um.region = rb->region.get();
+    ub.held[m] = std::move(rb);
+  }
+}
+
+void seekUnit(BlockCache& cache, UnitBlocks& ub, const BlockUnit& u, int n, const int* modalitySpan, int t,
+              const bool* copies) {
+  for (int m = 0; m < n; ++m)
+    if (ub.held[m]) {
+      ub.held[m]->seek(t);
+      ub.mod[m].data = ub.held[m]->block.trl.currentData();
+      ub.mod[m].dead = ub.mod[m].activity && noCellLive(*ub.mod[m].activity);
+    } else if (ub.frameHeld[m] && ub.frameHeld[m]->frame() != t) {
+      ub.frameHeld[m] = copies && copies[m] ? cache.getFrameCopy(m, modalitySpan[m], u.leaf[m], t)
+                                            : cache.getFrame(m, modalitySpan[m], u.leaf[m], t);
+      ub.mod[m].data = ub.frameHeld[m]->data();
+      ub.mod[m].activity = &ub.frameHeld[m]->activity();
+      ub.mod[m].dead = !ub.frameHeld[m]->anyLive();
+    }
+}
+
+void forEachTileIn(int x0, int y0, int x1, int y1, int tile, int threads, const std::function<void(int, int, int, int)>& fn) {
+  if (x1 <= x0 || y1 <= y0) return;
+  // Small footprints run on this thread: starting workers would cost more than they save.
+  if (std::int64_t(x1 - x0) * (y1 - y0) < 1024) threads = 1;
+  forEachTile(x1 - x0, y1 - y0, tile, threads,
+              [&](int a0, int b0, int a1, int b1) { fn(x0 + a0, y0 + b0, x0 + a1, y0 + b1); });
+}
+
+}  // namespace tvcast

@@ -1,0 +1,134 @@
+#include "output/animation.h"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include <sstream>
+
+#include "render/index_ray.h"
+#include "study/ooc_study.h"
+#include "output/image_io.h"
+#include "output/output_stage.h"
+#include "core/parallel.h"
+#include "render/renderer.h"
+#include "output/view_segments.h"
+
+namespace tvcast {
+
+void worldBounds(const std::vector<Sequence>& seqs, glm::dvec3& lo, glm::dvec3& hi) {
+  lo = glm::dvec3(std::numeric_limits<double>::infinity());
+  hi = -lo;
+  for (const auto& s : seqs) {
+    const Box w = gridBox(s.dims()).transformed(s.worldFromIndex());
+    lo = glm::min(lo, w.lo);
+    hi = glm::max(hi, w.hi);
+  }
+}
+
+namespace {
+void frameName(char* buf, std::size_t n, int frame, const char* ext) {
+  std::snprintf(buf, n, "frame_%04d.%s", frame, ext);
+}
+
+void progressBar(int done, int total) {
+  const int width = 30, fill = total > 0 ? done * width / total : width;
+  std::fprintf(stderr, "\r[%.*s%*s] %d/%d frames", fill, "##############################", width - fill, "", done,
+               total);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+void writeStats(const std::filesystem::path& file, const Study& study, const AnimationResult& r, int threads) {
+  nlohmann::json j;
+  j["study"] = study.file.string();
+  j["method"] = toString(study.render.method);
+  j["threads"] = threads;
+  j["width"] = study.width;
+  j["height"] = study.height;
+  j["preprocess_s"] = r.preprocessSeconds;
+  j["trl_s"] = r.trlSeconds;
+  if (r.outOfCore) {
+    j["out_of_core"] = true;
+    j["store_s"] = r.storeSeconds;
+    j["peak_resident_bytes"] = r.peakResidentBytes;
+  }
+  double total = r.preprocessSeconds;
+  j["frames"] = nlohmann::json::array();
+  for (const auto& f : r.frames) {
+    j["frames"].push_back(toJson(f));
+    total += f.seconds;
+  }
+  j["total_s"] = total;
+  const auto tmp = std::filesystem::path(file.string() + ".partial");
+  {
+    std::ofstream out(tmp);
+    if (!out) throw std::runtime_error(file.string() + ": cannot write the stats file");
+    out << j.dump(2) << "\n";
+    if (!out) throw std::runtime_error(file.string() + ": cannot write the stats file");
+  }
+  std::filesystem::rename(tmp, file);
+}
+}  // namespace
+
+AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOptions& opt) {
+  const Study& study = loaded.study;
+  const int frames = loaded.frames();
+  const int last = opt.lastFrame < 0 ? frames - 1 : opt.lastFrame;
+  if (opt.firstFrame < 0 || last >= frames || opt.firstFrame > last)
+    throw std::runtime_error("--frames " + std::to_string(opt.firstFrame) + ":" + std::to_string(last) +
+                             " is outside the study's frames 0:" + std::to_string(frames - 1));
+  glm::dvec3 lo, hi;
+  worldBounds(loaded.sequences, lo, hi);
+  const Camera camera = fitCamera(study.camera, lo, hi, study.width, study.height);
+
+  OutputStage stage(opt.outDir);
+  AnimationResult result;
+  const bool outOfCore = study.outOfCore || opt.memoryBudget > 0;
+  std::vector<std::vector<unsigned char>> gifFrames;
+  const int total = last - opt.firstFrame + 1;
+  const FrameSink sink = [&](int f, const Image& image, const FrameStats& stats) {
+    result.frames.push_back(stats);
+    char name[64];
+    frameName(name, sizeof name, f, "png");
+    writePng(stage.path(name), image, study.output.background);
+    if (opt.floatFrames) {
+      frameName(name, sizeof name, f, "exr");
+      writeExr(stage.path(name), image);
+    }
+    if (study.output.gif) gifFrames.push_back(toRgb8(image, study.output.background));
+    if (opt.progress) progressBar(f - opt.firstFrame + 1, total);
+  };
+  if (outOfCore) {
+    result.outOfCore = true;
+    const OutOfCorePlan plan = planOutOfCore(loaded, opt.memoryBudget);
+    auto t0 = std::chrono::steady_clock::now();
+    std::ostringstream log;
+    auto store = openOrBuildStore(loaded, plan, &log);
+    std::fputs(log.str().c_str(), stderr);
+    result.storeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    t0 = std::chrono::steady_clock::now();
+    auto renderer = makeOutOfCoreRenderer(loaded, store, camera, study.render, plan.memoryBudget);
+    renderer->preprocess();
+    result.preprocessSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (opt.progress) progressBar(0, total);
+    renderer->render(opt.firstFrame, last, wallClockFrames(sink, std::chrono::steady_clock::now()));
+    result.peakResidentBytes = renderer->peakResidentBytes();
+  } else {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Scene scene = loaded.makeScene();
+    result.trlSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    result.preprocessSeconds = result.trlSeconds;
+    if (opt.progress) progressBar(0, total);
+    const std::vector<ViewSegment> segments = viewSegments(loaded, camera, opt.firstFrame, last);
+    renderSegments(scene, segments, study.render, sink, result.preprocessSeconds);
+  }
+  if (study.output.gif) writeGif(stage.path("animation.gif"), gifFrames, study.width, study.height, study.output.gifFps);
+  if (opt.statsFile) writeStats(*opt.statsFile, study, result, resolveThreads(study.render.threads));
+  stage.commit();
+  return result;
+}
+
+}  // namespace tvcast

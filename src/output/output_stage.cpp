@@ -1,0 +1,46 @@
+#include "output/output_stage.h"
+
+#include <unistd.h>
+
+#include <stdexcept>
+
+namespace tvcast {
+
+namespace fs = std::filesystem;
+
+OutputStage::OutputStage(const fs::path& outDir) : outDir_(outDir) {
+  std::error_code ec;
+  if (!fs::exists(outDir_)) {
+    fs::create_directories(outDir_, ec);
+    if (ec) throw std::runtime_error(outDir_.string() + ": cannot create the output folder: " + ec.message());
+    createdOutDir_ = true;
+  } else if (!fs::is_directory(outDir_)) {
+    throw std::runtime_error(outDir_.string() + ": the output path exists and is not a folder");
+  }
+  stage_ = outDir_ / (".tvcast-partial-" + std::to_string(::getpid()));
+  fs::remove_all(stage_, ec);
+  fs::create_directory(stage_, ec);
+  if (ec) throw std::runtime_error(stage_.string() + ": cannot create a staging folder: " + ec.message());
+}
+
+OutputStage::~OutputStage() {
+  std::error_code ec;
+  fs::remove_all(stage_, ec);
+  if (!committed_ && createdOutDir_) fs::remove(outDir_, ec);  // only if still empty
+}
+
+fs::path OutputStage::path(const std::string& name) {
+  names_.push_back(name);
+  return stage_ / name;
+}
+
+void OutputStage::commit() {
+  for (const auto& n : names_) {
+    std::error_code ec;
+    fs::rename(stage_ / n, outDir_ / n, ec);
+    if (ec) throw std::runtime_error((outDir_ / n).string() + ": cannot move into place: " + ec.message());
+  }
+  committed_ = true;
+}
+
+}  // namespace tvcast

@@ -1,0 +1,43 @@
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "render/index_ray.h"
+#include "render/sampler.h"
+#include "trl/cell_activity.h"
+
+namespace tvcast {
+
+// Bricks of kSize^3 interpolation cells: a plain grid (as pbrt's majorant grid) for leaping over
+// regions that are not relevant. Per brick the last frame any of its cells is active, and the
+// Chebyshev distance in bricks to the nearest brick that is ever active (0 for those), so a ray in
+// a never-active brick can leap over the whole empty cube of bricks around it.
+struct BrickGrid {
+  static constexpr int kSize = 4;
+  Dims bricks;
+  std::vector<std::int32_t> lastActive;  // per brick: max over its cells; -1: never active
+  std::vector<std::uint8_t> emptyRadius;  // per brick: distance to the nearest ever-active brick, <= 255
+
+  static BrickGrid build(const CellActivity& activity);
+
+  std::size_t brickOf(const CellPosition& c) const {
+    return bricks.linear(c.i / kSize, c.j / kSize, c.k / kSize);
+  }
+  // Sample k lies in a brick whose cube of bricks within radius-1 (radius >= 1) is inactive from
+  // the current frame on: the next sample that may lie outside that cube, > k. The samples in
+  // between lie inside it, with a margin for the float positions.
+  int leap(const IndexRay& ray, const CellPosition& c, int k, int radius) const;
+  // One step of a caster's brick test: the sample to go on from, or -1 when sample k must be taken.
+  int skipFrom(const IndexRay& ray, const CellPosition& c, int k, int frame) const {
+    const std::size_t b = brickOf(c);
+    if (lastActive[b] >= frame) return -1;
+    return leap(ray, c, k, emptyRadius[b] > 0 ? emptyRadius[b] : 1);
+  }
+};
+
+// Sample k lies in the index-space region lo..hi (per axis, -inf / inf where it is open): the next
+// sample that may lie outside it, > k. The samples in between lie inside it, with a margin for the
+// float positions.
+int leapOutOf(const IndexRay& ray, const double lo[3], const double hi[3], int k);
+
+}  // namespace tvcast

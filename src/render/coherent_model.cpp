@@ -1,0 +1,70 @@
+#include "render/coherent_model.h"
+
+#include <algorithm>
+
+
+namespace tvcast {
+
+CoherentModality::CoherentModality(const ModalityData& data, const Camera& camera, const RenderSettings& settings)
+    : trl(data.trl),
+      region(data.region),
+      classifier(Classifier::forVoxels(data.tf, settings.step_mm, data.decoded.type(), data.decoded.valueRange())),
+      view(camera, glm::inverse(data.trl->layout().worldFromIndex), settings.step_mm) {}
+
+CoherentModel::CoherentModel(const Scene& scene, const Camera& camera, const RenderSettings& settings)
+    : fusion(scene.fusion), frames(scene.frames()), threads_(settings.threads) {
+  scene.check();
+  for (const auto& m : scene.modalities) modalities.emplace_back(m, camera, settings);
+}
+
+void CoherentModel::prepare(bool withBricks) {
+  for (auto& m : modalities) {
+    const Box grid = gridBox(m.trl->dims());
+    m.sampleBox.reset();
+    if (m.trl->nonEmptyVoxels()) m.sampleBox = sampleBoxAround(*m.trl->nonEmptyVoxels(), grid.lo, grid.hi);
+    if (frames == 1) continue;  // one frame: cast once, nothing to predict (no cell activity)
+    m.activity = CellActivity::build(*m.trl, m.classifier, m.region.get(), frames, threads_);
+    if (withBricks) m.bricks = BrickGrid::build(m.activity);
+  }
+  prepared_ = true;
+}
+
+void CoherentModel::seek(int t) {
+  for (auto& m : modalities) {
+    if (m.trl->frames() > 1) m.trl->seek(t);
+    if (frames > 1) m.activity.seek(t);
+  }
+}
+
+SceneSampler CoherentModel::sampler(bool withBricks, bool regions) const {
+  SceneSampler s;
+  s.count = count();
+  s.fusion = fusion;
+  for (int i = 0; i < s.count; ++i) {
+    const CoherentModality& m = modalities[std::size_t(i)];
+    ModalitySampler& o = s.modality[i];
+    o.volume = VolumeView{m.trl->currentData(), m.trl->type(), m.trl->dims()};
+    o.classifier = &m.classifier;
+    o.activity = &m.activity;
+    o.bricks = withBricks ? &m.bricks : nullptr;
+    o.region = regions ? m.region.get() : nullptr;
+  }
+  return s;
+}
+
+SceneRay CoherentModel::ray(int x, int y) const {
+  SceneRay r;
+  for (std::size_t i = 0; i < modalities.size(); ++i) r.modality[i] = modalities[i].view.ray(x, y);
+  return r;
+}
+
+bool CoherentModel::sl1(const SceneRay& ray, SampleRange* out) const {
+  bool any = false;
+  for (std::size_t i = 0; i < modalities.size(); ++i) {
+    out[i] = modalities[i].view.sl1(ray.modality[i], modalities[i].sampleBox);
+    any = any || !out[i].empty();
+  }
+  return any;
+}
+
+}  // namespace tvcast

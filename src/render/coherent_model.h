@@ -1,0 +1,63 @@
+#pragma once
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "render/brick_grid.h"
+#include "trl/cell_activity.h"
+#include "core/camera.h"
+#include "render/render_settings.h"
+#include "render/renderer.h"
+#include "render/scene.h"
+#include "render/scene_sampler.h"
+#include "render/view_rays.h"
+
+namespace tvcast {
+
+// What the TRL-based methods keep for one modality of the study in one view: its TRL, classifier,
+// rays in its index space, SL1 sample box, cell activity (region applied) and brick grid.
+struct CoherentModality {
+  CoherentModality(const ModalityData& data, const Camera& camera, const RenderSettings& settings);
+
+  std::shared_ptr<Trl> trl;
+  std::shared_ptr<const CellGrid> region;
+  Classifier classifier;
+  ViewRays view;
+  std::optional<Box> sampleBox;  // index space; nullopt: never non-empty
+  CellActivity activity;
+  BrickGrid bricks;
+};
+
+// What Coh-SL1/2/3 and Simul share for one view of a study's modalities.
+struct CoherentModel {
+  CoherentModel(const Scene& scene, const Camera& camera, const RenderSettings& settings);
+
+  // The method's pre-processing: sample boxes, cell activity and, with `withBricks`, brick grids
+  // (a study of one frame needs no activity: its only frame is cast without prediction).
+  void prepare(bool withBricks);
+  bool prepared() const { return prepared_; }
+  // Moves every time-varying modality's TRL and activity cursor to frame t (static ones stay).
+  void seek(int t);
+  // The modalities at the cursor frame, bricks included when `withBricks`; with `regions`, the
+  // region cells brute force's caster needs (castScene), for frames cast without prediction.
+  SceneSampler sampler(bool withBricks, bool regions = false) const;
+  SceneRay ray(int x, int y) const;
+  // When a prediction leaves at least this share of the rays due at the next frame, it did not
+  // pay for itself: frames are cast without prediction for a while (as brute force casts them).
+  static constexpr double kPlainShare = 0.95;
+  // SL1: per modality the samples inside its sample box; false when every range is empty.
+  bool sl1(const SceneRay& ray, SampleRange* out) const;
+
+  const Camera& camera() const { return modalities.front().view.camera; }
+  int count() const { return int(modalities.size()); }
+
+  std::vector<CoherentModality> modalities;
+  FusionMode fusion;
+  int frames;
+
+ private:
+  int threads_ = 0;
+  bool prepared_ = false;
+};
+
+}  // namespace tvcast

@@ -1,0 +1,25 @@
+#include "render/frame_stats.h"
+
+namespace tvcast {
+
+nlohmann::json toJson(const FrameStats& f) {
+  nlohmann::json j = {{"frame", f.frame},
+          {"seconds", f.seconds},
+          {"rays_cast", f.raysCast},
+          {"rays_missed", f.raysMissed},
+          {"rays_unchanged", f.raysUnchanged},
+          {"samples", f.samples},
+          {"tbuffer_bytes", f.tbufferBytes}};
+  if (f.blocksRendered >= 0) {
+    j["blocks_rendered"] = f.blocksRendered;
+    j["blocks_skipped_opaque"] = f.blocksSkippedOpaque;
+    j["blocks_skipped_unchanged"] = f.blocksSkippedUnchanged;
+    j["blocks_empty"] = f.blocksEmpty;
+    j["blocks_read"] = f.blocksRead;
+    j["bytes_read"] = f.bytesRead;
+    j["resident_bytes"] = f.residentBytes;
+  }
+  return j;
+}
+
+}  // namespace tvcast

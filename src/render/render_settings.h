@@ -1,0 +1,24 @@
+#pragma once
+#include <string>
+
+#include "render/sampler.h"
+
+namespace tvcast {
+
+enum class Method { BfSl1, BfSl2, CohSl1, CohSl2, CohSl3, Simul };
+inline constexpr Method kAllMethods[] = {Method::BfSl1, Method::BfSl2, Method::CohSl1,
+                                         Method::CohSl2, Method::CohSl3, Method::Simul};
+std::string toString(Method m);
+// Parses "bf-sl1", "bf-sl2", "coh-sl1", "coh-sl2", "coh-sl3", "simul"; false on an unknown name.
+bool parseMethod(const std::string& s, Method& out);
+
+struct RenderSettings {
+  Method method = Method::BfSl1;
+  double step_mm = 1.0;          // constant sampling step along every ray, world mm
+  float maxOpacity = 0.98f;      // early ray termination once accumulated opacity >= this
+  Interpolation interpolation = Interpolation::Trilinear;
+  int threads = 0;               // 0: all hardware threads
+  int tileSize = 16;             // pixels per tile side for the dynamic scheduler
+};
+
+}  // namespace tvcast

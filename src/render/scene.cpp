@@ -1,0 +1,44 @@
+#include "render/scene.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "core/study_frames.h"
+
+namespace tvcast {
+
+ModalityData makeModalityData(const Sequence& raw, const TransferFunction& tf, double tolerance,
+                              const std::vector<std::uint8_t>* inside, int spanFrames) {
+  auto trl = std::make_shared<Trl>(Trl::build(raw, tf, tolerance, inside, spanFrames));
+  Sequence decoded = Trl::decodedSequence(trl, raw.name());
+  decoded.setValueRange(raw.valueRange());  // decoded values are raw values
+  std::shared_ptr<const CellGrid> region;
+  if (inside) region = std::make_shared<const CellGrid>(cellsInside(*inside, raw.dims()));
+  return {trl, decoded, tf, region};
+}
+
+namespace {
+
+StudyFrames framesOf(const Scene& scene) {
+  std::vector<int> counts;
+  for (const auto& m : scene.modalities) counts.push_back(m.trl->frames());
+  return StudyFrames::of(counts);
+}
+
+}  // namespace
+
+int Scene::frames() const { return framesOf(*this).frames; }
+
+void Scene::check() const {
+  if (modalities.empty() || modalities.size() > std::size_t(kMaxModalities))
+    throw std::invalid_argument("a study has 1 to " + std::to_string(kMaxModalities) + " modalities, not " +
+                                std::to_string(modalities.size()));
+  const StudyFrames f = framesOf(*this);
+  if (f.misfit >= 0) {
+    const ModalityData& m = modalities[std::size_t(f.misfit)];
+    throw std::invalid_argument("modality " + f.why(m.decoded.name(), m.trl->frames()));
+  }
+}
+
+}  // namespace tvcast

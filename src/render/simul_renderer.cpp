@@ -1,0 +1,224 @@
+#include "render/simul_renderer.h"
+
+#include <chrono>
+#include <stdexcept>
+
+#include <algorithm>
+#include <climits>
+
+#include "render/caster.h"
+#include "render/tile_stats.h"
+#include "render/compositing.h"
+#include "render/modality_visit.h"
+#include "render/ray_intervals.h"
+
+namespace tvcast {
+
+SimulRenderer::SimulRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings)
+    : model_(scene, camera, settings), settings_(settings) {
+  if (settings.method != Method::Simul) throw std::invalid_argument("SimulRenderer renders simul only");
+}
+
+void SimulRenderer::preprocess() { model_.prepare(true); }
+
+namespace {
+
+// A span of frames [frame, last] of one ray, resuming at sample k with colour acc.
+struct Continuation {
+  std::uint32_t pixel;
+  std::int32_t k;
+  std::int32_t frame, last;
+  Rgba acc;
+};
+
+struct SpanResult {
+  Rgba color;
+  int samples;
+};
+
+// Runs one span at its frame (every TRL's and activity's cursor frame), pushing the later spans it
+// splits off.
+template <class T0>
+SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges, Continuation c,
+                   const RenderSettings& settings, std::vector<int>& events, std::vector<Continuation>& later) {
+  const float maxA = settings.maxOpacity;
+  const Interpolation interp = settings.interpolation;
+  const int a = c.frame, n = kSingle<T0> ? 1 : scene.count;
+  Rgba acc = c.acc;
+  int last = c.last, samples = 0;
+  RayIntervals intervals(ranges, n, settings.step_mm, c.k);
+  while (const auto iv = intervals.next()) {
+    const ModalityMask mask = iv->modalities;
+    for (int k = iv->samples.k0; k <= iv->samples.k1; ++k) {
+      CellPosition cp[kSlots<T0>];
+      ModalityMask active = 0;
+      int leapTo = INT_MAX;
+      for (int m = 0; m < n; ++m) {
+        if (!((mask >> m) & 1u)) continue;
+        const ModalitySampler& ms = scene.modality[m];
+        const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], k, a, cp[m], leapTo);
+        if (cell < 0) continue;  // exactly zero at every frame of the span
+        active |= ModalityMask(1u << m);
+        if (ms.activity->state[std::size_t(cell)].next <= last)
+          ms.activity->relevantChangesIn(std::size_t(cell), a, last, events);
+      }
+      if (!active) {
+        k = leapTo - 1;
+        continue;
+      }
+      if (!events.empty()) {
+        std::sort(events.begin(), events.end());
+        events.erase(std::unique(events.begin(), events.end()), events.end());
+        for (std::size_t e = events.size(); e-- > 0;) {
+          later.push_back(Continuation{c.pixel, k, events[e], last, acc});
+          last = events[e] - 1;
+        }
+        events.clear();
+      }
+      Rgba s[kSlots<T0>];
+      for (int m = 0; m < n; ++m) {
+        if (!((active >> m) & 1u)) continue;
+        const ModalitySampler& ms = scene.modality[m];
+        s[m] = ms.classifier->classify(sampleOf<T0>(ms, cp[m], interp));
+        ++samples;
+      }
+      if (compositeSample(acc, fusedSample<T0>(scene, s, active), maxA)) return {acc, samples};
+    }
+  }
+  return {acc, samples};
+}
+
+// Work items of a frame: image tiles at the first frame (every ray starts there), chunks of
+// kChunk continuations of the frame's queue after it.
+constexpr int kChunk = 2048;
+
+int workItems(bool firstFrame, int w, int h, int tile, std::size_t queued) {
+  if (firstFrame) return ((w + tile - 1) / tile) * ((h + tile - 1) / tile);
+  return (int(queued) + kChunk - 1) / kChunk;
+}
+
+// run(continuation, item, events) for every continuation of the frame's work items, on the
+// threads: at the first frame every pixel's ray from its start (frames first..last), after it
+// the queue's continuations.
+template <class Run>
+void forEachWorkItem(bool firstFrame, int w, int h, int tile, int threads, int first, int last,
+                     const std::vector<Continuation>& queue, int items, const Run& run) {
+  if (firstFrame) {
+    const int tilesX = (w + tile - 1) / tile;
+    forEachTile(w, h, tile, threads, [&](int x0, int y0, int x1, int y1) {
+      std::vector<int> events;
+      const int item = (y0 / tile) * tilesX + x0 / tile;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) run(Continuation{std::uint32_t(y * w + x), INT32_MIN, first, last, {}}, item, events);
+    });
+    return;
+  }
+  forEachTile(items, 1, 1, threads, [&](int c0, int, int c1, int) {
+    std::vector<int> events;
+    for (int c = c0; c < c1; ++c)
+      for (int i = c * kChunk; i < std::min(int(queue.size()), (c + 1) * kChunk); ++i) run(queue[std::size_t(i)], c, events);
+  });
+}
+
+}  // namespace
+
+void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
+  const int w = model_.camera().width, h = model_.camera().height, tile = settings_.tileSize;
+  TileStats tiles(w, h, tile);
+  for (int a = first; a <= last; ++a) {
+    const auto start = std::chrono::steady_clock::now();
+    model_.seek(a);
+    const SceneSampler scene = model_.sampler(false, true);
+    beginCasts(std::size_t(w) * std::size_t(h));
+    Image image(w, h);
+    tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) {
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          const SceneRay ray = model_.ray(x, y);
+          SampleRange ranges[kMaxModalities];
+          if (!model_.sl1(ray, ranges)) {
+            ++ts.raysMissed;
+            continue;
+          }
+          const RayResult r = castScene(scene, ray, ranges, settings_);
+          const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+          markCast(p);
+          ++ts.raysCast;
+          ts.samples += r.samples;
+          image.pixels[p] = r.color;
+        }
+    });
+    FrameStats fs = tiles.sum();
+    fs.frame = a;
+    fs.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    sink(a, image, fs);
+  }
+}
+
+void SimulRenderer::render(int first, int last, const FrameSink& sink) {
+  if (!model_.prepared()) throw std::logic_error("SimulRenderer::render before preprocess");
+  if (model_.frames == 1) {  // one frame: nothing to predict
+    renderPlain(first, last, sink);
+    return;
+  }
+  const int w = model_.camera().width, h = model_.camera().height, tile = settings_.tileSize;
+  const int nf = last - first + 1;
+  // Frame a's image is final once frame a's spans have run: every span covering a starts at or
+  // before a. Each span writes its first frame; later frames start as the frame before.
+  Image image(w, h);
+  FrameStats firstStats;
+  std::vector<std::vector<Continuation>> pending(static_cast<std::size_t>(nf));  // by frame - first
+  std::vector<Continuation> queue;
+  for (int a = first; a <= last; ++a) {
+    const auto start = std::chrono::steady_clock::now();
+    FrameStats fs;
+    fs.frame = a;
+    model_.seek(a);
+    const SceneSampler scene = model_.sampler(true);
+    beginCasts(std::size_t(w) * std::size_t(h));
+    queue.swap(pending[std::size_t(a - first)]);
+    pending[std::size_t(a - first)].clear();
+    const int items = workItems(a == first, w, h, tile, queue.size());
+    std::vector<std::vector<Continuation>> later(static_cast<std::size_t>(items));
+    std::vector<FrameStats> counts(static_cast<std::size_t>(items));
+    auto run = [&](Continuation c, int item, std::vector<int>& events) {
+      FrameStats& cs = counts[std::size_t(item)];
+      const int x = int(c.pixel % std::uint32_t(w)), y = int(c.pixel / std::uint32_t(w));
+      const SceneRay ray = model_.ray(x, y);
+      SampleRange ranges[kMaxModalities];
+      if (!model_.sl1(ray, ranges)) {
+        ++cs.raysMissed;
+        return;
+      }
+      const SpanResult r = dispatchScene(scene, [&]<class T0>() {
+        return runSpan<T0>(scene, ray, ranges, c, settings_, events, later[std::size_t(item)]);
+      });
+      ++cs.raysCast;
+      markCast(c.pixel);
+      cs.samples += r.samples;
+      image.pixels[c.pixel] = r.color;
+    };
+    forEachWorkItem(a == first, w, h, tile, settings_.threads, first, last, queue, items, run);
+    for (int i = 0; i < items; ++i) {
+      fs += counts[std::size_t(i)];
+      for (const auto& c : later[std::size_t(i)]) pending[std::size_t(c.frame - first)].push_back(c);
+    }
+    if (a == first) {
+      firstStats = fs;
+    } else {  // rays not recast keep the colour of their span
+      fs.raysMissed = firstStats.raysMissed;
+      fs.raysUnchanged = firstStats.raysCast - fs.raysCast;
+    }
+    fs.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    sink(a, image, fs);
+    // Incoherent data: when nearly every ray's span splits already at the next frame, the spans
+    // would split at every frame; the frames after are then cast in full without prediction.
+    if (a == first && a < last &&
+        double(pending[1].size()) >= CoherentModel::kPlainShare * double(std::max<std::int64_t>(fs.raysCast, 1))) {
+      renderPlain(a + 1, last, sink);
+      return;
+    }
+  }
+}
+
+}  // namespace tvcast

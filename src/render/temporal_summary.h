@@ -1,0 +1,26 @@
+#pragma once
+#include <optional>
+
+#include "core/box.h"
+#include "trl/cell_grid.h"
+#include "classify/classifier.h"
+#include "core/sequence.h"
+
+namespace tvcast {
+
+// What one pass over a sequence's frames tells the space-leaping methods.
+struct TemporalSummary {
+  // Index-space box of the samples that can touch a voxel non-empty at some frame (SL1),
+  // within the grid box; nullopt when every voxel is empty at every frame.
+  std::optional<Box> nonEmptyBox;
+  // Cells whose value range may contribute at some frame (for BF-SL2's per-view pre-pass).
+  CellGrid relevantCells;
+
+  // relevance: nullptr skips the cell grid.
+  static TemporalSummary scan(const Sequence& seq, double emptyThreshold, const Classifier* relevance);
+};
+
+// Per-cell minimum and maximum of a volume's voxels (the 8 corners of each cell).
+void cellRanges(const Volume& v, std::vector<float>& cmin, std::vector<float>& cmax);
+
+}  // namespace tvcast

@@ -1,0 +1,77 @@
+#pragma once
+#include <vector>
+
+#include "core/camera.h"
+#include "render/index_ray.h"
+#include "render/render_settings.h"
+#include "trl/cell_activity.h"
+#include "core/parallel.h"
+
+#include <cmath>
+
+namespace tvcast {
+
+// Per-pixel work shared by the methods: the rays of a view in a modality's index space and their
+// space-leaping intervals. The camera's rays are affine in the image-plane coordinates, so each
+// pixel's index-space ray comes from a few precomputed vectors: every method calls ray(x, y) and
+// gets the same bits.
+class ViewRays {
+ public:
+  ViewRays(const Camera& camera, const glm::dmat4& indexFromWorld, double step_mm);
+
+  const Camera camera;
+  const double step_mm;
+
+  IndexRay ray(int x, int y) const {
+    const double sx = 2.0 * (x + 0.5) / camera.width - 1.0, sy = 1.0 - 2.0 * (y + 0.5) / camera.height;
+    IndexRay r;
+    if (perspective_) {
+      const glm::dvec3 world = worldForward_ + sx * worldRight_ + sy * worldUp_;
+      const double scale = step_mm / std::sqrt(glm::dot(world, world));  // unit world direction, one step
+      r.o = origin_;
+      r.d = (indexForward_ + sx * indexRight_ + sy * indexUp_) * scale;
+    } else {
+      r.o = origin_ + sx * indexRight_ + sy * indexUp_;
+      r.d = indexForward_;
+    }
+    r.of = glm::vec3(r.o);
+    r.df = glm::vec3(r.d);
+    return r;
+  }
+  // SL1: the samples inside the sample box (nullopt: none).
+  SampleRange sl1(const IndexRay& r, const std::optional<Box>& sampleBox) const {
+    return sampleBox ? samplesInBox(r, *sampleBox) : SampleRange{};
+  }
+
+ private:
+  bool perspective_;
+  glm::dvec3 origin_;                                 // index space: the eye, or the image centre
+  glm::dvec3 indexForward_, indexRight_, indexUp_;    // index space, per unit of sx, sy
+  glm::dvec3 worldForward_, worldRight_, worldUp_;    // world space (perspective normalization)
+};
+
+// SL2's per-view pre-pass: for every pixel, the samples of its SL1 range between the first and the
+// last sample whose cell satisfies `relevant(cell)`.
+template <class Relevant>
+std::vector<SampleRange> sl2Intervals(const ViewRays& view, const std::optional<Box>& sampleBox, const Dims& voxels,
+                                      const Dims& cells, const RenderSettings& settings, const Relevant& relevant) {
+  const int w = view.camera.width, h = view.camera.height;
+  std::vector<SampleRange> out(std::size_t(w) * std::size_t(h));
+  forEachTile(w, h, settings.tileSize, settings.threads, [&](int x0, int y0, int x1, int y1) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const IndexRay ray = view.ray(x, y);
+        const SampleRange r = view.sl1(ray, sampleBox);
+        SampleRange o;
+        for (int k = r.k0; k <= r.k1; ++k)
+          if (relevant(cellIndex(cells, locate(voxels, ray.position(k))))) {
+            if (o.empty()) o.k0 = k;
+            o.k1 = k;
+          }
+        out[std::size_t(y) * std::size_t(w) + std::size_t(x)] = o;
+      }
+  });
+  return out;
+}
+
+}  // namespace tvcast

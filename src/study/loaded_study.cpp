@@ -1,0 +1,61 @@
+#include "study/loaded_study.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "core/study_frames.h"
+#include "core/json_object.h"
+
+namespace tvcast {
+
+int LoadedStudy::frames() const {
+  std::vector<int> counts;
+  for (const auto& s : sequences) counts.push_back(s.frameCount());
+  return StudyFrames::of(counts).frames;
+}
+
+std::vector<TransferFunction> LoadedStudy::transferFunctionsAt(int t) const {
+  std::vector<TransferFunction> out = tfs;
+  for (std::size_t i = 0; i < tfChanges.size() && i < out.size(); ++i)
+    for (const auto& c : tfChanges[i])
+      if (c.first <= t) out[i] = c.tf;
+  return out;
+}
+
+TransferFunction LoadedStudy::codingTransferFunction(std::size_t i) const {
+  TransferFunction coding = tfs[i];
+  if (i < tfChanges.size())
+    for (const auto& c : tfChanges[i]) coding.emptyThreshold = std::min(coding.emptyThreshold, c.tf.emptyThreshold);
+  return coding;
+}
+
+std::vector<std::uint8_t> LoadedStudy::insideMask(std::size_t i) const {
+  const Region* region = i < regions.size() ? regions[i].get() : nullptr;
+  if (!region) return {};
+  return voxelsInside(*region, sequences[i].layout());
+}
+
+Scene LoadedStudy::makeScene(double toleranceFraction, int spanFrames) const {
+  Scene scene;
+  scene.fusion = study.fusion;
+  for (std::size_t i = 0; i < sequences.size(); ++i) {
+    const Sequence& s = sequences[i];
+    StudyFrames f;
+    f.frames = frames();
+    if (s.frameCount() != 1 && s.frameCount() != f.frames)
+      throw InputError(study.file.string() + ": /modalities/" + std::to_string(i) + ": " +
+                       f.why(study.modalities[i].name, s.frameCount()));
+    const ValueRange range = s.valueRange();
+    const double tolerance = toleranceFraction * (range.hi - range.lo);
+    // The TRL codes the changes of every voxel that is non-empty under any of the modality's
+    // transfer functions during the animation.
+    const TransferFunction coding = codingTransferFunction(i);
+    const std::vector<std::uint8_t> inside = insideMask(i);
+    scene.modalities.push_back(makeModalityData(s, coding, tolerance, inside.empty() ? nullptr : &inside, spanFrames));
+    scene.modalities.back().tf = tfs[i];
+  }
+  scene.check();
+  return scene;
+}
+
+}  // namespace tvcast

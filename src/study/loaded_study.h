@@ -1,0 +1,45 @@
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "study/region.h"
+#include "render/scene.h"
+#include "core/sequence.h"
+#include "study/study.h"
+#include "classify/transfer_function.h"
+
+namespace tvcast {
+
+// A study with its modalities read: each modality's frames on its own grid (its registration
+// transform already in its worldFromIndex), its transfer function, and the region that clips it.
+struct LoadedStudy {
+  Study study;
+  std::vector<Sequence> sequences;
+  std::vector<TransferFunction> tfs;
+  std::vector<std::shared_ptr<const Region>> regions;  // per modality; nullptr: not clipped
+  // Per modality: from frame `first` on, `tf` (ascending; the study's transfer_function_changes).
+  struct TransferFunctionChange {
+    int first;
+    TransferFunction tf;
+  };
+  std::vector<std::vector<TransferFunctionChange>> tfChanges;
+
+  // Every modality's transfer function at frame t.
+  std::vector<TransferFunction> transferFunctionsAt(int t) const;
+
+  // The study's frames (those of its time-varying modalities).
+  int frames() const;
+  // Builds every modality's TRL with its region applied: what every method renders. Changes of at
+  // most toleranceFraction times a modality's value range are not coded (the lossy TRL's epsilon;
+  // 0: lossless). Throws InputError naming the study file when the modalities do not fit together.
+  // spanFrames > 0: the TRLs restart at every time span (as an out-of-core store with those spans).
+  Scene makeScene(double toleranceFraction = 0.0, int spanFrames = 0) const;
+
+  // The transfer function modality i's TRL is coded with: its empty threshold is the lowest of
+  // the modality's transfer functions during the animation.
+  TransferFunction codingTransferFunction(std::size_t i) const;
+  // Per voxel of modality i's grid, 1 inside its region; empty when it is not clipped.
+  std::vector<std::uint8_t> insideMask(std::size_t i) const;
+};
+
+}  // namespace tvcast

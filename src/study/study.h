@@ -1,0 +1,107 @@
+#pragma once
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "render/fusion.h"
+#include "study/modality_kind.h"
+#include "study/region_spec.h"
+#include "render/render_settings.h"
+#include "classify/transfer_function.h"
+
+namespace tvcast {
+
+// A transfer function as the study gives it: fields left out take the modality preset's values.
+struct TransferFunctionSpec {
+  std::optional<std::vector<TransferFunction::OpacityPoint>> opacity;
+  std::optional<std::vector<TransferFunction::ColorPoint>> colors;
+  std::optional<std::string> colormap;
+  std::optional<ValueRange> colormapRange;
+  std::optional<double> emptyThreshold;
+  std::optional<std::vector<ValueRange>> selection;
+  std::optional<double> opacityUnit_mm;
+
+  TransferFunction over(TransferFunction preset) const;
+};
+
+// A registration transform of a modality, in ITK's convention: it maps points of the study's world
+// (the fixed image's physical space) to the modality's physical space, as `tvcast register` writes
+// it; `invert` when the given transform maps the modality into the world instead.
+struct TransformSpec {
+  std::optional<std::filesystem::path> file;  // ITK transform file (.tfm, .txt, .h5, .mat), resolved
+  std::optional<glm::dmat4> matrix;           // a 4x4 matrix, rows as given
+  bool invert = false;
+  std::string path;                           // JSON path, for errors
+};
+
+struct ModalitySpec {
+  std::string name;
+  std::optional<TransformSpec> transform;
+  ModalityKind kind = ModalityKind::MR;
+  nlohmann::json source;    // interpreted by modalities/ (phantoms, files)
+  std::string sourcePath;   // JSON path of `source`, for errors
+  TransferFunctionSpec transferFunction;
+  // From frame `frame` on, `spec` over the transfer function in effect before; ascending frames.
+  struct TransferFunctionChange {
+    int frame = 0;
+    TransferFunctionSpec spec;
+  };
+  std::vector<TransferFunctionChange> transferFunctionChanges;
+};
+
+// The camera as the study gives it; left-out parts are fitted to the modalities' world box.
+struct CameraSpec {
+  Projection projection = Projection::Perspective;
+  std::optional<glm::dvec3> eye, center, up;
+  std::string view = "anterior";  // used when eye is not given
+  std::optional<double> distance_mm;
+  double fovY_deg = 30.0;
+  std::optional<double> orthoHeight_mm;
+  double orbitDegPerFrame = 0.0;  // the eye turns about `up` through the centre, degrees per frame
+};
+
+struct OutputSpec {
+  std::optional<std::filesystem::path> dir;  // resolved against the study file
+  bool gif = true;
+  int gifFps = 5;
+  bool floatFrames = false;
+  glm::dvec3 background{0.0};
+};
+
+// Out-of-core rendering (a block store under a memory budget), as the study gives it.
+struct OutOfCoreSpec {
+  std::optional<std::filesystem::path> store;  // the store's folder, resolved; default: <output>/store
+  int spanFrames = 0;                          // frames per time span; 0: one span
+  std::size_t memoryBudget = 0;                // bytes; 0: no budget (blocks stay resident)
+  std::optional<std::size_t> blockBytes;       // octree split criterion; default from the budget
+};
+
+struct Study {
+  std::filesystem::path file;     // the study file as given
+  std::filesystem::path baseDir;  // relative paths resolve against it
+  std::string name;
+  std::vector<ModalitySpec> modalities;
+  FusionMode fusion = FusionMode::Overlay;
+  std::vector<RegionUse> regions;
+  CameraSpec camera;
+  RenderSettings render;
+  int width = 800, height = 800;
+  OutputSpec output;
+  std::optional<OutOfCoreSpec> outOfCore;  // absent: rendered in core
+
+  // Throws InputError naming the file and the JSON path.
+  static Study load(const std::filesystem::path& file);
+  static Study parse(const nlohmann::json& j, const std::filesystem::path& file);
+  std::filesystem::path resolve(const std::filesystem::path& p) const;
+};
+
+// Image and memory limits that refuse absurd requests before allocating.
+inline constexpr int kMaxImageSide = 16384;
+
+// The camera of the study for a world-space box [lo, hi] of the modalities (mm).
+Camera fitCamera(const CameraSpec& spec, const glm::dvec3& worldLo, const glm::dvec3& worldHi, int width, int height);
+
+}  // namespace tvcast

@@ -1,0 +1,358 @@
+#include "trl/cell_activity.h"
+
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <stdexcept>
+
+#include "core/ascending_indices.h"
+#include "core/ranked_bits.h"
+#include "trl/cell_grid.h"
+#include "core/parallel.h"
+
+namespace tvcast {
+
+namespace {
+
+// Per-cell range of the 8 corner voxels (edge voxels repeat on axes of one voxel), typed values.
+template <class T>
+void cellRange(const T* v, const Dims& d, int i, int j, int k, float& lo, float& hi) {
+  std::size_t o[8];
+  CellGrid::corners(d, i, j, k, o);
+  lo = hi = float(v[o[0]]);
+  for (int c = 1; c < 8; ++c) {
+    const float x = float(v[o[c]]);
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+}
+
+// The cell activity of one TRL, built in the steps of docs/exactness.md §3: which cells are
+// active at frame 0, the relevant changes frame by frame, those changes grouped by cell, and the
+// cells by their last active frame. Cell planes are handed to the threads in fixed chunks of
+// kPlanesPerChunk planes; each chunk keeps its own changes, so the result does not depend on the
+// thread count.
+template <class T>
+class ActivityBuilder {
+ public:
+  ActivityBuilder(Trl& trl, const Classifier& cl, const CellGrid* region, int frames, int threads)
+      : trl_(trl), cl_(cl), region_(region), threads_(threads), d_(trl.dims()), nf_(trl.frames()) {
+    a_.cells = CellGrid::cellDims(d_);
+    a_.frames = std::max(nf_, frames);  // a static modality is the same at every frame of the study
+    nc_ = a_.cells.count();
+    stillActive_ = std::uint16_t(a_.frames - 1);
+    if constexpr (std::is_same_v<T, std::uint8_t>) {  // every (lo, hi) pair of a cell range, once
+      table_.resize(256 * 256);
+      for (int lo = 0; lo < 256; ++lo)
+        for (int hi = lo; hi < 256; ++hi)
+          table_[std::size_t(lo) * 256 + std::size_t(hi)] = cl.mayContribute(float(lo), float(hi));
+    }
+  }
+
+  CellActivity build() {
+    trl_.seek(0);
+    v_ = static_cast<const T*>(trl_.currentData());
+    initialState();
+    markActiveAtFirstFrame();
+    collectRelevantChanges();
+    trl_.seek(0);
+    groupChangesByCell();
+    indexByLastActive();
+    a_.cursor = -1;
+    a_.seek(0);
+    return std::move(a_);
+  }
+
+ private:
+  static constexpr int kPlanesPerChunk = 4;
+  static constexpr int kCellsPerItem = 1 << 16;
+
+  // A cell outside the region is never active: its changes are never relevant.
+  bool may(std::size_t c, float lo, float hi) const {
+    if (region_ && !region_->at(c)) return false;
+    if constexpr (std::is_same_v<T, std::uint8_t>) return table_[std::size_t(lo) * 256 + std::size_t(hi)] != 0;
+    else return cl_.mayContribute(lo, hi);
+  }
+
+  // fn(chunk, k0, k1) for the chunks that hold cell planes of z0..z1, their planes clipped to it.
+  template <class Fn>
+  void forPlaneChunks(int z0, int z1, const Fn& fn) const {
+    if (z1 < z0) return;
+    const int first = (z0 - clo_.z) / kPlanesPerChunk, last = (z1 - clo_.z) / kPlanesPerChunk;
+    forEachIndex(last - first + 1, threads_, [&](int i) {
+      const int c = first + i, k0 = clo_.z + c * kPlanesPerChunk;
+      fn(c, std::max(z0, k0), std::min(z1, k0 + kPlanesPerChunk - 1));
+    });
+  }
+
+  // The chunk's cells [first, second).
+  std::pair<std::size_t, std::size_t> chunkCells(int c) const {
+    const std::size_t planeCells = std::size_t(a_.cells.x) * std::size_t(a_.cells.y);
+    const int k0 = clo_.z + c * kPlanesPerChunk, k1 = std::min(chi_.z, k0 + kPlanesPerChunk - 1);
+    return {std::size_t(k0) * planeCells, std::size_t(k1 + 1) * planeCells};
+  }
+
+  // Every cell never active and without changes; the box of cells that can be active at all:
+  // those with a corner among the voxels non-empty at some frame (every value of the others is
+  // below the empty threshold at every frame).
+  void initialState() {
+    a_.state.resize(nc_);  // filled by the threads, so that they share the first touch of its pages
+    forEachIndex(int((nc_ + kCellsPerItem - 1) / kCellsPerItem), threads_, [&](int i) {
+      std::fill(a_.state.begin() + std::ptrdiff_t(i) * kCellsPerItem,
+                a_.state.begin() + std::ptrdiff_t(std::min(nc_, std::size_t(i + 1) * kCellsPerItem)),
+                CellActivity::State{std::uint16_t(a_.frames), CellActivity::kNever});
+    });
+    if (const auto& ne = trl_.nonEmptyVoxels()) {
+      const glm::ivec3 cmax(a_.cells.x - 1, a_.cells.y - 1, a_.cells.z - 1);
+      clo_ = glm::clamp(glm::ivec3(ne->lo) - 1, glm::ivec3(0), cmax);
+      chi_ = glm::clamp(glm::ivec3(ne->hi), glm::ivec3(0), cmax);
+    }
+    chunks_ = chi_.z < clo_.z ? 0 : (chi_.z - clo_.z) / kPlanesPerChunk + 1;
+  }
+
+  // While frame tau is read, a cell is active at tau exactly when its last active frame is still
+  // the last frame (a cell that stops being active gets tau - 1 < frames - 1).
+  void markActiveAtFirstFrame() {
+    forPlaneChunks(clo_.z, chi_.z, [&](int, int k0, int k1) {
+      for (int k = k0; k <= k1; ++k)
+        for (int j = clo_.y; j <= chi_.y; ++j)
+          for (int i = clo_.x; i <= chi_.x; ++i) {
+            float lo, hi;
+            cellRange(v_, d_, i, j, k, lo, hi);
+            const std::size_t c = a_.cells.linear(i, j, k);
+            if (may(c, lo, hi)) a_.state[c].lastActive = stillActive_;
+          }
+    });
+  }
+
+  // Per frame tau >= 1, the cells with a changed corner whose change is relevant, per plane chunk
+  // (chunkEvents_[chunk * nf + tau], ascending); their last active frames follow.
+  void collectRelevantChanges() {
+    chunkEvents_.resize(std::size_t(chunks_) * std::size_t(nf_));
+    std::vector<std::uint8_t> voxelChanged(d_.count(), 0);
+    const std::size_t planeVoxels = std::size_t(d_.x) * std::size_t(d_.y);
+    for (int tau = 1; tau < nf_; ++tau) {
+      const auto changed = trl_.seekMarking(tau, voxelChanged.data());  // lowest and highest changed voxel
+      if (!changed) continue;
+      // The cells with a changed corner lie in the cell planes next to the changed voxel planes,
+      // within the cells that can be active at all.
+      const glm::ivec3 blo(clo_.x, clo_.y, std::max(int(changed->first / planeVoxels) - 1, clo_.z));
+      const glm::ivec3 bhi(chi_.x, chi_.y, std::min(int(changed->second / planeVoxels), chi_.z));
+      forPlaneChunks(blo.z, bhi.z, [&](int chunk, int k0, int k1) {
+        chunkChanges(voxelChanged.data(), tau, k0, k1, blo, bhi,
+                     chunkEvents_[std::size_t(chunk) * std::size_t(nf_) + std::size_t(tau)]);
+      });
+      std::fill(voxelChanged.begin() + std::ptrdiff_t(changed->first),
+                voxelChanged.begin() + std::ptrdiff_t(changed->second) + 1, std::uint8_t(0));
+    }
+  }
+
+  // The relevant changes at frame tau of the cells of planes k0..k1 within blo..bhi.
+  void chunkChanges(const std::uint8_t* voxelChanged, int tau, int k0, int k1, const glm::ivec3& blo,
+                    const glm::ivec3& bhi, AscendingIndices& events) {
+    const std::size_t planeVoxels = std::size_t(d_.x) * std::size_t(d_.y);
+    const std::size_t sx = d_.x > 1 ? 1 : 0, sz = d_.z > 1 ? planeVoxels : 0;
+    std::vector<std::uint8_t> plane(std::size_t(a_.cells.x) * std::size_t(d_.y)),
+        cellChanged(std::size_t(a_.cells.x) * std::size_t(a_.cells.y));
+    for (int ck = k0; ck <= k1; ++ck) {
+      // Separable OR over the 2x2x2 corners: x and z into `plane`, then y into `cellChanged`.
+      const std::uint8_t* f0 = voxelChanged + std::size_t(ck) * planeVoxels;
+      const std::uint8_t* f1 = f0 + sz;
+      const int rowHi = std::min(bhi.y + 1, d_.y - 1);
+      for (int j = blo.y; j <= rowHi; ++j) {
+        const std::size_t row = std::size_t(j) * std::size_t(d_.x);
+        std::uint8_t* out = plane.data() + std::size_t(j) * std::size_t(a_.cells.x);
+        for (int i = blo.x; i <= bhi.x; ++i)
+          out[i] = std::uint8_t(f0[row + std::size_t(i)] | f0[row + std::size_t(i) + sx] | f1[row + std::size_t(i)] |
+                                f1[row + std::size_t(i) + sx]);
+      }
+      const std::size_t sy = d_.y > 1 ? std::size_t(a_.cells.x) : 0;
+      for (int cj = blo.y; cj <= bhi.y; ++cj) {
+        const std::uint8_t* p0 = plane.data() + std::size_t(cj) * std::size_t(a_.cells.x);
+        std::uint8_t* out = cellChanged.data() + std::size_t(cj) * std::size_t(a_.cells.x);
+        for (int i = blo.x; i <= bhi.x; ++i) out[i] = std::uint8_t(p0[i] | p0[std::size_t(i) + sy]);
+      }
+      for (int cj = blo.y; cj <= bhi.y; ++cj)
+        for (int ci = blo.x; ci <= bhi.x; ++ci) {
+          if (!cellChanged[std::size_t(cj) * std::size_t(a_.cells.x) + std::size_t(ci)]) continue;
+          const std::size_t c = a_.cells.linear(ci, cj, ck);
+          float lo, hi;
+          cellRange(v_, d_, ci, cj, ck, lo, hi);
+          const bool now = may(c, lo, hi), before = a_.state[c].lastActive == stillActive_;
+          if (!now && !before) continue;
+          events.push(std::uint32_t(c));
+          if (before && !now) a_.state[c].lastActive = std::uint16_t(tau - 1);
+          if (!before && now) a_.state[c].lastActive = stillActive_;
+        }
+    }
+  }
+
+  // The changes by cell, frames ascending: per chunk its cells' change counts, then each chunk's
+  // first change (prefix sums), then per chunk its list starts and, frame by frame, lists.
+  void groupChangesByCell() {
+    std::vector<std::vector<std::uint16_t>> counts(static_cast<std::size_t>(chunks_));  // per chunk, per cell
+    std::vector<std::uint32_t> chunkEvent(std::size_t(chunks_) + 1, 0);  // per chunk its changes, then their prefix
+    a_.hasEvents.assign((nc_ + 63) / 64, 0);
+    forEachIndex(chunks_, threads_, [&](int c) {
+      const auto [first, end] = chunkCells(c);
+      std::vector<std::uint16_t>& n = counts[std::size_t(c)];
+      n.assign(end - first, 0);
+      for (int tau = 1; tau < nf_; ++tau)
+        chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach([&](std::uint32_t cell) { ++n[cell - first]; });
+      std::uint32_t events = 0;
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        if (!n[i]) continue;
+        events += n[i];
+        const std::size_t cell = first + i;
+        // Chunks share the words at their ends; OR commutes, so the bits are the same for any order.
+        std::atomic_ref<std::uint64_t>(a_.hasEvents[cell >> 6]).fetch_or(std::uint64_t(1) << (cell & 63),
+                                                                         std::memory_order_relaxed);
+      }
+      chunkEvent[std::size_t(c) + 1] = events;
+    });
+    for (int c = 0; c < chunks_; ++c) chunkEvent[std::size_t(c) + 1] += chunkEvent[std::size_t(c)];
+    const std::uint32_t cellsWithEvents = fillRankBase(a_.hasEvents, a_.rankBase);
+    a_.eventStart.resize(std::size_t(cellsWithEvents) + 1);
+    a_.eventStart.back() = chunkEvent.back();
+    a_.eventFrame.resize(chunkEvent.back());
+    forEachIndex(chunks_, threads_, [&](int c) {
+      const std::size_t first = chunkCells(c).first;
+      const std::vector<std::uint16_t>& n = counts[std::size_t(c)];
+      std::vector<std::uint32_t> at(n.size(), 0);  // per cell of the chunk: where its next change goes
+      std::size_t r = a_.rank(first);
+      std::uint32_t e = chunkEvent[std::size_t(c)];
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        if (!n[i]) continue;
+        a_.eventStart[r++] = e;
+        at[i] = e;
+        e += n[i];
+      }
+      for (int tau = 1; tau < nf_; ++tau)
+        chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach(
+            [&](std::uint32_t cell) { a_.eventFrame[at[cell - first]++] = std::uint16_t(tau); });
+    });
+  }
+
+  // The cells ever active, and the cells by their last active frame (for the live bits' updates
+  // as the cursor moves on). Only the cells of the box's planes can be active.
+  void indexByLastActive() {
+    const std::size_t planeCells = std::size_t(a_.cells.x) * std::size_t(a_.cells.y);
+    const std::size_t boxBegin = chunks_ ? std::size_t(clo_.z) * planeCells : 0;
+    const std::size_t boxEnd = chunks_ ? std::size_t(chi_.z + 1) * planeCells : 0;
+    a_.everActiveBits.assign((nc_ + 63) / 64, 0);
+    a_.byLastActiveStart.assign(std::size_t(a_.frames) + 1, 0);
+    for (std::size_t c = boxBegin; c < boxEnd; ++c) {
+      const std::uint16_t last = a_.state[c].lastActive;
+      if (last == CellActivity::kNever) continue;
+      a_.everActiveBits[c >> 6] |= std::uint64_t(1) << (c & 63);
+      ++a_.byLastActiveStart[std::size_t(last) + 1];
+    }
+    for (std::size_t f = 1; f < a_.byLastActiveStart.size(); ++f) a_.byLastActiveStart[f] += a_.byLastActiveStart[f - 1];
+    a_.byLastActive.resize(a_.byLastActiveStart.back());
+    std::vector<std::uint32_t> at(a_.byLastActiveStart.begin(), a_.byLastActiveStart.end() - 1);
+    for (std::size_t c = boxBegin; c < boxEnd; ++c)
+      if (a_.state[c].lastActive != CellActivity::kNever) a_.byLastActive[at[a_.state[c].lastActive]++] = std::uint32_t(c);
+  }
+
+  Trl& trl_;
+  const Classifier& cl_;
+  const CellGrid* region_;
+  const int threads_;
+  const Dims d_;
+  const int nf_;
+  std::size_t nc_ = 0;
+  std::uint16_t stillActive_ = 0;
+  std::vector<std::uint8_t> table_;  // uint8: mayContribute of every (lo, hi)
+  const T* v_ = nullptr;             // the values at frame 0, then at the frame being read
+  glm::ivec3 clo_{0}, chi_{-1};      // inclusive box of the cells that can be active
+  int chunks_ = 0;
+  std::vector<AscendingIndices> chunkEvents_;
+  CellActivity a_;
+};
+
+}  // namespace
+
+CellActivity CellActivity::build(Trl& trl, const Classifier& cl, const CellGrid* region, int frames, int threads) {
+  if (frames > trl.frames() && trl.frames() != 1)
+    throw std::invalid_argument("CellActivity: only a static modality spans more frames than its TRL");
+  if (region && region->cells.count() != CellGrid::cellDims(trl.dims()).count())
+    throw std::invalid_argument("CellActivity: the region's cells do not match the grid");
+  switch (trl.type()) {
+    case VoxelType::UInt8: return ActivityBuilder<std::uint8_t>(trl, cl, region, frames, threads).build();
+    case VoxelType::UInt16: return ActivityBuilder<std::uint16_t>(trl, cl, region, frames, threads).build();
+    case VoxelType::Float32: return ActivityBuilder<float>(trl, cl, region, frames, threads).build();
+  }
+  return {};
+}
+
+std::size_t CellActivity::rank(std::size_t cell) const {
+  return rankOf(hasEvents, rankBase, cell);
+}
+
+void CellActivity::seek(int t) {
+  if (t == cursor) return;
+  if (t > cursor && cursor >= 0) {  // forward: the cells last active before t die
+    for (std::uint32_t i = byLastActiveStart[std::size_t(cursor)]; i < byLastActiveStart[std::size_t(t)]; ++i) {
+      const std::uint32_t c = byLastActive[i];
+      liveBits[c >> 6] &= ~(std::uint64_t(1) << (c & 63));
+    }
+  } else {
+    liveBits = everActiveBits;
+    for (std::uint32_t i = 0; i < byLastActiveStart[std::size_t(t)]; ++i) {
+      const std::uint32_t c = byLastActive[i];
+      liveBits[c >> 6] &= ~(std::uint64_t(1) << (c & 63));
+    }
+  }
+  const bool forward = t > cursor && cursor >= 0 && wordNext.size() == hasEvents.size();
+  cursor = t;
+  // Forward, only the cells whose next change is due by t move on (per 64-cell word, the first
+  // next change); otherwise every cell with events finds its next change again.
+  if (!forward) wordNext.assign(hasEvents.size(), std::uint16_t(frames));
+  for (std::size_t w = 0; w < hasEvents.size(); ++w) {
+    if (forward && int(wordNext[w]) > t) continue;
+    std::uint64_t bits = hasEvents[w];
+    std::size_t r = rankBase[w];
+    int soonest = frames;
+    while (bits) {
+      const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
+      if (!forward || int(state[cell].next) <= t) {
+        const auto* b = eventFrame.data() + eventStart[r];
+        const auto* e = eventFrame.data() + eventStart[r + 1];
+        const auto* it = std::upper_bound(b, e, std::uint16_t(t));
+        state[cell].next = it == e ? std::uint16_t(frames) : *it;
+      }
+      soonest = std::min<int>(soonest, state[cell].next);
+      ++r;
+      bits &= bits - 1;
+    }
+    wordNext[w] = std::uint16_t(soonest);
+  }
+}
+
+int CellActivity::nextRelevantChange(std::size_t cell, int t) const {
+  if (t == cursor) return state[cell].next;
+  if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return frames;
+  const std::size_t r = rank(cell);
+  const auto* b = eventFrame.data() + eventStart[r];
+  const auto* e = eventFrame.data() + eventStart[r + 1];
+  const auto* it = std::upper_bound(b, e, std::uint16_t(t));
+  return it == e ? frames : int(*it);
+}
+
+void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector<int>& out) const {
+  if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return;
+  const std::size_t r = rank(cell);
+  for (std::uint32_t i = eventStart[r]; i < eventStart[r + 1]; ++i) {
+    const int f = eventFrame[i];
+    if (f > b) break;
+    if (f > a) out.push_back(f);
+  }
+}
+
+std::size_t CellActivity::bytes() const {
+  return state.size() * sizeof(State) + everActiveBits.size() * 8 + liveBits.size() * 8 + byLastActiveStart.size() * 4 +
+         byLastActive.size() * 4 + hasEvents.size() * 8 + rankBase.size() * 4 + eventStart.size() * 4 +
+         eventFrame.size() * 2 + wordNext.size() * 2;
+}
+
+}  // namespace tvcast

@@ -1,0 +1,71 @@
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "trl/cell_grid.h"
+#include "classify/classifier.h"
+#include "core/dims.h"
+#include "trl/trl.h"
+#include "core/uninitialized_allocator.h"
+
+namespace tvcast {
+
+// When a sample's contribution can change, judged on its interpolation cell (the 8 voxels around
+// it, docs/exactness.md §2-3): a plain acceleration grid built from the TRL for one
+// classifier (transfer function, selection, step).
+//
+// A cell is active at frame t when its value range at t may contribute (Classifier::mayContribute);
+// otherwise every sample in it is exactly zero at t. A change of one of its voxels at frame tau is
+// relevant unless the cell is inactive both at tau-1 and at tau. Between relevant changes every
+// sample in the cell contributes the same as before.
+//
+// Like the TRL, the grid has a cursor frame: `state[cell].next` is the cell's first relevant
+// change after it, so the per-sample queries of the casters are one load.
+struct CellActivity {
+  static constexpr std::uint16_t kNever = 0xFFFF;
+
+  struct State {
+    std::uint16_t next;        // first relevant change after the cursor frame; `frames` if none
+    std::uint16_t lastActive;  // last frame the cell is active; kNever: never
+  };
+
+  Dims cells;
+  int frames = 0;
+  int cursor = 0;
+  UninitializedVector<State> state;       // per cell
+  std::vector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame
+  std::vector<std::uint64_t> liveBits;        // bit per cell: active at some frame >= cursor
+  std::vector<std::uint32_t> byLastActiveStart;  // cells whose last active frame is f: [start[f], start[f+1])
+  std::vector<std::uint32_t> byLastActive;
+  std::vector<std::uint64_t> hasEvents;   // bit per cell: it has a relevant change
+  std::vector<std::uint32_t> rankBase;    // set bits of hasEvents before word w
+  UninitializedVector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
+  UninitializedVector<std::uint16_t> eventFrame;  // relevant change frames, ascending per cell
+  std::vector<std::uint16_t> wordNext;    // per 64-cell word of hasEvents: min of its cells' `next`
+
+  // Seeks `trl` through every frame and leaves it and the cursor at frame 0. With `region`, cells
+  // outside it (flag 0) are never active. `frames` > trl.frames() (a static modality, one frame, in
+  // a study of `frames` frames) keeps the cells' state for every frame. `threads` (0: all cores)
+  // share the cell planes; the result is the same for any number.
+  static CellActivity build(Trl& trl, const Classifier& classifier, const CellGrid* region = nullptr, int frames = 0,
+                            int threads = 0);
+  // Moves the cursor to frame t (any direction).
+  void seek(int t);
+
+  bool everActive(std::size_t cell) const { return (everActiveBits[cell >> 6] >> (cell & 63)) & 1u; }
+  // Active at some frame >= the cursor frame (activeFrom(cell, cursor), from a bit: the casters'
+  // first test, on an array 32 times smaller than `state`).
+  bool live(std::size_t cell) const { return (liveBits[cell >> 6] >> (cell & 63)) & 1u; }
+  // Active at some frame >= t.
+  static bool activeFrom(State s, int t) { return s.lastActive != kNever && int(s.lastActive) >= t; }
+  bool activeFrom(std::size_t cell, int t) const { return activeFrom(state[cell], t); }
+  // The first relevant change frame > t, for any t; `frames` when there is none.
+  int nextRelevantChange(std::size_t cell, int t) const;
+  // Relevant change frames in (a, b], ascending, appended to out.
+  void relevantChangesIn(std::size_t cell, int a, int b, std::vector<int>& out) const;
+  std::size_t bytes() const;
+  // Rank of a cell among those with events (valid when its bit is set).
+  std::size_t rank(std::size_t cell) const;
+};
+
+}  // namespace tvcast

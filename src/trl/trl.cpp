@@ -1,0 +1,251 @@
+#include "trl/trl.h"
+
+#include "core/parallel.h"
+#include "trl/trl_encoder.h"
+
+#include <algorithm>
+#include <bit>
+#include <climits>
+#include <cstdint>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace tvcast {
+
+namespace {
+
+template <class T>
+bool changingBit(const TrlData<T>& d, std::size_t v) {
+  return (d.changing[v >> 6] >> (v & 63)) & 1u;
+}
+
+// Calls fn(voxel, rank, firstCode) for every changing voxel of 64-voxel word w, in voxel order;
+// O(codes of the word).
+template <class T, class F>
+void forEachChangingInWord(const TrlData<T>& d, int frames, std::size_t w, F&& fn) {
+  std::uint64_t bits = d.changing[w];
+  std::size_t code = d.codeBase[w], r = d.rankBase[w];
+  while (bits) {
+    fn(w * 64 + std::size_t(std::countr_zero(bits)), r++, code);
+    while (d.codeNext[code] != frames) ++code;  // to the voxel's last code
+    ++code;
+    bits &= bits - 1;
+  }
+}
+
+// The same for every changing voxel, in rank order; O(codes).
+template <class T, class F>
+void forEachChanging(const TrlData<T>& d, int frames, F fn) {
+  for (std::size_t w = 0; w < d.changing.size(); ++w) forEachChangingInWord(d, frames, w, fn);
+}
+
+template <class T>
+std::size_t firstCodeOf(const TrlData<T>& d, int frames, std::size_t v) {
+  const std::size_t w = v >> 6;
+  std::size_t code = d.codeBase[w];
+  for (std::size_t n = setBitsBelowInWord(d.changing[w], v); n > 0; --n) {
+    while (d.codeNext[code] != frames) ++code;
+    ++code;
+  }
+  return code;
+}
+
+template <class T>
+std::size_t rankOf(const TrlData<T>& d, std::size_t v) {
+  return d.rank(v);
+}
+
+}  // namespace
+
+Trl Trl::build(const Sequence& seq, const TransferFunction& tf, double tolerance,
+               const std::vector<std::uint8_t>* inside, int spanFrames, int threads) {
+  if (inside && inside->size() != seq.dims().count())
+    throw std::invalid_argument("sequence '" + seq.name() + "': the region mask does not match the grid");
+  TrlEncoder encoder(seq.name(), seq.layout(), seq.frameCount(), tf, tolerance, inside ? inside->data() : nullptr,
+                     spanFrames, threads);
+  for (int t = 0; t < seq.frameCount(); ++t) encoder.add(seq.frame(t));
+  Trl trl = encoder.finish();  // the cursors sit at frame 0
+  trl.threads_ = threads;
+  return trl;
+}
+
+std::size_t Trl::firstCode(std::size_t v) const {
+  return std::visit([&](const auto& d) { return firstCodeOf(d, frames_, v); }, data_);
+}
+
+double Trl::valueAtCursor(std::size_t v) const {
+  return std::visit([v](const auto& d) { return double(d.current[v]); }, data_);
+}
+
+int Trl::nextChange(std::size_t v) const {
+  return std::visit(
+      [&](const auto& d) {
+        if (!changingBit(d, v)) return frames_;
+        return int(d.codeNext[firstCodeOf(d, frames_, v) + d.cursor[rankOf(d, v)]]);
+      },
+      data_);
+}
+
+double Trl::valueAt(std::size_t v, int frame) const {
+  return std::visit(
+      [&](const auto& d) {
+        if (!changingBit(d, v)) return double(d.current[v]);
+        std::size_t i = firstCodeOf(d, frames_, v);
+        while (d.codeNext[i] <= frame) ++i;
+        return double(d.codeValue[i]);
+      },
+      data_);
+}
+
+std::size_t Trl::seekChunks() const {
+  const std::size_t words = std::visit([](const auto& d) { return d.changing.size(); }, data_);
+  return (words + kSeekWordsPerChunk - 1) / kSeekWordsPerChunk;
+}
+
+template <class OnChange, class AfterStep>
+void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) {
+  if (t < 0 || t >= frames_) throw std::out_of_range("TRL seek to frame " + std::to_string(t));
+  std::visit(
+      [&](auto& d) {
+        if (t < frame_) {
+          forEachChanging(d, frames_, [&](std::size_t v, std::size_t r, std::size_t first) {
+            d.cursor.set(r, 0);
+            d.current[v] = d.codeValue[first];
+          });
+          frame_ = 0;
+          wordNext_.clear();
+        }
+        if (frame_ == t) return;
+        const std::size_t words = d.changing.size();
+        if (wordNext_.size() != words) {  // per word, the first change after the cursor frame
+          wordNext_.assign(words, std::uint16_t(frames_));
+          forEachChanging(d, frames_, [&](std::size_t v, std::size_t r, std::size_t first) {
+            std::uint16_t& n = wordNext_[v >> 6];
+            n = std::min<std::uint16_t>(n, d.codeNext[first + d.cursor[r]]);
+          });
+        }
+        // Words are walked in fixed chunks of kSeekWordsPerChunk, by the threads on a large grid;
+        // onChange(chunk, voxel) is called in voxel order within a chunk.
+        const std::size_t chunks = seekChunks();
+        while (frame_ < t) {
+          const int next = frame_ + 1;
+          // Only the words with a voxel changing at `next` are walked (their codes from the
+          // word's first), in voxel order.
+          auto walk = [&](std::size_t chunk, std::size_t w0, std::size_t w1) {
+            for (std::size_t w = w0; w < w1; ++w) {
+              if (wordNext_[w] != next) continue;
+              int soonest = frames_;
+              forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t first) {
+                const std::size_t i = first + d.cursor[r];
+                if (d.codeNext[i] == next) {
+                  d.cursor.set(r, d.cursor[r] + 1);
+                  d.current[v] = d.codeValue[i + 1];
+                  onChange(chunk, v);
+                }
+                soonest = std::min<int>(soonest, d.codeNext[first + d.cursor[r]]);
+              });
+              wordNext_[w] = std::uint16_t(soonest);
+            }
+          };
+          forEachIndex(int(chunks), threads_, [&](int c) {
+            walk(std::size_t(c), std::size_t(c) * kSeekWordsPerChunk, std::min(words, std::size_t(c + 1) * kSeekWordsPerChunk));
+          });
+          afterStep();
+          frame_ = next;
+        }
+      },
+      data_);
+}
+
+void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
+  if (!changed) {
+    seekWalk(t, [](std::size_t, std::size_t) {}, [] {});
+    return;
+  }
+  // Each chunk's changed voxels are kept apart and joined in chunk order after each frame
+  // stepped, so `changed` ascends per frame for any thread count.
+  seekParts_.resize(seekChunks());
+  for (auto& part : seekParts_) part.voxels.clear();
+  seekWalk(
+      t, [&](std::size_t chunk, std::size_t v) { seekParts_[chunk].voxels.push_back(std::uint32_t(v)); },
+      [&] {
+        for (auto& part : seekParts_) {
+          changed->insert(changed->end(), part.voxels.begin(), part.voxels.end());
+          part.voxels.clear();
+        }
+      });
+}
+
+std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::uint8_t* mask) {
+  struct alignas(64) Range {  // one cache line per chunk: the threads do not share them
+    std::size_t lo = SIZE_MAX, hi = 0;
+  };
+  std::vector<Range> range(seekChunks());
+  seekWalk(
+      t,
+      [&](std::size_t chunk, std::size_t v) {
+        mask[v] = 1;
+        Range& r = range[chunk];
+        r.lo = std::min(r.lo, v);
+        r.hi = std::max(r.hi, v);
+      },
+      [] {});
+  Range all;
+  for (const Range& r : range) all.lo = std::min(all.lo, r.lo), all.hi = std::max(all.hi, r.hi);
+  if (all.lo == SIZE_MAX) return std::nullopt;
+  return std::pair<std::size_t, std::size_t>(all.lo, all.hi);
+}
+
+Volume Trl::decode(int t) const {
+  if (t < 0 || t >= frames_) throw std::out_of_range("TRL decode of frame " + std::to_string(t));
+  Volume out(layout_.dims, layout_.type, layout_.worldFromIndex);
+  std::visit(
+      [&](const auto& d) {
+        using T = typename std::decay_t<decltype(d.current)>::value_type;
+        T* o = out.data<T>();
+        std::copy(d.current.begin(), d.current.end(), o);
+        forEachChanging(d, frames_, [&](std::size_t v, std::size_t, std::size_t i) {
+          while (d.codeNext[i] <= t) ++i;
+          o[v] = d.codeValue[i];
+        });
+      },
+      data_);
+  return out;
+}
+
+Sequence Trl::decodedSequence(std::shared_ptr<const Trl> trl, const std::string& name) {
+  const GridLayout layout = trl->layout_;
+  const int frames = trl->frames_;
+  return Sequence(name, layout, uniformTiming(frames), [trl](int t) { return trl->decode(t); });
+}
+
+const void* Trl::currentData() const {
+  return std::visit([](const auto& d) -> const void* { return d.current.data(); }, data_);
+}
+
+std::size_t Trl::bytes() const {
+  return std::visit(
+      [](const auto& d) {
+        auto b = [](const auto& v) { return v.size() * sizeof(v[0]); };
+        return b(d.current) + b(d.changing) + b(d.rankBase) + b(d.codeBase) + d.cursor.bytes() + b(d.codeValue) +
+               d.codeNext.bytes();
+      },
+      data_);
+}
+
+std::size_t Trl::paperBytes() const {
+  const std::size_t nb = bytesPerVoxel(layout_.type);
+  return (stats_.voxels + stats_.codes) * (nb + 1);
+}
+
+double Trl::rSel() const { return double(stats_.selectedValues) / (double(stats_.voxels) * frames_); }
+double Trl::rCoh() const { return double(stats_.codes) / (double(stats_.voxels) * frames_); }
+double Trl::rOcc() const {
+  return double(bytes()) / (double(stats_.voxels) * frames_ * double(bytesPerVoxel(layout_.type)));
+}
+double Trl::rOccPaper() const {
+  return double(paperBytes()) / (double(stats_.voxels) * frames_ * double(bytesPerVoxel(layout_.type)));
+}
+
+}  // namespace tvcast

@@ -1,0 +1,332 @@
+#include "trl/trl_encoder.h"
+
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "core/ascending_indices.h"
+#include "core/parallel.h"
+
+namespace tvcast {
+
+namespace {
+
+struct BoxAccumulator {
+  glm::ivec3 lo{INT_MAX}, hi{INT_MIN};
+  void add(int i, int j, int k) {
+    lo = glm::min(lo, glm::ivec3(i, j, k));
+    hi = glm::max(hi, glm::ivec3(i, j, k));
+  }
+  std::optional<Box> box() const {
+    if (lo.x > hi.x) return std::nullopt;
+    return Box{glm::dvec3(lo), glm::dvec3(hi)};
+  }
+};
+
+// One voxel type's encoding state.
+template <class T>
+struct Typed {
+  Dims dims;
+  std::size_t nv = 0;
+  int nf = 0, span = 0, t = 0;
+  double thr = 0, tolerance = 0;
+  TransferFunction tf;
+  std::vector<std::uint8_t> inside;  // empty: no region
+  TrlData<T> d;
+  std::vector<T> coded;  // decoded value at the frame being read
+  // Voxels are coded and grouped in fixed chunks of kChunkVoxels (whole 64-voxel words), by the
+  // threads: the TRL does not depend on their number.
+  static constexpr std::size_t kChunkVoxels = std::size_t(1) << 18;
+  std::size_t chunks = 0;
+  // The coded changes of chunk c at frame t, at c * nf + t: the voxels (ascending) and their new
+  // values, in that order.
+  struct FrameChanges {
+    AscendingIndices voxels;
+    std::vector<T> values;
+  };
+  std::vector<FrameChanges> changes;
+  // The frame being read, per chunk: what its changes not coded cost and the change of the count
+  // of selected voxels.
+  struct alignas(64) ChunkStats {
+    double maxErr = 0.0, sumSq = 0.0;
+    std::int64_t selected = 0;
+  };
+  std::vector<ChunkStats> chunkOut;
+  int threads = 0;
+  double maxErr = 0.0, sumSq = 0.0;
+  // Voxel classes of the decoded values: bit 0 non-empty, bit 1 selected (a table for integers).
+  std::vector<std::uint8_t> table;
+  std::vector<std::uint8_t> ever;  // classes a voxel's decoded value had at some frame
+  std::int64_t selectedNow = 0;    // decoded voxels selected at the frame being read
+  std::size_t selectedValues = 0;
+
+  std::uint8_t classOf(T x) const {
+    if constexpr (std::is_integral_v<T>) return table[std::size_t(x)];
+    else return double(x) < thr ? 0 : (tf.selected(double(x)) ? 3 : 1);
+  }
+
+  void init() {
+    nv = dims.count();
+    thr = tf.emptyThreshold;
+    chunks = (nv + kChunkVoxels - 1) / kChunkVoxels;
+    changes.resize(chunks * std::size_t(nf));
+    chunkOut.resize(chunks);
+    if constexpr (std::is_integral_v<T>) {
+      table.resize(std::size_t(std::numeric_limits<T>::max()) + 1);
+      for (std::size_t x = 0; x < table.size(); ++x)
+        table[x] = double(x) < thr ? 0 : (tf.selected(double(x)) ? 3 : 1);
+    }
+  }
+
+  // Codes the changes of frame t (> 0) of the voxels of chunk c into chunkOut[c].
+  void codeChunk(const T* x, std::size_t c) {
+    const std::uint8_t* in = inside.empty() ? nullptr : inside.data();
+    // A span's first frame: every voxel restarts from its raw value (outside the region too,
+    // so that the span decodes as if encoded alone).
+    const bool restart = span > 0 && t % span == 0;
+    FrameChanges& o = changes[c * std::size_t(nf) + std::size_t(t)];
+    ChunkStats& st = chunkOut[c];
+    st = ChunkStats{};
+    const std::size_t v1 = std::min(nv, (c + 1) * kChunkVoxels);
+    for (std::size_t v = c * kChunkVoxels; v < v1; ++v) {
+      const T cv0 = coded[v];
+      if (x[v] == cv0) continue;
+      const bool out = in && !in[v];
+      if (!restart) {
+        if (out) continue;  // outside the region: empty, its changes are not coded
+        const double xv = double(x[v]), cv = double(cv0);
+        const bool bothEmpty = xv < thr && cv < thr;
+        const bool small = std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
+        if (bothEmpty || small) {  // not coded: the decoded value stays
+          const double err = std::abs(xv - cv);
+          st.maxErr = std::max(st.maxErr, err);
+          st.sumSq += err * err;
+          continue;
+        }
+      }
+      o.voxels.push(std::uint32_t(v));
+      o.values.push_back(x[v]);
+      const std::uint8_t cls = out ? 0 : classOf(x[v]);
+      ever[v] |= cls;
+      st.selected += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(cv0) >> 1);
+      coded[v] = x[v];
+    }
+  }
+
+  void add(const T* x) {
+    const std::uint8_t* in = inside.empty() ? nullptr : inside.data();
+    if (t == 0) {
+      d.current.assign(x, x + nv);
+      coded = d.current;
+      ever.assign(nv, 0);
+      for (std::size_t v = 0; v < nv; ++v) {
+        const std::uint8_t cls = in && !in[v] ? 0 : classOf(x[v]);
+        ever[v] = cls;
+        selectedNow += cls >> 1;
+      }
+    } else {
+      forEachIndex(int(chunks), threads, [&](int c) { codeChunk(x, std::size_t(c)); });
+      for (const ChunkStats& st : chunkOut) {
+        maxErr = std::max(maxErr, st.maxErr);
+        sumSq += st.sumSq;
+        selectedNow += st.selected;
+      }
+    }
+    selectedValues += std::size_t(selectedNow);
+    ++t;
+  }
+
+  void finish(TrlStats& stats, std::optional<Box>& nonEmpty, std::optional<Box>& selected) {
+    temporalBoxes(nonEmpty, selected);
+    stats.voxels = nv;
+    stats.selectedValues = selectedValues;
+    stats.maxDecodeError = maxErr;
+    stats.rmsDecodeError = std::sqrt(sumSq / (double(nv) * nf));
+    groupChangesByVoxel(stats);
+  }
+
+  // Index-space boxes of the voxels non-empty, and selected, at some frame.
+  void temporalBoxes(std::optional<Box>& nonEmpty, std::optional<Box>& selected) {
+    BoxAccumulator nonEmptyBox, selectedBox;
+    std::size_t voxel = 0;
+    for (int k = 0; k < dims.z; ++k)
+      for (int j = 0; j < dims.y; ++j)
+        for (int i = 0; i < dims.x; ++i, ++voxel) {
+          if (ever[voxel] & 1) nonEmptyBox.add(i, j, k);
+          if (ever[voxel] & 2) selectedBox.add(i, j, k);
+        }
+    ever = {};
+    coded = {};
+    nonEmpty = nonEmptyBox.box();
+    selected = selectedBox.box();
+  }
+
+  std::pair<std::size_t, std::size_t> chunkVoxels(std::size_t c) const {
+    return {c * kChunkVoxels, std::min(nv, (c + 1) * kChunkVoxels)};
+  }
+
+  // The changes grouped by voxel, frames ascending, chunk by chunk on the threads: each chunk's
+  // per-voxel counts, its words' bits, ranks and code starts from 0; then (prefix sums over the
+  // chunks) each chunk's first rank and code, and per chunk its codes.
+  void groupChangesByVoxel(TrlStats& stats) {
+    const std::size_t words = (nv + 63) / 64;
+    d.changing.assign(words, 0);
+    d.rankBase.assign(words, 0);
+    d.codeBase.assign(words + 1, 0);
+    std::vector<std::vector<std::uint16_t>> count(chunks);  // per chunk, per voxel: its changes
+    std::vector<std::size_t> chunkRank(chunks + 1, 0), chunkCode(chunks + 1, 0);
+    forEachIndex(int(chunks), threads, [&](int ci) {
+      const std::size_t c = std::size_t(ci);
+      const auto [v0, v1] = chunkVoxels(c);
+      std::vector<std::uint16_t>& n = count[c];
+      n.assign(v1 - v0, 0);
+      for (int f = 1; f < nf; ++f) changes[c * std::size_t(nf) + std::size_t(f)].voxels.forEach([&](std::uint32_t v) { ++n[v - v0]; });
+      std::size_t changing = 0, codes = 0;
+      for (std::size_t w = v0 / 64; w < (v1 + 63) / 64; ++w) {
+        d.rankBase[w] = std::uint32_t(changing);
+        d.codeBase[w] = std::uint32_t(codes);
+        for (std::size_t v = w * 64; v < std::min(v1, w * 64 + 64); ++v)
+          if (n[v - v0]) {
+            d.changing[w] |= std::uint64_t(1) << (v & 63);
+            ++changing;
+            codes += std::size_t(n[v - v0]) + 1;
+          }
+      }
+      chunkRank[c + 1] = changing;
+      chunkCode[c + 1] = codes;
+    });
+    for (std::size_t c = 0; c < chunks; ++c) {
+      chunkRank[c + 1] += chunkRank[c];
+      chunkCode[c + 1] += chunkCode[c];
+    }
+    const std::size_t changingVoxels = chunkRank[chunks], codes = chunkCode[chunks];
+    d.codeBase[words] = std::uint32_t(codes);
+    const bool wide = nf > 255;
+    d.cursor.assign(changingVoxels, wide);
+    d.codeValue.resize(codes);       // every code is set below
+    d.codeNext.allocate(codes, wide);
+    writeCodes(count, chunkRank, chunkCode);
+    changes = {};
+    stats.changingVoxels = changingVoxels;
+    stats.codes = (nv - changingVoxels) + codes;
+  }
+
+  // Per chunk on the threads: its words' ranks and code starts made global, then per voxel its
+  // frame-0 code and one code per change (the last code never ends).
+  void writeCodes(const std::vector<std::vector<std::uint16_t>>& count, const std::vector<std::size_t>& chunkRank,
+                  const std::vector<std::size_t>& chunkCode) {
+    forEachIndex(int(chunks), threads, [&](int ci) {
+      const std::size_t c = std::size_t(ci);
+      const auto [v0, v1] = chunkVoxels(c);
+      for (std::size_t w = v0 / 64; w < (v1 + 63) / 64; ++w) {
+        d.rankBase[w] += std::uint32_t(chunkRank[c]);
+        d.codeBase[w] += std::uint32_t(chunkCode[c]);
+      }
+      const std::vector<std::uint16_t>& n = count[c];
+      std::vector<std::uint32_t> fill(chunkRank[c + 1] - chunkRank[c]);  // per changing voxel: its next code
+      std::size_t code = chunkCode[c], r = 0;
+      for (std::size_t v = v0; v < v1; ++v)
+        if (n[v - v0]) {
+          fill[r++] = std::uint32_t(code);
+          d.codeValue[code] = d.current[v];
+          code += std::size_t(n[v - v0]) + 1;
+          d.codeNext.set(code - 1, nf);
+        }
+      for (int f = 1; f < nf; ++f) {
+        const FrameChanges& frame = changes[c * std::size_t(nf) + std::size_t(f)];
+        std::size_t e = 0;
+        frame.voxels.forEach([&](std::uint32_t v) {
+          std::uint32_t& at = fill[d.rank(v) - chunkRank[c]];
+          d.codeNext.set(at, f);
+          d.codeValue[++at] = frame.values[e++];
+        });
+      }
+    });
+  }
+};
+
+}  // namespace
+
+struct TrlEncoder::State {
+  std::string name;
+  GridLayout layout;
+  int frames = 0;
+  std::variant<Typed<std::uint8_t>, Typed<std::uint16_t>, Typed<float>> typed;
+};
+
+TrlEncoder::TrlEncoder(std::string name, const GridLayout& layout, int frames, const TransferFunction& tf,
+                       double tolerance, const std::uint8_t* inside, int spanFrames, int threads)
+    : state_(std::make_unique<State>()) {
+  if (frames < 1 || frames > Trl::kMaxFrames)
+    throw std::invalid_argument("sequence '" + name + "': " + std::to_string(frames) +
+                                " frames, the TRL takes 1 to " + std::to_string(Trl::kMaxFrames));
+  if (layout.dims.count() >= std::size_t(UINT32_MAX))
+    throw std::invalid_argument("sequence '" + name + "': too many voxels for the TRL");
+  State& s = *state_;
+  s.name = std::move(name);
+  s.layout = layout;
+  s.frames = frames;
+  auto setUp = [&](auto& t) {
+    t.dims = layout.dims;
+    t.nf = frames;
+    t.span = spanFrames;
+    t.threads = threads;
+    t.tf = tf;
+    t.tolerance = tolerance;
+    if (inside) t.inside.assign(inside, inside + layout.dims.count());
+    t.init();
+  };
+  switch (layout.type) {
+    case VoxelType::UInt8: s.typed.emplace<0>(); break;
+    case VoxelType::UInt16: s.typed.emplace<1>(); break;
+    case VoxelType::Float32: s.typed.emplace<2>(); break;
+  }
+  std::visit(setUp, s.typed);
+}
+
+TrlEncoder::~TrlEncoder() = default;
+TrlEncoder::TrlEncoder(TrlEncoder&&) noexcept = default;
+TrlEncoder& TrlEncoder::operator=(TrlEncoder&&) noexcept = default;
+
+int TrlEncoder::framesAdded() const {
+  return std::visit([](const auto& t) { return t.t; }, state_->typed);
+}
+
+void TrlEncoder::add(const void* voxels) {
+  std::visit(
+      [&](auto& t) {
+        using T = typename std::decay_t<decltype(t.d.current)>::value_type;
+        if (t.t >= t.nf)
+          throw std::logic_error("sequence '" + state_->name + "': more than " + std::to_string(t.nf) + " frames");
+        t.add(static_cast<const T*>(voxels));
+      },
+      state_->typed);
+}
+
+void TrlEncoder::add(const Volume& frame) {
+  if (!(frame.dims() == state_->layout.dims) || frame.type() != state_->layout.type)
+    throw std::invalid_argument("sequence '" + state_->name + "': frame " + std::to_string(framesAdded()) +
+                                " does not match the first frame's grid");
+  std::visit([&](const auto& s) { add(static_cast<const void*>(s.data())); }, frame.storage());
+}
+
+Trl TrlEncoder::finish() {
+  if (framesAdded() != state_->frames)
+    throw std::logic_error("sequence '" + state_->name + "': " + std::to_string(framesAdded()) + " of " +
+                           std::to_string(state_->frames) + " frames encoded");
+  Trl trl;
+  trl.layout_ = state_->layout;
+  trl.frames_ = state_->frames;
+  std::visit(
+      [&](auto& t) {
+        t.finish(trl.stats_, trl.nonEmpty_, trl.selected_);
+        trl.data_ = std::move(t.d);
+      },
+      state_->typed);
+  state_.reset();
+  return trl;
+}
+
+}  // namespace tvcast
