@@ -5,12 +5,12 @@
 #include <cstdio>
 #include <limits>
 
-#include "output/animation.h"
 #include "bench.h"
-#include "output/image_error.h"
 #include "core/parallel.h"
-#include "render/renderer.h"
+#include "output/animation.h"
+#include "output/image_error.h"
 #include "output/view_segments.h"
+#include "render/renderer.h"
 
 namespace tvcast {
 

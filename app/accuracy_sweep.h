@@ -2,8 +2,8 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
-#include "study/loaded_study.h"
 #include "render/render_settings.h"
+#include "study/loaded_study.h"
 
 namespace tvcast {
 

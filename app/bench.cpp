@@ -8,11 +8,11 @@
 #include <sstream>
 #include <thread>
 
-#include "output/animation.h"
 #include "core/parallel.h"
+#include "output/animation.h"
+#include "output/view_segments.h"
 #include "render/brute_force_renderer.h"
 #include "render/renderer.h"
-#include "output/view_segments.h"
 
 namespace tvcast {
 
@@ -149,11 +149,7 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
   const Camera camera = fitCamera(study.camera, lo, hi, study.width, study.height);
 
   BenchResult out;
-  out.study = study.name;
-  out.width = study.width;
-  out.height = study.height;
-  out.frames = memory.frames();
-  out.threads = resolveThreads(study.render.threads);
+  static_cast<BenchHead&>(out) = BenchHead::of(memory);
   const auto t0 = Clock::now();
   const Scene data = memory.makeScene();
   out.trl_s = since(t0);
@@ -205,13 +201,18 @@ nlohmann::json timingJson(const MethodTiming& m) {
   return r;
 }
 
-nlohmann::json benchRecordHead(const std::string& study, int width, int height, int frames, int threads) {
+BenchHead BenchHead::of(const LoadedStudy& loaded) {
+  const Study& s = loaded.study;
+  return {s.name, s.width, s.height, loaded.frames(), resolveThreads(s.render.threads)};
+}
+
+nlohmann::json BenchHead::toJson() const {
   return {{"study", study}, {"width", width}, {"height", height}, {"frames", frames}, {"threads", threads},
           {"machine", machineInfo()}};
 }
 
 nlohmann::json BenchResult::toJson() const {
-  nlohmann::json j = benchRecordHead(study, width, height, frames, threads);
+  nlohmann::json j = BenchHead::toJson();
   j["trl_s"] = trl_s;
   j["oracle"] = {{"first_frame_s", oracle.firstFrame_s}, {"next_frames_s", oracle.nextFrames_s},
                  {"total_s", oracle.total_s}, {"changed_share", oracle.changedShare}};

@@ -4,10 +4,10 @@
 #include <string>
 #include <vector>
 
-#include "render/frame_stats.h"
 #include "core/image.h"
-#include "render/render_settings.h"
 #include "core/sequence.h"
+#include "render/frame_stats.h"
+#include "render/render_settings.h"
 #include "study/loaded_study.h"
 #include "study/study.h"
 
@@ -46,9 +46,16 @@ struct OracleTiming {
   double changedShare = 0;  // changed pixels over all pixels, frames after the first
 };
 
-struct BenchResult {
+// What every bench record starts with: the study, image size, frames and threads.
+struct BenchHead {
   std::string study;
   int width = 0, height = 0, frames = 0, threads = 0;
+  static BenchHead of(const LoadedStudy& study);
+  // With the machine.
+  nlohmann::json toJson() const;
+};
+
+struct BenchResult : BenchHead {
   double trl_s = 0;
   OracleTiming oracle;
   std::vector<MethodTiming> methods;
@@ -68,7 +75,5 @@ std::uint64_t imageHash(const Image& image);
 
 // Machine description for benchmark records: CPU model, cores, date.
 nlohmann::json machineInfo();
-// The head of a bench record: study, image size, frames, threads and the machine.
-nlohmann::json benchRecordHead(const std::string& study, int width, int height, int frames, int threads);
 
 }  // namespace tvcast

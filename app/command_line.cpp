@@ -12,23 +12,24 @@ namespace {
 
 void applySize(const std::string& size, Study& study) {
   const auto x = size.find('x');
-  auto side = [&](const std::string& s) {
-    try {
-      std::size_t used = 0;
-      const int v = std::stoi(s, &used);
-      if (used == s.size()) return v;
-    } catch (const std::exception&) {
-    }
-    throw UsageError("--size: expected WxH, got '" + size + "'");
-  };
   if (x == std::string::npos) throw UsageError("--size: expected WxH, got '" + size + "'");
-  study.width = side(size.substr(0, x));
-  study.height = side(size.substr(x + 1));
+  study.width = wholeNumber(size.substr(0, x), "--size", "WxH", size);
+  study.height = wholeNumber(size.substr(x + 1), "--size", "WxH", size);
   if (study.width < 1 || study.height < 1 || study.width > kMaxImageSide || study.height > kMaxImageSide)
     throw UsageError("--size: each side must be in [1, " + std::to_string(kMaxImageSide) + "]");
 }
 
 }  // namespace
+
+int wholeNumber(const std::string& text, const std::string& flag, const std::string& expected, const std::string& whole) {
+  try {
+    std::size_t used = 0;
+    const int v = std::stoi(text, &used);
+    if (used == text.size()) return v;
+  } catch (const std::exception&) {
+  }
+  throw UsageError(flag + ": expected " + expected + ", got '" + whole + "'");
+}
 
 void StudyOverrides::addTo(CLI::App& cmd, const std::vector<std::string>& which) {
   auto has = [&](const char* name) { return std::find(which.begin(), which.end(), name) != which.end(); };

@@ -48,6 +48,8 @@ struct StudyOverrides {
   std::size_t applyTo(Study& study) const;
 };
 
+// The whole of `text` as an int; UsageError "<flag>: expected <expected>, got '<whole>'" otherwise.
+int wholeNumber(const std::string& text, const std::string& flag, const std::string& expected, const std::string& whole);
 // "bf-sl1", ... (UsageError naming `flag` otherwise).
 Method methodNamed(const std::string& name, const std::string& flag);
 // A NIfTI file, a DICOM file or a DICOM folder, read whole.

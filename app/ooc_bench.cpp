@@ -5,10 +5,10 @@
 #include <cstdio>
 #include <sstream>
 
+#include "core/memory.h"
+#include "core/parallel.h"
 #include "output/animation.h"
 #include "study/ooc_study.h"
-#include "core/parallel.h"
-#include "core/memory.h"
 
 namespace tvcast {
 
@@ -18,11 +18,7 @@ OutOfCoreBenchResult runOutOfCoreBench(const LoadedStudy& loaded, const BenchOpt
   const Study& study = loaded.study;
   const OutOfCorePlan plan = planOutOfCore(loaded, budgetOverride);
   OutOfCoreBenchResult out;
-  out.study = study.name;
-  out.width = study.width;
-  out.height = study.height;
-  out.frames = loaded.frames();
-  out.threads = resolveThreads(study.render.threads);
+  static_cast<BenchHead&>(out) = BenchHead::of(loaded);
   out.memoryBudget = plan.memoryBudget;
   out.storeDir = plan.storeDir.string();
   auto t0 = Clock::now();
@@ -85,7 +81,7 @@ OutOfCoreBenchResult runOutOfCoreBench(const LoadedStudy& loaded, const BenchOpt
 }
 
 nlohmann::json OutOfCoreBenchResult::toJson() const {
-  nlohmann::json j = benchRecordHead(study, width, height, frames, threads);
+  nlohmann::json j = BenchHead::toJson();
   j["out_of_core"] = true;
   j["store"] = {{"dir", storeDir}, {"blocks", blocks}, {"spans", spans}, {"bytes", storeBytes},
                 {"seconds", store_s}, {"built", storeBuilt}};

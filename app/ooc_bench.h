@@ -8,9 +8,8 @@
 
 namespace tvcast {
 
-struct OutOfCoreBenchResult {
-  std::string study, storeDir;
-  int width = 0, height = 0, frames = 0, threads = 0;
+struct OutOfCoreBenchResult : BenchHead {
+  std::string storeDir;
   std::size_t memoryBudget = 0, blocks = 0, spans = 0;
   std::uint64_t storeBytes = 0;
   double store_s = 0;           // opening, or building, the store

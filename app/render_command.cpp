@@ -22,18 +22,9 @@ struct RenderOptions {
 // --frames A:B (inclusive, 0-based).
 void applyFrames(const std::string& frames, AnimationOptions& opt) {
   const auto c = frames.find(':');
-  auto frame = [&](const std::string& s) {
-    try {
-      std::size_t used = 0;
-      const int v = std::stoi(s, &used);
-      if (used == s.size()) return v;
-    } catch (const std::exception&) {
-    }
-    throw UsageError("--frames: expected A:B, got '" + frames + "'");
-  };
   if (c == std::string::npos) throw UsageError("--frames: expected A:B, got '" + frames + "'");
-  opt.firstFrame = frame(frames.substr(0, c));
-  opt.lastFrame = frame(frames.substr(c + 1));
+  opt.firstFrame = wholeNumber(frames.substr(0, c), "--frames", "A:B", frames);
+  opt.lastFrame = wholeNumber(frames.substr(c + 1), "--frames", "A:B", frames);
   if (opt.firstFrame < 0 || opt.lastFrame < opt.firstFrame) throw UsageError("--frames: expected 0 <= A <= B");
 }
 

@@ -1,6 +1,6 @@
 #pragma once
-#include "study/modality_kind.h"
 #include "classify/transfer_function.h"
+#include "study/modality_kind.h"
 
 namespace tvcast {
 

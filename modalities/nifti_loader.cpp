@@ -16,8 +16,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/json_object.h"
-#include "nifti_data_check.h"
 #include "core/memory.h"
+#include "nifti_data_check.h"
 
 namespace tvcast {
 

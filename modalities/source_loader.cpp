@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "dicom_loader.h"
 #include "core/json_object.h"
+#include "core/memory.h"
+#include "dicom_loader.h"
 #include "nifti_loader.h"
 #include "phantoms.h"
-#include "core/memory.h"
 
 namespace tvcast {
 

@@ -4,11 +4,11 @@
 
 #include "atlas_labels.h"
 #include "core/json_object.h"
+#include "core/memory.h"
 #include "modality_presets.h"
 #include "nifti_loader.h"
 #include "source_loader.h"
 #include "transform_io.h"
-#include "core/memory.h"
 
 namespace tvcast {
 

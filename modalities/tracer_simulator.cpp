@@ -42,6 +42,81 @@ double TracerSimulation::activity(const std::string& region, double t) const {
   return a0 * (1.0 - std::exp(-t / tin)) * std::exp(-t / tout);
 }
 
+namespace {
+
+// Which atlas regions each voxel of the simulated grid holds, and how much of it: per voxel v its
+// (label, samples of 27) at occupancy[start[v] .. start[v + 1]), from 3x3x3 samples of the
+// atlas's labels (nearest voxel) at the voxel's sub-positions.
+struct RegionOccupancy {
+  std::vector<std::uint32_t> start;
+  std::vector<std::pair<std::uint16_t, std::uint8_t>> occupancy;
+
+  RegionOccupancy(const Volume& atlas, const glm::dmat4& atlasFromSim, int size)
+      : start(std::size_t(size) * std::size_t(size) * std::size_t(size) + 1, 0) {
+    const Dims ad = atlas.dims();
+    std::size_t v = 0;
+    for (int k = 0; k < size; ++k)
+      for (int j = 0; j < size; ++j)
+        for (int i = 0; i < size; ++i, ++v) {
+          std::vector<std::pair<std::uint16_t, std::uint8_t>> here;
+          for (int s = 0; s < 27; ++s) {
+            const glm::dvec3 p(i + (s % 3 - 1) / 3.0, j + ((s / 3) % 3 - 1) / 3.0, k + (s / 9 - 1) / 3.0);
+            const glm::dvec3 a(atlasFromSim * glm::dvec4(p, 1.0));
+            const int ai = int(std::lround(a.x)), aj = int(std::lround(a.y)), ak = int(std::lround(a.z));
+            if (ai < 0 || aj < 0 || ak < 0 || ai >= ad.x || aj >= ad.y || ak >= ad.z) continue;
+            const auto label = std::uint16_t(atlas.get(ai, aj, ak));
+            if (label == 0) continue;
+            auto it = std::find_if(here.begin(), here.end(), [label](const auto& e) { return e.first == label; });
+            if (it == here.end()) here.emplace_back(label, 1);
+            else ++it->second;
+          }
+          occupancy.insert(occupancy.end(), here.begin(), here.end());
+          start[v + 1] = std::uint32_t(occupancy.size());
+        }
+  }
+};
+
+// The scanner's point-spread function: a separable Gaussian of `fwhm_mm` on a grid of
+// `spacing_mm`, with zero outside the grid.
+class GaussianBlur {
+ public:
+  GaussianBlur(double fwhm_mm, double spacing_mm) {
+    const double sigma = fwhm_mm / (2.0 * std::sqrt(2.0 * std::log(2.0))) / spacing_mm;
+    radius_ = std::max(1, int(std::ceil(3.0 * sigma)));
+    kernel_.resize(std::size_t(2 * radius_ + 1));
+    double ksum = 0;
+    for (int r = -radius_; r <= radius_; ++r)
+      ksum += kernel_[std::size_t(r + radius_)] = std::exp(-0.5 * r * r / (sigma * sigma));
+    for (auto& w : kernel_) w /= ksum;
+  }
+  // A cube of `size` voxels, x fastest: x, then y, then z.
+  void apply(std::vector<double>& a, int size) const {
+    axis(a, 1, size);
+    axis(a, std::size_t(size), size);
+    axis(a, std::size_t(size) * std::size_t(size), size);
+  }
+
+ private:
+  void axis(std::vector<double>& a, std::size_t stride, int n) const {
+    std::vector<double> out(a.size());
+    for (std::size_t base = 0; base < a.size(); ++base) {
+      const int pos = int((base / stride) % std::size_t(n));
+      double acc = 0;
+      for (int r = -radius_; r <= radius_; ++r) {
+        const int q = pos + r;
+        if (q < 0 || q >= n) continue;
+        acc += kernel_[std::size_t(r + radius_)] * a[base + std::size_t(std::ptrdiff_t(r) * std::ptrdiff_t(stride))];
+      }
+      out[base] = acc;
+    }
+    a.swap(out);
+  }
+  int radius_ = 1;
+  std::vector<double> kernel_;
+};
+
+}  // namespace
+
 Sequence TracerSimulation::run(const Volume& atlas, const AtlasLabels& labels) const {
   if (size < 2 || size > 512) throw std::invalid_argument("simulation size must be in [2, 512]");
   if (frames < 1 || frames > 1000) throw std::invalid_argument("simulation frames must be in [1, 1000]");
@@ -55,49 +130,8 @@ Sequence TracerSimulation::run(const Volume& atlas, const AtlasLabels& labels) c
   const glm::dmat4 atlasFromSim = atlas.indexFromWorld() * worldFromIndex;
   const Dims d{size, size, size};
   const std::size_t nv = d.count();
-  // Region occupancy per simulated voxel, from 3x3x3 samples of the atlas's labels.
-  std::vector<std::uint32_t> start(nv + 1, 0);
-  std::vector<std::pair<std::uint16_t, std::uint8_t>> occupancy;
-  std::size_t v = 0;
-  for (int k = 0; k < size; ++k)
-    for (int j = 0; j < size; ++j)
-      for (int i = 0; i < size; ++i, ++v) {
-        std::vector<std::pair<std::uint16_t, std::uint8_t>> here;
-        for (int s = 0; s < 27; ++s) {
-          const glm::dvec3 p(i + (s % 3 - 1) / 3.0, j + ((s / 3) % 3 - 1) / 3.0, k + (s / 9 - 1) / 3.0);
-          const glm::dvec3 a(atlasFromSim * glm::dvec4(p, 1.0));
-          const int ai = int(std::lround(a.x)), aj = int(std::lround(a.y)), ak = int(std::lround(a.z));
-          if (ai < 0 || aj < 0 || ak < 0 || ai >= ad.x || aj >= ad.y || ak >= ad.z) continue;
-          const auto label = std::uint16_t(atlas.get(ai, aj, ak));
-          if (label == 0) continue;
-          auto it = std::find_if(here.begin(), here.end(), [label](const auto& e) { return e.first == label; });
-          if (it == here.end()) here.emplace_back(label, 1);
-          else ++it->second;
-        }
-        occupancy.insert(occupancy.end(), here.begin(), here.end());
-        start[v + 1] = std::uint32_t(occupancy.size());
-      }
-  // Gaussian point-spread function on the simulated grid, separable.
-  const double sigma = fwhm_mm / (2.0 * std::sqrt(2.0 * std::log(2.0))) / spacing_mm;
-  const int radius = std::max(1, int(std::ceil(3.0 * sigma)));
-  std::vector<double> kernel(std::size_t(2 * radius + 1));
-  double ksum = 0;
-  for (int r = -radius; r <= radius; ++r) ksum += kernel[std::size_t(r + radius)] = std::exp(-0.5 * r * r / (sigma * sigma));
-  for (auto& w : kernel) w /= ksum;
-  auto blurAxis = [&](std::vector<double>& a, std::size_t stride, int n) {
-    std::vector<double> out(a.size());
-    for (std::size_t base = 0; base < a.size(); ++base) {
-      const int pos = int((base / stride) % std::size_t(n));
-      double acc = 0;
-      for (int r = -radius; r <= radius; ++r) {
-        const int q = pos + r;
-        if (q < 0 || q >= n) continue;
-        acc += kernel[std::size_t(r + radius)] * a[base + std::size_t(std::ptrdiff_t(r) * std::ptrdiff_t(stride))];
-      }
-      out[base] = acc;
-    }
-    a.swap(out);
-  };
+  const RegionOccupancy regions(atlas, atlasFromSim, size);
+  const GaussianBlur psf(fwhm_mm, spacing_mm);
   // Peak activity over regions and frames, for the counts scale.
   const auto times = timing();
   double peak = 0;
@@ -112,11 +146,9 @@ Sequence TracerSimulation::run(const Volume& atlas, const AtlasLabels& labels) c
       if (index >= 0 && index < 65536) regionActivity[std::size_t(index)] = activity(name, t);
     std::vector<double> a(nv, 0.0);
     for (std::size_t n = 0; n < nv; ++n)
-      for (std::uint32_t e = start[n]; e < start[n + 1]; ++e)
-        a[n] += occupancy[e].second / 27.0 * regionActivity[occupancy[e].first];
-    blurAxis(a, 1, size);
-    blurAxis(a, std::size_t(size), size);
-    blurAxis(a, std::size_t(size) * std::size_t(size), size);
+      for (std::uint32_t e = regions.start[n]; e < regions.start[n + 1]; ++e)
+        a[n] += regions.occupancy[e].second / 27.0 * regionActivity[regions.occupancy[e].first];
+    psf.apply(a, size);
     std::mt19937 rng(seed * 7919u + std::uint32_t(f));
     Volume frame(d, VoxelType::UInt16, worldFromIndex);
     for (std::size_t n = 0; n < nv; ++n) {

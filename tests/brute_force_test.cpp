@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "render/brute_force_renderer.h"
 #include "phantoms.h"
 #include "random_scene.h"
+#include "render/brute_force_renderer.h"
 
 using namespace tvcast;
 

@@ -1,9 +1,9 @@
 #include <gtest/gtest.h>
 
 #include "classify/classifier.h"
-#include "trl/cell_activity.h"
 #include "random_scene.h"
 #include "render/temporal_summary.h"
+#include "trl/cell_activity.h"
 
 using namespace tvcast;
 

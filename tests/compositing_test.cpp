@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "render/caster.h"
 #include "classify/classifier.h"
+#include "render/caster.h"
 
 using namespace tvcast;
 

@@ -2,12 +2,12 @@
 
 #include <random>
 
-#include "render/scene_sampler.h"
-#include "render/fusion.h"
 #include "random_scene.h"
+#include "render/fusion.h"
 #include "render/ray_intervals.h"
-#include "study/region.h"
 #include "render/renderer_factory.h"
+#include "render/scene_sampler.h"
+#include "study/region.h"
 
 using namespace tvcast;
 

@@ -4,8 +4,8 @@
 
 #include "atlas_labels.h"
 #include "nifti_loader.h"
-#include "study/region.h"
 #include "render/renderer_factory.h"
+#include "study/region.h"
 #include "test_data.h"
 #include "tracer_simulator.h"
 

@@ -4,11 +4,11 @@
 #include <fstream>
 
 #include "core/json_object.h"
+#include "core/memory.h"
 #include "nifti_loader.h"
 #include "nifti_writer.h"
 #include "source_loader.h"
 #include "test_data.h"
-#include "core/memory.h"
 
 using namespace tvcast;
 namespace fs = std::filesystem;

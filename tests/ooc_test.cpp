@@ -11,8 +11,8 @@
 #include "ooc/ooc_renderer.h"
 #include "phantoms.h"
 #include "random_scene.h"
-#include "study/region.h"
 #include "render/renderer_factory.h"
+#include "study/region.h"
 #include "trl/trl_codec.h"
 
 using namespace tvcast;

@@ -3,12 +3,12 @@
 // threshold and the selection bounds, with random changes, geometry, transfer functions and cameras.
 #include <random>
 
+#include "classify/transfer_function.h"
 #include "core/camera.h"
-#include "study/region.h"
+#include "core/sequence.h"
 #include "render/render_settings.h"
 #include "render/scene.h"
-#include "core/sequence.h"
-#include "classify/transfer_function.h"
+#include "study/region.h"
 
 namespace tvcast::scenes {
 

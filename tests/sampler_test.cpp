@@ -2,8 +2,8 @@
 
 #include <random>
 
-#include "render/sampler.h"
 #include "core/volume.h"
+#include "render/sampler.h"
 
 using namespace tvcast;
 

@@ -2,8 +2,8 @@
 
 #include <random>
 
-#include "random_scene.h"
 #include "phantoms.h"
+#include "random_scene.h"
 #include "trl/trl.h"
 #include "trl/trl_codec.h"
 

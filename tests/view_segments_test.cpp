@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
+#include "output/view_segments.h"
 #include "phantoms.h"
 #include "random_scene.h"
-#include "output/view_segments.h"
 
 using namespace tvcast;
 

@@ -1,9 +1,9 @@
 #pragma once
 #include <vector>
 
+#include "classify/transfer_function.h"
 #include "core/rgba.h"
 #include "core/voxel_type.h"
-#include "classify/transfer_function.h"
 
 namespace tvcast {
 

@@ -5,10 +5,10 @@
 #include <memory>
 #include <tuple>
 
+#include "classify/classifier.h"
 #include "ooc/block_store.h"
 #include "trl/cell_activity.h"
 #include "trl/cell_grid.h"
-#include "classify/classifier.h"
 
 namespace tvcast {
 

@@ -12,7 +12,6 @@
 #include <sstream>
 
 #include "trl/cell_grid.h"
-#include "trl/cell_grid.h"
 #include "trl/trl_codec.h"
 #include "trl/trl_encoder.h"
 

@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "classify/transfer_function.h"
+#include "core/sequence.h"
 #include "ooc/bon_octree.h"
 #include "ooc/frame_block.h"
-#include "core/sequence.h"
-#include "classify/transfer_function.h"
 #include "trl/trl.h"
 
 namespace tvcast {

@@ -4,10 +4,10 @@
 #include <span>
 #include <vector>
 
-#include "trl/cell_activity.h"
-#include "trl/cell_grid.h"
 #include "classify/classifier.h"
 #include "core/dims.h"
+#include "trl/cell_activity.h"
+#include "trl/cell_grid.h"
 #include "trl/trl.h"
 
 namespace tvcast {

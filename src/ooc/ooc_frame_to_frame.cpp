@@ -13,6 +13,8 @@ namespace tvcast {
 // its next cast (INT_MAX: never), its walk at the frame being cast and whether it is due; at a
 // span's first frame, which rays are probed (1) or kept their colour (2), with their probes.
 struct OutOfCoreRenderer::FrameRays {
+  FrameRays(std::size_t pixels, int modalities)
+      : ranges(pixels * std::size_t(modalities)), next(pixels, INT_MAX), state(pixels), due(pixels, 0) {}
   std::vector<SampleRange> ranges;  // pixel p, modality m at p * modalities + m
   std::vector<int> next;
   std::vector<WalkState> state;
@@ -36,12 +38,7 @@ void startWalk(WalkState& st, const SampleRange* ranges, int n, int spanFrames) 
 void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink) {
   const auto& mods = store_->modalities();
   const int n = int(mods.size());
-  const std::size_t pixels = std::size_t(camera_.width) * std::size_t(camera_.height);
-  FrameRays rays;
-  rays.ranges.resize(pixels * std::size_t(n));
-  rays.next.assign(pixels, INT_MAX);
-  rays.state.resize(pixels);
-  rays.due.assign(pixels, 0);
+  FrameRays rays(std::size_t(camera_.width) * std::size_t(camera_.height), n);
   // Across a span boundary the rays are probed (every time-varying modality read from frame files,
   // whose bases mark the cells that change at the span's start).
   rays.canProbe = settings_.method != Method::BfSl1;
@@ -64,7 +61,7 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
     selectDueRays(t, sp, rays, image, stats);
     walkDueRays(sp, t - sp.first, rays, stats);
     finishDueRays(t, sp, rays, image, stats);
-    stats.tbufferBytes = std::int64_t(pixels * (sizeof(int) + std::size_t(n) * sizeof(SampleRange)));
+    stats.tbufferBytes = std::int64_t(rays.next.size() * (sizeof(int) + std::size_t(n) * sizeof(SampleRange)));
     stats.blocksRead = cache_.reads() - reads0;
     stats.bytesRead = cache_.bytesRead() - bytes0;
     stats.residentBytes = std::int64_t(cache_.residentBytes());

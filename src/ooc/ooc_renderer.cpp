@@ -9,13 +9,11 @@
 #include <limits>
 #include <stdexcept>
 
+#include "core/memory.h"
+#include "core/parallel.h"
+#include "core/study_frames.h"
 #include "render/brick_grid.h"
 #include "render/scene_sampler.h"
-#include "render/brute_force_renderer.h"
-#include "core/memory.h"
-#include "core/study_frames.h"
-#include "render/compositing.h"
-#include "core/parallel.h"
 
 namespace tvcast {
 

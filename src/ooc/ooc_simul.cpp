@@ -13,6 +13,15 @@ namespace tvcast {
 
 // Simul's per-pixel state over a span of L frames.
 struct OutOfCoreRenderer::SimulRays {
+  // Per pixel and span frame (acc, done, cast) reserved once for the longest span: no page faults
+  // per span.
+  SimulRays(std::size_t pixels, int modalities, int longestSpan)
+      : ranges(pixels * std::size_t(modalities)), kAt(pixels), kOut(pixels), finished(pixels), finishedOut(pixels),
+        prevIn(pixels), prevOut(pixels), prevFrame(pixels), runNext(pixels), prevDone(pixels) {
+    acc.reserve(pixels * std::size_t(longestSpan));
+    done.reserve(pixels * std::size_t(longestSpan));
+    cast.reserve(pixels * std::size_t(longestSpan));
+  }
   std::vector<SampleRange> ranges;            // pixel p, modality m at p * modalities + m: SL1
   std::vector<int> kAt, kOut;                 // the ray's next sample before / after the unit
   std::vector<std::uint8_t> finished, finishedOut;
@@ -29,19 +38,9 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
   const auto& mods = store_->modalities();
   const int n = int(mods.size());
   const std::size_t pixels = std::size_t(camera_.width) * std::size_t(camera_.height);
-  SimulRays rays;
-  rays.ranges.resize(pixels * std::size_t(n));
-  for (auto* v : {&rays.kAt, &rays.kOut, &rays.prevFrame, &rays.runNext}) v->resize(pixels);
-  for (auto* v : {&rays.finished, &rays.finishedOut, &rays.prevDone}) v->resize(pixels);
-  rays.prevIn.resize(pixels);
-  rays.prevOut.resize(pixels);
-  {  // per pixel and span frame, allocated once for the longest span: no page faults per span
-    int longest = 1;
-    for (const Span& sp : spans_) longest = std::max(longest, sp.frames);
-    rays.acc.reserve(pixels * std::size_t(longest));
-    rays.done.reserve(pixels * std::size_t(longest));
-    rays.cast.reserve(pixels * std::size_t(longest));
-  }
+  int longest = 1;
+  for (const Span& sp : spans_) longest = std::max(longest, sp.frames);
+  SimulRays rays(pixels, n, longest);
   for (int s = spanOf(first); s <= spanOf(last); ++s) {
     const auto start = std::chrono::steady_clock::now();
     const std::int64_t reads0 = cache_.reads(), bytes0 = cache_.bytesRead();

@@ -8,13 +8,13 @@
 
 #include <sstream>
 
-#include "render/index_ray.h"
-#include "study/ooc_study.h"
+#include "core/parallel.h"
 #include "output/image_io.h"
 #include "output/output_stage.h"
-#include "core/parallel.h"
-#include "render/renderer.h"
 #include "output/view_segments.h"
+#include "render/index_ray.h"
+#include "render/renderer.h"
+#include "study/ooc_study.h"
 
 namespace tvcast {
 

@@ -3,8 +3,8 @@
 #include <optional>
 #include <vector>
 
-#include "render/frame_stats.h"
 #include "core/sequence.h"
+#include "render/frame_stats.h"
 #include "study/loaded_study.h"
 #include "study/study.h"
 

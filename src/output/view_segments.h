@@ -3,10 +3,10 @@
 #include <vector>
 
 #include "core/camera.h"
-#include "study/loaded_study.h"
 #include "render/render_settings.h"
 #include "render/renderer.h"
 #include "render/scene.h"
+#include "study/loaded_study.h"
 
 namespace tvcast {
 

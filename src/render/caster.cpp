@@ -6,11 +6,11 @@
 #include <type_traits>
 
 #include "render/brick_grid.h"
-#include "trl/cell_activity.h"
-#include "trl/cell_grid.h"
 #include "render/compositing.h"
 #include "render/modality_visit.h"
 #include "render/ray_intervals.h"
+#include "trl/cell_activity.h"
+#include "trl/cell_grid.h"
 
 namespace tvcast {
 

@@ -3,14 +3,14 @@
 #include <optional>
 #include <vector>
 
-#include "render/brick_grid.h"
-#include "trl/cell_activity.h"
 #include "core/camera.h"
+#include "render/brick_grid.h"
 #include "render/render_settings.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "render/scene_sampler.h"
 #include "render/view_rays.h"
+#include "trl/cell_activity.h"
 
 namespace tvcast {
 

@@ -26,6 +26,7 @@ struct SampleRange {
   bool empty() const { return k0 > k1; }
   SampleRange intersect(const SampleRange& o) const { return {std::max(k0, o.k0), std::min(k1, o.k1)}; }
 };
+
 // SL3 (docs/exactness.md §4): a modality's sample range `r` after a cast at some frame, narrowed to
 // the samples whose cell is still active at a later frame. firstActive..lastActive: the first and
 // last such samples the cast visited (INT_MAX and anything below r.k0 when none); stop: the sample

@@ -7,10 +7,10 @@
 #include <climits>
 
 #include "render/caster.h"
-#include "render/tile_stats.h"
 #include "render/compositing.h"
 #include "render/modality_visit.h"
 #include "render/ray_intervals.h"
+#include "render/tile_stats.h"
 
 namespace tvcast {
 

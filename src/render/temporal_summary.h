@@ -1,10 +1,10 @@
 #pragma once
 #include <optional>
 
-#include "core/box.h"
-#include "trl/cell_grid.h"
 #include "classify/classifier.h"
+#include "core/box.h"
 #include "core/sequence.h"
+#include "trl/cell_grid.h"
 
 namespace tvcast {
 

@@ -2,10 +2,10 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "core/parallel.h"
 #include "render/index_ray.h"
 #include "render/render_settings.h"
 #include "trl/cell_activity.h"
-#include "core/parallel.h"
 
 #include <cmath>
 

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "core/study_frames.h"
 #include "core/json_object.h"
+#include "core/study_frames.h"
 
 namespace tvcast {
 

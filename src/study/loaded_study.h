@@ -2,11 +2,11 @@
 #include <memory>
 #include <vector>
 
-#include "study/region.h"
-#include "render/scene.h"
-#include "core/sequence.h"
-#include "study/study.h"
 #include "classify/transfer_function.h"
+#include "core/sequence.h"
+#include "render/scene.h"
+#include "study/region.h"
+#include "study/study.h"
 
 namespace tvcast {
 

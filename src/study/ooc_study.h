@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "ooc/block_store.h"
-#include "study/loaded_study.h"
 #include "ooc/ooc_renderer.h"
+#include "study/loaded_study.h"
 
 namespace tvcast {
 

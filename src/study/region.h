@@ -5,9 +5,9 @@
 #include <memory>
 #include <vector>
 
-#include "trl/cell_grid.h"
 #include "core/sequence.h"
 #include "core/volume.h"
+#include "trl/cell_grid.h"
 
 namespace tvcast {
 

@@ -5,12 +5,12 @@
 #include <string>
 #include <vector>
 
+#include "classify/transfer_function.h"
 #include "core/camera.h"
 #include "render/fusion.h"
+#include "render/render_settings.h"
 #include "study/modality_kind.h"
 #include "study/region_spec.h"
-#include "render/render_settings.h"
-#include "classify/transfer_function.h"
 
 namespace tvcast {
 

@@ -6,9 +6,9 @@
 #include <stdexcept>
 
 #include "core/ascending_indices.h"
+#include "core/parallel.h"
 #include "core/ranked_bits.h"
 #include "trl/cell_grid.h"
-#include "core/parallel.h"
 
 namespace tvcast {
 

@@ -2,11 +2,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "trl/cell_grid.h"
 #include "classify/classifier.h"
 #include "core/dims.h"
-#include "trl/trl.h"
 #include "core/uninitialized_allocator.h"
+#include "trl/cell_grid.h"
+#include "trl/trl.h"
 
 namespace tvcast {
 

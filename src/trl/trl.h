@@ -7,10 +7,10 @@
 #include <variant>
 #include <vector>
 
+#include "classify/transfer_function.h"
 #include "core/box.h"
 #include "core/ranked_bits.h"
 #include "core/sequence.h"
-#include "classify/transfer_function.h"
 #include "core/uninitialized_allocator.h"
 
 namespace tvcast {
