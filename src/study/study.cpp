@@ -1,47 +1,17 @@
 #include "study/study.h"
 
-#include "core/memory.h"
-#include "trl/trl.h"
-
 #include <cmath>
 #include <fstream>
 
 #include "classify/colormap.h"
 #include "core/json_object.h"
+#include "core/memory.h"
+#include "trl/trl.h"
 
 namespace tvcast {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-std::string toString(Method m) {
-  switch (m) {
-    case Method::BfSl1: return "bf-sl1";
-    case Method::BfSl2: return "bf-sl2";
-    case Method::CohSl1: return "coh-sl1";
-    case Method::CohSl2: return "coh-sl2";
-    case Method::CohSl3: return "coh-sl3";
-    case Method::Simul: return "simul";
-  }
-  return "?";
-}
-
-std::string toString(FusionMode m) { return m == FusionMode::Overlay ? "overlay" : "mix"; }
-
-bool parseFusionMode(const std::string& s, FusionMode& out) {
-  if (s != "overlay" && s != "mix") return false;
-  out = s == "overlay" ? FusionMode::Overlay : FusionMode::Mix;
-  return true;
-}
-
-bool parseMethod(const std::string& s, Method& out) {
-  for (auto m : kAllMethods)
-    if (toString(m) == s) {
-      out = m;
-      return true;
-    }
-  return false;
-}
 
 TransferFunction TransferFunctionSpec::over(TransferFunction tf) const {
   if (opacity) tf.opacity = *opacity;
