@@ -90,6 +90,7 @@ class OutOfCoreRenderer : public Renderer {
   void renderSimul(int first, int last, const FrameSink& sink);
   void simulUnit(const Unit& u, const Span& sp, int t0, int t1, const std::vector<std::vector<int>>& uses,
                  SimulRays& rays, FrameStats& spanStats);
+  void simulUnitFrame(const UnitBlocks& ub, int lt, int L, SimulRays& rays);
   void emitSimulFrames(const Span& sp, int t0, int t1, const SimulRays& rays, const FrameStats& spanStats,
                        double spanSeconds, std::int64_t reads0, std::int64_t bytes0, const FrameSink& sink);
 

@@ -106,49 +106,9 @@ void OutOfCoreRenderer::simulUnit(const Unit& u, const Span& sp, int t0, int t1,
       rays.finishedOut[p] = rays.finished[p];
       if (!rays.finished[p]) rays.unitPixels.push_back(std::uint32_t(p));
     }
-  const int count = int(rays.unitPixels.size());
   for (int lt = t0; lt <= t1; ++lt) {
     seekUnit(cache_, ub, u, n, sp.modalitySpan, lt, copies);
-    // Chunks of the list for the threads; a short list runs on this thread.
-    forEachTile(count, 1, 256, count < 1024 ? 1 : settings_.threads, [&](int i0, int, int i1, int) {
-      std::int64_t tileSamples = 0;
-      for (int i = i0; i < i1; ++i) {
-        const std::size_t p = rays.unitPixels[std::size_t(i)];
-        const int x = int(p % std::size_t(w)), y = int(p / std::size_t(w));
-        const std::size_t q = std::size_t(lt) * pixels + p;
-        if (rays.done[q]) continue;
-        const Rgba in = rays.acc[q];
-        // The run gives the same colour as at the frame before when the colour in front of it
-        // is the same and none of its samples changed since.
-        if (rays.prevFrame[p] == lt - 1 && lt < rays.runNext[p] && std::memcmp(&in, &rays.prevIn[p], sizeof in) == 0) {
-          rays.acc[q] = rays.prevOut[p];
-          rays.done[q] = rays.prevDone[p];
-          rays.prevFrame[p] = lt;
-          continue;
-        }
-        WalkState st;
-        st.acc = in;
-        st.k = rays.kAt[p];
-        st.next = L;
-        for (int m = 0; m < n; ++m) st.firstActive[m] = INT_MAX, st.lastActive[m] = -1;
-        walk<true>(ub.mod, n, fusion_, rayOf(x, y), rays.ranges.data() + p * std::size_t(n), settings_, lt, st);
-        rays.cast[q] = 1;
-        tileSamples += st.samples;
-        rays.acc[q] = st.acc;
-        const bool opaque = st.done && st.stop != INT_MAX;
-        rays.done[q] = opaque;
-        rays.prevIn[p] = in;
-        rays.prevOut[p] = st.acc;
-        rays.prevDone[p] = opaque;
-        rays.prevFrame[p] = lt;
-        rays.runNext[p] = st.next;
-        if (!opaque) {
-          rays.kOut[p] = st.k;
-          rays.finishedOut[p] = st.done;
-        }
-      }
-      rays.samplesAt[std::size_t(lt)] += tileSamples;
-    });
+    simulUnitFrame(ub, lt, sp.frames, rays);
   }
   for (int y = u.y0; y < u.y1; ++y)
     for (int x = u.x0; x < u.x1; ++x) {
@@ -156,6 +116,53 @@ void OutOfCoreRenderer::simulUnit(const Unit& u, const Span& sp, int t0, int t1,
       rays.kAt[p] = rays.kOut[p];
       rays.finished[p] = rays.finishedOut[p];
     }
+}
+
+// Span frame lt of the unit's rays (rays.unitPixels): a run through the unit is recast only when
+// the colour in front of it or one of its samples changed since the frame before.
+void OutOfCoreRenderer::simulUnitFrame(const UnitBlocks& ub, int lt, int L, SimulRays& rays) {
+  const int n = int(views_.size()), w = camera_.width, count = int(rays.unitPixels.size());
+  const std::size_t pixels = std::size_t(w) * std::size_t(camera_.height);
+  // Chunks of the list for the threads; a short list runs on this thread.
+  forEachTile(count, 1, 256, count < 1024 ? 1 : settings_.threads, [&](int i0, int, int i1, int) {
+    std::int64_t tileSamples = 0;
+    for (int i = i0; i < i1; ++i) {
+      const std::size_t p = rays.unitPixels[std::size_t(i)];
+      const int x = int(p % std::size_t(w)), y = int(p / std::size_t(w));
+      const std::size_t q = std::size_t(lt) * pixels + p;
+      if (rays.done[q]) continue;
+      const Rgba in = rays.acc[q];
+      // The run gives the same colour as at the frame before when the colour in front of it
+      // is the same and none of its samples changed since.
+      if (rays.prevFrame[p] == lt - 1 && lt < rays.runNext[p] && std::memcmp(&in, &rays.prevIn[p], sizeof in) == 0) {
+        rays.acc[q] = rays.prevOut[p];
+        rays.done[q] = rays.prevDone[p];
+        rays.prevFrame[p] = lt;
+        continue;
+      }
+      WalkState st;
+      st.acc = in;
+      st.k = rays.kAt[p];
+      st.next = L;
+      for (int m = 0; m < n; ++m) st.firstActive[m] = INT_MAX, st.lastActive[m] = -1;
+      walk<true>(ub.mod, n, fusion_, rayOf(x, y), rays.ranges.data() + p * std::size_t(n), settings_, lt, st);
+      rays.cast[q] = 1;
+      tileSamples += st.samples;
+      rays.acc[q] = st.acc;
+      const bool opaque = st.done && st.stop != INT_MAX;
+      rays.done[q] = opaque;
+      rays.prevIn[p] = in;
+      rays.prevOut[p] = st.acc;
+      rays.prevDone[p] = opaque;
+      rays.prevFrame[p] = lt;
+      rays.runNext[p] = st.next;
+      if (!opaque) {
+        rays.kOut[p] = st.k;
+        rays.finishedOut[p] = st.done;
+      }
+    }
+    rays.samplesAt[std::size_t(lt)] += tileSamples;
+  });
 }
 
 // The span's frames t0..t1 to the sink; the span's work is reported with its first frame.
