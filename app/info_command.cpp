@@ -71,7 +71,7 @@ int runInfo(const std::vector<std::string>& args) {
                 trl.bytes(), trl.rOcc(), trl.paperBytes(), trl.rOccPaper(), raw);
     std::printf("  changing voxels %zu of %zu (%.1f%%), codes %zu\n", trl.stats().changingVoxels, trl.stats().voxels,
                 100.0 * double(trl.stats().changingVoxels) / double(trl.stats().voxels), trl.stats().codes);
-    std::printf("  decoded against raw frames (empty voxels' changes are not coded): max %g, RMS %g\n",
+    std::printf("  decoded against raw frames (empty changes no contributing cell reads are not coded): max %g, RMS %g\n",
                 trl.stats().maxDecodeError, trl.stats().rmsDecodeError);
     auto box = [](const std::optional<Box>& b) {
       if (!b) return std::string("none");

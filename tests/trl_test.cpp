@@ -4,6 +4,8 @@
 
 #include "phantoms.h"
 #include "random_scene.h"
+#include "render/renderer_factory.h"
+#include "study/region.h"
 #include "trl/trl.h"
 #include "trl/trl_codec.h"
 
@@ -91,22 +93,78 @@ TEST(Trl, SeekReportsTheVoxelsThatChange) {
   EXPECT_EQ(changed, (std::vector<std::uint32_t>{2, 3}));
 }
 
-TEST(Trl, EmptyVoxelChangesAreNotCodedAndReported) {
-  // Voxel 0 stays empty (10 -> 20 -> 5), voxel 1 leaves the empty range, voxel 2 never changes.
-  const Sequence s = smallSequence({{10, 10, 100}, {20, 10, 100}, {5, 80, 100}});
+TEST(Trl, EmptyVoxelChangesAreCodedOnlyBesideNonEmptyVoxels) {
+  // Threshold 50. Frame 1: voxel 0 changes 10 -> 20 with only empty neighbours (not coded);
+  // voxel 3 changes 10 -> 30 beside voxel 2 at 100 (coded). Frame 2: voxel 0 changes to 5 while its
+  // neighbour voxel 1 becomes 80 (both coded); voxel 4 changes 10 -> 20 beside voxel 3 at 30, empty
+  // (not coded). Voxel 2 never changes.
+  const Sequence s = smallSequence({{10, 10, 100, 10, 10}, {20, 10, 100, 30, 10}, {5, 80, 100, 30, 20}});
   TransferFunction tf;
   tf.emptyThreshold = 50;
   const Trl trl = Trl::build(s, tf);
-  EXPECT_EQ(trl.decode(1).get(0), 10.0);
-  EXPECT_EQ(trl.decode(2).get(0), 10.0);
-  EXPECT_EQ(trl.decode(2).get(1), 80.0);
-  EXPECT_FALSE(trl.isChanging(0));
+  const std::vector<double> f1 = {10, 10, 100, 30, 10}, f2 = {5, 80, 100, 30, 10};
+  for (std::size_t v = 0; v < 5; ++v) {
+    EXPECT_EQ(trl.decode(1).get(v), f1[v]) << "frame 1 voxel " << v;
+    EXPECT_EQ(trl.decode(2).get(v), f2[v]) << "frame 2 voxel " << v;
+  }
+  EXPECT_TRUE(trl.isChanging(0));
   EXPECT_TRUE(trl.isChanging(1));
   EXPECT_FALSE(trl.isChanging(2));
-  EXPECT_EQ(trl.stats().changingVoxels, 1u);
-  EXPECT_EQ(trl.stats().codes, 4u);  // 1 + 2 + 1
+  EXPECT_TRUE(trl.isChanging(3));
+  EXPECT_FALSE(trl.isChanging(4));
+  EXPECT_EQ(trl.stats().changingVoxels, 3u);
+  EXPECT_EQ(trl.stats().codes, 8u);  // 2 + 2 + 1 + 2 + 1
   EXPECT_DOUBLE_EQ(trl.stats().maxDecodeError, 10.0);
-  EXPECT_NEAR(trl.stats().rmsDecodeError, std::sqrt((100.0 + 25.0) / 9.0), 1e-12);
+  EXPECT_NEAR(trl.stats().rmsDecodeError, std::sqrt((100.0 + 100.0) / 15.0), 1e-12);
+  // A voxel outside the region does not make its neighbours' changes visible.
+  const std::vector<std::uint8_t> inside = {1, 1, 0, 1, 1};
+  const Trl clipped = Trl::build(s, tf, 0.0, &inside);
+  EXPECT_EQ(clipped.decode(1).get(3), 10.0);
+}
+
+// Every sample that can reach a pixel sees the raw values: brute force on the decoded TRL gives
+// brute force's frames on the raw frames, bit for bit, with regions and for any time spans, so a
+// frame depends on its own data only (docs/exactness.md §6).
+TEST(Trl, DecodedFramesRenderAsTheRawFramesForAnySpans) {
+  int nonEmpty = 0, staleSomewhere = 0;
+  for (unsigned seed = 1; seed <= 160; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    std::mt19937 rng(seed);
+    std::vector<std::uint8_t> inside;
+    if (seed % 3 == 0) {
+      const Dims d = scene.sequence.dims();
+      const glm::dmat4& w = scene.sequence.worldFromIndex();
+      const glm::dvec3 centre(w * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1));
+      const double radius = glm::length(glm::dvec3(w * glm::dvec4(d.x, d.y, d.z, 0))) * 0.5;
+      inside = voxelsInside(scenes::randomRegion(rng, centre, radius), scene.sequence.layout());
+    }
+    const std::vector<std::uint8_t>* in = inside.empty() ? nullptr : &inside;
+    ModalityData raw = makeModalityData(scene.sequence, scene.tf, 0.0, in);
+    raw.decoded = scene.sequence;
+    RenderSettings rs = scene.settings;
+    rs.method = Method::BfSl1;
+    auto frames = [&](const ModalityData& data) {
+      std::vector<Image> out;
+      auto r = makeRenderer(data, scene.camera, rs);
+      r->preprocess();
+      r->render(0, data.trl->frames() - 1, [&](int, const Image& im, const FrameStats&) { out.push_back(im); });
+      return out;
+    };
+    const std::vector<Image> ref = frames(raw);
+    for (const Image& im : ref)
+      for (const Rgba& p : im.pixels) nonEmpty += p.a > 0 ? 1 : 0;
+    const int nf = scene.sequence.frameCount();
+    for (int span : {0, std::uniform_int_distribution<int>(1, std::max(1, nf - 1))(rng)}) {
+      const ModalityData coded = makeModalityData(scene.sequence, scene.tf, 0.0, in, span);
+      staleSomewhere += coded.trl->stats().maxDecodeError > 0 ? 1 : 0;
+      const std::vector<Image> got = frames(coded);
+      ASSERT_EQ(got.size(), ref.size());
+      for (std::size_t f = 0; f < ref.size(); ++f)
+        ASSERT_TRUE(got[f] == ref[f]) << "seed " << seed << " spans of " << span << " frame " << f;
+    }
+  }
+  EXPECT_GT(nonEmpty, 1000);      // the scenes are not all empty
+  EXPECT_GT(staleSomewhere, 20);  // and many leave empty changes uncoded
 }
 
 TEST(Trl, TableOneRatiosAsThePaperDefinesThem) {

@@ -104,7 +104,7 @@ struct LoadedBlock {
 // only that frame's slice.
 class BlockStore {
  public:
-  static constexpr int kEncoderVersion = 4;
+  static constexpr int kEncoderVersion = 5;  // 5: empty changes beside non-empty voxels are coded
 
   // Streams every modality's frames into a new store at `dir` (a span is read once per pass of
   // block encoders that fit buildBytes). The store is built beside `dir` and renamed into place

@@ -54,11 +54,13 @@ class FrameArray {
 // has codeNext == frames, which delimits the lists. A changing voxel's cursor is the index of its
 // current code within its list (one byte while frames <= 255, as the paper assumes).
 //
-// Empty voxels (value < emptyThreshold) are not coded, as in the paper: while a voxel stays empty
-// its decoded value is the first value of its empty stretch, a real empty value, so trilinear
-// interpolation stays well defined. Changes of at most `tolerance` that keep a voxel on the same
-// side of the threshold are not coded either (0: lossless for non-empty voxels). The decoded
-// frames are what every method renders.
+// A change that leaves a voxel empty (value < emptyThreshold) is not coded while no voxel it
+// shares an interpolation cell with is non-empty at that frame (inside the region): then no sample
+// that can contribute reads it, and it keeps a stale value that is empty too. Every voxel of a cell
+// that may contribute decodes to its raw value, so the decoded frames render as the raw frames and
+// do not depend on where decoding started (docs/exactness.md §6). Changes of at most `tolerance`
+// that keep a voxel on the same side of the threshold are not coded either (the lossy TRL; 0:
+// lossless). The decoded frames are what every method renders.
 template <class T>
 struct TrlData {
   std::vector<T> current;                // value at the cursor, per voxel; index space, x fastest

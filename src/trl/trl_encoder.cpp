@@ -80,7 +80,26 @@ struct Typed {
     }
   }
 
-  // Codes the changes of frame t (> 0) of the voxels of chunk c into chunkOut[c].
+  // Whether voxel v shares an interpolation cell with a voxel inside the region whose raw value at
+  // this frame is non-empty: one within a step on every axis (docs/exactness.md §6). Only such a
+  // voxel can be read by a sample that contributes.
+  bool besideNonEmpty(const T* x, const std::uint8_t* in, std::size_t v) const {
+    const std::size_t plane = std::size_t(dims.x) * std::size_t(dims.y);
+    const int i = int(v % std::size_t(dims.x)), j = int((v / std::size_t(dims.x)) % std::size_t(dims.y));
+    const int k = int(v / plane);
+    for (int c = std::max(k - 1, 0); c <= std::min(k + 1, dims.z - 1); ++c)
+      for (int b = std::max(j - 1, 0); b <= std::min(j + 1, dims.y - 1); ++b)
+        for (int a = std::max(i - 1, 0); a <= std::min(i + 1, dims.x - 1); ++a) {
+          const std::size_t u = dims.linear(a, b, c);
+          if ((!in || in[u]) && !(double(x[u]) < thr)) return true;
+        }
+    return false;
+  }
+
+  // Codes the changes of frame t (> 0) of the voxels of chunk c into chunkOut[c]. Not coded: a
+  // change that leaves the voxel empty while no voxel it shares a cell with is non-empty (so every
+  // voxel of a cell that may contribute decodes to its raw value), and with a tolerance a small
+  // change that keeps the voxel on its side of the threshold.
   void codeChunk(const T* x, std::size_t c) {
     const std::uint8_t* in = inside.empty() ? nullptr : inside.data();
     // A span's first frame: every voxel restarts from its raw value (outside the region too,
@@ -97,9 +116,9 @@ struct Typed {
       if (!restart) {
         if (out) continue;  // outside the region: empty, its changes are not coded
         const double xv = double(x[v]), cv = double(cv0);
-        const bool bothEmpty = xv < thr && cv < thr;
         const bool small = std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
-        if (bothEmpty || small) {  // not coded: the decoded value stays
+        const bool hidden = xv < thr && cv < thr && !besideNonEmpty(x, in, v);
+        if (small || hidden) {  // not coded: the decoded value stays
           const double err = std::abs(xv - cv);
           st.maxErr = std::max(st.maxErr, err);
           st.sumSq += err * err;
