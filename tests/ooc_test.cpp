@@ -35,7 +35,7 @@ struct StoreDir {
 };
 
 // 1 to 3 modalities on their own random grids, some static, some clipped by random regions; the
-// raw inputs for a store and the same scene in core with the store's time spans.
+// raw inputs for a store and the same scene in core, without time spans: out of core with any spans must give its frames.
 struct OocScene {
   std::vector<StoreInput> inputs;
   Scene scene;
@@ -70,7 +70,7 @@ OocScene makeOocScene(unsigned seed) {
           voxelsInside(scenes::randomRegion(rng, centre, radius), s.sequence.layout()));
     }
     out.inputs.push_back(StoreInput{s.sequence, s.tf, 0.0, inside});
-    out.scene.modalities.push_back(makeModalityData(s.sequence, s.tf, 0.0, inside.get(), out.options.spanFrames));
+    out.scene.modalities.push_back(makeModalityData(s.sequence, s.tf, 0.0, inside.get()));
   }
   return out;
 }
