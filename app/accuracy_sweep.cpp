@@ -98,6 +98,11 @@ std::vector<Setting> sweepSettings(const Study& study, const SweepOptions& opt) 
     s.render.interpolation = base.interpolation == Interpolation::Trilinear ? Interpolation::Nearest : Interpolation::Trilinear;
     settings.push_back(s);
   }
+  {
+    Setting s{"jitter", base.jitter ? "off" : "on", base, 0.0};
+    s.render.jitter = !base.jitter;
+    settings.push_back(s);
+  }
   const std::vector<double> epsilons = opt.quick ? std::vector<double>{0.04} : std::vector<double>{0.01, 0.04, 0.1};
   for (double e : epsilons) settings.push_back({"epsilon", fmt(e), base, e});
   for (int d : opt.quick ? std::vector<int>{2} : std::vector<int>{2, 4}) {

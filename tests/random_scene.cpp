@@ -90,6 +90,7 @@ RandomScene makeRandomScene(unsigned seed, int fixedFrames) {
   s.settings.interpolation = pick(0, 3) ? Interpolation::Trilinear : Interpolation::Nearest;
   s.settings.threads = pick(1, 3);
   s.settings.tileSize = pick(3, 16);
+  s.settings.jitter = seed % 4 != 0;  // both lattices, without changing the scenes' draws
   return s;
 }
 

@@ -67,7 +67,7 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
     // The frame files' cell activity is exact for this transfer function (FrameBlock).
     fromSlices_[m] = mods[m].hasSlices() && tfs[m].emptyThreshold == mods[m].activityThreshold &&
                      tfs[m].selection == mods[m].activitySelection;
-    views_.emplace_back(camera, glm::inverse(mods[m].layout.worldFromIndex), settings.step_mm);
+    views_.emplace_back(camera, glm::inverse(mods[m].layout.worldFromIndex), settings);
   }
   std::vector<int> counts;
   for (const auto& m : mods) counts.push_back(m.frames);
@@ -146,7 +146,7 @@ void OutOfCoreRenderer::preprocess() {
       if (all) span.sampleBox[m] = sampleBoxAround(*all, grid.lo, grid.hi);
       std::vector<OctreeLeaf> leaves;
       for (const auto& b : si.blocks) leaves.push_back({b.path, b.lo, b.hi});
-      const IndexRay r = views_[std::size_t(m)].ray(0, 0);
+      const IndexRay r = views_[std::size_t(m)].unjitteredRay(0, 0);
       const Dims cd = CellGrid::cellDims(sm.layout.dims);
       for (std::size_t i : frontToBack(leaves, {cd.x, cd.y, cd.z}, sm.grain, perspective, r.of, r.df)) {
         const BlockInfo& b = si.blocks[i];

@@ -16,7 +16,7 @@ BruteForceRenderer::BruteForceRenderer(const Scene& scene, const Camera& camera,
   scene.check();
   for (const auto& m : scene.modalities)
     modalities_.push_back(Modality{m.decoded, m.tf, m.region, Classifier::forVoxels(m.tf, settings.step_mm, m.decoded.type(), m.decoded.valueRange()),
-                                   ViewRays(camera, glm::inverse(m.decoded.worldFromIndex()), settings.step_mm), TemporalSummary()});
+                                   ViewRays(camera, glm::inverse(m.decoded.worldFromIndex()), settings), TemporalSummary()});
 }
 
 void BruteForceRenderer::preprocess() {

@@ -9,7 +9,7 @@ CoherentModality::CoherentModality(const ModalityData& data, const Camera& camer
     : trl(data.trl),
       region(data.region),
       classifier(Classifier::forVoxels(data.tf, settings.step_mm, data.decoded.type(), data.decoded.valueRange())),
-      view(camera, glm::inverse(data.trl->layout().worldFromIndex), settings.step_mm) {}
+      view(camera, glm::inverse(data.trl->layout().worldFromIndex), settings) {}
 
 CoherentModel::CoherentModel(const Scene& scene, const Camera& camera, const RenderSettings& settings)
     : fusion(scene.fusion), frames(scene.frames()), threads_(settings.threads) {

@@ -2,8 +2,10 @@
 
 namespace tvcast {
 
-ViewRays::ViewRays(const Camera& cam, const glm::dmat4& indexFromWorld, double step)
-    : camera(cam), step_mm(step), perspective_(cam.projection == Projection::Perspective) {
+ViewRays::ViewRays(const Camera& cam, const glm::dmat4& indexFromWorld, const RenderSettings& settings)
+    : camera(cam), step_mm(settings.step_mm), perspective_(cam.projection == Projection::Perspective),
+      jitter_(settings.jitter) {
+  const double step = settings.step_mm;
   const Camera::Basis b = cam.basis();
   const glm::dmat3 m(indexFromWorld);
   worldForward_ = b.forward;

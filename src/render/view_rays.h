@@ -14,15 +14,19 @@ namespace tvcast {
 // Per-pixel work shared by the methods: the rays of a view in a modality's index space and their
 // space-leaping intervals. The camera's rays are affine in the image-plane coordinates, so each
 // pixel's index-space ray comes from a few precomputed vectors: every method calls ray(x, y) and
-// gets the same bits.
+// gets the same bits. With jitter, sample k of pixel (x, y) lies at t = (k + latticeOffset(x, y))
+// * step from the eye (or the image plane): one lattice per pixel, the same for every method.
 class ViewRays {
  public:
-  ViewRays(const Camera& camera, const glm::dmat4& indexFromWorld, double step_mm);
+  // settings: the step (world mm) and whether the lattice is jittered per pixel.
+  ViewRays(const Camera& camera, const glm::dmat4& indexFromWorld, const RenderSettings& settings);
 
   const Camera camera;
   const double step_mm;
 
-  IndexRay ray(int x, int y) const {
+  IndexRay ray(int x, int y) const { return jitter_ ? jittered(unjitteredRay(x, y), x, y) : unjitteredRay(x, y); }
+  // The pixel's ray from the eye (perspective) or the image plane, its sample k at t = k * step.
+  IndexRay unjitteredRay(int x, int y) const {
     const double sx = 2.0 * (x + 0.5) / camera.width - 1.0, sy = 1.0 - 2.0 * (y + 0.5) / camera.height;
     IndexRay r;
     if (perspective_) {
@@ -44,7 +48,12 @@ class ViewRays {
   }
 
  private:
-  bool perspective_;
+  static IndexRay jittered(IndexRay r, int x, int y) {
+    r.o += latticeOffset(x, y) * r.d;  // sample k at t = (k + offset) * step
+    r.of = glm::vec3(r.o);
+    return r;
+  }
+  bool perspective_, jitter_;
   glm::dvec3 origin_;                                 // index space: the eye, or the image centre
   glm::dvec3 indexForward_, indexRight_, indexUp_;    // index space, per unit of sx, sy
   glm::dvec3 worldForward_, worldRight_, worldUp_;    // world space (perspective normalization)

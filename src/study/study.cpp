@@ -250,6 +250,7 @@ void parseRender(JsonObject o, Study& s) {
   s.width = o.integer("width", s.width, 1, kMaxImageSide);
   s.height = o.integer("height", s.height, 1, kMaxImageSide);
   s.render.threads = o.integer("threads", s.render.threads, 0, 1024);
+  s.render.jitter = o.boolean("jitter").value_or(s.render.jitter);
   o.finish();
 }
 
