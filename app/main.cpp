@@ -36,11 +36,11 @@ int main(int argc, char** argv) {
   tuneAllocator();
   CLI::App app("tvcast — ray-casting time-varying multimodal volumes with frame-to-frame coherence", "tvcast");
   app.set_version_flag("--version", std::string("tvcast ") + TVCAST_VERSION);
-  app.footer(kSynopsis);
   app.require_subcommand(1);
   const std::vector<Command> commands = {addRenderCommand(app),   addInfoCommand(app),     addBenchCommand(app),
                                          addSimulateCommand(app), addRegisterCommand(app), addStoreCommand(app),
                                          addExportCommand(app)};
+  app.footer(kSynopsis);  // after the commands, which would inherit it
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) {
     std::fputs(app.help().c_str(), stderr);

@@ -119,6 +119,27 @@ TEST(Cli, UsageErrorsAndHelp) {
   EXPECT_NE(slurp(t.path / "log").find("/nonexistent.json: cannot open the study file"), std::string::npos);
 }
 
+// Every command's --help comes from its own definitions; a bad value names its option and the
+// command's help, with exit code 2.
+TEST(Cli, EveryCommandHasItsOwnHelp) {
+  TempDir t;
+  const std::vector<std::pair<std::string, std::string>> options = {
+      {"render", "--memory-budget"}, {"info", "FILES"},       {"bench", "--sweep"},   {"simulate", "--fwhm"},
+      {"register", "--moving"},      {"store", "--store"},     {"export", "--out"}};
+  for (const auto& [command, option] : options) {
+    ASSERT_EQ(run(command + " --help", t.path / "log"), 0) << command;
+    const std::string log = slurp(t.path / "log");
+    EXPECT_NE(log.find("tvcast " + command), std::string::npos) << log;
+    EXPECT_NE(log.find(option), std::string::npos) << command << ": " << log;
+    EXPECT_EQ(log.find("Exit codes"), std::string::npos) << command << ": the synopsis is the top level's";
+  }
+  EXPECT_EQ(run("frobnicate", t.path / "log"), 2);
+  EXPECT_NE(slurp(t.path / "log").find("unknown command 'frobnicate'"), std::string::npos) << slurp(t.path / "log");
+  EXPECT_EQ(run("bench x.json --repeat 0", t.path / "log"), 2);
+  EXPECT_NE(slurp(t.path / "log").find("--repeat"), std::string::npos);
+  EXPECT_NE(slurp(t.path / "log").find("tvcast bench --help"), std::string::npos) << slurp(t.path / "log");
+}
+
 TEST(Cli, ShippedStudiesParse) {
   TempDir t;
   for (const char* s : {"fireball", "movingball", "ch2bet-mr", "brain-spect", "brain-spect-mr", "brain-spect-left-hemisphere", "multiball", "fmri-over-mr", "brain-spect-mr-noisy"}) {
