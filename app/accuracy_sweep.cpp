@@ -9,6 +9,7 @@
 #include "core/parallel.h"
 #include "output/animation.h"
 #include "output/image_error.h"
+#include "output/image_io.h"
 #include "output/view_segments.h"
 #include "render/renderer.h"
 
@@ -112,9 +113,21 @@ std::vector<Setting> sweepSettings(const Study& study, const SweepOptions& opt) 
   return settings;
 }
 
+// |image - reference| at 8x, opaque, for the report.
+void writeErrorImage(const std::filesystem::path& file, const RgbImage& reference, const RgbImage& image) {
+  Image out(image.width, image.height);
+  for (std::size_t p = 0; p < out.pixels.size(); ++p) {
+    const glm::vec3 e = glm::min(glm::abs(image.pixels[p] - reference.pixels[p]) * 8.0f, glm::vec3(1.0f));
+    out.pixels[p] = {e.x, e.y, e.z, 1.0f};
+  }
+  std::filesystem::create_directories(file.parent_path());
+  writePng(file, out, glm::dvec3(0.0));
+}
+
 // Every method at one setting, timed (the TRL included) and compared with the reference.
 void sweepPoint(const LoadedStudy& memory, const Setting& set, const std::vector<Method>& methods,
-                const std::vector<RgbImage>& reference, const glm::dvec3& lo, const glm::dvec3& hi, nlohmann::json& points) {
+                const std::vector<RgbImage>& reference, const glm::dvec3& lo, const glm::dvec3& hi,
+                const SweepOptions& opt, nlohmann::json& points) {
   const Study& study = memory.study;
   const auto t0 = Clock::now();
   const Scene scene = memory.makeScene(set.epsilon);
@@ -129,15 +142,21 @@ void sweepPoint(const LoadedStudy& memory, const Setting& set, const std::vector
     double total = trl_s;
     std::vector<ImageError> errors;
     std::vector<std::uint64_t> hashes;
+    // The study's step with the jitter on and off: the error images of the report.
+    const bool errorImage = !opt.errorImages.empty() && m == Method::BfSl1 && (set.knob == "base" || set.knob == "jitter");
     renderSegments(scene, segments, rs, [&](int f, const Image& im, const FrameStats& st) {
       total += st.seconds;
       hashes.push_back(imageHash(im));
-      errors.push_back(ImageError::between(reference[std::size_t(f)],
-                                           RgbImage::over(upsampled(im, study.width, study.height), study.output.background)));
+      const RgbImage rgb = RgbImage::over(upsampled(im, study.width, study.height), study.output.background);
+      errors.push_back(ImageError::between(reference[std::size_t(f)], rgb));
+      if (errorImage && f == 0)
+        writeErrorImage(opt.errorImages / (std::string("error-jitter-") + (rs.jitter ? "on" : "off") + ".png"),
+                        reference[0], rgb);
     }, total);
     if (bfHashes.empty()) bfHashes = hashes;  // the first method run is the setting's BF-SL1
-    double psnr = 0, minPsnr = ImageError::kPerfect, ssim = 0, maxAbs = 0;
+    double psnr = 0, minPsnr = ImageError::kPerfect, ssim = 0, maxAbs = 0, structured = 0;
     for (const auto& e : errors) {
+      structured += e.structured / double(errors.size());
       psnr += e.psnr_dB / double(errors.size());
       minPsnr = std::min(minPsnr, e.psnr_dB);
       ssim += e.ssim / double(errors.size());
@@ -145,9 +164,10 @@ void sweepPoint(const LoadedStudy& memory, const Setting& set, const std::vector
     }
     points.push_back({{"knob", set.knob}, {"value", set.value}, {"method", toString(m)},
                       {"total_s", total}, {"trl_s", trl_s}, {"psnr_db", psnr}, {"min_psnr_db", minPsnr},
-                      {"ssim", ssim}, {"max_abs", maxAbs}, {"identical_to_bf_sl1", hashes == bfHashes}});
-    std::fprintf(stderr, "sweep %s: %s=%s %-7s %.3f s  PSNR %.2f dB  SSIM %.4f\n", study.name.c_str(), set.knob.c_str(),
-                 set.value.c_str(), toString(m).c_str(), total, psnr, ssim);
+                      {"ssim", ssim}, {"max_abs", maxAbs}, {"structured_error", structured},
+                      {"identical_to_bf_sl1", hashes == bfHashes}});
+    std::fprintf(stderr, "sweep %s: %s=%s %-7s %.3f s  PSNR %.2f dB  SSIM %.4f  structured %.3f\n", study.name.c_str(),
+                 set.knob.c_str(), set.value.c_str(), toString(m).c_str(), total, psnr, ssim, structured);
   }
 }
 
@@ -170,7 +190,7 @@ nlohmann::json runAccuracySweep(const LoadedStudy& loaded, const SweepOptions& o
   const std::vector<Method> methods =
       opt.methods.empty() ? std::vector<Method>(std::begin(kAllMethods), std::end(kAllMethods)) : opt.methods;
   out["points"] = nlohmann::json::array();
-  for (const Setting& set : sweepSettings(study, opt)) sweepPoint(memory, set, methods, reference, lo, hi, out["points"]);
+  for (const Setting& set : sweepSettings(study, opt)) sweepPoint(memory, set, methods, reference, lo, hi, opt, out["points"]);
   return out;
 }
 

@@ -63,6 +63,8 @@ int runBenchCommand(const BenchCommandOptions& o) {
   if (o.sweep) {
     SweepOptions so;
     so.quick = o.quick;
+    so.errorImages = (o.json ? std::filesystem::path(*o.json).parent_path() : std::filesystem::path("out") / study.name) /
+                     (study.name + "-errors");
     if (o.methods && *o.methods != "all") so.methods = opt.methods;
     result = runAccuracySweep(d, so);
   } else if (memoryBudget > 0 || study.outOfCore) {

@@ -434,17 +434,26 @@ def main():
     r += ["## Speed against accuracy", "",
           "Reference: BF-SL1 on the raw frames (no TRL), step 1/8 of the finest voxel spacing, no early termination, trilinear. "
           "Knobs, one at a time around each study's settings: step, early-termination opacity, interpolation, image size "
-          "(rendered smaller, compared after nearest-pixel enlargement) and the lossy TRL's "
+          "(rendered smaller, compared after nearest-pixel enlargement), the jitter of the sample lattice and the lossy TRL's "
           "epsilon (changes of at most epsilon times the value range are not coded; new here, the paper has none). At one setting "
-          "every method gives the same frames (checked), so the methods differ in time only. Dashed: the Pareto front.", ""]
+          "every method gives the same frames (checked), so the methods differ in time only. Dashed: the Pareto front. "
+          "Structured: the share of the error's energy left in its 8x8-pixel block means (noise averages out, bands and "
+          "rings do not).", ""]
     for n, s in sweeps.items():
         r += ["### %s (%dx%d)" % (n, s["width"], s["height"]), "", "![%s](charts/speed-accuracy-%s.png)" % (n, n), ""]
         rows = []
         for p in s["points"]:
             if p["method"] in ("bf-sl1", "coh-sl3", "simul"):
                 rows.append([p["knob"], p["value"], p["method"], "%.3f" % p["total_s"], "%.2f" % p["psnr_db"],
-                             "%.2f" % p["min_psnr_db"], "%.4f" % p["ssim"], "%.3f" % p["max_abs"]])
-        r += [md_table(["knob", "value", "method", "total (s)", "PSNR (dB)", "min PSNR", "SSIM", "max abs"], rows), ""]
+                             "%.2f" % p["min_psnr_db"], "%.4f" % p["ssim"], "%.3f" % p.get("structured_error", 0.0),
+                             "%.3f" % p["max_abs"]])
+        r += [md_table(["knob", "value", "method", "total (s)", "PSNR (dB)", "min PSNR", "SSIM", "structured", "max abs"],
+                       rows), ""]
+        errors = os.path.join("raw", "%s-errors" % s["study"])
+        if all(os.path.exists(os.path.join(out, errors, "error-jitter-%s.png" % j)) for j in ("off", "on")):
+            r += ["BF-SL1's error against the reference at the first frame (8x), the lattice at t = k step (left) and "
+                  "jittered per pixel (right):", "",
+                  "![jitter off](%s/error-jitter-off.png) ![jitter on](%s/error-jitter-on.png)" % (errors, errors), ""]
         r += ["Pareto front (time s, PSNR dB): " + ", ".join("(%.3f, %.2f)" % p for p in fronts[n]), ""]
     r += ["## Stability where methods fail", "",
           "Each scene with every method: `=` the frames equal BF-SL1's bit for bit; the figure is the total time relative to "

@@ -27,6 +27,22 @@ ImageError ImageError::between(const RgbImage& ref, const RgbImage& im) {
       e.maxAbs = std::max(e.maxAbs, std::abs(d));
     }
   const double mse = sq / (3.0 * double(std::max<std::size_t>(ref.pixels.size(), 1)));
+  // Energy of the error's 8x8 block means, each counted for its pixels (whole blocks only).
+  double blockEnergy = 0, wholeEnergy = 0;
+  for (int y0 = 0; y0 + 8 <= ref.height; y0 += 8)
+    for (int x0 = 0; x0 + 8 <= ref.width; x0 += 8)
+      for (int c = 0; c < 3; ++c) {
+        double mean = 0;
+        for (int y = y0; y < y0 + 8; ++y)
+          for (int x = x0; x < x0 + 8; ++x) {
+            const std::size_t p = std::size_t(y) * std::size_t(ref.width) + std::size_t(x);
+            const double d = double(ref.pixels[p][c]) - double(im.pixels[p][c]);
+            mean += d / 64.0;
+            wholeEnergy += d * d;
+          }
+        blockEnergy += 64.0 * mean * mean;
+      }
+  e.structured = wholeEnergy > 0 ? std::min(1.0, blockEnergy / wholeEnergy) : 0.0;
   e.psnr_dB = mse > 0 ? std::min(kPerfect, 10.0 * std::log10(1.0 / mse)) : kPerfect;
   // SSIM on luminance (Wang et al. 2004), 8x8 windows with stride 4, uniform weights.
   auto luma = [](const glm::vec3& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; };
