@@ -11,7 +11,7 @@
 namespace tvcast {
 
 // A ray in one modality's continuous index space with one sample per step: sample k >= 0 lies at
-// world t = k * step_mm and at index position o + k * d. Every method samples this one lattice, so
+// index position o + k * d (world t = (k + the pixel's lattice offset) * step_mm from the eye). Every method samples this one lattice, so
 // leaping over samples never shifts the others.
 struct IndexRay {
   glm::dvec3 o{0.0}, d{0.0};  // index space; d is the index-space step per sample

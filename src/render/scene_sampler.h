@@ -38,7 +38,7 @@ struct SceneSampler {
   FusionMode fusion = FusionMode::Overlay;
 };
 
-// A ray in every modality's index space; sample k is the same world point (t = k * step) in all.
+// A ray in every modality's index space; sample k is the same world point (t = (k + offset) * step) in all.
 struct SceneRay {
   IndexRay modality[kMaxModalities];
 };
