@@ -6,11 +6,58 @@
 
 namespace tvcast::scenes {
 
+namespace {
+
+// Uniform draws from one generator; every helper below draws in a fixed order, so a seed always
+// makes the same scene.
+struct Draw {
+  std::mt19937& rng;
+  double uni(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
+  int pick(int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); }
+};
+
+// The camera: outside looking at the volume, inside it, or orthographic along an index axis with
+// its rays on voxel boundaries.
+Camera randomCamera(Draw& r, const Dims& d, const glm::dmat4& worldFromIndex, const glm::dmat3& dir,
+                    const glm::dvec3& spacing) {
+  Camera c;
+  const glm::dvec3 centre(worldFromIndex * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1.0));
+  const double radius = glm::length(glm::dvec3(d.x, d.y, d.z) * spacing);
+  c.width = r.pick(4, 24);
+  c.height = r.pick(4, 24);
+  c.center = centre + glm::dvec3(r.uni(-1, 1), r.uni(-1, 1), r.uni(-1, 1));
+  const int mode = r.pick(0, 3);
+  if (mode == 0) {  // inside the volume
+    c.eye = centre + glm::dvec3(r.uni(-0.2, 0.2), r.uni(-0.2, 0.2), r.uni(-0.2, 0.2)) * radius;
+    c.fovY_deg = r.uni(40, 120);
+  } else if (mode == 1) {  // orthographic along an index axis, rays on voxel boundaries
+    c.projection = Projection::Orthographic;
+    const int axis = r.pick(0, 2);
+    glm::dvec3 a(0.0);
+    a[axis] = 1.0;
+    const glm::dvec3 w = dir * a;
+    c.center = glm::dvec3(worldFromIndex * glm::dvec4(0.5 * (d.x - 1) + 0.5, 0.5 * (d.y - 1) + 0.5, 0.5 * (d.z - 1) + 0.5, 1));
+    c.eye = c.center - w * radius * 2.0;
+    c.up = dir * glm::dvec3(axis == 2 ? 1 : 0, 0, axis == 2 ? 0 : 1);
+    c.orthoHeight_mm = radius * r.uni(0.3, 1.5);
+  } else {
+    const glm::dvec3 dirv = glm::normalize(glm::dvec3(r.uni(-1, 1), r.uni(-1, 1), r.uni(-1, 1)) + 1e-3);
+    c.eye = centre + dirv * radius * r.uni(1.2, 3.0);
+    c.projection = r.pick(0, 1) ? Projection::Perspective : Projection::Orthographic;
+    c.fovY_deg = r.uni(20, 60);
+    c.orthoHeight_mm = radius * r.uni(0.5, 2.0);
+  }
+  if (glm::length(glm::cross(c.center - c.eye, c.up)) < 1e-6) c.up = {1, 0, 0};
+  return c;
+}
+
+}  // namespace
+
 RandomScene makeRandomScene(unsigned seed, int fixedFrames) {
   std::mt19937 rng(seed);
-  auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
-  auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
-
+  Draw r{rng};
+  auto uni = [&](double a, double b) { return r.uni(a, b); };
+  auto pick = [&](int a, int b) { return r.pick(a, b); };
   const Dims d{pick(1, 9), pick(1, 9), pick(1, 9)};
   const int randomFrames = pick(1, 6);
   const int frames = fixedFrames > 0 ? fixedFrames : randomFrames;
@@ -57,34 +104,7 @@ RandomScene makeRandomScene(unsigned seed, int fixedFrames) {
   if (pick(0, 3) > 0) s.tf.selection = {{selLo, selHi}};
   if (pick(0, 3) == 0) s.tf.selection.push_back({selHi + vmax * 0.1, vmax});
 
-  // Camera: outside looking at the volume, inside it, or along voxel faces.
-  const glm::dvec3 centre(worldFromIndex * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1.0));
-  const double radius = glm::length(glm::dvec3(d.x, d.y, d.z) * spacing);
-  s.camera.width = pick(4, 24);
-  s.camera.height = pick(4, 24);
-  s.camera.center = centre + glm::dvec3(uni(-1, 1), uni(-1, 1), uni(-1, 1));
-  const int mode = pick(0, 3);
-  if (mode == 0) {  // inside the volume
-    s.camera.eye = centre + glm::dvec3(uni(-0.2, 0.2), uni(-0.2, 0.2), uni(-0.2, 0.2)) * radius;
-    s.camera.fovY_deg = uni(40, 120);
-  } else if (mode == 1) {  // orthographic along an index axis, rays on voxel boundaries
-    s.camera.projection = Projection::Orthographic;
-    const int axis = pick(0, 2);
-    glm::dvec3 a(0.0);
-    a[axis] = 1.0;
-    const glm::dvec3 w = dir * a;
-    s.camera.center = glm::dvec3(worldFromIndex * glm::dvec4(0.5 * (d.x - 1) + 0.5, 0.5 * (d.y - 1) + 0.5, 0.5 * (d.z - 1) + 0.5, 1));
-    s.camera.eye = s.camera.center - w * radius * 2.0;
-    s.camera.up = dir * glm::dvec3(axis == 2 ? 1 : 0, 0, axis == 2 ? 0 : 1);
-    s.camera.orthoHeight_mm = radius * uni(0.3, 1.5);
-  } else {
-    const glm::dvec3 dirv = glm::normalize(glm::dvec3(uni(-1, 1), uni(-1, 1), uni(-1, 1)) + 1e-3);
-    s.camera.eye = centre + dirv * radius * uni(1.2, 3.0);
-    s.camera.projection = pick(0, 1) ? Projection::Perspective : Projection::Orthographic;
-    s.camera.fovY_deg = uni(20, 60);
-    s.camera.orthoHeight_mm = radius * uni(0.5, 2.0);
-  }
-  if (glm::length(glm::cross(s.camera.center - s.camera.eye, s.camera.up)) < 1e-6) s.camera.up = {1, 0, 0};
+  s.camera = randomCamera(r, d, worldFromIndex, dir, spacing);
   s.settings.step_mm = uni(0.2, 2.0) * std::min({spacing.x, spacing.y, spacing.z});
   s.settings.maxOpacity = float(uni(0.3, 1.0));
   s.settings.interpolation = pick(0, 3) ? Interpolation::Trilinear : Interpolation::Nearest;
@@ -93,6 +113,7 @@ RandomScene makeRandomScene(unsigned seed, int fixedFrames) {
   s.settings.jitter = seed % 4 != 0;  // both lattices, without changing the scenes' draws
   return s;
 }
+
 
 TransferFunction fireballTf() {
   TransferFunction tf;
