@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <climits>
+#include <cmath>
 
 #include "core/box.h"
 #include "core/dims.h"
@@ -26,6 +27,15 @@ struct SampleRange {
   bool empty() const { return k0 > k1; }
   SampleRange intersect(const SampleRange& o) const { return {std::max(k0, o.k0), std::min(k1, o.k1)}; }
 };
+
+// The lattice offset of pixel (x, y), in [0, 1) steps: interleaved gradient noise (Jimenez 2014),
+// a low-discrepancy pattern of the pixel index alone, so every method, thread count, tile and
+// out-of-core unit samples the same points.
+inline double latticeOffset(int x, int y) {
+  const double a = 0.06711056 * double(x) + 0.00583715 * double(y);
+  const double b = 52.9829189 * (a - std::floor(a));
+  return b - std::floor(b);
+}
 
 // SL3 (docs/exactness.md §4): a modality's sample range `r` after a cast at some frame, narrowed to
 // the samples whose cell is still active at a later frame. firstActive..lastActive: the first and

@@ -1,5 +1,4 @@
 #pragma once
-#include <cmath>
 #include <string>
 
 #include "render/sampler.h"
@@ -20,18 +19,10 @@ struct RenderSettings {
   Interpolation interpolation = Interpolation::Trilinear;
   int threads = 0;               // 0: all hardware threads
   int tileSize = 16;             // pixels per tile side for the dynamic scheduler
-  // Each pixel's sample lattice starts at a fraction of a step of its own (latticeOffset), so the
-  // sample shells around the eye do not cut iso-surfaces in rings; false: every lattice at t = 0.
+  // Each pixel's sample lattice starts at a fraction of a step of its own (latticeOffset,
+  // index_ray.h), so the sample shells around the eye do not cut iso-surfaces in rings; false:
+  // every lattice at t = 0.
   bool jitter = true;
 };
-
-// The lattice offset of pixel (x, y), in [0, 1) steps: interleaved gradient noise (Jimenez 2014),
-// a low-discrepancy pattern of the pixel index alone, so every method, thread count, tile and
-// out-of-core unit samples the same points.
-inline double latticeOffset(int x, int y) {
-  const double a = 0.06711056 * double(x) + 0.00583715 * double(y);
-  const double b = 52.9829189 * (a - std::floor(a));
-  return b - std::floor(b);
-}
 
 }  // namespace tvcast

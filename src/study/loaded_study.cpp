@@ -4,15 +4,16 @@
 #include <stdexcept>
 
 #include "core/json_object.h"
-#include "core/study_frames.h"
 
 namespace tvcast {
 
-int LoadedStudy::frames() const {
+StudyFrames LoadedStudy::studyFrames() const {
   std::vector<int> counts;
   for (const auto& s : sequences) counts.push_back(s.frameCount());
-  return StudyFrames::of(counts).frames;
+  return StudyFrames::of(counts);
 }
+
+int LoadedStudy::frames() const { return studyFrames().frames; }
 
 std::vector<TransferFunction> LoadedStudy::transferFunctionsAt(int t) const {
   std::vector<TransferFunction> out = tfs;
@@ -36,15 +37,16 @@ std::vector<std::uint8_t> LoadedStudy::insideMask(std::size_t i) const {
 }
 
 Scene LoadedStudy::makeScene(double toleranceFraction, int spanFrames) const {
+  const StudyFrames f = studyFrames();
+  if (f.misfit >= 0) {
+    const std::size_t i = std::size_t(f.misfit);
+    throw InputError(study.file.string() + ": /modalities/" + std::to_string(i) + ": " +
+                     f.why(study.modalities[i].name, sequences[i].frameCount()));
+  }
   Scene scene;
   scene.fusion = study.fusion;
   for (std::size_t i = 0; i < sequences.size(); ++i) {
     const Sequence& s = sequences[i];
-    StudyFrames f;
-    f.frames = frames();
-    if (s.frameCount() != 1 && s.frameCount() != f.frames)
-      throw InputError(study.file.string() + ": /modalities/" + std::to_string(i) + ": " +
-                       f.why(study.modalities[i].name, s.frameCount()));
     const ValueRange range = s.valueRange();
     const double tolerance = toleranceFraction * (range.hi - range.lo);
     // The TRL codes the changes of every voxel that is non-empty under any of the modality's

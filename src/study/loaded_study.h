@@ -4,6 +4,7 @@
 
 #include "classify/transfer_function.h"
 #include "core/sequence.h"
+#include "core/study_frames.h"
 #include "render/scene.h"
 #include "study/region.h"
 #include "study/study.h"
@@ -29,6 +30,8 @@ struct LoadedStudy {
 
   // The study's frames (those of its time-varying modalities).
   int frames() const;
+  // Those frames, and the first modality whose frames do not fit the others'.
+  StudyFrames studyFrames() const;
   // Builds every modality's TRL with its region applied: what every method renders. Changes of at
   // most toleranceFraction times a modality's value range are not coded (the lossy TRL's epsilon;
   // 0: lossless). Throws InputError naming the study file when the modalities do not fit together.
