@@ -11,12 +11,14 @@ TransferFunction presetTransferFunction(ModalityKind kind, ValueRange range) {
     case ModalityKind::MR:
       tf.colormap = "grey";
       tf.emptyThreshold = at(0.08);
-      tf.opacity = {{at(0.08), 0.0}, {at(0.35), 0.04}, {at(1.0), 0.12}};
+      tf.opacity = {{at(0.08), 0.0}, {at(0.25), 0.1}, {at(0.55), 0.3}, {at(1.0), 0.4}};
+      tf.shading = TransferFunction::Shading{};  // anatomy reads as a lit surface
       break;
     case ModalityKind::CT:
       tf.colormap = "bone";
       tf.emptyThreshold = at(0.3);
       tf.opacity = {{at(0.3), 0.0}, {at(0.6), 0.2}, {at(1.0), 0.6}};
+      tf.shading = TransferFunction::Shading{};
       break;
     case ModalityKind::SPECT:
       tf.colormap = "hot";

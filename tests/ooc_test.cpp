@@ -56,7 +56,9 @@ OocScene makeOocScene(unsigned seed) {
   out.options.buildBytes = std::size_t(pick(0, 1) ? 1 << 20 : pick(1, 4000));
   for (int m = 0; m < n; ++m) {
     const bool isStatic = n > 1 && pick(0, 2) == 0;
-    const auto s = scenes::makeRandomScene(seed * 31u + unsigned(m) + 7u, isStatic ? 1 : frames);
+    auto s = scenes::makeRandomScene(seed * 31u + unsigned(m) + 7u, isStatic ? 1 : frames);
+    s.tf.shading.reset();  // out of core does not shade yet (OutOfCore.ShadingIsRefusedByName)
+    s.tf.gradientOpacity.clear();
     if (m == 0) {
       out.camera = s.camera;
       out.settings = s.settings;
@@ -152,6 +154,19 @@ TEST(OutOfCore, EveryMethodEqualsInCoreOnRandomScenesAndBudgets) {
   EXPECT_GT(nonEmpty, 1000);  // the scenes are not all empty
   EXPECT_GT(multiBlock, 80);  // most stores split into several blocks
   EXPECT_GT(evicting, 20);    // and some budgets make blocks be read more than once
+}
+
+TEST(OutOfCore, ShadingIsRefusedByName) {
+  OocScene s = singleModalityScene(makeFireball(12, 2), 0, 1 << 20, 110, 16, 1.0);
+  StoreDir dir;
+  auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "test"));
+  s.scene.modalities[0].tf.shading = TransferFunction::Shading{};
+  try {
+    renderOutOfCore(store, s, Method::CohSl3, 0);
+    FAIL() << "a shaded modality was rendered out of core";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("does not shade"), std::string::npos) << e.what();
+  }
 }
 
 TEST(OutOfCore, FrameToFrameReadsOnlyEachFramesSlices) {

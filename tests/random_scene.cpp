@@ -111,6 +111,23 @@ RandomScene makeRandomScene(unsigned seed, int fixedFrames) {
   s.settings.threads = pick(1, 3);
   s.settings.tileSize = pick(3, 16);
   s.settings.jitter = seed % 4 != 0;  // both lattices, without changing the scenes' draws
+  // Shading, gradient opacity and MIP, from a generator of their own (the scenes' draws stay).
+  std::mt19937 lookRng(seed * 2654435761u + 17u);
+  Draw look{lookRng};
+  if (seed % 5 == 1 || seed % 5 == 2) {
+    TransferFunction::Shading sh;
+    sh.ambient = look.uni(0.0, 0.5);
+    sh.diffuse = look.uni(0.2, 1.0);
+    sh.specular = look.uni(0.0, 0.8);
+    sh.shininess = look.uni(1.0, 60.0);
+    if (look.pick(0, 1)) sh.light = glm::normalize(glm::dvec3(look.uni(-1, 1), look.uni(-1, 1), look.uni(-1, 1)) + 1e-3);
+    s.tf.shading = sh;
+  }
+  if (seed % 5 == 2 || seed % 11 == 4) {
+    const double g = vmax / std::min({spacing.x, spacing.y, spacing.z});  // a large gradient, value units per mm
+    s.tf.gradientOpacity = {{g * look.uni(0.0, 0.1), look.uni(0.0, 0.5)}, {g * look.uni(0.1, 0.5), 1.0}};
+  }
+  if (seed % 7 == 3) s.settings.compositing = Compositing::Mip;
   return s;
 }
 

@@ -22,6 +22,11 @@ double TransferFunction::opacityAt(double v) const {
   return piecewise(opacity, v, [](const OpacityPoint& p) { return p.opacity; });
 }
 
+double TransferFunction::gradientOpacityAt(double magnitude) const {
+  if (gradientOpacity.empty()) return 1.0;
+  return piecewise(gradientOpacity, magnitude, [](const OpacityPoint& p) { return p.opacity; });
+}
+
 glm::dvec3 TransferFunction::colorAt(double v) const {
   if (!colors.empty()) return piecewise(colors, v, [](const ColorPoint& p) { return p.rgb; });
   const auto cm = Colormap::named(colormap);

@@ -1,6 +1,7 @@
 #pragma once
 #include <glm/glm.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,7 +31,24 @@ struct TransferFunction {
   std::vector<ValueRange> selection;    // empty: every value is selected
   double opacityUnit_mm = 1.0;
 
+  // Blinn-Phong lighting of the samples by the gradient of the modality's own field
+  // (docs/exactness.md §7). Colours are scaled by ambient + diffuse * max(N.L, 0) and gain
+  // specular * max(N.H, 0)^shininess of white, premultiplied by the sample's opacity. N faces the
+  // viewer (two-sided). Light: at the eye, or from `light` (a world LPS direction towards it).
+  struct Shading {
+    double ambient = 0.25, diffuse = 0.75, specular = 0.3, shininess = 24.0;
+    std::optional<glm::dvec3> light;  // unit length; nullopt: at the eye
+    bool operator==(const Shading&) const = default;
+  };
+  std::optional<Shading> shading;       // nullopt: unshaded (emission)
+  // Opacity scale over the gradient magnitude (value units per mm), in [0, 1], ascending values;
+  // empty: 1 everywhere.
+  std::vector<OpacityPoint> gradientOpacity;
+
   double opacityAt(double v) const;
+  double gradientOpacityAt(double magnitude) const;
+  // Whether a sample needs the field's gradient: shaded, or a gradient opacity.
+  bool usesGradient() const { return shading.has_value() || !gradientOpacity.empty(); }
   glm::dvec3 colorAt(double v) const;
   bool selected(double v) const;
   bool empty(double v) const { return v < emptyThreshold; }

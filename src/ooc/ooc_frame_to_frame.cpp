@@ -195,13 +195,14 @@ void OutOfCoreRenderer::finishDueRays(int t, const Span& sp, FrameRays& rays, Im
     SampleRange* rp = rays.ranges.data() + p * std::size_t(n);
     for (int m = 0; m < n; ++m) rp[m] = refineSl3(rp[m], st.firstActive[m], st.lastActive[m], st.stop);
   };
+  const auto classifierOf = [&](int m) -> const Classifier& { return classifiers_[std::size_t(m)]; };
   std::int64_t samples = 0;
   for (std::size_t p = 0; p < rays.due.size(); ++p) {
     if (!rays.due[p]) continue;
     const WalkState& st = rays.state[p];
     if (!st.done)
       throw std::logic_error("out-of-core rendering: a ray's samples were not all visited (block order or footprint)");
-    image.pixels[p] = st.acc;
+    image.pixels[p] = finishRayWith(n, fusion_, st.acc, settings_.compositing, classifierOf);
     samples += st.samples;
     if (bf) {
       rays.next[p] = t + 1;

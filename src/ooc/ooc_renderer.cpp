@@ -63,7 +63,11 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
   if (mods.empty() || mods.size() > std::size_t(kMaxModalities) || tfs.size() != mods.size())
     throw std::invalid_argument("out-of-core rendering: one transfer function per stored modality, 1 to 4 modalities");
   for (std::size_t m = 0; m < mods.size(); ++m) {
-    classifiers_.push_back(Classifier::forVoxels(tfs[m], settings.step_mm, mods[m].layout.type, mods[m].valueRange));
+    if (tfs[m].usesGradient())
+      throw std::invalid_argument("out-of-core rendering does not shade yet: modality '" + mods[m].name +
+                                  "' has shading or a gradient opacity (render it in core, or turn them off)");
+    classifiers_.push_back(Classifier::forVoxels(tfs[m], classifierStep(settings, tfs[m].opacityUnit_mm),
+                                                 mods[m].layout.type, mods[m].valueRange));
     // The frame files' cell activity is exact for this transfer function (FrameBlock).
     fromSlices_[m] = mods[m].hasSlices() && tfs[m].emptyThreshold == mods[m].activityThreshold &&
                      tfs[m].selection == mods[m].activitySelection;

@@ -172,6 +172,7 @@ void OutOfCoreRenderer::emitSimulFrames(const Span& sp, int t0, int t1, const Si
   const int n = int(views_.size());
   const std::size_t pixels = std::size_t(camera_.width) * std::size_t(camera_.height);
   Image image(camera_.width, camera_.height);
+  const auto classifierOf = [&](int m) -> const Classifier& { return classifiers_[std::size_t(m)]; };
   for (int lt = t0; lt <= t1; ++lt) {
     FrameStats stats = spanStats;
     stats.frame = sp.first + lt;
@@ -179,7 +180,7 @@ void OutOfCoreRenderer::emitSimulFrames(const Span& sp, int t0, int t1, const Si
     beginCasts(pixels);
     for (std::size_t p = 0; p < pixels; ++p) {
       const std::size_t q = std::size_t(lt) * pixels + p;
-      image.pixels[p] = rays.acc[q];
+      image.pixels[p] = finishRayWith(n, fusion_, rays.acc[q], settings_.compositing, classifierOf);
       if (rays.cast[q]) {
         ++stats.raysCast;
         markCast(p);

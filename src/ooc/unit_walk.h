@@ -119,7 +119,8 @@ inline int leapTarget(const UnitModality* u, int n, const SceneRay& ray, const S
   return to;
 }
 
-// Continues a ray over its samples in the unit, from st.k, onto st.acc. Stops at the first sample
+// Continues a ray over its samples in the unit, from st.k, onto st.acc (compositing.h; under MIP
+// the modalities' maxima, which finishRayWith turns into the pixel). Stops at the first sample
 // outside the unit (st.k is then that sample), at early termination or past the ray's last sample
 // (st.done). With Predict (the TRL methods at span frame t), samples of cells inactive from t on
 // are exactly zero and are not taken, and st.next takes the minimum of the samples' next relevant
@@ -129,6 +130,7 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
           const RenderSettings& settings, int t, WalkState& st) {
   const float maxA = settings.maxOpacity;
   const Interpolation interp = settings.interpolation;
+  const bool mip = settings.compositing == Compositing::Mip;  // no early termination
   for (;;) {
     ModalityMask present;
     CellPosition cp[kMaxModalities];
@@ -163,12 +165,17 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
       } else {
         if (um.region && !um.region->at(cellIndex(um.region->cells, cp[m]))) continue;
       }
-      s[m] = um.classifier->classify(sampleView(VolumeView{um.data, um.type, um.voxels}, cp[m], interp));
+      const float v = sampleView(VolumeView{um.data, um.type, um.voxels}, cp[m], interp);
+      if (mip) {
+        if (um.classifier->classify(v).a > 0.0f) mipTake(st.acc, m, v);
+      } else {
+        s[m] = um.classifier->classify(v);
+      }
       active |= ModalityMask(1u << m);
       ++st.samples;
     }
     st.k = k + 1;
-    if (!active) continue;
+    if (!active || mip) continue;
     const Rgba f = n == 1 ? s[0] : fuseSamples(fusion, s, active);
     if (compositeSample(st.acc, f, maxA)) {
       st.done = true;

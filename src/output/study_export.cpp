@@ -23,6 +23,7 @@ void exportStudy(const LoadedStudy& d, const std::filesystem::path& dir) {
   j["frames"] = d.frames();
   j["step_mm"] = study.render.step_mm;
   j["max_opacity"] = study.render.maxOpacity;
+  j["compositing"] = study.render.compositing == Compositing::Mip ? "mip" : "emission";
   j["camera"] = {{"eye", {cam.eye.x, cam.eye.y, cam.eye.z}}, {"center", {cam.center.x, cam.center.y, cam.center.z}},
                  {"up", {cam.up.x, cam.up.y, cam.up.z}}, {"fov_deg", cam.fovY_deg},
                  {"projection", cam.projection == Projection::Perspective ? "perspective" : "orthographic"}};
@@ -40,6 +41,11 @@ void exportStudy(const LoadedStudy& d, const std::filesystem::path& dir) {
     for (int r = 0; r < 4; ++r) w.push_back({s.worldFromIndex()[0][r], s.worldFromIndex()[1][r], s.worldFromIndex()[2][r], s.worldFromIndex()[3][r]});
     m["world_from_index"] = w;
     m["opacity_unit_mm"] = tf.opacityUnit_mm;
+    if (tf.shading)  // Blinn-Phong lighting with the light at the eye unless "light" is given
+      m["shading"] = {{"ambient", tf.shading->ambient}, {"diffuse", tf.shading->diffuse},
+                      {"specular", tf.shading->specular}, {"shininess", tf.shading->shininess},
+                      {"light", tf.shading->light ? nlohmann::json{tf.shading->light->x, tf.shading->light->y, tf.shading->light->z}
+                                                  : nlohmann::json(nullptr)}};
     // The transfer function over 256 values of the range: what tvcast classifies (selection and
     // empty threshold applied) before the step correction.
     const ValueRange vr = s.valueRange();

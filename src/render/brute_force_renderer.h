@@ -34,6 +34,7 @@ class BruteForceRenderer : public Renderer {
     Classifier classifier;
     ViewRays view;
     TemporalSummary summary;
+    std::shared_ptr<const SampleShader> shader;  // nullptr: unshaded
   };
   RenderSettings settings_;
   FusionMode fusion_;

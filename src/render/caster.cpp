@@ -21,28 +21,26 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
                      const RenderSettings& settings) {
   RayResult out;
   Rgba acc;
-  const float maxA = settings.maxOpacity;
-  const Interpolation interp = settings.interpolation;
   const int n = kSingle<T0> ? 1 : scene.count;
   RayIntervals intervals(ranges, n, settings.step_mm);
   while (const auto iv = intervals.next()) {
     for (int k = iv->samples.k0; k <= iv->samples.k1; ++k) {
-      Rgba s[kSlots<T0>];
+      CellPosition cp[kSlots<T0>];
+      ModalityMask taken = 0;
       for (int m = 0; m < n; ++m) {
         if (!((iv->modalities >> m) & 1u)) continue;
         const ModalitySampler& ms = scene.modality[m];
-        const CellPosition c = locate(ms.volume.dims, ray.modality[m].position(k));
-        if (ms.region && !ms.region->at(cellIndex(ms.region->cells, c))) continue;
-        s[m] = ms.classifier->classify(sampleOf<T0>(ms, c, interp));
-        ++out.samples;
+        cp[m] = locate(ms.volume.dims, ray.modality[m].position(k));
+        if (ms.region && !ms.region->at(cellIndex(ms.region->cells, cp[m]))) continue;
+        taken |= ModalityMask(1u << m);
       }
-      if (compositeSample(acc, fusedSample<T0>(scene, s, iv->modalities), maxA)) {
+      if (takePoint<T0>(scene, ray, cp, taken, settings, acc, out.samples)) {
         out.color = acc;
         return out;
       }
     }
   }
-  out.color = acc;
+  out.color = finishRay(scene, acc, settings.compositing);
   return out;
 }
 
@@ -73,8 +71,6 @@ RayPrediction predictT(const SceneSampler& scene, const SceneRay& ray, const Sam
   const int n = kSingle<T0> ? 1 : scene.count;
   const int frames = scene.modality[0].activity->frames;
   Rgba acc = from.acc;
-  const float maxA = settings.maxOpacity;
-  const Interpolation interp = settings.interpolation;
   int firstActive[kMaxModalities], lastActive[kMaxModalities];
   for (int m = 0; m < n; ++m) firstActive[m] = INT_MAX, lastActive[m] = -1;
   bool terminated = false;
@@ -114,21 +110,14 @@ RayPrediction predictT(const SceneSampler& scene, const SceneRay& ray, const Sam
         bestK = k;
         accBeforeBest = acc;
       }
-      Rgba s[kSlots<T0>];
-      for (int m = 0; m < n; ++m) {
-        if (!((active >> m) & 1u)) continue;
-        const ModalitySampler& ms = scene.modality[m];
-        s[m] = ms.classifier->classify(sampleOf<T0>(ms, cp[m], interp));
-        ++out.samples;
-      }
-      if (compositeSample(acc, fusedSample<T0>(scene, s, active), maxA)) {
+      if (takePoint<T0>(scene, ray, cp, active, settings, acc, out.samples)) {
         terminated = true;
         stop = k;
         break;
       }
     }
   }
-  out.color = acc;
+  out.color = finishRay(scene, acc, settings.compositing);
   out.next = std::min(from.prefixNext, best);
   // Resume where the next change is when it is among the samples visited; when it is among the
   // samples before from.k (or there is none), the next cast starts over.

@@ -8,8 +8,10 @@ namespace tvcast {
 CoherentModality::CoherentModality(const ModalityData& data, const Camera& camera, const RenderSettings& settings)
     : trl(data.trl),
       region(data.region),
-      classifier(Classifier::forVoxels(data.tf, settings.step_mm, data.decoded.type(), data.decoded.valueRange())),
-      view(camera, glm::inverse(data.trl->layout().worldFromIndex), settings) {}
+      classifier(Classifier::forVoxels(data.tf, classifierStep(settings, data.tf.opacityUnit_mm), data.decoded.type(), data.decoded.valueRange())),
+      view(camera, glm::inverse(data.trl->layout().worldFromIndex), settings),
+      shader(settings.compositing == Compositing::Emission ? makeShader(data, camera) : nullptr),
+      gradientStencil(shader && data.trl->frames() > 1) {}
 
 CoherentModel::CoherentModel(const Scene& scene, const Camera& camera, const RenderSettings& settings)
     : fusion(scene.fusion), frames(scene.frames()), threads_(settings.threads) {
@@ -23,7 +25,7 @@ void CoherentModel::prepare(bool withBricks) {
     m.sampleBox.reset();
     if (m.trl->nonEmptyVoxels()) m.sampleBox = sampleBoxAround(*m.trl->nonEmptyVoxels(), grid.lo, grid.hi);
     if (frames == 1) continue;  // one frame: cast once, nothing to predict (no cell activity)
-    m.activity = CellActivity::build(*m.trl, m.classifier, m.region.get(), frames, threads_);
+    m.activity = CellActivity::build(*m.trl, m.classifier, m.region.get(), frames, threads_, m.gradientStencil ? 1 : 0);
     if (withBricks) m.bricks = BrickGrid::build(m.activity);
   }
   prepared_ = true;
@@ -48,6 +50,7 @@ SceneSampler CoherentModel::sampler(bool withBricks, bool regions) const {
     o.activity = &m.activity;
     o.bricks = withBricks ? &m.bricks : nullptr;
     o.region = regions ? m.region.get() : nullptr;
+    o.shader = m.shader.get();
   }
   return s;
 }

@@ -1,6 +1,7 @@
 #pragma once
 #include <string>
 
+#include "render/compositing.h"
 #include "render/sampler.h"
 
 namespace tvcast {
@@ -23,6 +24,16 @@ struct RenderSettings {
   // index_ray.h), so the sample shells around the eye do not cut iso-surfaces in rings; false:
   // every lattice at t = 0.
   bool jitter = true;
+  // Emission-absorption, or MIP: the colour of the maximum of the classified samples' values (no
+  // early termination; opacities as the transfer function gives them per opacity unit, not
+  // corrected for the step).
+  Compositing compositing = Compositing::Emission;
 };
+
+// The step a modality's classifier corrects opacity for: the sampling step, or under MIP the
+// transfer function's opacity unit (no correction).
+inline double classifierStep(const RenderSettings& s, double opacityUnit_mm) {
+  return s.compositing == Compositing::Mip ? opacityUnit_mm : s.step_mm;
+}
 
 }  // namespace tvcast

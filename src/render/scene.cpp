@@ -15,7 +15,18 @@ ModalityData makeModalityData(const Sequence& raw, const TransferFunction& tf, d
   decoded.setValueRange(raw.valueRange());  // decoded values are raw values
   std::shared_ptr<const CellGrid> region;
   if (inside) region = std::make_shared<const CellGrid>(cellsInside(*inside, raw.dims()));
-  return {trl, decoded, tf, region};
+  std::shared_ptr<const GradientVolume> gradients;
+  if (tf.usesGradient() && decoded.isStatic()) gradients = GradientVolume::of(decoded.frame(0), !tf.gradientOpacity.empty());
+  return {trl, decoded, tf, region, gradients};
+}
+
+std::unique_ptr<SampleShader> makeShader(const ModalityData& data, const Camera& camera) {
+  if (!data.tf.usesGradient()) return nullptr;
+  std::shared_ptr<const GradientVolume> g = data.gradients;
+  const bool magnitudes = !data.tf.gradientOpacity.empty();
+  if (data.decoded.isStatic() && (!g || (magnitudes && g->magnitude.empty())))
+    g = GradientVolume::of(data.decoded.frame(0), magnitudes);
+  return std::make_unique<SampleShader>(data.tf, data.decoded.worldFromIndex(), std::move(g), camera.basis().forward);
 }
 
 namespace {

@@ -4,8 +4,10 @@
 #include <vector>
 
 #include "classify/transfer_function.h"
+#include "core/camera.h"
 #include "core/sequence.h"
 #include "render/fusion.h"
+#include "render/sample_shader.h"
 #include "trl/cell_grid.h"
 #include "trl/trl.h"
 
@@ -20,7 +22,12 @@ struct ModalityData {
   Sequence decoded;
   TransferFunction tf;
   std::shared_ptr<const CellGrid> region;
+  std::shared_ptr<const GradientVolume> gradients;  // a static modality's, when its tf uses them
 };
+
+// The shader of a modality whose transfer function uses the gradient (nullptr: none) in a view. A
+// static modality's normals are the study's (computed here when the data has none yet).
+std::unique_ptr<SampleShader> makeShader(const ModalityData& data, const Camera& camera);
 
 // `inside`: per voxel of the grid, 1 inside the study's region for this modality (nullptr: all).
 // spanFrames > 0: the TRL restarts at every time span's first frame (Trl::build), so the frames

@@ -4,7 +4,10 @@
 #include "classify/classifier.h"
 #include "core/volume.h"
 #include "render/fusion.h"
+#include "render/compositing.h"
 #include "render/index_ray.h"
+#include "render/render_settings.h"
+#include "render/sample_shader.h"
 #include "render/sampler.h"
 
 namespace tvcast {
@@ -29,6 +32,7 @@ struct ModalitySampler {
   const CellActivity* activity = nullptr;   // TRL methods: cursor at the frame
   const BrickGrid* bricks = nullptr;        // TRL methods: bricks to leap (SL3, Simul); nullptr: none
   const CellGrid* region = nullptr;         // brute force: the cells inside the region; nullptr: all
+  const SampleShader* shader = nullptr;     // shading or gradient opacity; nullptr: none
 };
 
 // The modalities of a study at one frame and how their samples fuse.
@@ -72,6 +76,64 @@ template <class T0>
 inline Rgba fusedSample(const SceneSampler& scene, const Rgba* s, ModalityMask mask) {
   if constexpr (kSingle<T0>) return s[0];
   else return fuseSamples(scene.fusion, s, mask);
+}
+
+// Modality ms's classified sample of `value` at located cell c: the classifier's colour, lit by
+// the modality's shader.
+inline Rgba litSample(const ModalitySampler& ms, const CellPosition& c, float value, Interpolation interp) {
+  const Rgba s = ms.classifier->classify(value);
+  if (!ms.shader || !(s.a > 0.0f)) return s;
+  return ms.shader->apply(s, ms.volume.data, ms.volume.type, ms.volume.dims, c, interp);
+}
+
+// One lattice point of a ray in every caster: the samples of the modalities in `active` (cp[m]:
+// their cells) onto the accumulator (compositing.h); true when the ray terminates there. Adds the
+// samples taken to `samples`.
+template <class T0>
+inline bool takePoint(const SceneSampler& scene, const SceneRay& ray, const CellPosition* cp, ModalityMask active,
+                      const RenderSettings& settings, Rgba& acc, int& samples) {
+  const int n = kSingle<T0> ? 1 : scene.count;
+  const Interpolation interp = settings.interpolation;
+  if (settings.compositing == Compositing::Mip) {
+    for (int m = 0; m < n; ++m) {
+      if (!((active >> m) & 1u)) continue;
+      const ModalitySampler& ms = scene.modality[m];
+      const float v = sampleOf<T0>(ms, cp[m], interp);
+      if (ms.classifier->classify(v).a > 0.0f) mipTake(acc, m, v);
+      ++samples;
+    }
+    return false;
+  }
+  Rgba s[kSlots<T0>];
+  for (int m = 0; m < n; ++m) {
+    if (!((active >> m) & 1u)) continue;
+    const ModalitySampler& ms = scene.modality[m];
+    s[m] = litSample(ms, cp[m], sampleOf<T0>(ms, cp[m], interp), interp);
+    ++samples;
+  }
+  return compositeSample(acc, fusedSample<T0>(scene, s, active), settings.maxOpacity);
+}
+
+// A ray's pixel from its accumulator: the colour composited, or under MIP each modality's maximum
+// classified (classifier(m): modality m's) and the modalities fused.
+template <class ClassifierOf>
+inline Rgba finishRayWith(int n, FusionMode fusion, const Rgba& acc, Compositing c, const ClassifierOf& classifier) {
+  if (c == Compositing::Emission) return acc;
+  Rgba s[kMaxModalities];
+  ModalityMask mask = 0;
+  for (int m = 0; m < n; ++m) {
+    float v;
+    if (!mipMaximum(acc, m, v)) continue;
+    s[m] = classifier(m).classify(v);
+    mask |= ModalityMask(1u << m);
+  }
+  if (!mask) return {};
+  return n == 1 ? s[0] : fuseSamples(fusion, s, mask);
+}
+
+inline Rgba finishRay(const SceneSampler& scene, const Rgba& acc, Compositing c) {
+  return finishRayWith(scene.count, scene.fusion, acc, c,
+                       [&](int m) -> const Classifier& { return *scene.modality[m].classifier; });
 }
 
 // Calls f.template operator()<T0>() with T0 the voxel type of a one-modality scene, else void.

@@ -41,8 +41,6 @@ struct SpanResult {
 template <class T0>
 SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges, Continuation c,
                    const RenderSettings& settings, std::vector<int>& events, std::vector<Continuation>& later) {
-  const float maxA = settings.maxOpacity;
-  const Interpolation interp = settings.interpolation;
   const int a = c.frame, n = kSingle<T0> ? 1 : scene.count;
   Rgba acc = c.acc;
   int last = c.last, samples = 0;
@@ -75,17 +73,10 @@ SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleR
         }
         events.clear();
       }
-      Rgba s[kSlots<T0>];
-      for (int m = 0; m < n; ++m) {
-        if (!((active >> m) & 1u)) continue;
-        const ModalitySampler& ms = scene.modality[m];
-        s[m] = ms.classifier->classify(sampleOf<T0>(ms, cp[m], interp));
-        ++samples;
-      }
-      if (compositeSample(acc, fusedSample<T0>(scene, s, active), maxA)) return {acc, samples};
+      if (takePoint<T0>(scene, ray, cp, active, settings, acc, samples)) return {acc, samples};
     }
   }
-  return {acc, samples};
+  return {finishRay(scene, acc, settings.compositing), samples};
 }
 
 // Work items of a frame: image tiles at the first frame (every ray starts there), chunks of

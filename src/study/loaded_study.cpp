@@ -26,7 +26,12 @@ std::vector<TransferFunction> LoadedStudy::transferFunctionsAt(int t) const {
 TransferFunction LoadedStudy::codingTransferFunction(std::size_t i) const {
   TransferFunction coding = tfs[i];
   if (i < tfChanges.size())
-    for (const auto& c : tfChanges[i]) coding.emptyThreshold = std::min(coding.emptyThreshold, c.tf.emptyThreshold);
+    for (const auto& c : tfChanges[i]) {
+      coding.emptyThreshold = std::min(coding.emptyThreshold, c.tf.emptyThreshold);
+      // Shaded at some frame: the TRL codes what the gradients read (docs/exactness.md §7).
+      if (!coding.shading) coding.shading = c.tf.shading;
+      if (coding.gradientOpacity.empty()) coding.gradientOpacity = c.tf.gradientOpacity;
+    }
   return coding;
 }
 

@@ -24,6 +24,8 @@ TransferFunction TransferFunctionSpec::over(TransferFunction tf) const {
   if (emptyThreshold) tf.emptyThreshold = *emptyThreshold;
   if (selection) tf.selection = *selection;
   if (opacityUnit_mm) tf.opacityUnit_mm = *opacityUnit_mm;
+  if (shading) tf.shading = *shading;
+  if (gradientOpacity) tf.gradientOpacity = *gradientOpacity;
   return tf;
 }
 
@@ -42,19 +44,49 @@ std::vector<ValueRange> parseRanges(JsonObject& o, const std::string& key) {
   return out;
 }
 
+// "shading": true (the default lighting), false (off) or {"ambient": a, "diffuse": d, "specular":
+// s, "shininess": n, "light": [x, y, z]}.
+std::optional<TransferFunction::Shading> parseShading(JsonObject& o) {
+  const json* j = o.raw("shading");
+  if (j->is_boolean()) {
+    if (!j->get<bool>()) return std::nullopt;
+    return TransferFunction::Shading{};
+  }
+  auto so = o.object("shading");
+  TransferFunction::Shading sh;
+  sh.ambient = so->number("ambient", sh.ambient, 0.0, 10.0);
+  sh.diffuse = so->number("diffuse", sh.diffuse, 0.0, 10.0);
+  sh.specular = so->number("specular", sh.specular, 0.0, 10.0);
+  sh.shininess = so->number("shininess", sh.shininess, 1.0, 1024.0);
+  if (auto l = so->vec3("light")) {
+    if (!(glm::length(*l) > 0) || !std::isfinite(glm::length(*l))) so->fail("light", "must be a finite non-zero direction");
+    sh.light = glm::normalize(*l);
+  }
+  so->finish();
+  return sh;
+}
+
+std::vector<TransferFunction::OpacityPoint> parseOpacityPoints(JsonObject& o, const std::string& key) {
+  auto rows = o.rows(key, 2);
+  if (rows->empty()) o.fail(key, "needs at least one [value, opacity] point");
+  std::vector<TransferFunction::OpacityPoint> pts;
+  for (std::size_t r = 0; r < rows->size(); ++r) {
+    const auto& row = (*rows)[r];
+    if (row[1] < 0 || row[1] > 1) o.fail(key + "/" + std::to_string(r), "opacity must be in [0, 1]");
+    if (r > 0 && row[0] < pts.back().value) o.fail(key + "/" + std::to_string(r), "values must be ascending");
+    pts.push_back({row[0], row[1]});
+  }
+  return pts;
+}
+
 TransferFunctionSpec parseTransferFunction(JsonObject o) {
   TransferFunctionSpec tf;
-  if (auto rows = o.rows("opacity", 2)) {
-    if (rows->empty()) o.fail("opacity", "needs at least one [value, opacity] point");
-    std::vector<TransferFunction::OpacityPoint> pts;
-    for (std::size_t r = 0; r < rows->size(); ++r) {
-      const auto& row = (*rows)[r];
-      if (row[1] < 0 || row[1] > 1) o.fail("opacity/" + std::to_string(r), "opacity must be in [0, 1]");
-      if (r > 0 && row[0] < pts.back().value) o.fail("opacity/" + std::to_string(r), "values must be ascending");
-      pts.push_back({row[0], row[1]});
-    }
-    tf.opacity = pts;
+  if (o.has("opacity")) tf.opacity = parseOpacityPoints(o, "opacity");
+  if (o.has("gradient_opacity")) {
+    tf.gradientOpacity = parseOpacityPoints(o, "gradient_opacity");
+    if (tf.gradientOpacity->front().value < 0) o.fail("gradient_opacity/0", "gradient magnitudes are >= 0");
   }
+  if (o.has("shading")) tf.shading = parseShading(o);
   if (auto rows = o.rows("colors", 4)) {
     if (rows->empty()) o.fail("colors", "needs at least one [value, r, g, b] point");
     std::vector<TransferFunction::ColorPoint> pts;
@@ -251,6 +283,8 @@ void parseRender(JsonObject o, Study& s) {
   s.height = o.integer("height", s.height, 1, kMaxImageSide);
   s.render.threads = o.integer("threads", s.render.threads, 0, 1024);
   s.render.jitter = o.boolean("jitter").value_or(s.render.jitter);
+  if (auto c = o.choice("compositing", {"emission", "mip"}))
+    s.render.compositing = *c == "mip" ? Compositing::Mip : Compositing::Emission;
   o.finish();
 }
 

@@ -23,6 +23,8 @@ struct TransferFunctionSpec {
   std::optional<double> emptyThreshold;
   std::optional<std::vector<ValueRange>> selection;
   std::optional<double> opacityUnit_mm;
+  std::optional<std::optional<TransferFunction::Shading>> shading;  // given: on (with its settings) or off
+  std::optional<std::vector<TransferFunction::OpacityPoint>> gradientOpacity;
 
   TransferFunction over(TransferFunction preset) const;
 };

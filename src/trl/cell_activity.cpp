@@ -35,8 +35,8 @@ void cellRange(const T* v, const Dims& d, int i, int j, int k, float& lo, float&
 template <class T>
 class ActivityBuilder {
  public:
-  ActivityBuilder(Trl& trl, const Classifier& cl, const CellGrid* region, int frames, int threads)
-      : trl_(trl), cl_(cl), region_(region), threads_(threads), d_(trl.dims()), nf_(trl.frames()) {
+  ActivityBuilder(Trl& trl, const Classifier& cl, const CellGrid* region, int frames, int threads, int stencil)
+      : trl_(trl), cl_(cl), region_(region), threads_(threads), r_(stencil), d_(trl.dims()), nf_(trl.frames()) {
     a_.cells = CellGrid::cellDims(d_);
     a_.frames = std::max(nf_, frames);  // a static modality is the same at every frame of the study
     nc_ = a_.cells.count();
@@ -136,8 +136,8 @@ class ActivityBuilder {
       if (!changed) continue;
       // The cells with a changed corner lie in the cell planes next to the changed voxel planes,
       // within the cells that can be active at all.
-      const glm::ivec3 blo(clo_.x, clo_.y, std::max(int(changed->first / planeVoxels) - 1, clo_.z));
-      const glm::ivec3 bhi(chi_.x, chi_.y, std::min(int(changed->second / planeVoxels), chi_.z));
+      const glm::ivec3 blo(clo_.x, clo_.y, std::max(int(changed->first / planeVoxels) - 1 - r_, clo_.z));
+      const glm::ivec3 bhi(chi_.x, chi_.y, std::min(int(changed->second / planeVoxels) + r_, chi_.z));
       forPlaneChunks(blo.z, bhi.z, [&](int chunk, int k0, int k1) {
         chunkChanges(voxelChanged.data(), tau, k0, k1, blo, bhi,
                      chunkEvents_[std::size_t(chunk) * std::size_t(nf_) + std::size_t(tau)]);
@@ -150,28 +150,9 @@ class ActivityBuilder {
   // The relevant changes at frame tau of the cells of planes k0..k1 within blo..bhi.
   void chunkChanges(const std::uint8_t* voxelChanged, int tau, int k0, int k1, const glm::ivec3& blo,
                     const glm::ivec3& bhi, AscendingIndices& events) {
-    const std::size_t planeVoxels = std::size_t(d_.x) * std::size_t(d_.y);
-    const std::size_t sx = d_.x > 1 ? 1 : 0, sz = d_.z > 1 ? planeVoxels : 0;
-    std::vector<std::uint8_t> plane(std::size_t(a_.cells.x) * std::size_t(d_.y)),
-        cellChanged(std::size_t(a_.cells.x) * std::size_t(a_.cells.y));
+    std::vector<std::uint8_t> cellChanged(std::size_t(a_.cells.x) * std::size_t(a_.cells.y));
     for (int ck = k0; ck <= k1; ++ck) {
-      // Separable OR over the 2x2x2 corners: x and z into `plane`, then y into `cellChanged`.
-      const std::uint8_t* f0 = voxelChanged + std::size_t(ck) * planeVoxels;
-      const std::uint8_t* f1 = f0 + sz;
-      const int rowHi = std::min(bhi.y + 1, d_.y - 1);
-      for (int j = blo.y; j <= rowHi; ++j) {
-        const std::size_t row = std::size_t(j) * std::size_t(d_.x);
-        std::uint8_t* out = plane.data() + std::size_t(j) * std::size_t(a_.cells.x);
-        for (int i = blo.x; i <= bhi.x; ++i)
-          out[i] = std::uint8_t(f0[row + std::size_t(i)] | f0[row + std::size_t(i) + sx] | f1[row + std::size_t(i)] |
-                                f1[row + std::size_t(i) + sx]);
-      }
-      const std::size_t sy = d_.y > 1 ? std::size_t(a_.cells.x) : 0;
-      for (int cj = blo.y; cj <= bhi.y; ++cj) {
-        const std::uint8_t* p0 = plane.data() + std::size_t(cj) * std::size_t(a_.cells.x);
-        std::uint8_t* out = cellChanged.data() + std::size_t(cj) * std::size_t(a_.cells.x);
-        for (int i = blo.x; i <= bhi.x; ++i) out[i] = std::uint8_t(p0[i] | p0[std::size_t(i) + sy]);
-      }
+      markChangedCells(voxelChanged, ck, blo, bhi, cellChanged.data());
       for (int cj = blo.y; cj <= bhi.y; ++cj)
         for (int ci = blo.x; ci <= bhi.x; ++ci) {
           if (!cellChanged[std::size_t(cj) * std::size_t(a_.cells.x) + std::size_t(ci)]) continue;
@@ -184,6 +165,40 @@ class ActivityBuilder {
           if (before && !now) a_.state[c].lastActive = std::uint16_t(tau - 1);
           if (!before && now) a_.state[c].lastActive = stillActive_;
         }
+    }
+  }
+
+  // cellChanged[cj * cells.x + ci] for the cells of plane ck within blo..bhi: whether a voxel the
+  // cell's samples read changed (voxels ci - r .. ci + 1 + r on each axis, clipped to the grid).
+  // Separable OR: over z and x into `rows_`, then over y.
+  void markChangedCells(const std::uint8_t* voxelChanged, int ck, const glm::ivec3& blo, const glm::ivec3& bhi,
+                        std::uint8_t* cellChanged) const {
+    const std::size_t planeVoxels = std::size_t(d_.x) * std::size_t(d_.y);
+    const int z0 = std::max(ck - r_, 0), z1 = std::min(ck + 1 + r_, d_.z - 1);
+    const int j0 = std::max(blo.y - r_, 0), j1 = std::min(bhi.y + 1 + r_, d_.y - 1);
+    thread_local std::vector<std::uint8_t> rows;
+    rows.assign(std::size_t(a_.cells.x) * std::size_t(d_.y), 0);
+    for (int z = z0; z <= z1; ++z) {
+      const std::uint8_t* f = voxelChanged + std::size_t(z) * planeVoxels;
+      for (int j = j0; j <= j1; ++j) {
+        const std::uint8_t* row = f + std::size_t(j) * std::size_t(d_.x);
+        std::uint8_t* out = rows.data() + std::size_t(j) * std::size_t(a_.cells.x);
+        for (int i = blo.x; i <= bhi.x; ++i) {
+          const int x0 = std::max(i - r_, 0), x1 = std::min(i + 1 + r_, d_.x - 1);
+          std::uint8_t any = 0;
+          for (int x = x0; x <= x1; ++x) any |= row[x];
+          out[i] |= any;
+        }
+      }
+    }
+    for (int cj = blo.y; cj <= bhi.y; ++cj) {
+      std::uint8_t* out = cellChanged + std::size_t(cj) * std::size_t(a_.cells.x);
+      const int y0 = std::max(cj - r_, 0), y1 = std::min(cj + 1 + r_, d_.y - 1);
+      for (int i = blo.x; i <= bhi.x; ++i) {
+        std::uint8_t any = 0;
+        for (int y = y0; y <= y1; ++y) any |= rows[std::size_t(y) * std::size_t(a_.cells.x) + std::size_t(i)];
+        out[i] = any;
+      }
     }
   }
 
@@ -258,6 +273,7 @@ class ActivityBuilder {
   const Classifier& cl_;
   const CellGrid* region_;
   const int threads_;
+  const int r_;  // voxels read beyond a cell's corners on every side
   const Dims d_;
   const int nf_;
   std::size_t nc_ = 0;
@@ -272,15 +288,16 @@ class ActivityBuilder {
 
 }  // namespace
 
-CellActivity CellActivity::build(Trl& trl, const Classifier& cl, const CellGrid* region, int frames, int threads) {
+CellActivity CellActivity::build(Trl& trl, const Classifier& cl, const CellGrid* region, int frames, int threads,
+                                 int stencil) {
   if (frames > trl.frames() && trl.frames() != 1)
     throw std::invalid_argument("CellActivity: only a static modality spans more frames than its TRL");
   if (region && region->cells.count() != CellGrid::cellDims(trl.dims()).count())
     throw std::invalid_argument("CellActivity: the region's cells do not match the grid");
   switch (trl.type()) {
-    case VoxelType::UInt8: return ActivityBuilder<std::uint8_t>(trl, cl, region, frames, threads).build();
-    case VoxelType::UInt16: return ActivityBuilder<std::uint16_t>(trl, cl, region, frames, threads).build();
-    case VoxelType::Float32: return ActivityBuilder<float>(trl, cl, region, frames, threads).build();
+    case VoxelType::UInt8: return ActivityBuilder<std::uint8_t>(trl, cl, region, frames, threads, stencil).build();
+    case VoxelType::UInt16: return ActivityBuilder<std::uint16_t>(trl, cl, region, frames, threads, stencil).build();
+    case VoxelType::Float32: return ActivityBuilder<float>(trl, cl, region, frames, threads, stencil).build();
   }
   return {};
 }

@@ -46,9 +46,11 @@ struct CellActivity {
   // Seeks `trl` through every frame and leaves it and the cursor at frame 0. With `region`, cells
   // outside it (flag 0) are never active. `frames` > trl.frames() (a static modality, one frame, in
   // a study of `frames` frames) keeps the cells' state for every frame. `threads` (0: all cores)
-  // share the cell planes; the result is the same for any number.
+  // share the cell planes; the result is the same for any number. With `stencil` = 1 (shaded
+  // samples, whose gradients read one voxel more on every side), a change of any voxel of the
+  // 4 x 4 x 4 around a cell is a change of the cell (docs/exactness.md §7); 0: its 8 corners.
   static CellActivity build(Trl& trl, const Classifier& classifier, const CellGrid* region = nullptr, int frames = 0,
-                            int threads = 0);
+                            int threads = 0, int stencil = 0);
   // Moves the cursor to frame t (any direction).
   void seek(int t);
 

@@ -32,6 +32,7 @@ struct Typed {
   std::size_t nv = 0;
   int nf = 0, span = 0, t = 0;
   double thr = 0, tolerance = 0;
+  int reach = 1;  // voxels from a non-empty one that a contributing sample may read
   TransferFunction tf;
   std::vector<std::uint8_t> inside;  // empty: no region
   TrlData<T> d;
@@ -70,6 +71,7 @@ struct Typed {
   void init() {
     nv = dims.count();
     thr = tf.emptyThreshold;
+    reach = tf.usesGradient() ? 2 : 1;
     chunks = (nv + kChunkVoxels - 1) / kChunkVoxels;
     changes.resize(chunks * std::size_t(nf));
     chunkOut.resize(chunks);
@@ -80,16 +82,16 @@ struct Typed {
     }
   }
 
-  // Whether voxel v shares an interpolation cell with a voxel inside the region whose raw value at
-  // this frame is non-empty: one within a step on every axis (docs/exactness.md §6). Only such a
-  // voxel can be read by a sample that contributes.
+  // Whether a sample that contributes may read voxel v at this frame: a voxel inside the region
+  // whose raw value is non-empty lies within `reach` voxels on every axis (docs/exactness.md §6-7;
+  // 1: v shares an interpolation cell with it; 2 when the samples' gradients read one voxel more).
   bool besideNonEmpty(const T* x, const std::uint8_t* in, std::size_t v) const {
     const std::size_t plane = std::size_t(dims.x) * std::size_t(dims.y);
     const int i = int(v % std::size_t(dims.x)), j = int((v / std::size_t(dims.x)) % std::size_t(dims.y));
     const int k = int(v / plane);
-    for (int c = std::max(k - 1, 0); c <= std::min(k + 1, dims.z - 1); ++c)
-      for (int b = std::max(j - 1, 0); b <= std::min(j + 1, dims.y - 1); ++b)
-        for (int a = std::max(i - 1, 0); a <= std::min(i + 1, dims.x - 1); ++a) {
+    for (int c = std::max(k - reach, 0); c <= std::min(k + reach, dims.z - 1); ++c)
+      for (int b = std::max(j - reach, 0); b <= std::min(j + reach, dims.y - 1); ++b)
+        for (int a = std::max(i - reach, 0); a <= std::min(i + reach, dims.x - 1); ++a) {
           const std::size_t u = dims.linear(a, b, c);
           if ((!in || in[u]) && !(double(x[u]) < thr)) return true;
         }
@@ -114,10 +116,12 @@ struct Typed {
       if (x[v] == cv0) continue;
       const bool out = in && !in[v];
       if (!restart) {
-        if (out) continue;  // outside the region: empty, its changes are not coded
+        // Outside the region: empty, its changes are not coded, unless a shaded sample inside
+        // may read it.
+        if (out && (reach < 2 || !besideNonEmpty(x, in, v))) continue;
         const double xv = double(x[v]), cv = double(cv0);
         const bool small = std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
-        const bool hidden = xv < thr && cv < thr && !besideNonEmpty(x, in, v);
+        const bool hidden = !out && xv < thr && cv < thr && !besideNonEmpty(x, in, v);
         if (small || hidden) {  // not coded: the decoded value stays
           const double err = std::abs(xv - cv);
           st.maxErr = std::max(st.maxErr, err);
