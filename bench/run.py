@@ -210,45 +210,56 @@ def stability_scenes(out, quick):
     return scenes
 
 
-def peers_section(out, fb_bench):
-    """VTK's vtkFixedPointVolumeRayCastMapper on fireball: time per frame and image difference."""
+def peer_compare(out, build, name, size, threads, method):
+    """Exports a study, renders it with tvcast and with VTK's peer; returns VTK's seconds per frame, the
+    mean absolute difference (of 255), the PSNR and the image folders."""
     import matplotlib.image as mpimg
     import numpy as np
 
-    log("Peers")
-    build = os.path.join(ROOT, "build-peers")
-    subprocess.run(["cmake", "-S", os.path.join(ROOT, "bench", "peers"), "-B", build, "-DCMAKE_BUILD_TYPE=Release"],
-                   check=True, capture_output=True)
-    subprocess.run(["cmake", "--build", build, "-j", "2"], check=True, capture_output=True)
-    export, vtk_out, ours = (os.path.join(out, "peer", d) for d in ("export", "vtk", "tvcast"))
-    size = "%dx%d" % (fb_bench["width"], fb_bench["height"])
+    export, vtk_out, ours = (os.path.join(out, "peer", name, d) for d in ("export", "vtk", "tvcast"))
     for d in (export, ours):
         if os.path.isdir(d):
             subprocess.run(["rm", "-rf", d], check=True)
-    run(["export", study_path("fireball"), "--out", export, "--size", size])
-    run(["render", study_path("fireball"), "--method", "simul", "--out", ours, "--size", size, "--no-gif"])
+    run(["export", study_path(name), "--out", export, "--size", size])
+    run(["render", study_path(name), "--method", method, "--out", ours, "--size", size, "--no-gif"])
     t = time.time()
     p = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1920x1080x24", os.path.join(build, "vtk_peer"), export, vtk_out,
-                        "--threads", str(fb_bench["threads"])], capture_output=True, text=True)
+                        "--threads", str(threads)], capture_output=True, text=True)
     if p.returncode != 0:
-        sys.exit("scripts/bench: the VTK peer failed:\n" + p.stdout + p.stderr)
-    log("  vtk_peer (%.1f s)" % (time.time() - t))
+        sys.exit("scripts/bench: the VTK peer failed on %s:\n" % name + p.stdout + p.stderr)
+    log("  vtk_peer %s (%.1f s)" % (name, time.time() - t))
     peer = json.load(open(os.path.join(vtk_out, "peer.json")))
-    vtk_s = sum(peer["seconds"]) / len(peer["seconds"])
     diffs, psnrs = [], []
     for f in range(len(peer["seconds"])):
         a_img = mpimg.imread(os.path.join(vtk_out, "frame_%04d.png" % f))[..., :3].astype(float)
         b_img = mpimg.imread(os.path.join(ours, "frame_%04d.png" % f))[..., :3].astype(float)
         d = np.abs(a_img - b_img)
+        if f == 0:
+            mpimg.imsave(os.path.join(out, "peer", name, "difference.png"), np.clip(d * 4, 0, 1))
         diffs.append(d.mean() * 255)
         mse = (d ** 2).mean()
         psnrs.append(10 * np.log10(1 / mse) if mse > 0 else 100)
+    return (peer, sum(peer["seconds"]) / len(peer["seconds"]), sum(diffs) / len(diffs), sum(psnrs) / len(psnrs))
+
+
+def peers_section(out, fb_bench):
+    """VTK's vtkFixedPointVolumeRayCastMapper on fireball (time per frame, image difference) and on the
+    shaded ch2bet MR (pictures side by side)."""
+    log("Peers")
+    build = os.path.join(ROOT, "build-peers")
+    subprocess.run(["cmake", "-S", os.path.join(ROOT, "bench", "peers"), "-B", build, "-DCMAKE_BUILD_TYPE=Release"],
+                   check=True, capture_output=True)
+    subprocess.run(["cmake", "--build", build, "-j", "2"], check=True, capture_output=True)
+    size = "%dx%d" % (fb_bench["width"], fb_bench["height"])
+    peer, vtk_s, diff, psnr = peer_compare(out, build, "fireball", size, fb_bench["threads"], "simul")
     methods = {m["method"]: m for m in fb_bench["methods"]}
     frames = fb_bench["frames"]
     rows = [["VTK vtkFixedPointVolumeRayCastMapper (%d threads)" % peer["threads"], "%.4f" % vtk_s, "1.00"]]
     for m in METHODS:
         per = methods[m]["total_s"] / frames
         rows.append(["tvcast " + m + " (total / frames, pre-processing included)", "%.4f" % per, "%.2f" % (per / vtk_s)])
+    _, mr_vtk_s, mr_diff, mr_psnr = peer_compare(out, build, "ch2bet-mr", "512x512", fb_bench["threads"], "bf-sl1")
+    mr = os.path.join("peer", "ch2bet-mr")
     return ["## Peers", "",
             "VTK 9.1 (Debian libvtk9-dev), vtkFixedPointVolumeRayCastMapper, offscreen under Xvfb, fireball at %s: the "
             "frames tvcast exports (`tvcast export`), the same transfer function tabulated on 256 values (selection and "
@@ -257,7 +268,42 @@ def peers_section(out, fb_bench):
             md_table(["renderer", "seconds per frame", "relative to VTK"], rows), "",
             "Image difference, VTK against tvcast's frames (8-bit PNG): mean absolute %.2f of 255, PSNR %.1f dB (mean over "
             "frames). VTK composites its own way (fixed-point, its own sample placement and opacity correction), so the images "
-            "agree in content, not bit for bit." % (sum(diffs) / len(diffs), sum(psnrs) / len(psnrs)), ""]
+            "agree in content, not bit for bit." % (diff, psnr), "",
+            "### Shaded MR (ch2bet, 512x512)", "",
+            "The MR preset's lighting (ambient, diffuse, specular, shininess) given to VTK (`ShadeOn`, its default "
+            "headlight); VTK %.3f s per frame. VTK (left), tvcast BF-SL1 (middle), their difference x4 (right): mean "
+            "absolute %.2f of 255, PSNR %.1f dB. VTK's gradients are its own (encoded normals of its own scale), so the "
+            "lighting agrees in form, not in value." % (mr_vtk_s, mr_diff, mr_psnr), "",
+            "![VTK](%s/vtk/frame_0000.png) ![tvcast](%s/tvcast/frame_0000.png) ![difference](%s/difference.png)" % (mr, mr, mr),
+            ""]
+
+
+def shading_section(out, benches, size, repeat):
+    """The cost of shading: brain-spect-mr with the MR shaded (as shipped) and unshaded, every method."""
+    log("Shading")
+    s = json.load(open(study_path("brain-spect-mr")))
+    s["name"] = "brain-spect-mr-unshaded"
+    for m in s["modalities"]:
+        if m["kind"] in ("MR", "CT"):
+            m.setdefault("transfer_function", {})["shading"] = False
+        src = m["source"]
+        if "nifti" in src and not os.path.isabs(src["nifti"]):
+            src["nifti"] = os.path.normpath(os.path.join(ROOT, "studies", src["nifti"]))
+    plain = bench(write_study(os.path.join(out, "studies", s["name"] + ".json"), s), out, s["name"], size, repeat)
+    lit = benches["brain-spect-mr"]
+    rows = []
+    by = {m["method"]: m for m in plain["methods"]}
+    for m in lit["methods"]:
+        u = by[m["method"]]
+        rows.append([m["method"], "%.4f" % u["next_frames_s"], "%.4f" % m["next_frames_s"],
+                     "%+.0f%%" % (100 * (m["next_frames_s"] / u["next_frames_s"] - 1)), "%.3f" % u["total_s"],
+                     "%.3f" % m["total_s"], "%+.0f%%" % (100 * (m["total_s"] / u["total_s"] - 1)), "%.3f" % m["gain"]])
+    return ["## Shading", "",
+            "brain-spect-mr (%dx%d, %d frames) with its MR shaded, as shipped, and with `\"shading\": false`, in two runs of "
+            "`tvcast bench`. Next fr.: mean of the frames after the first; total: the animation, pre-processing (the MR's "
+            "normals, once per study) included. Gain: the shaded run's, relative to its BF-SL1." % (lit["width"], lit["height"], lit["frames"]), "",
+            md_table(["method", "next fr. unshaded (s)", "next fr. shaded (s)", "cost", "total unshaded (s)", "total shaded (s)",
+                      "cost", "gain"], rows), ""]
 
 
 def out_of_core_section(out, large):
@@ -346,6 +392,8 @@ def main():
         benches[name] = bench(study_path(name), out, name, size, repeat)
         gains[name] = {m["method"]: m["gain"] for m in benches[name]["methods"]}
 
+    shading = shading_section(out, benches, size, repeat)
+
     log("Speed against accuracy")
     sweeps = {}
     for name in ["fireball", "brain-spect-mr", "brain-spect-mr-noisy"]:
@@ -431,6 +479,7 @@ def main():
     r += [md_table(["study", "method", "skipped", "recast", "precision", "recall", "x oracle", "= BF-SL1"], rows), ""]
     r += [md_table(["study", "oracle total (s)", "changed pixels per frame"],
                    [[n, "%.3f" % b["oracle"]["total_s"], "%.1f%%" % (100 * b["oracle"]["changed_share"])] for n, b in benches.items()]), ""]
+    r += shading
     r += ["## Speed against accuracy", "",
           "Reference: BF-SL1 on the raw frames (no TRL), step 1/8 of the finest voxel spacing, no early termination, trilinear. "
           "Knobs, one at a time around each study's settings: step, early-termination opacity, interpolation, image size "
@@ -438,7 +487,7 @@ def main():
           "epsilon (changes of at most epsilon times the value range are not coded; new here, the paper has none). At one setting "
           "every method gives the same frames (checked), so the methods differ in time only. Dashed: the Pareto front. "
           "Structured: the share of the error's energy left in its 8x8-pixel block means (noise averages out, bands and "
-          "rings do not).", ""]
+          "rings do not). brain-spect-mr's MR is shaded (the MR preset), so its jitter figures are those of a lit surface.", ""]
     for n, s in sweeps.items():
         r += ["### %s (%dx%d)" % (n, s["width"], s["height"]), "", "![%s](charts/speed-accuracy-%s.png)" % (n, n), ""]
         rows = []

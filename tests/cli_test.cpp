@@ -142,7 +142,7 @@ TEST(Cli, EveryCommandHasItsOwnHelp) {
 
 TEST(Cli, ShippedStudiesParse) {
   TempDir t;
-  for (const char* s : {"fireball", "movingball", "ch2bet-mr", "brain-spect", "brain-spect-mr", "brain-spect-left-hemisphere", "multiball", "fmri-over-mr", "brain-spect-mr-noisy"}) {
+  for (const char* s : {"fireball", "movingball", "ch2bet-mr", "brain-spect", "brain-spect-mr", "brain-spect-left-hemisphere", "multiball", "fmri-over-mr", "brain-spect-mr-noisy", "brain-pet-mip"}) {
     const fs::path study = fs::path(TVCAST_SOURCE_DIR) / "studies" / (std::string(s) + ".json");
     // A tiny render of each shipped study proves it loads and renders.
     EXPECT_EQ(run("render " + study.string() + " --out " + (t.path / s).string() + " --size 24x24 --frames 0:0",
@@ -187,7 +187,8 @@ TEST(Cli, BenchRunsEveryMethodAndWritesJson) {
 // with brute force's frames, bit for bit: bench exits 1 when any frame differs.
 TEST(Cli, EveryMethodEqualsBruteForceOnTheShippedMultimodalStudies) {
   TempDir t;
-  for (const char* s : {"brain-spect-mr", "brain-spect-left-hemisphere", "multiball", "fmri-over-mr", "brain-spect-mr-noisy"}) {
+  for (const char* s : {"brain-spect-mr", "brain-spect-left-hemisphere", "multiball", "fmri-over-mr", "brain-spect-mr-noisy",
+                        "brain-pet-mip", "ch2bet-mr"}) {
     const fs::path study = fs::path(TVCAST_SOURCE_DIR) / "studies" / (std::string(s) + ".json");
     const fs::path json = t.path / (std::string(s) + ".json");
     ASSERT_EQ(run("bench " + study.string() + " --size 56x56 --json " + json.string(), t.path / "log"), 0)

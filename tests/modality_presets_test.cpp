@@ -22,3 +22,12 @@ TEST(ModalityPresets, EveryKindHasATransferFunctionOverItsRange) {
   EXPECT_EQ(presetTransferFunction(ModalityKind::MR, r).colormap, "grey");
   EXPECT_FALSE(parseModalityKind("XR"));
 }
+
+// Anatomy is read as a lit surface, emission (uptake, activation) as a glow.
+TEST(ModalityPresets, AnatomyIsShadedAndEmissionIsNot) {
+  const ValueRange r{0, 255};
+  EXPECT_TRUE(presetTransferFunction(ModalityKind::MR, r).shading);
+  EXPECT_TRUE(presetTransferFunction(ModalityKind::CT, r).shading);
+  for (ModalityKind k : {ModalityKind::SPECT, ModalityKind::PET, ModalityKind::fMRI})
+    EXPECT_FALSE(presetTransferFunction(k, r).usesGradient());
+}

@@ -183,6 +183,48 @@ TEST(Study, OrbitAndTransferFunctionChangesAreRead) {
   EXPECT_NE(errorOf(j).find("/modalities/0/transfer_function_changes/0/frame"), std::string::npos);
 }
 
+TEST(Study, ShadingGradientOpacityAndMipAreRead) {
+  json j = minimal();
+  j["render"] = {{"compositing", "mip"}};
+  j["modalities"][0]["transfer_function"] =
+      json::parse(R"({"shading": {"ambient": 0.1, "specular": 0.5, "shininess": 40, "light": [0, 0, 2]},
+                      "gradient_opacity": [[0, 0], [30, 1]]})");
+  Study s = Study::parse(j, "studies/test.json");
+  EXPECT_EQ(s.render.compositing, Compositing::Mip);
+  const TransferFunction tf = s.modalities[0].transferFunction.over(TransferFunction{});
+  ASSERT_TRUE(tf.shading);
+  EXPECT_DOUBLE_EQ(tf.shading->ambient, 0.1);
+  EXPECT_DOUBLE_EQ(tf.shading->diffuse, TransferFunction::Shading{}.diffuse);
+  EXPECT_DOUBLE_EQ(tf.shading->shininess, 40);
+  EXPECT_EQ(*tf.shading->light, glm::dvec3(0, 0, 1));
+  ASSERT_EQ(tf.gradientOpacity.size(), 2u);
+  EXPECT_DOUBLE_EQ(tf.gradientOpacityAt(15), 0.5);
+  // true: the default lighting; false turns a preset's shading off.
+  j["modalities"][0]["transfer_function"] = {{"shading", false}};
+  TransferFunction shaded;
+  shaded.shading = TransferFunction::Shading{};
+  EXPECT_FALSE(Study::parse(j, "studies/test.json").modalities[0].transferFunction.over(shaded).shading);
+  j["modalities"][0]["transfer_function"] = {{"shading", true}};
+  EXPECT_TRUE(Study::parse(j, "studies/test.json").modalities[0].transferFunction.over({}).shading);
+  // Errors name their path.
+  j["modalities"][0]["transfer_function"] = json::parse(R"({"shading": {"diffuse": -1}})");
+  EXPECT_NE(errorOf(j).find("/modalities/0/transfer_function/shading/diffuse: value -1 is out of range"), std::string::npos)
+      << errorOf(j);
+  j["modalities"][0]["transfer_function"] = json::parse(R"({"shading": {"light": [0, 0, 0]}})");
+  EXPECT_NE(errorOf(j).find("/modalities/0/transfer_function/shading/light: must be a finite non-zero direction"),
+            std::string::npos);
+  j["modalities"][0]["transfer_function"] = json::parse(R"({"shading": {"glossy": 1}})");
+  EXPECT_NE(errorOf(j).find("/modalities/0/transfer_function/shading/glossy: unknown key"), std::string::npos);
+  j["modalities"][0]["transfer_function"] = json::parse(R"({"gradient_opacity": [[10, 0.5], [5, 1]]})");
+  EXPECT_NE(errorOf(j).find("/modalities/0/transfer_function/gradient_opacity/1: values must be ascending"),
+            std::string::npos);
+  j["modalities"][0]["transfer_function"] = json::parse(R"({"gradient_opacity": [[-1, 0.5]]})");
+  EXPECT_NE(errorOf(j).find("gradient_opacity/0: gradient magnitudes are >= 0"), std::string::npos);
+  j["modalities"][0]["transfer_function"] = json::object();
+  j["render"] = {{"compositing", "max"}};
+  EXPECT_NE(errorOf(j).find("/render/compositing"), std::string::npos);
+}
+
 TEST(Study, OutOfCoreSettingsParse) {
   const auto s = Study::parse(nlohmann::json::parse(R"({"modalities": [{"kind": "SPECT", "source": {"phantom": "fireball"}}],
     "out_of_core": {"store": "st", "span_frames": 10, "memory_budget": "2G", "block_bytes": 65536}})"),

@@ -45,14 +45,18 @@ int main(int argc, char** argv) {
     if (type != "uint8" && type != "uint16") throw std::runtime_error("vtk_peer renders uint8 and uint16 volumes only");
     const int nx = m["dims"][0], ny = m["dims"][1], nz = m["dims"][2];
     const auto& w = m["world_from_index"];
+    // vtkImageData has no direction: an axis that runs against the world's (e.g. an RAS NIfTI's x
+    // and y in LPS) is flipped, its voxels copied in reverse and its origin moved to the far end.
     double spacing[3], origin[3];
+    bool flip[3];
+    const int n[3] = {nx, ny, nz};
     for (int a = 0; a < 3; ++a) {
       spacing[a] = std::sqrt(double(w[0][a]) * double(w[0][a]) + double(w[1][a]) * double(w[1][a]) + double(w[2][a]) * double(w[2][a]));
-      origin[a] = w[a][3];
       for (int r = 0; r < 3; ++r)
         if (r != a && std::abs(double(w[r][a])) > 1e-9)
           throw std::runtime_error("vtk_peer: the grid is not axis-aligned (vtkFixedPointVolumeRayCastMapper has no direction)");
-      if (double(w[a][a]) < 0) throw std::runtime_error("vtk_peer: a flipped axis is not supported");
+      flip[a] = double(w[a][a]) < 0;
+      origin[a] = double(w[a][3]) + (flip[a] ? (n[a] - 1) * double(w[a][a]) : 0.0);
     }
     vtkNew<vtkImageData> image;
     image->SetDimensions(nx, ny, nz);
@@ -71,7 +75,17 @@ int main(int argc, char** argv) {
     property->SetScalarOpacity(opacity);
     property->SetColor(color);
     property->SetInterpolationTypeToLinear();
-    property->ShadeOff();
+    if (m.contains("shading")) {  // VTK's default light is a headlight, as tvcast's without "light"
+      const auto& sh = m["shading"];
+      if (!sh["light"].is_null()) throw std::runtime_error("vtk_peer lights with the headlight only");
+      property->ShadeOn();
+      property->SetAmbient(double(sh["ambient"]));
+      property->SetDiffuse(double(sh["diffuse"]));
+      property->SetSpecular(double(sh["specular"]));
+      property->SetSpecularPower(double(sh["shininess"]));
+    } else {
+      property->ShadeOff();
+    }
     property->SetScalarOpacityUnitDistance(double(m["opacity_unit_mm"]));
 
     vtkNew<vtkFixedPointVolumeRayCastMapper> mapper;
@@ -109,7 +123,15 @@ int main(int argc, char** argv) {
     for (std::size_t f = 0; f < m["files"].size(); ++f) {
       std::ifstream raw(in / std::string(m["files"][f]), std::ios::binary);
       if (!raw.read(buffer.data(), std::streamsize(bytes))) throw std::runtime_error("cannot read frame " + std::to_string(f));
-      std::memcpy(image->GetScalarPointer(), buffer.data(), bytes);
+      const std::size_t bpv = type == "uint8" ? 1 : 2;
+      char* dst = static_cast<char*>(image->GetScalarPointer());
+      for (int k = 0; k < nz; ++k)
+        for (int jj = 0; jj < ny; ++jj)
+          for (int i = 0; i < nx; ++i) {
+            const int si = flip[0] ? nx - 1 - i : i, sj = flip[1] ? ny - 1 - jj : jj, sk = flip[2] ? nz - 1 - k : k;
+            const std::size_t from = ((std::size_t(sk) * ny + sj) * nx + si) * bpv, to = ((std::size_t(k) * ny + jj) * nx + i) * bpv;
+            std::memcpy(dst + to, buffer.data() + from, bpv);
+          }
       image->Modified();
       const auto t0 = std::chrono::steady_clock::now();
       window->Render();

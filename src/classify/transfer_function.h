@@ -34,7 +34,8 @@ struct TransferFunction {
   // Blinn-Phong lighting of the samples by the gradient of the modality's own field
   // (docs/exactness.md §7). Colours are scaled by ambient + diffuse * max(N.L, 0) and gain
   // specular * max(N.H, 0)^shininess of white, premultiplied by the sample's opacity. N faces the
-  // viewer (two-sided). Light: at the eye, or from `light` (a world LPS direction towards it).
+  // viewer (two-sided). Light: along the camera's forward axis (a headlight), or from `light` (a
+  // world LPS direction towards it).
   struct Shading {
     double ambient = 0.25, diffuse = 0.75, specular = 0.3, shininess = 24.0;
     std::optional<glm::dvec3> light;  // unit length; nullopt: at the eye
