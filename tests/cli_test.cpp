@@ -332,3 +332,35 @@ TEST(Cli, OutOfCoreErrorsNameTheirSource) {
             1);
   EXPECT_NE(slurp(t.path / "log").find("SL2"), std::string::npos) << slurp(t.path / "log");
 }
+
+// The shipped studies' frames say what they show; "annotations": false gives the bare frames,
+// which are the rendered frames (as the float frames are in both).
+TEST(Cli, AnnotationsAreDrawnUnlessTurnedOff) {
+  TempDir t;
+  for (const bool on : {true, false}) {
+    std::ofstream(t.path / "s.json") << R"({"name": "tiny", "modalities": [{"kind": "SPECT",
+      "source": {"phantom": "fireball", "size": 20, "frames": 3}}],
+      "render": {"width": 240, "height": 200}, "output": {"gif": false, "annotations": )" << (on ? "true" : "false") << "}}";
+    ASSERT_EQ(run("render " + (t.path / "s.json").string() + " --out " + (t.path / (on ? "on" : "off")).string() +
+                      " --frames 1:1",
+                  t.path / "log"),
+              0)
+        << slurp(t.path / "log");
+  }
+  int w = 0, h = 0, w2 = 0, h2 = 0;
+  const auto lit = tvcast::readRgb8(t.path / "on" / "frame_0001.png", w, h);
+  const auto bare = tvcast::readRgb8(t.path / "off" / "frame_0001.png", w2, h2);
+  ASSERT_EQ(w, 240);
+  ASSERT_EQ(w2, 240);
+  ASSERT_EQ(h, h2);
+  int differ = 0, middle = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t p = (std::size_t(y) * std::size_t(w) + std::size_t(x)) * 3;
+      if (lit[p] == bare[p] && lit[p + 1] == bare[p + 1] && lit[p + 2] == bare[p + 2]) continue;
+      ++differ;
+      if (x > w / 4 && x < 3 * w / 4 && y > h / 4 && y < 3 * h / 4) ++middle;
+    }
+  EXPECT_GT(differ, 300);
+  EXPECT_EQ(middle, 0);
+}

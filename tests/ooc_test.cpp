@@ -57,8 +57,10 @@ OocScene makeOocScene(unsigned seed) {
   for (int m = 0; m < n; ++m) {
     const bool isStatic = n > 1 && pick(0, 2) == 0;
     auto s = scenes::makeRandomScene(seed * 31u + unsigned(m) + 7u, isStatic ? 1 : frames);
-    s.tf.shading.reset();  // out of core does not shade yet (OutOfCore.ShadingIsRefusedByName)
-    s.tf.gradientOpacity.clear();
+    if (s.sequence.frameCount() > 1) {  // out of core shades static modalities only (ShadingIsRefusedByName)
+      s.tf.shading.reset();
+      s.tf.gradientOpacity.clear();
+    }
     if (m == 0) {
       out.camera = s.camera;
       out.settings = s.settings;
@@ -105,8 +107,12 @@ std::vector<Image> renderOutOfCore(std::shared_ptr<const BlockStore> store, cons
   RenderSettings rs = s.settings;
   rs.method = m;
   std::vector<TransferFunction> tfs;
-  for (const auto& md : s.scene.modalities) tfs.push_back(md.tf);
-  OutOfCoreRenderer r(store, tfs, s.scene.fusion, s.camera, rs, budget);
+  std::vector<std::shared_ptr<const GradientVolume>> gradients;
+  for (const auto& md : s.scene.modalities) {
+    tfs.push_back(md.tf);
+    gradients.push_back(md.gradients);
+  }
+  OutOfCoreRenderer r(store, tfs, s.scene.fusion, s.camera, rs, budget, false, gradients);
   r.preprocess();
   std::vector<Image> out;
   r.render(0, r.frames() - 1, [&](int, const Image& im, const FrameStats& st) {
@@ -136,8 +142,12 @@ TEST(OutOfCore, EveryMethodEqualsInCoreOnRandomScenesAndBudgets) {
         RenderSettings rs = s.settings;
         rs.method = m;
         std::vector<TransferFunction> tfs;
-        for (const auto& md : s.scene.modalities) tfs.push_back(md.tf);
-        const OutOfCoreRenderer probe(store, tfs, s.scene.fusion, s.camera, rs, 0);
+        std::vector<std::shared_ptr<const GradientVolume>> gradients;
+        for (const auto& md : s.scene.modalities) {
+          tfs.push_back(md.tf);
+          gradients.push_back(md.gradients);
+        }
+        const OutOfCoreRenderer probe(store, tfs, s.scene.fusion, s.camera, rs, 0, false, gradients);
         budget = probe.fixedBytes() * 2 + std::size_t(std::uniform_int_distribution<int>(1, 3000)(rng));
       }
       std::vector<FrameStats> stats;
@@ -163,9 +173,10 @@ TEST(OutOfCore, ShadingIsRefusedByName) {
   s.scene.modalities[0].tf.shading = TransferFunction::Shading{};
   try {
     renderOutOfCore(store, s, Method::CohSl3, 0);
-    FAIL() << "a shaded modality was rendered out of core";
+    FAIL() << "a shaded time-varying modality was rendered out of core";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("does not shade"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("shades static modalities only: modality 'fireball'"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -54,7 +54,8 @@ void footprint(const Camera& cam, const Camera::Basis& b, const glm::dvec3& lo, 
 
 OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, const std::vector<TransferFunction>& tfs,
                                      FusionMode fusion, const Camera& camera, const RenderSettings& settings,
-                                     std::size_t memoryBudget, bool countProcess)
+                                     std::size_t memoryBudget, bool countProcess,
+                                     const std::vector<std::shared_ptr<const GradientVolume>>& gradients)
     : store_(store), fusion_(fusion), settings_(settings), camera_(camera), cache_(store, SIZE_MAX, settings.threads) {
   if (!supports(settings.method))
     throw std::invalid_argument(std::string("out-of-core rendering supports bf-sl1, coh-sl1, coh-sl3 and simul; ") +
@@ -62,10 +63,20 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
   const auto& mods = store_->modalities();
   if (mods.empty() || mods.size() > std::size_t(kMaxModalities) || tfs.size() != mods.size())
     throw std::invalid_argument("out-of-core rendering: one transfer function per stored modality, 1 to 4 modalities");
+  std::size_t shadingBytes = 0;  // the shaded modalities' normals and lighting tables
   for (std::size_t m = 0; m < mods.size(); ++m) {
-    if (tfs[m].usesGradient())
-      throw std::invalid_argument("out-of-core rendering does not shade yet: modality '" + mods[m].name +
-                                  "' has shading or a gradient opacity (render it in core, or turn them off)");
+    if (tfs[m].usesGradient() && settings.compositing == Compositing::Emission) {
+      if (mods[m].frames > 1)
+        throw std::invalid_argument("out-of-core rendering shades static modalities only: modality '" + mods[m].name +
+                                    "' changes over time and has shading or a gradient opacity (render it in core, or "
+                                    "turn them off)");
+      if (m >= gradients.size() || !gradients[m] || !(gradients[m]->dims == mods[m].layout.dims))
+        throw std::invalid_argument("out-of-core rendering: no normals for the shaded modality '" + mods[m].name + "'");
+      shaders_[m] = std::make_unique<SampleShader>(tfs[m], mods[m].layout.worldFromIndex, gradients[m],
+                                                   camera.basis().forward);
+      shaderPtrs_[m] = shaders_[m].get();
+      shadingBytes += (gradients[m]->normal.size() + gradients[m]->magnitude.size()) * 2 + (std::size_t(1) << 19);
+    }
     classifiers_.push_back(Classifier::forVoxels(tfs[m], classifierStep(settings, tfs[m].opacityUnit_mm),
                                                  mods[m].layout.type, mods[m].valueRange));
     // The frame files' cell activity is exact for this transfer function (FrameBlock).
@@ -100,7 +111,8 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
   const std::size_t pixels = std::size_t(camera.width) * std::size_t(camera.height);
   const std::size_t n = mods.size();
   // Image, T-Buffer (next frame, ranges, walk state) and, for Simul, a colour per pixel and frame.
-  fixedBytes_ = pixels * (sizeof(Rgba) * 2 + sizeof(int) * 3 + 2 + n * (sizeof(SampleRange) + 2 * sizeof(int)));
+  fixedBytes_ = pixels * (sizeof(Rgba) * 2 + sizeof(int) * 3 + 2 + n * (sizeof(SampleRange) + 2 * sizeof(int))) +
+                shadingBytes;
   if (settings.method == Method::Simul) {
     int longest = 1;
     for (const Span& s : spans_) longest = std::max(longest, s.frames);

@@ -47,9 +47,13 @@ class OutOfCoreRenderer : public Renderer {
   // blocks (0: unlimited); with `countProcess`, also for what the process holds already (its
   // resident set when the renderer is made, freed heap returned first). Throws
   // std::invalid_argument when the budget cannot hold that, the image and its per-pixel state.
+  // `gradients`: per modality whose transfer function shades (or has a gradient opacity), its
+  // normals (GradientVolume::of its frame, as in core), held beside the blocks; only a static
+  // modality is shaded out of core (a time-varying one's samples read beyond its blocks).
   OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, const std::vector<TransferFunction>& tfs,
                     FusionMode fusion, const Camera& camera, const RenderSettings& settings,
-                    std::size_t memoryBudget, bool countProcess = false);
+                    std::size_t memoryBudget, bool countProcess = false,
+                    const std::vector<std::shared_ptr<const GradientVolume>>& gradients = {});
   void preprocess() override;
   void render(int first, int last, const FrameSink& sink) override;
 
@@ -72,6 +76,7 @@ class OutOfCoreRenderer : public Renderer {
     int modalitySpan[kMaxModalities] = {};
   };
   int spanOf(int frame) const;
+  const SampleShader* const* shaderPointers() const { return shaderPtrs_; }
   SceneRay rayOf(int x, int y) const;
   // Per pixel, its SL1 ranges in span `sp` (ranges[p * modalities + m]); fn(p, ranges) after each.
   void sl1Ranges(const Span& sp, std::vector<SampleRange>& ranges, const std::function<void(std::size_t, const SampleRange*)>& fn);
@@ -99,6 +104,8 @@ class OutOfCoreRenderer : public Renderer {
   RenderSettings settings_;
   Camera camera_;
   std::vector<Classifier> classifiers_;
+  std::unique_ptr<SampleShader> shaders_[kMaxModalities];  // nullptr: unshaded
+  const SampleShader* shaderPtrs_[kMaxModalities] = {};
   std::vector<ViewRays> views_;
   std::vector<Span> spans_;
   bool fromSlices_[kMaxModalities] = {};  // frame-to-frame methods read the modality's frame files

@@ -39,6 +39,7 @@ struct UnitModality {
   const CellActivity* activity = nullptr;
   const CellGrid* region = nullptr;
   const Classifier* classifier = nullptr;
+  const SampleShader* shader = nullptr;  // a static modality's, on the full grid; nullptr: unshaded
   bool empty = false;   // no voxel of the block is non-empty in the span: its samples are zero
   bool dead = false;    // no cell of the block is active from the walk's frame on (with activity)
   // At a span's first frame: bit per cell changing relevantly from the previous span's last frame
@@ -170,6 +171,13 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
         if (um.classifier->classify(v).a > 0.0f) mipTake(st.acc, m, v);
       } else {
         s[m] = um.classifier->classify(v);
+        if (um.shader && s[m].a > 0.0f) {  // lit from the full grid's normals at the cell's place in it
+          CellPosition g = cp[m];
+          g.i += um.lo.x;
+          g.j += um.lo.y;
+          g.k += um.lo.z;
+          s[m] = um.shader->apply(s[m], nullptr, um.type, um.grid, g, interp);
+        }
       }
       active |= ModalityMask(1u << m);
       ++st.samples;
@@ -207,7 +215,7 @@ struct UnitBlocks {
 // the modalities flagged in `fromSlices` are read at that span frame from their frame files (as a
 // copy per frame for those flagged in `copies`, nullptr: none).
 void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const std::vector<Classifier>& classifiers,
-              const BlockUnit& u, int n, const int* modalitySpan, int frames, bool withActivity,
+              const SampleShader* const* shaders, const BlockUnit& u, int n, const int* modalitySpan, int frames, bool withActivity,
               const bool* fromSlices, int sliceFrame, const bool* copies, UnitBlocks& ub,
               std::int64_t& emptyBlocks);
 

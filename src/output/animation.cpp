@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/parallel.h"
+#include "output/annotation.h"
 #include "output/image_io.h"
 #include "output/output_stage.h"
 #include "output/view_segments.h"
@@ -29,6 +30,25 @@ void worldBounds(const std::vector<Sequence>& seqs, glm::dvec3& lo, glm::dvec3& 
 }
 
 namespace {
+// Frame f's annotation: the study's name, the frame's time (its first time-varying modality's
+// timing) and the colour bars of the transfer functions in effect at f.
+FrameAnnotation frameAnnotation(const LoadedStudy& loaded, int f) {
+  FrameAnnotation a;
+  a.title = loaded.study.name;
+  const Sequence* timed = nullptr;
+  for (const auto& s : loaded.sequences)
+    if (!s.isStatic()) {
+      timed = &s;
+      break;
+    }
+  const int frames = loaded.frames();
+  if (timed && f < int(timed->timing().size())) a.time = frameTimeLabel(f, frames, &timed->timing()[std::size_t(f)].start_s);
+  else if (frames > 1) a.time = frameTimeLabel(f, frames, nullptr);
+  const std::vector<TransferFunction> tfs = loaded.transferFunctionsAt(f);
+  for (std::size_t m = 0; m < tfs.size(); ++m) a.bars.push_back(ColourBar::of(loaded.study.modalities[m].name, tfs[m]));
+  return a;
+}
+
 void frameName(char* buf, std::size_t n, int frame, const char* ext) {
   std::snprintf(buf, n, "frame_%04d.%s", frame, ext);
 }
@@ -93,12 +113,14 @@ AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOption
     result.frames.push_back(stats);
     char name[64];
     frameName(name, sizeof name, f, "png");
-    writePng(stage.path(name), image, study.output.background);
-    if (opt.floatFrames) {
+    std::vector<unsigned char> rgb = toRgb8(image, study.output.background);
+    if (study.output.annotations) annotate(rgb, image.width, image.height, frameAnnotation(loaded, f));
+    writePngRgb8(stage.path(name), rgb, image.width, image.height);
+    if (opt.floatFrames) {  // the frame as rendered, without annotations
       frameName(name, sizeof name, f, "exr");
       writeExr(stage.path(name), image);
     }
-    if (study.output.gif) gifFrames.push_back(toRgb8(image, study.output.background));
+    if (study.output.gif) gifFrames.push_back(std::move(rgb));
     if (opt.progress) progressBar(f - opt.firstFrame + 1, total);
   };
   if (outOfCore) {

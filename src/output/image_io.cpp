@@ -36,8 +36,11 @@ void writeOne(const std::filesystem::path& path, const OIIO::ImageSpec& spec, co
 }  // namespace
 
 void writePng(const std::filesystem::path& path, const Image& image, const glm::dvec3& background) {
-  const auto rgb = toRgb8(image, background);
-  writeOne(path, OIIO::ImageSpec(image.width, image.height, 3, OIIO::TypeDesc::UINT8), rgb.data());
+  writePngRgb8(path, toRgb8(image, background), image.width, image.height);
+}
+
+void writePngRgb8(const std::filesystem::path& path, const std::vector<unsigned char>& rgb, int width, int height) {
+  writeOne(path, OIIO::ImageSpec(width, height, 3, OIIO::TypeDesc::UINT8), rgb.data());
 }
 
 void writeExr(const std::filesystem::path& path, const Image& image) {

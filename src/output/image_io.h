@@ -13,6 +13,8 @@ std::vector<unsigned char> toRgb8(const Image& image, const glm::dvec3& backgrou
 
 // Writers through OpenImageIO; each throws std::runtime_error naming the file on failure.
 void writePng(const std::filesystem::path& path, const Image& image, const glm::dvec3& background);
+// RGB8 pixels (toRgb8's layout) as a PNG.
+void writePngRgb8(const std::filesystem::path& path, const std::vector<unsigned char>& rgb, int width, int height);
 // Float RGBA (premultiplied, as composited), for accuracy work.
 void writeExr(const std::filesystem::path& path, const Image& image);
 // An animated GIF, looping, at `fps` frames per second; frames are 8-bit RGB of one size.

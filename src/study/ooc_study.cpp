@@ -119,8 +119,16 @@ std::shared_ptr<const BlockStore> openOrBuildStore(const LoadedStudy& loaded, co
 std::unique_ptr<OutOfCoreRenderer> makeOutOfCoreRenderer(const LoadedStudy& loaded,
                                                          std::shared_ptr<const BlockStore> store, const Camera& camera,
                                                          const RenderSettings& settings, std::size_t memoryBudget) {
+  // A shaded static modality's normals, from its one frame (the in-core ones): time-varying
+  // shaded modalities are refused by the renderer.
+  std::vector<std::shared_ptr<const GradientVolume>> gradients(loaded.tfs.size());
+  if (settings.compositing == Compositing::Emission)
+    for (std::size_t m = 0; m < loaded.tfs.size(); ++m)
+      if (loaded.tfs[m].usesGradient() && loaded.sequences[m].isStatic())
+        gradients[m] = GradientVolume::of(loaded.sequences[m].frame(0), !loaded.tfs[m].gradientOpacity.empty(),
+                                          settings.threads);
   return std::make_unique<OutOfCoreRenderer>(std::move(store), loaded.tfs, loaded.study.fusion, camera, settings,
-                                             memoryBudget, true);
+                                             memoryBudget, true, gradients);
 }
 
 }  // namespace tvcast

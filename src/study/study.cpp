@@ -293,6 +293,7 @@ void parseOutput(JsonObject o, Study& s) {
   s.output.gif = o.boolean("gif").value_or(s.output.gif);
   s.output.gifFps = o.integer("gif_fps", s.output.gifFps, 1, 100);
   s.output.floatFrames = o.boolean("float").value_or(s.output.floatFrames);
+  s.output.annotations = o.boolean("annotations").value_or(s.output.annotations);
   if (auto bg = o.vec3("background")) {
     for (int c = 0; c < 3; ++c)
       if ((*bg)[c] < 0 || (*bg)[c] > 1) o.fail("background", "components must be in [0, 1]");

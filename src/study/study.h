@@ -71,6 +71,7 @@ struct OutputSpec {
   int gifFps = 5;
   bool floatFrames = false;
   glm::dvec3 background{0.0};
+  bool annotations = true;  // the study's name, the frame's time and colour bars on PNG and GIF frames
 };
 
 // Out-of-core rendering (a block store under a memory budget), as the study gives it.
