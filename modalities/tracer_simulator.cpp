@@ -39,7 +39,14 @@ double TracerSimulation::activity(const std::string& region, double t) const {
   const std::size_t h = std::hash<std::string>{}(region);
   const double tin = kind == Kind::SPECT ? 40.0 + double(h % 40) : 20.0 + double(h % 20);
   const double tout = kind == Kind::SPECT ? 900.0 + double((h / 40) % 900) : 3000.0 + double((h / 40) % 3000);
-  return a0 * (1.0 - std::exp(-t / tin)) * std::exp(-t / tout);
+  const double in = 1.0 - std::exp(-t / tin);
+  double focal = 0.0;
+  if (!focus.empty() && globMatch(focus, region)) {
+    const double peak = focusPeak_s >= 0 ? focusPeak_s : kind == Kind::SPECT ? 300.0 : 1200.0;
+    const double width = focusWidth_s > 0 ? focusWidth_s : kind == Kind::SPECT ? 100.0 : 500.0;
+    focal = focusGain * std::exp(-0.5 * (t - peak) * (t - peak) / (width * width)) * in;
+  }
+  return a0 * in * std::exp(-t / tout) + focal;
 }
 
 namespace {
@@ -173,7 +180,8 @@ void writeSimulation(const std::filesystem::path& file, const TracerSimulation& 
   writeNifti(tmpImage, frames, s.timing().size() > 1 ? s.timing()[1].start_s - s.timing()[0].start_s : 1.0);
   nlohmann::json j;
   j["Description"] = "SIMULATED data made by tvcast simulate (no patient data): AAL regions with tracer "
-                     "time-activity curves, reduced uptake in " + sim.lesion + ", PSF FWHM " +
+                     "time-activity curves, reduced uptake in " + sim.lesion +
+                     (sim.focus.empty() ? std::string() : ", a transient hyperperfusion in " + sim.focus) + ", PSF FWHM " +
                      std::to_string(sim.fwhm_mm) + " mm";
   j["Modality"] = sim.kind == TracerSimulation::Kind::SPECT ? "NM" : "PT";
   j["FrameTimesStart"] = nlohmann::json::array();

@@ -137,6 +137,26 @@ TEST(Study, FusionRegionsAndTransformsAreRead) {
   EXPECT_EQ(s.regions[1].region.values, (std::vector<int>{3, 4}));
 }
 
+TEST(Study, HemispheresAreHalfSpacesOfTheMidline) {
+  json j = minimal();
+  j["regions"] = json::parse(R"([{"region": {"hemisphere": "left"}}, {"region": {"hemisphere": "right"}},
+                                 {"region": {"hemisphere": "right", "plane": {"point": [2, 0, 0], "normal": [-2, 0.1, 0]}}}])");
+  const Study s = Study::parse(j, "studies/test.json");
+  ASSERT_EQ(s.regions.size(), 3u);
+  EXPECT_EQ(s.regions[0].region.kind, Region::Kind::Plane);
+  EXPECT_EQ(s.regions[0].region.normal, glm::dvec3(1, 0, 0));  // LPS +x: the subject's left
+  EXPECT_EQ(s.regions[1].region.normal, glm::dvec3(-1, 0, 0));
+  EXPECT_EQ(s.regions[2].region.point, glm::dvec3(2, 0, 0));
+  EXPECT_EQ(s.regions[2].region.normal, glm::dvec3(-2, 0.1, 0));  // the given normal, oriented to the right
+  EXPECT_EQ(s.regions[2].region.path, "/regions/2/region");
+  j["regions"] = json::parse(R"([{"region": {"hemisphere": "up"}}])");
+  EXPECT_NE(errorOf(j).find("/regions/0/region/hemisphere"), std::string::npos) << errorOf(j);
+  j["regions"] = json::parse(R"([{"region": {"hemisphere": "left", "plane": {"point": [0, 0, 0], "normal": [0, 0, 1]}}}])");
+  EXPECT_NE(errorOf(j).find("/regions/0/region/plane/normal: a midline's normal must point left or right"), std::string::npos);
+  j["regions"] = json::parse(R"([{"region": {"hemisphere": "left", "box": {"center": [0, 0, 0], "size": [1, 1, 1]}}}])");
+  EXPECT_NE(errorOf(j).find("a region is exactly one of"), std::string::npos);
+}
+
 TEST(Study, BadFusionRegionsAndTransformsNameTheirPath) {
   json j = twoModalities();
   j["fusion"] = "blend";

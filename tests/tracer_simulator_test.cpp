@@ -72,6 +72,24 @@ TEST(TracerSimulator, SimulatedSpectHasItsLesionTimingAndGrid) {
   EXPECT_EQ(s.frame(5).get(0, 0, 0), 0.0);
 }
 
+// The focus rises and fades: low while the tracer comes in, brighter than the cortex around its
+// peak (300 s), back down by the end.
+TEST(TracerSimulator, TheFocusRisesAndFades) {
+  TracerSimulation sim;
+  sim.size = 40;
+  sim.spacing_mm = 5.0;
+  const Sequence s = sim.run(atlas(), labels());  // 12 frames: 4 x 30 s, 4 x 60 s, 4 x 120 s
+  const double early = regionMean(s, 1, "Temporal_Pole_Sup_L"), peak = regionMean(s, 6, "Temporal_Pole_Sup_L");
+  const double late = regionMean(s, 11, "Temporal_Pole_Sup_L");
+  EXPECT_GT(peak, 2.0 * early);
+  EXPECT_GT(peak, 1.5 * late);
+  EXPECT_GT(peak, 1.2 * regionMean(s, 6, "Temporal_Pole_Sup_R"));
+  EXPECT_LT(late, 1.1 * regionMean(s, 11, "Temporal_Pole_Sup_R"));
+  sim.focus.clear();
+  const Sequence none = sim.run(atlas(), labels());
+  EXPECT_LT(regionMean(none, 6, "Temporal_Pole_Sup_L"), regionMean(none, 6, "Temporal_Pole_Sup_R"));
+}
+
 TEST(TracerSimulator, NoiseIsSeededAndPoisson) {
   TracerSimulation sim;
   sim.size = 24;

@@ -128,6 +128,28 @@ glm::dmat3 parseAxes(JsonObject& o, const std::string& key) {
   return a;
 }
 
+// {"hemisphere": "left" | "right"[, "plane": {"point": [...], "normal": [...]}]}: the half of the
+// world on that side of the mid-sagittal plane, by default x = 0 (the MNI / atlas midline; LPS +x is
+// the subject's left).
+RegionSpec parseHemisphere(JsonObject& o) {
+  const auto side = o.choice("hemisphere", {"left", "right"});
+  RegionSpec r;
+  r.kind = Region::Kind::Plane;
+  r.point = glm::dvec3(0.0);
+  glm::dvec3 normal(1.0, 0.0, 0.0);
+  if (auto p = o.object("plane")) {
+    auto point = p->vec3("point"), n = p->vec3("normal");
+    if (!point) p->fail("point", "missing");
+    if (!n) p->fail("normal", "missing");
+    if (!(std::abs(n->x) > 1e-6 * glm::length(*n))) p->fail("normal", "a midline's normal must point left or right (x)");
+    r.point = *point;
+    normal = n->x > 0 ? *n : -*n;  // towards the left
+    p->finish();
+  }
+  r.normal = *side == "left" ? normal : -normal;
+  return r;
+}
+
 RegionSpec parseRegion(JsonObject o, const Study& study) {
   RegionSpec r;
   r.path = o.path();
@@ -138,10 +160,16 @@ RegionSpec parseRegion(JsonObject o, const Study& study) {
       r.children.push_back(parseRegion(JsonObject((*list)[i], o.pathOf(key) + "/" + std::to_string(i), o.file()), study));
   };
   int forms = 0;
-  for (const char* k : {"plane", "box", "labels", "intersection", "union", "complement"}) forms += o.has(k) ? 1 : 0;
+  for (const char* k : {"plane", "box", "labels", "intersection", "union", "complement", "hemisphere"}) forms += o.has(k) ? 1 : 0;
+  if (o.has("hemisphere") && o.has("plane")) --forms;  // "plane" is then the hemisphere's midline
   if (forms != 1)
-    o.fail("plane", "a region is exactly one of \"plane\", \"box\", \"labels\", \"intersection\", \"union\", \"complement\"");
-  if (auto p = o.object("plane")) {
+    o.fail("plane", "a region is exactly one of \"plane\", \"box\", \"labels\", \"intersection\", \"union\", "
+                    "\"complement\", \"hemisphere\"");
+  if (o.has("hemisphere")) {
+    const std::string path = r.path;
+    r = parseHemisphere(o);
+    r.path = path;
+  } else if (auto p = o.object("plane")) {
     r.kind = Region::Kind::Plane;
     auto point = p->vec3("point"), normal = p->vec3("normal");
     if (!point) p->fail("point", "missing");
