@@ -220,8 +220,16 @@ def peer_compare(out, build, name, size, threads, method):
     for d in (export, ours):
         if os.path.isdir(d):
             subprocess.run(["rm", "-rf", d], check=True)
+    # The bare frames (no annotations), as VTK's are.
+    bare = json.load(open(study_path(name)))
+    bare.setdefault("output", {})["annotations"] = False
+    for m in bare["modalities"]:
+        src = m["source"]
+        if "nifti" in src and not os.path.isabs(src["nifti"]):
+            src["nifti"] = os.path.normpath(os.path.join(ROOT, "studies", src["nifti"]))
+    bare_study = write_study(os.path.join(out, "studies", name + "-bare.json"), bare)
     run(["export", study_path(name), "--out", export, "--size", size])
-    run(["render", study_path(name), "--method", method, "--out", ours, "--size", size, "--no-gif"])
+    run(["render", bare_study, "--method", method, "--out", ours, "--size", size, "--no-gif"])
     t = time.time()
     p = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1920x1080x24", os.path.join(build, "vtk_peer"), export, vtk_out,
                         "--threads", str(threads)], capture_output=True, text=True)
