@@ -41,7 +41,6 @@ TEST(Annotation, DrawsTitleTimeAndColourBarsInTheMarginsOnly) {
   bool middle = true;
   EXPECT_GT(changed(bare, drawn, w, h, middle), 500);
   EXPECT_FALSE(middle);
-  // The bar runs from the colormap's low colour to its high one (hot: black-red to white).
   const std::vector<unsigned char> again = [&] {
     std::vector<unsigned char> d = bare;
     annotate(d, w, h, sample());

@@ -74,7 +74,6 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
         throw std::invalid_argument("out-of-core rendering: no normals for the shaded modality '" + mods[m].name + "'");
       shaders_[m] = std::make_unique<SampleShader>(tfs[m], mods[m].layout.worldFromIndex, gradients[m],
                                                    camera.basis().forward);
-      shaderPtrs_[m] = shaders_[m].get();
       shadingBytes += (gradients[m]->normal.size() + gradients[m]->magnitude.size()) * 2 + (std::size_t(1) << 19);
     }
     classifiers_.push_back(Classifier::forVoxels(tfs[m], classifierStep(settings, tfs[m].opacityUnit_mm),

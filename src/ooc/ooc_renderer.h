@@ -76,7 +76,6 @@ class OutOfCoreRenderer : public Renderer {
     int modalitySpan[kMaxModalities] = {};
   };
   int spanOf(int frame) const;
-  const SampleShader* const* shaderPointers() const { return shaderPtrs_; }
   SceneRay rayOf(int x, int y) const;
   // Per pixel, its SL1 ranges in span `sp` (ranges[p * modalities + m]); fn(p, ranges) after each.
   void sl1Ranges(const Span& sp, std::vector<SampleRange>& ranges, const std::function<void(std::size_t, const SampleRange*)>& fn);
@@ -105,7 +104,6 @@ class OutOfCoreRenderer : public Renderer {
   Camera camera_;
   std::vector<Classifier> classifiers_;
   std::unique_ptr<SampleShader> shaders_[kMaxModalities];  // nullptr: unshaded
-  const SampleShader* shaderPtrs_[kMaxModalities] = {};
   std::vector<ViewRays> views_;
   std::vector<Span> spans_;
   bool fromSlices_[kMaxModalities] = {};  // frame-to-frame methods read the modality's frame files

@@ -54,7 +54,7 @@ void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange*
 }
 
 void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const std::vector<Classifier>& classifiers,
-              const SampleShader* const* shaders, const BlockUnit& u, int n, const int* modalitySpan, int frames, bool withActivity,
+              const std::unique_ptr<SampleShader>* shaders, const BlockUnit& u, int n, const int* modalitySpan, int frames, bool withActivity,
               const bool* fromSlices, int sliceFrame, const bool* copies, UnitBlocks& ub,
               std::int64_t& emptyBlocks) {
   for (int m = 0; m < n; ++m) {
@@ -79,7 +79,7 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
       continue;
     }
     um.classifier = &classifiers[std::size_t(m)];
-    um.shader = shaders[m];
+    um.shader = shaders[m].get();
     if (sliceFrame >= 0 && fromSlices[m]) {
       auto fb = copies && copies[m] ? cache.getFrameCopy(m, modalitySpan[m], u.leaf[m], sliceFrame)
                                     : cache.getFrame(m, modalitySpan[m], u.leaf[m], sliceFrame);

@@ -168,16 +168,14 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
       }
       const float v = sampleView(VolumeView{um.data, um.type, um.voxels}, cp[m], interp);
       if (mip) {
-        if (um.classifier->classify(v).a > 0.0f) mipTake(st.acc, m, v);
+        mipTakeClassified(st.acc, m, v, *um.classifier);
       } else {
-        s[m] = um.classifier->classify(v);
-        if (um.shader && s[m].a > 0.0f) {  // lit from the full grid's normals at the cell's place in it
-          CellPosition g = cp[m];
-          g.i += um.lo.x;
-          g.j += um.lo.y;
-          g.k += um.lo.z;
-          s[m] = um.shader->apply(s[m], nullptr, um.type, um.grid, g, interp);
-        }
+        // A static modality is lit from the full grid's normals, at the cell's place in the grid.
+        CellPosition g = cp[m];
+        g.i += um.lo.x;
+        g.j += um.lo.y;
+        g.k += um.lo.z;
+        s[m] = litSample(*um.classifier, um.shader, v, nullptr, um.type, um.grid, g, interp);
       }
       active |= ModalityMask(1u << m);
       ++st.samples;
@@ -215,7 +213,7 @@ struct UnitBlocks {
 // the modalities flagged in `fromSlices` are read at that span frame from their frame files (as a
 // copy per frame for those flagged in `copies`, nullptr: none).
 void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const std::vector<Classifier>& classifiers,
-              const SampleShader* const* shaders, const BlockUnit& u, int n, const int* modalitySpan, int frames, bool withActivity,
+              const std::unique_ptr<SampleShader>* shaders, const BlockUnit& u, int n, const int* modalitySpan, int frames, bool withActivity,
               const bool* fromSlices, int sliceFrame, const bool* copies, UnitBlocks& ub,
               std::int64_t& emptyBlocks);
 

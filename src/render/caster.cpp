@@ -34,7 +34,7 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
         if (ms.region && !ms.region->at(cellIndex(ms.region->cells, cp[m]))) continue;
         taken |= ModalityMask(1u << m);
       }
-      if (takePoint<T0>(scene, ray, cp, taken, settings, acc, out.samples)) {
+      if (takePoint<T0>(scene, cp, taken, settings, acc, out.samples)) {
         out.color = acc;
         return out;
       }
@@ -110,7 +110,7 @@ RayPrediction predictT(const SceneSampler& scene, const SceneRay& ray, const Sam
         bestK = k;
         accBeforeBest = acc;
       }
-      if (takePoint<T0>(scene, ray, cp, active, settings, acc, out.samples)) {
+      if (takePoint<T0>(scene, cp, active, settings, acc, out.samples)) {
         terminated = true;
         stop = k;
         break;

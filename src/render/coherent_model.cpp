@@ -10,8 +10,7 @@ CoherentModality::CoherentModality(const ModalityData& data, const Camera& camer
       region(data.region),
       classifier(Classifier::forVoxels(data.tf, classifierStep(settings, data.tf.opacityUnit_mm), data.decoded.type(), data.decoded.valueRange())),
       view(camera, glm::inverse(data.trl->layout().worldFromIndex), settings),
-      shader(settings.compositing == Compositing::Emission ? makeShader(data, camera) : nullptr),
-      gradientStencil(shader && data.trl->frames() > 1) {}
+      shader(settings.compositing == Compositing::Emission ? makeShader(data, camera) : nullptr) {}
 
 CoherentModel::CoherentModel(const Scene& scene, const Camera& camera, const RenderSettings& settings)
     : fusion(scene.fusion), frames(scene.frames()), threads_(settings.threads) {
@@ -25,7 +24,9 @@ void CoherentModel::prepare(bool withBricks) {
     m.sampleBox.reset();
     if (m.trl->nonEmptyVoxels()) m.sampleBox = sampleBoxAround(*m.trl->nonEmptyVoxels(), grid.lo, grid.hi);
     if (frames == 1) continue;  // one frame: cast once, nothing to predict (no cell activity)
-    m.activity = CellActivity::build(*m.trl, m.classifier, m.region.get(), frames, threads_, m.gradientStencil ? 1 : 0);
+    // A shaded time-varying modality's samples read the 4^3 voxels around their cell.
+    const int stencil = m.shader && m.trl->frames() > 1 ? 1 : 0;
+    m.activity = CellActivity::build(*m.trl, m.classifier, m.region.get(), frames, threads_, stencil);
     if (withBricks) m.bricks = BrickGrid::build(m.activity);
   }
   prepared_ = true;

@@ -27,7 +27,6 @@ struct CoherentModality {
   CellActivity activity;
   BrickGrid bricks;
   std::shared_ptr<const SampleShader> shader;  // nullptr: unshaded
-  bool gradientStencil = false;  // a time-varying modality's samples read the 4^3 voxels around their cell
 };
 
 // What Coh-SL1/2/3 and Simul share for one view of a study's modalities.

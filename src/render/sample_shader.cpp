@@ -1,5 +1,6 @@
 #include "render/sample_shader.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/parallel.h"
@@ -40,9 +41,9 @@ std::shared_ptr<const GradientVolume> GradientVolume::of(const Volume& v, bool m
   const Dims d = v.dims();
   g->dims = d;
   const glm::mat3 toWorld = gradientToWorld(v.worldFromIndex());
-  // The magnitudes' unit from a bound: an index-space component is at most half the value range.
+  // The magnitudes' unit from a bound: |g_index| <= sqrt(3) * range / 2 (each component at most
+  // half the value range) and |g_world| <= |toWorld|_F * |g_index|.
   const ValueRange r = v.valueRange();
-  // |g_index| <= sqrt(3) * range / 2 and |g_world| <= |toWorld|_F * |g_index|.
   const float frobenius = std::sqrt(glm::dot(toWorld[0], toWorld[0]) + glm::dot(toWorld[1], toWorld[1]) +
                                     glm::dot(toWorld[2], toWorld[2]));
   const float bound = float(0.5 * (r.hi - r.lo)) * std::sqrt(3.0f) * frobenius;

@@ -1,8 +1,6 @@
 #pragma once
 #include <glm/glm.hpp>
 
-#include <algorithm>
-#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>

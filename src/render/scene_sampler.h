@@ -78,19 +78,25 @@ inline Rgba fusedSample(const SceneSampler& scene, const Rgba* s, ModalityMask m
   else return fuseSamples(scene.fusion, s, mask);
 }
 
-// Modality ms's classified sample of `value` at located cell c: the classifier's colour, lit by
-// the modality's shader.
-inline Rgba litSample(const ModalitySampler& ms, const CellPosition& c, float value, Interpolation interp) {
-  const Rgba s = ms.classifier->classify(value);
-  if (!ms.shader || !(s.a > 0.0f)) return s;
-  return ms.shader->apply(s, ms.volume.data, ms.volume.type, ms.volume.dims, c, interp);
+// The classified sample of `value` at located cell c of a grid of voxels `data` (of `type`, dims
+// d): the classifier's colour, lit by `shader` (nullptr: unshaded). Every caster lights through it.
+inline Rgba litSample(const Classifier& classifier, const SampleShader* shader, float value, const void* data,
+                      VoxelType type, const Dims& d, const CellPosition& c, Interpolation interp) {
+  const Rgba s = classifier.classify(value);
+  if (!shader || !(s.a > 0.0f)) return s;
+  return shader->apply(s, data, type, d, c, interp);
+}
+
+// MIP: takes modality m's value into the accumulator when it classifies to non-zero.
+inline void mipTakeClassified(Rgba& acc, int m, float value, const Classifier& classifier) {
+  if (classifier.classify(value).a > 0.0f) mipTake(acc, m, value);
 }
 
 // One lattice point of a ray in every caster: the samples of the modalities in `active` (cp[m]:
 // their cells) onto the accumulator (compositing.h); true when the ray terminates there. Adds the
 // samples taken to `samples`.
 template <class T0>
-inline bool takePoint(const SceneSampler& scene, const SceneRay& ray, const CellPosition* cp, ModalityMask active,
+inline bool takePoint(const SceneSampler& scene, const CellPosition* cp, ModalityMask active,
                       const RenderSettings& settings, Rgba& acc, int& samples) {
   const int n = kSingle<T0> ? 1 : scene.count;
   const Interpolation interp = settings.interpolation;
@@ -98,8 +104,7 @@ inline bool takePoint(const SceneSampler& scene, const SceneRay& ray, const Cell
     for (int m = 0; m < n; ++m) {
       if (!((active >> m) & 1u)) continue;
       const ModalitySampler& ms = scene.modality[m];
-      const float v = sampleOf<T0>(ms, cp[m], interp);
-      if (ms.classifier->classify(v).a > 0.0f) mipTake(acc, m, v);
+      mipTakeClassified(acc, m, sampleOf<T0>(ms, cp[m], interp), *ms.classifier);
       ++samples;
     }
     return false;
@@ -108,7 +113,8 @@ inline bool takePoint(const SceneSampler& scene, const SceneRay& ray, const Cell
   for (int m = 0; m < n; ++m) {
     if (!((active >> m) & 1u)) continue;
     const ModalitySampler& ms = scene.modality[m];
-    s[m] = litSample(ms, cp[m], sampleOf<T0>(ms, cp[m], interp), interp);
+    s[m] = litSample(*ms.classifier, ms.shader, sampleOf<T0>(ms, cp[m], interp), ms.volume.data, ms.volume.type,
+                     ms.volume.dims, cp[m], interp);
     ++samples;
   }
   return compositeSample(acc, fusedSample<T0>(scene, s, active), settings.maxOpacity);

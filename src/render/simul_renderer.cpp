@@ -73,7 +73,7 @@ SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleR
         }
         events.clear();
       }
-      if (takePoint<T0>(scene, ray, cp, active, settings, acc, samples)) return {acc, samples};
+      if (takePoint<T0>(scene, cp, active, settings, acc, samples)) return {acc, samples};
     }
   }
   return {finishRay(scene, acc, settings.compositing), samples};
