@@ -52,12 +52,18 @@ int runInfo(const std::vector<std::string>& args) {
                   s.timing()[std::size_t(f)].duration_s);
     if (s.frameCount() > 8) std::printf("    ... %d frames in all\n", s.frameCount());
     std::vector<std::uint8_t> inside;
-    if (d.regions[i]) {
-      inside = voxelsInside(*d.regions[i], s.layout());
+    if (const auto region = d.sampleRegion(i)) {
+      const CellGrid cells = region->cells(s.dims());
+      std::size_t state[3] = {0, 0, 0};
+      for (const std::uint8_t c : cells.flag) ++state[c];
+      inside = voxelsOfCells(cells, s.dims());
       std::size_t n = 0;
       for (auto v : inside) n += v;
-      std::printf("  region: %zu of %zu voxels inside (%.1f%%); the others are empty\n", n, inside.size(),
-                  100.0 * double(n) / double(inside.size()));
+      const double nc = double(cells.flag.size());
+      std::printf("  region: cells %.1f%% inside, %.1f%% cut (tested per sample), %.1f%% outside; %zu of %zu voxels "
+                  "read (%.1f%%), the others are empty\n",
+                  100.0 * double(state[kCellInside]) / nc, 100.0 * double(state[kCellPartial]) / nc,
+                  100.0 * double(state[kCellOutside]) / nc, n, inside.size(), 100.0 * double(n) / double(inside.size()));
     }
     if (s.isStatic()) {
       std::printf("  static: kept dense, %zu bytes (no TRL)\n", s.frameBytes());

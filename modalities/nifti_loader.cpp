@@ -49,8 +49,16 @@ itk::ImageIOBase::Pointer openHeader(const fs::path& file) {
   return io;
 }
 
-// Frame timing from a BIDS sidecar next to the file (FrameTimesStart, FrameDuration), if any.
-std::optional<std::vector<FrameTiming>> sidecarTiming(const fs::path& file, int frames) {
+// What a BIDS sidecar next to the file says, if there is one: the frame timing (FrameTimesStart,
+// FrameDuration) and the values' unit (Units).
+struct Sidecar {
+  std::optional<std::vector<FrameTiming>> timing;
+  std::string units;
+};
+
+std::optional<std::vector<FrameTiming>> sidecarTiming(const fs::path& sidecar, const nlohmann::json& j, int frames);
+
+Sidecar readSidecar(const fs::path& file, int frames) {
   std::string stem = file.filename().string();
   for (const char* ext : {".nii.gz", ".nii"})
     if (stem.size() > std::strlen(ext) && stem.compare(stem.size() - std::strlen(ext), std::strlen(ext), ext) == 0) {
@@ -58,7 +66,8 @@ std::optional<std::vector<FrameTiming>> sidecarTiming(const fs::path& file, int 
       break;
     }
   const fs::path sidecar = file.parent_path() / (stem + ".json");
-  if (!fs::exists(sidecar)) return std::nullopt;
+  Sidecar out;
+  if (!fs::exists(sidecar)) return out;
   std::ifstream in(sidecar);
   nlohmann::json j;
   try {
@@ -66,7 +75,18 @@ std::optional<std::vector<FrameTiming>> sidecarTiming(const fs::path& file, int 
   } catch (const nlohmann::json::parse_error& e) {
     fail(sidecar, std::string("not valid JSON: ") + e.what());
   }
-  if (!j.is_object() || !j.contains("FrameTimesStart")) return std::nullopt;
+  if (!j.is_object()) return out;
+  if (j.contains("Units")) {
+    if (!j["Units"].is_string() || j["Units"].get<std::string>().empty() || j["Units"].get<std::string>().size() > 32)
+      fail(sidecar, "/Units: expected the values' unit, a short string such as \"Bq/mL\"");
+    out.units = j["Units"].get<std::string>();
+  }
+  out.timing = sidecarTiming(sidecar, j, frames);
+  return out;
+}
+
+std::optional<std::vector<FrameTiming>> sidecarTiming(const fs::path& sidecar, const nlohmann::json& j, int frames) {
+  if (!j.contains("FrameTimesStart")) return std::nullopt;
   auto numbers = [&](const char* key) {
     const auto& a = j.at(key);
     if (!a.is_array() || int(a.size()) != frames)
@@ -233,7 +253,8 @@ Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t ho
                    " GB, more than the memory limit of " + std::to_string(double(memoryLimit) / 1e9) + " GB");
   const double secondsPerUnit = checkNiftiData(file);
   std::vector<FrameTiming> timing = uniformTiming(h.frames, h.timeStep_s * secondsPerUnit);
-  if (auto t = sidecarTiming(file, h.frames)) timing = *t;
+  const Sidecar sidecar = readSidecar(file, h.frames);
+  if (sidecar.timing) timing = *sidecar.timing;
   const std::size_t perFrame = h.dims.count();
   ValueScan scan;
   if (streamed) {
@@ -251,6 +272,7 @@ Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t ho
     Sequence s(file.filename().string(), GridLayout{h.dims, chunks->type, h.worldFromIndex}, timing,
                [chunks](int f) { return chunks->frame(f); });
     s.setValueRange({scan.lo, scan.hi});
+    s.setUnits(sidecar.units);
     return s;
   }
   const FramesRead whole = readFrames(file, 0, h.frames);
@@ -262,6 +284,7 @@ Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t ho
   for (int f = 0; f < h.frames; ++f) frames.push_back(toVolume(h, type, px + std::size_t(f) * perFrame));
   Sequence s = Sequence::fromFrames(file.filename().string(), std::move(frames), timing);
   s.setValueRange({scan.lo, scan.hi});
+  s.setUnits(sidecar.units);
   return s;
 }
 

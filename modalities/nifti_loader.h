@@ -30,7 +30,8 @@ NiftiHeader readNiftiHeader(const std::filesystem::path& file);
 //  - everything else (negative or fractional values, floats) becomes float32.
 // NaN or infinite voxels are refused with an error (never passed to the caster).
 // Frame timing: a BIDS sidecar (same name, .json) with FrameTimesStart and FrameDuration when
-// present, else the NIfTI time step. `memoryLimit` (bytes) refuses absurd sizes before allocating.
+// present, else the NIfTI time step; the sidecar's "Units" (a string) is the sequence's units().
+// `memoryLimit` (bytes) refuses absurd sizes before allocating.
 // A 4D file whose voxels as floats exceed `holdBytes` is streamed: a first pass reads it in chunks
 // of frames (at most holdBytes each) for the value range and the voxel type, and the sequence
 // then reads a chunk of frames when a frame outside the chunk it keeps is asked for (ITK reads only

@@ -53,7 +53,7 @@ Region loadRegion(const RegionSpec& spec, const std::string& studyFile) {
             inside.insert(inside.end(), m.begin(), m.end());
           }
         }
-        return Region::labels(std::make_shared<const Volume>(atlas.frame(0)), inside);
+        return Region::labels(atlas.frame(0), inside, spec.smooth);
       }
       case Region::Kind::Intersection:
       case Region::Kind::Union:

@@ -61,6 +61,10 @@ RegistrationResult run(const Volume& fixedVolume, const Volume& movingVolume, co
 
   auto metric = Metric::New();
   metric->SetNumberOfHistogramBins(itk::SizeValueType(o.histogramBins));
+  // Mattes MI's work units add their joint-PDF derivatives into one buffer under a try-lock, in
+  // whatever order they get it: the float sums, and the transform, would depend on scheduling (a
+  // full test run under load once converged elsewhere). One work unit: the same sums every run.
+  metric->SetMaximumNumberOfWorkUnits(1);
   auto optimizer = Optimizer::New();
   optimizer->SetLearningRate(2.0);
   optimizer->SetMinimumStepLength(1e-4);

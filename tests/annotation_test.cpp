@@ -49,6 +49,26 @@ TEST(Annotation, DrawsTitleTimeAndColourBarsInTheMarginsOnly) {
   EXPECT_EQ(again, drawn);  // the same pixels every time
 }
 
+TEST(Annotation, AUnitIsDrawnAfterTheLabel) {
+  const int w = 320, h = 240;
+  const std::vector<unsigned char> bare(std::size_t(w) * h * 3, 40);
+  std::vector<unsigned char> plain = bare, withUnit = bare;
+  annotate(plain, w, h, sample());
+  FrameAnnotation a = sample();
+  a.bars[0].units = "Bq/mL";
+  annotate(withUnit, w, h, a);
+  // The unit's text lies right of the label, in the bottom margin only.
+  int more = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const std::size_t p = (std::size_t(y) * std::size_t(w) + std::size_t(x)) * 3;
+      if (plain[p] == withUnit[p]) continue;
+      ++more;
+      EXPECT_GT(y, h * 3 / 4);
+    }
+  EXPECT_GT(more, 40);
+}
+
 TEST(Annotation, SmallFramesStayBare) {
   const int w = kAnnotationMinSide - 1, h = 200;
   const std::vector<unsigned char> bare(std::size_t(w) * h * 3, 40);

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "random_scene.h"
@@ -94,24 +95,14 @@ TEST(Region, PlanesBoxesAndTheirCombinations) {
 }
 
 TEST(Region, LabelsAreLookedUpAtTheNearestAtlasVoxel) {
-  auto atlas = std::make_shared<Volume>(Dims{4, 1, 1}, VoxelType::UInt8, makeWorldFromIndex({2, 2, 2}, {0, 0, 0}));
-  for (int i = 0; i < 4; ++i) atlas->set(i, 0, 0, i + 1);  // labels 1..4 at x = 0, 2, 4, 6 mm
+  Volume atlas(Dims{4, 1, 1}, VoxelType::UInt8, makeWorldFromIndex({2, 2, 2}, {0, 0, 0}));
+  for (int i = 0; i < 4; ++i) atlas.set(i, 0, 0, i + 1);  // labels 1..4 at x = 0, 2, 4, 6 mm
   const Region r = Region::labels(atlas, {2, 4});
   EXPECT_FALSE(r.contains({0.9, 0, 0}));
   EXPECT_TRUE(r.contains({1.1, 0, 0}));
   EXPECT_TRUE(r.contains({6.9, 0, 0}));
   EXPECT_FALSE(r.contains({7.1, 0, 0}));  // outside the atlas
   EXPECT_FALSE(r.contains({4, 0, 0}));
-}
-
-TEST(Region, ACellIsInsideWhenAllItsVoxelsAre) {
-  const GridLayout g{Dims{3, 2, 1}, VoxelType::UInt8, glm::dmat4(1.0)};
-  const auto in = voxelsInside(Region::plane({0.5, 0, 0}, {1, 0, 0}), g);  // voxels x = 1, 2
-  EXPECT_EQ(in, (std::vector<std::uint8_t>{0, 1, 1, 0, 1, 1}));
-  const CellGrid cells = cellsInside(in, g.dims);
-  ASSERT_EQ(cells.flag.size(), 2u);  // 2x1x1 cells
-  EXPECT_EQ(cells.flag[0], 0);
-  EXPECT_EQ(cells.flag[1], 1);
 }
 
 namespace {
@@ -150,14 +141,14 @@ MultiScene makeMultiScene(unsigned seed) {
       out.camera = s.camera;
       out.settings = s.settings;
     }
-    std::vector<std::uint8_t> inside;
+    std::shared_ptr<const SampleRegion> region;
     if (pick(0, 2) > 0) {
       const Dims d = s.sequence.dims();
       const glm::dvec3 centre(s.sequence.worldFromIndex() * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1));
       const double radius = glm::length(glm::dvec3(s.sequence.worldFromIndex() * glm::dvec4(d.x, d.y, d.z, 0))) * 0.5;
-      inside = voxelsInside(scenes::randomRegion(rng, centre, radius), s.sequence.layout());
+      region = scenes::randomRegion(rng, centre, radius).inIndexSpace(s.sequence.worldFromIndex());
     }
-    out.scene.modalities.push_back(makeModalityData(s.sequence, s.tf, 0.0, inside.empty() ? nullptr : &inside));
+    out.scene.modalities.push_back(makeModalityData(s.sequence, s.tf, 0.0, region));
   }
   return out;
 }
@@ -184,9 +175,13 @@ TEST(Fusion, EveryMethodEqualsBruteForceOnMultimodalRandomScenes) {
 
 TEST(Fusion, ARegionOutsideEveryVoxelRendersNothing) {
   const auto s = scenes::makeRandomScene(5, 3);
-  const std::vector<std::uint8_t> none(s.sequence.dims().count(), 0);
+  // A plane that keeps the half space beyond every corner of the grid.
+  const glm::dvec3 far(s.sequence.worldFromIndex() * glm::dvec4(glm::dvec3(s.sequence.dims().x, s.sequence.dims().y, s.sequence.dims().z) * 3.0, 1.0));
+  const glm::dvec3 away = far - glm::dvec3(s.sequence.worldFromIndex() * glm::dvec4(0, 0, 0, 1));
   Scene scene;
-  scene.modalities.push_back(makeModalityData(s.sequence, s.tf, 0.0, &none));
+  scene.modalities.push_back(makeModalityData(s.sequence, s.tf, 0.0, Region::plane(far, away).inIndexSpace(s.sequence.worldFromIndex())));
+  EXPECT_EQ(std::count(scene.modalities[0].region->flag.begin(), scene.modalities[0].region->flag.end(), kCellOutside),
+            std::ptrdiff_t(scene.modalities[0].region->flag.size()));
   EXPECT_EQ(scene.modalities[0].trl->stats().changingVoxels, 0u);  // no change of a voxel outside is coded
   for (Method m : kAllMethods)
     for (const Image& im : renderAll(scene, s.camera, s.settings, m).frames)

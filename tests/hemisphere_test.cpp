@@ -1,5 +1,5 @@
-// Clipping to one brain hemisphere with the AAL atlas (mricron-data): no voxel of the other
-// hemisphere may reach the image, with any method.
+// Clipping to one brain hemisphere (the midline plane, or the AAL atlas's labels from
+// mricron-data): no voxel of the other hemisphere may reach the image, with any method.
 #include <gtest/gtest.h>
 
 #include "atlas_labels.h"
@@ -32,17 +32,19 @@ const Brain& brain() {
   return b;
 }
 
-Region hemisphere(const char* pattern) { return Region::labels(brain().atlas, brain().labels.matching(pattern)); }
+Region hemisphere(const char* pattern) { return Region::labels(*brain().atlas, brain().labels.matching(pattern)); }
 
-// The SPECT with every voxel outside `keep` set to 0 (empty), at every frame.
+// The SPECT with every voxel whose centre is outside `keep` set to 0 (empty), at every frame.
 Sequence only(const Region& keep) {
   const Sequence& s = brain().spect;
-  const std::vector<std::uint8_t> in = voxelsInside(keep, s.layout());
   std::vector<Volume> frames;
   for (int f = 0; f < s.frameCount(); ++f) {
     Volume v = s.frame(f);
-    for (std::size_t i = 0; i < in.size(); ++i)
-      if (!in[i]) v.set(i, 0.0);
+    const Dims d = v.dims();
+    for (int k = 0; k < d.z; ++k)
+      for (int j = 0; j < d.y; ++j)
+        for (int i = 0; i < d.x; ++i)
+          if (!keep.contains(glm::dvec3(s.worldFromIndex() * glm::dvec4(i, j, k, 1.0)))) v.set(d.linear(i, j, k), 0.0);
     frames.push_back(v);
   }
   return Sequence::fromFrames("spect", std::move(frames), s.timing());
@@ -54,9 +56,7 @@ std::int64_t visiblePixels(const Sequence& spect, const Region* clip) {
   tf.colormap = "hot";
   tf.emptyThreshold = 1;  // any SPECT value
   tf.opacity = {{1, 0.05}, {3000, 0.6}};
-  std::vector<std::uint8_t> inside;
-  if (clip) inside = voxelsInside(*clip, spect.layout());
-  const ModalityData data = makeModalityData(spect, tf, 0.0, clip ? &inside : nullptr);
+  const ModalityData data = makeModalityData(spect, tf, 0.0, clip ? clip->inIndexSpace(spect.worldFromIndex()) : nullptr);
   const Dims d = spect.dims();
   Camera cam;
   cam.center = glm::dvec3(spect.worldFromIndex() * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1));
@@ -83,15 +83,27 @@ std::int64_t visiblePixels(const Sequence& spect, const Region* clip) {
 }  // namespace
 
 TEST(Hemisphere, TheLeftHemisphereClipLeavesNothingOfTheRightHemisphere) {
-  const Region left = hemisphere("*_L"), right = hemisphere("*_R");
-  const Sequence rightOnly = only(right);
+  // The SPECT more than two voxels (14 mm) right of the midline x = 0 (LPS: -x is the right): a
+  // sample left of the midline reads none of it (its cell spans less than 14 mm along x on the
+  // simulation's grid, rotated 8 degrees).
+  const Region left = Region::plane({0, 0, 0}, {1, 0, 0}), right = Region::plane({0, 0, 0}, {-1, 0, 0});
+  const Sequence rightOnly = only(Region::plane({-14.01, 0, 0}, {-1, 0, 0}));
   EXPECT_GT(visiblePixels(rightOnly, nullptr), 500);  // the right-hemisphere SPECT is visible unclipped
   EXPECT_GT(visiblePixels(rightOnly, &right), 500);   // and inside its own hemisphere
   EXPECT_EQ(visiblePixels(rightOnly, &left), 0);      // but nothing of it is left in the left one
-  // The TRL built for the clipped study codes no change of a voxel outside the region.
-  const std::vector<std::uint8_t> in = voxelsInside(left, rightOnly.layout());
+  // The TRL built for the clipped study codes no change of a voxel outside the region's cells.
+  const Sequence& s = rightOnly;
+  const std::vector<std::uint8_t> in = voxelsOfCells(left.inIndexSpace(s.worldFromIndex())->cells(s.dims()), s.dims());
   TransferFunction tf;
   tf.emptyThreshold = 1;
   EXPECT_EQ(Trl::build(rightOnly, tf, 0.0, &in).stats().changingVoxels, 0u);
   EXPECT_GT(Trl::build(rightOnly, tf).stats().changingVoxels, 100u);
+}
+
+TEST(Hemisphere, AtlasLabelsClipAtEachSample) {
+  // The left hemisphere's labels, looked up at each sample in the atlas's grid: the SPECT of the
+  // left labels shows, and nothing of the SPECT more than three voxels right of the midline.
+  const Region left = hemisphere("*_L");
+  EXPECT_GT(visiblePixels(only(left), &left), 500);
+  EXPECT_EQ(visiblePixels(only(Region::plane({-21.01, 0, 0}, {-1, 0, 0})), &left), 0);
 }

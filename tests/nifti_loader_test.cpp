@@ -132,6 +132,20 @@ TEST(NiftiLoader, BidsSidecarGivesUnequalFrameTimes) {
   fs::remove(temp("pet.json"));
 }
 
+TEST(NiftiLoader, BidsSidecarGivesTheValuesUnit) {
+  std::vector<Volume> frames(2, ramp({3, 3, 3}, VoxelType::UInt16, glm::dmat4(1.0)));
+  const fs::path p = temp("units.nii.gz");
+  writeNifti(p, frames);
+  EXPECT_EQ(loadNifti(p, kLimit).units(), "");  // no sidecar: unknown
+  std::ofstream(temp("units.json")) << R"({"Units": "Bq/mL"})";
+  EXPECT_EQ(loadNifti(p, kLimit).units(), "Bq/mL");
+  std::ofstream(temp("units.json")) << R"({"Units": 3})";
+  EXPECT_NE(testdata::errorOf([&] { loadNifti(p, kLimit); }).find("units.json: /Units: expected the values' unit"),
+            std::string::npos);
+  fs::remove(p);
+  fs::remove(temp("units.json"));
+}
+
 TEST(NiftiLoader, FrameListMustShareGeometry) {
   const fs::path a = temp("f0.nii"), b = temp("f1.nii"), c = temp("f2.nii");
   writeNifti(a, {ramp({4, 4, 4}, VoxelType::UInt8, glm::dmat4(1.0))});

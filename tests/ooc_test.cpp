@@ -65,16 +65,17 @@ OocScene makeOocScene(unsigned seed) {
       out.camera = s.camera;
       out.settings = s.settings;
     }
-    std::shared_ptr<std::vector<std::uint8_t>> inside;
+    std::shared_ptr<const SampleRegion> region;
+    std::shared_ptr<const CellGrid> cells;
     if (pick(0, 2) == 0) {
       const Dims d = s.sequence.dims();
       const glm::dvec3 centre(s.sequence.worldFromIndex() * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1));
       const double radius = glm::length(glm::dvec3(s.sequence.worldFromIndex() * glm::dvec4(d.x, d.y, d.z, 0))) * 0.5;
-      inside = std::make_shared<std::vector<std::uint8_t>>(
-          voxelsInside(scenes::randomRegion(rng, centre, radius), s.sequence.layout()));
+      region = scenes::randomRegion(rng, centre, radius).inIndexSpace(s.sequence.worldFromIndex());
+      cells = std::make_shared<const CellGrid>(region->cells(d));
     }
-    out.inputs.push_back(StoreInput{s.sequence, s.tf, 0.0, inside});
-    out.scene.modalities.push_back(makeModalityData(s.sequence, s.tf, 0.0, inside.get()));
+    out.inputs.push_back(StoreInput{s.sequence, s.tf, 0.0, cells});
+    out.scene.modalities.push_back(makeModalityData(s.sequence, s.tf, 0.0, region));
   }
   return out;
 }
@@ -108,11 +109,13 @@ std::vector<Image> renderOutOfCore(std::shared_ptr<const BlockStore> store, cons
   rs.method = m;
   std::vector<TransferFunction> tfs;
   std::vector<std::shared_ptr<const GradientVolume>> gradients;
+  std::vector<std::shared_ptr<const SampleRegion>> regions;
   for (const auto& md : s.scene.modalities) {
     tfs.push_back(md.tf);
     gradients.push_back(md.gradients);
+    regions.push_back(md.sampleRegion);
   }
-  OutOfCoreRenderer r(store, tfs, s.scene.fusion, s.camera, rs, budget, false, gradients);
+  OutOfCoreRenderer r(store, tfs, s.scene.fusion, s.camera, rs, budget, false, gradients, regions);
   r.preprocess();
   std::vector<Image> out;
   r.render(0, r.frames() - 1, [&](int, const Image& im, const FrameStats& st) {
@@ -143,11 +146,13 @@ TEST(OutOfCore, EveryMethodEqualsInCoreOnRandomScenesAndBudgets) {
         rs.method = m;
         std::vector<TransferFunction> tfs;
         std::vector<std::shared_ptr<const GradientVolume>> gradients;
+        std::vector<std::shared_ptr<const SampleRegion>> regions;
         for (const auto& md : s.scene.modalities) {
           tfs.push_back(md.tf);
           gradients.push_back(md.gradients);
+          regions.push_back(md.sampleRegion);
         }
-        const OutOfCoreRenderer probe(store, tfs, s.scene.fusion, s.camera, rs, 0, false, gradients);
+        const OutOfCoreRenderer probe(store, tfs, s.scene.fusion, s.camera, rs, 0, false, gradients, regions);
         budget = probe.fixedBytes() * 2 + std::size_t(std::uniform_int_distribution<int>(1, 3000)(rng));
       }
       std::vector<FrameStats> stats;

@@ -149,7 +149,8 @@ Camera obliqueCamera(double distance, int size) {
   return c;
 }
 
-// A random region around a point: planes, boxes and an atlas of random labels, combined.
+// A random region around a point: planes, boxes and an atlas of random labels (nearest or
+// smooth), combined.
 Region randomRegion(std::mt19937& rng, const glm::dvec3& centre, double radius, int depth) {
   auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
   auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
@@ -166,7 +167,7 @@ Region randomRegion(std::mt19937& rng, const glm::dvec3& centre, double radius, 
       auto atlas = std::make_shared<Volume>(Dims{pick(2, 8), pick(2, 8), pick(2, 8)}, VoxelType::UInt8,
                                             makeWorldFromIndex({s, s, s}, centre - glm::dvec3(radius)));
       for (std::size_t v = 0; v < atlas->dims().count(); ++v) atlas->set(v, pick(0, 3));
-      return Region::labels(atlas, {1, 3});
+      return Region::labels(*atlas, {1, 3}, pick(0, 1) == 1);
     }
     case 3: return Region::combine(Region::Kind::Complement, {randomRegion(rng, centre, radius, depth + 1)});
     case 4:

@@ -27,7 +27,8 @@ RandomScene makeRandomScene(unsigned seed, int frames = 0);
 TransferFunction fireballTf();
 Camera obliqueCamera(double distance, int size);
 
-// A random region around a point (world mm): planes, boxes and an atlas of random labels, combined.
+// A random region around a point (world mm): planes, boxes and an atlas of random labels (nearest
+// or smooth), combined.
 Region randomRegion(std::mt19937& rng, const glm::dvec3& centre, double radius, int depth = 0);
 
 }  // namespace tvcast::scenes

@@ -135,6 +135,24 @@ TEST(Study, FusionRegionsAndTransformsAreRead) {
   EXPECT_EQ(r.children[2].atlas, std::filesystem::path("/d/aal.nii.gz"));
   EXPECT_EQ(r.children[2].match, std::vector<std::string>{"*_L"});
   EXPECT_EQ(s.regions[1].region.values, (std::vector<int>{3, 4}));
+  EXPECT_FALSE(s.regions[1].region.smooth);
+  j["regions"] = json::parse(R"([{"region": {"labels": {"atlas": "a.nii.gz", "values": [3], "smooth": true}}}])");
+  EXPECT_TRUE(Study::parse(j, "/d/test.json").regions[0].region.smooth);
+}
+
+TEST(Study, DeeplyNestedRegionsAreRefusedByPath) {
+  // 10 000 levels of complement: refused at the limit, not by running out of stack.
+  std::string text = R"({"plane": {"point": [0, 0, 0], "normal": [1, 0, 0]}})";
+  for (int i = 0; i < 10000; ++i) text = R"({"complement": )" + text + "}";
+  json j = minimal();
+  j["regions"] = json::array({{{"region", json::parse(text)}}});
+  const std::string e = errorOf(j);
+  EXPECT_NE(e.find("regions nest at most " + std::to_string(kMaxRegionDepth) + " deep"), std::string::npos) << e.substr(0, 200);
+  EXPECT_NE(e.find("studies/test.json: /regions/0/region/complement/complement"), std::string::npos) << e.substr(0, 200);
+  text = R"({"plane": {"point": [0, 0, 0], "normal": [1, 0, 0]}})";
+  for (int i = 0; i + 1 < kMaxRegionDepth; ++i) text = R"({"union": [)" + text + "]}";
+  j["regions"] = json::array({{{"region", json::parse(text)}}});
+  EXPECT_EQ(errorOf(j), "");  // 32 levels are fine
 }
 
 TEST(Study, HemispheresAreHalfSpacesOfTheMidline) {

@@ -130,15 +130,14 @@ TEST(Trl, DecodedFramesRenderAsTheRawFramesForAnySpans) {
   for (unsigned seed = 1; seed <= 160; ++seed) {
     const auto scene = scenes::makeRandomScene(seed);
     std::mt19937 rng(seed);
-    std::vector<std::uint8_t> inside;
+    std::shared_ptr<const SampleRegion> in;
     if (seed % 3 == 0) {
       const Dims d = scene.sequence.dims();
       const glm::dmat4& w = scene.sequence.worldFromIndex();
       const glm::dvec3 centre(w * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1));
       const double radius = glm::length(glm::dvec3(w * glm::dvec4(d.x, d.y, d.z, 0))) * 0.5;
-      inside = voxelsInside(scenes::randomRegion(rng, centre, radius), scene.sequence.layout());
+      in = scenes::randomRegion(rng, centre, radius).inIndexSpace(w);
     }
-    const std::vector<std::uint8_t>* in = inside.empty() ? nullptr : &inside;
     ModalityData raw = makeModalityData(scene.sequence, scene.tf, 0.0, in);
     raw.decoded = scene.sequence;
     RenderSettings rs = scene.settings;

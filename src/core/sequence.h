@@ -54,6 +54,10 @@ class Sequence {
   ValueRange valueRange() const;
   void setValueRange(ValueRange r) { *valueRange_ = r; }
 
+  // The values' unit as the data gives it (a BIDS sidecar's "Units", e.g. "Bq/mL"); empty: unknown.
+  const std::string& units() const { return units_; }
+  void setUnits(std::string units) { units_ = std::move(units); }
+
   // Bytes of one frame.
   std::size_t frameBytes() const { return layout_.dims.count() * bytesPerVoxel(layout_.type); }
 
@@ -61,6 +65,7 @@ class Sequence {
   std::string name_;
   GridLayout layout_;
   std::vector<FrameTiming> timing_;
+  std::string units_;
   FrameReader reader_;
   std::shared_ptr<std::optional<ValueRange>> valueRange_ = std::make_shared<std::optional<ValueRange>>();
 };

@@ -31,11 +31,14 @@ std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block
   rb->info = &info;
   ++reads_;
   bytesRead_ += std::int64_t(rb->info->bytes);
-  if (!rb->block.inside.empty())
-    rb->region = std::make_shared<const CellGrid>(cellsInside(rb->block.inside, rb->block.trl.dims()));
+  if (!rb->block.regionCells.empty()) {
+    auto region = std::make_shared<CellGrid>(rb->block.trl.dims());
+    region->flag = std::move(rb->block.regionCells);
+    rb->block.regionCells = {};
+    rb->region = std::move(region);
+  }
   if (withActivity) rb->activity = CellActivity::build(rb->block.trl, classifier, rb->region.get(), frames, threads_);
-  rb->bytes = rb->block.trl.bytes() + rb->activity.bytes() + rb->block.inside.size() +
-              (rb->region ? rb->region->flag.size() : 0);
+  rb->bytes = rb->block.trl.bytes() + rb->activity.bytes() + (rb->region ? rb->region->flag.size() : 0);
   insert(key, Entry{rb, nullptr, rb->bytes, {}});
   return rb;
 }

@@ -206,12 +206,12 @@ void crop(const void* full, std::size_t bpv, const Dims& d, const glm::ivec3& lo
 
 constexpr char kBlockMagic[8] = {'T', 'V', 'C', 'B', 'L', 'K', '0', '1'};
 
-std::vector<std::uint8_t> blockPayload(const Trl& trl, const std::vector<std::uint8_t>& inside) {
+std::vector<std::uint8_t> blockPayload(const Trl& trl, const std::vector<std::uint8_t>& regionCells) {
   std::vector<std::uint8_t> p = TrlCodec::serialize(trl);
-  const std::uint64_t n = inside.size();
+  const std::uint64_t n = regionCells.size();
   const auto* np = reinterpret_cast<const std::uint8_t*>(&n);
   p.insert(p.end(), np, np + sizeof n);
-  p.insert(p.end(), inside.begin(), inside.end());
+  p.insert(p.end(), regionCells.begin(), regionCells.end());
   return p;
 }
 
@@ -340,11 +340,12 @@ void uncrop(const void* block, std::size_t bpv, const Dims& d, const glm::ivec3&
 
 // The block's frame-to-frame base and slices (FrameBlock), from its TRL (cursors at frame 0,
 // left at the span's last frame).
-void writeFrameFiles(const fs::path& store, const Classifier& coarse, Trl& trl, const std::vector<std::uint8_t>& inside,
-                     const CellGrid* region, const std::vector<std::uint64_t>& changedAtStart, BlockInfo& bi) {
+void writeFrameFiles(const fs::path& store, const Classifier& coarse, Trl& trl, const CellGrid* region,
+                     const std::vector<std::uint64_t>& changedAtStart, BlockInfo& bi) {
   CellActivity a = CellActivity::build(trl, coarse, region);
   const std::string stem = bi.file.substr(0, bi.file.size() - 4);  // without ".blk"
-  bi.base = writeCompressed(store, stem + ".base", FrameBlock::basePayload(trl, a, inside, changedAtStart));
+  bi.base = writeCompressed(store, stem + ".base",
+                            FrameBlock::basePayload(trl, a, region ? region->flag : std::vector<std::uint8_t>{}, changedAtStart));
   for (int t = 0; t < trl.frames(); ++t) {
     trl.seek(t);
     a.seek(t);
@@ -379,11 +380,14 @@ class ModalityEncoder {
     m_.frames = in.raw.frameCount();
     m_.valueRange = in.raw.type() == VoxelType::UInt8 ? ValueRange{0.0, 255.0} : in.raw.valueRange();
     m_.grain = grainFor(m_.layout.dims);
-    m_.region = in.inside != nullptr;
+    m_.region = in.region != nullptr;
     m_.activityThreshold = in.coding.emptyThreshold;
     m_.activitySelection = in.coding.selection;
-    if (in.inside && in.inside->size() != m_.layout.dims.count())
-      throw std::invalid_argument("modality '" + m_.name + "': the region mask does not match the grid");
+    if (in.region) {
+      if (!(in.region->cells == CellGrid::cellDims(m_.layout.dims)))
+        throw std::invalid_argument("modality '" + m_.name + "': the region's cells do not match the grid");
+      insideVoxels_ = voxelsOfCells(*in.region, m_.layout.dims);
+    }
     span_ = m_.frames == 1 || options.spanFrames == 0 ? m_.frames : std::min(options.spanFrames, m_.frames);
     bpv_ = bytesPerVoxel(m_.layout.type);
     coarse_ = coarseClassifier(in.coding, m_.valueRange, m_.layout.type);
@@ -434,14 +438,18 @@ class ModalityEncoder {
   // One pass over the span's frames for leaves next..end-1, one frame in memory at a time.
   void encodePass(SpanInfo& si, const std::vector<OctreeLeaf>& leaves, std::size_t next, std::size_t end) {
     std::vector<TrlEncoder> encoders;
-    std::vector<std::vector<std::uint8_t>> insides(end - next);
+    // Per block: its voxels the TRL codes in the region, and its cells of the region.
+    std::vector<std::vector<std::uint8_t>> insides(end - next), regionCells(end - next);
     std::vector<std::uint8_t> scratch;
     for (std::size_t b = next; b < end; ++b) {
       const Dims bd = BlockInfo::voxelDimsOf(leaves[b].lo, leaves[b].hi, m_.layout.dims);
       GridLayout bl{bd, m_.layout.type, m_.layout.worldFromIndex};
-      if (in_.inside) crop(in_.inside->data(), 1, m_.layout.dims, leaves[b].lo, bd, insides[b - next]);
+      if (in_.region) {
+        crop(insideVoxels_.data(), 1, m_.layout.dims, leaves[b].lo, bd, insides[b - next]);
+        crop(in_.region->flag.data(), 1, in_.region->cells, leaves[b].lo, CellGrid::cellDims(bd), regionCells[b - next]);
+      }
       encoders.emplace_back(m_.name + " block " + leaves[b].path, bl, si.frames, in_.coding, in_.tolerance,
-                            in_.inside ? insides[b - next].data() : nullptr, 0);
+                            in_.region ? insides[b - next].data() : nullptr, 0);
     }
     for (int t = 0; t < si.frames; ++t) {
       const Volume f = in_.raw.frame(si.first + t);
@@ -458,13 +466,13 @@ class ModalityEncoder {
     }
     for (std::size_t b = next; b < end; ++b) {
       Trl trl = encoders[b - next].finish();
-      storeBlock(si, si.blocks[b], leaves[b], trl, insides[b - next]);
+      storeBlock(si, si.blocks[b], leaves[b], trl, regionCells[b - next]);
     }
   }
 
   // Writes a finished block: its TRL file and, for a time-varying modality, its frame files.
-  void storeBlock(SpanInfo& si, BlockInfo& bi, const OctreeLeaf& leaf, Trl& trl, const std::vector<std::uint8_t>& inside) {
-    const std::vector<std::uint8_t> payload = blockPayload(trl, inside);
+  void storeBlock(SpanInfo& si, BlockInfo& bi, const OctreeLeaf& leaf, Trl& trl, const std::vector<std::uint8_t>& regionCells) {
+    const std::vector<std::uint8_t> payload = blockPayload(trl, regionCells);
     const std::vector<std::uint8_t> file = compressBlock(payload);
     bi.path = leaf.path;
     bi.lo = leaf.lo;
@@ -481,7 +489,10 @@ class ModalityEncoder {
     if (!m_.hasSlices()) return;
     const Dims bd = trl.dims();
     std::optional<CellGrid> region;
-    if (in_.inside) region = cellsInside(inside, bd);
+    if (in_.region) {
+      region.emplace(bd);
+      region->flag = regionCells;
+    }
     std::vector<std::uint64_t> changed;
     if (!lastDecoded_.empty()) {
       crop(lastDecoded_.data(), bpv_, m_.layout.dims, bi.lo, bd, scratchBefore_);
@@ -489,7 +500,7 @@ class ModalityEncoder {
                                          region ? &*region : nullptr);
       bi.changedAtStart = !changed.empty();
     }
-    if (bi.nonEmpty) writeFrameFiles(tmp_, coarse_, trl, inside, region ? &*region : nullptr, changed, bi);
+    if (bi.nonEmpty) writeFrameFiles(tmp_, coarse_, trl, region ? &*region : nullptr, changed, bi);
     if (acrossSpans_) {
       trl.seek(trl.frames() - 1);
       uncrop(trl.currentData(), bpv_, m_.layout.dims, bi.lo, bd, decodedNow_);
@@ -506,6 +517,7 @@ class ModalityEncoder {
   Classifier coarse_;
   bool acrossSpans_ = false;
   std::vector<std::uint8_t> lastDecoded_, decodedNow_, scratchBefore_;
+  std::vector<std::uint8_t> insideVoxels_;  // full grid: the voxels the TRL codes in the region
 };
 
 }  // namespace
@@ -695,16 +707,18 @@ LoadedBlock BlockStore::read(int mi, int span, int block) const {
   LoadedBlock out;
   try {
     if (payload.size() < 8) throw std::runtime_error("no region entry");
-    // The payload is the TRL image, then the region mask's length and bytes.
+    // The payload is the TRL image, then the length and bytes of the block's cells of the region.
     const Dims bd = b.voxelDims(m.layout.dims);
-    const std::uint64_t insideBytes = m.region ? bd.count() : 0;
-    if (payload.size() < insideBytes + 8) throw std::runtime_error("the region mask is cut off");
-    const std::size_t trlBytes = payload.size() - insideBytes - 8;
+    const std::uint64_t regionBytes = m.region ? CellGrid::cellDims(bd).count() : 0;
+    if (payload.size() < regionBytes + 8) throw std::runtime_error("the region's cells are cut off");
+    const std::size_t trlBytes = payload.size() - regionBytes - 8;
     std::uint64_t stored = 0;
     std::memcpy(&stored, payload.data() + trlBytes, 8);
-    if (stored != insideBytes) throw std::runtime_error("the region mask has the wrong size");
+    if (stored != regionBytes) throw std::runtime_error("the region's cells have the wrong size");
     out.trl = TrlCodec::deserialize({payload.data(), trlBytes});
-    out.inside.assign(payload.begin() + std::ptrdiff_t(trlBytes + 8), payload.end());
+    out.regionCells.assign(payload.begin() + std::ptrdiff_t(trlBytes + 8), payload.end());
+    for (const std::uint8_t c : out.regionCells)
+      if (c > kCellPartial) throw std::runtime_error("a cell of the region has a bad state");
     if (!(out.trl.dims() == bd) || out.trl.type() != m.layout.type)
       throw std::runtime_error("its grid is not the manifest's");
     const int frames = m.spans.at(std::size_t(span)).frames;

@@ -63,7 +63,7 @@ struct StoredModality {
   int frames = 1;
   ValueRange valueRange;
   int grain = 1;  // octree grain, cells
-  bool region = false;  // blocks carry a region mask
+  bool region = false;  // blocks carry their cells of a region
   // The empty threshold and selection of the cell activity in the blocks' slices (FrameBlock):
   // exact for a transfer function with both the same.
   double activityThreshold = 0.0;
@@ -74,13 +74,14 @@ struct StoredModality {
 };
 
 // What the store encodes for one modality: its raw frames (read one at a time), the transfer
-// function whose empty threshold the TRL uses, the lossy TRL's tolerance and the region mask
-// (per voxel, 1 inside; nullptr: no region).
+// function whose empty threshold the TRL uses, the lossy TRL's tolerance and the cells of the
+// full grid in the study's region (SampleRegion::cells; nullptr: no region). The TRL codes the
+// voxels of the cells not outside it, as in core.
 struct StoreInput {
   Sequence raw;
   TransferFunction coding;
   double tolerance = 0.0;
-  std::shared_ptr<const std::vector<std::uint8_t>> inside;
+  std::shared_ptr<const CellGrid> region;
 };
 
 struct StoreOptions {
@@ -89,10 +90,10 @@ struct StoreOptions {
   std::size_t buildBytes = 512u << 20;    // memory for the block encoders of one pass over a span
 };
 
-// A block read back: its TRL (cursors at the span's first frame) and region mask.
+// A block read back: its TRL (cursors at the span's first frame) and its cells of the region.
 struct LoadedBlock {
   Trl trl;
-  std::vector<std::uint8_t> inside;  // per block voxel; empty: no region
+  std::vector<std::uint8_t> regionCells;  // per block cell: kCellOutside / Inside / Partial; empty: no region
 };
 
 // The out-of-core store of a study (the paper's section 6; the files: docs/out-of-core.md): per modality, time spans, each
@@ -104,7 +105,7 @@ struct LoadedBlock {
 // only that frame's slice.
 class BlockStore {
  public:
-  static constexpr int kEncoderVersion = 5;  // 5: empty changes beside non-empty voxels are coded
+  static constexpr int kEncoderVersion = 6;  // 6: blocks carry their cells of the region
 
   // Streams every modality's frames into a new store at `dir` (a span is read once per pass of
   // block encoders that fit buildBytes). The store is built beside `dir` and renamed into place

@@ -26,7 +26,7 @@ void forEachBit(const std::vector<std::uint64_t>& bits, const Fn& fn) {
 }  // namespace
 
 std::vector<std::uint8_t> FrameBlock::basePayload(const Trl& trl, const CellActivity& a,
-                                                  const std::vector<std::uint8_t>& inside,
+                                                  const std::vector<std::uint8_t>& regionCells,
                                                   const std::vector<std::uint64_t>& changedAtStart) {
   if (trl.cursorFrame() != 0 || a.cursor != 0) throw std::logic_error("FrameBlock::basePayload: cursors not at frame 0");
   ByteWriter w;
@@ -40,7 +40,7 @@ std::vector<std::uint8_t> FrameBlock::basePayload(const Trl& trl, const CellActi
   for (std::size_t c = 0; c < a.state.size(); ++c) lastActive[c] = a.state[c].lastActive;
   w.array(lastActive);
   w.array(a.hasEvents);
-  w.array(inside);
+  w.array(regionCells);
   w.array(changedAtStart);
   return std::move(w.out);
 }
@@ -132,11 +132,11 @@ std::shared_ptr<FrameBlock> FrameBlock::fromBase(std::span<const std::uint8_t> b
   std::vector<std::uint16_t> lastActive;
   r.array(lastActive, nc);
   r.array(a.hasEvents, cellWords);
-  std::vector<std::uint8_t> inside;
-  r.array(inside, nv);
+  std::vector<std::uint8_t> regionCells;
+  r.array(regionCells, nc);
   r.array(fb->changedAtStart_, cellWords);
   if (fb->changing_.size() != (nv + 63) / 64 || lastActive.size() != nc || a.hasEvents.size() != cellWords ||
-      inside.size() != (region ? nv : 0) || (!fb->changedAtStart_.empty() && fb->changedAtStart_.size() != cellWords) ||
+      regionCells.size() != (region ? nc : 0) || (!fb->changedAtStart_.empty() && fb->changedAtStart_.size() != cellWords) ||
       !r.done())
     throw std::runtime_error("the block's base arrays do not fit its grid");
   a.state.resize(nc);
@@ -148,7 +148,13 @@ std::shared_ptr<FrameBlock> FrameBlock::fromBase(std::span<const std::uint8_t> b
   a.liveBits.assign(cellWords, 0);
   fb->changingCount_ = countSetBits(fb->changing_);
   fb->eventCells_ = countSetBits(a.hasEvents);
-  if (region) fb->region_ = std::make_shared<const CellGrid>(cellsInside(inside, voxels));
+  for (const std::uint8_t c : regionCells)
+    if (c > kCellPartial) throw std::runtime_error("a cell of the region has a bad state");
+  if (region) {
+    auto g = std::make_shared<CellGrid>(voxels);
+    g->flag = std::move(regionCells);
+    fb->region_ = std::move(g);
+  }
   return fb;
 }
 

@@ -30,9 +30,10 @@ namespace tvcast {
 class FrameBlock {
  public:
   // The payloads the store writes; `trl` and `activity` with their cursors at frame 0 (base) or
-  // at the slice's frame t. `inside`: per block voxel, empty without a region.
+  // at the slice's frame t. `regionCells`: per block cell its state in the region (kCellOutside
+  // ...), empty without a region.
   static std::vector<std::uint8_t> basePayload(const Trl& trl, const CellActivity& activity,
-                                               const std::vector<std::uint8_t>& inside,
+                                               const std::vector<std::uint8_t>& regionCells,
                                                const std::vector<std::uint64_t>& changedAtStart);
   // Bit per cell of a grid of `voxels` whose values go from `before` to `now` (x fastest, typed as
   // `type`): the change is relevant unless the cell is inactive (classifier, region) at both.

@@ -103,7 +103,7 @@ void OutOfCoreRenderer::probeSpanStart(const Span& sp, FrameRays& rays) {
                      [&](std::size_t p) { return !rays.probes[p].done; }, unused))
       continue;
     UnitBlocks ub;
-    loadUnit(cache_, mods, classifiers_, shaders_, u, n, sp.modalitySpan, sp.frames, true, fromSlices_, 0, nullptr, ub,
+    loadUnit(cache_, mods, classifiers_, shaders_, regions_, u, n, sp.modalitySpan, sp.frames, true, fromSlices_, 0, nullptr, ub,
              unused.blocksEmpty);
     seekUnit(cache_, ub, u, n, sp.modalitySpan, 0);
     forEachTileIn(u.x0, u.y0, u.x1, u.y1, settings_.tileSize, settings_.threads, [&](int x0, int y0, int x1, int y1) {
@@ -168,7 +168,7 @@ void OutOfCoreRenderer::walkDueRays(const Span& sp, int lt, FrameRays& rays, Fra
       continue;
     ++stats.blocksRendered;
     UnitBlocks ub;
-    loadUnit(cache_, mods, classifiers_, shaders_, u, n, sp.modalitySpan, sp.frames, !bf, fromSlices_, lt, nullptr, ub,
+    loadUnit(cache_, mods, classifiers_, shaders_, regions_, u, n, sp.modalitySpan, sp.frames, !bf, fromSlices_, lt, nullptr, ub,
              stats.blocksEmpty);
     seekUnit(cache_, ub, u, n, sp.modalitySpan, lt);
     forEachTileIn(u.x0, u.y0, u.x1, u.y1, settings_.tileSize, settings_.threads, [&](int x0, int y0, int x1, int y1) {

@@ -55,7 +55,8 @@ void footprint(const Camera& cam, const Camera::Basis& b, const glm::dvec3& lo, 
 OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, const std::vector<TransferFunction>& tfs,
                                      FusionMode fusion, const Camera& camera, const RenderSettings& settings,
                                      std::size_t memoryBudget, bool countProcess,
-                                     const std::vector<std::shared_ptr<const GradientVolume>>& gradients)
+                                     const std::vector<std::shared_ptr<const GradientVolume>>& gradients,
+                                     const std::vector<std::shared_ptr<const SampleRegion>>& regions)
     : store_(store), fusion_(fusion), settings_(settings), camera_(camera), cache_(store, SIZE_MAX, settings.threads) {
   if (!supports(settings.method))
     throw std::invalid_argument(std::string("out-of-core rendering supports bf-sl1, coh-sl1, coh-sl3 and simul; ") +
@@ -65,17 +66,12 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
     throw std::invalid_argument("out-of-core rendering: one transfer function per stored modality, 1 to 4 modalities");
   std::size_t shadingBytes = 0;  // the shaded modalities' normals and lighting tables
   for (std::size_t m = 0; m < mods.size(); ++m) {
-    if (tfs[m].usesGradient() && settings.compositing == Compositing::Emission) {
-      if (mods[m].frames > 1)
-        throw std::invalid_argument("out-of-core rendering shades static modalities only: modality '" + mods[m].name +
-                                    "' changes over time and has shading or a gradient opacity (render it in core, or "
-                                    "turn them off)");
-      if (m >= gradients.size() || !gradients[m] || !(gradients[m]->dims == mods[m].layout.dims))
-        throw std::invalid_argument("out-of-core rendering: no normals for the shaded modality '" + mods[m].name + "'");
-      shaders_[m] = std::make_unique<SampleShader>(tfs[m], mods[m].layout.worldFromIndex, gradients[m],
-                                                   camera.basis().forward);
-      shadingBytes += (gradients[m]->normal.size() + gradients[m]->magnitude.size()) * 2 + (std::size_t(1) << 19);
-    }
+    shadingBytes += setUpShading(m, tfs[m], m < gradients.size() ? gradients[m] : nullptr);
+    regions_[m] = m < regions.size() ? regions[m] : nullptr;
+    if (mods[m].region != (regions_[m] != nullptr))
+      throw std::invalid_argument("out-of-core rendering: modality '" + mods[m].name + "' is " +
+                                  (mods[m].region ? "clipped in the store but no region was given"
+                                                  : "not clipped in the store but a region was given"));
     classifiers_.push_back(Classifier::forVoxels(tfs[m], classifierStep(settings, tfs[m].opacityUnit_mm),
                                                  mods[m].layout.type, mods[m].valueRange));
     // The frame files' cell activity is exact for this transfer function (FrameBlock).
@@ -128,6 +124,20 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
                                   " with room for blocks");
     cache_ = BlockCache(store_, memoryBudget - fixedBytes_ - processBytes_, settings.threads);
   }
+}
+
+std::size_t OutOfCoreRenderer::setUpShading(std::size_t m, const TransferFunction& tf,
+                                            const std::shared_ptr<const GradientVolume>& gradients) {
+  const StoredModality& sm = store_->modalities()[m];
+  if (!tf.usesGradient() || settings_.compositing != Compositing::Emission) return 0;
+  if (sm.frames > 1)
+    throw std::invalid_argument("out-of-core rendering shades static modalities only: modality '" + sm.name +
+                                "' changes over time and has shading or a gradient opacity (render it in core, or "
+                                "turn them off)");
+  if (!gradients || !(gradients->dims == sm.layout.dims))
+    throw std::invalid_argument("out-of-core rendering: no normals for the shaded modality '" + sm.name + "'");
+  shaders_[m] = std::make_unique<SampleShader>(tf, sm.layout.worldFromIndex, gradients, camera_.basis().forward);
+  return (gradients->normal.size() + gradients->magnitude.size()) * 2 + (std::size_t(1) << 19);
 }
 
 int OutOfCoreRenderer::spanOf(int frame) const {

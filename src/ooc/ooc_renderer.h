@@ -50,10 +50,13 @@ class OutOfCoreRenderer : public Renderer {
   // `gradients`: per modality whose transfer function shades (or has a gradient opacity), its
   // normals (GradientVolume::of its frame, as in core), held beside the blocks; only a static
   // modality is shaded out of core (a time-varying one's samples read beyond its blocks).
+  // `regions`: per modality the study's region in its index space (Region::inIndexSpace), for
+  // exactly the modalities the store's blocks are clipped for.
   OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, const std::vector<TransferFunction>& tfs,
                     FusionMode fusion, const Camera& camera, const RenderSettings& settings,
                     std::size_t memoryBudget, bool countProcess = false,
-                    const std::vector<std::shared_ptr<const GradientVolume>>& gradients = {});
+                    const std::vector<std::shared_ptr<const GradientVolume>>& gradients = {},
+                    const std::vector<std::shared_ptr<const SampleRegion>>& regions = {});
   void preprocess() override;
   void render(int first, int last, const FrameSink& sink) override;
 
@@ -92,6 +95,8 @@ class OutOfCoreRenderer : public Renderer {
   // Simul: per span, every frame through one unit before the next (ooc_simul.cpp).
   struct SimulRays;
   void renderSimul(int first, int last, const FrameSink& sink);
+  // Modality m's shader when its transfer function shades; returns the bytes it holds.
+  std::size_t setUpShading(std::size_t m, const TransferFunction& tf, const std::shared_ptr<const GradientVolume>& gradients);
   void simulUnit(const Unit& u, const Span& sp, int t0, int t1, const std::vector<std::vector<int>>& uses,
                  SimulRays& rays, FrameStats& spanStats);
   void simulUnitFrame(const UnitBlocks& ub, int lt, int L, SimulRays& rays);
@@ -104,6 +109,7 @@ class OutOfCoreRenderer : public Renderer {
   Camera camera_;
   std::vector<Classifier> classifiers_;
   std::unique_ptr<SampleShader> shaders_[kMaxModalities];  // nullptr: unshaded
+  std::shared_ptr<const SampleRegion> regions_[kMaxModalities];  // nullptr: not clipped
   std::vector<ViewRays> views_;
   std::vector<Span> spans_;
   bool fromSlices_[kMaxModalities] = {};  // frame-to-frame methods read the modality's frame files

@@ -94,7 +94,7 @@ void OutOfCoreRenderer::simulUnit(const Unit& u, const Span& sp, int t0, int t1,
     const BlockInfo& b = mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
     copies[m] = b.base && b.slices[std::size_t(t0)].rawBytes * 4 > b.base->rawBytes;
   }
-  loadUnit(cache_, mods, classifiers_, shaders_, u, n, sp.modalitySpan, L, true, fromSlices_, t0, copies, ub,
+  loadUnit(cache_, mods, classifiers_, shaders_, regions_, u, n, sp.modalitySpan, L, true, fromSlices_, t0, copies, ub,
            spanStats.blocksEmpty);
   // The footprint's rays not past their last sample: the frames below go through these only.
   rays.unitPixels.clear();

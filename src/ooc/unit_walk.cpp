@@ -37,6 +37,7 @@ void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange*
       const UnitModality& um = u[m];
       if (um.empty) continue;
       const std::size_t cell = cellIndex(um.cells, cp[m]);
+      if (cutByRegion(um.region, um.sampleRegion, cell, ray.modality[m].position(k))) continue;  // zero at every frame
       if (um.changed && ((um.changed[cell >> 6] >> (cell & 63)) & 1u)) {
         st.changed = st.done = true;
         return;
@@ -54,7 +55,7 @@ void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange*
 }
 
 void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const std::vector<Classifier>& classifiers,
-              const std::unique_ptr<SampleShader>* shaders, const BlockUnit& u, int n, const int* modalitySpan, int frames, bool withActivity,
+              const std::unique_ptr<SampleShader>* shaders, const std::shared_ptr<const SampleRegion>* regions, const BlockUnit& u, int n, const int* modalitySpan, int frames, bool withActivity,
               const bool* fromSlices, int sliceFrame, const bool* copies, UnitBlocks& ub,
               std::int64_t& emptyBlocks) {
   for (int m = 0; m < n; ++m) {
@@ -80,6 +81,7 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
     }
     um.classifier = &classifiers[std::size_t(m)];
     um.shader = shaders[m].get();
+    um.sampleRegion = regions[m].get();
     if (sliceFrame >= 0 && fromSlices[m]) {
       auto fb = copies && copies[m] ? cache.getFrameCopy(m, modalitySpan[m], u.leaf[m], sliceFrame)
                                     : cache.getFrame(m, modalitySpan[m], u.leaf[m], sliceFrame);

@@ -37,7 +37,8 @@ struct UnitModality {
   glm::ivec3 lo{0}, hi{0};  // the block's cells, full grid
   Dims grid;            // the full grid's voxels
   const CellActivity* activity = nullptr;
-  const CellGrid* region = nullptr;
+  const CellGrid* region = nullptr;               // the block's cells of the region; nullptr: none
+  const SampleRegion* sampleRegion = nullptr;     // the region in the full grid's index space
   const Classifier* classifier = nullptr;
   const SampleShader* shader = nullptr;  // a static modality's, on the full grid; nullptr: unshaded
   bool empty = false;   // no voxel of the block is non-empty in the span: its samples are zero
@@ -125,7 +126,8 @@ inline int leapTarget(const UnitModality* u, int n, const SceneRay& ray, const S
 // outside the unit (st.k is then that sample), at early termination or past the ray's last sample
 // (st.done). With Predict (the TRL methods at span frame t), samples of cells inactive from t on
 // are exactly zero and are not taken, and st.next takes the minimum of the samples' next relevant
-// changes; otherwise (brute force) every sample inside its modality's region is taken.
+// changes; otherwise (brute force) every sample inside its modality's region is taken. A region
+// is tested at the sample's position in the full grid's index space, as in core.
 template <bool Predict>
 void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, const SampleRange* ranges,
           const RenderSettings& settings, int t, WalkState& st) {
@@ -157,6 +159,7 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
       if constexpr (Predict) {
         const std::size_t cell = cellIndex(um.cells, cp[m]);
         if (!um.activity->live(cell)) continue;  // zero from t on
+        if (cutByRegion(um.region, um.sampleRegion, cell, ray.modality[m].position(k))) continue;
         const CellActivity::State cs = um.activity->state[cell];
         st.next = std::min(st.next, int(cs.next));
         if (CellActivity::activeFrom(cs, t + 1)) {
@@ -164,7 +167,8 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
           st.lastActive[m] = k;
         }
       } else {
-        if (um.region && !um.region->at(cellIndex(um.region->cells, cp[m]))) continue;
+        if (um.region && outsideRegion(um.region, um.sampleRegion, cellIndex(um.cells, cp[m]), ray.modality[m].position(k)))
+          continue;
       }
       const float v = sampleView(VolumeView{um.data, um.type, um.voxels}, cp[m], interp);
       if (mip) {
@@ -209,11 +213,12 @@ struct UnitBlocks {
 };
 
 // Reads the unit's blocks that hold a non-empty voxel (a block without one is never read: every
-// sample in it is zero) and describes every block of the unit for the walk. With `sliceFrame` >= 0,
+// sample in it is zero) and describes every block of the unit for the walk (per modality its
+// classifier, shader and region: nullptr for none). With `sliceFrame` >= 0,
 // the modalities flagged in `fromSlices` are read at that span frame from their frame files (as a
 // copy per frame for those flagged in `copies`, nullptr: none).
 void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const std::vector<Classifier>& classifiers,
-              const std::unique_ptr<SampleShader>* shaders, const BlockUnit& u, int n, const int* modalitySpan, int frames, bool withActivity,
+              const std::unique_ptr<SampleShader>* shaders, const std::shared_ptr<const SampleRegion>* regions, const BlockUnit& u, int n, const int* modalitySpan, int frames, bool withActivity,
               const bool* fromSlices, int sliceFrame, const bool* copies, UnitBlocks& ub,
               std::int64_t& emptyBlocks);
 

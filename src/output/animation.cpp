@@ -45,7 +45,10 @@ FrameAnnotation frameAnnotation(const LoadedStudy& loaded, int f) {
   if (timed && f < int(timed->timing().size())) a.time = frameTimeLabel(f, frames, &timed->timing()[std::size_t(f)].start_s);
   else if (frames > 1) a.time = frameTimeLabel(f, frames, nullptr);
   const std::vector<TransferFunction> tfs = loaded.transferFunctionsAt(f);
-  for (std::size_t m = 0; m < tfs.size(); ++m) a.bars.push_back(ColourBar::of(loaded.study.modalities[m].name, tfs[m]));
+  for (std::size_t m = 0; m < tfs.size(); ++m) {
+    a.bars.push_back(ColourBar::of(loaded.study.modalities[m].name, tfs[m]));
+    a.bars.back().units = loaded.sequences[m].units();
+  }
   return a;
 }
 

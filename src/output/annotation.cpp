@@ -100,7 +100,8 @@ void annotate(std::vector<unsigned char>& rgb, int w, int h, const FrameAnnotati
   for (int i = 0; i < n; ++i) {
     const ColourBar& b = a.bars[std::size_t(i)];
     const int x = pad + i * slot;
-    p.text(x, barY - std::max(3, p.size() / 4), b.label, AX::Left, AY::Baseline);  // labels share a baseline
+    const std::string label = b.units.empty() ? b.label : b.label + " (" + b.units + ")";
+    p.text(x, barY - std::max(3, p.size() / 4), label, AX::Left, AY::Baseline);  // labels share a baseline
     p.bar(x, barY, barW, barH, b.colours);
     p.text(x, barY + barH + 2, number(b.lo), AX::Left, AY::Top);
     p.text(x + barW, barY + barH + 2, number(b.hi), AX::Right, AY::Top);

@@ -13,6 +13,7 @@ namespace tvcast {
 // time (top right) and per modality a colour bar with its value range (bottom).
 struct ColourBar {
   std::string label;               // the modality's name
+  std::string units;               // the values' unit when the data gives it (drawn after the label)
   double lo = 0.0, hi = 1.0;       // values at the bar's ends
   std::vector<glm::dvec3> colours;  // along the bar, lo to hi; dimmed where values classify to zero
   // The bar of a transfer function: its colour over its colour range (the colormap range, or the

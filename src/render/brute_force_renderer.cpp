@@ -15,7 +15,7 @@ BruteForceRenderer::BruteForceRenderer(const Scene& scene, const Camera& camera,
     throw std::invalid_argument("BruteForceRenderer renders bf-sl1 and bf-sl2 only");
   scene.check();
   for (const auto& m : scene.modalities)
-    modalities_.push_back(Modality{m.decoded, m.tf, m.region, Classifier::forVoxels(m.tf, classifierStep(settings, m.tf.opacityUnit_mm), m.decoded.type(), m.decoded.valueRange()),
+    modalities_.push_back(Modality{m.decoded, m.tf, m.region, m.sampleRegion, Classifier::forVoxels(m.tf, classifierStep(settings, m.tf.opacityUnit_mm), m.decoded.type(), m.decoded.valueRange()),
                                    ViewRays(camera, glm::inverse(m.decoded.worldFromIndex()), settings), TemporalSummary(),
                                    settings.compositing == Compositing::Emission ? makeShader(m, camera) : nullptr});
 }
@@ -61,6 +61,7 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
     scene.modality[i].volume = VolumeView::of(volumes[std::size_t(i)]);
     scene.modality[i].classifier = &modalities_[std::size_t(i)].classifier;
     scene.modality[i].region = modalities_[std::size_t(i)].region.get();
+    scene.modality[i].sampleRegion = modalities_[std::size_t(i)].sampleRegion.get();
     scene.modality[i].shader = modalities_[std::size_t(i)].shader.get();
   }
   const int w = modalities_.front().view.camera.width, h = modalities_.front().view.camera.height;

@@ -31,6 +31,7 @@ class BruteForceRenderer : public Renderer {
     Sequence sequence;  // decoded frames
     TransferFunction tf;
     std::shared_ptr<const CellGrid> region;
+    std::shared_ptr<const SampleRegion> sampleRegion;
     Classifier classifier;
     ViewRays view;
     TemporalSummary summary;

@@ -30,8 +30,9 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
       for (int m = 0; m < n; ++m) {
         if (!((iv->modalities >> m) & 1u)) continue;
         const ModalitySampler& ms = scene.modality[m];
-        cp[m] = locate(ms.volume.dims, ray.modality[m].position(k));
-        if (ms.region && !ms.region->at(cellIndex(ms.region->cells, cp[m]))) continue;
+        const glm::vec3 p = ray.modality[m].position(k);
+        cp[m] = locate(ms.volume.dims, p);
+        if (ms.region && outsideRegion(ms.region, ms.sampleRegion, cellIndex(ms.region->cells, cp[m]), p)) continue;
         taken |= ModalityMask(1u << m);
       }
       if (takePoint<T0>(scene, cp, taken, settings, acc, out.samples)) {

@@ -8,6 +8,7 @@ namespace tvcast {
 CoherentModality::CoherentModality(const ModalityData& data, const Camera& camera, const RenderSettings& settings)
     : trl(data.trl),
       region(data.region),
+      sampleRegion(data.sampleRegion),
       classifier(Classifier::forVoxels(data.tf, classifierStep(settings, data.tf.opacityUnit_mm), data.decoded.type(), data.decoded.valueRange())),
       view(camera, glm::inverse(data.trl->layout().worldFromIndex), settings),
       shader(settings.compositing == Compositing::Emission ? makeShader(data, camera) : nullptr) {}
@@ -39,7 +40,7 @@ void CoherentModel::seek(int t) {
   }
 }
 
-SceneSampler CoherentModel::sampler(bool withBricks, bool regions) const {
+SceneSampler CoherentModel::sampler(bool withBricks) const {
   SceneSampler s;
   s.count = count();
   s.fusion = fusion;
@@ -50,7 +51,8 @@ SceneSampler CoherentModel::sampler(bool withBricks, bool regions) const {
     o.classifier = &m.classifier;
     o.activity = &m.activity;
     o.bricks = withBricks ? &m.bricks : nullptr;
-    o.region = regions ? m.region.get() : nullptr;
+    o.region = m.region.get();
+    o.sampleRegion = m.sampleRegion.get();
     o.shader = m.shader.get();
   }
   return s;

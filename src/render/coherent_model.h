@@ -20,7 +20,8 @@ struct CoherentModality {
   CoherentModality(const ModalityData& data, const Camera& camera, const RenderSettings& settings);
 
   std::shared_ptr<Trl> trl;
-  std::shared_ptr<const CellGrid> region;
+  std::shared_ptr<const CellGrid> region;  // cells: kCellOutside / Inside / Partial; nullptr: no region
+  std::shared_ptr<const SampleRegion> sampleRegion;
   Classifier classifier;
   ViewRays view;
   std::optional<Box> sampleBox;  // index space; nullopt: never non-empty
@@ -39,9 +40,8 @@ struct CoherentModel {
   bool prepared() const { return prepared_; }
   // Moves every time-varying modality's TRL and activity cursor to frame t (static ones stay).
   void seek(int t);
-  // The modalities at the cursor frame, bricks included when `withBricks`; with `regions`, the
-  // region cells brute force's caster needs (castScene), for frames cast without prediction.
-  SceneSampler sampler(bool withBricks, bool regions = false) const;
+  // The modalities at the cursor frame, bricks included when `withBricks`.
+  SceneSampler sampler(bool withBricks) const;
   SceneRay ray(int x, int y) const;
   // When a prediction leaves at least this share of the rays due at the next frame, it did not
   // pay for itself: frames are cast without prediction for a while (as brute force casts them).

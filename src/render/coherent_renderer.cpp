@@ -125,7 +125,7 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
 void CoherentRenderer::castDueRays(int t, bool plain, TBuffer& tbuf, Image& image, TileStats& tiles) {
   const int w = model_.camera().width, n = model_.count(), frames = model_.frames;
   const bool refine = settings_.method == Method::CohSl3;
-  const SceneSampler scene = model_.sampler(refine && !plain, plain);
+  const SceneSampler scene = model_.sampler(refine && !plain);
   beginCasts(std::size_t(w) * std::size_t(model_.camera().height));
   tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) {
     SampleRange refined[kMaxModalities];

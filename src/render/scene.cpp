@@ -9,15 +9,19 @@
 namespace tvcast {
 
 ModalityData makeModalityData(const Sequence& raw, const TransferFunction& tf, double tolerance,
-                              const std::vector<std::uint8_t>* inside, int spanFrames) {
-  auto trl = std::make_shared<Trl>(Trl::build(raw, tf, tolerance, inside, spanFrames));
+                              std::shared_ptr<const SampleRegion> region, int spanFrames) {
+  std::shared_ptr<const CellGrid> cells;
+  std::vector<std::uint8_t> inside;
+  if (region) {
+    cells = std::make_shared<const CellGrid>(region->cells(raw.dims()));
+    inside = voxelsOfCells(*cells, raw.dims());
+  }
+  auto trl = std::make_shared<Trl>(Trl::build(raw, tf, tolerance, region ? &inside : nullptr, spanFrames));
   Sequence decoded = Trl::decodedSequence(trl, raw.name());
   decoded.setValueRange(raw.valueRange());  // decoded values are raw values
-  std::shared_ptr<const CellGrid> region;
-  if (inside) region = std::make_shared<const CellGrid>(cellsInside(*inside, raw.dims()));
   std::shared_ptr<const GradientVolume> gradients;
   if (tf.usesGradient() && decoded.isStatic()) gradients = GradientVolume::of(decoded.frame(0), !tf.gradientOpacity.empty());
-  return {trl, decoded, tf, region, gradients};
+  return {trl, decoded, tf, std::move(cells), std::move(region), gradients};
 }
 
 std::unique_ptr<SampleShader> makeShader(const ModalityData& data, const Camera& camera) {

@@ -7,6 +7,7 @@
 #include "render/compositing.h"
 #include "render/index_ray.h"
 #include "render/render_settings.h"
+#include "render/sample_region.h"
 #include "render/sample_shader.h"
 #include "render/sampler.h"
 
@@ -31,7 +32,8 @@ struct ModalitySampler {
   const Classifier* classifier = nullptr;
   const CellActivity* activity = nullptr;   // TRL methods: cursor at the frame
   const BrickGrid* bricks = nullptr;        // TRL methods: bricks to leap (SL3, Simul); nullptr: none
-  const CellGrid* region = nullptr;         // brute force: the cells inside the region; nullptr: all
+  const CellGrid* region = nullptr;         // the region's cells (kCellOutside ...); nullptr: no region
+  const SampleRegion* sampleRegion = nullptr;  // the region, tested in its kCellPartial cells
   const SampleShader* shader = nullptr;     // shading or gradient opacity; nullptr: none
 };
 
@@ -76,6 +78,19 @@ template <class T0>
 inline Rgba fusedSample(const SceneSampler& scene, const Rgba* s, ModalityMask mask) {
   if constexpr (kSingle<T0>) return s[0];
   else return fuseSamples(scene.fusion, s, mask);
+}
+
+// Regions (docs/exactness.md §10). Brute force: whether the sample at index-space position p, in
+// `cell` of the region's cells, lies outside the region (cells nullptr: no region).
+inline bool outsideRegion(const CellGrid* cells, const SampleRegion* region, std::size_t cell, const glm::vec3& p) {
+  if (!cells) return false;
+  const std::uint8_t f = cells->flag[cell];
+  return f == kCellOutside || (f == kCellPartial && !region->contains(p));
+}
+// The TRL methods, for a sample in a live cell (a cell outside the region is never live): whether
+// the region leaves the sample out.
+inline bool cutByRegion(const CellGrid* cells, const SampleRegion* region, std::size_t cell, const glm::vec3& p) {
+  return cells && cells->flag[cell] == kCellPartial && !region->contains(p);
 }
 
 // The classified sample of `value` at located cell c of a grid of voxels `data` (of `type`, dims

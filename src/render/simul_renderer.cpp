@@ -119,7 +119,7 @@ void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
   for (int a = first; a <= last; ++a) {
     const auto start = std::chrono::steady_clock::now();
     model_.seek(a);
-    const SceneSampler scene = model_.sampler(false, true);
+    const SceneSampler scene = model_.sampler(false);
     beginCasts(std::size_t(w) * std::size_t(h));
     Image image(w, h);
     tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) {

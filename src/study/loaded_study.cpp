@@ -35,10 +35,10 @@ TransferFunction LoadedStudy::codingTransferFunction(std::size_t i) const {
   return coding;
 }
 
-std::vector<std::uint8_t> LoadedStudy::insideMask(std::size_t i) const {
+std::shared_ptr<const SampleRegion> LoadedStudy::sampleRegion(std::size_t i) const {
   const Region* region = i < regions.size() ? regions[i].get() : nullptr;
-  if (!region) return {};
-  return voxelsInside(*region, sequences[i].layout());
+  if (!region) return nullptr;
+  return region->inIndexSpace(sequences[i].worldFromIndex());
 }
 
 Scene LoadedStudy::makeScene(double toleranceFraction, int spanFrames) const {
@@ -57,8 +57,7 @@ Scene LoadedStudy::makeScene(double toleranceFraction, int spanFrames) const {
     // The TRL codes the changes of every voxel that is non-empty under any of the modality's
     // transfer functions during the animation.
     const TransferFunction coding = codingTransferFunction(i);
-    const std::vector<std::uint8_t> inside = insideMask(i);
-    scene.modalities.push_back(makeModalityData(s, coding, tolerance, inside.empty() ? nullptr : &inside, spanFrames));
+    scene.modalities.push_back(makeModalityData(s, coding, tolerance, sampleRegion(i), spanFrames));
     scene.modalities.back().tf = tfs[i];
   }
   scene.check();

@@ -41,8 +41,8 @@ struct LoadedStudy {
   // The transfer function modality i's TRL is coded with: its empty threshold is the lowest of
   // the modality's transfer functions during the animation, and it uses the gradient when one of them does.
   TransferFunction codingTransferFunction(std::size_t i) const;
-  // Per voxel of modality i's grid, 1 inside its region; empty when it is not clipped.
-  std::vector<std::uint8_t> insideMask(std::size_t i) const;
+  // Modality i's region in its index space, as the casters test it; nullptr when it is not clipped.
+  std::shared_ptr<const SampleRegion> sampleRegion(std::size_t i) const;
 };
 
 }  // namespace tvcast

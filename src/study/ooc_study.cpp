@@ -37,8 +37,8 @@ std::vector<StoreInput> storeInputs(const LoadedStudy& loaded) {
   std::vector<StoreInput> in;
   for (std::size_t i = 0; i < loaded.sequences.size(); ++i) {
     StoreInput s{loaded.sequences[i], loaded.codingTransferFunction(i), 0.0, nullptr};
-    std::vector<std::uint8_t> inside = loaded.insideMask(i);
-    if (!inside.empty()) s.inside = std::make_shared<const std::vector<std::uint8_t>>(std::move(inside));
+    if (const auto region = loaded.sampleRegion(i))
+      s.region = std::make_shared<const CellGrid>(region->cells(loaded.sequences[i].dims()));
     in.push_back(std::move(s));
   }
   return in;
@@ -85,12 +85,12 @@ std::string storeFingerprint(const LoadedStudy& loaded, const StoreOptions& opti
     nlohmann::json sel = nlohmann::json::array();
     for (const auto& r : coding.selection) sel.push_back({r.lo, r.hi});
     jm["selection"] = sel;
-    // The world geometry (registration included) and the region as applied, voxel by voxel.
+    // The world geometry (registration included) and the region as applied, cell by cell.
     const glm::dmat4& w = loaded.sequences[i].worldFromIndex();
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r) jm["world_from_index"].push_back(w[c][r]);
-    const std::vector<std::uint8_t> inside = loaded.insideMask(i);
-    jm["region"] = inside.empty() ? std::string("none") : std::to_string(fnv1a64(inside));
+    const auto region = loaded.sampleRegion(i);
+    jm["region"] = region ? std::to_string(fnv1a64(region->cells(loaded.sequences[i].dims()).flag)) : std::string("none");
     j["modalities"].push_back(jm);
   }
   const std::string text = j.dump();
@@ -127,8 +127,10 @@ std::unique_ptr<OutOfCoreRenderer> makeOutOfCoreRenderer(const LoadedStudy& load
       if (loaded.tfs[m].usesGradient() && loaded.sequences[m].isStatic())
         gradients[m] = GradientVolume::of(loaded.sequences[m].frame(0), !loaded.tfs[m].gradientOpacity.empty(),
                                           settings.threads);
+  std::vector<std::shared_ptr<const SampleRegion>> regions;
+  for (std::size_t m = 0; m < loaded.tfs.size(); ++m) regions.push_back(loaded.sampleRegion(m));
   return std::make_unique<OutOfCoreRenderer>(std::move(store), loaded.tfs, loaded.study.fusion, camera, settings,
-                                             memoryBudget, true, gradients);
+                                             memoryBudget, true, gradients, regions);
 }
 
 }  // namespace tvcast

@@ -29,16 +29,26 @@ Region Region::box(const glm::dvec3& center, const glm::dvec3& size, const glm::
   return r;
 }
 
-Region Region::labels(std::shared_ptr<const Volume> atlas, const std::vector<int>& inside) {
-  Region r;
-  r.kind = Kind::Labels;
-  r.atlasIndexFromWorld = atlas->indexFromWorld();
-  r.atlas = std::move(atlas);
+Region Region::labels(const Volume& atlas, const std::vector<int>& inside, bool smooth) {
+  std::vector<std::uint8_t> byLabel;
   for (int l : inside) {
     if (l < 0 || l > 65535) throw std::invalid_argument("labels: a label must be in [0, 65535]");
-    if (std::size_t(l) >= r.labelInside.size()) r.labelInside.resize(std::size_t(l) + 1, 0);
-    r.labelInside[std::size_t(l)] = 1;
+    if (std::size_t(l) >= byLabel.size()) byLabel.resize(std::size_t(l) + 1, 0);
+    byLabel[std::size_t(l)] = 1;
   }
+  const Dims d = atlas.dims();
+  std::vector<std::uint8_t> mask(d.count(), 0);
+  for (int k = 0; k < d.z; ++k)
+    for (int j = 0; j < d.y; ++j)
+      for (int i = 0; i < d.x; ++i) {
+        const double label = std::round(atlas.get(i, j, k));
+        mask[d.linear(i, j, k)] = label >= 0 && label < double(byLabel.size()) && byLabel[std::size_t(label)] != 0;
+      }
+  Region r;
+  r.kind = Kind::Labels;
+  r.atlasIndexFromWorld = atlas.indexFromWorld();
+  r.mask = std::make_shared<const LabelMask>(d, std::move(mask));
+  r.smooth = smooth;
   return r;
 }
 
@@ -60,12 +70,8 @@ bool Region::contains(const glm::dvec3& p) const {
       return std::abs(q.x) <= halfSize.x && std::abs(q.y) <= halfSize.y && std::abs(q.z) <= halfSize.z;
     }
     case Kind::Labels: {
-      const glm::dvec3 x(atlasIndexFromWorld * glm::dvec4(p, 1.0));  // atlas index space
-      const Dims d = atlas->dims();
-      const double i = std::round(x.x), j = std::round(x.y), k = std::round(x.z);
-      if (!(i >= 0 && j >= 0 && k >= 0 && i < d.x && j < d.y && k < d.z)) return false;
-      const double label = std::round(atlas->get(int(i), int(j), int(k)));
-      return label >= 0 && label < double(labelInside.size()) && labelInside[std::size_t(label)] != 0;
+      const glm::dvec3 a(atlasIndexFromWorld * glm::dvec4(p, 1.0));  // atlas index space
+      return smooth ? mask->smoothValue(a) >= 0.5 : mask->nearestInside(a);
     }
     case Kind::Intersection:
       for (const auto& c : children)
@@ -80,14 +86,47 @@ bool Region::contains(const glm::dvec3& p) const {
   return false;
 }
 
-std::vector<std::uint8_t> voxelsInside(const Region& region, const GridLayout& g) {
-  std::vector<std::uint8_t> out(g.dims.count());
-  std::size_t v = 0;
-  for (int k = 0; k < g.dims.z; ++k)
-    for (int j = 0; j < g.dims.y; ++j)
-      for (int i = 0; i < g.dims.x; ++i, ++v)
-        out[v] = region.contains(glm::dvec3(g.worldFromIndex * glm::dvec4(i, j, k, 1.0))) ? 1 : 0;
-  return out;
+namespace {
+
+// Appends the nodes of `r` in a grid's index space (linear part L, worldFromIndex W) to `out`;
+// returns the node's index. Parents come before their children.
+int appendNodes(const Region& r, const glm::dmat4& W, const glm::dmat4& indexFromWorld, std::vector<SampleRegion::Node>& out) {
+  const glm::dmat3 L(W);
+  const int at = int(out.size());
+  out.emplace_back();
+  SampleRegion::Node n;
+  switch (r.kind) {
+    case Region::Kind::Plane:
+      n.kind = SampleRegion::Kind::Plane;
+      n.origin = glm::dvec3(indexFromWorld * glm::dvec4(r.point, 1.0));
+      n.normal = glm::transpose(L) * r.normal;  // dot(L (p - o), n) = dot(p - o, L^T n)
+      break;
+    case Region::Kind::Box:
+      n.kind = SampleRegion::Kind::Box;
+      n.origin = glm::dvec3(indexFromWorld * glm::dvec4(r.center, 1.0));
+      n.toBox = glm::transpose(r.axes) * L;
+      n.halfSize = r.halfSize;
+      break;
+    case Region::Kind::Labels:
+      n.kind = r.smooth ? SampleRegion::Kind::SmoothLabels : SampleRegion::Kind::Labels;
+      n.atlasFromIndex = r.atlasIndexFromWorld * W;
+      n.mask = r.mask;
+      break;
+    case Region::Kind::Intersection: n.kind = SampleRegion::Kind::Intersection; break;
+    case Region::Kind::Union: n.kind = SampleRegion::Kind::Union; break;
+    case Region::Kind::Complement: n.kind = SampleRegion::Kind::Complement; break;
+  }
+  for (const Region& c : r.children) n.children.push_back(appendNodes(c, W, indexFromWorld, out));
+  out[std::size_t(at)] = std::move(n);
+  return at;
+}
+
+}  // namespace
+
+std::shared_ptr<const SampleRegion> Region::inIndexSpace(const glm::dmat4& worldFromIndex) const {
+  std::vector<SampleRegion::Node> nodes;
+  appendNodes(*this, worldFromIndex, glm::inverse(worldFromIndex), nodes);
+  return std::make_shared<const SampleRegion>(std::move(nodes));
 }
 
 }  // namespace tvcast

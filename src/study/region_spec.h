@@ -13,7 +13,8 @@ namespace tvcast {
 // A region as the study gives it (before any atlas is read). JSON forms, world mm:
 //   {"plane": {"point": [x, y, z], "normal": [x, y, z]}}     keeps the side the normal points to
 //   {"box": {"center": [x, y, z], "size": [x, y, z], "axes": [[3], [3], [3]]}}   axes optional
-//   {"labels": {"atlas": "aal.nii.gz", "names": "aal.nii.txt", "match": ["*_L"]}}  or "values": [..]
+//   {"labels": {"atlas": "aal.nii.gz", "names": "aal.nii.txt", "match": ["*_L"]}}  or "values": [..];
+//     "smooth": true: inside where the label mask's trilinear value is >= 0.5 (else the nearest label)
 //   {"intersection": [...]}, {"union": [...]}, {"complement": {...}}
 struct RegionSpec {
   Region::Kind kind = Region::Kind::Plane;
@@ -23,9 +24,13 @@ struct RegionSpec {
   std::filesystem::path atlas, labelNames;  // resolved against the study file
   std::vector<std::string> match;           // name patterns with '*'
   std::vector<int> values;                  // label values
+  bool smooth = false;
   std::vector<RegionSpec> children;
   std::string path;                         // JSON path, for errors
 };
+
+// How deep regions may nest (intersection, union, complement).
+inline constexpr int kMaxRegionDepth = 32;
 
 // A region and the modalities it clips (by name).
 struct RegionUse {

@@ -150,14 +150,18 @@ RegionSpec parseHemisphere(JsonObject& o) {
   return r;
 }
 
-RegionSpec parseRegion(JsonObject o, const Study& study) {
+RegionSpec parseRegion(JsonObject o, const Study& study, int depth = 0) {
   RegionSpec r;
   r.path = o.path();
+  if (depth >= kMaxRegionDepth)
+    throw InputError(o.file() + ": " + o.path() + ": regions nest at most " + std::to_string(kMaxRegionDepth) +
+                     " deep (intersection, union, complement)");
   auto children = [&](const std::string& key) {
     const json* list = o.raw(key);
     if (!list->is_array() || list->empty()) o.fail(key, "expected a non-empty array of regions");
     for (std::size_t i = 0; i < list->size(); ++i)
-      r.children.push_back(parseRegion(JsonObject((*list)[i], o.pathOf(key) + "/" + std::to_string(i), o.file()), study));
+      r.children.push_back(
+          parseRegion(JsonObject((*list)[i], o.pathOf(key) + "/" + std::to_string(i), o.file()), study, depth + 1));
   };
   int forms = 0;
   for (const char* k : {"plane", "box", "labels", "intersection", "union", "complement", "hemisphere"}) forms += o.has(k) ? 1 : 0;
@@ -211,6 +215,7 @@ RegionSpec parseRegion(JsonObject o, const Study& study) {
       }
     }
     if (r.match.empty() && r.values.empty()) l->fail("match", "missing: give \"match\" (name patterns) or \"values\"");
+    r.smooth = l->boolean("smooth").value_or(false);
     l->finish();
   } else if (o.has("intersection")) {
     r.kind = Region::Kind::Intersection;
@@ -222,7 +227,7 @@ RegionSpec parseRegion(JsonObject o, const Study& study) {
     r.kind = Region::Kind::Complement;
     const json* c = o.raw("complement");
     if (!c->is_object()) o.fail("complement", "expected one region");
-    r.children.push_back(parseRegion(JsonObject(*c, o.pathOf("complement"), o.file()), study));
+    r.children.push_back(parseRegion(JsonObject(*c, o.pathOf("complement"), o.file()), study, depth + 1));
   }
   o.finish();
   return r;

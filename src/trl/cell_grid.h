@@ -10,7 +10,7 @@ namespace tvcast {
 // Cell (i, j, k) spans voxels i..i+1, j..j+1, k..k+1; an axis of one voxel has one cell.
 struct CellGrid {
   Dims cells;
-  std::vector<std::uint8_t> flag;  // 1: the cell may contribute
+  std::vector<std::uint8_t> flag;  // non-zero: the cell may contribute (a region's: kCellInside, kCellPartial)
 
   static Dims cellDims(const Dims& voxels) {
     return {voxels.x > 1 ? voxels.x - 1 : 1, voxels.y > 1 ? voxels.y - 1 : 1, voxels.z > 1 ? voxels.z - 1 : 1};
@@ -29,20 +29,23 @@ struct CellGrid {
   }
 };
 
-// The cells of a grid of `voxels` whose 8 corner voxels are all set in `voxelFlags` (one byte per
-// voxel, x fastest; a region's voxels inside it): flag 1.
-inline CellGrid cellsInside(const std::vector<std::uint8_t>& voxelFlags, const Dims& voxels) {
-  CellGrid g(voxels);
+// A region's cells (render/sample_region.h): the region holds none of a cell's points, all of
+// them, or some (a caster then tests each sample). `CellGrid::at` is true for the last two.
+inline constexpr std::uint8_t kCellOutside = 0, kCellInside = 1, kCellPartial = 2;
+
+// Per voxel of a grid of `voxels` (x fastest): 1 when a cell of `region` holding it is not
+// outside the region, so that every voxel a sample inside the region reads is set.
+inline std::vector<std::uint8_t> voxelsOfCells(const CellGrid& region, const Dims& voxels) {
+  std::vector<std::uint8_t> out(voxels.count(), 0);
   std::size_t o[8];
-  for (int k = 0; k < g.cells.z; ++k)
-    for (int j = 0; j < g.cells.y; ++j)
-      for (int i = 0; i < g.cells.x; ++i) {
+  for (int k = 0; k < region.cells.z; ++k)
+    for (int j = 0; j < region.cells.y; ++j)
+      for (int i = 0; i < region.cells.x; ++i) {
+        if (!region.at(region.cells.linear(i, j, k))) continue;
         CellGrid::corners(voxels, i, j, k, o);
-        std::uint8_t all = 1;
-        for (const std::size_t v : o) all &= voxelFlags[v];
-        g.flag[g.cells.linear(i, j, k)] = all;
+        for (const std::size_t v : o) out[v] = 1;
       }
-  return g;
+  return out;
 }
 
 }  // namespace tvcast
