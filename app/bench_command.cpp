@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "accuracy_sweep.h"
+#include "core/atomic_file.h"
 #include "bench.h"
 #include "command_line.h"
 #include "ooc_bench.h"
@@ -36,13 +37,7 @@ std::vector<Method> methodList(const std::optional<std::string>& text) {
 // The result, written whole or not at all; 1 when a method's frames differ from BF-SL1's.
 int report(const nlohmann::json& result, const std::filesystem::path& out, bool sweep) {
   if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
-  const auto tmp = std::filesystem::path(out.string() + ".partial");
-  {
-    std::ofstream f(tmp);
-    f << result.dump(2) << "\n";
-    if (!f) throw std::runtime_error(out.string() + ": cannot write the benchmark JSON");
-  }
-  std::filesystem::rename(tmp, out);
+  tvcast::writeFileAtomically(out, result.dump(2) + "\n", "the benchmark JSON");
   std::printf("wrote %s\n", out.string().c_str());
   for (const auto& m : result[sweep ? "points" : "methods"])
     if (!m["identical_to_bf_sl1"].get<bool>()) {

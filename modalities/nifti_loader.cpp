@@ -68,13 +68,7 @@ Sidecar readSidecar(const fs::path& file, int frames) {
   const fs::path sidecar = file.parent_path() / (stem + ".json");
   Sidecar out;
   if (!fs::exists(sidecar)) return out;
-  std::ifstream in(sidecar);
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    fail(sidecar, std::string("not valid JSON: ") + e.what());
-  }
+  const nlohmann::json j = readJsonFile(sidecar, "the BIDS sidecar");
   if (!j.is_object()) return out;
   if (j.contains("Units")) {
     if (!j["Units"].is_string() || j["Units"].get<std::string>().empty() || j["Units"].get<std::string>().size() > 32)

@@ -30,7 +30,10 @@ glm::dmat4 registered(const Study& study, const TransformSpec& t, const glm::dma
   if (!(std::abs(glm::determinant(glm::dmat3(m))) > 1e-12))
     throw InputError(study.file.string() + ": " + t.path + ": the transform is singular");
   const glm::dmat4 worldToPhysical = t.invert ? glm::inverse(m) : m;
-  return glm::inverse(worldToPhysical) * physicalFromIndex;
+  const glm::dmat4 worldFromIndex = glm::inverse(worldToPhysical) * physicalFromIndex;
+  if (const std::string why = geometryProblem(worldFromIndex); !why.empty())
+    throw InputError(study.file.string() + ": " + t.path + ": the transform cannot place the modality: " + why);
+  return worldFromIndex;
 }
 
 }  // namespace
@@ -87,6 +90,14 @@ LoadedStudy loadStudy(const Study& study) {
     d.tfChanges.push_back(std::move(changes));
     d.sequences.push_back(std::move(s));
   }
+  // A transfer function change at a frame the study does not have cannot mean anything.
+  const int frames = d.frames();
+  for (std::size_t i = 0; i < study.modalities.size(); ++i)
+    for (std::size_t c = 0; c < study.modalities[i].transferFunctionChanges.size(); ++c)
+      if (const int f = study.modalities[i].transferFunctionChanges[c].frame; f >= frames)
+        throw InputError(study.file.string() + ": /modalities/" + std::to_string(i) + "/transfer_function_changes/" +
+                         std::to_string(c) + "/frame: frame " + std::to_string(f) + " is past the study's last (" +
+                         std::to_string(frames - 1) + ")");
   // Each modality's regions, intersected.
   std::vector<std::vector<Region>> per(study.modalities.size());
   for (const auto& use : study.regions) {

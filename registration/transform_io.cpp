@@ -32,17 +32,35 @@ void registerTransformIo() {
 [[noreturn]] void fail(const std::filesystem::path& p, const std::string& what) {
   throw std::runtime_error(p.string() + ": " + what);
 }
+
+// An ITK description without its "ITK ERROR: Class(0x...): " prefix, on one line.
+std::string plainItkMessage(const std::string& d) {
+  std::string m = d;
+  const std::size_t at = m.find("): ");
+  if (m.rfind("ITK ERROR: ", 0) == 0 && at != std::string::npos) m = m.substr(at + 3);
+  for (char& c : m)
+    if (c == '\n' || c == '\r') c = ' ';
+  while (!m.empty() && m.back() == ' ') m.pop_back();
+  return m;
+}
 }  // namespace
 
 glm::dmat4 readTransformFile(const std::filesystem::path& path) {
-  if (!std::filesystem::exists(path)) fail(path, "no such transform file");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) fail(path, "no such transform file");
+  if (!std::filesystem::is_regular_file(path, ec)) fail(path, "not a file (a transform file is .tfm, .txt, .mat or .h5)");
+  // A transform file is a few hundred bytes (HDF5: a few KiB); refuse what cannot be one before
+  // ITK reads it whole.
+  if (std::filesystem::file_size(path, ec) > (std::uintmax_t(1) << 20)) fail(path, "larger than 1 MiB: not a transform file");
   registerTransformIo();
   auto reader = itk::TransformFileReaderTemplate<double>::New();
   reader->SetFileName(path.string());
   try {
     reader->Update();
   } catch (const itk::ExceptionObject& e) {
-    fail(path, std::string("cannot read the transform: ") + e.GetDescription());
+    fail(path, "cannot read the transform: " + plainItkMessage(e.GetDescription()));
+  } catch (const std::exception& e) {  // ITK's text reader lets std::string errors through on malformed lines
+    fail(path, std::string("cannot read the transform: a malformed line (") + e.what() + ")");
   }
   const auto* list = reader->GetTransformList();
   if (list->empty()) fail(path, "the file holds no transform");

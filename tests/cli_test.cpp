@@ -4,6 +4,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "core/folder_lock.h"
 #include "output/image_io.h"
 
 namespace fs = std::filesystem;
@@ -363,4 +364,51 @@ TEST(Cli, AnnotationsAreDrawnUnlessTurnedOff) {
     }
   EXPECT_GT(differ, 300);
   EXPECT_EQ(middle, 0);
+}
+
+TEST(Cli, ASecondRunOnABusyOutputFolderOrStoreIsRefused) {
+  TempDir t;
+  writeStudy(t.path / "s.json");
+  const fs::path out = t.path / "o";
+  fs::create_directories(out);
+  // A staging folder a run that died left behind.
+  fs::create_directories(out / ".tvcast-partial-999999");
+  std::ofstream(out / ".tvcast-partial-999999" / "frame_0000.png") << "half";
+  const std::string render = "render " + (t.path / "s.json").string() + " --out " + out.string();
+  {
+    const tvcast::FolderLock other(out, "the test's lock");  // as another tvcast process would hold it
+    EXPECT_NE(run(render, t.path / "log"), 0);
+    EXPECT_NE(slurp(t.path / "log").find("is in use by another tvcast process"), std::string::npos) << slurp(t.path / "log");
+    EXPECT_FALSE(fs::exists(out / "frame_0000.png"));
+  }
+  ASSERT_EQ(run(render, t.path / "log"), 0) << slurp(t.path / "log");
+  EXPECT_TRUE(fs::exists(out / "frame_0000.png"));
+  EXPECT_FALSE(fs::exists(out / ".tvcast-partial-999999"));  // removed by the run that held the folder
+  // The block store is locked beside it while a run uses or builds it.
+  const fs::path store = t.path / "st";
+  const std::string ooc = render + " --memory-budget 1G --store " + store.string();
+  {
+    const tvcast::FolderLock other(t.path / ".st.tvcast-lock", "the test's lock");
+    EXPECT_NE(run(ooc, t.path / "log"), 0);
+    EXPECT_NE(slurp(t.path / "log").find("the block store " + store.string() + " is in use by another tvcast process"),
+              std::string::npos)
+        << slurp(t.path / "log");
+    EXPECT_FALSE(fs::exists(store));
+  }
+  EXPECT_EQ(run(ooc, t.path / "log"), 0) << slurp(t.path / "log");
+  EXPECT_TRUE(fs::exists(store / "manifest.json"));
+}
+
+TEST(Cli, StatsIntoAFolderFailsBeforeRenderingAndLeavesNothing) {
+  TempDir t;
+  writeStudy(t.path / "s.json");
+  const fs::path stats = t.path / "statsdir";
+  fs::create_directories(stats);
+  EXPECT_NE(run("render " + (t.path / "s.json").string() + " --out " + (t.path / "o").string() + " --stats " + stats.string(),
+                t.path / "log"),
+            0);
+  EXPECT_NE(slurp(t.path / "log").find(stats.string() + ": is a folder; the stats file is a file"), std::string::npos)
+      << slurp(t.path / "log");
+  EXPECT_FALSE(fs::exists(t.path / "o"));
+  EXPECT_FALSE(fs::exists(stats.string() + ".partial"));
 }

@@ -9,6 +9,7 @@
 #include "ooc/block_store.h"
 #include "ooc/bon_octree.h"
 #include "ooc/ooc_renderer.h"
+#include "ooc/store_manifest.h"
 #include "phantoms.h"
 #include "random_scene.h"
 #include "render/renderer_factory.h"
@@ -545,5 +546,121 @@ TEST(OutOfCore, PhantomsEqualInCoreWithSpansAndATinyBudget) {
       }
       EXPECT_GT(reads, 0);
     }
+  }
+}
+
+namespace {
+
+std::string readFile(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+nlohmann::json readManifest(const fs::path& store) {
+  std::ifstream in(store / "manifest.json");
+  return nlohmann::json::parse(in);
+}
+
+// Writes an edited manifest as a consistent forger would: with its checksum made anew.
+void writeForgedManifest(const fs::path& store, const nlohmann::json& j) {
+  std::ofstream(store / "manifest.json") << manifestJson(parseManifest(j, "test")).dump(1);
+}
+
+}  // namespace
+
+TEST(OutOfCore, AFolderThatIsNotAStoreIsRefusedAndKept) {
+  const OocScene s = makeOocScene(4);
+  for (const char* manifest : {R"({"name": "my web app"})", "this is not json {"}) {
+    StoreDir dir;
+    fs::create_directories(dir.path / "assets");
+    std::ofstream(dir.path / "manifest.json") << manifest;
+    std::ofstream(dir.path / "index.html") << "<html></html>";
+    std::ofstream(dir.path / "assets" / "app.js") << "1;";
+    EXPECT_THROW(BlockStore::open(dir.path, "t"), BlockStoreError);
+    try {
+      BlockStore::build(dir.path, s.inputs, s.options, "t");
+      ADD_FAILURE() << "built over a folder that is not a store";
+    } catch (const BlockStoreError& e) {
+      EXPECT_NE(std::string(e.what()).find("not overwriting it"), std::string::npos) << e.what();
+    }
+    EXPECT_TRUE(fs::exists(dir.path / "index.html"));
+    EXPECT_TRUE(fs::exists(dir.path / "assets" / "app.js"));
+    EXPECT_EQ(readFile(dir.path / "manifest.json"), manifest);
+  }
+  // A real store with a file of the user's put into it is not deleted by a rebuild either.
+  StoreDir dir;
+  BlockStore::build(dir.path, s.inputs, s.options, "a");
+  std::ofstream(dir.path / "notes.txt") << "mine";
+  EXPECT_THROW(BlockStore::build(dir.path, s.inputs, s.options, "b"), BlockStoreError);
+  EXPECT_TRUE(fs::exists(dir.path / "notes.txt"));
+}
+
+TEST(OutOfCore, AManifestIsCheckedEntryByEntry) {
+  const OocScene s = makeOocScene(4);
+  StoreDir dir;
+  BlockStore::build(dir.path, s.inputs, s.options, "t");
+  const nlohmann::json good = readManifest(dir.path);
+  std::string why;
+  // Any edit breaks the manifest's checksum: not opened (and so rebuilt), saying why.
+  nlohmann::json j = good;
+  bool cleared = false;
+  for (auto& b : j["modalities"][0]["spans"][0]["blocks"])
+    if (!cleared && !b["non_empty"].is_null()) b["non_empty"] = nullptr, cleared = true;  // a non-empty block made empty
+  ASSERT_TRUE(cleared);
+  std::ofstream(dir.path / "manifest.json") << j.dump();
+  EXPECT_FALSE(BlockStore::open(dir.path, "t", &why).has_value());
+  EXPECT_NE(why.find("manifest_checksum"), std::string::npos) << why;
+  // Entries that would read outside the store, or name nothing real, are refused by JSON path
+  // even with a checksum made anew.
+  auto refused = [&](const std::function<void(nlohmann::json&)>& edit, const std::string& expect) {
+    nlohmann::json e = good;
+    edit(e);
+    try {
+      parseManifest(e, "store");
+      ADD_FAILURE() << "accepted: " << expect;
+    } catch (const BlockStoreError& err) {
+      EXPECT_NE(std::string(err.what()).find(expect), std::string::npos) << err.what();
+    }
+  };
+  const std::string b0 = "/modalities/0/spans/0/blocks/0";
+  refused([](nlohmann::json& e) { e["modalities"][0]["spans"][0]["blocks"][0]["file"] = "/etc/passwd"; },
+          b0 + "/file: '/etc/passwd' is not this entry's file");
+  refused([](nlohmann::json& e) { e["modalities"][0]["spans"][0]["blocks"][0]["file"] = "../../etc/passwd"; },
+          b0 + "/file: '../../etc/passwd'");
+  refused([](nlohmann::json& e) { e["modalities"][0]["spans"][0]["blocks"][0]["path"] = "r0749"; },
+          b0 + "/path: 'r0749' is not an octree path");
+  refused([](nlohmann::json& e) { e["modalities"][0]["spans"][0]["blocks"][0]["hi"][0] = 1 << 24; }, b0 + "/hi/0: out of range");
+  refused([](nlohmann::json& e) { e["modalities"][0]["layout"]["type"] = 7; }, "/modalities/0/layout/type: out of range");
+  refused([](nlohmann::json& e) { e["modalities"][0]["frames"] = 2.5; }, "/modalities/0/frames: expected an integer");
+  refused([](nlohmann::json& e) { e["modalities"][0]["spans"][0].erase("blocks"); }, "/modalities/0/spans/0/blocks: missing");
+}
+
+TEST(OutOfCore, SwappedBlockFilesAreCaughtByTheirHeaders) {
+  const OocScene s = makeOocScene(3);
+  StoreDir dir;
+  StoreOptions o = s.options;
+  o.blockBytes = 200;
+  BlockStore::build(dir.path, s.inputs, o, "t");
+  nlohmann::json j = readManifest(dir.path);
+  auto& blocks = j["modalities"][0]["spans"][0]["blocks"];
+  ASSERT_GE(blocks.size(), 2u);
+  // Swap two blocks' files on disk, and their sizes and checksums in a forged manifest.
+  const fs::path a = dir.path / blocks[0]["file"].get<std::string>(), b = dir.path / blocks[1]["file"].get<std::string>();
+  const fs::path tmp = dir.path / "swap";
+  fs::rename(a, tmp);
+  fs::rename(b, a);
+  fs::rename(tmp, b);
+  for (const char* key : {"bytes", "raw_bytes", "checksum"}) std::swap(blocks[0][key], blocks[1][key]);
+  writeForgedManifest(dir.path, j);
+  auto store = BlockStore::open(dir.path, "t");
+  ASSERT_TRUE(store.has_value());
+  try {
+    store->read(0, 0, 0);
+    ADD_FAILURE() << "read a swapped block";
+  } catch (const BlockStoreError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("block store " + dir.path.string()), std::string::npos) << w;
+    EXPECT_NE(w.find("the file says it is"), std::string::npos) << w;
+    EXPECT_NE(w.find("octree path " + blocks[0]["path"].get<std::string>()), std::string::npos) << w;
   }
 }

@@ -66,3 +66,26 @@ TEST(StudyLoader, AtlasRegionsResolveLabelNames) {
   const std::string e = testdata::errorOf([&] { loadStudy(studyOf(bad)); });
   EXPECT_NE(e.find("/regions/0/region: no label of " + names + " matches 'Nowhere_*'"), std::string::npos) << e;
 }
+
+TEST(StudyLoader, GeometryThatCannotPlaceAModalityIsRefusedByPath) {
+  for (const char* m : {R"({"matrix": [[1e300,0,0,0],[0,1e300,0,0],[0,0,1e300,0],[0,0,0,1]]})",
+                        R"({"matrix": [[1e-9,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]})",
+                        R"({"matrix": [[1,0,0,1e9],[0,1,0,0],[0,0,1,0],[0,0,0,1]]})"}) {
+    const std::string e = testdata::errorOf([&] { loadStudy(studyOf(withTransform(m))); });
+    EXPECT_NE(e.find("/modalities/1/transform"), std::string::npos) << e;
+  }
+}
+
+TEST(StudyLoader, MeaninglessValuesAreRefusedByPath) {
+  // A transfer function change after the study's last frame (frames 0 and 1).
+  std::string e = testdata::errorOf([] {
+    loadStudy(studyOf(R"({"modalities": [{"kind": "SPECT", "source": {"phantom": "fireball", "size": 8, "frames": 2},
+        "transfer_function_changes": [{"frame": 2, "transfer_function": {"empty_threshold": 3}}]}]})"));
+  });
+  EXPECT_NE(e.find("/modalities/0/transfer_function_changes/0/frame: frame 2 is past the study's last (1)"), std::string::npos) << e;
+  // A camera up along the view.
+  const Study s = studyOf(R"({"modalities": [{"kind": "SPECT", "source": {"phantom": "fireball", "size": 8}}],
+      "camera": {"eye": [0, -100, 0], "center": [0, 0, 0], "up": [0, 2, 0]}})");
+  e = testdata::errorOf([&] { fitCamera(s.camera, glm::dvec3(-10), glm::dvec3(10), 32, 32); });
+  EXPECT_NE(e.find("/tmp/tvcast-loader-test.json: /camera/up: is parallel to the view direction"), std::string::npos) << e;
+}

@@ -291,3 +291,24 @@ TEST(Study, EveryShippedStudyParses) {
   }
   EXPECT_GE(n, 11);
 }
+
+TEST(Study, UnreadableStudyFilesNameThemselves) {
+  const auto dir = std::filesystem::temp_directory_path() / "tvcast_study_errors";
+  std::filesystem::create_directories(dir);
+  auto error = [](const std::filesystem::path& p) {
+    try {
+      Study::load(p);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error(dir), dir.string() + ": is a folder, not the study file");
+  std::ofstream(dir / "big.json") << R"({"modalities": [{"kind": "SPECT", "source": {"phantom": "fireball", "size": 1e400}}]})";
+  EXPECT_NE(error(dir / "big.json").find(": not valid JSON: a number beyond the range of a double"), std::string::npos)
+      << error(dir / "big.json");
+  EXPECT_EQ(error(dir / "big.json").find("[json.exception"), std::string::npos);
+  std::ofstream(dir / "cut.json") << R"({"modalities": [)";
+  EXPECT_EQ(error(dir / "cut.json").rfind((dir / "cut.json").string() + ": not valid JSON: ", 0), 0u) << error(dir / "cut.json");
+  std::filesystem::remove_all(dir);
+}

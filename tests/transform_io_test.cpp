@@ -38,3 +38,23 @@ TEST(TransformIo, MissingAndCorruptFilesAreClearErrors) {
   }
   std::filesystem::remove(p);
 }
+
+TEST(TransformIo, MalformedFilesNameThemselvesOnOneLine) {
+  const auto p = std::filesystem::temp_directory_path() / "tvcast_malformed.tfm";
+  for (const char* text : {"#Insight Transform File V1.0\n#Transform 0\nTransform: Foo\nParameters: 1 2\n", "", "a:b\nc\n:",
+                           "Transform: AffineTransform_double_3_3\nParameters: 1 0 0 0 1 0 0 0 1 0 0 0\nFixedParameters: 0 0\n"}) {
+    std::ofstream(p) << text;
+    try {
+      readTransformFile(p);
+      ADD_FAILURE() << "read: " << text;
+    } catch (const std::runtime_error& e) {
+      const std::string w = e.what();
+      EXPECT_EQ(w.rfind(p.string() + ": cannot read the transform: ", 0), 0u) << w;
+      EXPECT_EQ(w.find('\n'), std::string::npos) << w;
+      EXPECT_EQ(w.find("ITK ERROR"), std::string::npos) << w;
+    }
+  }
+  std::filesystem::remove(p);
+  // A folder is not a transform file.
+  EXPECT_THROW(readTransformFile(std::filesystem::temp_directory_path()), std::runtime_error);
+}

@@ -1,5 +1,7 @@
 #include "core/json_object.h"
 
+#include <fstream>
+
 #include <cmath>
 #include <sstream>
 
@@ -20,6 +22,24 @@ JsonObject::JsonObject(const json& j, std::string path, std::string file)
     : j_(j), path_(std::move(path)), file_(std::move(file)) {
   if (!j_.is_object())
     throw InputError(file_ + ": " + (path_.empty() ? "/" : path_) + ": expected an object, got " + typeName(j_));
+}
+
+nlohmann::json readJsonFile(const std::filesystem::path& file, const std::string& what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) throw InputError(file.string() + ": is a folder, not " + what);
+  std::ifstream in(file, std::ios::binary);
+  if (!in || !std::filesystem::is_regular_file(file, ec)) throw InputError(file.string() + ": cannot open " + what);
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::out_of_range& e) {
+    // nlohmann's messages start "[json.exception.<kind>.<id>] "; what follows says it.
+    const std::string m = e.what();
+    throw InputError(file.string() + ": not valid JSON: a number beyond the range of a double (" +
+                     m.substr(m.find(']') == std::string::npos ? 0 : m.find(']') + 2) + ")");
+  } catch (const nlohmann::json::exception& e) {
+    const std::string m = e.what();
+    throw InputError(file.string() + ": not valid JSON: " + m.substr(m.find(']') == std::string::npos ? 0 : m.find(']') + 2));
+  }
 }
 
 void JsonObject::fail(const std::string& key, const std::string& what) const {

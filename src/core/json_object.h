@@ -2,6 +2,7 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -14,6 +15,10 @@ namespace tvcast {
 struct InputError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+// A JSON file's contents. Throws InputError naming the file when it is missing, a folder, or not
+// valid JSON (numbers beyond a double's range included); `what` says what the file is for.
+nlohmann::json readJsonFile(const std::filesystem::path& file, const std::string& what);
 
 // Strict reading of one JSON object: typed getters with range checks, and finish() refuses the
 // keys no getter asked for. Errors name the file and the JSON path (e.g. /render/step_mm).

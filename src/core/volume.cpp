@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
@@ -71,6 +72,26 @@ glm::dmat4 makeWorldFromIndex(const glm::dvec3& spacing, const glm::dvec3& origi
   }
   m[3] = glm::dvec4(origin, 1.0);
   return m;
+}
+
+std::string geometryProblem(const glm::dmat4& m) {
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(m[c][r])) return "its entries are not all finite";
+  if (m[0][3] != 0 || m[1][3] != 0 || m[2][3] != 0 || m[3][3] != 1) return "its last row is not [0, 0, 0, 1]";
+  double product = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    const double len = glm::length(glm::dvec3(m[a]));
+    if (!(len >= 1e-4 && len <= 1e4)) {
+      char b[160];
+      std::snprintf(b, sizeof b, "it makes a voxel %g mm long along index axis %d (tvcast takes 1e-4 to 1e4 mm)", len, a);
+      return b;
+    }
+    product *= len;
+  }
+  if (!(std::abs(glm::determinant(glm::dmat3(m))) >= 1e-3 * product)) return "its voxel axes are (nearly) parallel";
+  if (!(glm::length(glm::dvec3(m[3])) <= 1e6)) return "it places the grid more than 1e6 mm (1 km) from the origin";
+  return "";
 }
 
 }  // namespace tvcast

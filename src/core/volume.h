@@ -2,6 +2,7 @@
 #include <glm/glm.hpp>
 
 #include <cstdint>
+#include <string>
 #include <variant>
 #include <vector>
 
@@ -59,5 +60,11 @@ class Volume {
 // (columns are the index axes in world space), as ITK composes them.
 glm::dmat4 makeWorldFromIndex(const glm::dvec3& spacing, const glm::dvec3& origin,
                               const glm::dmat3& direction = glm::dmat3(1.0));
+
+// Why a grid's worldFromIndex cannot place voxels in a body (empty when it can): entries not
+// finite, a last row other than [0, 0, 0, 1], a voxel axis shorter than 1e-4 mm or longer than
+// 1e4 mm, axes nearly parallel (volume under 1e-3 of the axes' lengths' product), or an origin
+// beyond 1e6 mm. Loaders and registrations refuse such a geometry naming their source.
+std::string geometryProblem(const glm::dmat4& worldFromIndex);
 
 }  // namespace tvcast

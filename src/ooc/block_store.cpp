@@ -1,9 +1,11 @@
 #include "ooc/block_store.h"
 
+#include <signal.h>
 #include <unistd.h>
 #include <zstd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -11,6 +13,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/memory.h"
+#include "ooc/store_manifest.h"
 #include "trl/cell_grid.h"
 #include "trl/trl_codec.h"
 #include "trl/trl_encoder.h"
@@ -33,29 +37,6 @@ int StoredModality::spanOf(int frame) const {
 }
 
 namespace {
-
-std::string hex(std::uint64_t v) {
-  char b[17];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
-  return b;
-}
-
-std::uint64_t unhex(const std::string& s) { return std::stoull(s, nullptr, 16); }
-
-json boxJson(const std::optional<Box>& b) {
-  if (!b) return nullptr;
-  return json{{b->lo.x, b->lo.y, b->lo.z}, {b->hi.x, b->hi.y, b->hi.z}};
-}
-
-std::optional<Box> boxOf(const json& j) {
-  if (j.is_null()) return std::nullopt;
-  Box b;
-  for (int a = 0; a < 3; ++a) {
-    b.lo[a] = j.at(0).at(a).get<double>();
-    b.hi[a] = j.at(1).at(a).get<double>();
-  }
-  return b;
-}
 
 std::optional<Box> unite(const std::optional<Box>& a, const std::optional<Box>& b) {
   if (!a) return b;
@@ -204,7 +185,9 @@ void crop(const void* full, std::size_t bpv, const Dims& d, const glm::ivec3& lo
     }
 }
 
-constexpr char kBlockMagic[8] = {'T', 'V', 'C', 'B', 'L', 'K', '0', '1'};
+// A store file: this magic, the file's identity (uint16 length, then storeFileIdentity), the
+// payload's size (uint64) and the zstd-compressed payload.
+constexpr char kBlockMagic[8] = {'T', 'V', 'C', 'B', 'L', 'K', '0', '2'};
 
 std::vector<std::uint8_t> blockPayload(const Trl& trl, const std::vector<std::uint8_t>& regionCells) {
   std::vector<std::uint8_t> p = TrlCodec::serialize(trl);
@@ -215,15 +198,18 @@ std::vector<std::uint8_t> blockPayload(const Trl& trl, const std::vector<std::ui
   return p;
 }
 
-std::vector<std::uint8_t> compressBlock(const std::vector<std::uint8_t>& payload) {
-  std::vector<std::uint8_t> out(sizeof kBlockMagic + 8 + ZSTD_compressBound(payload.size()));
+std::vector<std::uint8_t> compressBlock(const std::vector<std::uint8_t>& payload, const std::string& identity) {
+  const std::size_t head = sizeof kBlockMagic + 2 + identity.size() + 8;
+  std::vector<std::uint8_t> out(head + ZSTD_compressBound(payload.size()));
   std::memcpy(out.data(), kBlockMagic, sizeof kBlockMagic);
+  const std::uint16_t len = std::uint16_t(identity.size());
+  std::memcpy(out.data() + sizeof kBlockMagic, &len, 2);
+  std::memcpy(out.data() + sizeof kBlockMagic + 2, identity.data(), identity.size());
   const std::uint64_t raw = payload.size();
-  std::memcpy(out.data() + sizeof kBlockMagic, &raw, 8);
-  const std::size_t n = ZSTD_compress(out.data() + sizeof kBlockMagic + 8, out.size() - sizeof kBlockMagic - 8,
-                                      payload.data(), payload.size(), 1);
+  std::memcpy(out.data() + head - 8, &raw, 8);
+  const std::size_t n = ZSTD_compress(out.data() + head, out.size() - head, payload.data(), payload.size(), 1);
   if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n));
-  out.resize(sizeof kBlockMagic + 8 + n);
+  out.resize(head + n);
   return out;
 }
 
@@ -235,17 +221,6 @@ void writeFile(const fs::path& p, const std::vector<std::uint8_t>& bytes) {
   if (!f) throw BlockStoreError(p.string() + ": cannot write the block");
 }
 
-std::string modalityDir(std::size_t m) {
-  char b[24];
-  std::snprintf(b, sizeof b, "m%zu", m);
-  return b;
-}
-std::string spanDir(std::size_t s) {
-  char b[16];
-  std::snprintf(b, sizeof b, "s%04zu", s);
-  return b;
-}
-
 int grainFor(const Dims& d) {
   const glm::ivec3 c = cellCount(d);
   int g = 1;
@@ -253,75 +228,9 @@ int grainFor(const Dims& d) {
   return g;
 }
 
-json layoutJson(const GridLayout& l) {
-  json m = json::array();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) m.push_back(l.worldFromIndex[c][r]);
-  return {{"dims", {l.dims.x, l.dims.y, l.dims.z}}, {"type", int(l.type)}, {"world_from_index", m}};
-}
-
-GridLayout layoutOf(const json& j) {
-  GridLayout l;
-  l.dims = {j.at("dims").at(0).get<int>(), j.at("dims").at(1).get<int>(), j.at("dims").at(2).get<int>()};
-  l.type = VoxelType(j.at("type").get<int>());
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) l.worldFromIndex[c][r] = j.at("world_from_index").at(r * 4 + c).get<double>();
-  return l;
-}
-
-json fileJson(const StoredFile& f) {
-  return {{"file", f.file}, {"bytes", f.bytes}, {"raw_bytes", f.rawBytes}, {"checksum", hex(f.checksum)}};
-}
-
-StoredFile fileOf(const json& j) {
-  return {j.at("file").get<std::string>(), j.at("bytes").get<std::uint64_t>(), j.at("raw_bytes").get<std::uint64_t>(),
-          unhex(j.at("checksum").get<std::string>())};
-}
-
-json manifestJson(const std::vector<StoredModality>& mods, const StoreOptions& o, const std::string& fingerprint,
-                  double seconds) {
-  json j;
-  j["format"] = "tvcast-block-store";
-  j["encoder_version"] = BlockStore::kEncoderVersion;
-  j["tvcast_version"] = TVCAST_VERSION;
-  j["fingerprint"] = fingerprint;
-  j["span_frames"] = o.spanFrames;
-  j["block_bytes"] = o.blockBytes;
-  j["build_bytes"] = o.buildBytes;
-  j["build_seconds"] = seconds;
-  j["modalities"] = json::array();
-  for (const auto& m : mods) {
-    json jm = {{"name", m.name}, {"layout", layoutJson(m.layout)}, {"frames", m.frames},
-               {"value_range", {m.valueRange.lo, m.valueRange.hi}}, {"grain", m.grain}, {"region", m.region},
-               {"activity_threshold", m.activityThreshold}};
-    jm["activity_selection"] = json::array();
-    for (const auto& r : m.activitySelection) jm["activity_selection"].push_back({r.lo, r.hi});
-    jm["spans"] = json::array();
-    for (const auto& s : m.spans) {
-      json js = {{"first", s.first}, {"frames", s.frames}, {"non_empty", boxJson(s.nonEmpty)}};
-      js["blocks"] = json::array();
-      for (const auto& b : s.blocks) {
-        js["blocks"].push_back({{"path", b.path}, {"lo", {b.lo.x, b.lo.y, b.lo.z}}, {"hi", {b.hi.x, b.hi.y, b.hi.z}},
-                                {"file", b.file}, {"bytes", b.bytes}, {"raw_bytes", b.rawBytes},
-                                {"trl_bytes", b.trlBytes}, {"checksum", hex(b.checksum)},
-                                {"non_empty", boxJson(b.nonEmpty)}});
-        json& jb = js["blocks"].back();
-        jb["changed_at_start"] = b.changedAtStart;
-        if (b.base) {
-          jb["base"] = fileJson(*b.base);
-          jb["slices"] = json::array();
-          for (const auto& f : b.slices) jb["slices"].push_back(fileJson(f));
-        }
-      }
-      jm["spans"].push_back(js);
-    }
-    j["modalities"].push_back(jm);
-  }
-  return j;
-}
-
-StoredFile writeCompressed(const fs::path& store, const std::string& name, const std::vector<std::uint8_t>& payload) {
-  const std::vector<std::uint8_t> file = compressBlock(payload);
+StoredFile writeCompressed(const fs::path& store, const std::string& name, const std::vector<std::uint8_t>& payload,
+                           const BlockInfo& bi) {
+  const std::vector<std::uint8_t> file = compressBlock(payload, storeFileIdentity(name, bi.lo, bi.hi));
   writeFile(store / name, file);
   return {name, file.size(), payload.size(), fnv1a64(file)};
 }
@@ -345,26 +254,77 @@ void writeFrameFiles(const fs::path& store, const Classifier& coarse, Trl& trl, 
   CellActivity a = CellActivity::build(trl, coarse, region);
   const std::string stem = bi.file.substr(0, bi.file.size() - 4);  // without ".blk"
   bi.base = writeCompressed(store, stem + ".base",
-                            FrameBlock::basePayload(trl, a, region ? region->flag : std::vector<std::uint8_t>{}, changedAtStart));
+                            FrameBlock::basePayload(trl, a, region ? region->flag : std::vector<std::uint8_t>{}, changedAtStart),
+                            bi);
   for (int t = 0; t < trl.frames(); ++t) {
     trl.seek(t);
     a.seek(t);
-    char suffix[16];
-    std::snprintf(suffix, sizeof suffix, ".f%04d", t);
-    bi.slices.push_back(writeCompressed(store, stem + suffix, FrameBlock::slicePayload(trl, a)));
+    bi.slices.push_back(writeCompressed(store, stem + sliceSuffix(t), FrameBlock::slicePayload(trl, a), bi));
   }
 }
 
+// Why `dir` is not a folder a store build may replace: empty when it is absent, empty, or holds
+// only what a build writes (a tvcast manifest and m<N>/s<NNNN>/ folders of store files).
+std::string notAStoreFolder(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return "";
+  if (!fs::is_directory(dir, ec)) return "exists and is not a folder";
+  if (fs::is_empty(dir, ec)) return "";
+  const fs::path mp = dir / "manifest.json";
+  if (!fs::is_regular_file(mp, ec)) return "holds no manifest.json: it is not a block store";
+  json j;
+  try {
+    std::ifstream f(mp);
+    j = json::parse(f);
+  } catch (const std::exception&) {
+    return "its manifest.json is not valid JSON: it is not a block store tvcast wrote";
+  }
+  if (!isStoreManifest(j)) return "its manifest.json is not a tvcast block store's (/format)";
+  auto numbered = [](const std::string& n, char c, std::size_t digits) {
+    return n.size() > 1 && n[0] == c && (digits == 0 || n.size() == digits + 1) &&
+           n.find_first_not_of("0123456789", 1) == std::string::npos;
+  };
+  auto storeFile = [](const std::string& n) {
+    const std::size_t dot = n.rfind('.');
+    if (dot == std::string::npos || n.empty() || n[0] != 'r') return false;
+    const std::string ext = n.substr(dot);
+    return ext == ".blk" || ext == ".base" ||
+           (ext.size() == 6 && ext[1] == 'f' && ext.find_first_not_of("0123456789", 2) == std::string::npos);
+  };
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n == "manifest.json") continue;
+    if (e.is_symlink() || !e.is_directory() || !numbered(n, 'm', 0)) return "holds '" + n + "', which a store build does not write";
+    for (const auto& s : fs::directory_iterator(e.path())) {
+      const std::string sn = s.path().filename().string();
+      if (s.is_symlink() || !s.is_directory() || !numbered(sn, 's', 4)) return "holds '" + n + "/" + sn + "', which a store build does not write";
+      for (const auto& f : fs::directory_iterator(s.path()))
+        if (f.is_symlink() || !f.is_regular_file() || !storeFile(f.path().filename().string()))
+          return "holds '" + n + "/" + sn + "/" + f.path().filename().string() + "', which a store build does not write";
+    }
+  }
+  return "";
+}
+
 // The folder a store is built in, beside `dir` (renamed into place when complete), after the
-// leftovers of interrupted builds are removed. Refuses a `dir` that is not a store.
+// leftovers of interrupted builds (of processes no longer running) are removed. Refuses a `dir`
+// that is not a store tvcast wrote: it never deletes what it did not write.
 fs::path prepareBuildFolder(const fs::path& dir) {
-  if (fs::exists(dir) && !fs::exists(dir / "manifest.json") && !fs::is_empty(dir))
-    throw BlockStoreError(dir.string() + ": exists and is not a block store (no manifest.json); not overwriting it");
+  if (const std::string why = notAStoreFolder(dir); !why.empty())
+    throw BlockStoreError(dir.string() + ": " + why + "; not overwriting it (choose another store folder, or remove it)");
   const fs::path parent = dir.parent_path().empty() ? fs::path(".") : dir.parent_path();
+  const std::string prefix = dir.filename().string() + ".partial-";
   if (fs::exists(parent))
-    for (const auto& e : fs::directory_iterator(parent))
-      if (e.path().filename().string().rfind(dir.filename().string() + ".partial-", 0) == 0) fs::remove_all(e.path());
+    for (const auto& e : fs::directory_iterator(parent)) {
+      const std::string n = e.path().filename().string();
+      if (n.rfind(prefix, 0) != 0) continue;
+      const std::string pid = n.substr(prefix.size());
+      if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos || pid.size() > 9) continue;
+      if (::kill(pid_t(std::stol(pid)), 0) == 0 || errno != ESRCH) continue;  // its build may still be running
+      fs::remove_all(e.path());
+    }
   const fs::path tmp = dir.string() + ".partial-" + std::to_string(::getpid());
+  fs::remove_all(tmp);
   fs::create_directories(tmp);
   return tmp;
 }
@@ -473,11 +433,11 @@ class ModalityEncoder {
   // Writes a finished block: its TRL file and, for a time-varying modality, its frame files.
   void storeBlock(SpanInfo& si, BlockInfo& bi, const OctreeLeaf& leaf, Trl& trl, const std::vector<std::uint8_t>& regionCells) {
     const std::vector<std::uint8_t> payload = blockPayload(trl, regionCells);
-    const std::vector<std::uint8_t> file = compressBlock(payload);
     bi.path = leaf.path;
     bi.lo = leaf.lo;
     bi.hi = leaf.hi;
-    bi.file = modalityDir(index_) + "/" + spanDir(m_.spans.size()) + "/" + leaf.path + ".blk";
+    bi.file = storeFileName(index_, m_.spans.size(), leaf.path, ".blk");
+    const std::vector<std::uint8_t> file = compressBlock(payload, storeFileIdentity(bi.file, bi.lo, bi.hi));
     bi.bytes = file.size();
     bi.rawBytes = payload.size();
     bi.trlBytes = trl.bytes();
@@ -528,19 +488,28 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
   if (inputs.empty()) throw std::invalid_argument("a block store needs at least one modality");
   if (options.spanFrames < 0) throw std::invalid_argument("span_frames must be >= 0");
   const fs::path tmp = prepareBuildFolder(dir);
-  BlockStore store;
-  store.options_ = options;
-  for (std::size_t mi = 0; mi < inputs.size(); ++mi)
-    store.modalities_.push_back(ModalityEncoder(tmp, mi, inputs[mi], options).encode());
-  store.buildSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  {
+  StoreManifest manifest;
+  try {
+    manifest.fingerprint = fingerprint;
+    manifest.options = options;
+    for (std::size_t mi = 0; mi < inputs.size(); ++mi)
+      manifest.modalities.push_back(ModalityEncoder(tmp, mi, inputs[mi], options).encode());
+    manifest.buildSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::ofstream f(tmp / "manifest.json");
-    f << manifestJson(store.modalities_, options, fingerprint, store.buildSeconds_).dump(1) << "\n";
+    f << manifestJson(manifest).dump(1) << "\n";
     f.close();
     if (!f) throw BlockStoreError((tmp / "manifest.json").string() + ": cannot write the manifest");
+    if (fs::exists(dir)) fs::remove_all(dir);  // a store tvcast wrote (prepareBuildFolder)
+    fs::rename(tmp, dir);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw;
   }
-  if (fs::exists(dir)) fs::remove_all(dir);
-  fs::rename(tmp, dir);
+  BlockStore store;
+  store.options_ = manifest.options;
+  store.modalities_ = std::move(manifest.modalities);
+  store.buildSeconds_ = manifest.buildSeconds;
   store.dir_ = dir;
   return store;
 }
@@ -552,6 +521,8 @@ std::optional<BlockStore> BlockStore::open(const fs::path& dir, const std::strin
   };
   const fs::path mp = dir / "manifest.json";
   if (!fs::exists(mp)) return no("no store at " + dir.string());
+  if (const std::string why = notAStoreFolder(dir); !why.empty())
+    throw BlockStoreError(dir.string() + ": " + why + "; not using it as a block store");
   json j;
   try {
     std::ifstream f(mp);
@@ -559,66 +530,23 @@ std::optional<BlockStore> BlockStore::open(const fs::path& dir, const std::strin
   } catch (const std::exception& e) {
     return no(mp.string() + ": unreadable (" + e.what() + ")");
   }
+  if (j.value("encoder_version", -1) != kEncoderVersion)
+    return no(mp.string() + ": /encoder_version " + std::to_string(j.value("encoder_version", -1)) +
+              " is not this encoder's " + std::to_string(kEncoderVersion));
+  if (j.value("tvcast_version", "") != TVCAST_VERSION)
+    return no(mp.string() + ": /tvcast_version " + j.value("tvcast_version", "?") + " is not this build's " + TVCAST_VERSION);
+  if (j.value("fingerprint", "") != fingerprint) return no(mp.string() + ": built from other inputs (/fingerprint)");
+  if (const std::string why = manifestChecksumProblem(j); !why.empty()) return no(mp.string() + ": " + why);
   try {
-    if (j.value("format", "") != "tvcast-block-store") return no(mp.string() + ": /format is not tvcast-block-store");
-    if (j.value("encoder_version", -1) != kEncoderVersion)
-      return no(mp.string() + ": /encoder_version " + std::to_string(j.value("encoder_version", -1)) +
-                " is not this encoder's " + std::to_string(kEncoderVersion));
-    if (j.value("tvcast_version", "") != TVCAST_VERSION)
-      return no(mp.string() + ": /tvcast_version " + j.value("tvcast_version", "?") + " is not this build's " + TVCAST_VERSION);
-    if (j.value("fingerprint", "") != fingerprint) return no(mp.string() + ": built from other inputs (/fingerprint)");
+    StoreManifest m = parseManifest(j, "block store " + dir.string() + ": manifest.json");
     BlockStore s;
     s.dir_ = dir;
-    s.options_.spanFrames = j.at("span_frames").get<int>();
-    s.options_.blockBytes = j.at("block_bytes").get<std::size_t>();
-    s.options_.buildBytes = j.at("build_bytes").get<std::size_t>();
-    s.buildSeconds_ = j.value("build_seconds", 0.0);
-    for (const auto& jm : j.at("modalities")) {
-      StoredModality m;
-      m.name = jm.at("name").get<std::string>();
-      m.layout = layoutOf(jm.at("layout"));
-      m.frames = jm.at("frames").get<int>();
-      m.valueRange = {jm.at("value_range").at(0).get<double>(), jm.at("value_range").at(1).get<double>()};
-      m.grain = jm.at("grain").get<int>();
-      m.region = jm.at("region").get<bool>();
-      m.activityThreshold = jm.at("activity_threshold").get<double>();
-      for (const auto& r : jm.at("activity_selection"))
-        m.activitySelection.push_back({r.at(0).get<double>(), r.at(1).get<double>()});
-      for (const auto& js : jm.at("spans")) {
-        SpanInfo si;
-        si.first = js.at("first").get<int>();
-        si.frames = js.at("frames").get<int>();
-        si.nonEmpty = boxOf(js.at("non_empty"));
-        for (const auto& jb : js.at("blocks")) {
-          BlockInfo b;
-          b.path = jb.at("path").get<std::string>();
-          for (int a = 0; a < 3; ++a) {
-            b.lo[a] = jb.at("lo").at(a).get<int>();
-            b.hi[a] = jb.at("hi").at(a).get<int>();
-          }
-          b.file = jb.at("file").get<std::string>();
-          b.bytes = jb.at("bytes").get<std::uint64_t>();
-          b.rawBytes = jb.at("raw_bytes").get<std::uint64_t>();
-          b.trlBytes = jb.at("trl_bytes").get<std::uint64_t>();
-          b.checksum = unhex(jb.at("checksum").get<std::string>());
-          b.nonEmpty = boxOf(jb.at("non_empty"));
-          b.changedAtStart = jb.at("changed_at_start").get<bool>();
-          if (jb.contains("base")) {
-            b.base = fileOf(jb.at("base"));
-            for (const auto& jf : jb.at("slices")) b.slices.push_back(fileOf(jf));
-            if (b.slices.size() != std::size_t(si.frames))
-              return no(mp.string() + ": block " + b.file + " has " + std::to_string(b.slices.size()) +
-                        " frame slices for a span of " + std::to_string(si.frames) + " frames");
-          }
-          si.blocks.push_back(std::move(b));
-        }
-        m.spans.push_back(std::move(si));
-      }
-      s.modalities_.push_back(std::move(m));
-    }
+    s.options_ = m.options;
+    s.buildSeconds_ = m.buildSeconds;
+    s.modalities_ = std::move(m.modalities);
     return s;
-  } catch (const std::exception& e) {
-    return no(mp.string() + ": " + e.what());
+  } catch (const BlockStoreError& e) {
+    return no(e.what());
   }
 }
 
@@ -647,8 +575,10 @@ std::string BlockStore::describe(int mi, int span, int block, const std::string&
          ", octree path " + b.path + ")";
 }
 
-std::vector<std::uint8_t> BlockStore::readPayload(const StoredFile& sf, const std::string& what) const {
-  const fs::path p = dir_ / sf.file;
+std::vector<std::uint8_t> BlockStore::readPayload(const StoredFile& sf, const BlockInfo& block, const std::string& what) const {
+  const fs::path p = dir_ / sf.file;  // a name the manifest's reader checked: inside the store
+  std::error_code ec;
+  if (fs::is_symlink(p, ec)) throw BlockStoreError(what + ": a symbolic link, not a file the store wrote");
   std::ifstream f(p, std::ios::binary | std::ios::ate);
   if (!f) throw BlockStoreError(what + ": missing");
   const std::streamoff size = f.tellg();
@@ -660,14 +590,24 @@ std::vector<std::uint8_t> BlockStore::readPayload(const StoredFile& sf, const st
   f.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size()));
   if (!f) throw BlockStoreError(what + ": cannot be read");
   if (fnv1a64(bytes) != sf.checksum) throw BlockStoreError(what + ": checksum mismatch (corrupted)");
-  if (bytes.size() < sizeof kBlockMagic + 8 || std::memcmp(bytes.data(), kBlockMagic, sizeof kBlockMagic) != 0)
-    throw BlockStoreError(what + ": not a tvcast block");
+  // The header: magic, identity, payload size.
+  std::uint16_t len = 0;
+  if (bytes.size() < sizeof kBlockMagic + 2 || std::memcmp(bytes.data(), kBlockMagic, sizeof kBlockMagic) != 0)
+    throw BlockStoreError(what + ": not a tvcast store file");
+  std::memcpy(&len, bytes.data() + sizeof kBlockMagic, 2);
+  const std::size_t head = sizeof kBlockMagic + 2 + len + 8;
+  if (bytes.size() < head) throw BlockStoreError(what + ": its header is cut off");
+  const std::string identity(reinterpret_cast<const char*>(bytes.data()) + sizeof kBlockMagic + 2, len);
+  const std::string expected = storeFileIdentity(sf.file, block.lo, block.hi);
+  if (identity != expected)
+    throw BlockStoreError(what + ": the file says it is '" + identity + "', the manifest's entry is '" + expected + "'");
   std::uint64_t raw = 0;
-  std::memcpy(&raw, bytes.data() + sizeof kBlockMagic, 8);
+  std::memcpy(&raw, bytes.data() + head - 8, 8);
   if (raw != sf.rawBytes) throw BlockStoreError(what + ": payload size differs from the manifest's");
+  const unsigned long long framed = ZSTD_getFrameContentSize(bytes.data() + head, bytes.size() - head);
+  if (framed != raw || raw > physicalMemory()) throw BlockStoreError(what + ": its compressed payload does not have the size it says");
   std::vector<std::uint8_t> payload(static_cast<std::size_t>(raw));
-  const std::size_t n = ZSTD_decompress(payload.data(), payload.size(), bytes.data() + sizeof kBlockMagic + 8,
-                                        bytes.size() - sizeof kBlockMagic - 8);
+  const std::size_t n = ZSTD_decompress(payload.data(), payload.size(), bytes.data() + head, bytes.size() - head);
   if (ZSTD_isError(n) || n != raw) throw BlockStoreError(what + ": cannot be decompressed");
   return payload;
 }
@@ -677,7 +617,7 @@ std::shared_ptr<FrameBlock> BlockStore::readBase(int mi, int span, int block) co
   const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
   if (!b.base) throw std::logic_error("BlockStore::readBase: block " + b.file + " has no frame files");
   const std::string what = describe(mi, span, block, "block base " + b.base->file);
-  const std::vector<std::uint8_t> payload = readPayload(*b.base, what);
+  const std::vector<std::uint8_t> payload = readPayload(*b.base, b, what);
   try {
     return FrameBlock::fromBase(payload, b.voxelDims(m.layout.dims), m.layout.type,
                                 m.spans.at(std::size_t(span)).frames, m.region);
@@ -691,7 +631,7 @@ void BlockStore::readSlice(int mi, int span, int block, int t, FrameBlock& into)
   if (t < 0 || std::size_t(t) >= b.slices.size())
     throw std::logic_error("BlockStore::readSlice: block " + b.file + " has no slice of frame " + std::to_string(t));
   const std::string what = describe(mi, span, block, "frame slice " + b.slices[std::size_t(t)].file);
-  const std::vector<std::uint8_t> payload = readPayload(b.slices[std::size_t(t)], what);
+  const std::vector<std::uint8_t> payload = readPayload(b.slices[std::size_t(t)], b, what);
   try {
     into.applySlice(t, payload);
   } catch (const std::exception& e) {
@@ -703,7 +643,7 @@ LoadedBlock BlockStore::read(int mi, int span, int block) const {
   const StoredModality& m = modalities_.at(std::size_t(mi));
   const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
   const std::string what = describe(mi, span, block, "block " + b.file);
-  const std::vector<std::uint8_t> payload = readPayload(b, what);
+  const std::vector<std::uint8_t> payload = readPayload(b, b, what);
   LoadedBlock out;
   try {
     if (payload.size() < 8) throw std::runtime_error("no region entry");

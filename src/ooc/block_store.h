@@ -105,7 +105,7 @@ struct LoadedBlock {
 // only that frame's slice.
 class BlockStore {
  public:
-  static constexpr int kEncoderVersion = 6;  // 6: blocks carry their cells of the region
+  static constexpr int kEncoderVersion = 7;  // 7: files name their block in their header
 
   // Streams every modality's frames into a new store at `dir` (a span is read once per pass of
   // block encoders that fit buildBytes). The store is built beside `dir` and renamed into place
@@ -133,7 +133,8 @@ class BlockStore {
 
  private:
   // The checked, decompressed payload of one file; `what` names it in errors.
-  std::vector<std::uint8_t> readPayload(const StoredFile& f, const std::string& what) const;
+  // A file of `block` read and checked (size, checksum, the identity in its header), decompressed.
+  std::vector<std::uint8_t> readPayload(const StoredFile& f, const BlockInfo& block, const std::string& what) const;
   std::string describe(int modality, int span, int block, const std::string& file) const;
 
   std::filesystem::path dir_;

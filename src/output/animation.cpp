@@ -8,6 +8,7 @@
 
 #include <sstream>
 
+#include "core/atomic_file.h"
 #include "core/parallel.h"
 #include "output/annotation.h"
 #include "output/image_io.h"
@@ -85,14 +86,7 @@ void writeStats(const std::filesystem::path& file, const Study& study, const Ani
     total += f.seconds;
   }
   j["total_s"] = total;
-  const auto tmp = std::filesystem::path(file.string() + ".partial");
-  {
-    std::ofstream out(tmp);
-    if (!out) throw std::runtime_error(file.string() + ": cannot write the stats file");
-    out << j.dump(2) << "\n";
-    if (!out) throw std::runtime_error(file.string() + ": cannot write the stats file");
-  }
-  std::filesystem::rename(tmp, file);
+  writeFileAtomically(file, j.dump(2) + "\n", "the stats file");
 }
 }  // namespace
 
@@ -107,6 +101,7 @@ AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOption
   worldBounds(loaded.sequences, lo, hi);
   const Camera camera = fitCamera(study.camera, lo, hi, study.width, study.height);
 
+  if (opt.statsFile) checkOutputFile(*opt.statsFile, "the stats file");
   OutputStage stage(opt.outDir);
   AnimationResult result;
   const bool outOfCore = study.outOfCore || opt.memoryBudget > 0;

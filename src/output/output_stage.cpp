@@ -17,6 +17,10 @@ OutputStage::OutputStage(const fs::path& outDir) : outDir_(outDir) {
   } else if (!fs::is_directory(outDir_)) {
     throw std::runtime_error(outDir_.string() + ": the output path exists and is not a folder");
   }
+  lock_ = std::make_unique<FolderLock>(outDir_, "the output folder " + outDir_.string());
+  // Holding the lock, no other run stages here: every staging folder left is a dead run's.
+  for (const auto& e : fs::directory_iterator(outDir_, ec))
+    if (e.path().filename().string().rfind(".tvcast-partial-", 0) == 0) fs::remove_all(e.path(), ec);
   stage_ = outDir_ / (".tvcast-partial-" + std::to_string(::getpid()));
   fs::remove_all(stage_, ec);
   fs::create_directory(stage_, ec);
@@ -26,6 +30,7 @@ OutputStage::OutputStage(const fs::path& outDir) : outDir_(outDir) {
 OutputStage::~OutputStage() {
   std::error_code ec;
   fs::remove_all(stage_, ec);
+  lock_.reset();
   if (!committed_ && createdOutDir_) fs::remove(outDir_, ec);  // only if still empty
 }
 

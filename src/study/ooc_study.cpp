@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <ostream>
 
+#include "core/folder_lock.h"
 #include "core/json_object.h"
 #include "trl/trl_codec.h"
 
@@ -102,18 +104,34 @@ std::string storeFingerprint(const LoadedStudy& loaded, const StoreOptions& opti
 
 std::shared_ptr<const BlockStore> openOrBuildStore(const LoadedStudy& loaded, const OutOfCorePlan& plan,
                                                    std::ostream* log) {
+  // The store stays locked while it is used: another process neither rebuilds it under this one
+  // nor reads it while this one builds it. The lock file sits beside the store (which a rebuild
+  // replaces).
+  const fs::path dir = plan.storeDir;
+  const fs::path parent = dir.parent_path().empty() ? fs::path(".") : dir.parent_path();
+  fs::create_directories(parent);
+  struct Held {
+    Held(const fs::path& lockFile, const std::string& what) : lock(lockFile, what) {}
+    FolderLock lock;
+    std::optional<BlockStore> store;
+  };
+  std::string lockName(1, '.');
+  lockName += dir.filename().string();
+  lockName += ".tvcast-lock";
+  auto held = std::make_shared<Held>(parent / lockName, "the block store " + dir.string());
   const std::string fingerprint = storeFingerprint(loaded, plan.options);
   std::string why;
-  if (auto s = BlockStore::open(plan.storeDir, fingerprint, &why)) {
-    if (log) *log << "block store " << plan.storeDir.string() << ": " << s->blockCount() << " blocks, "
-                  << (s->fileBytes() >> 10) << " KiB on disk\n";
-    return std::make_shared<const BlockStore>(std::move(*s));
+  held->store = BlockStore::open(dir, fingerprint, &why);
+  if (held->store) {
+    if (log) *log << "block store " << dir.string() << ": " << held->store->blockCount() << " blocks, "
+                  << (held->store->fileBytes() >> 10) << " KiB on disk\n";
+  } else {
+    if (log) *log << "building the block store " << dir.string() << " (" << why << ")\n";
+    held->store = BlockStore::build(dir, storeInputs(loaded), plan.options, fingerprint);
+    if (log) *log << "block store " << dir.string() << ": " << held->store->blockCount() << " blocks, "
+                  << (held->store->fileBytes() >> 10) << " KiB on disk, built in " << held->store->buildSeconds() << " s\n";
   }
-  if (log) *log << "building the block store " << plan.storeDir.string() << " (" << why << ")\n";
-  BlockStore s = BlockStore::build(plan.storeDir, storeInputs(loaded), plan.options, fingerprint);
-  if (log) *log << "block store " << plan.storeDir.string() << ": " << s.blockCount() << " blocks, "
-                << (s.fileBytes() >> 10) << " KiB on disk, built in " << s.buildSeconds() << " s\n";
-  return std::make_shared<const BlockStore>(std::move(s));
+  return std::shared_ptr<const BlockStore>(held, &*held->store);
 }
 
 std::unique_ptr<OutOfCoreRenderer> makeOutOfCoreRenderer(const LoadedStudy& loaded,

@@ -300,6 +300,7 @@ CameraSpec parseCamera(JsonObject o) {
   c.orbitDegPerFrame = o.number("orbit_deg_per_frame", 0.0, -360.0, 360.0);
   c.orthoHeight_mm = o.number("ortho_height_mm", 1e-3, 1e7);
   if (c.up && glm::length(*c.up) == 0) o.fail("up", "must not be the zero vector");
+  c.where = o.file() + ": " + o.path();
   if (c.eye && c.center && glm::length(*c.eye - *c.center) == 0) o.fail("eye", "must differ from center");
   o.finish();
   return c;
@@ -403,6 +404,7 @@ Study Study::parse(const json& j, const fs::path& file) {
       s.regions.push_back(std::move(use));
     }
   }
+  s.camera.where = file.string() + ": /camera";
   if (auto c = o.object("camera")) s.camera = parseCamera(*c);
   if (auto r = o.object("render")) parseRender(*r, s);
   if (auto out = o.object("output")) parseOutput(*out, s);
@@ -412,15 +414,7 @@ Study Study::parse(const json& j, const fs::path& file) {
 }
 
 Study Study::load(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string() + ": cannot open the study file");
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw InputError(file.string() + ": not valid JSON: " + e.what());
-  }
-  return parse(j, file);
+  return parse(readJsonFile(file, "the study file"), file);
 }
 
 fs::path Study::resolve(const fs::path& p) const { return p.is_absolute() ? p : baseDir / p; }
@@ -446,8 +440,11 @@ Camera fitCamera(const CameraSpec& spec, const glm::dvec3& lo, const glm::dvec3&
   const double distance = spec.distance_mm.value_or(spec.projection == Projection::Perspective ? fit : 3.0 * radius);
   cam.eye = spec.eye.value_or(cam.center + dir * distance);
   cam.up = spec.up.value_or(up);
-  if (glm::length(glm::cross(glm::normalize(cam.center - cam.eye), glm::normalize(cam.up))) < 1e-9)
+  if (glm::length(glm::cross(glm::normalize(cam.center - cam.eye), glm::normalize(cam.up))) < 1e-6) {
+    // An up the study gives cannot be along the view; a preset's is turned aside.
+    if (spec.up) throw InputError(spec.where + "/up: is parallel to the view direction (from the eye to the centre)");
     cam.up = std::abs(cam.up.z) > 0.5 ? glm::dvec3(0, -1, 0) : glm::dvec3(0, 0, 1);
+  }
   cam.orthoHeight_mm = spec.orthoHeight_mm.value_or(2.16 * radius);
   return cam;
 }

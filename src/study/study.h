@@ -63,6 +63,7 @@ struct CameraSpec {
   double fovY_deg = 30.0;
   std::optional<double> orthoHeight_mm;
   double orbitDegPerFrame = 0.0;  // the eye turns about `up` through the centre, degrees per frame
+  std::string where = "/camera";   // "<study file>: /camera", for errors found when the camera is fitted
 };
 
 struct OutputSpec {
