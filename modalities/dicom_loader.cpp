@@ -12,12 +12,18 @@
 #include <itkImageSeriesReader.h>
 #include <itkMetaDataObject.h>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <sstream>
 
 #include "core/json_object.h"
+#include "dicom_geometry.h"
+#include "dicom_sandbox.h"
 
 namespace tvcast {
 
@@ -120,19 +126,60 @@ void registerGdcm() {
   (void)once;
 }
 
+// Reads a file as loadDicom will, header and pixels: what a child process does first (dicom_sandbox.h).
+void readWhole(const fs::path& file) {
+  auto io = header(file);
+  auto reader = itk::ImageFileReader<itk::Image<float, 3>>::New();
+  reader->SetImageIO(io);
+  reader->SetFileName(file.string());
+  try {
+    reader->Update();
+  } catch (const itk::ExceptionObject& e) {
+    fail(file, std::string("cannot read the pixel data (truncated or corrupt?): ") + e.GetDescription());
+  }
+}
+
+// A folder of symbolic links to chosen files, removed with the object: GDCM's series scan takes a
+// folder, and must see only files that cannot stop the process.
+struct LinkFolder {
+  fs::path dir;
+  explicit LinkFolder(const std::vector<fs::path>& files) {
+    static int n = 0;
+    dir = fs::temp_directory_path() / ("tvcast-dicom-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    for (std::size_t i = 0; i < files.size(); ++i) fs::create_symlink(fs::absolute(files[i]), dir / std::to_string(i));
+  }
+  ~LinkFolder() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+};
+
 }  // namespace
 
-std::vector<DicomSeries> listDicomSeries(const fs::path& dir) {
+std::vector<DicomSeries> listDicomSeries(const fs::path& dir, std::vector<std::string>* skipped) {
   registerGdcm();
   if (!fs::is_directory(dir)) fail(dir, "not a folder");
+  // Every file of the folder is read in a child process first; those that fail are left out.
+  std::vector<fs::path> all, good;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file()) all.push_back(e.path());
+  std::sort(all.begin(), all.end());
+  const std::vector<std::string> why = probeInChildren(all, readWhole);
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    if (why[i].empty()) good.push_back(all[i]);
+    else if (skipped) skipped->push_back(why[i].rfind(all[i].string(), 0) == 0 ? why[i] : all[i].string() + ": " + why[i]);
+  }
+  const LinkFolder links(good);
   auto names = itk::GDCMSeriesFileNames::New();
   names->SetUseSeriesDetails(false);
-  names->SetDirectory(dir.string());
+  names->SetDirectory(links.dir.string());
   std::vector<DicomSeries> out;
   for (const auto& uid : names->GetSeriesUIDs()) {
     DicomSeries s;
     s.uid = uid;
-    for (const auto& f : names->GetFileNames(uid)) s.files.emplace_back(f);
+    for (const auto& f : names->GetFileNames(uid)) s.files.push_back(good.at(std::stoul(fs::path(f).filename().string())));
     if (s.files.empty()) continue;
     auto io = itk::GDCMImageIO::New();
     io->SetFileName(s.files.front().string());
@@ -154,6 +201,9 @@ Sequence loadDicom(const fs::path& path, const std::string& choice, std::size_t 
   if (!fs::exists(path)) fail(path, "no such file or folder");
   using Image3 = itk::Image<float, 3>;
   if (!fs::is_directory(path)) {
+    const std::string why = probeInChildren({path}, readWhole).front();
+    if (!why.empty()) throw InputError(why.rfind(path.string(), 0) == 0 ? why : path.string() + ": " + why);
+    checkDicomGeometry({path}, path);
     auto io = header(path);
     std::size_t n = 1;
     for (unsigned a = 0; a < io->GetNumberOfDimensions(); ++a) n *= io->GetDimensions(a);
@@ -168,8 +218,14 @@ Sequence loadDicom(const fs::path& path, const std::string& choice, std::size_t 
     }
     return toSequence(path, reader->GetOutput(), path.filename().string(), io->GetComponentType());
   }
-  const auto series = listDicomSeries(path);
-  if (series.empty()) fail(path, "no DICOM image series in this folder");
+  std::vector<std::string> skipped;
+  const auto series = listDicomSeries(path, &skipped);
+  if (series.empty()) {
+    std::string list;
+    for (const auto& s : skipped) list += "\n  " + s;
+    fail(path, "no DICOM image series in this folder" + (skipped.empty() ? std::string() : "; files left out:" + list));
+  }
+  for (const auto& s : skipped) std::fprintf(stderr, "tvcast: warning: %s; left out\n", s.c_str());
   const DicomSeries* pick = nullptr;
   if (choice.empty()) {
     if (series.size() > 1) {
@@ -186,6 +242,7 @@ Sequence loadDicom(const fs::path& path, const std::string& choice, std::size_t 
       }
     if (!pick) fail(path, "no series with UID or description \"" + choice + "\"");
   }
+  checkDicomGeometry(pick->files, path);
   auto io = header(pick->files.front());
   std::size_t n = pick->files.size();
   for (unsigned a = 0; a < std::min(2u, io->GetNumberOfDimensions()); ++a) n *= io->GetDimensions(a);

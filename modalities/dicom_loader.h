@@ -14,8 +14,10 @@ struct DicomSeries {
   std::vector<std::filesystem::path> files;  // ordered by slice position, as GDCM sorts them
 };
 
-// The image series of a DICOM folder, discovered by Series Instance UID through ITK/GDCM.
-std::vector<DicomSeries> listDicomSeries(const std::filesystem::path& dir);
+// The image series of a DICOM folder, discovered by Series Instance UID through ITK/GDCM. Each file
+// is first read whole in a child process (dicom_sandbox.h): one that fails or stops its process
+// is left out, and said why in `skipped` ("<file>: <why>").
+std::vector<DicomSeries> listDicomSeries(const std::filesystem::path& dir, std::vector<std::string>* skipped = nullptr);
 
 // Loads a DICOM image as a one-frame sequence: a single file (multi-frame files give a 3D volume),
 // or a series of a folder chosen by UID or by description (empty: the folder must hold exactly one

@@ -27,41 +27,160 @@ T get(const unsigned char* h, std::size_t offset, bool swap) {
   std::memcpy(&v, b, sizeof(T));
   return v;
 }
-}  // namespace
 
-double checkNiftiData(const std::filesystem::path& file) {
-  std::unique_ptr<gzFile_s, int (*)(gzFile)> in(gzopen(file.string().c_str(), "rb"), gzclose);
-  if (!in) fail(file, "cannot open");
-  unsigned char h[348];
-  if (gzread(in.get(), h, sizeof h) != int(sizeof h)) fail(file, "shorter than a NIfTI-1 header (348 bytes)");
-  const bool swap = get<std::int32_t>(h, 0, false) != 348;
-  if (get<std::int32_t>(h, 0, swap) != 348) fail(file, "sizeof_hdr is not 348: not a NIfTI-1 file");
+using GzFile = std::unique_ptr<gzFile_s, int (*)(gzFile)>;
+
+// The fields tvcast checks, from a NIfTI-1 (348 bytes) or NIfTI-2 (540 bytes) header.
+struct RawHeader {
+  int version = 1;
+  bool swap = false;
+  std::size_t headerBytes = 348;
+  std::int64_t dim[8] = {};
+  int datatype = 0, bitpix = 0;
+  double voxOffset = 0;
+  double pixdim[8] = {};
+  int qformCode = 0, sformCode = 0;
+  double quatern[3] = {}, qoffset[3] = {};
+  double srow[3][4] = {};
+  int xyztUnits = 0;
+};
+
+RawHeader readHeader(const std::filesystem::path& file, gzFile in) {
+  unsigned char h[540];
+  const int got = gzread(in, h, 348);
+  if (got != 348) fail(file, "shorter than a NIfTI header (348 bytes)");
+  RawHeader r;
+  const std::int32_t size = get<std::int32_t>(h, 0, false);
+  r.swap = size != 348 && size != 540;
+  const std::int32_t s = get<std::int32_t>(h, 0, r.swap);
+  if (s == 540) {
+    if (gzread(in, h + 348, 540 - 348) != 540 - 348) fail(file, "shorter than a NIfTI-2 header (540 bytes)");
+    r.version = 2;
+    r.headerBytes = 540;
+    if (std::memcmp(h + 4, "n+2", 4) != 0 && std::memcmp(h + 4, "ni2", 4) != 0)
+      fail(file, "magic is not \"n+2\": not a NIfTI-2 image");
+    r.datatype = get<std::int16_t>(h, 12, r.swap);
+    r.bitpix = get<std::int16_t>(h, 14, r.swap);
+    for (int i = 0; i < 8; ++i) r.dim[i] = get<std::int64_t>(h, 16 + 8 * std::size_t(i), r.swap);
+    for (int i = 0; i < 8; ++i) r.pixdim[i] = get<double>(h, 104 + 8 * std::size_t(i), r.swap);
+    r.voxOffset = double(get<std::int64_t>(h, 168, r.swap));
+    r.qformCode = get<std::int32_t>(h, 344, r.swap);
+    r.sformCode = get<std::int32_t>(h, 348, r.swap);
+    for (int i = 0; i < 3; ++i) r.quatern[i] = get<double>(h, 352 + 8 * std::size_t(i), r.swap);
+    for (int i = 0; i < 3; ++i) r.qoffset[i] = get<double>(h, 376 + 8 * std::size_t(i), r.swap);
+    for (int row = 0; row < 3; ++row)
+      for (int c = 0; c < 4; ++c) r.srow[row][c] = get<double>(h, 400 + 32 * std::size_t(row) + 8 * std::size_t(c), r.swap);
+    r.xyztUnits = get<std::int32_t>(h, 500, r.swap);
+    return r;
+  }
+  if (s != 348) fail(file, "sizeof_hdr is neither 348 (NIfTI-1) nor 540 (NIfTI-2): not a NIfTI file");
   if (std::memcmp(h + 344, "n+1", 4) != 0 && std::memcmp(h + 344, "ni1", 4) != 0)
     fail(file, "magic is not \"n+1\": not a single-file NIfTI-1 image");
-  std::uint64_t nvox = 1;
-  const int nd = get<std::int16_t>(h, 40, swap);
+  r.datatype = get<std::int16_t>(h, 70, r.swap);
+  r.bitpix = get<std::int16_t>(h, 72, r.swap);
+  for (int i = 0; i < 8; ++i) r.dim[i] = get<std::int16_t>(h, 40 + 2 * std::size_t(i), r.swap);
+  for (int i = 0; i < 8; ++i) r.pixdim[i] = get<float>(h, 76 + 4 * std::size_t(i), r.swap);
+  r.voxOffset = get<float>(h, 108, r.swap);
+  r.qformCode = get<std::int16_t>(h, 252, r.swap);
+  r.sformCode = get<std::int16_t>(h, 254, r.swap);
+  for (int i = 0; i < 3; ++i) r.quatern[i] = get<float>(h, 256 + 4 * std::size_t(i), r.swap);
+  for (int i = 0; i < 3; ++i) r.qoffset[i] = get<float>(h, 268 + 4 * std::size_t(i), r.swap);
+  for (int row = 0; row < 3; ++row)
+    for (int c = 0; c < 4; ++c) r.srow[row][c] = get<float>(h, 280 + 16 * std::size_t(row) + 4 * std::size_t(c), r.swap);
+  r.xyztUnits = h[123];
+  return r;
+}
+
+// The voxel count; dims, bitpix and vox_offset checked.
+std::uint64_t checkLayout(const std::filesystem::path& file, const RawHeader& r) {
+  const std::int64_t nd = r.dim[0];
   if (nd < 1 || nd > 7) fail(file, "dim[0] = " + std::to_string(nd) + " is out of range 1..7");
+  std::uint64_t nvox = 1;
   for (int a = 1; a <= nd; ++a) {
-    const int n = get<std::int16_t>(h, 40 + 2 * std::size_t(a), swap);
-    if (n < 1) fail(file, "dim[" + std::to_string(a) + "] = " + std::to_string(n) + " is not positive");
-    nvox *= std::uint64_t(n);
+    if (r.dim[a] < 1 || r.dim[a] > (std::int64_t(1) << 31))
+      fail(file, "dim[" + std::to_string(a) + "] = " + std::to_string(r.dim[a]) + " is not a size");
+    nvox *= std::uint64_t(r.dim[a]);
+    if (nvox > (std::uint64_t(1) << 48)) fail(file, "dim[1..dim[0]] multiply to more voxels than any image has");
   }
-  const int datatype = get<std::int16_t>(h, 70, swap), bitpix = get<std::int16_t>(h, 72, swap);
-  const float voxOffset = get<float>(h, 108, swap);
-  if (bitpix <= 0 || bitpix % 8) fail(file, "bitpix = " + std::to_string(bitpix) + " is not a whole number of bytes");
-  if (!(voxOffset >= 348)) fail(file, "vox_offset is below the header's end");
-  const std::size_t bytes = std::size_t(bitpix / 8);
+  if (r.bitpix <= 0 || r.bitpix % 8 || r.bitpix > 256)
+    fail(file, "bitpix = " + std::to_string(r.bitpix) + " is not a whole number of bytes");
+  if (!(r.voxOffset >= double(r.headerBytes)) || !(r.voxOffset < 1e12)) fail(file, "vox_offset is not past the header's end");
+  return nvox;
+}
+
+void checkGeometry(const std::filesystem::path& file, const RawHeader& r) {
+  auto finite = [](const double* v, int n) {
+    for (int i = 0; i < n; ++i)
+      if (!std::isfinite(v[i])) return false;
+    return true;
+  };
+  if (r.qformCode < 0 || r.qformCode > 5) fail(file, "qform_code = " + std::to_string(r.qformCode) + " is not a NIfTI code (0..5)");
+  if (r.sformCode < 0 || r.sformCode > 5) fail(file, "sform_code = " + std::to_string(r.sformCode) + " is not a NIfTI code (0..5)");
+  const int spatial = int(std::min<std::int64_t>(r.dim[0], 3));
+  // pixdim gives the voxel size unless only the sform does.
+  if (r.qformCode > 0 || r.sformCode == 0)
+    for (int a = 1; a <= spatial; ++a)
+      if (!std::isfinite(r.pixdim[a]) || !(r.pixdim[a] > 0))
+        fail(file, "pixdim[" + std::to_string(a) + "] = " + std::to_string(r.pixdim[a]) + " is not a voxel size (mm)");
+  if (r.dim[0] >= 4 && (!std::isfinite(r.pixdim[4]) || r.pixdim[4] < 0))
+    fail(file, "pixdim[4] = " + std::to_string(r.pixdim[4]) + " is not a frame duration");
+  if (r.qformCode > 0) {
+    if (!finite(r.quatern, 3)) fail(file, "quatern_b/c/d are not finite");
+    const double b = r.quatern[0], c = r.quatern[1], d = r.quatern[2];
+    if (b * b + c * c + d * d > 1.0 + 1e-5) fail(file, "quatern_b/c/d lie outside the unit ball: not a rotation");
+    if (!finite(r.qoffset, 3)) fail(file, "qoffset_x/y/z are not finite");
+    if (!std::isfinite(r.pixdim[0])) fail(file, "pixdim[0] (qfac) is not finite");
+  }
+  if (r.sformCode > 0) {
+    for (int row = 0; row < 3; ++row)
+      if (!finite(r.srow[row], 4)) fail(file, std::string("srow_") + char('x' + row) + " is not finite");
+    double col[3][3], len[3];
+    for (int a = 0; a < 3; ++a) {
+      for (int row = 0; row < 3; ++row) col[a][row] = r.srow[row][a];
+      len[a] = std::sqrt(col[a][0] * col[a][0] + col[a][1] * col[a][1] + col[a][2] * col[a][2]);
+      if (!(len[a] > 0)) fail(file, "srow_x/y/z: index axis " + std::to_string(a) + " has zero length (a singular sform)");
+    }
+    for (int a = 0; a < 3; ++a)
+      for (int b = a + 1; b < 3; ++b) {
+        const double cosine = (col[a][0] * col[b][0] + col[a][1] * col[b][1] + col[a][2] * col[b][2]) / (len[a] * len[b]);
+        if (std::abs(cosine) > 1e-3)
+          fail(file, "srow_x/y/z: index axes " + std::to_string(a) + " and " + std::to_string(b) +
+                         " are not perpendicular (a sheared or singular sform, which ITK would make up a rotation for)");
+      }
+  }
+}
+
+}  // namespace
+
+int checkNiftiHeader(const std::filesystem::path& file) {
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec)) fail(file, "no such file");
+  if (std::filesystem::is_directory(file, ec)) fail(file, "is a folder, not a NIfTI file");
+  GzFile in(gzopen(file.string().c_str(), "rb"), gzclose);
+  if (!in) fail(file, "cannot open");
+  const RawHeader r = readHeader(file, in.get());
+  checkLayout(file, r);
+  checkGeometry(file, r);
+  return r.version;
+}
+
+double checkNiftiData(const std::filesystem::path& file) {
+  GzFile in(gzopen(file.string().c_str(), "rb"), gzclose);
+  if (!in) fail(file, "cannot open");
+  const RawHeader r = readHeader(file, in.get());
+  const std::uint64_t nvox = checkLayout(file, r);
+  const std::size_t bytes = std::size_t(r.bitpix / 8);
   // Skip to the voxels, then read them in chunks.
   std::vector<unsigned char> buf(1 << 20);
-  std::size_t skip = std::size_t(voxOffset) - sizeof h;
+  std::uint64_t skip = std::uint64_t(r.voxOffset) - r.headerBytes;
   while (skip > 0) {
-    const int n = gzread(in.get(), buf.data(), unsigned(std::min(skip, buf.size())));
-    if (n <= 0) fail(file, "truncated before its voxel data (vox_offset " + std::to_string(voxOffset) + ")");
-    skip -= std::size_t(n);
+    const int n = gzread(in.get(), buf.data(), unsigned(std::min<std::uint64_t>(skip, buf.size())));
+    if (n <= 0) fail(file, "truncated before its voxel data (vox_offset " + std::to_string(r.voxOffset) + ")");
+    skip -= std::uint64_t(n);
   }
   const std::uint64_t total = nvox * bytes;
   std::uint64_t done = 0;
-  const bool isFloat = datatype == 16, isDouble = datatype == 64;
+  const bool isFloat = r.datatype == 16, isDouble = r.datatype == 64;
   while (done < total) {
     const unsigned want = unsigned(std::min<std::uint64_t>(total - done, buf.size()));
     const int n = gzread(in.get(), buf.data(), want);
@@ -74,7 +193,7 @@ double checkNiftiData(const std::filesystem::path& file) {
                      std::to_string(done));
     if ((isFloat || isDouble) && (done % bytes) == 0 && std::size_t(n) % bytes == 0) {
       for (std::size_t i = 0; i < std::size_t(n); i += bytes) {
-        const double v = isFloat ? double(get<float>(buf.data(), i, swap)) : get<double>(buf.data(), i, swap);
+        const double v = isFloat ? double(get<float>(buf.data(), i, r.swap)) : get<double>(buf.data(), i, r.swap);
         if (!std::isfinite(v))
           fail(file, "voxel " + std::to_string((done + i) / bytes) + " is NaN or infinite: tvcast refuses such data");
       }
@@ -84,7 +203,7 @@ double checkNiftiData(const std::filesystem::path& file) {
   int err = 0;
   gzerror(in.get(), &err);
   if (err != Z_OK && err != Z_STREAM_END) fail(file, "corrupt compressed data");
-  switch (h[123] & 0x38) {  // xyzt_units, time part
+  switch (r.xyztUnits & 0x38) {  // time part
     case 16: return 1e-3;   // NIFTI_UNITS_MSEC
     case 24: return 1e-6;   // NIFTI_UNITS_USEC
     default: return 1.0;    // NIFTI_UNITS_SEC, or unset

@@ -3,11 +3,23 @@
 
 namespace tvcast {
 
-// Reads a NIfTI-1 file's voxel data once (through zlib, so .nii and .nii.gz alike) and refuses,
-// naming the file: a header that is not NIfTI-1, voxel data shorter than the header promises
-// (a truncated file), a corrupt compressed stream, and NaN or infinite float voxels. ITK would
-// silently read such files (it zero-fills, and maps NaN to 0), so this runs before it.
-// Returns the seconds per unit of pixdim[4], from the header's xyzt_units (seconds when unset).
+// The checks tvcast makes on a NIfTI-1 or NIfTI-2 file itself, because ITK would take the file
+// silently with a made-up geometry or data. All errors are InputError naming the file and the
+// header field.
+//
+// checkNiftiHeader, before ITK reads anything: the header's version (sizeof_hdr 348 or 540 and
+// its magic), dims, bitpix and vox_offset, and the geometry ITK would use: pixdim[1..3] finite
+// and positive where they give the voxel size (qform_code > 0, or no code at all), pixdim[4]
+// finite and not negative; with qform_code > 0 a finite quaternion whose b, c, d lie in the unit
+// ball and a finite qoffset; with sform_code > 0 finite srow_x/y/z whose axes are neither
+// singular nor sheared (ITK keeps only a rotation and spacings); codes within 0..5.
+// Returns the NIfTI version, 1 or 2.
+int checkNiftiHeader(const std::filesystem::path& file);
+
+// Reads the voxel data once (through zlib, so .nii and .nii.gz alike) and refuses voxel data
+// shorter than the header promises (ITK zero-fills it), a corrupt compressed stream, and NaN or
+// infinite float voxels (ITK maps NaN to 0). Returns the seconds per unit of pixdim[4], from the
+// header's xyzt_units (seconds when unset).
 double checkNiftiData(const std::filesystem::path& file);
 
 }  // namespace tvcast

@@ -114,6 +114,10 @@ VoxelType storageType(const NiftiHeader& h, double lo, double hi, bool integral)
 }  // namespace
 
 NiftiHeader readNiftiHeader(const fs::path& file) {
+  // Before ITK, which would take a made-up geometry.
+  if (checkNiftiHeader(file) == 2)
+    fail(file, "a NIfTI-2 file (sizeof_hdr 540): the ITK of Debian 12 (5.2) reads NIfTI-1 only; convert it "
+               "(e.g. nibabel: nib.Nifti1Image(img.dataobj, img.affine, img.header))");
   auto io = openHeader(file);
   const unsigned nd = io->GetNumberOfDimensions();
   if (nd < 2 || nd > 4) fail(file, "dim[0] = " + std::to_string(nd) + ": tvcast reads 2D, 3D and 4D images");
@@ -141,6 +145,7 @@ NiftiHeader readNiftiHeader(const fs::path& file) {
       if (!std::isfinite(dir[c][r])) fail(file, "the direction matrix (qform/sform) is not finite");
   if (std::abs(glm::determinant(dir)) < 1e-6) fail(file, "the direction matrix (qform/sform) is singular");
   h.worldFromIndex = makeWorldFromIndex(spacing, origin, dir);
+  if (const std::string why = geometryProblem(h.worldFromIndex); !why.empty()) fail(file, "the header's geometry: " + why);
   if (nd == 4) {
     h.timeStep_s = io->GetSpacing(3);
     if (!std::isfinite(h.timeStep_s) || !(h.timeStep_s > 0)) h.timeStep_s = 1.0;

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <functional>
+
 #include <cmath>
 
 #include "dicom_loader.h"
@@ -100,4 +103,82 @@ TEST(DicomLoader, MultiFrameFileIsOneVolume) {
   EXPECT_NEAR(s.worldFromIndex()[2][2], 5.0, 1e-6);
   EXPECT_NEAR(s.worldFromIndex()[3][2], -761.87, 1e-3);
   EXPECT_EQ(s.frame(0).get(4, 3, 1), 1081000.0);
+}
+
+// Files on which GDCM aborts the process (an assert in its parser): read in a child first, so a
+// bad file is refused by name, and one beside a good series is left out with a warning.
+TEST(DicomLoader, FilesThatStopTheParserAreRefusedOrLeftOut) {
+  const fs::path dir = fs::temp_directory_path() / "tvcast_dicom_hostile";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path zeros = dir / "zeros.dcm";
+  {
+    std::ofstream out(zeros, std::ios::binary);
+    out << std::string(128, '\0') << "DICM";
+  }
+  for (const fs::path& bad : {zeros, pydicom("rtdose_1frame.dcm")}) {
+    const std::string e = testdata::errorOf([&] { loadDicom(bad, "", kLimit); });
+    EXPECT_EQ(e.rfind(bad.string() + ": ", 0), 0u) << e;
+    EXPECT_NE(e.find("not a DICOM file tvcast can read"), std::string::npos) << e;
+  }
+  Volume a({5, 4, 3}, VoxelType::UInt16, makeWorldFromIndex({1, 1, 2}, {0, 0, 0}));
+  for (std::size_t i = 0; i < a.dims().count(); ++i) a.set(i, double(i * 11 % 900));
+  writeDicomSeries(dir, a, "1.2.826.0.1.3680043.2.1125.1.79", "good");
+  fs::copy_file(pydicom("rtdose_1frame.dcm"), dir / "rtdose_1frame.dcm");
+  std::vector<std::string> skipped;
+  const auto series = listDicomSeries(dir, &skipped);
+  ASSERT_EQ(series.size(), 1u);
+  EXPECT_EQ(series[0].files.size(), 3u);
+  EXPECT_EQ(skipped.size(), 2u);
+  const Volume back = loadDicom(dir, "", kLimit).frame(0);
+  for (std::size_t i = 0; i < a.dims().count(); ++i) ASSERT_EQ(back.get(i), a.get(i)) << i;
+  fs::remove_all(dir);
+}
+
+namespace {
+// Replaces the first occurrence of `from` (else of `orElse`, with `orElseTo`) in a file by `to`
+// (same length).
+void patchBytes(const fs::path& p, const std::string& from, const std::string& to, const std::string& orElse = "",
+                const std::string& orElseTo = "") {
+  std::ifstream in(p, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  in.close();
+  std::size_t at = bytes.find(from);
+  if (at != std::string::npos) bytes.replace(at, from.size(), to);
+  else if (!orElse.empty() && (at = bytes.find(orElse)) != std::string::npos) bytes.replace(at, orElse.size(), orElseTo);
+  ASSERT_NE(at, std::string::npos) << from;
+  std::ofstream(p, std::ios::binary | std::ios::trunc) << bytes;
+}
+}  // namespace
+
+// Geometry GDCM and ITK would make up is refused naming the tag.
+TEST(DicomLoader, GeometryThatCannotBeRightIsRefusedByTag) {
+  const fs::path dir = fs::temp_directory_path() / "tvcast_dicom_geometry";
+  Volume v({4, 4, 4}, VoxelType::UInt16, makeWorldFromIndex({7, 7, 3}, {0, 0, 0}));
+  for (std::size_t i = 0; i < v.dims().count(); ++i) v.set(i, double(i));
+  struct Case {
+    std::function<void()> edit;
+    std::string expect;
+  };
+  const fs::path first = dir / "slice1000.dcm";
+  const Case cases[] = {
+      {[&] { fs::remove(dir / "slice1001.dcm"); }, "the slices are unevenly spaced"},
+      {[&] { fs::copy_file(dir / "slice1002.dcm", dir / "slice2002.dcm"); }, "two slices lie at one ImagePositionPatient"},
+      {[&] { patchBytes(first, "7\\7", "0\\7"); }, "PixelSpacing (0028,0030) '0\\7' is not two positive spacings"},
+      {[&] { patchBytes(first, "1\\0\\0\\0\\1\\0", "1\\0\\0\\1\\0\\0"); }, "its row and column are not perpendicular"},
+      {[&] {  // explicit VR, else implicit VR little endian
+         patchBytes(first, std::string("\x28\x00\x02\x00US\x02\x00\x01\x00", 10), std::string("\x28\x00\x02\x00US\x02\x00\x03\x00", 10),
+                    std::string("\x28\x00\x02\x00\x02\x00\x00\x00\x01\x00", 10), std::string("\x28\x00\x02\x00\x02\x00\x00\x00\x03\x00", 10));
+       },
+       "SamplesPerPixel (0028,0002) is 3"},
+  };
+  for (const Case& c : cases) {
+    fs::remove_all(dir);
+    writeDicomSeries(dir, v, "1.2.826.0.1.3680043.2.1125.1.80", "geometry");
+    EXPECT_EQ(loadDicom(dir, "", kLimit).dims(), (Dims{4, 4, 4}));  // as written: fine
+    c.edit();
+    const std::string e = testdata::errorOf([&] { loadDicom(dir, "", kLimit); });
+    EXPECT_NE(e.find(c.expect), std::string::npos) << e;
+  }
+  fs::remove_all(dir);
 }

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
+#include <functional>
 
 #include "core/json_object.h"
 #include "core/memory.h"
@@ -208,7 +210,7 @@ TEST(NiftiLoader, SingularDirectionIsRefused) {
   patch(p, 280, rows, sizeof rows);
   const std::string e = testdata::errorOf([&] { loadNifti(p, kLimit); });
   EXPECT_NE(e.find(p.string() + ": "), std::string::npos) << e;
-  EXPECT_NE(e.find("direction"), std::string::npos) << e;  // ITK: "only supports orthonormal direction cosines"
+  EXPECT_NE(e.find("singular sform"), std::string::npos) << e;
   fs::remove(p);
 }
 
@@ -290,4 +292,54 @@ TEST(NiftiLoader, StudyBudgetBoundsWhatTheLoaderHolds) {
   study.outOfCore = OutOfCoreSpec{};
   study.outOfCore->memoryBudget = std::size_t(1) << 30;
   EXPECT_EQ(sourceHoldBytes(study), std::min(machine, std::size_t(1) << 28));
+}
+
+// Header fields ITK would take with a made-up geometry are refused, naming the field.
+TEST(NiftiLoader, GeometryThatCannotBeRightIsRefusedByField) {
+  const fs::path p = temp("geometry.nii");
+  struct Case {
+    std::function<void()> patchIt;
+    std::string expect;
+  };
+  const std::int16_t sformOnly[2] = {0, 1}, qformOnly[2] = {1, 0};
+  const float sheared[12] = {1, 0.5f, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0}, nan[12] = {std::nanf(""), 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+  const float outsideBall[3] = {0.9f, 0.9f, 0.9f}, zero = 0.0f, notANumber = std::nanf("");
+  const std::int16_t badCode[2] = {77, 0};
+  const Case cases[] = {
+      {[&] { patch(p, 252, sformOnly, 4), patch(p, 280, sheared, 48); }, "srow_x/y/z: index axes 0 and 1 are not perpendicular"},
+      {[&] { patch(p, 252, sformOnly, 4), patch(p, 280, nan, 48); }, "srow_x is not finite"},
+      {[&] { patch(p, 252, qformOnly, 4), patch(p, 256, outsideBall, 12); }, "quatern_b/c/d lie outside the unit ball"},
+      {[&] { patch(p, 252, qformOnly, 4), patch(p, 80, &zero, 4); }, "pixdim[1] = 0.000000 is not a voxel size"},
+      {[&] { patch(p, 252, qformOnly, 4), patch(p, 84, &notANumber, 4); }, "pixdim[2] = nan is not a voxel size"},
+      {[&] { patch(p, 252, badCode, 4); }, "qform_code = 77 is not a NIfTI code"},
+  };
+  for (const Case& c : cases) {
+    writeNifti(p, {ramp({4, 4, 4}, VoxelType::UInt8, makeWorldFromIndex({2, 2, 2}, {0, 0, 0}))});
+    c.patchIt();
+    const std::string e = testdata::errorOf([&] { loadNifti(p, kLimit); });
+    EXPECT_EQ(e.rfind(p.string() + ": ", 0), 0u) << e;
+    EXPECT_NE(e.find(c.expect), std::string::npos) << e;
+  }
+  fs::remove(p);
+}
+
+TEST(NiftiLoader, NiftiTwoIsNamedAsSuch) {
+  // A NIfTI-2 header (540 bytes, magic "n+2") of a 2x2x2 uint8 image.
+  std::vector<unsigned char> h(544, 0);
+  auto put = [&](std::size_t at, const auto v) { std::memcpy(h.data() + at, &v, sizeof v); };
+  put(0, std::int32_t(540));
+  std::memcpy(h.data() + 4, "n+2\0\r\n\032\n", 8);
+  put(12, std::int16_t(2));  // uint8
+  put(14, std::int16_t(8));
+  const std::int64_t dims[8] = {3, 2, 2, 2, 1, 1, 1, 1};
+  std::memcpy(h.data() + 16, dims, sizeof dims);
+  const double pixdim[8] = {1, 1, 1, 1, 1, 1, 1, 1};
+  std::memcpy(h.data() + 104, pixdim, sizeof pixdim);
+  put(168, std::int64_t(544));
+  h.resize(544 + 8, 7);
+  const fs::path p = temp("two.nii");
+  std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(h.data()), std::streamsize(h.size()));
+  const std::string e = testdata::errorOf([&] { loadNifti(p, kLimit); });
+  EXPECT_NE(e.find(p.string() + ": a NIfTI-2 file"), std::string::npos) << e;
+  fs::remove(p);
 }

@@ -1,8 +1,8 @@
 #include "core/json_object.h"
 
-#include <fstream>
-
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <sstream>
 
 namespace tvcast {
@@ -29,16 +29,22 @@ nlohmann::json readJsonFile(const std::filesystem::path& file, const std::string
   if (std::filesystem::is_directory(file, ec)) throw InputError(file.string() + ": is a folder, not " + what);
   std::ifstream in(file, std::ios::binary);
   if (!in || !std::filesystem::is_regular_file(file, ec)) throw InputError(file.string() + ": cannot open " + what);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  if (in.bad()) throw InputError(file.string() + ": cannot read " + what);
+  return parseJsonText(text, file.string());
+}
+
+nlohmann::json parseJsonText(std::string_view text, const std::string& file) {
   try {
-    return nlohmann::json::parse(in);
+    return nlohmann::json::parse(text);
   } catch (const nlohmann::json::out_of_range& e) {
     // nlohmann's messages start "[json.exception.<kind>.<id>] "; what follows says it.
     const std::string m = e.what();
-    throw InputError(file.string() + ": not valid JSON: a number beyond the range of a double (" +
+    throw InputError(file + ": not valid JSON: a number beyond the range of a double (" +
                      m.substr(m.find(']') == std::string::npos ? 0 : m.find(']') + 2) + ")");
   } catch (const nlohmann::json::exception& e) {
     const std::string m = e.what();
-    throw InputError(file.string() + ": not valid JSON: " + m.substr(m.find(']') == std::string::npos ? 0 : m.find(']') + 2));
+    throw InputError(file + ": not valid JSON: " + m.substr(m.find(']') == std::string::npos ? 0 : m.find(']') + 2));
   }
 }
 

@@ -7,6 +7,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace tvcast {
@@ -19,6 +20,8 @@ struct InputError : std::runtime_error {
 // A JSON file's contents. Throws InputError naming the file when it is missing, a folder, or not
 // valid JSON (numbers beyond a double's range included); `what` says what the file is for.
 nlohmann::json readJsonFile(const std::filesystem::path& file, const std::string& what);
+// The same for JSON text read from `file` already.
+nlohmann::json parseJsonText(std::string_view text, const std::string& file);
 
 // Strict reading of one JSON object: typed getters with range checks, and finish() refuses the
 // keys no getter asked for. Errors name the file and the JSON path (e.g. /render/step_mm).

@@ -209,7 +209,9 @@ class ActivityBuilder {
     std::vector<std::uint32_t> chunkEvent(std::size_t(chunks_) + 1, 0);  // per chunk its changes, then their prefix
     a_.hasEvents.assign((nc_ + 63) / 64, 0);
     forEachIndex(chunks_, threads_, [&](int c) {
-      const auto [first, end] = chunkCells(c);
+      // Plain variables: clang 14 (the fuzz build) cannot capture structured bindings.
+      const auto range = chunkCells(c);
+      const auto first = range.first, end = range.second;
       std::vector<std::uint16_t>& n = counts[std::size_t(c)];
       n.assign(end - first, 0);
       for (int tau = 1; tau < nf_; ++tau)

@@ -202,7 +202,8 @@ struct Typed {
     std::vector<std::size_t> chunkRank(chunks + 1, 0), chunkCode(chunks + 1, 0);
     forEachIndex(int(chunks), threads, [&](int ci) {
       const std::size_t c = std::size_t(ci);
-      const auto [v0, v1] = chunkVoxels(c);
+      const auto range = chunkVoxels(c);  // plain variables: clang 14 cannot capture bindings
+      const std::size_t v0 = range.first, v1 = range.second;
       std::vector<std::uint16_t>& n = count[c];
       n.assign(v1 - v0, 0);
       for (int f = 1; f < nf; ++f) changes[c * std::size_t(nf) + std::size_t(f)].voxels.forEach([&](std::uint32_t v) { ++n[v - v0]; });
@@ -242,7 +243,8 @@ struct Typed {
                   const std::vector<std::size_t>& chunkCode) {
     forEachIndex(int(chunks), threads, [&](int ci) {
       const std::size_t c = std::size_t(ci);
-      const auto [v0, v1] = chunkVoxels(c);
+      const auto range = chunkVoxels(c);  // plain variables: clang 14 cannot capture bindings
+      const std::size_t v0 = range.first, v1 = range.second;
       for (std::size_t w = v0 / 64; w < (v1 + 63) / 64; ++w) {
         d.rankBase[w] += std::uint32_t(chunkRank[c]);
         d.codeBase[w] += std::uint32_t(chunkCode[c]);
