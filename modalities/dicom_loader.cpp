@@ -21,9 +21,10 @@
 #include <limits>
 #include <sstream>
 
+#include "core/child_probe.h"
 #include "core/json_object.h"
 #include "dicom_geometry.h"
-#include "dicom_sandbox.h"
+#include "dicom_prescan.h"
 
 namespace tvcast {
 
@@ -126,8 +127,9 @@ void registerGdcm() {
   (void)once;
 }
 
-// Reads a file as loadDicom will, header and pixels: what a child process does first (dicom_sandbox.h).
+// Reads a file as loadDicom will, header and pixels: what a child process does first (core/child_probe.h).
 void readWhole(const fs::path& file) {
+  checkDicomLengths(file);  // before GDCM allocates what a corrupt length asks
   auto io = header(file);
   auto reader = itk::ImageFileReader<itk::Image<float, 3>>::New();
   reader->SetImageIO(io);
@@ -166,7 +168,7 @@ std::vector<DicomSeries> listDicomSeries(const fs::path& dir, std::vector<std::s
   for (const auto& e : fs::directory_iterator(dir))
     if (e.is_regular_file()) all.push_back(e.path());
   std::sort(all.begin(), all.end());
-  const std::vector<std::string> why = probeInChildren(all, readWhole);
+  const std::vector<std::string> why = probeInChildren(all, readWhole, "the DICOM parser");
   for (std::size_t i = 0; i < all.size(); ++i) {
     if (why[i].empty()) good.push_back(all[i]);
     else if (skipped) skipped->push_back(why[i].rfind(all[i].string(), 0) == 0 ? why[i] : all[i].string() + ": " + why[i]);
@@ -201,7 +203,7 @@ Sequence loadDicom(const fs::path& path, const std::string& choice, std::size_t 
   if (!fs::exists(path)) fail(path, "no such file or folder");
   using Image3 = itk::Image<float, 3>;
   if (!fs::is_directory(path)) {
-    const std::string why = probeInChildren({path}, readWhole).front();
+    const std::string why = probeInChildren({path}, readWhole, "the DICOM parser").front();
     if (!why.empty()) throw InputError(why.rfind(path.string(), 0) == 0 ? why : path.string() + ": " + why);
     checkDicomGeometry({path}, path);
     auto io = header(path);

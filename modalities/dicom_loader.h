@@ -15,7 +15,7 @@ struct DicomSeries {
 };
 
 // The image series of a DICOM folder, discovered by Series Instance UID through ITK/GDCM. Each file
-// is first read whole in a child process (dicom_sandbox.h): one that fails or stops its process
+// is first read whole in a child process (core/child_probe.h): one that fails or stops its process
 // is left out, and said why in `skipped` ("<file>: <why>").
 std::vector<DicomSeries> listDicomSeries(const std::filesystem::path& dir, std::vector<std::string>* skipped = nullptr);
 

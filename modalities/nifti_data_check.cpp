@@ -30,26 +30,11 @@ T get(const unsigned char* h, std::size_t offset, bool swap) {
 
 using GzFile = std::unique_ptr<gzFile_s, int (*)(gzFile)>;
 
-// The fields tvcast checks, from a NIfTI-1 (348 bytes) or NIfTI-2 (540 bytes) header.
-struct RawHeader {
-  int version = 1;
-  bool swap = false;
-  std::size_t headerBytes = 348;
-  std::int64_t dim[8] = {};
-  int datatype = 0, bitpix = 0;
-  double voxOffset = 0;
-  double pixdim[8] = {};
-  int qformCode = 0, sformCode = 0;
-  double quatern[3] = {}, qoffset[3] = {};
-  double srow[3][4] = {};
-  int xyztUnits = 0;
-};
-
-RawHeader readHeader(const std::filesystem::path& file, gzFile in) {
+NiftiRawHeader readHeader(const std::filesystem::path& file, gzFile in) {
   unsigned char h[540];
   const int got = gzread(in, h, 348);
   if (got != 348) fail(file, "shorter than a NIfTI header (348 bytes)");
-  RawHeader r;
+  NiftiRawHeader r;
   const std::int32_t size = get<std::int32_t>(h, 0, false);
   r.swap = size != 348 && size != 540;
   const std::int32_t s = get<std::int32_t>(h, 0, r.swap);
@@ -71,6 +56,8 @@ RawHeader readHeader(const std::filesystem::path& file, gzFile in) {
     for (int row = 0; row < 3; ++row)
       for (int c = 0; c < 4; ++c) r.srow[row][c] = get<double>(h, 400 + 32 * std::size_t(row) + 8 * std::size_t(c), r.swap);
     r.xyztUnits = get<std::int32_t>(h, 500, r.swap);
+    r.sclSlope = get<double>(h, 176, r.swap);
+    r.sclInter = get<double>(h, 184, r.swap);
     return r;
   }
   if (s != 348) fail(file, "sizeof_hdr is neither 348 (NIfTI-1) nor 540 (NIfTI-2): not a NIfTI file");
@@ -88,11 +75,13 @@ RawHeader readHeader(const std::filesystem::path& file, gzFile in) {
   for (int row = 0; row < 3; ++row)
     for (int c = 0; c < 4; ++c) r.srow[row][c] = get<float>(h, 280 + 16 * std::size_t(row) + 4 * std::size_t(c), r.swap);
   r.xyztUnits = h[123];
+  r.sclSlope = get<float>(h, 112, r.swap);
+  r.sclInter = get<float>(h, 116, r.swap);
   return r;
 }
 
 // The voxel count; dims, bitpix and vox_offset checked.
-std::uint64_t checkLayout(const std::filesystem::path& file, const RawHeader& r) {
+std::uint64_t checkLayout(const std::filesystem::path& file, const NiftiRawHeader& r) {
   const std::int64_t nd = r.dim[0];
   if (nd < 1 || nd > 7) fail(file, "dim[0] = " + std::to_string(nd) + " is out of range 1..7");
   std::uint64_t nvox = 1;
@@ -108,7 +97,7 @@ std::uint64_t checkLayout(const std::filesystem::path& file, const RawHeader& r)
   return nvox;
 }
 
-void checkGeometry(const std::filesystem::path& file, const RawHeader& r) {
+void checkGeometry(const std::filesystem::path& file, const NiftiRawHeader& r) {
   auto finite = [](const double* v, int n) {
     for (int i = 0; i < n; ++i)
       if (!std::isfinite(v[i])) return false;
@@ -118,10 +107,13 @@ void checkGeometry(const std::filesystem::path& file, const RawHeader& r) {
   if (r.sformCode < 0 || r.sformCode > 5) fail(file, "sform_code = " + std::to_string(r.sformCode) + " is not a NIfTI code (0..5)");
   const int spatial = int(std::min<std::int64_t>(r.dim[0], 3));
   // pixdim gives the voxel size unless only the sform does.
+  // (ITK's orientation code does not return on absurd magnitudes: they are refused here, as
+  // geometryProblem refuses them after it.)
   if (r.qformCode > 0 || r.sformCode == 0)
     for (int a = 1; a <= spatial; ++a)
-      if (!std::isfinite(r.pixdim[a]) || !(r.pixdim[a] > 0))
-        fail(file, "pixdim[" + std::to_string(a) + "] = " + std::to_string(r.pixdim[a]) + " is not a voxel size (mm)");
+      if (!std::isfinite(r.pixdim[a]) || !(r.pixdim[a] >= 1e-4 && r.pixdim[a] <= 1e4))
+        fail(file, "pixdim[" + std::to_string(a) + "] = " + std::to_string(r.pixdim[a]) +
+                       " is not a voxel size (tvcast takes 1e-4 to 1e4 mm)");
   if (r.dim[0] >= 4 && (!std::isfinite(r.pixdim[4]) || r.pixdim[4] < 0))
     fail(file, "pixdim[4] = " + std::to_string(r.pixdim[4]) + " is not a frame duration");
   if (r.qformCode > 0) {
@@ -129,6 +121,8 @@ void checkGeometry(const std::filesystem::path& file, const RawHeader& r) {
     const double b = r.quatern[0], c = r.quatern[1], d = r.quatern[2];
     if (b * b + c * c + d * d > 1.0 + 1e-5) fail(file, "quatern_b/c/d lie outside the unit ball: not a rotation");
     if (!finite(r.qoffset, 3)) fail(file, "qoffset_x/y/z are not finite");
+    for (int a = 0; a < 3; ++a)
+      if (std::abs(r.qoffset[a]) > 1e6) fail(file, "qoffset_x/y/z place the grid more than 1e6 mm (1 km) away");
     if (!std::isfinite(r.pixdim[0])) fail(file, "pixdim[0] (qfac) is not finite");
   }
   if (r.sformCode > 0) {
@@ -139,6 +133,10 @@ void checkGeometry(const std::filesystem::path& file, const RawHeader& r) {
       for (int row = 0; row < 3; ++row) col[a][row] = r.srow[row][a];
       len[a] = std::sqrt(col[a][0] * col[a][0] + col[a][1] * col[a][1] + col[a][2] * col[a][2]);
       if (!(len[a] > 0)) fail(file, "srow_x/y/z: index axis " + std::to_string(a) + " has zero length (a singular sform)");
+      if (!(len[a] >= 1e-4 && len[a] <= 1e4))
+        fail(file, "srow_x/y/z: index axis " + std::to_string(a) + " makes voxels " + std::to_string(len[a]) +
+                       " mm long (tvcast takes 1e-4 to 1e4 mm)");
+      if (std::abs(r.srow[a][3]) > 1e6) fail(file, "srow_x/y/z place the grid more than 1e6 mm (1 km) away");
     }
     for (int a = 0; a < 3; ++a)
       for (int b = a + 1; b < 3; ++b) {
@@ -152,22 +150,22 @@ void checkGeometry(const std::filesystem::path& file, const RawHeader& r) {
 
 }  // namespace
 
-int checkNiftiHeader(const std::filesystem::path& file) {
+NiftiRawHeader readNiftiRawHeader(const std::filesystem::path& file) {
   std::error_code ec;
   if (!std::filesystem::exists(file, ec)) fail(file, "no such file");
   if (std::filesystem::is_directory(file, ec)) fail(file, "is a folder, not a NIfTI file");
   GzFile in(gzopen(file.string().c_str(), "rb"), gzclose);
   if (!in) fail(file, "cannot open");
-  const RawHeader r = readHeader(file, in.get());
+  const NiftiRawHeader r = readHeader(file, in.get());
   checkLayout(file, r);
   checkGeometry(file, r);
-  return r.version;
+  return r;
 }
 
 double checkNiftiData(const std::filesystem::path& file) {
   GzFile in(gzopen(file.string().c_str(), "rb"), gzclose);
   if (!in) fail(file, "cannot open");
-  const RawHeader r = readHeader(file, in.get());
+  const NiftiRawHeader r = readHeader(file, in.get());
   const std::uint64_t nvox = checkLayout(file, r);
   const std::size_t bytes = std::size_t(r.bitpix / 8);
   // Skip to the voxels, then read them in chunks.

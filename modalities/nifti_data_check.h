@@ -1,4 +1,6 @@
 #pragma once
+#include <cstddef>
+#include <cstdint>
 #include <filesystem>
 
 namespace tvcast {
@@ -13,8 +15,21 @@ namespace tvcast {
 // finite and not negative; with qform_code > 0 a finite quaternion whose b, c, d lie in the unit
 // ball and a finite qoffset; with sform_code > 0 finite srow_x/y/z whose axes are neither
 // singular nor sheared (ITK keeps only a rotation and spacings); codes within 0..5.
-// Returns the NIfTI version, 1 or 2.
-int checkNiftiHeader(const std::filesystem::path& file);
+struct NiftiRawHeader {
+  int version = 1;             // 1: 348-byte header, 2: 540-byte header
+  bool swap = false;           // the file's byte order is not this machine's
+  std::size_t headerBytes = 348;
+  std::int64_t dim[8] = {};
+  int datatype = 0, bitpix = 0;
+  double voxOffset = 0;
+  double pixdim[8] = {};
+  int qformCode = 0, sformCode = 0;
+  double quatern[3] = {}, qoffset[3] = {};
+  double srow[3][4] = {};
+  int xyztUnits = 0;
+  double sclSlope = 0, sclInter = 0;
+};
+NiftiRawHeader readNiftiRawHeader(const std::filesystem::path& file);
 
 // Reads the voxel data once (through zlib, so .nii and .nii.gz alike) and refuses voxel data
 // shorter than the header promises (ITK zero-fills it), a corrupt compressed stream, and NaN or

@@ -17,6 +17,7 @@
 
 #include "core/json_object.h"
 #include "core/memory.h"
+#include "nifti2_reader.h"
 #include "nifti_data_check.h"
 
 namespace tvcast {
@@ -105,6 +106,26 @@ std::optional<std::vector<FrameTiming>> sidecarTiming(const fs::path& sidecar, c
   return t;
 }
 
+// A NIfTI-2 file's header as readNiftiHeader describes one (Debian 12's ITK reads NIfTI-1 only).
+NiftiHeader nifti2Header(const fs::path& file, const NiftiRawHeader& raw) {
+  const std::int64_t nd = raw.dim[0];
+  if (nd < 2 || nd > 4) fail(file, "dim[0] = " + std::to_string(nd) + ": tvcast reads 2D, 3D and 4D images");
+  NiftiHeader h;
+  std::int64_t n[4] = {1, 1, 1, 1};
+  for (int a = 0; a < nd; ++a) n[a] = raw.dim[a + 1];
+  for (int a = 0; a < 4; ++a)
+    if (n[a] > 65535 * 16) fail(file, "dim[" + std::to_string(a + 1) + "] = " + std::to_string(n[a]) + " is larger than tvcast reads");
+  h.dims = {int(n[0]), int(n[1]), int(n[2])};
+  h.frames = int(n[3]);
+  h.worldFromIndex = nifti2WorldFromIndex(raw);
+  if (const std::string why = geometryProblem(h.worldFromIndex); !why.empty()) fail(file, "the header's geometry: " + why);
+  if (nd == 4) h.timeStep_s = raw.pixdim[4] > 0 ? raw.pixdim[4] : 1.0;
+  h.componentType = "NIfTI-2 datatype " + std::to_string(raw.datatype);
+  h.uint8File = nifti2ByteType(raw);
+  h.integerFile = nifti2IntegerType(raw);
+  return h;
+}
+
 VoxelType storageType(const NiftiHeader& h, double lo, double hi, bool integral) {
   if (h.uint8File && integral && lo >= 0 && hi <= 255) return VoxelType::UInt8;
   if (h.integerFile && integral && lo >= 0 && hi <= 65535) return VoxelType::UInt16;
@@ -115,9 +136,8 @@ VoxelType storageType(const NiftiHeader& h, double lo, double hi, bool integral)
 
 NiftiHeader readNiftiHeader(const fs::path& file) {
   // Before ITK, which would take a made-up geometry.
-  if (checkNiftiHeader(file) == 2)
-    fail(file, "a NIfTI-2 file (sizeof_hdr 540): the ITK of Debian 12 (5.2) reads NIfTI-1 only; convert it "
-               "(e.g. nibabel: nib.Nifti1Image(img.dataobj, img.affine, img.header))");
+  const NiftiRawHeader raw = readNiftiRawHeader(file);
+  if (raw.version == 2) return nifti2Header(file, raw);
   auto io = openHeader(file);
   const unsigned nd = io->GetNumberOfDimensions();
   if (nd < 2 || nd > 4) fail(file, "dim[0] = " + std::to_string(nd) + ": tvcast reads 2D, 3D and 4D images");
@@ -165,10 +185,24 @@ using Image4 = itk::Image<float, 4>;
 // frame after frame, x fastest. ITK's NIfTI reader reads only the requested region: a seek in a
 // .nii, a decompression up to the region's end in a .nii.gz.
 struct FramesRead {
-  Image4::Pointer image;     // owns the voxels
+  Image4::Pointer image;     // owns the voxels (NIfTI-1, through ITK)
+  std::vector<float> own;    // or these (NIfTI-2, read by tvcast)
   const float* px = nullptr;  // the first frame asked for
 };
 FramesRead readFrames(const fs::path& file, int f0, int n) {
+  const std::string which = "frames " + std::to_string(f0) + " to " + std::to_string(f0 + n - 1);
+  NiftiRawHeader raw;
+  try {
+    raw = readNiftiRawHeader(file);
+  } catch (const InputError& e) {
+    fail(file, "cannot read the voxels of " + which + " (the file changed or went away?): " + e.what());
+  }
+  if (raw.version == 2) {
+    FramesRead r;
+    r.own = readNifti2Frames(file, raw, f0, n);
+    r.px = r.own.data();
+    return r;
+  }
   auto reader = itk::ImageFileReader<Image4>::New();
   reader->SetImageIO(itk::NiftiImageIO::New());
   reader->SetFileName(file.string());
@@ -186,7 +220,7 @@ FramesRead readFrames(const fs::path& file, int f0, int n) {
   }
   Image4::Pointer image = reader->GetOutput();
   if (!image->GetBufferedRegion().IsInside(wanted)) fail(file, "the reader did not return the frames asked for");
-  return {image, image->GetBufferPointer() + image->ComputeOffset(wanted.GetIndex())};
+  return {image, {}, image->GetBufferPointer() + image->ComputeOffset(wanted.GetIndex())};
 }
 
 // Min, max and whether all values are integers over frames starting at frame f0; refuses NaN

@@ -10,6 +10,8 @@
 #include <itkTransformFileWriter.h>
 
 #include <cmath>
+
+#include "core/child_probe.h"
 #include <stdexcept>
 
 namespace tvcast {
@@ -43,6 +45,7 @@ std::string plainItkMessage(const std::string& d) {
   while (!m.empty() && m.back() == ' ') m.pop_back();
   return m;
 }
+glm::dmat4 readWithItk(const std::filesystem::path& path);
 }  // namespace
 
 glm::dmat4 readTransformFile(const std::filesystem::path& path) {
@@ -52,6 +55,18 @@ glm::dmat4 readTransformFile(const std::filesystem::path& path) {
   // A transform file is a few hundred bytes (HDF5: a few KiB); refuse what cannot be one before
   // ITK reads it whole.
   if (std::filesystem::file_size(path, ec) > (std::uintmax_t(1) << 20)) fail(path, "larger than 1 MiB: not a transform file");
+  // ITK's readers can crash on malformed files (a short Parameters line): read it in a child first.
+  const std::string why = probeInChildren({path}, [](const std::filesystem::path& p) { readWithItk(p); },
+                                          "the ITK transform reader")
+                              .front();
+  if (!why.empty())
+    throw std::runtime_error(why.rfind(path.string(), 0) == 0 ? why : path.string() + ": cannot read the transform: " + why);
+  return readWithItk(path);
+}
+
+namespace {
+
+glm::dmat4 readWithItk(const std::filesystem::path& path) {
   registerTransformIo();
   auto reader = itk::TransformFileReaderTemplate<double>::New();
   reader->SetFileName(path.string());
@@ -78,6 +93,8 @@ glm::dmat4 readTransformFile(const std::filesystem::path& path) {
       if (!std::isfinite(m[c][r])) fail(path, "the transform has non-finite parameters");
   return m;
 }
+
+}  // namespace
 
 void writeTransformFile(const std::filesystem::path& path, const glm::dmat4& m) {
   auto t = itk::AffineTransform<double, 3>::New();

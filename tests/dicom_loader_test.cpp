@@ -119,7 +119,7 @@ TEST(DicomLoader, FilesThatStopTheParserAreRefusedOrLeftOut) {
   for (const fs::path& bad : {zeros, pydicom("rtdose_1frame.dcm")}) {
     const std::string e = testdata::errorOf([&] { loadDicom(bad, "", kLimit); });
     EXPECT_EQ(e.rfind(bad.string() + ": ", 0), 0u) << e;
-    EXPECT_NE(e.find("not a DICOM file tvcast can read"), std::string::npos) << e;
+    EXPECT_NE(e.find("not a file tvcast can read"), std::string::npos) << e;
   }
   Volume a({5, 4, 3}, VoxelType::UInt16, makeWorldFromIndex({1, 1, 2}, {0, 0, 0}));
   for (std::size_t i = 0; i < a.dims().count(); ++i) a.set(i, double(i * 11 % 900));

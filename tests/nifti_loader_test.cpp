@@ -323,23 +323,53 @@ TEST(NiftiLoader, GeometryThatCannotBeRightIsRefusedByField) {
   fs::remove(p);
 }
 
-TEST(NiftiLoader, NiftiTwoIsNamedAsSuch) {
-  // A NIfTI-2 header (540 bytes, magic "n+2") of a 2x2x2 uint8 image.
-  std::vector<unsigned char> h(544, 0);
-  auto put = [&](std::size_t at, const auto v) { std::memcpy(h.data() + at, &v, sizeof v); };
-  put(0, std::int32_t(540));
-  std::memcpy(h.data() + 4, "n+2\0\r\n\032\n", 8);
-  put(12, std::int16_t(2));  // uint8
-  put(14, std::int16_t(8));
-  const std::int64_t dims[8] = {3, 2, 2, 2, 1, 1, 1, 1};
-  std::memcpy(h.data() + 16, dims, sizeof dims);
-  const double pixdim[8] = {1, 1, 1, 1, 1, 1, 1, 1};
-  std::memcpy(h.data() + 104, pixdim, sizeof pixdim);
-  put(168, std::int64_t(544));
-  h.resize(544 + 8, 7);
-  const fs::path p = temp("two.nii");
-  std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(h.data()), std::streamsize(h.size()));
-  const std::string e = testdata::errorOf([&] { loadNifti(p, kLimit); });
-  EXPECT_NE(e.find(p.string() + ": a NIfTI-2 file"), std::string::npos) << e;
-  fs::remove(p);
+// NIfTI-2 (read by tvcast; ITK 5.2 reads NIfTI-1 only) gives what ITK gives for the same image as
+// NIfTI-1: nibabel writes both, with an oblique qform, an sform, and scaled int16 frames.
+TEST(NiftiLoader, NiftiTwoReadsAsItsNiftiOneTwin) {
+  const fs::path dir = fs::temp_directory_path() / "tvcast_nifti2";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string script = R"(
+import sys, numpy as np, nibabel as nib
+d = sys.argv[1]
+data = (np.arange(4 * 3 * 2 * 3).reshape(4, 3, 2, 3) * 7 - 20).astype(np.int16)
+c, s = np.cos(0.3), np.sin(0.3)
+aff = np.array([[c * 1.5, -s * 2, 0, 10], [s * 1.5, c * 2, 0, -4], [0, 0, 2.5, 7], [0, 0, 0, 1.0]])
+for name, kind in (("q", "qform"), ("s", "sform")):
+    for cls, v in ((nib.Nifti1Image, 1), (nib.Nifti2Image, 2)):
+        img = cls(data, None)
+        img.header.set_data_dtype(np.int16)
+        img.header.set_slope_inter(0.5, 3.0)
+        if kind == "qform":
+            img.header.set_qform(aff, code=1); img.header.set_sform(None, code=0)
+        else:
+            img.header.set_sform(aff, code=2); img.header.set_qform(None, code=0)
+        img.header["pixdim"][4] = 2.0
+        nib.save(img, f"{d}/{name}{v}.nii")
+)";
+  std::ofstream(dir / "make.py") << script;
+  ASSERT_EQ(std::system(("/usr/bin/python3 " + (dir / "make.py").string() + " " + dir.string()).c_str()), 0);
+  // The qform twins through ITK and through tvcast; the sform one (which ITK 5.2 refuses as not
+  // orthonormal in float precision) against the affine itself, in LPS.
+  const Sequence one = loadNifti(dir / "q1.nii", kLimit);
+  const double c = std::cos(0.3), s = std::sin(0.3);
+  const glm::dmat4 lps(glm::dvec4(-c * 1.5, -s * 1.5, 0, 0), glm::dvec4(s * 2, -c * 2, 0, 0), glm::dvec4(0, 0, 2.5, 0),
+                       glm::dvec4(-10, 4, 7, 1));
+  for (const char* name : {"q2.nii", "s2.nii"}) {
+    const Sequence two = loadNifti(dir / name, kLimit);
+    ASSERT_EQ(one.frameCount(), two.frameCount()) << name;
+    EXPECT_TRUE(one.dims() == two.dims());
+    EXPECT_EQ(one.type(), two.type());
+    for (int col = 0; col < 4; ++col)
+      for (int r = 0; r < 4; ++r) {
+        EXPECT_NEAR(one.worldFromIndex()[col][r], two.worldFromIndex()[col][r], 1e-4) << name << col << r;
+        EXPECT_NEAR(lps[col][r], two.worldFromIndex()[col][r], 1e-4) << name << col << r;
+      }
+    EXPECT_DOUBLE_EQ(one.timing()[1].start_s, two.timing()[1].start_s);
+    for (int f = 0; f < one.frameCount(); ++f) {
+      const Volume a = one.frame(f), b = two.frame(f);
+      for (std::size_t i = 0; i < a.dims().count(); ++i) ASSERT_EQ(a.get(i), b.get(i)) << name << " frame " << f << " voxel " << i;
+    }
+  }
+  fs::remove_all(dir);
 }

@@ -292,6 +292,15 @@ TEST(Study, EveryShippedStudyParses) {
   EXPECT_GE(n, 11);
 }
 
+TEST(Study, PointsBeyondAnyBodyAreRefusedByPath) {
+  json j = minimal();
+  j["camera"] = {{"eye", {0, -1e300, 0}}};
+  EXPECT_NE(errorOf(j).find("/camera/eye: expected numbers within"), std::string::npos) << errorOf(j);
+  j = minimal();
+  j["regions"] = json::parse(R"([{"region": {"plane": {"point": [1e12, 0, 0], "normal": [1, 0, 0]}}}])");
+  EXPECT_NE(errorOf(j).find("/regions/0/region/plane/point: expected numbers within"), std::string::npos) << errorOf(j);
+}
+
 TEST(Study, UnreadableStudyFilesNameThemselves) {
   const auto dir = std::filesystem::temp_directory_path() / "tvcast_study_errors";
   std::filesystem::create_directories(dir);

@@ -117,7 +117,9 @@ std::optional<glm::dvec3> JsonObject::vec3(const std::string& key) {
   for (int i = 0; i < 3; ++i) {
     if (!v[std::size_t(i)].is_number()) fail(key, "expected an array of 3 numbers");
     out[i] = v[std::size_t(i)].get<double>();
-    if (!std::isfinite(out[i])) fail(key, "expected finite numbers");
+    // Points, directions and colours of a study: nothing in one lies 10 km away.
+    if (!std::isfinite(out[i]) || std::abs(out[i]) > kMaxCoordinate)
+      fail(key, "expected numbers within ±" + std::to_string(int(kMaxCoordinate)) + " (mm for points)");
   }
   return out;
 }

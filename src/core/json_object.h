@@ -42,7 +42,9 @@ class JsonObject {
   std::optional<std::string> string(const std::string& key);
   // One of `choices`, else an error listing them.
   std::optional<std::string> choice(const std::string& key, const std::vector<std::string>& choices);
+  // Three finite numbers within ±kMaxCoordinate.
   std::optional<glm::dvec3> vec3(const std::string& key);
+  static constexpr double kMaxCoordinate = 1e7;
   std::optional<JsonObject> object(const std::string& key);
   const nlohmann::json* raw(const std::string& key);  // marks the key used; nullptr when absent
   // A list of numbers, each inner list of `width` numbers.

@@ -34,6 +34,7 @@ struct Reader : ByteReader {
   void frames(FrameArray& a, bool wide, std::size_t limit) {
     const std::uint64_t n = pod<std::uint64_t>();
     if (n > limit) throw std::runtime_error(what + " has an array longer than its grid allows");
+    need(std::size_t(n) * (wide ? 2 : 1));  // the bytes are there before anything is allocated
     a.assign(std::size_t(n), wide);
     for (std::size_t i = 0; i < n; ++i) a.set(i, wide ? pod<std::uint16_t>() : pod<std::uint8_t>());
   }

@@ -1,5 +1,5 @@
 // The DICOM entry point: a file as a study's "dicom" source names it (GDCM reads it in a child
-// first, dicom_sandbox.h), under a 64 MiB input limit.
+// first, core/child_probe.h), under a 64 MiB input limit.
 #include "dicom_loader.h"
 #include "fuzz_target.h"
 

@@ -1,14 +1,20 @@
-#include "dicom_sandbox.h"
+#include "core/child_probe.h"
 
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <sstream>
 #include <stdexcept>
+
+// Sanitizer runtimes (the fuzz and ASan builds) report a dying process through this callback; a
+// child that GDCM kills must just die, so it clears it. Absent in plain builds.
+extern "C" void __sanitizer_set_death_callback(void (*callback)(void)) __attribute__((weak));
 
 namespace tvcast {
 
@@ -28,8 +34,16 @@ void writeAll(int fd, const std::string& s) {
 // The child: probes files from `first` on, reporting "S <i>\n" before and "E <i> <why>\n" after
 // each (why on one line, empty when the probe returned).
 [[noreturn]] void child(int fd, const std::vector<std::filesystem::path>& files, std::size_t first,
-                        const std::function<void(const std::filesystem::path&)>& probe) {
+                        const std::function<void(const std::filesystem::path&)>& probe, double cpu_s) {
   for (std::size_t i = first; i < files.size(); ++i) {
+    // At most cpu_s seconds of processor time for this file (SIGXCPU past it).
+    rusage ru{};
+    ::getrusage(RUSAGE_SELF, &ru);
+    const double used = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1.0;
+    rlimit rl{};
+    ::getrlimit(RLIMIT_CPU, &rl);
+    rl.rlim_cur = std::min<rlim_t>(rl.rlim_max, rlim_t(used + cpu_s));
+    ::setrlimit(RLIMIT_CPU, &rl);
     writeAll(fd, "S " + std::to_string(i) + "\n");
     std::string why;
     try {
@@ -51,17 +65,17 @@ void writeAll(int fd, const std::string& s) {
 
 std::vector<std::string> probeInChildren(const std::vector<std::filesystem::path>& files,
                                          const std::function<void(const std::filesystem::path&)>& probe,
-                                         double timeout_s) {
+                                         const std::string& parser, double timeout_s, double cpu_s) {
   std::vector<std::string> result(files.size());
   std::size_t next = 0;
   while (next < files.size()) {
     int fds[2];
-    if (::pipe(fds) != 0) throw std::runtime_error(std::string("cannot start a child to read DICOM: ") + std::strerror(errno));
+    if (::pipe(fds) != 0) throw std::runtime_error("cannot start a child for " + parser + ": " + std::strerror(errno));
     const pid_t pid = ::fork();
     if (pid < 0) {
       ::close(fds[0]);
       ::close(fds[1]);
-      throw std::runtime_error(std::string("cannot start a child to read DICOM: ") + std::strerror(errno));
+      throw std::runtime_error("cannot start a child for " + parser + ": " + std::strerror(errno));
     }
     if (pid == 0) {
       ::close(fds[0]);
@@ -69,7 +83,11 @@ std::vector<std::string> probeInChildren(const std::vector<std::filesystem::path
       // says which file and why.
       const int devnull = ::open("/dev/null", O_WRONLY);
       if (devnull >= 0) ::dup2(devnull, 2);
-      child(fds[1], files, next, probe);
+      // And it dies as the parser makes it die, without a crash handler's report (libFuzzer's,
+      // a sanitizer's): the parent reads the signal.
+      if (__sanitizer_set_death_callback) __sanitizer_set_death_callback(nullptr);
+      for (const int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) ::signal(sig, SIG_DFL);
+      child(fds[1], files, next, probe, cpu_s);
     }
     ::close(fds[1]);
     std::string text, line;
@@ -114,14 +132,16 @@ std::vector<std::string> probeInChildren(const std::vector<std::filesystem::path
     while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
     if (started >= 0) {  // the child ended while reading this file
-      std::string why = hung ? "the DICOM parser made no progress in " + std::to_string(int(timeout_s)) + " s"
-                             : "the DICOM parser aborted";
-      if (!hung && WIFSIGNALED(status)) why += " (signal " + std::to_string(WTERMSIG(status)) + ")";
-      result[std::size_t(started)] = why + ": not a DICOM file tvcast can read";
+      std::string why = hung ? parser + " made no progress in " + std::to_string(int(timeout_s)) + " s"
+                             : parser + " aborted";
+      if (!hung && WIFSIGNALED(status) && WTERMSIG(status) == SIGXCPU)
+        why = parser + " used more than " + std::to_string(int(cpu_s)) + " s of processor time";
+      else if (!hung && WIFSIGNALED(status)) why += " (signal " + std::to_string(WTERMSIG(status)) + ")";
+      result[std::size_t(started)] = why + ": not a file tvcast can read";
       next = std::size_t(started) + 1;
     } else if (next < files.size() && (hung || !WIFEXITED(status) || WEXITSTATUS(status) != 0)) {
       // It ended between files (should not happen): refuse the next one rather than loop.
-      result[next] = "the DICOM parser's process ended unexpectedly";
+      result[next] = parser + "'s process ended unexpectedly";
       ++next;
     }
   }
