@@ -23,6 +23,14 @@ struct Walker {
   std::uint32_t u32(std::size_t at) const {
     return std::uint32_t(b[at]) | (std::uint32_t(b[at + 1]) << 8) | (std::uint32_t(b[at + 2]) << 16) | (std::uint32_t(b[at + 3]) << 24);
   }
+  static bool knownVr(std::uint8_t a, std::uint8_t b) {
+    static const char* const kVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD", "IS", "LO", "LT", "OB",
+                                       "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ", "SS", "ST", "SV", "TM",
+                                       "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+    for (const char* v : kVrs)
+      if (a == std::uint8_t(v[0]) && b == std::uint8_t(v[1])) return true;
+    return false;
+  }
   static bool longForm(const char vr[2]) {
     for (const char* v : {"OB", "OD", "OF", "OL", "OV", "OW", "SQ", "SV", "UC", "UN", "UR", "UT", "UV"})
       if (vr[0] == v[0] && vr[1] == v[1]) return true;
@@ -57,8 +65,9 @@ struct Walker {
         }
         continue;
       }
-      // Where an explicit-VR stream holds no VR, GDCM reads on as implicit VR: so does the walk.
-      if (explicitNow && (b[at + 4] < 'A' || b[at + 4] > 'Z' || b[at + 5] < 'A' || b[at + 5] > 'Z')) explicitNow = false;
+      // Where an explicit-VR stream holds no VR DICOM defines, GDCM reads on as implicit VR: so
+      // does the walk (and finds the lengths GDCM would allocate).
+      if (explicitNow && !knownVr(b[at + 4], b[at + 5])) explicitNow = false;
       const bool ex = explicitNow;
       std::uint32_t len;
       bool sequence = false, decimal = false;
