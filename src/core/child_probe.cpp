@@ -61,6 +61,45 @@ void writeAll(int fd, const std::string& s) {
   ::_exit(0);
 }
 
+// The parent's side: the child's reports on `fd` until it closes, into result[i] and `next` (the
+// file after the last one finished); `started`: the file begun and not finished (-1: none).
+// Returns true when the child made no progress for timeout_s and was killed.
+bool readReports(int fd, pid_t pid, double timeout_s, std::vector<std::string>& result, std::size_t& next, long& started) {
+  std::string text;
+  for (;;) {
+    pollfd p{fd, POLLIN, 0};
+    const int ready = ::poll(&p, 1, int(timeout_s * 1000.0));
+    if (ready == 0) {  // no progress: stop it, the file it reads is refused
+      ::kill(pid, SIGKILL);
+      return true;
+    }
+    if (ready < 0 && errno == EINTR) continue;
+    char buf[4096];
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    text.append(buf, std::size_t(n));
+    std::size_t nl;
+    while ((nl = text.find('\n')) != std::string::npos) {
+      std::istringstream in(text.substr(0, nl));
+      text.erase(0, nl + 1);
+      char kind = 0;
+      long i = -1;
+      in >> kind >> i;
+      if (i < 0 || std::size_t(i) >= result.size()) continue;
+      if (kind == 'S') started = i;
+      if (kind == 'E') {
+        std::string why;
+        std::getline(in, why);
+        if (!why.empty() && why[0] == ' ') why.erase(0, 1);
+        result[std::size_t(i)] = why;
+        next = std::size_t(i) + 1;
+        started = -1;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 std::vector<std::string> probeInChildren(const std::vector<std::filesystem::path>& files,
@@ -90,43 +129,8 @@ std::vector<std::string> probeInChildren(const std::vector<std::filesystem::path
       child(fds[1], files, next, probe, cpu_s);
     }
     ::close(fds[1]);
-    std::string text, line;
     long started = -1;
-    bool hung = false;
-    for (;;) {
-      pollfd p{fds[0], POLLIN, 0};
-      const int ready = ::poll(&p, 1, int(timeout_s * 1000.0));
-      if (ready == 0) {  // no progress: stop it, the file it reads is refused
-        ::kill(pid, SIGKILL);
-        hung = true;
-        break;
-      }
-      if (ready < 0 && errno == EINTR) continue;
-      char buf[4096];
-      const ssize_t n = ::read(fds[0], buf, sizeof buf);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) break;
-      text.append(buf, std::size_t(n));
-      std::size_t nl;
-      while ((nl = text.find('\n')) != std::string::npos) {
-        line = text.substr(0, nl);
-        text.erase(0, nl + 1);
-        std::istringstream in(line);
-        char kind = 0;
-        long i = -1;
-        in >> kind >> i;
-        if (i < 0 || std::size_t(i) >= files.size()) continue;
-        if (kind == 'S') started = i;
-        if (kind == 'E') {
-          std::string why;
-          std::getline(in, why);
-          if (!why.empty() && why[0] == ' ') why.erase(0, 1);
-          result[std::size_t(i)] = why;
-          next = std::size_t(i) + 1;
-          started = -1;
-        }
-      }
-    }
+    const bool hung = readReports(fds[0], pid, timeout_s, result, next, started);
     ::close(fds[0]);
     int status = 0;
     while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
