@@ -127,10 +127,8 @@ void registerGdcm() {
   (void)once;
 }
 
-// Reads a file as loadDicom will, header and pixels: what a child process does first (core/child_probe.h).
-void readWhole(const fs::path& file) {
-  checkDicomLengths(file);  // before GDCM allocates what a corrupt length asks
-  auto io = header(file);
+// The pixels of one file read through `io` (its header()).
+itk::Image<float, 3>::Pointer readPixels(const fs::path& file, const itk::GDCMImageIO::Pointer& io) {
   auto reader = itk::ImageFileReader<itk::Image<float, 3>>::New();
   reader->SetImageIO(io);
   reader->SetFileName(file.string());
@@ -139,6 +137,13 @@ void readWhole(const fs::path& file) {
   } catch (const itk::ExceptionObject& e) {
     fail(file, std::string("cannot read the pixel data (truncated or corrupt?): ") + e.GetDescription());
   }
+  return reader->GetOutput();
+}
+
+// Reads a file as loadDicom will, header and pixels: what a child process does first (core/child_probe.h).
+void readWhole(const fs::path& file) {
+  checkDicomLengths(file);  // before GDCM allocates what a corrupt length asks
+  readPixels(file, header(file));
 }
 
 // A folder of symbolic links to chosen files, removed with the object: GDCM's series scan takes a
@@ -210,15 +215,7 @@ Sequence loadDicom(const fs::path& path, const std::string& choice, std::size_t 
     std::size_t n = 1;
     for (unsigned a = 0; a < io->GetNumberOfDimensions(); ++a) n *= io->GetDimensions(a);
     if (double(n) * 4.0 > double(memoryLimit)) fail(path, "the image needs more memory than the limit");
-    auto reader = itk::ImageFileReader<Image3>::New();
-    reader->SetImageIO(io);
-    reader->SetFileName(path.string());
-    try {
-      reader->Update();
-    } catch (const itk::ExceptionObject& e) {
-      fail(path, std::string("cannot read the pixel data (truncated or corrupt?): ") + e.GetDescription());
-    }
-    return toSequence(path, reader->GetOutput(), path.filename().string(), io->GetComponentType());
+    return toSequence(path, readPixels(path, io).GetPointer(), path.filename().string(), io->GetComponentType());
   }
   std::vector<std::string> skipped;
   const auto series = listDicomSeries(path, &skipped);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/json_object.h"
+#include "core/volume.h"
 
 namespace tvcast {
 
@@ -111,7 +112,7 @@ void checkGeometry(const std::filesystem::path& file, const NiftiRawHeader& r) {
   // geometryProblem refuses them after it.)
   if (r.qformCode > 0 || r.sformCode == 0)
     for (int a = 1; a <= spatial; ++a)
-      if (!std::isfinite(r.pixdim[a]) || !(r.pixdim[a] >= 1e-4 && r.pixdim[a] <= 1e4))
+      if (!std::isfinite(r.pixdim[a]) || !(r.pixdim[a] >= kMinVoxel_mm && r.pixdim[a] <= kMaxVoxel_mm))
         fail(file, "pixdim[" + std::to_string(a) + "] = " + std::to_string(r.pixdim[a]) +
                        " is not a voxel size (tvcast takes 1e-4 to 1e4 mm)");
   if (r.dim[0] >= 4 && (!std::isfinite(r.pixdim[4]) || r.pixdim[4] < 0))
@@ -122,7 +123,7 @@ void checkGeometry(const std::filesystem::path& file, const NiftiRawHeader& r) {
     if (b * b + c * c + d * d > 1.0 + 1e-5) fail(file, "quatern_b/c/d lie outside the unit ball: not a rotation");
     if (!finite(r.qoffset, 3)) fail(file, "qoffset_x/y/z are not finite");
     for (int a = 0; a < 3; ++a)
-      if (std::abs(r.qoffset[a]) > 1e6) fail(file, "qoffset_x/y/z place the grid more than 1e6 mm (1 km) away");
+      if (std::abs(r.qoffset[a]) > kMaxOrigin_mm) fail(file, "qoffset_x/y/z place the grid more than 1e6 mm (1 km) away");
     if (!std::isfinite(r.pixdim[0])) fail(file, "pixdim[0] (qfac) is not finite");
   }
   if (r.sformCode > 0) {
@@ -133,10 +134,10 @@ void checkGeometry(const std::filesystem::path& file, const NiftiRawHeader& r) {
       for (int row = 0; row < 3; ++row) col[a][row] = r.srow[row][a];
       len[a] = std::sqrt(col[a][0] * col[a][0] + col[a][1] * col[a][1] + col[a][2] * col[a][2]);
       if (!(len[a] > 0)) fail(file, "srow_x/y/z: index axis " + std::to_string(a) + " has zero length (a singular sform)");
-      if (!(len[a] >= 1e-4 && len[a] <= 1e4))
+      if (!(len[a] >= kMinVoxel_mm && len[a] <= kMaxVoxel_mm))
         fail(file, "srow_x/y/z: index axis " + std::to_string(a) + " makes voxels " + std::to_string(len[a]) +
                        " mm long (tvcast takes 1e-4 to 1e4 mm)");
-      if (std::abs(r.srow[a][3]) > 1e6) fail(file, "srow_x/y/z place the grid more than 1e6 mm (1 km) away");
+      if (std::abs(r.srow[a][3]) > kMaxOrigin_mm) fail(file, "srow_x/y/z place the grid more than 1e6 mm (1 km) away");
     }
     for (int a = 0; a < 3; ++a)
       for (int b = a + 1; b < 3; ++b) {

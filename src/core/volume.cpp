@@ -82,7 +82,7 @@ std::string geometryProblem(const glm::dmat4& m) {
   double product = 1.0;
   for (int a = 0; a < 3; ++a) {
     const double len = glm::length(glm::dvec3(m[a]));
-    if (!(len >= 1e-4 && len <= 1e4)) {
+    if (!(len >= kMinVoxel_mm && len <= kMaxVoxel_mm)) {
       char b[160];
       std::snprintf(b, sizeof b, "it makes a voxel %g mm long along index axis %d (tvcast takes 1e-4 to 1e4 mm)", len, a);
       return b;
@@ -90,7 +90,7 @@ std::string geometryProblem(const glm::dmat4& m) {
     product *= len;
   }
   if (!(std::abs(glm::determinant(glm::dmat3(m))) >= 1e-3 * product)) return "its voxel axes are (nearly) parallel";
-  if (!(glm::length(glm::dvec3(m[3])) <= 1e6)) return "it places the grid more than 1e6 mm (1 km) from the origin";
+  if (!(glm::length(glm::dvec3(m[3])) <= kMaxOrigin_mm)) return "it places the grid more than 1e6 mm (1 km) from the origin";
   return "";
 }
 

@@ -66,5 +66,6 @@ glm::dmat4 makeWorldFromIndex(const glm::dvec3& spacing, const glm::dvec3& origi
 // 1e4 mm, axes nearly parallel (volume under 1e-3 of the axes' lengths' product), or an origin
 // beyond 1e6 mm. Loaders and registrations refuse such a geometry naming their source.
 std::string geometryProblem(const glm::dmat4& worldFromIndex);
+inline constexpr double kMinVoxel_mm = 1e-4, kMaxVoxel_mm = 1e4, kMaxOrigin_mm = 1e6;
 
 }  // namespace tvcast

@@ -37,7 +37,7 @@ void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange*
       const UnitModality& um = u[m];
       if (um.empty) continue;
       const std::size_t cell = cellIndex(um.cells, cp[m]);
-      if (cutByRegion(um.region, um.sampleRegion, cell, ray.modality[m].position(k))) continue;  // zero at every frame
+      if (um.region && cutByRegion(um.region, um.sampleRegion, cell, ray.modality[m].position(k))) continue;  // zero at every frame
       if (um.changed && ((um.changed[cell >> 6] >> (cell & 63)) & 1u)) {
         st.changed = st.done = true;
         return;

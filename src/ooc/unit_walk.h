@@ -159,7 +159,7 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
       if constexpr (Predict) {
         const std::size_t cell = cellIndex(um.cells, cp[m]);
         if (!um.activity->live(cell)) continue;  // zero from t on
-        if (cutByRegion(um.region, um.sampleRegion, cell, ray.modality[m].position(k))) continue;
+        if (um.region && cutByRegion(um.region, um.sampleRegion, cell, ray.modality[m].position(k))) continue;
         const CellActivity::State cs = um.activity->state[cell];
         st.next = std::min(st.next, int(cs.next));
         if (CellActivity::activeFrom(cs, t + 1)) {

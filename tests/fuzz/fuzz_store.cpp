@@ -2,6 +2,8 @@
 // image, a frame block's base and one of its slices. The first byte chooses the reader. Inside
 // the store these decoders' std::runtime_error / std::invalid_argument are wrapped with the store,
 // the block and the file (BlockStore::read); any other exception or a crash is a finding.
+#include <algorithm>
+#include <cstring>
 #include <span>
 #include <stdexcept>
 #include <string_view>
