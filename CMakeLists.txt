@@ -29,6 +29,9 @@ find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(glm REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# Google Highway: the SIMD sampling kernel (src/render/sample_kernel.cpp), one build per target
+# (SSE4, AVX2, AVX-512), chosen at run time.
+find_package(hwy REQUIRED)
 # OpenImageIO by hand: Debian 12's OpenImageIO CMake target names /usr/include/opencv4, which only
 # libopencv-dev provides, and tvcast needs none of OpenCV.
 find_path(OIIO_INCLUDE_DIR OpenImageIO/imageio.h REQUIRED)
@@ -58,7 +61,7 @@ file(GLOB_RECURSE TVCAST_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_D
 add_library(tvcast_core STATIC ${TVCAST_CORE_SOURCES})
 target_include_directories(tvcast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(tvcast_core PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE tvcast_oiio ${ZSTD_LIBRARY})
+  PRIVATE tvcast_oiio ${ZSTD_LIBRARY} hwy::hwy)
 target_include_directories(tvcast_core PRIVATE ${ZSTD_INCLUDE_DIR})
 target_compile_options(tvcast_core PRIVATE ${TVCAST_WARNINGS})
 target_compile_definitions(tvcast_core PUBLIC TVCAST_VERSION="${PROJECT_VERSION}"

@@ -87,7 +87,7 @@ Command addBenchCommand(CLI::App& tvcast) {
   cmd->add_option("--json", o->json, "the JSON to write (default: out/<study>/bench.json, or sweep.json)")->type_name("FILE");
   cmd->add_flag("--sweep", o->sweep, "speed against accuracy instead (PSNR, SSIM against a fine reference)");
   cmd->add_flag("--quick", o->quick, "with --sweep: fewer settings");
-  o->overrides.addTo(*cmd, {"size", "threads", "budget", "store"});
+  o->overrides.addTo(*cmd, {"size", "threads", "budget", "store", "simd"});
   return {cmd, [o] { return runBenchCommand(*o); }};
 }
 

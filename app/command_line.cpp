@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "core/memory.h"
+#include "render/sample_kernel.h"
 #include "dicom_loader.h"
 #include "nifti_loader.h"
 
@@ -47,6 +48,11 @@ void StudyOverrides::addTo(CLI::App& cmd, const std::vector<std::string>& which)
     cmd.add_option("--store", store,
                    "the block store's folder (default: the study's out_of_core.store, else out/<study name>/store)")
         ->type_name("DIR");
+  if (has("simd"))
+    cmd.add_option("--simd", simd,
+                   "the sampling kernel's SIMD target: best (default), or one the CPU runs (AVX3, AVX2, SSE4); "
+                   "every target gives the same frames")
+        ->type_name("TARGET");
 }
 
 std::size_t StudyOverrides::applyTo(Study& study) const {
@@ -65,6 +71,13 @@ std::size_t StudyOverrides::applyTo(Study& study) const {
   if (store) {
     if (!study.outOfCore) study.outOfCore = OutOfCoreSpec{};
     study.outOfCore->store = std::filesystem::path(*store);
+  }
+  if (simd) {
+    try {
+      useSampleKernelTarget(*simd);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--simd: ") + e.what());
+    }
   }
   return budget;
 }

@@ -40,8 +40,9 @@ struct StudyOverrides {
   std::optional<int> threads;               // --threads N
   std::optional<std::string> memoryBudget;  // --memory-budget SIZE
   std::optional<std::string> store;         // --store DIR
+  std::optional<std::string> simd;          // --simd TARGET
 
-  // Adds the options named in `which` ("size", "threads", "budget", "store") to `cmd`.
+  // Adds the options named in `which` ("size", "threads", "budget", "store", "simd") to `cmd`.
   void addTo(CLI::App& cmd, const std::vector<std::string>& which);
   // Applies them; returns the memory budget given (0: none). The budget given on the command line
   // also bounds what the loaders keep of the sources: it becomes the study's out-of-core budget.

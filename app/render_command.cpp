@@ -64,7 +64,7 @@ Command addRenderCommand(CLI::App& tvcast) {
   cmd->add_flag("--float", o->floatFrames, "also write float frames (EXR) for accuracy work");
   cmd->add_option("--stats", o->stats, "write per-frame statistics as JSON")->type_name("FILE");
   cmd->add_flag("--no-gif", o->noGif, "do not write animation.gif");
-  o->overrides.addTo(*cmd, {"size", "threads", "budget", "store"});
+  o->overrides.addTo(*cmd, {"size", "threads", "budget", "store", "simd"});
   cmd->footer("outputs: DIR/frame_0000.png ... and DIR/animation.gif; written together, or not at all.");
   return {cmd, [o] { return runRender(*o); }};
 }

@@ -1,4 +1,5 @@
 #pragma once
+#include <utility>
 #include <vector>
 
 #include "classify/transfer_function.h"
@@ -37,6 +38,20 @@ class Classifier {
   bool mayContribute(float lo, float hi) const;
 
   float threshold() const { return threshold_; }
+
+  // The tabulation classify() reads, for the SIMD sampling kernel (render/sample_kernel.h), which
+  // repeats classify()'s arithmetic lane by lane.
+  struct Table {
+    float lo, scale, maxU, threshold;
+    int entries;
+    const std::pair<float, float>* selection;  // inclusive value ranges; none: every value
+    int selectionCount;
+    const float* rgba;  // entries x (r, g, b, a), premultiplied
+  };
+  Table table() const {
+    return {lo_, scale_, maxU_, threshold_, n_, selection_.data(), int(selection_.size()),
+            reinterpret_cast<const float*>(table_.data())};
+  }
 
  private:
   bool selected(float f) const {

@@ -1,7 +1,7 @@
 #include "render/caster.h"
 
+#include <algorithm>
 #include <climits>
-
 #include <cmath>
 #include <type_traits>
 
@@ -16,6 +16,8 @@ namespace tvcast {
 
 namespace {
 
+constexpr int kBatch = kBatchSamples;
+
 template <class T0>
 RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
                      const RenderSettings& settings) {
@@ -23,21 +25,40 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
   Rgba acc;
   const int n = kSingle<T0> ? 1 : scene.count;
   RayIntervals intervals(ranges, n, settings.step_mm);
+  SampleBatch b[kSlots<T0>];
   while (const auto iv = intervals.next()) {
-    for (int k = iv->samples.k0; k <= iv->samples.k1; ++k) {
-      CellPosition cp[kSlots<T0>];
-      ModalityMask taken = 0;
+    for (int k0 = iv->samples.k0; k0 <= iv->samples.k1; k0 += kBatch) {
+      const int count = std::min(kBatch, iv->samples.k1 - k0 + 1);
       for (int m = 0; m < n; ++m) {
         if (!((iv->modalities >> m) & 1u)) continue;
-        const ModalitySampler& ms = scene.modality[m];
-        const glm::vec3 p = ray.modality[m].position(k);
-        cp[m] = locate(ms.volume.dims, p);
-        if (ms.region && outsideRegion(ms.region, ms.sampleRegion, cellIndex(ms.region->cells, cp[m]), p)) continue;
-        taken |= ModalityMask(1u << m);
+        for (int i = 0; i < count; ++i) b[m].k[i] = k0 + i;
+        b[m].count = count;
+        fillBatch(scene.modality[m], ray.modality[m], settings.interpolation, b[m]);
       }
-      if (takePoint<T0>(scene, cp, taken, settings, acc, out.samples)) {
-        out.color = acc;
-        return out;
+      // One modality, unclipped, all samples zero: each is taken and leaves the accumulator as it is.
+      if (kSingle<T0> && !scene.modality[0].region && !b[0].anyVisible) {
+        out.samples += count;
+        continue;
+      }
+      for (int i = 0; i < count; ++i) {
+        CellPosition cp[kSlots<T0>];
+        int slot[kSlots<T0>];
+        ModalityMask taken = 0;
+        for (int m = 0; m < n; ++m) {
+          if (!((iv->modalities >> m) & 1u)) continue;
+          const ModalitySampler& ms = scene.modality[m];
+          slot[m] = i;
+          if (ms.region || ms.shader) {  // the cell, for the region's test and the shader
+            const glm::vec3 p = ray.modality[m].position(k0 + i);
+            cp[m] = locate(ms.volume.dims, p);
+            if (ms.region && outsideRegion(ms.region, ms.sampleRegion, cellIndex(ms.region->cells, cp[m]), p)) continue;
+          }
+          taken |= ModalityMask(1u << m);
+        }
+        if (takeBatchPoint<T0>(scene, b, slot, cp, taken, settings, acc, out.samples)) {
+          out.color = acc;
+          return out;
+        }
       }
     }
   }
@@ -65,6 +86,52 @@ RayResult castRay(const VolumeView& v, const IndexRay& ray, SampleRange range, c
 
 namespace {
 
+// The TRL methods visit samples one by one (cells, activity, leaps) up to kBatch of them with some
+// modality active, take their values and colours together (fillBatch), then composite and
+// predict in ray order.
+struct Visit {
+  int k = 0;
+  ModalityMask active = 0, later = 0;  // modalities sampled; those whose cell is active after `frame`
+  int next = 0;                        // the sample's first relevant change
+  int slot[kMaxModalities];            // its entry in each active modality's batch
+  CellPosition cp[kMaxModalities];
+};
+
+// Visits samples k.. of interval iv into `visits` and the batches until kBatch of them have some
+// modality active or the interval ends; returns the next sample to visit.
+template <class T0>
+int visitSamples(const SceneSampler& scene, const SceneRay& ray, const RayInterval& iv, int k, int frame,
+                 int frames, Visit* visits, int& count, SampleBatch* b) {
+  const int n = kSingle<T0> ? 1 : scene.count;
+  count = 0;
+  for (int m = 0; m < n; ++m) b[m].count = 0;
+  while (k <= iv.samples.k1 && count < kBatch) {
+    Visit& v = visits[count];
+    v.active = v.later = 0;
+    v.next = frames;
+    int leapTo = INT_MAX;
+    for (int m = 0; m < n; ++m) {
+      if (!((iv.modalities >> m) & 1u)) continue;
+      const ModalitySampler& ms = scene.modality[m];
+      const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], k, frame, v.cp[m], leapTo);
+      if (cell < 0) continue;
+      const CellActivity::State cs = ms.activity->state[std::size_t(cell)];  // cursor at `frame`
+      v.active |= ModalityMask(1u << m);
+      v.next = std::min(v.next, int(cs.next));
+      if (CellActivity::activeFrom(cs, frame + 1)) v.later |= ModalityMask(1u << m);
+      v.slot[m] = b[m].count;
+      b[m].k[b[m].count++] = k;
+    }
+    if (!v.active) {
+      k = leapTo;
+      continue;
+    }
+    v.k = k++;
+    ++count;
+  }
+  return k;
+}
+
 template <class T0>
 RayPrediction predictT(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
                        const RenderSettings& settings, int frame, const RayResume& from, SampleRange* refined) {
@@ -79,42 +146,35 @@ RayPrediction predictT(const SceneSampler& scene, const SceneRay& ray, const Sam
   // The first sample whose next relevant change is the earliest so far, and the minimum before it.
   int best = frames, bestK = INT_MAX, minBeforeBest = frames;
   Rgba accBeforeBest;
+  Visit visits[kBatch];
+  SampleBatch b[kSlots<T0>];
   RayIntervals intervals(ranges, n, settings.step_mm, from.k);
   while (!terminated) {
     const auto iv = intervals.next();
     if (!iv) break;
-    const ModalityMask mask = iv->modalities;
-    for (int k = iv->samples.k0; k <= iv->samples.k1; ++k) {
-      CellPosition cp[kSlots<T0>];
-      ModalityMask active = 0;
-      int leapTo = INT_MAX, sampleNext = frames;
-      for (int m = 0; m < n; ++m) {
-        if (!((mask >> m) & 1u)) continue;
-        const ModalitySampler& ms = scene.modality[m];
-        const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], k, frame, cp[m], leapTo);
-        if (cell < 0) continue;
-        const CellActivity::State cs = ms.activity->state[std::size_t(cell)];  // cursor at `frame`
-        active |= ModalityMask(1u << m);
-        sampleNext = std::min(sampleNext, int(cs.next));
-        if (CellActivity::activeFrom(cs, frame + 1)) {
-          if (firstActive[m] == INT_MAX) firstActive[m] = k;
-          lastActive[m] = k;
+    for (int k = iv->samples.k0; k <= iv->samples.k1 && !terminated;) {
+      int count = 0;
+      k = visitSamples<T0>(scene, ray, *iv, k, frame, frames, visits, count, b);
+      for (int m = 0; m < n; ++m)
+        if (b[m].count) fillBatch(scene.modality[m], ray.modality[m], settings.interpolation, b[m]);
+      for (int i = 0; i < count; ++i) {
+        const Visit& v = visits[i];
+        for (int m = 0; m < n; ++m)
+          if ((v.later >> m) & 1u) {
+            if (firstActive[m] == INT_MAX) firstActive[m] = v.k;
+            lastActive[m] = v.k;
+          }
+        if (v.next < best) {
+          minBeforeBest = best;
+          best = v.next;
+          bestK = v.k;
+          accBeforeBest = acc;
         }
-      }
-      if (!active) {
-        k = leapTo - 1;
-        continue;
-      }
-      if (sampleNext < best) {
-        minBeforeBest = best;
-        best = sampleNext;
-        bestK = k;
-        accBeforeBest = acc;
-      }
-      if (takePoint<T0>(scene, cp, active, settings, acc, out.samples)) {
-        terminated = true;
-        stop = k;
-        break;
+        if (takeBatchPoint<T0>(scene, b, v.slot, v.cp, v.active, settings, acc, out.samples)) {
+          terminated = true;
+          stop = v.k;
+          break;
+        }
       }
     }
   }

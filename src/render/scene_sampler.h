@@ -7,6 +7,7 @@
 #include "render/compositing.h"
 #include "render/index_ray.h"
 #include "render/render_settings.h"
+#include "render/sample_kernel.h"
 #include "render/sample_region.h"
 #include "render/sample_shader.h"
 #include "render/sampler.h"
@@ -130,6 +131,54 @@ inline bool takePoint(const SceneSampler& scene, const CellPosition* cp, Modalit
     const ModalitySampler& ms = scene.modality[m];
     s[m] = litSample(*ms.classifier, ms.shader, sampleOf<T0>(ms, cp[m], interp), ms.volume.data, ms.volume.type,
                      ms.volume.dims, cp[m], interp);
+    ++samples;
+  }
+  return compositeSample(acc, fusedSample<T0>(scene, s, active), settings.maxOpacity);
+}
+
+// The casters value and classify a ray's samples kBatchSamples at a time (fillBatch), then
+// composite them one by one in ray order; past early termination a batch's samples are neither
+// composited nor counted, so colours and counts are those of a cast sample by sample.
+inline constexpr int kBatchSamples = 16;
+
+// Samples b.k[0 .. b.count) of modality ms along `ray`, valued and classified: by the SIMD kernel
+// where it can sample the grid, else by the scalar functions (the same bits).
+inline void fillBatch(const ModalitySampler& ms, const IndexRay& ray, Interpolation interp, SampleBatch& b) {
+  const VolumeView& v = ms.volume;
+  if (batchSamplable(v.dims)) {
+    sampleBatch(v.data, v.type, v.dims, interp, ms.classifier->table(), ray, b);
+    return;
+  }
+  b.anyVisible = false;
+  for (int i = 0; i < b.count; ++i) {
+    b.value[i] = sampleView(v, locate(v.dims, ray.position(b.k[i])), interp);
+    const Rgba c = ms.classifier->classify(b.value[i]);
+    b.r[i] = c.r, b.g[i] = c.g, b.b[i] = c.b, b.a[i] = c.a;
+    b.anyVisible = b.anyVisible || c.a > 0.0f;
+  }
+}
+
+// takePoint with the modalities' values and colours taken from batches: modality m's sample is
+// entry slot[m] of b[m] (cp[m]: its cell, read by the shader only).
+template <class T0>
+inline bool takeBatchPoint(const SceneSampler& scene, const SampleBatch* b, const int* slot, const CellPosition* cp,
+                           ModalityMask active, const RenderSettings& settings, Rgba& acc, int& samples) {
+  const int n = kSingle<T0> ? 1 : scene.count;
+  if (settings.compositing == Compositing::Mip) {
+    for (int m = 0; m < n; ++m) {
+      if (!((active >> m) & 1u)) continue;
+      if (b[m].a[slot[m]] > 0.0f) mipTake(acc, m, b[m].value[slot[m]]);
+      ++samples;
+    }
+    return false;
+  }
+  Rgba s[kSlots<T0>];
+  for (int m = 0; m < n; ++m) {
+    if (!((active >> m) & 1u)) continue;
+    const ModalitySampler& ms = scene.modality[m];
+    s[m] = b[m].color(slot[m]);
+    if (ms.shader && s[m].a > 0.0f)
+      s[m] = ms.shader->apply(s[m], ms.volume.data, ms.volume.type, ms.volume.dims, cp[m], settings.interpolation);
     ++samples;
   }
   return compositeSample(acc, fusedSample<T0>(scene, s, active), settings.maxOpacity);

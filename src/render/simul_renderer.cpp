@@ -36,44 +36,87 @@ struct SpanResult {
   int samples;
 };
 
+// A sample of a span's batch: its modalities' cells and batch entries, and the end of the
+// continuations it split off (in `later`).
+struct SpanVisit {
+  int k = 0;
+  ModalityMask active = 0;
+  int slot[kMaxModalities];
+  CellPosition cp[kMaxModalities];
+  std::size_t laterEnd = 0;
+};
+
+// Visits samples k.. of interval iv at frame a, up to kBatchSamples with some modality active:
+// their cells into `visits` and the batches, and the later spans they split off into `later`
+// (colours to fill in), lowering `last`. Returns the next sample to visit.
+template <class T0>
+int visitSpanSamples(const SceneSampler& scene, const SceneRay& ray, const RayInterval& iv, int k, int a, int& last,
+                     std::uint32_t pixel, std::vector<int>& events, std::vector<Continuation>& later,
+                     SpanVisit* visits, int& count, SampleBatch* b) {
+  const int n = kSingle<T0> ? 1 : scene.count;
+  count = 0;
+  for (int m = 0; m < n; ++m) b[m].count = 0;
+  while (k <= iv.samples.k1 && count < kBatchSamples) {
+    SpanVisit& v = visits[count];
+    v.active = 0;
+    int leapTo = INT_MAX;
+    for (int m = 0; m < n; ++m) {
+      if (!((iv.modalities >> m) & 1u)) continue;
+      const ModalitySampler& ms = scene.modality[m];
+      const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], k, a, v.cp[m], leapTo);
+      if (cell < 0) continue;  // exactly zero at every frame of the span
+      v.active |= ModalityMask(1u << m);
+      v.slot[m] = b[m].count;
+      b[m].k[b[m].count++] = k;
+      if (ms.activity->state[std::size_t(cell)].next <= last)
+        ms.activity->relevantChangesIn(std::size_t(cell), a, last, events);
+    }
+    if (!v.active) {
+      k = leapTo;
+      continue;
+    }
+    if (!events.empty()) {
+      std::sort(events.begin(), events.end());
+      events.erase(std::unique(events.begin(), events.end()), events.end());
+      for (std::size_t e = events.size(); e-- > 0;) {
+        later.push_back(Continuation{pixel, k, events[e], last, {}});
+        last = events[e] - 1;
+      }
+      events.clear();
+    }
+    v.k = k++;
+    v.laterEnd = later.size();
+    ++count;
+  }
+  return k;
+}
+
 // Runs one span at its frame (every TRL's and activity's cursor frame), pushing the later spans it
-// splits off.
+// splits off: each resumes at its sample with the colour composited before it.
 template <class T0>
 SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges, Continuation c,
                    const RenderSettings& settings, std::vector<int>& events, std::vector<Continuation>& later) {
   const int a = c.frame, n = kSingle<T0> ? 1 : scene.count;
   Rgba acc = c.acc;
   int last = c.last, samples = 0;
+  SpanVisit visits[kBatchSamples];
+  SampleBatch b[kSlots<T0>];
   RayIntervals intervals(ranges, n, settings.step_mm, c.k);
   while (const auto iv = intervals.next()) {
-    const ModalityMask mask = iv->modalities;
-    for (int k = iv->samples.k0; k <= iv->samples.k1; ++k) {
-      CellPosition cp[kSlots<T0>];
-      ModalityMask active = 0;
-      int leapTo = INT_MAX;
-      for (int m = 0; m < n; ++m) {
-        if (!((mask >> m) & 1u)) continue;
-        const ModalitySampler& ms = scene.modality[m];
-        const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], k, a, cp[m], leapTo);
-        if (cell < 0) continue;  // exactly zero at every frame of the span
-        active |= ModalityMask(1u << m);
-        if (ms.activity->state[std::size_t(cell)].next <= last)
-          ms.activity->relevantChangesIn(std::size_t(cell), a, last, events);
-      }
-      if (!active) {
-        k = leapTo - 1;
-        continue;
-      }
-      if (!events.empty()) {
-        std::sort(events.begin(), events.end());
-        events.erase(std::unique(events.begin(), events.end()), events.end());
-        for (std::size_t e = events.size(); e-- > 0;) {
-          later.push_back(Continuation{c.pixel, k, events[e], last, acc});
-          last = events[e] - 1;
+    for (int k = iv->samples.k0; k <= iv->samples.k1;) {
+      std::size_t pending = later.size();  // the batch's continuations start here
+      int count = 0;
+      k = visitSpanSamples<T0>(scene, ray, *iv, k, a, last, c.pixel, events, later, visits, count, b);
+      for (int m = 0; m < n; ++m)
+        if (b[m].count) fillBatch(scene.modality[m], ray.modality[m], settings.interpolation, b[m]);
+      for (int i = 0; i < count; ++i) {
+        const SpanVisit& v = visits[i];
+        for (; pending < v.laterEnd; ++pending) later[pending].acc = acc;
+        if (takeBatchPoint<T0>(scene, b, v.slot, v.cp, v.active, settings, acc, samples)) {
+          later.resize(v.laterEnd);  // the samples visited past termination split nothing off
+          return {acc, samples};
         }
-        events.clear();
       }
-      if (takePoint<T0>(scene, cp, active, settings, acc, samples)) return {acc, samples};
     }
   }
   return {finishRay(scene, acc, settings.compositing), samples};

@@ -1,0 +1,226 @@
+// The SIMD sampling kernel, compiled once per Highway target (foreach_target.h re-includes this
+// file) and dispatched at run time.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "render/sample_kernel.cpp"
+#include <hwy/foreach_target.h>  // must come before highway.h
+#include <hwy/highway.h>
+
+#include <bit>
+#include <climits>
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "render/sample_kernel.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace tvcast {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+using DF = hn::ScalableTag<float>;
+using DI = hn::RebindToSigned<DF>;
+using DU = hn::RebindToUnsigned<DF>;
+using VF = hn::Vec<DF>;
+using VI = hn::Vec<DI>;
+using VU = hn::Vec<DU>;
+
+// One axis of locate(): the index-space coordinate x clamped to the voxel centres [0, hi], its
+// cell origin i (0 <= i <= maxCell = max(n - 2, 0)) and the weight of the +1 voxel.
+HWY_INLINE void locateAxis(VF x, VF hi, VI maxCell, VI& i, VF& w) {
+  const DF df;
+  const DI di;
+  const VF zero = hn::Zero(df);
+  x = hn::IfThenElse(x < zero, zero, hn::IfThenElse(x > hi, hi, x));
+  i = hn::Min(hn::ConvertTo(di, x), maxCell);
+  w = hn::Sub(x, hn::ConvertTo(df, i));
+}
+
+HWY_INLINE VF lerp(VF a, VF b, VF w) { return hn::Add(a, hn::Mul(w, hn::Sub(b, a))); }
+
+// The grid being sampled: its voxels and the linear strides of the +1 neighbours (0 along an axis
+// of one voxel, as sampleWith has them).
+struct Grid {
+  const void* data;
+  VoxelType type;
+  std::int32_t nx, ny, voxels, sy, sz;
+};
+
+// The voxels at linear offsets o and o + 1 (x neighbours, o + 1 < voxels), as floats.
+HWY_INLINE void pairAt(const Grid& g, VI o, VF& v0, VF& v1) {
+  const DF df;
+  const DI di;
+  const DU du;
+  if (g.type == VoxelType::Float32) {
+    const float* f = static_cast<const float*>(g.data);
+    v0 = hn::GatherIndex(df, f, o);
+    v1 = hn::GatherIndex(df, f, hn::Add(o, hn::Set(di, 1)));
+    return;
+  }
+  const std::uint32_t* words = static_cast<const std::uint32_t*>(g.data);
+  if (g.type == VoxelType::UInt16) {
+    // 4 bytes at 2o hold voxels o and o + 1 (little endian); they end within the grid.
+    const VU w = hn::GatherOffset(du, words, hn::Add(o, o));
+    v0 = hn::ConvertTo(df, hn::BitCast(di, hn::And(w, hn::Set(du, 0xFFFFu))));
+    v1 = hn::ConvertTo(df, hn::BitCast(di, hn::ShiftRight<16>(w)));
+    return;
+  }
+  // UInt8: 4 bytes from o, moved back to end within the grid and shifted down by as much.
+  const VI at = hn::Min(o, hn::Set(di, g.voxels - 4));
+  const VU shift = hn::BitCast(du, hn::ShiftLeft<3>(hn::Sub(o, at)));
+  const VU w = hn::GatherOffset(du, words, at) >> shift;
+  v0 = hn::ConvertTo(df, hn::BitCast(di, hn::And(w, hn::Set(du, 0xFFu))));
+  v1 = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<8>(w), hn::Set(du, 0xFFu))));
+}
+
+// The voxel at linear offset o (o < voxels), as a float.
+HWY_INLINE VF voxelAt(const Grid& g, VI o) {
+  const DF df;
+  const DI di;
+  const DU du;
+  if (g.type == VoxelType::Float32) return hn::GatherIndex(df, static_cast<const float*>(g.data), o);
+  const std::uint32_t* words = static_cast<const std::uint32_t*>(g.data);
+  const int bytes = g.type == VoxelType::UInt16 ? 2 : 1;
+  const VI off = bytes == 2 ? hn::Add(o, o) : o;
+  const VI at = hn::Min(off, hn::Set(di, g.voxels * bytes - 4));
+  const VU w = hn::GatherOffset(du, words, at) >> hn::BitCast(du, hn::ShiftLeft<3>(hn::Sub(off, at)));
+  return hn::ConvertTo(df, hn::BitCast(di, hn::And(w, hn::Set(du, bytes == 2 ? 0xFFFFu : 0xFFu))));
+}
+
+// sampleWith at index-space positions (x, y, z).
+HWY_INLINE VF interpolate(const Grid& g, const Dims& d, Interpolation interp, VF x, VF y, VF z) {
+  const DF df;
+  const DI di;
+  VI i, j, k;
+  VF wx, wy, wz;
+  locateAxis(x, hn::Set(df, float(d.x - 1)), hn::Set(di, d.x > 1 ? d.x - 2 : 0), i, wx);
+  locateAxis(y, hn::Set(df, float(d.y - 1)), hn::Set(di, d.y > 1 ? d.y - 2 : 0), j, wy);
+  locateAxis(z, hn::Set(df, float(d.z - 1)), hn::Set(di, d.z > 1 ? d.z - 2 : 0), k, wz);
+  const VI base = hn::Add(hn::Mul(hn::Add(hn::Mul(k, hn::Set(di, g.ny)), j), hn::Set(di, g.nx)), i);
+  const VI sy = hn::Set(di, g.sy), sz = hn::Set(di, g.sz);
+  if (interp == Interpolation::Nearest) {
+    const VF half = hn::Set(df, 0.5f);
+    const VI zero = hn::Zero(di);
+    VI o = hn::Add(base, hn::IfThenElse(hn::RebindMask(di, wx >= half), hn::Set(di, 1), zero));
+    o = hn::Add(o, hn::IfThenElse(hn::RebindMask(di, wy >= half), sy, zero));
+    o = hn::Add(o, hn::IfThenElse(hn::RebindMask(di, wz >= half), sz, zero));
+    return voxelAt(g, o);
+  }
+  VF v000, v100, v010, v110, v001, v101, v011, v111;
+  pairAt(g, base, v000, v100);
+  pairAt(g, hn::Add(base, sy), v010, v110);
+  pairAt(g, hn::Add(base, sz), v001, v101);
+  pairAt(g, hn::Add(hn::Add(base, sy), sz), v011, v111);
+  const VF x00 = lerp(v000, v100, wx), x10 = lerp(v010, v110, wx);
+  const VF x01 = lerp(v001, v101, wx), x11 = lerp(v011, v111, wx);
+  const VF y0 = lerp(x00, x10, wy), y1 = lerp(x01, x11, wy);
+  return lerp(y0, y1, wz);
+}
+
+// Classifier::classify of values f: the table's colour, zero where f is empty or not selected.
+HWY_INLINE void classify(const Classifier::Table& t, VF f, VF& r, VF& g, VF& b, VF& a) {
+  const DF df;
+  const DI di;
+  auto pass = f >= hn::Set(df, t.threshold);
+  if (t.selectionCount > 0) {
+    auto selected = hn::FirstN(df, 0);
+    for (int s = 0; s < t.selectionCount; ++s)
+      selected = hn::Or(selected, hn::And(f >= hn::Set(df, t.selection[s].first), f <= hn::Set(df, t.selection[s].second)));
+    pass = hn::And(pass, selected);
+  }
+  const VF zero = hn::Zero(df), maxU = hn::Set(df, t.maxU);
+  if (hn::AllFalse(df, pass)) {  // nothing to look up
+    r = g = b = a = zero;
+    return;
+  }
+  // Lanes that do not pass (NaN among them) look up entry 0 and are zeroed below.
+  VF u = hn::IfThenElseZero(pass, hn::Mul(hn::Sub(f, hn::Set(df, t.lo)), hn::Set(df, t.scale)));
+  u = hn::IfThenElse(u < zero, zero, hn::IfThenElse(u > maxU, maxU, u));
+  const VI i = hn::Min(hn::ConvertTo(di, u), hn::Set(di, t.entries - 2));
+  const VF w = hn::Sub(u, hn::ConvertTo(df, i));
+  const VI p = hn::ShiftLeft<2>(i), q = hn::Add(p, hn::Set(di, 4));
+  const VI one = hn::Set(di, 1), two = hn::Set(di, 2), three = hn::Set(di, 3);
+  r = hn::IfThenElseZero(pass, lerp(hn::GatherIndex(df, t.rgba, p), hn::GatherIndex(df, t.rgba, q), w));
+  g = hn::IfThenElseZero(pass, lerp(hn::GatherIndex(df, t.rgba, hn::Add(p, one)), hn::GatherIndex(df, t.rgba, hn::Add(q, one)), w));
+  b = hn::IfThenElseZero(pass, lerp(hn::GatherIndex(df, t.rgba, hn::Add(p, two)), hn::GatherIndex(df, t.rgba, hn::Add(q, two)), w));
+  a = hn::IfThenElseZero(pass, lerp(hn::GatherIndex(df, t.rgba, hn::Add(p, three)), hn::GatherIndex(df, t.rgba, hn::Add(q, three)), w));
+}
+
+void SampleBatchT(const void* data, VoxelType type, const Dims& d, Interpolation interp,
+                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
+  const DF df;
+  const DI di;
+  const int lanes = int(hn::Lanes(df));
+  const Grid g{data, type, d.x, d.y, std::int32_t(d.count()), d.y > 1 ? d.x : 0, d.z > 1 ? d.x * d.y : 0};
+  // Lanes past count repeat the last sample, so every lane reads inside the grid.
+  for (int i = b.count; i < SampleBatch::kCapacity && b.count > 0 && i % lanes != 0; ++i) b.k[i] = b.k[b.count - 1];
+  const VF ox = hn::Set(df, ray.of.x), oy = hn::Set(df, ray.of.y), oz = hn::Set(df, ray.of.z);
+  const VF dx = hn::Set(df, ray.df.x), dy = hn::Set(df, ray.df.y), dz = hn::Set(df, ray.df.z);
+  auto visible = hn::FirstN(df, 0);
+  for (int s = 0; s < b.count; s += lanes) {
+    const VF kf = hn::ConvertTo(df, hn::Load(di, b.k + s));  // IndexRay::position: of + float(k) * df
+    const VF v = interpolate(g, d, interp, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)),
+                             hn::Add(oz, hn::Mul(kf, dz)));
+    VF r, gr, bl, a;
+    classify(classifier, v, r, gr, bl, a);
+    hn::Store(v, df, b.value + s);
+    hn::Store(r, df, b.r + s);
+    hn::Store(gr, df, b.g + s);
+    hn::Store(bl, df, b.b + s);
+    hn::Store(a, df, b.a + s);
+    visible = hn::Or(visible, hn::And(hn::FirstN(df, std::size_t(b.count - s)), a > hn::Zero(df)));
+  }
+  b.anyVisible = !hn::AllFalse(df, visible);
+}
+
+const char* KernelTargetT() { return hwy::TargetName(HWY_TARGET); }
+
+}  // namespace HWY_NAMESPACE
+}  // namespace tvcast
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace tvcast {
+
+HWY_EXPORT(SampleBatchT);
+HWY_EXPORT(KernelTargetT);
+
+static_assert(std::endian::native == std::endian::little, "the kernel reads pairs of voxels as little-endian words");
+static_assert(sizeof(Rgba) == 4 * sizeof(float), "the classifier's table is read as floats");
+
+bool batchSamplable(const Dims& d) {
+  return d.x >= 2 && d.count() >= 4 && d.count() <= std::size_t(INT_MAX / 4);
+}
+
+void sampleBatch(const void* data, VoxelType type, const Dims& d, Interpolation interp,
+                 const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
+  HWY_DYNAMIC_DISPATCH(SampleBatchT)(data, type, d, interp, classifier, ray, b);
+}
+
+const char* sampleKernelTarget() { return HWY_DYNAMIC_DISPATCH(KernelTargetT)(); }
+
+std::vector<std::string> sampleKernelTargets() {
+  hwy::DisableTargets(0);  // list what the CPU has, whatever is in use
+  std::vector<std::string> names;
+  for (const std::int64_t t : hwy::SupportedAndGeneratedTargets()) names.push_back(hwy::TargetName(t));
+  return names;  // Highway lists the best (lowest bit) first
+}
+
+void useSampleKernelTarget(const std::string& name) {
+  hwy::DisableTargets(0);
+  if (name.empty() || name == "best") return;
+  std::int64_t keep = 0;
+  for (const std::int64_t t : hwy::SupportedAndGeneratedTargets())
+    if (name == hwy::TargetName(t)) keep = t;
+  if (!keep) {
+    std::string known;
+    for (const std::string& n : sampleKernelTargets()) known += (known.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("SIMD target '" + name + "' is not one this CPU runs (" + known + ")");
+  }
+  hwy::DisableTargets(~keep);
+}
+
+}  // namespace tvcast
+#endif

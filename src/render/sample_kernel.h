@@ -1,0 +1,49 @@
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "classify/classifier.h"
+#include "core/dims.h"
+#include "core/rgba.h"
+#include "core/voxel_type.h"
+#include "render/index_ray.h"
+#include "render/sampler.h"
+
+namespace tvcast {
+
+// Samples of one modality along one ray, taken a batch at a time by the SIMD sampling kernel
+// (Google Highway, the best target the CPU has, chosen at run time). The kernel repeats the scalar
+// arithmetic lane by lane (IndexRay::position, locate, sampleWith, Classifier::classify: the same
+// IEEE operations in the same order, no FMA), so its values and colours are the scalar ones bit for
+// bit on every target; the casters composite them one by one, in ray order, as before.
+struct SampleBatch {
+  static constexpr int kCapacity = 32;  // a multiple of the widest target's lanes (16 floats)
+  alignas(64) std::int32_t k[kCapacity];  // the samples' numbers on the ray, k >= 0
+  alignas(64) float value[kCapacity];     // interpolated value
+  alignas(64) float r[kCapacity], g[kCapacity], b[kCapacity], a[kCapacity];  // classified, premultiplied
+  int count = 0;                          // 0 <= count <= kCapacity
+  bool anyVisible = false;                // some a[i] > 0, i < count
+  Rgba color(int i) const { return {r[i], g[i], b[i], a[i]}; }
+};
+
+// Whether the kernel can sample a grid of `d` voxels: at least 2 voxels along x, 4 in all, and
+// byte offsets that fit 31 bits; else the casters take the scalar path (the same bits).
+bool batchSamplable(const Dims& d);
+
+// Takes samples b.k[0 .. b.count) of `ray` in the grid `data` (voxel type `type`, dims d,
+// batchSamplable(d)): b.value[i] = sampleAt(data, d, locate(d, ray.position(k)), interp) and
+// b.(r, g, b, a)[i] = classifier.classify(b.value[i]).
+void sampleBatch(const void* data, VoxelType type, const Dims& d, Interpolation interp,
+                 const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b);
+
+// The SIMD target the kernel runs on ("AVX3", "AVX2", "SSE4", ...).
+const char* sampleKernelTarget();
+// The targets the kernel was built for that this CPU runs, best first.
+std::vector<std::string> sampleKernelTargets();
+// Runs the kernel on target `name` from now on (one of sampleKernelTargets(); "" or "best": the
+// best); std::invalid_argument otherwise. Every target gives the same frames; this is for the
+// tests and the benchmark.
+void useSampleKernelTarget(const std::string& name);
+
+}  // namespace tvcast

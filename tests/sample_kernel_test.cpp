@@ -1,0 +1,149 @@
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "phantoms.h"
+#include "random_scene.h"
+#include "render/renderer_factory.h"
+#include "render/sample_kernel.h"
+#include "render/scene_sampler.h"
+
+using namespace tvcast;
+
+namespace {
+
+// Restores the best target when a test ends, whatever it forced.
+struct BestTargetAfter {
+  ~BestTargetAfter() { useSampleKernelTarget("best"); }
+};
+
+bool sameBits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+struct RandomGrid {
+  Dims dims;
+  VoxelType type;
+  std::vector<std::uint8_t> u8;
+  std::vector<std::uint16_t> u16;
+  std::vector<float> f32;
+  const void* data() const {
+    return type == VoxelType::UInt8 ? static_cast<const void*>(u8.data())
+           : type == VoxelType::UInt16 ? static_cast<const void*>(u16.data())
+                                       : static_cast<const void*>(f32.data());
+  }
+};
+
+RandomGrid randomGrid(std::mt19937& rng) {
+  auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
+  RandomGrid g;
+  // Thin grids too (one voxel along y or z), and grids of only a few voxels.
+  g.dims = {pick(2, 9), pick(0, 3) == 0 ? 1 : pick(1, 9), pick(0, 3) == 0 ? 1 : pick(1, 9)};
+  if (g.dims.count() < 4) g.dims.x = 4;
+  g.type = VoxelType(pick(0, 2));
+  const std::size_t n = g.dims.count();
+  for (std::size_t i = 0; i < n; ++i) {
+    // Values around the thresholds and the selection's bounds, the type's extremes among them.
+    const int v = pick(0, 5) == 0 ? pick(0, 1) * 255 : pick(0, 255);
+    g.u8.push_back(std::uint8_t(v));
+    g.u16.push_back(std::uint16_t(pick(0, 5) == 0 ? pick(0, 1) * 65535 : v * 256 + pick(0, 255)));
+    g.f32.push_back(pick(0, 9) == 0 ? -float(v) : float(v) + 0.25f * float(pick(0, 3)));
+  }
+  return g;
+}
+
+Classifier randomClassifier(std::mt19937& rng, VoxelType type) {
+  auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
+  TransferFunction tf = scenes::fireballTf();
+  const double hi = type == VoxelType::UInt16 ? 65535 : 255;
+  tf.emptyThreshold = pick(0, 2) == 0 ? 0 : pick(1, 80) * hi / 255;
+  tf.selection.clear();
+  for (int s = pick(0, 2); s-- > 0;) {
+    const double a = pick(0, 255) * hi / 255, b = a + pick(0, 120) * hi / 255;
+    tf.selection.push_back({a, b});
+  }
+  const ValueRange range = type == VoxelType::Float32 ? ValueRange{-200.0, 260.0} : ValueRange{0.0, hi};
+  return Classifier::forVoxels(tf, 0.25 * pick(1, 8), type, range);
+}
+
+// A ray through (or past) the grid, from outside it, its samples before and after the grid too.
+IndexRay randomRay(std::mt19937& rng, const Dims& d) {
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  IndexRay r;
+  r.of = {u(rng) * 2.0f * float(d.x), u(rng) * 2.0f * float(d.y), u(rng) * 2.0f * float(d.z)};
+  r.df = {u(rng) * 0.7f, u(rng) * 0.7f, u(rng) * 0.7f};
+  return r;
+}
+
+}  // namespace
+
+TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
+  BestTargetAfter restore;
+  const std::vector<std::string> targets = sampleKernelTargets();
+  ASSERT_FALSE(targets.empty());
+  long compared = 0, visible = 0;
+  for (const std::string& target : targets) {
+    useSampleKernelTarget(target);
+    EXPECT_EQ(std::string(sampleKernelTarget()), target);
+    std::mt19937 rng(17);
+    for (int scene = 0; scene < 300; ++scene) {
+      const RandomGrid g = randomGrid(rng);
+      const Classifier c = randomClassifier(rng, g.type);
+      const Interpolation interp = scene % 4 == 3 ? Interpolation::Nearest : Interpolation::Trilinear;
+      for (int ray = 0; ray < 8; ++ray) {
+        const IndexRay r = randomRay(rng, g.dims);
+        SampleBatch b;
+        b.count = std::uniform_int_distribution<int>(1, SampleBatch::kCapacity)(rng);
+        const int k0 = std::uniform_int_distribution<int>(0, 40)(rng);
+        for (int i = 0; i < b.count; ++i) b.k[i] = k0 + i * (1 + ray % 3);  // runs with gaps too
+        sampleBatch(g.data(), g.type, g.dims, interp, c.table(), r, b);
+        bool anyVisible = false;
+        for (int i = 0; i < b.count; ++i) {
+          VolumeView v{g.data(), g.type, g.dims};
+          const float value = sampleView(v, locate(g.dims, r.position(b.k[i])), interp);
+          const Rgba s = c.classify(value);
+          ASSERT_TRUE(sameBits(b.value[i], value)) << target << " scene " << scene << " sample " << i;
+          ASSERT_TRUE(sameBits(b.r[i], s.r) && sameBits(b.g[i], s.g) && sameBits(b.b[i], s.b) && sameBits(b.a[i], s.a))
+              << target << " scene " << scene << " sample " << i << " value " << value;
+          anyVisible = anyVisible || s.a > 0.0f;
+          visible += s.a > 0.0f ? 1 : 0;
+          ++compared;
+        }
+        EXPECT_EQ(b.anyVisible, anyVisible);
+      }
+    }
+  }
+  EXPECT_GT(visible, compared / 10);  // the samples are not all transparent
+}
+
+TEST(SampleKernel, AnUnknownTargetIsRefusedByName) {
+  BestTargetAfter restore;
+  try {
+    useSampleKernelTarget("NEON-9000");
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("NEON-9000"), std::string::npos);
+  }
+}
+
+TEST(SampleKernel, EveryMethodGivesTheSameFramesOnEveryTarget) {
+  BestTargetAfter restore;
+  const ModalityData data = makeModalityData(makeFireball(32, 4), scenes::fireballTf());
+  RenderSettings rs;
+  rs.step_mm = 0.5;
+  const Camera cam = scenes::obliqueCamera(100, 48);
+  std::vector<Image> reference;
+  for (Method m : {Method::BfSl1, Method::BfSl2, Method::CohSl1, Method::CohSl2, Method::CohSl3, Method::Simul})
+    for (const std::string& target : sampleKernelTargets()) {
+      useSampleKernelTarget(target);
+      rs.method = m;
+      auto r = makeRenderer(data, cam, rs);
+      r->preprocess();
+      std::vector<Image> frames;
+      r->render(0, data.trl->frames() - 1, [&](int, const Image& im, const FrameStats&) { frames.push_back(im); });
+      if (reference.empty()) reference = frames;
+      ASSERT_EQ(frames.size(), reference.size());
+      for (std::size_t f = 0; f < frames.size(); ++f)
+        ASSERT_TRUE(frames[f] == reference[f]) << toString(m) << " on " << target << " frame " << f;
+    }
+}
