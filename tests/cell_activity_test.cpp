@@ -51,10 +51,15 @@ TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
         ASSERT_EQ(act.nextRelevantChange(c, t), expected) << "seed " << seed << " cell " << c << " frame " << t;
       }
     }
-    // The cursor gives the same answers, one load per cell.
+    // The cursor gives the same answers, one load per cell (the state of a cell never active and
+    // without changes is not kept).
     for (int t = 0; t < nf; ++t) {
       act.seek(t);
-      for (std::size_t c = 0; c < nc; ++c) ASSERT_EQ(int(act.state[c].next), act.nextRelevantChange(c, t));
+      for (std::size_t c = 0; c < nc; ++c) {
+        const bool events = (act.hasEvents[c >> 6] >> (c & 63)) & 1u;
+        if (act.everActive(c) || events) ASSERT_EQ(int(act.state[c].next), act.nextRelevantChange(c, t));
+        else ASSERT_EQ(act.nextRelevantChange(c, t), act.frames);
+      }
     }
   }
 }

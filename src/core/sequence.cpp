@@ -23,9 +23,16 @@ Sequence Sequence::fromFrames(std::string name, std::vector<Volume> frames, std:
   if (timing.size() != frames.size())
     throw std::invalid_argument("sequence '" + name + "': " + std::to_string(timing.size()) + " frame times for " +
                                 std::to_string(frames.size()) + " frames");
-  auto shared = std::make_shared<std::vector<Volume>>(std::move(frames));
-  const GridLayout layout = GridLayout::of((*shared)[0]);
-  return Sequence(std::move(name), layout, std::move(timing), [shared](int f) { return (*shared)[std::size_t(f)]; });
+  auto held = std::make_shared<const std::vector<Volume>>(std::move(frames));
+  const GridLayout layout = GridLayout::of((*held)[0]);
+  Sequence s(std::move(name), layout, std::move(timing), [held](int f) { return (*held)[std::size_t(f)]; });
+  s.held_ = std::move(held);
+  return s;
+}
+
+std::shared_ptr<const Volume> Sequence::sharedFrame(int f) const {
+  if (!held_ || f < 0 || f >= frameCount()) return std::make_shared<const Volume>(frame(f));
+  return std::shared_ptr<const Volume>(held_, &(*held_)[std::size_t(f)]);
 }
 
 Volume Sequence::frame(int f) const {

@@ -49,6 +49,9 @@ class Sequence {
 
   // 0 <= frame < frameCount(); throws std::out_of_range otherwise.
   Volume frame(int frame) const;
+  // The frame's voxels without a copy where the sequence holds them (fromFrames), else read. Its
+  // geometry is the sequence's worldFromIndex(), whatever the volume says.
+  std::shared_ptr<const Volume> sharedFrame(int frame) const;
 
   // Minimum and maximum over all frames: as given by the source, else found by one pass.
   ValueRange valueRange() const;
@@ -66,7 +69,8 @@ class Sequence {
   GridLayout layout_;
   std::vector<FrameTiming> timing_;
   std::string units_;
-  FrameReader reader_;
+  FrameReader reader_;                            // reads a frame, or
+  std::shared_ptr<const std::vector<Volume>> held_;  // the frames in memory
   std::shared_ptr<std::optional<ValueRange>> valueRange_ = std::make_shared<std::optional<ValueRange>>();
 };
 

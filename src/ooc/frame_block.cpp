@@ -37,7 +37,7 @@ std::vector<std::uint8_t> FrameBlock::basePayload(const Trl& trl, const CellActi
   w.bytes(trl.currentData(), trl.dims().count() * bytesPerVoxel(trl.type()));
   std::visit([&](const auto& d) { w.array(d.changing); }, trl.data());
   std::vector<std::uint16_t> lastActive(a.state.size());
-  for (std::size_t c = 0; c < a.state.size(); ++c) lastActive[c] = a.state[c].lastActive;
+  for (std::size_t c = 0; c < a.state.size(); ++c) lastActive[c] = a.everActive(c) ? a.state[c].lastActive : CellActivity::kNever;
   w.array(lastActive);
   w.array(a.hasEvents);
   w.array(regionCells);

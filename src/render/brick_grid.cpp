@@ -1,6 +1,7 @@
 #include "render/brick_grid.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -11,14 +12,15 @@ BrickGrid BrickGrid::build(const CellActivity& a) {
   const Dims& c = a.cells;
   g.bricks = {(c.x + kSize - 1) / kSize, (c.y + kSize - 1) / kSize, (c.z + kSize - 1) / kSize};
   g.lastActive.assign(g.bricks.count(), -1);
-  for (int k = 0; k < c.z; ++k)
-    for (int j = 0; j < c.y; ++j)
-      for (int i = 0; i < c.x; ++i) {
-        const auto s = a.state[c.linear(i, j, k)];
-        if (s.lastActive == CellActivity::kNever) continue;
-        auto& b = g.lastActive[g.bricks.linear(i / kSize, j / kSize, k / kSize)];
-        b = std::max(b, std::int32_t(s.lastActive));
-      }
+  // The cells ever active, from their bits (the state of the others is not kept).
+  for (std::size_t w = 0; w < a.everActiveBits.size(); ++w)
+    for (std::uint64_t bits = a.everActiveBits[w]; bits; bits &= bits - 1) {
+      const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
+      const int i = int(cell % std::size_t(c.x)), j = int((cell / std::size_t(c.x)) % std::size_t(c.y));
+      const int k = int(cell / (std::size_t(c.x) * std::size_t(c.y)));
+      auto& b = g.lastActive[g.bricks.linear(i / kSize, j / kSize, k / kSize)];
+      b = std::max(b, std::int32_t(a.state[cell].lastActive));
+    }
   // Chebyshev distance transform: a forward and a backward pass over the 26-neighbourhood.
   const Dims& b = g.bricks;
   std::vector<int> dist(b.count());

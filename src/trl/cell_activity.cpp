@@ -65,7 +65,6 @@ class ActivityBuilder {
 
  private:
   static constexpr int kPlanesPerChunk = 4;
-  static constexpr int kCellsPerItem = 1 << 16;
 
   // A cell outside the region is never active: its changes are never relevant.
   bool may(std::size_t c, float lo, float hi) const {
@@ -95,19 +94,25 @@ class ActivityBuilder {
   // Every cell never active and without changes; the box of cells that can be active at all:
   // those with a corner among the voxels non-empty at some frame (every value of the others is
   // below the empty threshold at every frame).
+  // The state is set only in that box, row by row on the threads: cells outside it are never
+  // live and have no events, so no query reads their state, and its pages outside the box are
+  // never touched (a mostly empty grid costs memory for its box only).
   void initialState() {
-    a_.state.resize(nc_);  // filled by the threads, so that they share the first touch of its pages
-    forEachIndex(int((nc_ + kCellsPerItem - 1) / kCellsPerItem), threads_, [&](int i) {
-      std::fill(a_.state.begin() + std::ptrdiff_t(i) * kCellsPerItem,
-                a_.state.begin() + std::ptrdiff_t(std::min(nc_, std::size_t(i + 1) * kCellsPerItem)),
-                CellActivity::State{std::uint16_t(a_.frames), CellActivity::kNever});
-    });
+    a_.state.resize(nc_);
     if (const auto& ne = trl_.nonEmptyVoxels()) {
       const glm::ivec3 cmax(a_.cells.x - 1, a_.cells.y - 1, a_.cells.z - 1);
       clo_ = glm::clamp(glm::ivec3(ne->lo) - 1, glm::ivec3(0), cmax);
       chi_ = glm::clamp(glm::ivec3(ne->hi), glm::ivec3(0), cmax);
     }
     chunks_ = chi_.z < clo_.z ? 0 : (chi_.z - clo_.z) / kPlanesPerChunk + 1;
+    const CellActivity::State never{std::uint16_t(a_.frames), CellActivity::kNever};
+    forPlaneChunks(clo_.z, chi_.z, [&](int, int k0, int k1) {
+      for (int k = k0; k <= k1; ++k)
+        for (int j = clo_.y; j <= chi_.y; ++j) {
+          const auto row = a_.state.begin() + std::ptrdiff_t(a_.cells.linear(clo_.x, j, k));
+          std::fill(row, row + (chi_.x - clo_.x + 1), never);
+        }
+    });
   }
 
   // While frame tau is read, a cell is active at tau exactly when its last active frame is still
@@ -130,14 +135,18 @@ class ActivityBuilder {
   void collectRelevantChanges() {
     chunkEvents_.resize(std::size_t(chunks_) * std::size_t(nf_));
     std::vector<std::uint8_t> voxelChanged(d_.count(), 0);
-    const std::size_t planeVoxels = std::size_t(d_.x) * std::size_t(d_.y);
     for (int tau = 1; tau < nf_; ++tau) {
-      const auto changed = trl_.seekMarking(tau, voxelChanged.data());  // lowest and highest changed voxel
+      std::pair<glm::ivec3, glm::ivec3> box;  // of the changed voxels
+      const auto changed = trl_.seekMarking(tau, voxelChanged.data(), &box);  // lowest and highest changed voxel
       if (!changed) continue;
-      // The cells with a changed corner lie in the cell planes next to the changed voxel planes,
+      // The cells with a changed corner (or stencil voxel) lie next to the changed voxels' box,
       // within the cells that can be active at all.
-      const glm::ivec3 blo(clo_.x, clo_.y, std::max(int(changed->first / planeVoxels) - 1 - r_, clo_.z));
-      const glm::ivec3 bhi(chi_.x, chi_.y, std::min(int(changed->second / planeVoxels) + r_, chi_.z));
+      const glm::ivec3 blo = glm::max(box.first - 1 - r_, clo_), bhi = glm::min(box.second + r_, chi_);
+      if (glm::any(glm::greaterThan(blo, bhi))) {
+        std::fill(voxelChanged.begin() + std::ptrdiff_t(changed->first),
+                  voxelChanged.begin() + std::ptrdiff_t(changed->second) + 1, std::uint8_t(0));
+        continue;
+      }
       forPlaneChunks(blo.z, bhi.z, [&](int chunk, int k0, int k1) {
         chunkChanges(voxelChanged.data(), tau, k0, k1, blo, bhi,
                      chunkEvents_[std::size_t(chunk) * std::size_t(nf_) + std::size_t(tau)]);
@@ -258,7 +267,12 @@ class ActivityBuilder {
     const std::size_t boxEnd = chunks_ ? std::size_t(chi_.z + 1) * planeCells : 0;
     a_.everActiveBits.assign((nc_ + 63) / 64, 0);
     a_.byLastActiveStart.assign(std::size_t(a_.frames) + 1, 0);
+    auto inBox = [&](std::size_t c) {
+      const int i = int(c % std::size_t(a_.cells.x)), j = int((c / std::size_t(a_.cells.x)) % std::size_t(a_.cells.y));
+      return i >= clo_.x && i <= chi_.x && j >= clo_.y && j <= chi_.y;
+    };
     for (std::size_t c = boxBegin; c < boxEnd; ++c) {
+      if (!inBox(c)) continue;
       const std::uint16_t last = a_.state[c].lastActive;
       if (last == CellActivity::kNever) continue;
       a_.everActiveBits[c >> 6] |= std::uint64_t(1) << (c & 63);
@@ -267,8 +281,11 @@ class ActivityBuilder {
     for (std::size_t f = 1; f < a_.byLastActiveStart.size(); ++f) a_.byLastActiveStart[f] += a_.byLastActiveStart[f - 1];
     a_.byLastActive.resize(a_.byLastActiveStart.back());
     std::vector<std::uint32_t> at(a_.byLastActiveStart.begin(), a_.byLastActiveStart.end() - 1);
-    for (std::size_t c = boxBegin; c < boxEnd; ++c)
-      if (a_.state[c].lastActive != CellActivity::kNever) a_.byLastActive[at[a_.state[c].lastActive]++] = std::uint32_t(c);
+    for (std::size_t w = boxBegin / 64; w < (boxEnd + 63) / 64; ++w)
+      for (std::uint64_t bits = a_.everActiveBits[w]; bits; bits &= bits - 1) {
+        const std::size_t c = w * 64 + std::size_t(std::countr_zero(bits));
+        a_.byLastActive[at[a_.state[c].lastActive]++] = std::uint32_t(c);
+      }
   }
 
   Trl& trl_;
@@ -349,8 +366,8 @@ void CellActivity::seek(int t) {
 }
 
 int CellActivity::nextRelevantChange(std::size_t cell, int t) const {
-  if (t == cursor) return state[cell].next;
   if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return frames;
+  if (t == cursor) return state[cell].next;
   const std::size_t r = rank(cell);
   const auto* b = eventFrame.data() + eventStart[r];
   const auto* e = eventFrame.data() + eventStart[r + 1];

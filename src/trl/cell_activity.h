@@ -32,7 +32,9 @@ struct CellActivity {
   Dims cells;
   int frames = 0;
   int cursor = 0;
-  UninitializedVector<State> state;       // per cell
+  // Per cell; set for the cells that can be active at all (a box), read only for cells ever
+  // active or with events (everActiveBits, hasEvents): the rest of it is never touched.
+  UninitializedVector<State> state;
   std::vector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame
   std::vector<std::uint64_t> liveBits;        // bit per cell: active at some frame >= cursor
   std::vector<std::uint32_t> byLastActiveStart;  // cells whose last active frame is f: [start[f], start[f+1])
@@ -60,7 +62,7 @@ struct CellActivity {
   bool live(std::size_t cell) const { return (liveBits[cell >> 6] >> (cell & 63)) & 1u; }
   // Active at some frame >= t.
   static bool activeFrom(State s, int t) { return s.lastActive != kNever && int(s.lastActive) >= t; }
-  bool activeFrom(std::size_t cell, int t) const { return activeFrom(state[cell], t); }
+  bool activeFrom(std::size_t cell, int t) const { return everActive(cell) && activeFrom(state[cell], t); }
   // The first relevant change frame > t, for any t; `frames` when there is none.
   int nextRelevantChange(std::size_t cell, int t) const;
   // Relevant change frames in (a, b], ascending, appended to out.

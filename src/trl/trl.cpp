@@ -64,7 +64,7 @@ Trl Trl::build(const Sequence& seq, const TransferFunction& tf, double tolerance
     throw std::invalid_argument("sequence '" + seq.name() + "': the region mask does not match the grid");
   TrlEncoder encoder(seq.name(), seq.layout(), seq.frameCount(), tf, tolerance, inside ? inside->data() : nullptr,
                      spanFrames, threads);
-  for (int t = 0; t < seq.frameCount(); ++t) encoder.add(seq.frame(t));
+  for (int t = 0; t < seq.frameCount(); ++t) encoder.add(*seq.sharedFrame(t));
   Trl trl = encoder.finish();  // the cursors sit at frame 0
   trl.threads_ = threads;
   return trl;
@@ -177,11 +177,14 @@ void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
       });
 }
 
-std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::uint8_t* mask) {
+std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::uint8_t* mask,
+                                                                     std::pair<glm::ivec3, glm::ivec3>* box) {
   struct alignas(64) Range {  // one cache line per chunk: the threads do not share them
     std::size_t lo = SIZE_MAX, hi = 0;
+    glm::ivec3 blo{INT_MAX}, bhi{INT_MIN};
   };
   std::vector<Range> range(seekChunks());
+  const std::size_t nx = std::size_t(layout_.dims.x), ny = std::size_t(layout_.dims.y);
   seekWalk(
       t,
       [&](std::size_t chunk, std::size_t v) {
@@ -189,11 +192,20 @@ std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::
         Range& r = range[chunk];
         r.lo = std::min(r.lo, v);
         r.hi = std::max(r.hi, v);
+        if (box) {
+          const glm::ivec3 p(int(v % nx), int((v / nx) % ny), int(v / (nx * ny)));
+          r.blo = glm::min(r.blo, p);
+          r.bhi = glm::max(r.bhi, p);
+        }
       },
       [] {});
   Range all;
-  for (const Range& r : range) all.lo = std::min(all.lo, r.lo), all.hi = std::max(all.hi, r.hi);
+  for (const Range& r : range) {
+    all.lo = std::min(all.lo, r.lo), all.hi = std::max(all.hi, r.hi);
+    all.blo = glm::min(all.blo, r.blo), all.bhi = glm::max(all.bhi, r.bhi);
+  }
   if (all.lo == SIZE_MAX) return std::nullopt;
+  if (box) *box = {all.blo, all.bhi};
   return std::pair<std::size_t, std::size_t>(all.lo, all.hi);
 }
 

@@ -98,6 +98,14 @@ struct Typed {
     return false;
   }
 
+  // Whether voxels a[0..kRun) equal b[0..kRun) (==, as the per-voxel test; vectorized).
+  static constexpr std::size_t kRun = 64;
+  static bool sameRun(const T* a, const T* b) {
+    bool differ = false;
+    for (std::size_t i = 0; i < kRun; ++i) differ |= !(a[i] == b[i]);
+    return !differ;
+  }
+
   // Codes the changes of frame t (> 0) of the voxels of chunk c into chunkOut[c]. Not coded: a
   // change that leaves the voxel empty while no voxel it shares a cell with is non-empty (so every
   // voxel of a cell that may contribute decodes to its raw value), and with a tolerance a small
@@ -112,6 +120,10 @@ struct Typed {
     st = ChunkStats{};
     const std::size_t v1 = std::min(nv, (c + 1) * kChunkVoxels);
     for (std::size_t v = c * kChunkVoxels; v < v1; ++v) {
+      if (v % kRun == 0 && v + kRun <= v1 && sameRun(x + v, coded.data() + v)) {
+        v += kRun - 1;  // most voxels do not change: a run of them is passed at once
+        continue;
+      }
       const T cv0 = coded[v];
       if (x[v] == cv0) continue;
       const bool out = in && !in[v];
