@@ -35,6 +35,17 @@ std::shared_ptr<const Volume> Sequence::sharedFrame(int f) const {
   return std::shared_ptr<const Volume>(held_, &(*held_)[std::size_t(f)]);
 }
 
+void Sequence::frameInto(int f, Volume& out) const {
+  if (!into_ || f < 0 || f >= frameCount()) {
+    out = frame(f);
+    return;
+  }
+  into_(f, out);
+  if (!(out.dims() == layout_.dims) || out.type() != layout_.type)
+    throw std::runtime_error("sequence '" + name_ + "': frame " + std::to_string(f) + " has another layout");
+  out.setWorldFromIndex(layout_.worldFromIndex);
+}
+
 Volume Sequence::frame(int f) const {
   if (f < 0 || f >= frameCount())
     throw std::out_of_range("sequence '" + name_ + "': frame " + std::to_string(f) + " out of 0.." +

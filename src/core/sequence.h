@@ -52,6 +52,12 @@ class Sequence {
   // The frame's voxels without a copy where the sequence holds them (fromFrames), else read. Its
   // geometry is the sequence's worldFromIndex(), whatever the volume says.
   std::shared_ptr<const Volume> sharedFrame(int frame) const;
+  bool holdsFrames() const { return bool(held_); }
+  // frame(f) into `out`, reusing its voxels' memory where the source can (setIntoReader), so a
+  // renderer reading frame after frame allocates one frame's memory once.
+  void frameInto(int frame, Volume& out) const;
+  using FrameIntoReader = std::function<void(int frame, Volume& out)>;
+  void setIntoReader(FrameIntoReader into) { into_ = std::move(into); }
 
   // Minimum and maximum over all frames: as given by the source, else found by one pass.
   ValueRange valueRange() const;
@@ -71,6 +77,7 @@ class Sequence {
   std::string units_;
   FrameReader reader_;                            // reads a frame, or
   std::shared_ptr<const std::vector<Volume>> held_;  // the frames in memory
+  FrameIntoReader into_;                             // optional: reads a frame into a volume
   std::shared_ptr<std::optional<ValueRange>> valueRange_ = std::make_shared<std::optional<ValueRange>>();
 };
 

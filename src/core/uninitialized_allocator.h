@@ -4,13 +4,15 @@
 #include <utility>
 #include <vector>
 
+#include "core/large_allocator.h"
+
 namespace tvcast {
 
-// A std::allocator whose value-initialisation (vector::resize(n)) leaves trivial elements
+// A LargeAllocator whose value-initialisation (vector::resize(n)) leaves trivial elements
 // uninitialised: for large arrays that are written in full right after, often by several threads,
 // so the pages are touched once, by the threads that fill them, instead of zeroed first.
 template <class T>
-struct UninitializedAllocator : std::allocator<T> {
+struct UninitializedAllocator : LargeAllocator<T> {
   template <class U>
   struct rebind {
     using other = UninitializedAllocator<U>;

@@ -22,9 +22,9 @@ Volume::Volume(Dims dims, VoxelType type, const glm::dmat4& worldFromIndex)
   if (dims.x < 1 || dims.y < 1 || dims.z < 1) throw std::invalid_argument("volume dims must be >= 1");
   const std::size_t n = dims.count();
   switch (type) {
-    case VoxelType::UInt8: storage_ = std::vector<std::uint8_t>(n, 0); break;
-    case VoxelType::UInt16: storage_ = std::vector<std::uint16_t>(n, 0); break;
-    case VoxelType::Float32: storage_ = std::vector<float>(n, 0.0f); break;
+    case VoxelType::UInt8: storage_ = Voxels<std::uint8_t>(n, 0); break;
+    case VoxelType::UInt16: storage_ = Voxels<std::uint16_t>(n, 0); break;
+    case VoxelType::Float32: storage_ = Voxels<float>(n, 0.0f); break;
   }
 }
 

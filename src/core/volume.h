@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/dims.h"
+#include "core/large_allocator.h"
 #include "core/voxel_type.h"
 
 namespace tvcast {
@@ -22,7 +23,10 @@ struct ValueRange {
 // [-0.5, n-0.5] on each axis. worldFromIndex maps index space to world millimetres.
 class Volume {
  public:
-  using Storage = std::variant<std::vector<std::uint8_t>, std::vector<std::uint16_t>, std::vector<float>>;
+  // The voxels, x fastest (a large frame on huge pages, core/large_allocator.h).
+  template <class T>
+  using Voxels = std::vector<T, LargeAllocator<T>>;
+  using Storage = std::variant<Voxels<std::uint8_t>, Voxels<std::uint16_t>, Voxels<float>>;
 
   Volume() = default;
   Volume(Dims dims, VoxelType type, const glm::dmat4& worldFromIndex = glm::dmat4(1.0));
@@ -39,8 +43,8 @@ class Volume {
   void set(std::size_t linear, double v);
   void set(int i, int j, int k, double v) { set(dims_.linear(i, j, k), v); }
 
-  template <class T> const T* data() const { return std::get<std::vector<T>>(storage_).data(); }
-  template <class T> T* data() { return std::get<std::vector<T>>(storage_).data(); }
+  template <class T> const T* data() const { return std::get<Voxels<T>>(storage_).data(); }
+  template <class T> T* data() { return std::get<Voxels<T>>(storage_).data(); }
   const Storage& storage() const { return storage_; }
 
   // Minimum and maximum voxel value.

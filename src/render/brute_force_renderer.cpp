@@ -28,7 +28,7 @@ void BruteForceRenderer::preprocess() {
   if (sl2) sl2Ranges_.assign(pixels * std::size_t(n), {});
   for (int i = 0; i < n; ++i) {
     Modality& m = modalities_[std::size_t(i)];
-    m.summary = TemporalSummary::scan(m.sequence, m.tf.emptyThreshold, sl2 ? &m.classifier : nullptr);
+    m.summary = TemporalSummary::scan(m.sequence, m.tf.emptyThreshold, sl2 ? &m.classifier : nullptr, settings_.threads);
     if (!sl2) continue;
     const CellGrid& cells = m.summary.relevantCells;
     const CellGrid* region = m.region.get();
@@ -52,13 +52,17 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
   if (!prepared_) throw std::logic_error("BruteForceRenderer::renderFrame before preprocess");
   const auto start = std::chrono::steady_clock::now();
   const int n = int(modalities_.size());
-  std::vector<Volume> volumes;
   SceneSampler scene;
   scene.count = n;
   scene.fusion = fusion_;
-  for (const auto& m : modalities_) volumes.push_back(m.sequence.frame(m.sequence.isStatic() ? 0 : frame));
+  frameBuffers_.resize(modalities_.size());
+  for (std::size_t i = 0; i < modalities_.size(); ++i) {
+    const Sequence& seq = modalities_[i].sequence;
+    if (!seq.isStatic() || frameBuffers_[i].dims().count() == 0 || !(frameBuffers_[i].dims() == seq.dims()))
+      seq.frameInto(seq.isStatic() ? 0 : frame, frameBuffers_[i]);  // a static modality's frame is read once
+  }
   for (int i = 0; i < n; ++i) {
-    scene.modality[i].volume = VolumeView::of(volumes[std::size_t(i)]);
+    scene.modality[i].volume = VolumeView::of(frameBuffers_[std::size_t(i)]);
     scene.modality[i].classifier = &modalities_[std::size_t(i)].classifier;
     scene.modality[i].region = modalities_[std::size_t(i)].region.get();
     scene.modality[i].sampleRegion = modalities_[std::size_t(i)].sampleRegion.get();

@@ -23,7 +23,8 @@ class BruteForceRenderer : public Renderer {
   void preprocess() override;
   void render(int first, int last, const FrameSink& sink) override;
   // 0 <= frame < the scene's frames; preprocess() first. With `only` (a byte per pixel), only the
-  // pixels set there are cast; the others stay transparent (the benchmark's oracle).
+  // pixels set there are cast; the others stay transparent (the benchmark's oracle). One frame at
+  // a time: the frames' voxels are read into buffers the renderer keeps.
   Image renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only = nullptr) const;
 
  private:
@@ -41,6 +42,7 @@ class BruteForceRenderer : public Renderer {
   FusionMode fusion_;
   int frames_;
   std::vector<Modality> modalities_;
+  mutable std::vector<Volume> frameBuffers_;  // per modality, the frame being rendered (static: frame 0)
   std::vector<SampleRange> sl2Ranges_;  // BF-SL2: pixel p, modality m at p * modalities + m
   bool prepared_ = false;
 };

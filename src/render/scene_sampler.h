@@ -70,12 +70,6 @@ template <class T0>
 constexpr int kSlots = kSingle<T0> ? 1 : kMaxModalities;
 
 template <class T0>
-inline float sampleOf(const ModalitySampler& ms, const CellPosition& c, Interpolation interp) {
-  if constexpr (kSingle<T0>) return sampleAt(static_cast<const T0*>(ms.volume.data), ms.volume.dims, c, interp);
-  else return sampleView(ms.volume, c, interp);
-}
-
-template <class T0>
 inline Rgba fusedSample(const SceneSampler& scene, const Rgba* s, ModalityMask mask) {
   if constexpr (kSingle<T0>) return s[0];
   else return fuseSamples(scene.fusion, s, mask);
@@ -108,34 +102,6 @@ inline void mipTakeClassified(Rgba& acc, int m, float value, const Classifier& c
   if (classifier.classify(value).a > 0.0f) mipTake(acc, m, value);
 }
 
-// One lattice point of a ray in every caster: the samples of the modalities in `active` (cp[m]:
-// their cells) onto the accumulator (compositing.h); true when the ray terminates there. Adds the
-// samples taken to `samples`.
-template <class T0>
-inline bool takePoint(const SceneSampler& scene, const CellPosition* cp, ModalityMask active,
-                      const RenderSettings& settings, Rgba& acc, int& samples) {
-  const int n = kSingle<T0> ? 1 : scene.count;
-  const Interpolation interp = settings.interpolation;
-  if (settings.compositing == Compositing::Mip) {
-    for (int m = 0; m < n; ++m) {
-      if (!((active >> m) & 1u)) continue;
-      const ModalitySampler& ms = scene.modality[m];
-      mipTakeClassified(acc, m, sampleOf<T0>(ms, cp[m], interp), *ms.classifier);
-      ++samples;
-    }
-    return false;
-  }
-  Rgba s[kSlots<T0>];
-  for (int m = 0; m < n; ++m) {
-    if (!((active >> m) & 1u)) continue;
-    const ModalitySampler& ms = scene.modality[m];
-    s[m] = litSample(*ms.classifier, ms.shader, sampleOf<T0>(ms, cp[m], interp), ms.volume.data, ms.volume.type,
-                     ms.volume.dims, cp[m], interp);
-    ++samples;
-  }
-  return compositeSample(acc, fusedSample<T0>(scene, s, active), settings.maxOpacity);
-}
-
 // The casters value and classify a ray's samples kBatchSamples at a time (fillBatch), then
 // composite them one by one in ray order; past early termination a batch's samples are neither
 // composited nor counted, so colours and counts are those of a cast sample by sample.
@@ -158,8 +124,10 @@ inline void fillBatch(const ModalitySampler& ms, const IndexRay& ray, Interpolat
   }
 }
 
-// takePoint with the modalities' values and colours taken from batches: modality m's sample is
-// entry slot[m] of b[m] (cp[m]: its cell, read by the shader only).
+// One lattice point of a ray in every caster: the samples of the modalities in `active` onto the
+// accumulator (compositing.h); true when the ray terminates there. Adds the samples taken to
+// `samples`. Modality m's value and colour are entry slot[m] of batch b[m]; cp[m] is its cell,
+// read by the shader only.
 template <class T0>
 inline bool takeBatchPoint(const SceneSampler& scene, const SampleBatch* b, const int* slot, const CellPosition* cp,
                            ModalityMask active, const RenderSettings& settings, Rgba& acc, int& samples) {

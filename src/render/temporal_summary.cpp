@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <climits>
+#include <cmath>
+
+#include "core/parallel.h"
 
 #include "render/index_ray.h"
 
@@ -47,32 +50,74 @@ void cellRanges(const Volume& vol, std::vector<float>& cmin, std::vector<float>&
   }
 }
 
-TemporalSummary TemporalSummary::scan(const Sequence& seq, double emptyThreshold, const Classifier* relevance) {
+namespace {
+
+// Frame f's part of the scan, by cell planes on the threads: the box of its non-empty voxels
+// (per plane, joined in plane order) and the cells that may contribute set in `flag` (cells
+// already set are not looked at again; OR commutes, so any thread count gives the same grid).
+template <class T>
+void scanFrame(const T* v, const Dims& d, double emptyThreshold, const Classifier* relevance, int threads,
+               glm::ivec3& lo, glm::ivec3& hi, std::vector<std::uint8_t>* flag) {
+  std::vector<glm::ivec3> plo(std::size_t(d.z), glm::ivec3(INT_MAX)), phi(std::size_t(d.z), glm::ivec3(INT_MIN));
+  const std::size_t plane = std::size_t(d.x) * std::size_t(d.y);
+  forEachIndex(d.z, threads, [&](int k) {
+    const T* row = v + std::size_t(k) * plane;
+    for (int j = 0; j < d.y; ++j, row += d.x) {
+      int a = 0, b = d.x - 1;
+      while (a < d.x && double(row[a]) < emptyThreshold) ++a;
+      if (a == d.x) continue;  // every voxel of the row is empty
+      while (double(row[b]) < emptyThreshold) --b;
+      plo[std::size_t(k)] = glm::min(plo[std::size_t(k)], glm::ivec3(a, j, k));
+      phi[std::size_t(k)] = glm::max(phi[std::size_t(k)], glm::ivec3(b, j, k));
+    }
+  });
+  glm::ivec3 flo(INT_MAX), fhi(INT_MIN);  // this frame's non-empty voxels
+  for (int k = 0; k < d.z; ++k) flo = glm::min(flo, plo[std::size_t(k)]), fhi = glm::max(fhi, phi[std::size_t(k)]);
+  lo = glm::min(lo, flo), hi = glm::max(hi, fhi);
+  if (!relevance || flo.x > fhi.x) return;
+  const Dims c = CellGrid::cellDims(d);
+  // Only cells with a non-empty corner may contribute (docs/exactness.md §6, the rule the cell
+  // activity's box follows too); of those, a cell whose corners are all below the classifier's
+  // threshold beyond mayContribute's widening cannot: the quick test before the full one.
+  const glm::ivec3 cmax(c.x - 1, c.y - 1, c.z - 1);
+  const glm::ivec3 clo = glm::clamp(flo - 1, glm::ivec3(0), cmax), chi = glm::clamp(fhi, glm::ivec3(0), cmax);
+  const float threshold = relevance->threshold();
+  forEachIndex(chi.z - clo.z + 1, threads, [&](int dk) {
+    const int k = clo.z + dk;
+    for (int j = clo.y; j <= chi.y; ++j)
+      for (int i = clo.x; i <= chi.x; ++i) {
+        const std::size_t cell = c.linear(i, j, k);
+        if ((*flag)[cell]) continue;
+        std::size_t o[8];
+        CellGrid::corners(d, i, j, k, o);
+        float clo = float(v[o[0]]), chi = clo;
+        for (int n = 1; n < 8; ++n) {
+          const float x = float(v[o[n]]);
+          clo = std::min(clo, x);
+          chi = std::max(chi, x);
+        }
+        if (chi + 1e-5f * (std::abs(clo) + std::abs(chi) + 1.0f) < threshold) continue;
+        if (relevance->mayContribute(clo, chi)) (*flag)[cell] = 1;
+      }
+  });
+}
+
+}  // namespace
+
+TemporalSummary TemporalSummary::scan(const Sequence& seq, double emptyThreshold, const Classifier* relevance,
+                                      int threads) {
   TemporalSummary out;
   const Dims d = seq.dims();
   out.relevantCells = CellGrid(relevance ? d : Dims{1, 1, 1});
   glm::ivec3 lo(INT_MAX), hi(INT_MIN);
-  std::vector<float> cmin, cmax;
+  Volume buffer;  // frames not held in memory are read into it, one after the other
   for (int f = 0; f < seq.frameCount(); ++f) {
-    const Volume v = seq.frame(f);
-    std::visit(
-        [&](const auto& s) {
-          std::size_t n = 0;
-          for (int k = 0; k < d.z; ++k)
-            for (int j = 0; j < d.y; ++j)
-              for (int i = 0; i < d.x; ++i, ++n)
-                if (!(double(s[n]) < emptyThreshold)) {
-                  lo = glm::min(lo, glm::ivec3(i, j, k));
-                  hi = glm::max(hi, glm::ivec3(i, j, k));
-                }
-        },
-        v.storage());
-    if (relevance) {
-      cellRanges(v, cmin, cmax);
-      auto& flag = out.relevantCells.flag;
-      for (std::size_t c = 0; c < flag.size(); ++c)
-        if (!flag[c] && relevance->mayContribute(cmin[c], cmax[c])) flag[c] = 1;
-    }
+    std::shared_ptr<const Volume> held;
+    if (seq.holdsFrames()) held = seq.sharedFrame(f);
+    else seq.frameInto(f, buffer);
+    const Volume& v = held ? *held : buffer;
+    std::visit([&](const auto& s) { scanFrame(s.data(), d, emptyThreshold, relevance, threads, lo, hi, &out.relevantCells.flag); },
+               v.storage());
   }
   if (lo.x <= hi.x) {
     const Box grid = gridBox(d);

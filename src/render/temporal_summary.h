@@ -16,8 +16,9 @@ struct TemporalSummary {
   // Cells whose value range may contribute at some frame (for BF-SL2's per-view pre-pass).
   CellGrid relevantCells;
 
-  // relevance: nullptr skips the cell grid.
-  static TemporalSummary scan(const Sequence& seq, double emptyThreshold, const Classifier* relevance);
+  // relevance: nullptr skips the cell grid. `threads` (0: all cores) share the planes; the
+  // summary is the same for any number.
+  static TemporalSummary scan(const Sequence& seq, double emptyThreshold, const Classifier* relevance, int threads = 0);
 };
 
 // Per-cell minimum and maximum of a volume's voxels (the 8 corners of each cell).

@@ -210,8 +210,15 @@ std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::
 }
 
 Volume Trl::decode(int t) const {
+  Volume out;
+  decodeInto(t, out);
+  return out;
+}
+
+void Trl::decodeInto(int t, Volume& out) const {
   if (t < 0 || t >= frames_) throw std::out_of_range("TRL decode of frame " + std::to_string(t));
-  Volume out(layout_.dims, layout_.type, layout_.worldFromIndex);
+  if (!(out.dims() == layout_.dims) || out.type() != layout_.type) out = Volume(layout_.dims, layout_.type, layout_.worldFromIndex);
+  out.setWorldFromIndex(layout_.worldFromIndex);
   std::visit(
       [&](const auto& d) {
         using T = typename std::decay_t<decltype(d.current)>::value_type;
@@ -223,13 +230,14 @@ Volume Trl::decode(int t) const {
         });
       },
       data_);
-  return out;
 }
 
 Sequence Trl::decodedSequence(std::shared_ptr<const Trl> trl, const std::string& name) {
   const GridLayout layout = trl->layout_;
   const int frames = trl->frames_;
-  return Sequence(name, layout, uniformTiming(frames), [trl](int t) { return trl->decode(t); });
+  Sequence s(name, layout, uniformTiming(frames), [trl](int t) { return trl->decode(t); });
+  s.setIntoReader([trl](int t, Volume& out) { trl->decodeInto(t, out); });
+  return s;
 }
 
 const void* Trl::currentData() const {

@@ -120,6 +120,8 @@ class Trl {
                                                                  std::pair<glm::ivec3, glm::ivec3>* box = nullptr);
   // The decoded frame t, without moving the cursors.
   Volume decode(int t) const;
+  // decode(t) into `out`, reusing its voxels' memory when it has the TRL's grid and type.
+  void decodeInto(int t, Volume& out) const;
   // A sequence of the decoded frames (for brute force, which must render the same data); it reads
   // through `trl`, whose cursors it does not move.
   static Sequence decodedSequence(std::shared_ptr<const Trl> trl, const std::string& name);

@@ -8,6 +8,7 @@
 
 #include "core/ascending_indices.h"
 #include "core/parallel.h"
+#include "core/uninitialized_allocator.h"
 
 namespace tvcast {
 
@@ -18,6 +19,10 @@ struct BoxAccumulator {
   void add(int i, int j, int k) {
     lo = glm::min(lo, glm::ivec3(i, j, k));
     hi = glm::max(hi, glm::ivec3(i, j, k));
+  }
+  void join(const BoxAccumulator& o) {
+    lo = glm::min(lo, o.lo);
+    hi = glm::max(hi, o.hi);
   }
   std::optional<Box> box() const {
     if (lo.x > hi.x) return std::nullopt;
@@ -36,7 +41,7 @@ struct Typed {
   TransferFunction tf;
   std::vector<std::uint8_t> inside;  // empty: no region
   TrlData<T> d;
-  std::vector<T> coded;  // decoded value at the frame being read
+  UninitializedVector<T> coded;  // decoded value at the frame being read
   // Voxels are coded and grouped in fixed chunks of kChunkVoxels (whole 64-voxel words), by the
   // threads: the TRL does not depend on their number.
   static constexpr std::size_t kChunkVoxels = std::size_t(1) << 18;
@@ -59,7 +64,7 @@ struct Typed {
   double maxErr = 0.0, sumSq = 0.0;
   // Voxel classes of the decoded values: bit 0 non-empty, bit 1 selected (a table for integers).
   std::vector<std::uint8_t> table;
-  std::vector<std::uint8_t> ever;  // classes a voxel's decoded value had at some frame
+  UninitializedVector<std::uint8_t> ever;  // classes a voxel's decoded value had at some frame
   std::int64_t selectedNow = 0;    // decoded voxels selected at the frame being read
   std::size_t selectedValues = 0;
 
@@ -119,48 +124,59 @@ struct Typed {
     ChunkStats& st = chunkOut[c];
     st = ChunkStats{};
     const std::size_t v1 = std::min(nv, (c + 1) * kChunkVoxels);
-    for (std::size_t v = c * kChunkVoxels; v < v1; ++v) {
-      if (v % kRun == 0 && v + kRun <= v1 && sameRun(x + v, coded.data() + v)) {
-        v += kRun - 1;  // most voxels do not change: a run of them is passed at once
-        continue;
-      }
-      const T cv0 = coded[v];
-      if (x[v] == cv0) continue;
-      const bool out = in && !in[v];
-      if (!restart) {
-        // Outside the region: empty, its changes are not coded, unless a shaded sample inside
-        // may read it.
-        if (out && (reach < 2 || !besideNonEmpty(x, in, v))) continue;
-        const double xv = double(x[v]), cv = double(cv0);
-        const bool small = std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
-        const bool hidden = !out && xv < thr && cv < thr && !besideNonEmpty(x, in, v);
-        if (small || hidden) {  // not coded: the decoded value stays
-          const double err = std::abs(xv - cv);
-          st.maxErr = std::max(st.maxErr, err);
-          st.sumSq += err * err;
-          continue;
-        }
-      }
-      o.voxels.push(std::uint32_t(v));
-      o.values.push_back(x[v]);
-      const std::uint8_t cls = out ? 0 : classOf(x[v]);
-      ever[v] |= cls;
-      st.selected += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(cv0) >> 1);
-      coded[v] = x[v];
+    for (std::size_t r = c * kChunkVoxels; r < v1; r += kRun) {
+      const std::size_t r1 = std::min(v1, r + kRun);
+      if (r1 - r == kRun && sameRun(x + r, coded.data() + r)) continue;  // most runs do not change
+      for (std::size_t v = r; v < r1; ++v) codeVoxel(x, in, restart, v, o, st);
     }
+  }
+
+  // codeChunk's step for one voxel v.
+  void codeVoxel(const T* x, const std::uint8_t* in, bool restart, std::size_t v, FrameChanges& o, ChunkStats& st) {
+    const T cv0 = coded[v];
+    if (x[v] == cv0) return;
+    const bool out = in && !in[v];
+    if (!restart) {
+      // Outside the region: empty, its changes are not coded, unless a shaded sample inside
+      // may read it.
+      if (out && (reach < 2 || !besideNonEmpty(x, in, v))) return;
+      const double xv = double(x[v]), cv = double(cv0);
+      const bool small = std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
+      const bool hidden = !out && xv < thr && cv < thr && !besideNonEmpty(x, in, v);
+      if (small || hidden) {  // not coded: the decoded value stays
+        const double err = std::abs(xv - cv);
+        st.maxErr = std::max(st.maxErr, err);
+        st.sumSq += err * err;
+        return;
+      }
+    }
+    o.voxels.push(std::uint32_t(v));
+    o.values.push_back(x[v]);
+    const std::uint8_t cls = out ? 0 : classOf(x[v]);
+    ever[v] |= cls;
+    st.selected += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(cv0) >> 1);
+    coded[v] = x[v];
   }
 
   void add(const T* x) {
     const std::uint8_t* in = inside.empty() ? nullptr : inside.data();
     if (t == 0) {
       d.current.assign(x, x + nv);
-      coded = d.current;
-      ever.assign(nv, 0);
-      for (std::size_t v = 0; v < nv; ++v) {
-        const std::uint8_t cls = in && !in[v] ? 0 : classOf(x[v]);
-        ever[v] = cls;
-        selectedNow += cls >> 1;
-      }
+      coded.resize(nv);  // set, and first touched, by the threads chunk by chunk
+      ever.resize(nv);
+      std::vector<std::int64_t> selected(chunks, 0);
+      forEachIndex(int(chunks), threads, [&](int ci) {
+        const std::size_t c = std::size_t(ci), v1 = std::min(nv, (c + 1) * kChunkVoxels);
+        std::int64_t n = 0;
+        for (std::size_t v = c * kChunkVoxels; v < v1; ++v) {
+          coded[v] = x[v];
+          const std::uint8_t cls = in && !in[v] ? 0 : classOf(x[v]);
+          ever[v] = cls;
+          n += cls >> 1;
+        }
+        selected[c] = n;
+      });
+      for (const std::int64_t n : selected) selectedNow += n;
     } else {
       forEachIndex(int(chunks), threads, [&](int c) { codeChunk(x, std::size_t(c)); });
       for (const ChunkStats& st : chunkOut) {
@@ -183,15 +199,32 @@ struct Typed {
   }
 
   // Index-space boxes of the voxels non-empty, and selected, at some frame.
+  // Planes by the threads, each its own boxes, joined (min and max commute: any thread count).
   void temporalBoxes(std::optional<Box>& nonEmpty, std::optional<Box>& selected) {
-    BoxAccumulator nonEmptyBox, selectedBox;
-    std::size_t voxel = 0;
-    for (int k = 0; k < dims.z; ++k)
-      for (int j = 0; j < dims.y; ++j)
-        for (int i = 0; i < dims.x; ++i, ++voxel) {
-          if (ever[voxel] & 1) nonEmptyBox.add(i, j, k);
-          if (ever[voxel] & 2) selectedBox.add(i, j, k);
+    std::vector<BoxAccumulator> nonEmptyPart(std::size_t(dims.z)), selectedPart(std::size_t(dims.z));
+    const std::size_t plane = std::size_t(dims.x) * std::size_t(dims.y);
+    forEachIndex(dims.z, threads, [&](int k) {
+      const std::uint8_t* e = ever.data() + std::size_t(k) * plane;
+      for (int j = 0; j < dims.y; ++j, e += dims.x) {
+        std::uint8_t any = 0;
+        for (int i = 0; i < dims.x; ++i) any |= e[i];
+        if (!any) continue;  // most rows of a sparse grid are empty at every frame
+        for (std::uint8_t bit : {std::uint8_t(1), std::uint8_t(2)}) {  // the row's first and last voxel of each class
+          if (!(any & bit)) continue;
+          int a = 0, b = dims.x - 1;
+          while (!(e[a] & bit)) ++a;
+          while (!(e[b] & bit)) --b;
+          BoxAccumulator& part = (bit == 1 ? nonEmptyPart : selectedPart)[std::size_t(k)];
+          part.add(a, j, k);
+          part.add(b, j, k);
         }
+      }
+    });
+    BoxAccumulator nonEmptyBox, selectedBox;
+    for (int k = 0; k < dims.z; ++k) {
+      nonEmptyBox.join(nonEmptyPart[std::size_t(k)]);
+      selectedBox.join(selectedPart[std::size_t(k)]);
+    }
     ever = {};
     coded = {};
     nonEmpty = nonEmptyBox.box();
@@ -202,6 +235,17 @@ struct Typed {
     return {c * kChunkVoxels, std::min(nv, (c + 1) * kChunkVoxels)};
   }
 
+  // Per voxel of chunk c, its coded changes (a buffer of the calling thread's, counted again by
+  // each pass that needs it rather than kept for the whole grid).
+  const std::vector<std::uint16_t>& countChanges(std::size_t c) const {
+    thread_local std::vector<std::uint16_t> n;
+    const auto range = chunkVoxels(c);
+    const std::size_t v0 = range.first;
+    n.assign(range.second - v0, 0);
+    for (int f = 1; f < nf; ++f) changes[c * std::size_t(nf) + std::size_t(f)].voxels.forEach([&](std::uint32_t v) { ++n[v - v0]; });
+    return n;
+  }
+
   // The changes grouped by voxel, frames ascending, chunk by chunk on the threads: each chunk's
   // per-voxel counts, its words' bits, ranks and code starts from 0; then (prefix sums over the
   // chunks) each chunk's first rank and code, and per chunk its codes.
@@ -210,15 +254,12 @@ struct Typed {
     d.changing.assign(words, 0);
     d.rankBase.assign(words, 0);
     d.codeBase.assign(words + 1, 0);
-    std::vector<std::vector<std::uint16_t>> count(chunks);  // per chunk, per voxel: its changes
     std::vector<std::size_t> chunkRank(chunks + 1, 0), chunkCode(chunks + 1, 0);
     forEachIndex(int(chunks), threads, [&](int ci) {
       const std::size_t c = std::size_t(ci);
       const auto range = chunkVoxels(c);  // plain variables: clang 14 cannot capture bindings
       const std::size_t v0 = range.first, v1 = range.second;
-      std::vector<std::uint16_t>& n = count[c];
-      n.assign(v1 - v0, 0);
-      for (int f = 1; f < nf; ++f) changes[c * std::size_t(nf) + std::size_t(f)].voxels.forEach([&](std::uint32_t v) { ++n[v - v0]; });
+      const std::vector<std::uint16_t>& n = countChanges(c);
       std::size_t changing = 0, codes = 0;
       for (std::size_t w = v0 / 64; w < (v1 + 63) / 64; ++w) {
         d.rankBase[w] = std::uint32_t(changing);
@@ -243,7 +284,7 @@ struct Typed {
     d.cursor.assign(changingVoxels, wide);
     d.codeValue.resize(codes);       // every code is set below
     d.codeNext.allocate(codes, wide);
-    writeCodes(count, chunkRank, chunkCode);
+    writeCodes(chunkRank, chunkCode);
     changes = {};
     stats.changingVoxels = changingVoxels;
     stats.codes = (nv - changingVoxels) + codes;
@@ -251,8 +292,7 @@ struct Typed {
 
   // Per chunk on the threads: its words' ranks and code starts made global, then per voxel its
   // frame-0 code and one code per change (the last code never ends).
-  void writeCodes(const std::vector<std::vector<std::uint16_t>>& count, const std::vector<std::size_t>& chunkRank,
-                  const std::vector<std::size_t>& chunkCode) {
+  void writeCodes(const std::vector<std::size_t>& chunkRank, const std::vector<std::size_t>& chunkCode) {
     forEachIndex(int(chunks), threads, [&](int ci) {
       const std::size_t c = std::size_t(ci);
       const auto range = chunkVoxels(c);  // plain variables: clang 14 cannot capture bindings
@@ -261,7 +301,7 @@ struct Typed {
         d.rankBase[w] += std::uint32_t(chunkRank[c]);
         d.codeBase[w] += std::uint32_t(chunkCode[c]);
       }
-      const std::vector<std::uint16_t>& n = count[c];
+      const std::vector<std::uint16_t>& n = countChanges(c);
       std::vector<std::uint32_t> fill(chunkRank[c + 1] - chunkRank[c]);  // per changing voxel: its next code
       std::size_t code = chunkCode[c], r = 0;
       for (std::size_t v = v0; v < v1; ++v)
