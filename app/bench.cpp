@@ -8,11 +8,13 @@
 #include <sstream>
 #include <thread>
 
+#include "core/large_allocator.h"
 #include "core/parallel.h"
 #include "output/animation.h"
 #include "output/view_segments.h"
 #include "render/brute_force_renderer.h"
 #include "render/renderer.h"
+#include "render/sample_kernel.h"
 
 namespace tvcast {
 
@@ -153,6 +155,8 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
   const auto t0 = Clock::now();
   const Scene data = memory.makeScene();
   out.trl_s = since(t0);
+  for (const auto& s : memory.sequences) out.voxelFrames += double(s.dims().count()) * s.frameCount();
+  out.readBandwidth_GBps = measureReadBandwidth(study.render.threads);
   const std::vector<ViewSegment> segments = viewSegments(memory, camera, 0, out.frames - 1);
   const BenchScene b{data, segments, study.render, std::size_t(study.width) * std::size_t(study.height), out.frames,
                      out.trl_s};
@@ -214,6 +218,8 @@ nlohmann::json BenchHead::toJson() const {
 nlohmann::json BenchResult::toJson() const {
   nlohmann::json j = BenchHead::toJson();
   j["trl_s"] = trl_s;
+  j["trl_voxel_frames"] = voxelFrames;
+  j["read_bandwidth_GBps"] = readBandwidth_GBps;
   j["oracle"] = {{"first_frame_s", oracle.firstFrame_s}, {"next_frames_s", oracle.nextFrames_s},
                  {"total_s", oracle.total_s}, {"changed_share", oracle.changedShare}};
   for (const auto& m : methods) {
@@ -230,8 +236,11 @@ nlohmann::json BenchResult::toJson() const {
 std::string BenchResult::table() const {
   std::ostringstream s;
   char line[256];
-  std::snprintf(line, sizeof line, "%s: %dx%d, %d frames, %d threads, TRL built in %.3f s\n", study.c_str(), width,
-                height, frames, threads, trl_s);
+  std::snprintf(line, sizeof line,
+                "%s: %dx%d, %d frames, %d threads, SIMD %s, TRL built in %.3f s (%.2f G voxel-frames/s; memory reads "
+                "%.1f GB/s)\n",
+                study.c_str(), width, height, frames, threads, sampleKernelTarget(), trl_s,
+                trl_s > 0 ? voxelFrames / trl_s * 1e-9 : 0.0, readBandwidth_GBps);
   s << line;
   s << "Method    PP (s)  First fr. (s)  next fr. (s)  gain   skipped rays  samples      = BF-SL1  recast  precision  x oracle\n";
   for (const auto& m : methods) {
@@ -255,6 +264,28 @@ std::string BenchResult::table() const {
   return s.str();
 }
 
+double measureReadBandwidth(int threads) {
+  constexpr std::size_t kBytes = std::size_t(256) << 20, kChunk = std::size_t(8) << 20;
+  std::vector<std::uint64_t, LargeAllocator<std::uint64_t>> buffer(kBytes / 8, 1);
+  const int chunks = int(kBytes / kChunk);
+  std::vector<std::uint64_t> sums(std::size_t(chunks), 0);
+  double best = 0;
+  for (int round = 0; round < 3; ++round) {
+    const auto t0 = Clock::now();
+    forEachIndex(chunks, threads, [&](int c) {
+      const std::uint64_t* p = buffer.data() + std::size_t(c) * (kChunk / 8);
+      std::uint64_t sum = 0;
+      for (std::size_t i = 0; i < kChunk / 8; ++i) sum += p[i];
+      sums[std::size_t(c)] = sum;
+    });
+    const double s = since(t0);
+    if (s > 0) best = std::max(best, double(kBytes) / s * 1e-9);
+  }
+  std::uint64_t total = 0;
+  for (std::uint64_t x : sums) total += x;
+  return total == kBytes / 8 ? best : 0.0;  // the sum keeps the reads from being optimized away
+}
+
 nlohmann::json machineInfo() {
   nlohmann::json j;
   std::ifstream cpu("/proc/cpuinfo");
@@ -265,6 +296,7 @@ nlohmann::json machineInfo() {
       break;
     }
   j["cores"] = std::thread::hardware_concurrency();
+  j["simd"] = sampleKernelTarget();
   const std::time_t now = std::time(nullptr);
   char date[32];
   std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));

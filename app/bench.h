@@ -57,6 +57,8 @@ struct BenchHead {
 
 struct BenchResult : BenchHead {
   double trl_s = 0;
+  double voxelFrames = 0;       // the TRLs' voxels times their frames, encoded in trl_s
+  double readBandwidth_GBps = 0;  // the machine's memory read bandwidth on the bench's threads, measured
   OracleTiming oracle;
   std::vector<MethodTiming> methods;
   nlohmann::json toJson() const;
@@ -67,6 +69,10 @@ struct BenchResult : BenchHead {
 // Runs every method in this process on the same decoded data (sources are read into memory first,
 // so reading them is not timed); each frame is checked against BF-SL1's.
 BenchResult runBench(const LoadedStudy& study, const BenchOptions& options);
+
+// Memory read bandwidth in GB/s on `threads` threads (0: all cores): the best of three parallel
+// reads of a 256 MiB buffer (beyond any cache), the limit of a pass that streams frames (the TRL build).
+double measureReadBandwidth(int threads);
 
 // The study with every modality's frames read into memory (so reading is not timed).
 LoadedStudy inMemory(const LoadedStudy& study);
