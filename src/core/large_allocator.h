@@ -10,7 +10,7 @@ namespace tvcast {
 // A std::allocator for the large arrays of voxels and cells: an array of kLargeBytes or more is
 // aligned to 2 MiB and marked for transparent huge pages (madvise MADV_HUGEPAGE; Linux's default
 // "madvise" mode uses them only where asked), so touching a 512^3 frame faults 64 times instead
-// of 32 768 (measured: a 134 MB frame's first fill 0.4 s against 0.1 s on the benchmark VM).
+// of 32 768 (on the benchmark VM, page faults made up most of a 134 MB frame's first fill).
 // Smaller arrays come from operator new as usual.
 inline constexpr std::size_t kLargeBytes = std::size_t(8) << 20;
 inline constexpr std::size_t kHugePage = std::size_t(2) << 20;
