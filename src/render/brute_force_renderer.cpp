@@ -58,8 +58,8 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
   frameBuffers_.resize(modalities_.size());
   for (std::size_t i = 0; i < modalities_.size(); ++i) {
     const Sequence& seq = modalities_[i].sequence;
-    if (!seq.isStatic() || frameBuffers_[i].dims().count() == 0 || !(frameBuffers_[i].dims() == seq.dims()))
-      seq.frameInto(seq.isStatic() ? 0 : frame, frameBuffers_[i]);  // a static modality's frame is read once
+    const bool read = frameBuffers_[i].dims().count() > 0;
+    if (!seq.isStatic() || !read) seq.frameInto(seq.isStatic() ? 0 : frame, frameBuffers_[i]);  // a static frame once
   }
   for (int i = 0; i < n; ++i) {
     scene.modality[i].volume = VolumeView::of(frameBuffers_[std::size_t(i)]);
