@@ -205,6 +205,15 @@ nlohmann::json timingJson(const MethodTiming& m) {
   return r;
 }
 
+double nsPerSampleThread(const MethodTiming& m, int threads) {
+  double seconds = 0, samples = 0;
+  for (const auto& f : m.frames) {
+    seconds += f.seconds;
+    samples += double(f.samples);
+  }
+  return samples > 0 ? seconds * double(std::max(1, threads)) / samples * 1e9 : 0.0;
+}
+
 BenchHead BenchHead::of(const LoadedStudy& loaded) {
   const Study& s = loaded.study;
   return {s.name, s.width, s.height, loaded.frames(), resolveThreads(s.render.threads)};
@@ -228,6 +237,9 @@ nlohmann::json BenchResult::toJson() const {
     r["precision"] = m.precision;
     r["recall"] = m.recall;
     r["vs_oracle"] = m.vsOracle;
+    const double ns = nsPerSampleThread(m, threads);
+    r["ns_per_sample_thread"] = ns;
+    r["samples_per_s_thread"] = ns > 0 ? 1e9 / ns : 0.0;
     j["methods"].push_back(r);
   }
   return j;
@@ -242,7 +254,8 @@ std::string BenchResult::table() const {
                 study.c_str(), width, height, frames, threads, sampleKernelTarget(), trl_s,
                 trl_s > 0 ? voxelFrames / trl_s * 1e-9 : 0.0, readBandwidth_GBps);
   s << line;
-  s << "Method    PP (s)  First fr. (s)  next fr. (s)  gain   skipped rays  samples      = BF-SL1  recast  precision  x oracle\n";
+  s << "Method    PP (s)  First fr. (s)  next fr. (s)  gain   skipped rays  samples      ns/sample  = BF-SL1  recast  "
+       "precision  x oracle\n";
   for (const auto& m : methods) {
     double cast = 0, all = 0, samples = 0;
     for (const auto& f : m.frames) {
@@ -250,9 +263,11 @@ std::string BenchResult::table() const {
       all += double(f.raysCast + f.raysMissed + f.raysUnchanged);
       samples += double(f.samples);
     }
-    std::snprintf(line, sizeof line, "%-8s  %6.3f  %13.4f  %12.4f  %5.3f  %11.1f%%  %11.0f  %-6s  %5.1f%%  %8.1f%%  %8.2f\n",
+    std::snprintf(line, sizeof line,
+                  "%-8s  %6.3f  %13.4f  %12.4f  %5.3f  %11.1f%%  %11.0f  %9.2f  %-6s  %5.1f%%  %8.1f%%  %8.2f\n",
                   toString(m.method).c_str(), m.preprocess_s, m.firstFrame_s, m.nextFrames_s, m.gain,
-                  all > 0 ? 100.0 * (1.0 - cast / all) : 0.0, samples, m.identical ? "yes" : "NO",
+                  all > 0 ? 100.0 * (1.0 - cast / all) : 0.0, samples, nsPerSampleThread(m, threads),
+                  m.identical ? "yes" : "NO",
                   100.0 * m.recastShare, 100.0 * m.precision, m.vsOracle);
     s << line;
   }

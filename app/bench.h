@@ -31,6 +31,9 @@ struct MethodTiming {
 
 // Sets a run's first-frame, mean next-frame and total times from its frames and preprocess_s.
 void summarizeTiming(MethodTiming& run);
+// The kernel's speed: the frames' seconds (pre-processing left out) times `threads`, over the
+// samples they took, in nanoseconds per sample per thread (0 when no sample was taken).
+double nsPerSampleThread(const MethodTiming& m, int threads);
 // A method's timing record in the benches' JSON (per-frame stats included).
 nlohmann::json timingJson(const MethodTiming& m);
 

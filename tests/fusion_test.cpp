@@ -4,6 +4,7 @@
 #include <random>
 
 #include "random_scene.h"
+#include "render/brute_force_renderer.h"
 #include "render/fusion.h"
 #include "render/ray_intervals.h"
 #include "render/renderer_factory.h"
@@ -193,4 +194,21 @@ TEST(Fusion, ModalitiesWithDifferentFramesAreRefused) {
   scene.modalities.push_back(makeModalityData(scenes::makeRandomScene(1, 3).sequence, {}));
   scene.modalities.push_back(makeModalityData(scenes::makeRandomScene(2, 4).sequence, {}));
   EXPECT_ANY_THROW(makeRenderer(scene, scenes::obliqueCamera(50, 8), RenderSettings{}));
+}
+
+TEST(Fusion, LeapingFrameBricksGivesBruteForceFramesOnMultimodalRandomScenes) {
+  for (unsigned seed = 1; seed <= 120; ++seed) {
+    const MultiScene s = makeMultiScene(seed);
+    RenderSettings rs = s.settings;
+    rs.method = Method::BfSl1;
+    BruteForceRenderer ref(s.scene, s.camera, rs), leaping(s.scene, s.camera, rs);
+    leaping.leapFrameBricks(true);
+    ref.preprocess();
+    leaping.preprocess();
+    for (int f = 0; f < s.scene.frames(); ++f) {
+      FrameStats a, b;
+      ASSERT_TRUE(ref.renderFrame(f, a) == leaping.renderFrame(f, b)) << "seed " << seed << " frame " << f;
+      ASSERT_LE(b.samples, a.samples);
+    }
+  }
 }

@@ -1,4 +1,5 @@
 #include "output/view_segments.h"
+#include "render/brute_force_renderer.h"
 #include "render/renderer_factory.h"
 
 #include <chrono>
@@ -34,13 +35,33 @@ Scene withTransferFunctions(const Scene& scene, const std::vector<TransferFuncti
 void renderSegments(const Scene& scene, const std::vector<ViewSegment>& segments, const RenderSettings& settings,
                     const FrameSink& sink, double& preprocess_s, std::vector<std::uint8_t>* casts) {
   using Clock = std::chrono::steady_clock;
+  // One-frame segments: one brute-force renderer for as long as the transfer functions stay, its
+  // temporal summary kept and only its view made again.
+  std::unique_ptr<BruteForceRenderer> single;
+  const std::vector<TransferFunction>* singleTfs = nullptr;
   for (const ViewSegment& seg : segments) {
-    RenderSettings rs = settings;
-    if (seg.first == seg.last && segments.size() > 1) rs.method = Method::BfSl1;
     const auto t0 = Clock::now();
-    auto renderer = makeRenderer(withTransferFunctions(scene, seg.tfs), seg.camera, rs);
+    std::unique_ptr<Renderer> owned;
+    Renderer* renderer = nullptr;
+    if (seg.first == seg.last && segments.size() > 1) {
+      if (single && *singleTfs == seg.tfs) {
+        single->setCamera(seg.camera);
+      } else {
+        RenderSettings rs = settings;
+        rs.method = Method::BfSl1;
+        single = std::make_unique<BruteForceRenderer>(withTransferFunctions(scene, seg.tfs), seg.camera, rs);
+        // The TRL methods leap what is inactive at the frame; brute force stays the reference.
+        single->leapFrameBricks(settings.method != Method::BfSl1 && settings.method != Method::BfSl2);
+        single->preprocess();
+        singleTfs = &seg.tfs;
+      }
+      renderer = single.get();
+    } else {
+      owned = makeRenderer(withTransferFunctions(scene, seg.tfs), seg.camera, settings);
+      owned->preprocess();
+      renderer = owned.get();
+    }
     renderer->recordCasts(casts);
-    renderer->preprocess();
     const auto t1 = Clock::now();
     preprocess_s += std::chrono::duration<double>(t1 - t0).count();
     renderer->render(seg.first, seg.last, wallClockFrames(sink, t1));

@@ -28,7 +28,10 @@ Scene withTransferFunctions(const Scene& scene, const std::vector<TransferFuncti
 
 // Renders frames first..last of `scene` with settings.method, one renderer per segment (its
 // pre-processing added to preprocess_s). A segment of one frame has nothing to predict and is cast
-// by BF-SL1 — the frames every method gives. With `casts`, the sink sees the rays cast per frame.
+// by BF-SL1 — the frames every method gives — by one renderer kept across such segments while the
+// transfer functions stay (its temporal summary made once); for the TRL methods it leaps the
+// bricks inactive at the frame (BruteForceRenderer::leapFrameBricks). With `casts`, the sink sees
+// the rays cast per frame.
 void renderSegments(const Scene& scene, const std::vector<ViewSegment>& segments, const RenderSettings& settings,
                     const FrameSink& sink, double& preprocess_s, std::vector<std::uint8_t>* casts = nullptr);
 

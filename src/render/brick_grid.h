@@ -19,6 +19,11 @@ struct BrickGrid {
   std::vector<std::uint8_t> emptyRadius;  // per brick: distance to the nearest ever-active brick, <= 255
 
   static BrickGrid build(const CellActivity& activity);
+  // emptyRadius from lastActive (bricks and lastActive set).
+  void setRadii();
+  // The same capped at 2 (a lower bound, as leaps need): 0 for the bricks ever active, 1 for
+  // those with an ever-active neighbour among their 26, else 2; on `threads` threads (0: all).
+  void setNearRadii(int threads);
 
   std::size_t brickOf(const CellPosition& c) const {
     return bricks.linear(c.i / kSize, c.j / kSize, c.k / kSize);
@@ -27,6 +32,10 @@ struct BrickGrid {
   // the current frame on: the next sample that may lie outside that cube, > k. The samples in
   // between lie inside it, with a margin for the float positions.
   int leap(const IndexRay& ray, const CellPosition& c, int k, int radius) const;
+  // The samples of r from the first to the last in a brick active at some frame >= `frame`
+  // (empty: none); those left out lie in bricks inactive from `frame` on. `voxels`: the grid the
+  // ray samples.
+  SampleRange trim(const IndexRay& ray, const Dims& voxels, SampleRange r, int frame) const;
   // One step of a caster's brick test: the sample to go on from, or -1 when sample k must be taken.
   int skipFrom(const IndexRay& ray, const CellPosition& c, int k, int frame) const {
     const std::size_t b = brickOf(c);

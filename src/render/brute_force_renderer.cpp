@@ -17,19 +17,32 @@ BruteForceRenderer::BruteForceRenderer(const Scene& scene, const Camera& camera,
   for (const auto& m : scene.modalities)
     modalities_.push_back(Modality{m.decoded, m.tf, m.region, m.sampleRegion, Classifier::forVoxels(m.tf, classifierStep(settings, m.tf.opacityUnit_mm), m.decoded.type(), m.decoded.valueRange()),
                                    ViewRays(camera, glm::inverse(m.decoded.worldFromIndex()), settings), TemporalSummary(),
-                                   settings.compositing == Compositing::Emission ? makeShader(m, camera) : nullptr});
+                                   settings.compositing == Compositing::Emission ? makeShader(m, camera) : nullptr, m});
+}
+
+void BruteForceRenderer::setCamera(const Camera& camera) {
+  for (Modality& m : modalities_) {
+    m.view = ViewRays(camera, glm::inverse(m.sequence.worldFromIndex()), settings_);
+    m.shader = settings_.compositing == Compositing::Emission ? makeShader(m.data, camera) : nullptr;
+  }
+  if (prepared_ && settings_.method == Method::BfSl2) prepareSl2();
 }
 
 void BruteForceRenderer::preprocess() {
   const bool sl2 = settings_.method == Method::BfSl2;
+  for (Modality& m : modalities_)
+    m.summary = TemporalSummary::scan(m.sequence, m.tf.emptyThreshold, sl2 ? &m.classifier : nullptr, settings_.threads);
+  if (sl2) prepareSl2();
+  prepared_ = true;
+}
+
+void BruteForceRenderer::prepareSl2() {
   const int n = int(modalities_.size());
   const Camera& cam = modalities_.front().view.camera;
   const std::size_t pixels = std::size_t(cam.width) * std::size_t(cam.height);
-  if (sl2) sl2Ranges_.assign(pixels * std::size_t(n), {});
+  sl2Ranges_.assign(pixels * std::size_t(n), {});
   for (int i = 0; i < n; ++i) {
-    Modality& m = modalities_[std::size_t(i)];
-    m.summary = TemporalSummary::scan(m.sequence, m.tf.emptyThreshold, sl2 ? &m.classifier : nullptr, settings_.threads);
-    if (!sl2) continue;
+    const Modality& m = modalities_[std::size_t(i)];
     const CellGrid& cells = m.summary.relevantCells;
     const CellGrid* region = m.region.get();
     const std::vector<SampleRange> r =
@@ -37,7 +50,19 @@ void BruteForceRenderer::preprocess() {
                      [&cells, region](std::size_t c) { return cells.at(c) && (!region || region->at(c)); });
     for (std::size_t p = 0; p < pixels; ++p) sl2Ranges_[p * std::size_t(n) + std::size_t(i)] = r[p];
   }
-  prepared_ = true;
+}
+
+void BruteForceRenderer::buildFrameBricks(int frame) const {
+  frameBricks_.resize(modalities_.size());
+  bricksFrame_.resize(modalities_.size(), -1);
+  for (std::size_t i = 0; i < modalities_.size(); ++i) {
+    const Modality& m = modalities_[i];
+    const int f = m.sequence.isStatic() ? 0 : frame;
+    if (!frameBricks_[i]) frameBricks_[i].emplace(m.sequence.dims(), m.region.get());
+    if (bricksFrame_[i] == f) continue;  // a static modality's once
+    frameBricks_[i]->build(VolumeView::of(frameBuffers_[i]), m.classifier, settings_.threads);
+    bricksFrame_[i] = f;
+  }
 }
 
 void BruteForceRenderer::render(int first, int last, const FrameSink& sink) {
@@ -46,6 +71,23 @@ void BruteForceRenderer::render(int first, int last, const FrameSink& sink) {
     const Image image = renderFrame(f, stats);
     sink(f, image, stats);
   }
+}
+
+ViewRays::PixelRect BruteForceRenderer::sl1Boxes(std::optional<Box>* boxes) const {
+  ViewRays::PixelRect reach;
+  for (std::size_t i = 0; i < modalities_.size(); ++i) {
+    std::optional<Box>& box = boxes[i] = modalities_[i].summary.nonEmptyBox;
+    if (leapFrameBricks_ && box) {
+      const std::optional<Box>& active = frameBricks_[i]->activeBox();
+      if (active && !box->intersect(*active).empty()) box = box->intersect(*active);
+      else box.reset();
+    }
+    const ViewRays::PixelRect r = modalities_[i].view.footprint(box);
+    if (r.x0 >= r.x1) continue;
+    reach = reach.x0 >= reach.x1 ? r : ViewRays::PixelRect{std::min(reach.x0, r.x0), std::min(reach.y0, r.y0),
+                                                           std::max(reach.x1, r.x1), std::max(reach.y1, r.y1)};
+  }
+  return reach;
 }
 
 Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only) const {
@@ -61,6 +103,7 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
     const bool read = frameBuffers_[i].dims().count() > 0;
     if (!seq.isStatic() || !read) seq.frameInto(seq.isStatic() ? 0 : frame, frameBuffers_[i]);  // a static frame once
   }
+  if (leapFrameBricks_) buildFrameBricks(frame);
   for (int i = 0; i < n; ++i) {
     scene.modality[i].volume = VolumeView::of(frameBuffers_[std::size_t(i)]);
     scene.modality[i].classifier = &modalities_[std::size_t(i)].classifier;
@@ -73,6 +116,8 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
   Image image(w, h);
   beginCasts(std::size_t(w) * std::size_t(h));
   const bool sl2 = settings_.method == Method::BfSl2;
+  std::optional<Box> boxes[kMaxModalities];
+  const ViewRays::PixelRect reach = sl1Boxes(boxes);
   TileStats tiles(w, h, tile);
   tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) {
     for (int y = y0; y < y1; ++y)
@@ -82,13 +127,19 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
           ++ts.raysUnchanged;
           continue;
         }
+        if (!reach.contains(x, y)) {
+          ++ts.raysMissed;
+          continue;
+        }
         SceneRay ray;
         SampleRange ranges[kMaxModalities];
         bool empty = true;
         for (int i = 0; i < n; ++i) {
           const Modality& m = modalities_[std::size_t(i)];
           ray.modality[i] = m.view.ray(x, y);
-          ranges[i] = sl2 ? sl2Ranges_[p * std::size_t(n) + std::size_t(i)] : m.view.sl1(ray.modality[i], m.summary.nonEmptyBox);
+          ranges[i] = sl2 ? sl2Ranges_[p * std::size_t(n) + std::size_t(i)] : m.view.sl1(ray.modality[i], boxes[i]);
+          if (leapFrameBricks_ && !ranges[i].empty())
+            ranges[i] = frameBricks_[std::size_t(i)]->grid().trim(ray.modality[i], m.sequence.dims(), ranges[i], 0);
           empty = empty && ranges[i].empty();
         }
         if (empty) {

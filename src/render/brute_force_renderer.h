@@ -1,8 +1,10 @@
 #pragma once
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "core/camera.h"
+#include "render/frame_bricks.h"
 #include "render/render_settings.h"
 #include "render/renderer.h"
 #include "render/scene.h"
@@ -26,6 +28,12 @@ class BruteForceRenderer : public Renderer {
   // pixels set there are cast; the others stay transparent (the benchmark's oracle). One frame at
   // a time: the frames' voxels are read into buffers the renderer keeps.
   Image renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only = nullptr) const;
+  // A new view of the same modalities: the rays, the shaders and BF-SL2's per-view ranges are
+  // made again; the temporal summary, which no view changes, is kept (preprocess() once).
+  void setCamera(const Camera& camera);
+  // With `on`, each frame's samples are taken only in the bricks active at that frame
+  // (FrameBricks): the same frames, fewer samples. View segments of one frame are cast so.
+  void leapFrameBricks(bool on) { leapFrameBricks_ = on; }
 
  private:
   struct Modality {
@@ -37,12 +45,21 @@ class BruteForceRenderer : public Renderer {
     ViewRays view;
     TemporalSummary summary;
     std::shared_ptr<const SampleShader> shader;  // nullptr: unshaded
+    ModalityData data;  // the source, for a new view's shader
   };
+  void prepareSl2();
+  void buildFrameBricks(int frame) const;  // frameBricks_ for the frame in frameBuffers_
+  // Per modality SL1's box (leaping frame bricks, only its part where some brick is active) into
+  // boxes[0 .. modalities); the pixels outside the rectangle returned miss every one.
+  ViewRays::PixelRect sl1Boxes(std::optional<Box>* boxes) const;
   RenderSettings settings_;
   FusionMode fusion_;
   int frames_;
   std::vector<Modality> modalities_;
   mutable std::vector<Volume> frameBuffers_;  // per modality, the frame being rendered (static: frame 0)
+  bool leapFrameBricks_ = false;
+  mutable std::vector<std::optional<FrameBricks>> frameBricks_;  // per modality, those of bricksFrame_
+  mutable std::vector<int> bricksFrame_;                          // -1: none built
   std::vector<SampleRange> sl2Ranges_;  // BF-SL2: pixel p, modality m at p * modalities + m
   bool prepared_ = false;
 };

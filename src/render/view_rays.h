@@ -21,8 +21,8 @@ class ViewRays {
   // settings: the step (world mm) and whether the lattice is jittered per pixel.
   ViewRays(const Camera& camera, const glm::dmat4& indexFromWorld, const RenderSettings& settings);
 
-  const Camera camera;
-  const double step_mm;
+  Camera camera;  // the view (a new view: a new ViewRays)
+  double step_mm;
 
   IndexRay ray(int x, int y) const { return jitter_ ? jittered(unjitteredRay(x, y), x, y) : unjitteredRay(x, y); }
   // The pixel's ray from the eye (perspective) or the image plane, its sample k at t = k * step.
@@ -42,6 +42,14 @@ class ViewRays {
     r.df = glm::vec3(r.d);
     return r;
   }
+  // The pixels [x0, x1) x [y0, y1) outside which no ray meets `box` (index space): the box's
+  // corners projected onto the image, with a pixel of margin; the whole image when a corner is
+  // not in front of the eye (perspective). Empty when the box is.
+  struct PixelRect {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+    bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
+  };
+  PixelRect footprint(const std::optional<Box>& box) const;
   // SL1: the samples inside the sample box (nullopt: none).
   SampleRange sl1(const IndexRay& r, const std::optional<Box>& sampleBox) const {
     return sampleBox ? samplesInBox(r, *sampleBox) : SampleRange{};

@@ -1,0 +1,287 @@
+#include <gtest/gtest.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <random>
+
+#include "phantoms.h"
+#include "random_scene.h"
+#include "render/brute_force_renderer.h"
+#include "render/frame_bricks.h"
+#include "render/sampler.h"
+#include "render/view_rays.h"
+#include "study/region.h"
+
+using namespace tvcast;
+
+namespace {
+
+struct Draw {
+  std::mt19937 rng;
+  double uni(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
+  int pick(int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); }
+};
+
+// A sparse grid of a few random blobs (values around the selection) in an empty background, up to
+// ten bricks per axis, on a rotated anisotropic grid; `frames` frames, the blobs moving.
+Sequence sparseBlobs(Draw& r, int frames) {
+  const Dims d{r.pick(2, 40), r.pick(2, 40), r.pick(1, 40)};
+  const glm::dvec3 spacing(r.uni(0.5, 2.0), r.uni(0.5, 2.0), r.uni(0.5, 2.0));
+  const glm::dmat3 dir(glm::rotate(glm::dmat4(1.0), r.uni(0, 6.283), glm::normalize(glm::dvec3(r.uni(-1, 1), r.uni(-1, 1), r.uni(-1, 1)) + 1e-3)));
+  const glm::dmat4 worldFromIndex = makeWorldFromIndex(spacing, -0.5 * glm::dvec3(d.x - 1, d.y - 1, d.z - 1) * spacing, dir);
+  const int blobs = r.pick(0, 4);
+  std::vector<glm::dvec4> blob;  // index-space centre, radius
+  for (int b = 0; b < blobs; ++b) blob.push_back({r.uni(0, d.x), r.uni(0, d.y), r.uni(0, d.z), r.uni(0.5, 6.0)});
+  const glm::dvec3 drift(r.uni(-3, 3), r.uni(-3, 3), r.uni(-3, 3));
+  std::vector<Volume> out;
+  for (int f = 0; f < frames; ++f) {
+    Volume v(d, VoxelType::UInt8, worldFromIndex);
+    for (int k = 0; k < d.z; ++k)
+      for (int j = 0; j < d.y; ++j)
+        for (int i = 0; i < d.x; ++i)
+          for (const glm::dvec4& b : blob) {
+            const double dist = glm::length(glm::dvec3(i, j, k) - glm::dvec3(b) - drift * double(f)) / b.w;
+            if (dist < 1.0) v.set(i, j, k, 255.0 - 200.0 * dist);
+          }
+    out.push_back(v);
+  }
+  return Sequence::fromFrames("blobs", std::move(out));
+}
+
+Camera randomCamera(Draw& r, const Sequence& s) {
+  const Dims d = s.dims();
+  const glm::dvec3 centre(s.worldFromIndex() * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1.0));
+  const double radius = glm::length(glm::dvec3(s.worldFromIndex() * glm::dvec4(d.x, d.y, d.z, 0.0)));
+  Camera c;
+  c.width = r.pick(8, 40);
+  c.height = r.pick(8, 40);
+  c.center = centre + glm::dvec3(r.uni(-2, 2), r.uni(-2, 2), r.uni(-2, 2));
+  const glm::dvec3 away = glm::normalize(glm::dvec3(r.uni(-1, 1), r.uni(-1, 1), r.uni(-1, 1)) + 1e-3);
+  c.eye = centre + away * radius * (r.pick(0, 4) == 0 ? r.uni(0.0, 0.3) : r.uni(0.8, 3.0));  // sometimes inside
+  c.projection = r.pick(0, 2) ? Projection::Perspective : Projection::Orthographic;
+  c.fovY_deg = r.uni(20, 90);
+  c.orthoHeight_mm = radius * r.uni(0.3, 1.5);
+  if (glm::length(glm::cross(c.center - c.eye, c.up)) < 1e-6) c.up = {1, 0, 0};
+  return c;
+}
+
+TransferFunction blobTf(Draw& r) {
+  TransferFunction tf = scenes::fireballTf();
+  tf.selection = {{r.uni(40, 150), 255}};
+  return tf;
+}
+
+// The bricks of a random activity with a few active bricks, radii set as FrameBricks sets them.
+BrickGrid randomBricks(Draw& r, const Dims& voxels) {
+  BrickGrid g;
+  const Dims c = CellGrid::cellDims(voxels);
+  constexpr int s = BrickGrid::kSize;
+  g.bricks = {(c.x + s - 1) / s, (c.y + s - 1) / s, (c.z + s - 1) / s};
+  g.lastActive.assign(g.bricks.count(), -1);
+  const double share = r.pick(0, 1) ? r.uni(0.0, 0.05) : r.uni(0.0, 0.5);
+  for (auto& a : g.lastActive) a = r.uni(0, 1) < share ? 0 : -1;
+  g.setNearRadii(1);
+  return g;
+}
+
+}  // namespace
+
+TEST(FrameBricks, EveryCellThatMayContributeLiesInAnActiveBrickInsideTheActiveBox) {
+  Draw r{std::mt19937(11)};
+  int active = 0;
+  for (int scene = 0; scene < 60; ++scene) {
+    const Sequence seq = sparseBlobs(r, 2);
+    const TransferFunction tf = blobTf(r);
+    const Classifier c = Classifier::forVoxels(tf, 1.0, VoxelType::UInt8, {0.0, 255.0});
+    std::shared_ptr<const SampleRegion> region;
+    if (r.pick(0, 1)) region = scenes::randomRegion(r.rng, glm::dvec3(0.0), 20.0).inIndexSpace(seq.worldFromIndex());
+    const ModalityData data = makeModalityData(seq, tf, 0.0, region);
+    FrameBricks bricks(seq.dims(), data.region.get());
+    for (int f = 0; f < seq.frameCount(); ++f) {
+      const Volume v = seq.frame(f);
+      const BrickGrid& g = bricks.build(VolumeView::of(v), c, r.pick(1, 3));
+      const Dims cells = CellGrid::cellDims(v.dims());
+      std::size_t o[8];
+      for (int k = 0; k < cells.z; ++k)
+        for (int j = 0; j < cells.y; ++j)
+          for (int i = 0; i < cells.x; ++i) {
+            if (data.region && !data.region->at(cells.linear(i, j, k))) continue;
+            CellGrid::corners(v.dims(), i, j, k, o);
+            float lo = 1e30f, hi = -1e30f;
+            for (std::size_t n : o) lo = std::min(lo, float(v.get(n))), hi = std::max(hi, float(v.get(n)));
+            if (!c.mayContribute(lo, hi)) continue;
+            ++active;
+            const CellPosition cp{i, j, k};
+            ASSERT_GE(g.lastActive[g.brickOf(cp)], 0) << "scene " << scene << " cell " << i << "," << j << "," << k;
+            ASSERT_TRUE(bricks.activeBox());
+            for (int corner = 0; corner < 8; ++corner) {
+              const glm::dvec3 p(i + (corner & 1), j + ((corner >> 1) & 1), k + ((corner >> 2) & 1));
+              ASSERT_TRUE(bricks.activeBox()->contains(glm::min(p, glm::dvec3(v.dims().x - 1, v.dims().y - 1, v.dims().z - 1))));
+            }
+          }
+    }
+  }
+  EXPECT_GT(active, 1000);
+}
+
+TEST(BrickGrid, TrimLeavesOutOnlySamplesInInactiveBricks) {
+  Draw r{std::mt19937(5)};
+  int trimmed = 0;
+  for (int grid = 0; grid < 200; ++grid) {
+    const Dims voxels{r.pick(2, 60), r.pick(1, 60), r.pick(2, 60)};
+    const BrickGrid g = randomBricks(r, voxels);
+    for (int n = 0; n < 40; ++n) {
+      IndexRay ray;
+      SampleRange all{r.pick(0, 50), r.pick(50, 400)};
+      if (n % 4 == 0) {
+        // Along an axis, on brick planes or a hair beside them, where a float position may fall in
+        // the brick beside the double one.
+        const int axis = r.pick(0, 2);
+        const double hair[] = {0.0, 1e-9, -1e-9, 1e-7, -1e-7, 3e-6, -3e-6};
+        for (int a = 0; a < 3; ++a) ray.o[a] = 4.0 * r.pick(0, 15) + hair[r.pick(0, 6)];
+        ray.o[axis] = r.uni(-10, 0);
+        ray.d = glm::dvec3(0.0);
+        ray.d[axis] = r.uni(0.05, 1.5) * (r.pick(0, 1) ? 1 : -1);
+        if (ray.d[axis] < 0) ray.o[axis] += 70;
+        if (r.pick(0, 1)) ray.d[(axis + 1) % 3] = hair[r.pick(0, 6)];
+      } else if (n % 4 == 1) {
+        // A tiny step far along the ray: float positions err by a good part of a step.
+        ray.o = glm::dvec3(r.uni(-20, 80), r.uni(-20, 80), r.uni(-20, 80));
+        ray.d = glm::dvec3(r.uni(-1, 1), r.uni(-1, 1), r.uni(-1, 1)) * 2e-5;
+        all = {r.pick(0, 1000000), 0};
+        all.k1 = all.k0 + 3000000;
+      } else {
+        ray.o = glm::dvec3(r.uni(-20, 80), r.uni(-20, 80), r.uni(-20, 80));
+        ray.d = glm::dvec3(r.uni(-1, 1), r.uni(-1, 1), r.uni(-1, 1)) * r.uni(0.05, 2.0);
+      }
+      ray.of = glm::vec3(ray.o);
+      ray.df = glm::vec3(ray.d);
+      const SampleRange kept = g.trim(ray, voxels, all, 0);
+      for (int k = all.k0; k <= all.k1; ++k) {
+        if (!kept.empty() && k >= kept.k0 && k <= kept.k1) continue;
+        // Long ranges: the samples next to where the kept range starts and ends.
+        if (all.k1 - all.k0 > 1000 && !kept.empty() && std::abs(k - kept.k0) > 500 && std::abs(k - kept.k1) > 500) continue;
+        if (all.k1 - all.k0 > 1000 && kept.empty() && k > all.k0 + 5000) break;
+        ++trimmed;
+        ASSERT_LT(g.lastActive[g.brickOf(locate(voxels, ray.position(k)))], 0)
+            << "grid " << grid << " ray " << n << " sample " << k << " kept " << kept.k0 << ".." << kept.k1;
+      }
+    }
+  }
+  EXPECT_GT(trimmed, 100000);
+}
+
+TEST(ViewRays, NoRayOutsideTheFootprintMeetsTheBox) {
+  Draw r{std::mt19937(3)};
+  int outside = 0;
+  for (int n = 0; n < 200; ++n) {
+    const Sequence seq = sparseBlobs(r, 1);
+    const Camera cam = randomCamera(r, seq);
+    const ViewRays view(cam, glm::inverse(seq.worldFromIndex()), RenderSettings{});
+    const Dims d = seq.dims();
+    const glm::dvec3 a(r.uni(-0.5, d.x), r.uni(-0.5, d.y), r.uni(-0.5, d.z));
+    const Box box{a, a + glm::dvec3(r.uni(0, d.x), r.uni(0, d.y), r.uni(0, d.z))};
+    const ViewRays::PixelRect rect = view.footprint(box);
+    for (int y = 0; y < cam.height; ++y)
+      for (int x = 0; x < cam.width; ++x) {
+        if (rect.contains(x, y)) continue;
+        ++outside;
+        ASSERT_TRUE(view.sl1(view.ray(x, y), box).empty()) << "case " << n << " pixel " << x << "," << y;
+      }
+  }
+  EXPECT_GT(outside, 10000);
+}
+
+TEST(BruteForce, LeapingFrameBricksGivesTheSameFramesWithFewerSamples) {
+  Draw r{std::mt19937(9)};
+  std::int64_t leapt = 0, plain = 0;
+  for (int n = 0; n < 80; ++n) {
+    const bool random = n % 2 == 0;
+    const scenes::RandomScene rs = scenes::makeRandomScene(unsigned(n) + 1000u);
+    const Sequence seq = random ? rs.sequence : sparseBlobs(r, r.pick(1, 4));
+    const TransferFunction tf = random ? rs.tf : blobTf(r);
+    const Camera cam = random ? rs.camera : randomCamera(r, seq);
+    RenderSettings settings = rs.settings;
+    settings.method = Method::BfSl1;
+    std::shared_ptr<const SampleRegion> region;
+    if (n % 3 == 0) {
+      const Dims d = seq.dims();
+      const glm::dvec3 centre(seq.worldFromIndex() * glm::dvec4((d.x - 1) / 2.0, (d.y - 1) / 2.0, (d.z - 1) / 2.0, 1));
+      region = scenes::randomRegion(r.rng, centre, 10.0).inIndexSpace(seq.worldFromIndex());
+    }
+    Scene scene;
+    scene.modalities.push_back(makeModalityData(seq, tf, 0.0, region));
+    BruteForceRenderer ref(scene, cam, settings), leaping(scene, cam, settings);
+    leaping.leapFrameBricks(true);
+    ref.preprocess();
+    leaping.preprocess();
+    for (int f = 0; f < seq.frameCount(); ++f) {
+      FrameStats a, b;
+      const Image want = ref.renderFrame(f, a), got = leaping.renderFrame(f, b);
+      ASSERT_TRUE(want == got) << "scene " << n << " frame " << f;
+      ASSERT_LE(b.samples, a.samples);
+      plain += a.samples;
+      leapt += b.samples;
+    }
+  }
+  EXPECT_LT(double(leapt), 0.7 * double(plain));  // the blobs leave most bricks inactive
+}
+
+TEST(BruteForce, ANewCameraGivesTheFramesOfANewRenderer) {
+  const Sequence seq = makeMovingball(32, 3);
+  Scene scene;
+  scene.modalities.push_back(makeModalityData(seq, scenes::fireballTf()));
+  RenderSettings settings;
+  for (Method m : {Method::BfSl1, Method::BfSl2}) {
+    settings.method = m;
+    BruteForceRenderer kept(scene, scenes::obliqueCamera(90, 24), settings);
+    kept.preprocess();
+    Camera turned = scenes::obliqueCamera(90, 24);
+    turned.eye = glm::dvec3(turned.eye.y, -turned.eye.x, turned.eye.z);
+    kept.setCamera(turned);
+    BruteForceRenderer fresh(scene, turned, settings);
+    fresh.preprocess();
+    FrameStats a, b;
+    EXPECT_TRUE(kept.renderFrame(2, a) == fresh.renderFrame(2, b)) << toString(m);
+    EXPECT_EQ(a.samples, b.samples);
+  }
+}
+
+TEST(BrickGrid, ALeapPassesOnlySamplesInInactiveBricks) {
+  Draw r{std::mt19937(8)};
+  int passed = 0;
+  for (int grid = 0; grid < 200; ++grid) {
+    const Dims voxels{r.pick(2, 60), r.pick(1, 60), r.pick(2, 60)};
+    BrickGrid g = randomBricks(r, voxels);
+    if (grid % 2) g.setRadii();  // the full distance transform, as the TRL methods' grids have
+    for (int n = 0; n < 40; ++n) {
+      IndexRay ray;
+      const double hair[] = {0.0, 1e-9, -1e-9, 1e-7, -1e-7, 3e-6, -3e-6};
+      if (n % 2 == 0) {  // along an axis, on brick planes or a hair beside them
+        const int axis = r.pick(0, 2);
+        for (int a = 0; a < 3; ++a) ray.o[a] = 4.0 * r.pick(0, 15) + hair[r.pick(0, 6)];
+        ray.o[axis] = r.uni(-10, 0);
+        ray.d = glm::dvec3(0.0);
+        ray.d[axis] = r.uni(0.05, 1.5);
+        if (r.pick(0, 1)) ray.d[(axis + 1) % 3] = hair[r.pick(0, 6)];
+      } else {
+        ray.o = glm::dvec3(r.uni(-20, 80), r.uni(-20, 80), r.uni(-20, 80));
+        ray.d = glm::dvec3(r.uni(-1, 1), r.uni(-1, 1), r.uni(-1, 1)) * r.uni(0.05, 2.0);
+      }
+      ray.of = glm::vec3(ray.o);
+      ray.df = glm::vec3(ray.d);
+      for (int k = 0; k < 400;) {
+        const CellPosition c = locate(voxels, ray.position(k));
+        const int to = g.skipFrom(ray, c, k, 0);
+        if (to < 0) {
+          ++k;
+          continue;
+        }
+        for (int q = k + 1; q < std::min(to, 400); ++q, ++passed)
+          ASSERT_LT(g.lastActive[g.brickOf(locate(voxels, ray.position(q)))], 0)
+              << "grid " << grid << " ray " << n << " leap " << k << " -> " << to << " sample " << q;
+        k = to;
+      }
+    }
+  }
+  EXPECT_GT(passed, 100000);
+}
