@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "output/view_segments.h"
+#include "render/renderer_factory.h"
 #include "phantoms.h"
 #include "random_scene.h"
 
@@ -69,5 +70,35 @@ TEST(ViewSegments, EveryMethodEqualsBruteForceWhenTheViewOrTransferFunctionChang
       for (std::size_t f = 0; f < ref.images.size(); ++f)
         EXPECT_TRUE(got.images[f] == ref.images[f]) << toString(m) << " orbit " << orbit << " frame " << f;
     }
+  }
+}
+
+TEST(ViewSegments, ARunThatComesBackToATransferFunctionReusesItsActivity) {
+  LoadedStudy d = fireballStudy(9);
+  TransferFunction other = scenes::fireballTf();
+  other.selection = {{150, 255}};
+  d.tfChanges[0].push_back({3, other});
+  d.tfChanges[0].push_back({6, scenes::fireballTf()});
+  const Camera cam = scenes::obliqueCamera(60, 20);
+  const Scene scene = d.makeScene();
+  const auto segments = viewSegments(d, cam, 0, 8);
+  ASSERT_EQ(segments.size(), 3u);
+  for (Method m : {Method::CohSl1, Method::CohSl2, Method::CohSl3, Method::Simul}) {
+    RenderSettings rs;
+    rs.method = m;
+    rs.step_mm = 0.7;
+    ActivityCache cache;
+    std::vector<Image> kept, fresh;
+    for (const ViewSegment& s : segments) {
+      const Scene run = withTransferFunctions(scene, s.tfs);
+      auto a = makeRenderer(run, s.camera, rs, &cache), b = makeRenderer(run, s.camera, rs);
+      a->preprocess();
+      b->preprocess();
+      a->render(s.first, s.last, [&](int, const Image& im, const FrameStats&) { kept.push_back(im); });
+      b->render(s.first, s.last, [&](int, const Image& im, const FrameStats&) { fresh.push_back(im); });
+    }
+    EXPECT_EQ(cache.builds(), 2) << toString(m);  // the first transfer function's, and the other's
+    ASSERT_EQ(kept.size(), fresh.size());
+    for (std::size_t f = 0; f < kept.size(); ++f) EXPECT_TRUE(kept[f] == fresh[f]) << toString(m) << " frame " << f;
   }
 }

@@ -38,6 +38,7 @@ void renderSegments(const Scene& scene, const std::vector<ViewSegment>& segments
   // One-frame segments: one brute-force renderer for as long as the transfer functions stay, its
   // temporal summary kept and only its view made again.
   std::unique_ptr<BruteForceRenderer> single;
+  ActivityCache activities;  // the TRL methods' cell activity per transfer function
   const std::vector<TransferFunction>* singleTfs = nullptr;
   for (const ViewSegment& seg : segments) {
     const auto t0 = Clock::now();
@@ -57,7 +58,7 @@ void renderSegments(const Scene& scene, const std::vector<ViewSegment>& segments
       }
       renderer = single.get();
     } else {
-      owned = makeRenderer(withTransferFunctions(scene, seg.tfs), seg.camera, settings);
+      owned = makeRenderer(withTransferFunctions(scene, seg.tfs), seg.camera, settings, &activities);
       owned->preprocess();
       renderer = owned.get();
     }

@@ -11,6 +11,9 @@ CoherentModality::CoherentModality(const ModalityData& data, const Camera& camer
       sampleRegion(data.sampleRegion),
       classifier(Classifier::forVoxels(data.tf, classifierStep(settings, data.tf.opacityUnit_mm), data.decoded.type(), data.decoded.valueRange())),
       view(camera, glm::inverse(data.trl->layout().worldFromIndex), settings),
+      tf(data.tf),
+      activity(std::make_shared<CellActivity>()),
+      bricks(std::make_shared<BrickGrid>()),
       shader(settings.compositing == Compositing::Emission ? makeShader(data, camera) : nullptr) {}
 
 CoherentModel::CoherentModel(const Scene& scene, const Camera& camera, const RenderSettings& settings)
@@ -19,16 +22,23 @@ CoherentModel::CoherentModel(const Scene& scene, const Camera& camera, const Ren
   for (const auto& m : scene.modalities) modalities.emplace_back(m, camera, settings);
 }
 
-void CoherentModel::prepare(bool withBricks) {
-  for (auto& m : modalities) {
+void CoherentModel::prepare(bool withBricks, ActivityCache* cache) {
+  for (std::size_t i = 0; i < modalities.size(); ++i) {
+    CoherentModality& m = modalities[i];
     const Box grid = gridBox(m.trl->dims());
     m.sampleBox.reset();
     if (m.trl->nonEmptyVoxels()) m.sampleBox = sampleBoxAround(*m.trl->nonEmptyVoxels(), grid.lo, grid.hi);
     if (frames == 1) continue;  // one frame: cast once, nothing to predict (no cell activity)
     // A shaded time-varying modality's samples read the 4^3 voxels around their cell.
     const int stencil = m.shader && m.trl->frames() > 1 ? 1 : 0;
-    m.activity = CellActivity::build(*m.trl, m.classifier, m.region.get(), frames, threads_, stencil);
-    if (withBricks) m.bricks = BrickGrid::build(m.activity);
+    ActivityCache::Entry own;
+    ActivityCache::Entry& e = cache ? cache->at(int(i), m.tf, stencil) : own;
+    if (!e.activity)
+      e.activity = std::make_shared<CellActivity>(
+          CellActivity::build(*m.trl, m.classifier, m.region.get(), frames, threads_, stencil));
+    if (withBricks && !e.bricks) e.bricks = std::make_shared<BrickGrid>(BrickGrid::build(*e.activity));
+    m.activity = e.activity;
+    if (withBricks) m.bricks = e.bricks;
   }
   prepared_ = true;
 }
@@ -36,7 +46,7 @@ void CoherentModel::prepare(bool withBricks) {
 void CoherentModel::seek(int t) {
   for (auto& m : modalities) {
     if (m.trl->frames() > 1) m.trl->seek(t);
-    if (frames > 1) m.activity.seek(t);
+    if (frames > 1) m.activity->seek(t);
   }
 }
 
@@ -49,8 +59,8 @@ SceneSampler CoherentModel::sampler(bool withBricks) const {
     ModalitySampler& o = s.modality[i];
     o.volume = VolumeView{m.trl->currentData(), m.trl->type(), m.trl->dims()};
     o.classifier = &m.classifier;
-    o.activity = &m.activity;
-    o.bricks = withBricks ? &m.bricks : nullptr;
+    o.activity = m.activity.get();
+    o.bricks = withBricks ? m.bricks.get() : nullptr;
     o.region = m.region.get();
     o.sampleRegion = m.sampleRegion.get();
     o.shader = m.shader.get();

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "render/activity_cache.h"
 #include "render/brick_grid.h"
 #include "render/render_settings.h"
 #include "render/renderer.h"
@@ -25,8 +26,9 @@ struct CoherentModality {
   Classifier classifier;
   ViewRays view;
   std::optional<Box> sampleBox;  // index space; nullopt: never non-empty
-  CellActivity activity;
-  BrickGrid bricks;
+  TransferFunction tf;
+  std::shared_ptr<CellActivity> activity;  // shared with an ActivityCache when given one
+  std::shared_ptr<BrickGrid> bricks;
   std::shared_ptr<const SampleShader> shader;  // nullptr: unshaded
 };
 
@@ -35,8 +37,10 @@ struct CoherentModel {
   CoherentModel(const Scene& scene, const Camera& camera, const RenderSettings& settings);
 
   // The method's pre-processing: sample boxes, cell activity and, with `withBricks`, brick grids
-  // (a study of one frame needs no activity: its only frame is cast without prediction).
-  void prepare(bool withBricks);
+  // (a study of one frame needs no activity: its only frame is cast without prediction). With a
+  // cache, the activities and grids it holds for these transfer functions are taken from it, and
+  // those built are left in it.
+  void prepare(bool withBricks, ActivityCache* cache = nullptr);
   bool prepared() const { return prepared_; }
   // Moves every time-varying modality's TRL and activity cursor to frame t (static ones stay).
   void seek(int t);

@@ -8,21 +8,22 @@
 
 namespace tvcast {
 
-CoherentRenderer::CoherentRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings)
-    : model_(scene, camera, settings), settings_(settings) {
+CoherentRenderer::CoherentRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings,
+                                   ActivityCache* cache)
+    : model_(scene, camera, settings), cache_(cache), settings_(settings) {
   if (settings.method != Method::CohSl1 && settings.method != Method::CohSl2 && settings.method != Method::CohSl3)
     throw std::invalid_argument("CoherentRenderer renders coh-sl1, coh-sl2 and coh-sl3 only");
 }
 
 void CoherentRenderer::preprocess() {
-  model_.prepare(settings_.method == Method::CohSl3);
+  model_.prepare(settings_.method == Method::CohSl3, cache_);
   const int w = model_.camera().width, h = model_.camera().height, n = model_.count();
   std::vector<std::vector<SampleRange>> sl2;  // per modality, per pixel
   if (settings_.method == Method::CohSl2 && model_.frames > 1)
     for (int m = 0; m < n; ++m) {
       const CoherentModality& mod = model_.modalities[std::size_t(m)];
-      sl2.push_back(sl2Intervals(mod.view, mod.sampleBox, mod.trl->dims(), mod.activity.cells, settings_,
-                                 [&mod](std::size_t c) { return mod.activity.everActive(c); }));
+      sl2.push_back(sl2Intervals(mod.view, mod.sampleBox, mod.trl->dims(), mod.activity->cells, settings_,
+                                 [&mod](std::size_t c) { return mod.activity->everActive(c); }));
     }
   // Pixel (x, y)'s ranges into out[0..n); false when all are empty.
   auto rangesAt = [&](int x, int y, SampleRange* out) {

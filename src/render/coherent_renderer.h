@@ -21,14 +21,16 @@ namespace tvcast {
 // the same as at the last cast).
 class CoherentRenderer : public Renderer {
  public:
-  CoherentRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings);
+  // With `cache`, the cell activity and brick grids are taken from it or left in it (ActivityCache).
+  CoherentRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings, ActivityCache* cache = nullptr);
   void preprocess() override;
   void render(int first, int last, const FrameSink& sink) override;
 
  private:
   void castDueRays(int t, bool plain, TBuffer& tbuf, Image& image, TileStats& tiles);
 
-  CoherentModel model_;  // bricks for Coh-SL3 only
+  CoherentModel model_;
+  ActivityCache* cache_ = nullptr;  // bricks for Coh-SL3 only
   RenderSettings settings_;
   Footprint footprint_;                  // the pixels whose SL1 (SL2) interval list is not empty
   std::vector<SampleRange> baseRanges_;  // footprint slot s, modality m at s * modalities + m: SL1 or SL2

@@ -6,14 +6,15 @@
 
 namespace tvcast {
 
-std::unique_ptr<Renderer> makeRenderer(const Scene& scene, const Camera& camera, const RenderSettings& s) {
+std::unique_ptr<Renderer> makeRenderer(const Scene& scene, const Camera& camera, const RenderSettings& s,
+                                       ActivityCache* cache) {
   switch (s.method) {
     case Method::BfSl1:
     case Method::BfSl2: return std::make_unique<BruteForceRenderer>(scene, camera, s);
     case Method::CohSl1:
     case Method::CohSl2:
-    case Method::CohSl3: return std::make_unique<CoherentRenderer>(scene, camera, s);
-    case Method::Simul: return std::make_unique<SimulRenderer>(scene, camera, s);
+    case Method::CohSl3: return std::make_unique<CoherentRenderer>(scene, camera, s, cache);
+    case Method::Simul: return std::make_unique<SimulRenderer>(scene, camera, s, cache);
   }
   return nullptr;
 }

@@ -14,12 +14,13 @@
 
 namespace tvcast {
 
-SimulRenderer::SimulRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings)
-    : model_(scene, camera, settings), settings_(settings) {
+SimulRenderer::SimulRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings,
+                             ActivityCache* cache)
+    : model_(scene, camera, settings), cache_(cache), settings_(settings) {
   if (settings.method != Method::Simul) throw std::invalid_argument("SimulRenderer renders simul only");
 }
 
-void SimulRenderer::preprocess() { model_.prepare(true); }
+void SimulRenderer::preprocess() { model_.prepare(true, cache_); }
 
 namespace {
 

@@ -18,7 +18,8 @@ namespace tvcast {
 // change, bit for bit.
 class SimulRenderer : public Renderer {
  public:
-  SimulRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings);
+  // With `cache`, the cell activity and brick grids are taken from it or left in it (ActivityCache).
+  SimulRenderer(const Scene& scene, const Camera& camera, const RenderSettings& settings, ActivityCache* cache = nullptr);
   void preprocess() override;
   // Runs the spans frame by frame, handing each frame to `sink` as soon as it is final.
   void render(int first, int last, const FrameSink& sink) override;
@@ -27,6 +28,7 @@ class SimulRenderer : public Renderer {
   // Every frame cast in full without prediction (when most cells change at most frames).
   void renderPlain(int first, int last, const FrameSink& sink);
   CoherentModel model_;
+  ActivityCache* cache_ = nullptr;
   RenderSettings settings_;
 };
 
