@@ -26,6 +26,7 @@ if(TVCAST_FUZZ)
 endif()
 
 find_package(Threads REQUIRED)
+find_package(TBB REQUIRED)  # oneTBB: the parallel loops (src/core/parallel.cpp)
 find_package(ZLIB REQUIRED)
 find_package(glm REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -60,7 +61,7 @@ find_library(ZSTD_LIBRARY zstd REQUIRED)
 file(GLOB_RECURSE TVCAST_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(tvcast_core STATIC ${TVCAST_CORE_SOURCES})
 target_include_directories(tvcast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(tvcast_core PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads
+target_link_libraries(tvcast_core PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads TBB::tbb
   PRIVATE tvcast_oiio ${ZSTD_LIBRARY} hwy::hwy)
 target_include_directories(tvcast_core PRIVATE ${ZSTD_INCLUDE_DIR})
 target_compile_options(tvcast_core PRIVATE ${TVCAST_WARNINGS})

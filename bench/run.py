@@ -347,6 +347,50 @@ def out_of_core_section(out, large):
     return r
 
 
+def peak_rss_mib(args):
+    """Runs tvcast in a child process of its own and returns its peak resident memory in MiB."""
+    code = ("import resource, subprocess, sys; p = subprocess.run(sys.argv[1:], capture_output=True); "
+            "sys.exit(p.returncode) if p.returncode else print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+    t = time.time()
+    p = subprocess.run(["/usr/bin/python3", "-c", code, TVCAST] + args, capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit("scripts/bench: tvcast %s failed (%d)" % (" ".join(args), p.returncode))
+    log("  tvcast %s  (%.1f s, peak RSS measured)" % (" ".join(args), time.time() - t))
+    return int(p.stdout.strip()) / 1024.0
+
+
+def large_in_core_section(out):
+    """movingball 512^3 x 10 frames in core: the TRL build against memory bandwidth, each method's own
+    pre-processing, its frames against BF-SL1's, and `tvcast render`'s peak RSS."""
+    log("In core, 512^3")
+    study = os.path.join(ROOT, "bench", "studies", "movingball-512-10f.json")
+    b = bench(study, out, "movingball-512-10f")
+    trl, vf = b["trl_s"], b["trl_voxel_frames"]
+    frames_bf = None
+    rows = []
+    for m in b["methods"]:
+        fr = m["total_s"] - m["preprocess_s"]
+        frames_bf = frames_bf if frames_bf is not None else fr
+        rows.append([m["method"], "%.3f" % (m["preprocess_s"] - trl), "%.3f" % fr, "%.2f" % (fr / frames_bf),
+                     "%.3f" % m["total_s"], "%.3f" % m["gain"], "%.2f" % m["ns_per_sample_thread"],
+                     "yes" if m["identical_to_bf_sl1"] else "NO"])
+    rss = []
+    frame_bytes = 512 ** 3  # one 8-bit frame
+    for method in ("bf-sl1", "coh-sl3"):
+        mib = peak_rss_mib(["render", study, "--method", method, "--out", os.path.join(out, "render-512", method), "--no-gif"])
+        rss.append([method, "%.0f MiB" % mib])
+    return ["## In core, movingball 512³ × 10 frames (400x400)", "",
+            "`tvcast bench bench/studies/movingball-512-10f.json` (sources in memory). The TRL build, which every method "
+            "pays, took %.3f s: %.2f G voxel-frames per second on %d threads; the machine reads memory at %.1f GB/s "
+            "(measured in the same run, the limit of a pass that streams the frames: %.1f GB of 8-bit frames here). "
+            "Own PP: the method's pre-processing beyond the TRL." % (trl, vf / trl * 1e-9 if trl > 0 else 0, b["threads"],
+                                                                    b["read_bandwidth_GBps"], vf * 1e-9), "",
+            md_table(["method", "own PP (s)", "frames (s)", "frames / BF-SL1's", "total (s)", "gain", "ns/sample/thread",
+                      "= BF-SL1"], rows), "",
+            "Peak resident memory of `tvcast render` on this study (frames of %.0f MiB each):" % (frame_bytes / 2**20), "",
+            md_table(["method", "peak RSS"], rss), ""]
+
+
 def md_table(header, rows):
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
@@ -463,9 +507,14 @@ def main():
                      " / ".join("%.2f" % v for v in PAPER_TABLE1[x["study"]]) if x["study"] in PAPER_TABLE1 else "—"]
                     for x in t1]), ""]
     r += ["## Table 2 — fireball (%dx%d, %d frames)" % (fb["width"], fb["height"], fb["frames"]), "",
-          md_table(["method", "PP (s)", "first fr. (s)", "next fr. (s)", "gain", "paper PP / first / next", "paper gain"],
+          "ns/sample: the frames' time times the threads over the samples taken, per thread (the sampling kernel's "
+          "speed, and for the coherent methods their per-ray and per-sample bookkeeping too); SIMD target %s." %
+          fb["machine"].get("simd", "?"), "",
+          md_table(["method", "PP (s)", "first fr. (s)", "next fr. (s)", "gain", "ns/sample", "paper PP / first / next",
+                    "paper gain"],
                    [[m["method"], "%.3f" % m["preprocess_s"], "%.4f" % m["first_frame_s"], "%.4f" % m["next_frames_s"],
-                     "%.3f" % m["gain"], " / ".join("%.2f" % v for v in PAPER_TABLE2[m["method"]][:3]),
+                     "%.3f" % m["gain"], "%.2f" % m.get("ns_per_sample_thread", 0.0),
+                     " / ".join("%.2f" % v for v in PAPER_TABLE2[m["method"]][:3]),
                      "%.2f" % PAPER_TABLE2[m["method"]][3]] for m in fb["methods"]]), ""]
     r += ["## Table 3 — gain per method per dataset (total animation time relative to BF-SL1)", "",
           md_table(["method"] + list(gains) + ["paper fireball", "paper multiball", "paper MR-SPECT"],
@@ -527,12 +576,16 @@ def main():
         rows.append(row)
     r += [md_table(["scene", "what"] + METHODS, rows), "",
           "A camera or transfer function that changes cuts the animation into runs of frames with one view; each run has its "
-          "own renderer (and pre-processing), and a run of one frame is cast by brute force: nothing is left to predict.", ""]
+          "own renderer (and pre-processing), and a run of one frame is cast as brute force casts it — nothing is left to "
+          "predict — by one renderer kept across such runs; for the TRL methods it casts each ray only between its first and "
+          "last brick active at that frame. The TRL methods keep their cell activity per transfer function across runs.", ""]
     r += ["## Scaling", "",
           "![image size](charts/scaling-image.png) ![frames](charts/scaling-frames.png)", "",
           "![volume size](charts/scaling-volume.png) ![coherence](charts/scaling-coherence.png)", ""]
     for key, label in (("image", "image side"), ("frames", "frames"), ("volume", "movingball side"), ("r_coh", "voxels redrawn per frame")):
         r += [md_table([label] + METHODS, [[x] + ["%.3f" % t.get(m, float("nan")) for m in METHODS] for x, t in scaling[key]]), ""]
+    if a.large:
+        r += large_in_core_section(out)
     r += out_of_core_section(out, a.large)
     r += peers_section(out, benches["fireball"]) if a.peers else [
         "## Peers", "", "Not measured in this run: `scripts/bench --peers` builds and runs the VTK harness (`bench/peers/`).", ""]

@@ -96,11 +96,19 @@ TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
         b.count = std::uniform_int_distribution<int>(1, SampleBatch::kCapacity)(rng);
         const int k0 = std::uniform_int_distribution<int>(0, 40)(rng);
         for (int i = 0; i < b.count; ++i) b.k[i] = k0 + i * (1 + ray % 3);  // runs with gaps too
+        b.withCells = ray % 2 == 0;
         sampleBatch(g.data(), g.type, g.dims, interp, c.table(), r, b);
         bool anyVisible = false;
         for (int i = 0; i < b.count; ++i) {
           VolumeView v{g.data(), g.type, g.dims};
-          const float value = sampleView(v, locate(g.dims, r.position(b.k[i])), interp);
+          const CellPosition cp = locate(g.dims, r.position(b.k[i]));
+          const float value = sampleView(v, cp, interp);
+          if (b.withCells) {
+            const CellPosition got = b.cell(i);
+            ASSERT_TRUE(got.i == cp.i && got.j == cp.j && got.k == cp.k && sameBits(got.wx, cp.wx) &&
+                        sameBits(got.wy, cp.wy) && sameBits(got.wz, cp.wz))
+                << target << " scene " << scene << " sample " << i;
+          }
           const Rgba s = c.classify(value);
           ASSERT_TRUE(sameBits(b.value[i], value)) << target << " scene " << scene << " sample " << i;
           ASSERT_TRUE(sameBits(b.r[i], s.r) && sameBits(b.g[i], s.g) && sameBits(b.b[i], s.b) && sameBits(b.a[i], s.a))

@@ -5,6 +5,7 @@
 #include <bit>
 #include <cmath>
 #include <optional>
+#include <random>
 
 #include "classify/classifier.h"
 #include "render/renderer_factory.h"
@@ -192,4 +193,37 @@ TEST(Mip, OrderKeysKeepTheOrderOfValues) {
   ASSERT_TRUE(mipMaximum(acc, 2, v));
   EXPECT_EQ(v, -3.0f);
   EXPECT_FALSE(mipMaximum(acc, 1, v));
+}
+
+TEST(Shading, TheInlinePathForStaticNormalsGivesTheGeneralPathsBits) {
+  std::mt19937 rng(23);
+  auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  for (int n = 0; n < 20; ++n) {
+    const Dims d{int(uni(1, 9)), int(uni(1, 9)), int(uni(1, 9))};
+    Volume v(d, VoxelType::UInt8, makeWorldFromIndex(glm::dvec3(uni(0.5, 2), uni(0.5, 2), uni(0.5, 2)), glm::dvec3(0.0)));
+    for (std::size_t i = 0; i < d.count(); ++i) v.set(i, uni(0, 255));
+    TransferFunction tf;
+    TransferFunction::Shading sh;
+    sh.ambient = uni(0, 0.5);
+    sh.diffuse = uni(0.2, 1);
+    sh.specular = uni(0, 0.8);
+    sh.shininess = uni(1, 60);
+    if (n % 2) sh.light = glm::normalize(glm::dvec3(uni(-1, 1), uni(-1, 1), uni(-1, 1)) + 1e-3);
+    tf.shading = sh;
+    const SampleShader shader(tf, v.worldFromIndex(), GradientVolume::of(v, false),
+                              glm::normalize(glm::dvec3(uni(-1, 1), uni(-1, 1), uni(-1, 1)) + 1e-3));
+    for (int q = 0; q < 500; ++q) {
+      const glm::vec3 p(float(uni(-1, d.x)), float(uni(-1, d.y)), float(uni(-1, d.z)));
+      const CellPosition c = locate(d, p);
+      const float a = float(uni(0.01, 1));
+      const Rgba s{float(uni(0, 1)) * a, float(uni(0, 1)) * a, float(uni(0, 1)) * a, a};
+      const Rgba fast = shader.apply(s, v.data<std::uint8_t>(), v.type(), d, c, Interpolation::Trilinear);
+      const Rgba slow = shader.applySlow(s, v.data<std::uint8_t>(), v.type(), d, c, Interpolation::Trilinear);
+      ASSERT_TRUE(std::bit_cast<std::uint32_t>(fast.r) == std::bit_cast<std::uint32_t>(slow.r) &&
+                  std::bit_cast<std::uint32_t>(fast.g) == std::bit_cast<std::uint32_t>(slow.g) &&
+                  std::bit_cast<std::uint32_t>(fast.b) == std::bit_cast<std::uint32_t>(slow.b) &&
+                  std::bit_cast<std::uint32_t>(fast.a) == std::bit_cast<std::uint32_t>(slow.a))
+          << "case " << n << " sample " << q;
+    }
+  }
 }

@@ -1,12 +1,14 @@
 #include "core/parallel.h"
 
 #include <algorithm>
-#include <atomic>
-#include <condition_variable>
-#include <exception>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <thread>
-#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 namespace tvcast {
 
@@ -17,75 +19,17 @@ int resolveThreads(int threads) {
 
 namespace {
 
-// Workers kept for the process: a parallel loop costs a wake-up instead of starting threads, which
-// matters for the many small loops of out-of-core rendering (one per block and frame). One loop
-// at a time uses them; a loop started while they are busy (another thread's, or one nested in a
-// tile) runs its tiles on the calling thread.
-class WorkerPool {
- public:
-  static WorkerPool& instance() {
-    static WorkerPool pool;
-    return pool;
-  }
-  // Runs job() on `helpers` workers besides the caller's own call; false when the pool is busy.
-  bool run(int helpers, const std::function<void()>& job) {
-    std::unique_lock busy(busy_, std::try_to_lock);
-    if (!busy.owns_lock() || inWorker_) return false;
-    {
-      std::lock_guard lock(m_);
-      while (int(workers_.size()) < helpers) workers_.emplace_back([this, i = int(workers_.size())] { loop(i); });
-      job_ = &job;
-      helpers_ = helpers;
-      pending_ = helpers;
-      ++generation_;
-    }
-    wake_.notify_all();
-    job();
-    std::unique_lock lock(m_);
-    done_.wait(lock, [&] { return pending_ == 0; });
-    job_ = nullptr;
-    return true;
-  }
-  ~WorkerPool() {
-    {
-      std::lock_guard lock(m_);
-      stop_ = true;
-    }
-    wake_.notify_all();
-    for (auto& t : workers_) t.join();
-  }
-
- private:
-  void loop(int index) {
-    inWorker_ = true;
-    std::uint64_t seen = 0;
-    for (;;) {
-      const std::function<void()>* job = nullptr;
-      {
-        std::unique_lock lock(m_);
-        wake_.wait(lock, [&] { return stop_ || (generation_ != seen && index < helpers_); });
-        if (stop_) return;
-        seen = generation_;
-        job = job_;
-      }
-      (*job)();
-      std::lock_guard lock(m_);
-      if (--pending_ == 0) done_.notify_one();
-    }
-  }
-
-  std::mutex busy_;  // held by the loop using the pool
-  std::mutex m_;
-  std::condition_variable wake_, done_;
-  std::vector<std::thread> workers_;
-  const std::function<void()>* job_ = nullptr;
-  int helpers_ = 0, pending_ = 0;
-  std::uint64_t generation_ = 0;
-  bool stop_ = false;
-  static thread_local bool inWorker_;
-};
-
-thread_local bool WorkerPool::inWorker_ = false;
+// oneTBB's arena of n threads (the caller's included), one per thread count for the process: a
+// loop then costs a hand-over to threads already running, which matters for the many small loops
+// of out-of-core rendering. Loops nested in a loop's items share its threads (work stealing).
+tbb::task_arena& arenaOf(int n) {
+  static std::mutex m;
+  static std::map<int, std::unique_ptr<tbb::task_arena>> arenas;
+  std::lock_guard lock(m);
+  auto& a = arenas[n];
+  if (!a) a = std::make_unique<tbb::task_arena>(n);
+  return *a;
+}
 
 }  // namespace
 
@@ -93,24 +37,22 @@ void forEachTile(int width, int height, int tileSize, int threads,
                  const std::function<void(int, int, int, int)>& fn) {
   const int tx = (width + tileSize - 1) / tileSize, ty = (height + tileSize - 1) / tileSize;
   const int tiles = tx * ty;
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex errorMutex;
-  const std::function<void()> worker = [&] {
-    for (int t = next++; t < tiles; t = next++) {
-      const int x0 = (t % tx) * tileSize, y0 = (t / tx) * tileSize;
-      try {
-        fn(x0, y0, std::min(x0 + tileSize, width), std::min(y0 + tileSize, height));
-      } catch (...) {
-        std::lock_guard lock(errorMutex);
-        if (!error) error = std::current_exception();
-        next = tiles;
-      }
-    }
+  auto tile = [&](int t) {
+    const int x0 = (t % tx) * tileSize, y0 = (t / tx) * tileSize;
+    fn(x0, y0, std::min(x0 + tileSize, width), std::min(y0 + tileSize, height));
   };
   const int n = std::min(resolveThreads(threads), std::max(tiles, 1));
-  if (n <= 1 || !WorkerPool::instance().run(n - 1, worker)) worker();
-  if (error) std::rethrow_exception(error);
+  if (n <= 1) {
+    for (int t = 0; t < tiles; ++t) tile(t);
+    return;
+  }
+  // One tile per task, handed out as threads come free; an exception thrown by fn cancels the
+  // rest and is rethrown here (oneTBB's rule).
+  arenaOf(n).execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& r) {
+      for (int t = r.begin(); t < r.end(); ++t) tile(t);
+    }, tbb::simple_partitioner());
+  });
 }
 
 void forEachIndex(int count, int threads, const std::function<void(int)>& fn) {

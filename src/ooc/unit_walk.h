@@ -167,7 +167,7 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
           st.lastActive[m] = k;
         }
       } else {
-        if (um.region && outsideRegion(um.region, um.sampleRegion, cellIndex(um.cells, cp[m]), ray.modality[m].position(k)))
+        if (um.region && outsideRegion(um.region, um.sampleRegion, cellIndex(um.cells, cp[m]), ray.modality[m], k))
           continue;
       }
       const float v = sampleView(VolumeView{um.data, um.type, um.voxels}, cp[m], interp);

@@ -33,6 +33,7 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
         if (!((iv->modalities >> m) & 1u)) continue;
         for (int i = 0; i < count; ++i) b[m].k[i] = k0 + i;
         b[m].count = count;
+        b[m].withCells = scene.modality[m].region || scene.modality[m].shader;  // the region's test, the shader
         fillBatch(scene.modality[m], ray.modality[m], settings.interpolation, b[m]);
       }
       // One modality, unclipped, all samples zero: each is taken and leaves the accumulator as it is.
@@ -48,10 +49,10 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
           if (!((iv->modalities >> m) & 1u)) continue;
           const ModalitySampler& ms = scene.modality[m];
           slot[m] = i;
-          if (ms.region || ms.shader) {  // the cell, for the region's test and the shader
-            const glm::vec3 p = ray.modality[m].position(k0 + i);
-            cp[m] = locate(ms.volume.dims, p);
-            if (ms.region && outsideRegion(ms.region, ms.sampleRegion, cellIndex(ms.region->cells, cp[m]), p)) continue;
+          if (b[m].withCells) {
+            cp[m] = b[m].cell(i);
+            if (ms.region && outsideRegion(ms.region, ms.sampleRegion, cellIndex(ms.region->cells, cp[m]), ray.modality[m], k0 + i))
+              continue;
           }
           taken |= ModalityMask(1u << m);
         }

@@ -90,11 +90,16 @@ HWY_INLINE VF voxelAt(const Grid& g, VI o) {
 }
 
 // sampleWith at index-space positions (x, y, z).
-HWY_INLINE VF interpolate(const Grid& g, const Dims& d, Interpolation interp, VF x, VF y, VF z) {
-  const DF df;
-  const DI di;
+struct Cells {
   VI i, j, k;
   VF wx, wy, wz;
+};
+
+HWY_INLINE VF interpolate(const Grid& g, const Dims& d, Interpolation interp, VF x, VF y, VF z, Cells& c) {
+  const DF df;
+  const DI di;
+  VI &i = c.i, &j = c.j, &k = c.k;
+  VF &wx = c.wx, &wy = c.wy, &wz = c.wz;
   locateAxis(x, hn::Set(df, float(d.x - 1)), hn::Set(di, d.x > 1 ? d.x - 2 : 0), i, wx);
   locateAxis(y, hn::Set(df, float(d.y - 1)), hn::Set(di, d.y > 1 ? d.y - 2 : 0), j, wy);
   locateAxis(z, hn::Set(df, float(d.z - 1)), hn::Set(di, d.z > 1 ? d.z - 2 : 0), k, wz);
@@ -161,8 +166,17 @@ void SampleBatchT(const void* data, VoxelType type, const Dims& d, Interpolation
   auto visible = hn::FirstN(df, 0);
   for (int s = 0; s < b.count; s += lanes) {
     const VF kf = hn::ConvertTo(df, hn::Load(di, b.k + s));  // IndexRay::position: of + float(k) * df
+    Cells c;
     const VF v = interpolate(g, d, interp, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)),
-                             hn::Add(oz, hn::Mul(kf, dz)));
+                             hn::Add(oz, hn::Mul(kf, dz)), c);
+    if (b.withCells) {
+      hn::Store(c.i, di, b.ci + s);
+      hn::Store(c.j, di, b.cj + s);
+      hn::Store(c.k, di, b.ck + s);
+      hn::Store(c.wx, df, b.wx + s);
+      hn::Store(c.wy, df, b.wy + s);
+      hn::Store(c.wz, df, b.wz + s);
+    }
     VF r, gr, bl, a;
     classify(classifier, v, r, gr, bl, a);
     hn::Store(v, df, b.value + s);

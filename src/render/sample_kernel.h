@@ -22,9 +22,14 @@ struct SampleBatch {
   alignas(64) std::int32_t k[kCapacity];  // the samples' numbers on the ray, k >= 0
   alignas(64) float value[kCapacity];     // interpolated value
   alignas(64) float r[kCapacity], g[kCapacity], b[kCapacity], a[kCapacity];  // classified, premultiplied
+  // With withCells (the caller's choice), each sample's cell as locate() gives it.
+  alignas(64) std::int32_t ci[kCapacity], cj[kCapacity], ck[kCapacity];
+  alignas(64) float wx[kCapacity], wy[kCapacity], wz[kCapacity];
   int count = 0;                          // 0 <= count <= kCapacity
+  bool withCells = false;
   bool anyVisible = false;                // some a[i] > 0, i < count
   Rgba color(int i) const { return {r[i], g[i], b[i], a[i]}; }
+  CellPosition cell(int i) const { return {ci[i], cj[i], ck[i], wx[i], wy[i], wz[i]}; }
 };
 
 // Whether the kernel can sample a grid of `d` voxels: at least 2 voxels along x, 4 in all, and
@@ -33,7 +38,7 @@ bool batchSamplable(const Dims& d);
 
 // Takes samples b.k[0 .. b.count) of `ray` in the grid `data` (voxel type `type`, dims d,
 // batchSamplable(d)): b.value[i] = sampleAt(data, d, locate(d, ray.position(k)), interp) and
-// b.(r, g, b, a)[i] = classifier.classify(b.value[i]).
+// b.(r, g, b, a)[i] = classifier.classify(b.value[i]); with b.withCells, b.cell(i) = locate(d, ray.position(k)).
 void sampleBatch(const void* data, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b);
 

@@ -99,6 +99,12 @@ SampleShader::SampleShader(const TransferFunction& tf, const glm::dmat4& worldFr
       const Lighting l = lightNormal(decodeNormal(std::uint16_t(c)), c == kFlatNormal);
       table_[c] = {l.scale, l.specular};
     }
+    const Dims& d = gradients_->dims;
+    lean_ = shaded_ && gopValue_.empty() && gradients_->magnitude.empty();
+    leanDims_ = d;
+    leanSx_ = d.x > 1 ? 1 : 0;
+    leanSy_ = d.y > 1 ? std::size_t(d.x) : 0;
+    leanSz_ = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
   }
 }
 
@@ -148,18 +154,7 @@ SampleShader::Lighting SampleShader::fromCodes(const CellPosition& c, Interpolat
       const Lit& l = t[n[(c.wx >= 0.5f ? sx : 0) + (c.wy >= 0.5f ? sy : 0) + (c.wz >= 0.5f ? sz : 0)]];
       return {l.scale, l.specular, 0.0f};
     }
-    const Lit &l000 = t[n[0]], &l100 = t[n[sx]], &l010 = t[n[sy]], &l110 = t[n[sx + sy]];
-    const Lit &l001 = t[n[sz]], &l101 = t[n[sx + sz]], &l011 = t[n[sy + sz]], &l111 = t[n[sx + sy + sz]];
-    const auto lerp = [](float a, float b, float w) { return a + w * (b - a); };
-    const auto tri = [&](float Lit::*f) {
-      const float x00 = lerp(l000.*f, l100.*f, c.wx), x10 = lerp(l010.*f, l110.*f, c.wx);
-      const float x01 = lerp(l001.*f, l101.*f, c.wx), x11 = lerp(l011.*f, l111.*f, c.wx);
-      return lerp(lerp(x00, x10, c.wy), lerp(x01, x11, c.wy), c.wz);
-    };
-    Lighting out;
-    out.scale = tri(&Lit::scale);
-    out.specular = tri(&Lit::specular);
-    return out;
+    return codesLighting(c);  // the strides are those of the grid, as here
   }
   return interpolate([&](int di, int dj, int dk) {
     const std::size_t o = base + (di ? sx : 0) + (dj ? sy : 0) + (dk ? sz : 0);
@@ -191,8 +186,8 @@ float SampleShader::gradientOpacity(float mag) const {
   return gopScale_[i - 1] + w * (gopScale_[i] - gopScale_[i - 1]);
 }
 
-Rgba SampleShader::apply(Rgba s, const void* data, VoxelType type, const Dims& d, const CellPosition& c,
-                         Interpolation interp) const {
+Rgba SampleShader::applySlow(Rgba s, const void* data, VoxelType type, const Dims& d, const CellPosition& c,
+                             Interpolation interp) const {
   Lighting l;
   if (gradients_) {
     l = fromCodes(c, interp);

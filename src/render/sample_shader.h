@@ -62,13 +62,41 @@ class SampleShader {
 
   // The classified sample s (premultiplied, non-zero) at located cell c of the frame's voxels
   // `data` (of `type`, grid d), lit and scaled by its gradient opacity.
-  Rgba apply(Rgba s, const void* data, VoxelType type, const Dims& d, const CellPosition& c, Interpolation interp) const;
+  Rgba apply(Rgba s, const void* data, VoxelType type, const Dims& d, const CellPosition& c, Interpolation interp) const {
+    return lean_ && interp == Interpolation::Trilinear ? applyLean(s, c) : applySlow(s, data, type, d, c, interp);
+  }
+  // apply() without its inline path for static normals: the general one, which the tests
+  // compare that path with.
+  Rgba applySlow(Rgba s, const void* data, VoxelType type, const Dims& d, const CellPosition& c, Interpolation interp) const;
 
  private:
   struct Lighting {
     float scale = 1.0f, specular = 0.0f;  // colour factor; specular white before opacity
     float magnitude = 0.0f;               // gradient magnitude, value units per mm
   };
+
+  // A static modality lit without gradient opacity, trilinear: the path of the shaded MR under a
+  // SPECT, inline; the same operations as applySlow's.
+  Rgba applyLean(Rgba s, const CellPosition& c) const {
+    const Lighting l = codesLighting(c);
+    const float spec = l.specular * s.a;
+    return {s.r * l.scale + spec, s.g * l.scale + spec, s.b * l.scale + spec, s.a};
+  }
+  // The lighting at trilinear cell c from the static normals' codes (no magnitude).
+  Lighting codesLighting(const CellPosition& c) const {
+    const std::uint16_t* n = gradients_->normal.data() + leanDims_.linear(c.i, c.j, c.k);
+    const Lit* t = table_.data();
+    const Lit &l000 = t[n[0]], &l100 = t[n[leanSx_]], &l010 = t[n[leanSy_]], &l110 = t[n[leanSx_ + leanSy_]];
+    const Lit &l001 = t[n[leanSz_]], &l101 = t[n[leanSx_ + leanSz_]], &l011 = t[n[leanSy_ + leanSz_]];
+    const Lit& l111 = t[n[leanSx_ + leanSy_ + leanSz_]];
+    const auto lerp = [](float a, float b, float w) { return a + w * (b - a); };
+    const float x00s = lerp(l000.scale, l100.scale, c.wx), x00p = lerp(l000.specular, l100.specular, c.wx);
+    const float x10s = lerp(l010.scale, l110.scale, c.wx), x10p = lerp(l010.specular, l110.specular, c.wx);
+    const float x01s = lerp(l001.scale, l101.scale, c.wx), x01p = lerp(l001.specular, l101.specular, c.wx);
+    const float x11s = lerp(l011.scale, l111.scale, c.wx), x11p = lerp(l011.specular, l111.specular, c.wx);
+    return {lerp(lerp(x00s, x10s, c.wy), lerp(x01s, x11s, c.wy), c.wz),
+            lerp(lerp(x00p, x10p, c.wy), lerp(x01p, x11p, c.wy), c.wz), 0.0f};
+  }
   Lighting lightNormal(const glm::vec3& n, bool flat) const;
   template <class Corner>
   Lighting interpolate(const Corner& corner, const CellPosition& c, Interpolation interp) const;
@@ -89,6 +117,9 @@ class SampleShader {
     float scale, specular;
   };
   std::vector<Lit> table_;  // static: the lighting of every normal code in this view (512 KB)
+  bool lean_ = false;        // applyLean serves: static normals, shaded, no gradient opacity
+  Dims leanDims_;
+  std::size_t leanSx_ = 0, leanSy_ = 0, leanSz_ = 0;  // the +1 corners' strides (0 on an axis of one voxel)
 };
 
 }  // namespace tvcast

@@ -75,12 +75,13 @@ inline Rgba fusedSample(const SceneSampler& scene, const Rgba* s, ModalityMask m
   else return fuseSamples(scene.fusion, s, mask);
 }
 
-// Regions (docs/exactness.md §10). Brute force: whether the sample at index-space position p, in
-// `cell` of the region's cells, lies outside the region (cells nullptr: no region).
-inline bool outsideRegion(const CellGrid* cells, const SampleRegion* region, std::size_t cell, const glm::vec3& p) {
+// Regions (docs/exactness.md §10). Brute force: whether sample k of `ray`, in `cell` of the
+// region's cells, lies outside the region (cells nullptr: no region); its position is computed
+// only in a cut cell.
+inline bool outsideRegion(const CellGrid* cells, const SampleRegion* region, std::size_t cell, const IndexRay& ray, int k) {
   if (!cells) return false;
   const std::uint8_t f = cells->flag[cell];
-  return f == kCellOutside || (f == kCellPartial && !region->contains(p));
+  return f == kCellOutside || (f == kCellPartial && !region->contains(ray.position(k)));
 }
 // The TRL methods, for a sample in a live cell (a cell outside the region is never live): whether
 // the region leaves the sample out.
@@ -117,7 +118,9 @@ inline void fillBatch(const ModalitySampler& ms, const IndexRay& ray, Interpolat
   }
   b.anyVisible = false;
   for (int i = 0; i < b.count; ++i) {
-    b.value[i] = sampleView(v, locate(v.dims, ray.position(b.k[i])), interp);
+    const CellPosition cell = locate(v.dims, ray.position(b.k[i]));
+    if (b.withCells) b.ci[i] = cell.i, b.cj[i] = cell.j, b.ck[i] = cell.k, b.wx[i] = cell.wx, b.wy[i] = cell.wy, b.wz[i] = cell.wz;
+    b.value[i] = sampleView(v, cell, interp);
     const Rgba c = ms.classifier->classify(b.value[i]);
     b.r[i] = c.r, b.g[i] = c.g, b.b[i] = c.b, b.a[i] = c.a;
     b.anyVisible = b.anyVisible || c.a > 0.0f;
