@@ -377,7 +377,8 @@ def large_in_core_section(out):
     rss = []
     frame_bytes = 512 ** 3  # one 8-bit frame
     for method in ("bf-sl1", "coh-sl3"):
-        mib = peak_rss_mib(["render", study, "--method", method, "--out", os.path.join(out, "render-512", method), "--no-gif"])
+        frames = os.path.join(ROOT, "out", "bench-render-512", method)  # the frames are not kept with the report
+        mib = peak_rss_mib(["render", study, "--method", method, "--out", frames, "--no-gif"])
         rss.append([method, "%.0f MiB" % mib])
     return ["## In core, movingball 512³ × 10 frames (400x400)", "",
             "`tvcast bench bench/studies/movingball-512-10f.json` (sources in memory). The TRL build, which every method "
