@@ -155,7 +155,7 @@ TEST(BrickGrid, TrimLeavesOutOnlySamplesInInactiveBricks) {
       }
       ray.of = glm::vec3(ray.o);
       ray.df = glm::vec3(ray.d);
-      const SampleRange kept = g.trim(ray, voxels, all, 0);
+      const SampleRange kept = g.trim(ray, all, 0);
       for (int k = all.k0; k <= all.k1; ++k) {
         if (!kept.empty() && k >= kept.k0 && k <= kept.k1) continue;
         // Long ranges: the samples next to where the kept range starts and ends.

@@ -169,7 +169,7 @@ double firstActiveS(const BrickGrid& g, const glm::dvec3& o, const glm::dvec3& d
 
 }  // namespace
 
-SampleRange BrickGrid::trim(const IndexRay& ray, const Dims& /*voxels*/, SampleRange r, int frame) const {
+SampleRange BrickGrid::trim(const IndexRay& ray, SampleRange r, int frame) const {
   if (r.empty()) return r;
   // A float position errs from the double ray by at most delta (index units), a few ulps of its
   // magnitude with a wide margin; the samples are kept from a little before the walk's find.

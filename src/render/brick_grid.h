@@ -33,9 +33,8 @@ struct BrickGrid {
   // between lie inside it, with a margin for the float positions.
   int leap(const IndexRay& ray, const CellPosition& c, int k, int radius) const;
   // The samples of r from the first to the last in a brick active at some frame >= `frame`
-  // (empty: none); those left out lie in bricks inactive from `frame` on. `voxels`: the grid the
-  // ray samples.
-  SampleRange trim(const IndexRay& ray, const Dims& voxels, SampleRange r, int frame) const;
+  // (empty: none); those left out lie in bricks inactive from `frame` on.
+  SampleRange trim(const IndexRay& ray, SampleRange r, int frame) const;
   // One step of a caster's brick test: the sample to go on from, or -1 when sample k must be taken.
   int skipFrom(const IndexRay& ray, const CellPosition& c, int k, int frame) const {
     const std::size_t b = brickOf(c);

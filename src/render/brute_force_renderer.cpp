@@ -139,7 +139,7 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
           ray.modality[i] = m.view.ray(x, y);
           ranges[i] = sl2 ? sl2Ranges_[p * std::size_t(n) + std::size_t(i)] : m.view.sl1(ray.modality[i], boxes[i]);
           if (leapFrameBricks_ && !ranges[i].empty())
-            ranges[i] = frameBricks_[std::size_t(i)]->grid().trim(ray.modality[i], m.sequence.dims(), ranges[i], 0);
+            ranges[i] = frameBricks_[std::size_t(i)]->grid().trim(ray.modality[i], ranges[i], 0);
           empty = empty && ranges[i].empty();
         }
         if (empty) {

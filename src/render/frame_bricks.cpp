@@ -112,9 +112,4 @@ void FrameBricks::setActiveBox() {
   activeBox_ = box;
 }
 
-double FrameBricks::activeShare() const {
-  const auto active = std::count(grid_.lastActive.begin(), grid_.lastActive.end(), 0);
-  return grid_.lastActive.empty() ? 0.0 : double(active) / double(grid_.lastActive.size());
-}
-
 }  // namespace tvcast

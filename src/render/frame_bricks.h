@@ -25,8 +25,6 @@ class FrameBricks {
   // on `threads` threads (0: all cores); the same for any number.
   const BrickGrid& build(const VolumeView& frame, const Classifier& classifier, int threads);
   const BrickGrid& grid() const { return grid_; }
-  // Active bricks over all bricks of the last build.
-  double activeShare() const;
   // Index space: a box holding every sample position whose cell lies in a brick active at the
   // last build's frame, with half a voxel of margin (nullopt: no brick is active).
   const std::optional<Box>& activeBox() const { return activeBox_; }
