@@ -74,8 +74,7 @@ TransferFunction blobTf(Draw& r) {
 BrickGrid randomBricks(Draw& r, const Dims& voxels) {
   BrickGrid g;
   const Dims c = CellGrid::cellDims(voxels);
-  constexpr int s = BrickGrid::kSize;
-  g.bricks = {(c.x + s - 1) / s, (c.y + s - 1) / s, (c.z + s - 1) / s};
+  g.bricks = BrickGrid::bricksOver(c);
   g.lastActive.assign(g.bricks.count(), -1);
   const double share = r.pick(0, 1) ? r.uni(0.0, 0.05) : r.uni(0.0, 0.5);
   for (auto& a : g.lastActive) a = r.uni(0, 1) < share ? 0 : -1;

@@ -12,7 +12,7 @@ namespace tvcast {
 BrickGrid BrickGrid::build(const CellActivity& a) {
   BrickGrid g;
   const Dims& c = a.cells;
-  g.bricks = {(c.x + kSize - 1) / kSize, (c.y + kSize - 1) / kSize, (c.z + kSize - 1) / kSize};
+  g.bricks = bricksOver(c);
   g.lastActive.assign(g.bricks.count(), -1);
   // The cells ever active, from their bits (the state of the others is not kept).
   for (std::size_t w = 0; w < a.everActiveBits.size(); ++w)
@@ -148,12 +148,9 @@ double firstActiveS(const BrickGrid& g, const glm::dvec3& o, const glm::dvec3& d
   for (double s = 0.0; s <= sMax;) {
     const int exit = next[0] <= next[1] && next[0] <= next[2] ? 0 : (next[1] <= next[2] ? 1 : 2);
     const std::size_t here = g.bricks.linear(idx[0], idx[1], idx[2]);
-    if (g.lastActive[here] >= frame) {
-      enterDir = entered >= 0 ? std::abs(d[entered]) : inf;
-      return s;
-    }
     // emptyRadius >= 2: no neighbour is ever active (so none at `frame`), nothing to look at.
-    if (g.emptyRadius[here] < 2 && nearActive(g, o, d, s, idx, next, exit, entered, sMax, frame, delta)) {
+    if (g.lastActive[here] >= frame ||
+        (g.emptyRadius[here] < 2 && nearActive(g, o, d, s, idx, next, exit, entered, sMax, frame, delta))) {
       enterDir = entered >= 0 ? std::abs(d[entered]) : inf;
       return s;
     }
@@ -185,8 +182,10 @@ SampleRange BrickGrid::trim(const IndexRay& ray, SampleRange r, int frame) const
   const double k0 = std::floor(double(r.k0) + s0 - 0.01 - delta / dir);
   const glm::dvec3 back = ray.o + double(r.k1) * ray.d;
   const double s1 = firstActiveS(*this, back, -ray.d, span, frame, delta, dir);
-  const double k1 = std::ceil(double(r.k1) - s1 + 0.01 + delta / dir);
-  return {std::max(r.k0, int(std::max(k0, double(r.k0)))), std::min(r.k1, int(std::min(k1, double(r.k1))))};
+  // The walk back meets the brick the walk forward met; should rounding let it pass, keep the end.
+  const double k1 = s1 == std::numeric_limits<double>::infinity() ? double(r.k1)
+                                                                 : std::ceil(double(r.k1) - s1 + 0.01 + delta / dir);
+  return {int(std::max(k0, double(r.k0))), int(std::min(k1, double(r.k1)))};
 }
 
 int leapOutOf(const IndexRay& ray, const double lo[3], const double hi[3], int k) {

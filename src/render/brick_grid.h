@@ -19,6 +19,10 @@ struct BrickGrid {
   std::vector<std::uint8_t> emptyRadius;  // per brick: distance to the nearest ever-active brick, <= 255
 
   static BrickGrid build(const CellActivity& activity);
+  // The bricks over a grid of `cells` interpolation cells (the last ones partly outside it).
+  static Dims bricksOver(const Dims& cells) {
+    return {(cells.x + kSize - 1) / kSize, (cells.y + kSize - 1) / kSize, (cells.z + kSize - 1) / kSize};
+  }
   // emptyRadius from lastActive (bricks and lastActive set).
   void setRadii();
   // The same capped at 2 (a lower bound, as leaps need): 0 for the bricks ever active, 1 for

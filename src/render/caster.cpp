@@ -26,6 +26,7 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
   const int n = kSingle<T0> ? 1 : scene.count;
   RayIntervals intervals(ranges, n, settings.step_mm);
   SampleBatch b[kSlots<T0>];
+  for (int m = 0; m < n; ++m) b[m].withCells = scene.modality[m].region || scene.modality[m].shader;  // their cells
   while (const auto iv = intervals.next()) {
     for (int k0 = iv->samples.k0; k0 <= iv->samples.k1; k0 += kBatch) {
       const int count = std::min(kBatch, iv->samples.k1 - k0 + 1);
@@ -33,7 +34,6 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
         if (!((iv->modalities >> m) & 1u)) continue;
         for (int i = 0; i < count; ++i) b[m].k[i] = k0 + i;
         b[m].count = count;
-        b[m].withCells = scene.modality[m].region || scene.modality[m].shader;  // the region's test, the shader
         fillBatch(scene.modality[m], ray.modality[m], settings.interpolation, b[m]);
       }
       // One modality, unclipped, all samples zero: each is taken and leaves the accumulator as it is.

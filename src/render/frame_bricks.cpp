@@ -58,7 +58,7 @@ void classifyPlane(const T* v, const Dims& d, const Dims& bricks, int bk, const 
 
 FrameBricks::FrameBricks(const Dims& voxels, const CellGrid* region) : voxels_(voxels) {
   const Dims cells = CellGrid::cellDims(voxels);
-  grid_.bricks = {(cells.x + kSize - 1) / kSize, (cells.y + kSize - 1) / kSize, (cells.z + kSize - 1) / kSize};
+  grid_.bricks = BrickGrid::bricksOver(cells);
   grid_.lastActive.assign(grid_.bricks.count(), -1);
   if (!region) return;
   inRegion_.assign(grid_.bricks.count(), 0);

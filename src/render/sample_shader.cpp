@@ -101,10 +101,9 @@ SampleShader::SampleShader(const TransferFunction& tf, const glm::dmat4& worldFr
     }
     const Dims& d = gradients_->dims;
     lean_ = shaded_ && gopValue_.empty() && gradients_->magnitude.empty();
-    leanDims_ = d;
-    leanSx_ = d.x > 1 ? 1 : 0;
-    leanSy_ = d.y > 1 ? std::size_t(d.x) : 0;
-    leanSz_ = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
+    sx_ = d.x > 1 ? 1 : 0;
+    sy_ = d.y > 1 ? std::size_t(d.x) : 0;
+    sz_ = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
   }
 }
 
@@ -142,11 +141,8 @@ SampleShader::Lighting SampleShader::interpolate(const Corner& corner, const Cel
 
 SampleShader::Lighting SampleShader::fromCodes(const CellPosition& c, Interpolation interp) const {
   const GradientVolume& g = *gradients_;
-  const Dims& d = g.dims;
-  // A cell's +1 corners lie inside the grid except on an axis of one voxel (stride 0).
-  const std::size_t sx = d.x > 1 ? 1 : 0, sy = d.y > 1 ? std::size_t(d.x) : 0;
-  const std::size_t sz = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
-  const std::size_t base = d.linear(c.i, c.j, c.k);
+  const std::size_t sx = sx_, sy = sy_, sz = sz_;
+  const std::size_t base = g.dims.linear(c.i, c.j, c.k);
   if (g.magnitude.empty()) {  // the lean path: lighting only
     const std::uint16_t* n = g.normal.data() + base;
     const Lit* t = table_.data();
@@ -154,7 +150,7 @@ SampleShader::Lighting SampleShader::fromCodes(const CellPosition& c, Interpolat
       const Lit& l = t[n[(c.wx >= 0.5f ? sx : 0) + (c.wy >= 0.5f ? sy : 0) + (c.wz >= 0.5f ? sz : 0)]];
       return {l.scale, l.specular, 0.0f};
     }
-    return codesLighting(c);  // the strides are those of the grid, as here
+    return codesLighting(c);
   }
   return interpolate([&](int di, int dj, int dk) {
     const std::size_t o = base + (di ? sx : 0) + (dj ? sy : 0) + (dk ? sz : 0);

@@ -84,11 +84,10 @@ class SampleShader {
   }
   // The lighting at trilinear cell c from the static normals' codes (no magnitude).
   Lighting codesLighting(const CellPosition& c) const {
-    const std::uint16_t* n = gradients_->normal.data() + leanDims_.linear(c.i, c.j, c.k);
+    const std::uint16_t* n = gradients_->normal.data() + gradients_->dims.linear(c.i, c.j, c.k);
     const Lit* t = table_.data();
-    const Lit &l000 = t[n[0]], &l100 = t[n[leanSx_]], &l010 = t[n[leanSy_]], &l110 = t[n[leanSx_ + leanSy_]];
-    const Lit &l001 = t[n[leanSz_]], &l101 = t[n[leanSx_ + leanSz_]], &l011 = t[n[leanSy_ + leanSz_]];
-    const Lit& l111 = t[n[leanSx_ + leanSy_ + leanSz_]];
+    const Lit &l000 = t[n[0]], &l100 = t[n[sx_]], &l010 = t[n[sy_]], &l110 = t[n[sx_ + sy_]];
+    const Lit &l001 = t[n[sz_]], &l101 = t[n[sx_ + sz_]], &l011 = t[n[sy_ + sz_]], &l111 = t[n[sx_ + sy_ + sz_]];
     const auto lerp = [](float a, float b, float w) { return a + w * (b - a); };
     const float x00s = lerp(l000.scale, l100.scale, c.wx), x00p = lerp(l000.specular, l100.specular, c.wx);
     const float x10s = lerp(l010.scale, l110.scale, c.wx), x10p = lerp(l010.specular, l110.specular, c.wx);
@@ -118,8 +117,8 @@ class SampleShader {
   };
   std::vector<Lit> table_;  // static: the lighting of every normal code in this view (512 KB)
   bool lean_ = false;        // applyLean serves: static normals, shaded, no gradient opacity
-  Dims leanDims_;
-  std::size_t leanSx_ = 0, leanSy_ = 0, leanSz_ = 0;  // the +1 corners' strides (0 on an axis of one voxel)
+  // Static normals: a cell's +1 corners' strides in their grid (0 on an axis of one voxel).
+  std::size_t sx_ = 0, sy_ = 0, sz_ = 0;
 };
 
 }  // namespace tvcast
