@@ -11,6 +11,7 @@ endif()
 
 option(TVCAST_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TVCAST_BUILD_TESTS "Build the GoogleTest binary" ON)
+option(TVCAST_PYTHON "Build the Python module (python/; needs pybind11-dev and python3-dev)" ON)
 option(TVCAST_FUZZ "Build the libFuzzer harnesses (tests/fuzz; needs clang++-14 and libfuzzer-14-dev)" OFF)
 if(TVCAST_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -23,6 +24,11 @@ if(TVCAST_FUZZ)
   # Coverage for libFuzzer, and ASan/UBSan, in every translation unit the harnesses link.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(TVCAST_PYTHON)
+  # The static libraries below are linked into the Python extension as well.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 endif()
 
 find_package(Threads REQUIRED)
@@ -87,11 +93,41 @@ target_compile_options(tvcast_registration PRIVATE ${TVCAST_WARNINGS})
 
 # ---- the executable: app/ (the CLI's commands, the benches) ---------------------
 find_package(CLI11 CONFIG REQUIRED)
+# The commands and benches are a library the executable and the Python module share.
 file(GLOB TVCAST_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
-add_executable(tvcast ${TVCAST_APP_SOURCES})
-target_include_directories(tvcast PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/app)
-target_link_libraries(tvcast PRIVATE tvcast_modalities tvcast_registration tvcast_core CLI11::CLI11)
+list(REMOVE_ITEM TVCAST_APP_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp)
+add_library(tvcast_app STATIC ${TVCAST_APP_SOURCES})
+target_include_directories(tvcast_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app)
+target_link_libraries(tvcast_app PUBLIC tvcast_modalities tvcast_registration tvcast_core CLI11::CLI11)
+target_compile_options(tvcast_app PRIVATE ${TVCAST_WARNINGS})
+add_executable(tvcast ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp)
+target_link_libraries(tvcast PRIVATE tvcast_app)
 target_compile_options(tvcast PRIVATE ${TVCAST_WARNINGS})
+
+# ---- the Python module: python/ (docs/python.md) -------------------------------
+# build/python/tvcast/ holds the package: its Python files, copied, and the extension _core.
+if(TVCAST_PYTHON)
+  # Debian's interpreter, whose packages (numpy, nibabel, pytest) the module and its tests use.
+  set(Python3_EXECUTABLE /usr/bin/python3)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  # NO_EXTRAS: no link-time optimisation of the whole core (minutes on CI's two cores).
+  pybind11_add_module(tvcast_python MODULE NO_EXTRAS ${CMAKE_CURRENT_SOURCE_DIR}/python/tvcast_module.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/python/array_source.cpp)
+  target_link_libraries(tvcast_python PRIVATE tvcast_app)
+  target_compile_options(tvcast_python PRIVATE ${TVCAST_WARNINGS})
+  set(TVCAST_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/tvcast)
+  set_target_properties(tvcast_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${TVCAST_PYTHON_DIR})
+  file(GLOB TVCAST_PYTHON_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/tvcast/*.py)
+  set(copied "")
+  foreach(f ${TVCAST_PYTHON_FILES})
+    get_filename_component(n ${f} NAME)
+    add_custom_command(OUTPUT ${TVCAST_PYTHON_DIR}/${n} DEPENDS ${f}
+      COMMAND ${CMAKE_COMMAND} -E copy ${f} ${TVCAST_PYTHON_DIR}/${n})
+    list(APPEND copied ${TVCAST_PYTHON_DIR}/${n})
+  endforeach()
+  add_custom_target(tvcast_python_files ALL DEPENDS ${copied})
+endif()
 
 # ---- tests -------------------------------------------------------------------
 if(TVCAST_BUILD_TESTS)
@@ -110,6 +146,16 @@ if(TVCAST_BUILD_TESTS)
   # Every include in src/ points to its own room or below (scripts/check-layers).
   add_test(NAME Layout.HeadersPointOnlyDownward
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check-layers ${CMAKE_CURRENT_SOURCE_DIR})
+  if(TVCAST_PYTHON)
+    # The Python tests (pytest), one ctest entry per file so that ctest -j spreads them.
+    file(GLOB TVCAST_PYTEST_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/tests/test_*.py)
+    foreach(f ${TVCAST_PYTEST_FILES})
+      get_filename_component(n ${f} NAME_WE)
+      add_test(NAME Python.${n} COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${f})
+      set_tests_properties(Python.${n} PROPERTIES ENVIRONMENT
+        "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TVCAST_BINARY=$<TARGET_FILE:tvcast>;TVCAST_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}")
+    endforeach()
+  endif()
   add_test(NAME Layout.CheckerFindsAnUpwardInclude
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check-layers --self-test)
 endif()

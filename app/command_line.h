@@ -33,6 +33,7 @@ Command addStoreCommand(CLI::App& tvcast);
 Command addExportCommand(CLI::App& tvcast);
 Command addSimulateCommand(CLI::App& tvcast);
 Command addRegisterCommand(CLI::App& tvcast);
+Command addStudyCommand(CLI::App& tvcast);
 
 // The options several commands share, each applied to the study after it is read.
 struct StudyOverrides {

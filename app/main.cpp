@@ -23,6 +23,8 @@ const char* kSynopsis = R"(usage:
   tvcast register --fixed F --moving M -o T.tfm [--affine] [--levels N]
   tvcast store STUDY.json [--memory-budget SIZE] [--store DIR]
   tvcast export STUDY.json --out DIR [--size WxH]
+  tvcast study --bids DATASET --subject S [--session S] [--task T] [--run R] [--modality pet|func]
+               [--anat T1w|none] [--register rigid|affine|none] -o STUDY.json
   tvcast COMMAND --help                 the options of one command
 
 M is one of bf-sl1, bf-sl2, coh-sl1, coh-sl2, coh-sl3, simul. Outputs are written together, or
@@ -39,7 +41,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   const std::vector<Command> commands = {addRenderCommand(app),   addInfoCommand(app),     addBenchCommand(app),
                                          addSimulateCommand(app), addRegisterCommand(app), addStoreCommand(app),
-                                         addExportCommand(app)};
+                                         addExportCommand(app),   addStudyCommand(app)};
   app.footer(kSynopsis);  // after the commands, which would inherit it
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) {

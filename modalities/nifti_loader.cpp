@@ -57,8 +57,6 @@ struct Sidecar {
   std::string units;
 };
 
-std::optional<std::vector<FrameTiming>> sidecarTiming(const fs::path& sidecar, const nlohmann::json& j, int frames);
-
 Sidecar readSidecar(const fs::path& file, int frames) {
   std::string stem = file.filename().string();
   for (const char* ext : {".nii.gz", ".nii"})
@@ -76,11 +74,19 @@ Sidecar readSidecar(const fs::path& file, int frames) {
       fail(sidecar, "/Units: expected the values' unit, a short string such as \"Bq/mL\"");
     out.units = j["Units"].get<std::string>();
   }
-  out.timing = sidecarTiming(sidecar, j, frames);
+  out.timing = sidecarFrameTiming(sidecar, j, frames);
   return out;
 }
 
-std::optional<std::vector<FrameTiming>> sidecarTiming(const fs::path& sidecar, const nlohmann::json& j, int frames) {
+}  // namespace
+
+std::optional<std::vector<FrameTiming>> sidecarFrameTiming(const fs::path& sidecar, const nlohmann::json& j, int frames) {
+  if (!j.contains("FrameTimesStart") && j.contains("RepetitionTime")) {  // BIDS BOLD: a volume every TR seconds
+    const auto& tr = j["RepetitionTime"];
+    if (!tr.is_number() || !(tr.get<double>() > 0) || !(tr.get<double>() < 1e5))
+      fail(sidecar, "/RepetitionTime: expected seconds, > 0");
+    return uniformTiming(frames, tr.get<double>());
+  }
   if (!j.contains("FrameTimesStart")) return std::nullopt;
   auto numbers = [&](const char* key) {
     const auto& a = j.at(key);
@@ -105,6 +111,8 @@ std::optional<std::vector<FrameTiming>> sidecarTiming(const fs::path& sidecar, c
   }
   return t;
 }
+
+namespace {
 
 // A NIfTI-2 file's header as readNiftiHeader describes one (Debian 12's ITK reads NIfTI-1 only).
 NiftiHeader nifti2Header(const fs::path& file, const NiftiRawHeader& raw) {

@@ -1,5 +1,6 @@
 #pragma once
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 
 #include "core/sequence.h"
@@ -29,8 +30,8 @@ NiftiHeader readNiftiHeader(const std::filesystem::path& file);
 //  - other integer data whose values all lie in [0, 65535] becomes uint16;
 //  - everything else (negative or fractional values, floats) becomes float32.
 // NaN or infinite voxels are refused with an error (never passed to the caster).
-// Frame timing: a BIDS sidecar (same name, .json) with FrameTimesStart and FrameDuration when
-// present, else the NIfTI time step; the sidecar's "Units" (a string) is the sequence's units().
+// Frame timing: a BIDS sidecar (same name, .json) with FrameTimesStart and FrameDuration (PET), or
+// with RepetitionTime (BOLD: frame f at f * TR, lasting TR), when present, else the NIfTI time step; the sidecar's "Units" (a string) is the sequence's units().
 // `memoryLimit` (bytes) refuses absurd sizes before allocating.
 // A 4D file whose voxels as floats exceed `holdBytes` is streamed: a first pass reads it in chunks
 // of frames (at most holdBytes each) for the value range and the voxel type, and the sequence
@@ -38,6 +39,12 @@ NiftiHeader readNiftiHeader(const std::filesystem::path& file);
 // those frames' part of the file), so the file is never held whole.
 Sequence loadNifti(const std::filesystem::path& file, std::size_t memoryLimit,
                    std::size_t holdBytes = kHoldAll);
+
+// The frame timing a BIDS sidecar's JSON `j` gives for `frames` frames: FrameTimesStart with
+// FrameDuration (PET), else RepetitionTime (BOLD: frame f at f * TR, lasting TR); nullopt when it
+// gives neither. Throws InputError naming `sidecar` and the field when they do not fit the frames.
+std::optional<std::vector<FrameTiming>> sidecarFrameTiming(const std::filesystem::path& sidecar, const nlohmann::json& j,
+                                                           int frames);
 
 // A list of 3D NIfTI files as the frames of one sequence; all must share dims and geometry.
 // Beyond `holdBytes` of float voxels in all, each frame's file is read when the frame is asked for.

@@ -17,8 +17,66 @@ std::size_t sourceHoldBytes(const Study& study) {
   return hold;
 }
 
-Sequence loadSource(const Study& study, const ModalitySpec& m) {
+namespace {
+
+// A file source's own frame times and unit ("frame_times_s", "frame_durations_s", "units"), over
+// what the file and its sidecar say (tvcast study --bids writes them from inherited sidecars).
+struct FileTiming {
+  std::optional<std::vector<double>> starts, durations;
+  std::optional<std::string> units;
+
+  Sequence applyTo(Sequence s, const JsonObject& o) const {
+    if (units) s.setUnits(*units);
+    if (!starts && !durations) return s;
+    const int frames = s.frameCount();
+    for (const auto* v : {&starts, &durations})
+      if (*v && int((*v)->size()) != frames)
+        o.fail(v == &starts ? "frame_times_s" : "frame_durations_s",
+               "expected " + std::to_string(frames) + " numbers, one per frame of the file");
+    std::vector<FrameTiming> t = s.timing();
+    for (int f = 0; f < frames; ++f) {
+      if (starts) t[std::size_t(f)].start_s = (*starts)[std::size_t(f)];
+      if (durations) t[std::size_t(f)].duration_s = (*durations)[std::size_t(f)];
+      if (f > 0 && t[std::size_t(f)].start_s < t[std::size_t(f - 1)].start_s)
+        o.fail("frame_times_s", "frame " + std::to_string(f) + " starts before the one before it");
+    }
+    return s.withTiming(std::move(t));
+  }
+};
+
+FileTiming readFileTiming(JsonObject& o) {
+  FileTiming t;
+  auto numbers = [&](const char* key, double lo) -> std::optional<std::vector<double>> {
+    const nlohmann::json* a = o.raw(key);
+    if (!a) return std::nullopt;
+    if (!a->is_array() || a->empty()) o.fail(key, "expected a list of seconds, one per frame");
+    std::vector<double> v;
+    for (const auto& x : *a) {
+      if (!x.is_number() || !(x.get<double>() >= lo) || !(x.get<double>() < 1e9) || (lo > 0 && x.get<double>() == 0))
+        o.fail(key, lo > 0 ? "expected seconds > 0" : "expected seconds >= 0");
+      v.push_back(x.get<double>());
+    }
+    return v;
+  };
+  t.starts = numbers("frame_times_s", 0.0);
+  t.durations = numbers("frame_durations_s", 1e-300);
+  t.units = o.string("units");
+  if (t.units && (t.units->empty() || t.units->size() > 32)) o.fail("units", "expected a short unit such as \"Bq/mL\"");
+  return t;
+}
+
+}  // namespace
+
+Sequence loadSource(const Study& study, const ModalitySpec& m, const SourceArrays* arrays) {
   JsonObject o(m.source, m.sourcePath, study.file.string());
+  if (auto name = o.string("array")) {
+    o.finish();
+    const auto it = arrays ? arrays->find(*name) : SourceArrays::const_iterator{};
+    if (!arrays || it == arrays->end())
+      o.fail("array", "no array named '" + *name +
+                          "' was given (array sources come from Python: tvcast.Study.from_dict(d, arrays={...}))");
+    return it->second;
+  }
   if (auto name = o.choice("phantom", {"fireball", "movingball", "noise"})) {
     if (*name == "noise") {
       const int size = o.integer("size", 32, 1, kMaxPhantomSize);
@@ -50,8 +108,9 @@ Sequence loadSource(const Study& study, const ModalitySpec& m) {
   }
   const std::size_t memoryLimit = inputMemoryLimit(), hold = sourceHoldBytes(study);
   if (auto file = o.string("nifti")) {
+    const FileTiming timing = readFileTiming(o);
     o.finish();
-    return loadNifti(study.resolve(*file), memoryLimit, hold);
+    return timing.applyTo(loadNifti(study.resolve(*file), memoryLimit, hold), o);
   }
   if (auto dir = o.string("dicom")) {
     const std::string series = o.string("series").value_or("");
@@ -65,10 +124,11 @@ Sequence loadSource(const Study& study, const ModalitySpec& m) {
       if (!(*list)[i].is_string()) o.fail("frames/" + std::to_string(i), "expected a file name");
       files.push_back(study.resolve((*list)[i].get<std::string>()));
     }
+    const FileTiming timing = readFileTiming(o);
     o.finish();
-    return loadNiftiFrames(files, memoryLimit, hold);
+    return timing.applyTo(loadNiftiFrames(files, memoryLimit, hold), o);
   }
-  o.fail("phantom", "missing: a source needs \"phantom\", \"nifti\", \"frames\" or \"dicom\"");
+  o.fail("phantom", "missing: a source needs \"phantom\", \"nifti\", \"frames\", \"dicom\" or \"array\"");
 }
 
 }  // namespace tvcast

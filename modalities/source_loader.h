@@ -1,4 +1,7 @@
 #pragma once
+#include <map>
+#include <string>
+
 #include "core/sequence.h"
 #include "study/study.h"
 
@@ -9,9 +12,13 @@ namespace tvcast {
 //   {"nifti": "file.nii.gz"}                 3D or 4D NIfTI (a BIDS sidecar gives frame times)
 //   {"frames": ["f0.nii.gz", "f1.nii.gz"]}   one 3D NIfTI file per frame
 //   {"dicom": "folder or file", "series": "UID or description"}   a DICOM image (series optional)
+//   {"array": "name"}                        frames given in memory (`arrays`; Python's arrays)
+// A file source ("nifti", "frames") may give "frame_times_s" and "frame_durations_s" (one number
+// per frame, seconds) and "units", over what the file and its sidecar say.
 // Paths resolve against the study file. Errors name the study file and the source's JSON path,
 // or the data file and what is wrong with it.
-Sequence loadSource(const Study& study, const ModalitySpec& modality);
+using SourceArrays = std::map<std::string, Sequence>;
+Sequence loadSource(const Study& study, const ModalitySpec& modality, const SourceArrays* arrays = nullptr);
 
 // A NIfTI source whose voxels (as floats) exceed this is streamed, frame chunks read when asked
 // for (loadNifti): a quarter of the machine's memory, and of the study's out-of-core budget.

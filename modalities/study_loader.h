@@ -2,13 +2,15 @@
 #include "study/loaded_study.h"
 #include "study/region_spec.h"
 #include "study/study.h"
+#include "source_loader.h"
 
 namespace tvcast {
 
 // Reads every modality of a study (sources, registration transforms, transfer functions over the
 // modality presets) and resolves its regions (reading atlases and label lists). Throws with the
 // file and the JSON path on bad input; nothing is written.
-LoadedStudy loadStudy(const Study& study);
+// `arrays`: the frames of the study's {"array": name} sources.
+LoadedStudy loadStudy(const Study& study, const SourceArrays* arrays = nullptr);
 
 // A region of the study, atlases read. `studyFile` names the study in errors.
 Region loadRegion(const RegionSpec& spec, const std::string& studyFile);

@@ -148,6 +148,54 @@ TEST(NiftiLoader, BidsSidecarGivesTheValuesUnit) {
   fs::remove(temp("units.json"));
 }
 
+TEST(NiftiLoader, BidsBoldSidecarGivesTheRepetitionTime) {
+  std::vector<Volume> frames(3, ramp({3, 3, 3}, VoxelType::UInt16, glm::dmat4(1.0)));
+  const fs::path p = temp("bold.nii.gz");
+  writeNifti(p, frames);
+  std::ofstream(temp("bold.json")) << R"({"RepetitionTime": 2.5})";
+  const Sequence s = loadNifti(p, kLimit);
+  EXPECT_DOUBLE_EQ(s.timing()[2].start_s, 5.0);
+  EXPECT_DOUBLE_EQ(s.timing()[2].duration_s, 2.5);
+  std::ofstream(temp("bold.json")) << R"({"RepetitionTime": -1})";
+  EXPECT_NE(testdata::errorOf([&] { loadNifti(p, kLimit); }).find("bold.json: /RepetitionTime: expected seconds"),
+            std::string::npos);
+  fs::remove(p);
+  fs::remove(temp("bold.json"));
+}
+
+TEST(NiftiLoader, AStudySourceGivesItsOwnFrameTimesAndUnit) {
+  std::vector<Volume> frames(2, ramp({3, 3, 3}, VoxelType::UInt16, glm::dmat4(1.0)));
+  const fs::path p = temp("timed.nii.gz");
+  writeNifti(p, frames);
+  auto load = [&](const std::string& extra) {
+    const nlohmann::json j = nlohmann::json::parse(R"({"name": "t", "modalities": [{"kind": "PET", "source": {"nifti": ")" +
+                                                   p.string() + "\"" + extra + "}}]}");
+    const Study st = Study::parse(j, temp("timed-study.json"));
+    return loadSource(st, st.modalities[0]);
+  };
+  const Sequence s = load(R"(, "frame_times_s": [0, 40], "frame_durations_s": [40, 80], "units": "kBq/mL")");
+  EXPECT_DOUBLE_EQ(s.timing()[1].start_s, 40.0);
+  EXPECT_DOUBLE_EQ(s.timing()[1].duration_s, 80.0);
+  EXPECT_EQ(s.units(), "kBq/mL");
+  EXPECT_NE(testdata::errorOf([&] { load(R"(, "frame_times_s": [0])"); }).find("/modalities/0/source/frame_times_s: expected 2 numbers"),
+            std::string::npos);
+  EXPECT_NE(testdata::errorOf([&] { load(R"(, "frame_times_s": [5, 1])"); }).find("starts before the one before it"),
+            std::string::npos);
+  EXPECT_NE(testdata::errorOf([&] { load(R"(, "frame_durations_s": [1, 0])"); }).find("frame_durations_s: expected seconds > 0"),
+            std::string::npos);
+  fs::remove(p);
+}
+
+TEST(NiftiLoader, AnArraySourceWithoutItsArrayIsAnErrorNamingIt) {
+  const nlohmann::json j = nlohmann::json::parse(R"({"name": "a", "modalities": [{"kind": "PET", "source": {"array": "pet"}}]})");
+  const Study st = Study::parse(j, temp("array-study.json"));
+  const std::string e = testdata::errorOf([&] { loadSource(st, st.modalities[0]); });
+  EXPECT_NE(e.find("/modalities/0/source/array: no array named 'pet' was given"), std::string::npos) << e;
+  SourceArrays arrays;
+  arrays.emplace("pet", Sequence::fromFrames("pet", {ramp({2, 2, 2}, VoxelType::UInt8, glm::dmat4(1.0))}));
+  EXPECT_EQ(loadSource(st, st.modalities[0], &arrays).dims(), (Dims{2, 2, 2}));
+}
+
 TEST(NiftiLoader, FrameListMustShareGeometry) {
   const fs::path a = temp("f0.nii"), b = temp("f1.nii"), c = temp("f2.nii");
   writeNifti(a, {ramp({4, 4, 4}, VoxelType::UInt8, glm::dmat4(1.0))});

@@ -47,6 +47,13 @@ class Sequence {
     return s;
   }
 
+  // The same frames with other times (as many as frames).
+  Sequence withTiming(std::vector<FrameTiming> timing) const {
+    Sequence s = *this;
+    if (timing.size() == timing_.size()) s.timing_ = std::move(timing);
+    return s;
+  }
+
   // 0 <= frame < frameCount(); throws std::out_of_range otherwise.
   Volume frame(int frame) const;
   // The frame's voxels without a copy where the sequence holds them (fromFrames), else read. Its

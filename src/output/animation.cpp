@@ -90,40 +90,31 @@ void writeStats(const std::filesystem::path& file, const Study& study, const Ani
 }
 }  // namespace
 
-AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOptions& opt) {
+std::vector<unsigned char> frameRgb8(const LoadedStudy& loaded, int f, const Image& image) {
+  std::vector<unsigned char> rgb = toRgb8(image, loaded.study.output.background);
+  if (loaded.study.output.annotations) annotate(rgb, image.width, image.height, frameAnnotation(loaded, f));
+  return rgb;
+}
+
+AnimationResult renderStudyFrames(const LoadedStudy& loaded, int first, int last, std::size_t memoryBudget,
+                                  const FrameSink& sink) {
   const Study& study = loaded.study;
   const int frames = loaded.frames();
-  const int last = opt.lastFrame < 0 ? frames - 1 : opt.lastFrame;
-  if (opt.firstFrame < 0 || last >= frames || opt.firstFrame > last)
-    throw std::runtime_error("--frames " + std::to_string(opt.firstFrame) + ":" + std::to_string(last) +
+  if (last < 0) last = frames - 1;
+  if (first < 0 || last >= frames || first > last)
+    throw std::runtime_error("--frames " + std::to_string(first) + ":" + std::to_string(last) +
                              " is outside the study's frames 0:" + std::to_string(frames - 1));
   glm::dvec3 lo, hi;
   worldBounds(loaded.sequences, lo, hi);
   const Camera camera = fitCamera(study.camera, lo, hi, study.width, study.height);
-
-  if (opt.statsFile) checkOutputFile(*opt.statsFile, "the stats file");
-  OutputStage stage(opt.outDir);
   AnimationResult result;
-  const bool outOfCore = study.outOfCore || opt.memoryBudget > 0;
-  std::vector<std::vector<unsigned char>> gifFrames;
-  const int total = last - opt.firstFrame + 1;
-  const FrameSink sink = [&](int f, const Image& image, const FrameStats& stats) {
+  const FrameSink counted = [&](int f, const Image& image, const FrameStats& stats) {
     result.frames.push_back(stats);
-    char name[64];
-    frameName(name, sizeof name, f, "png");
-    std::vector<unsigned char> rgb = toRgb8(image, study.output.background);
-    if (study.output.annotations) annotate(rgb, image.width, image.height, frameAnnotation(loaded, f));
-    writePngRgb8(stage.path(name), rgb, image.width, image.height);
-    if (opt.floatFrames) {  // the frame as rendered, without annotations
-      frameName(name, sizeof name, f, "exr");
-      writeExr(stage.path(name), image);
-    }
-    if (study.output.gif) gifFrames.push_back(std::move(rgb));
-    if (opt.progress) progressBar(f - opt.firstFrame + 1, total);
+    sink(f, image, stats);
   };
-  if (outOfCore) {
+  if (study.outOfCore || memoryBudget > 0) {
     result.outOfCore = true;
-    const OutOfCorePlan plan = planOutOfCore(loaded, opt.memoryBudget);
+    const OutOfCorePlan plan = planOutOfCore(loaded, memoryBudget);
     auto t0 = std::chrono::steady_clock::now();
     std::ostringstream log;
     auto store = openOrBuildStore(loaded, plan, &log);
@@ -133,18 +124,40 @@ AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOption
     auto renderer = makeOutOfCoreRenderer(loaded, store, camera, study.render, plan.memoryBudget);
     renderer->preprocess();
     result.preprocessSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (opt.progress) progressBar(0, total);
-    renderer->render(opt.firstFrame, last, wallClockFrames(sink, std::chrono::steady_clock::now()));
+    renderer->render(first, last, wallClockFrames(counted, std::chrono::steady_clock::now()));
     result.peakResidentBytes = renderer->peakResidentBytes();
   } else {
     const auto t0 = std::chrono::steady_clock::now();
     const Scene scene = loaded.makeScene();
     result.trlSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     result.preprocessSeconds = result.trlSeconds;
-    if (opt.progress) progressBar(0, total);
-    const std::vector<ViewSegment> segments = viewSegments(loaded, camera, opt.firstFrame, last);
-    renderSegments(scene, segments, study.render, sink, result.preprocessSeconds);
+    const std::vector<ViewSegment> segments = viewSegments(loaded, camera, first, last);
+    renderSegments(scene, segments, study.render, counted, result.preprocessSeconds);
   }
+  return result;
+}
+
+AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOptions& opt) {
+  const Study& study = loaded.study;
+  if (opt.statsFile) checkOutputFile(*opt.statsFile, "the stats file");
+  OutputStage stage(opt.outDir);
+  std::vector<std::vector<unsigned char>> gifFrames;
+  const int last = opt.lastFrame < 0 ? loaded.frames() - 1 : opt.lastFrame;
+  const int total = last - opt.firstFrame + 1;
+  if (opt.progress && total > 0) progressBar(0, total);
+  const FrameSink sink = [&](int f, const Image& image, const FrameStats&) {
+    char name[64];
+    frameName(name, sizeof name, f, "png");
+    std::vector<unsigned char> rgb = frameRgb8(loaded, f, image);
+    writePngRgb8(stage.path(name), rgb, image.width, image.height);
+    if (opt.floatFrames) {  // the frame as rendered, without annotations
+      frameName(name, sizeof name, f, "exr");
+      writeExr(stage.path(name), image);
+    }
+    if (study.output.gif) gifFrames.push_back(std::move(rgb));
+    if (opt.progress) progressBar(f - opt.firstFrame + 1, total);
+  };
+  const AnimationResult result = renderStudyFrames(loaded, opt.firstFrame, opt.lastFrame, opt.memoryBudget, sink);
   if (study.output.gif) writeGif(stage.path("animation.gif"), gifFrames, study.width, study.height, study.output.gifFps);
   if (opt.statsFile) writeStats(*opt.statsFile, study, result, resolveThreads(study.render.threads));
   stage.commit();

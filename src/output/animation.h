@@ -5,6 +5,7 @@
 
 #include "core/sequence.h"
 #include "render/frame_stats.h"
+#include "render/renderer.h"
 #include "study/loaded_study.h"
 #include "study/study.h"
 
@@ -32,6 +33,17 @@ struct AnimationResult {
 
 // World-space (mm) box of the modalities' grids.
 void worldBounds(const std::vector<Sequence>& seqs, glm::dvec3& lo, glm::dvec3& hi);
+
+// Renders frames first..last (inclusive, 0-based; last -1: the last frame) of the study, in core
+// or, with an out_of_core section or memoryBudget > 0, out of core, handing each frame to `sink` in
+// order. Writes no frame file (out of core: the block store, when it must be built). Throws when the
+// frames are outside the study's.
+AnimationResult renderStudyFrames(const LoadedStudy& study, int first, int last, std::size_t memoryBudget,
+                                  const FrameSink& sink);
+
+// Frame f as its PNG shows it: RGB8 (toRgb8's layout) over the study's background, annotated (name,
+// time, colour bars) when the study's output says so.
+std::vector<unsigned char> frameRgb8(const LoadedStudy& study, int f, const Image& image);
 
 // Renders the study's animation with its render settings: DIR/frame_NNNN.png per frame, optional
 // DIR/frame_NNNN.exr, DIR/animation.gif; all outputs appear together or not at all.

@@ -1,0 +1,19 @@
+"""The example script under examples/ runs as the README says and saves its frame."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from conftest import ROOT
+
+
+def test_the_example_renders_fmri_over_mr_and_saves_a_frame(tmp_path):
+    out = tmp_path / "frame.png"
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+    r = subprocess.run(["/usr/bin/python3", str(ROOT / "examples" / "fmri_over_mr.py"), "--out", str(out), "--size", "96"],
+                       capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "2 frames of 96x96 pixels" in r.stdout
+    from PIL import Image
+
+    assert Image.open(out).size[0] > 96  # the figure around the frame
