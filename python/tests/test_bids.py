@@ -6,7 +6,7 @@ import nibabel as nib
 import numpy as np
 import pytest
 
-from conftest import BINARY, CH2BET, EXAMPLE4D, ROOT, read_png_frames, run_cli
+from conftest import CH2BET, EXAMPLE4D, ROOT, read_png_frames, run_cli
 
 PET = ROOT / "data" / "simulated" / "brain-pet.nii.gz"  # made by the set-up (tvcast simulate pet)
 
