@@ -63,12 +63,16 @@ set(TVCAST_WARNINGS -Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
 find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
 find_library(ZSTD_LIBRARY zstd REQUIRED)
 
+# ---- FFmpeg's libraries (the videos, src/output/video_writer.cpp) -----------------------
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+
 # ---- core: src/, in rooms (README, "Layout"); no ITK headers -------------------
 file(GLOB_RECURSE TVCAST_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(tvcast_core STATIC ${TVCAST_CORE_SOURCES})
 target_include_directories(tvcast_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(tvcast_core PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads TBB::tbb
-  PRIVATE tvcast_oiio ${ZSTD_LIBRARY} hwy::hwy)
+  PRIVATE tvcast_oiio ${ZSTD_LIBRARY} hwy::hwy PkgConfig::FFMPEG)
 target_include_directories(tvcast_core PRIVATE ${ZSTD_INCLUDE_DIR})
 target_compile_options(tvcast_core PRIVATE ${TVCAST_WARNINGS})
 target_compile_definitions(tvcast_core PUBLIC TVCAST_VERSION="${PROJECT_VERSION}"

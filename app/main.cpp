@@ -14,7 +14,8 @@ namespace {
 // The synopsis under `tvcast --help`.
 const char* kSynopsis = R"(usage:
   tvcast render STUDY.json [--method M] [--out DIR] [--size WxH] [--frames A:B] [--threads N]
-                           [--float] [--stats FILE] [--no-gif] [--memory-budget SIZE] [--store DIR]
+                           [--float] [--stats FILE] [--no-gif] [--video mp4|webm] [--viewer]
+                           [--memory-budget SIZE] [--store DIR]
   tvcast info STUDY.json | FILE.nii[.gz] [FILE ...] | DICOM_FOLDER | FILE.dcm
   tvcast bench STUDY.json [--methods all|M,M,...] [--repeat N] [--json FILE] [--size WxH] [--threads N]
                           [--sweep [--quick]] [--memory-budget SIZE] [--store DIR]

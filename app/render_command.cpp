@@ -14,8 +14,8 @@ namespace {
 
 struct RenderOptions {
   std::string study;
-  std::optional<std::string> method, out, frames, stats;
-  bool floatFrames = false, noGif = false;
+  std::optional<std::string> method, out, frames, stats, video;
+  bool floatFrames = false, noGif = false, viewer = false;
   StudyOverrides overrides;
 };
 
@@ -34,6 +34,11 @@ int runRender(const RenderOptions& o) {
   AnimationOptions opt;
   opt.memoryBudget = o.overrides.applyTo(study);
   if (o.noGif) study.output.gif = false;
+  if (o.video) {
+    if (!study.output.video) study.output.video = VideoSpec{};
+    study.output.video->container = *o.video;
+  }
+  if (o.viewer) study.output.viewer = true;
   if (o.frames) applyFrames(*o.frames, opt);
   opt.floatFrames = o.floatFrames || study.output.floatFrames;
   if (o.stats) opt.statsFile = *o.stats;
@@ -64,8 +69,12 @@ Command addRenderCommand(CLI::App& tvcast) {
   cmd->add_flag("--float", o->floatFrames, "also write float frames (EXR) for accuracy work");
   cmd->add_option("--stats", o->stats, "write per-frame statistics as JSON")->type_name("FILE");
   cmd->add_flag("--no-gif", o->noGif, "do not write animation.gif");
+  cmd->add_option("--video", o->video, "also write animation.mp4 (H.264) or animation.webm (VP9)")
+      ->type_name("mp4|webm")->check(CLI::IsMember({"mp4", "webm"}));
+  cmd->add_flag("--viewer", o->viewer, "also write index.html, a page that plays the frames");
   o->overrides.addTo(*cmd, {"size", "threads", "budget", "store", "simd"});
-  cmd->footer("outputs: DIR/frame_0000.png ... and DIR/animation.gif; written together, or not at all.");
+  cmd->footer("outputs: DIR/frame_0000.png ..., DIR/animation.gif, and as asked DIR/animation.mp4 or .webm and "
+              "DIR/index.html; written together, or not at all.");
   return {cmd, [o] { return runRender(*o); }};
 }
 

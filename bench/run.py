@@ -20,6 +20,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from report_page import write_report_page  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TVCAST = os.path.join(ROOT, "build", "tvcast")
@@ -392,6 +393,18 @@ def large_in_core_section(out):
             md_table(["method", "peak RSS"], rss), ""]
 
 
+def study_frames(out, benches):
+    """A middle frame of each benched study at 256 x 256 (frames/NAME/frame_NNNN.png), for the page."""
+    frames = []
+    for name, b in benches.items():
+        f = b["frames"] // 2
+        folder = os.path.join(out, "frames", name)
+        run(["render", study_path(name), "--size", "256x256", "--frames", "%d:%d" % (f, f), "--no-gif", "--out", folder])
+        frames.append((name, os.path.relpath(os.path.join(folder, "frame_%04d.png" % f), out),
+                       "%s, frame %d of %d" % (name, f + 1, b["frames"])))
+    return frames
+
+
 def md_table(header, rows):
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
@@ -592,6 +605,7 @@ def main():
         "## Peers", "", "Not measured in this run: `scripts/bench --peers` builds and runs the VTK harness (`bench/peers/`).", ""]
     with open(os.path.join(out, "REPORT.md"), "w") as f:
         f.write("\n".join(r))
+    write_report_page(out, "\n".join(r), study_frames(out, benches))
     with open(os.path.join(out, "summary.csv"), "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["study", "method", "preprocess_s", "first_frame_s", "next_frames_s", "total_s", "gain", "recast_share",

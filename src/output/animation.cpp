@@ -9,11 +9,14 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/json_object.h"
 #include "core/parallel.h"
 #include "output/annotation.h"
 #include "output/image_io.h"
 #include "output/output_stage.h"
+#include "output/video_writer.h"
 #include "output/view_segments.h"
+#include "output/viewer_page.h"
 #include "render/index_ray.h"
 #include "render/renderer.h"
 #include "study/ooc_study.h"
@@ -53,6 +56,13 @@ FrameAnnotation frameAnnotation(const LoadedStudy& loaded, int f) {
   return a;
 }
 
+// The study's frame times: its first time-varying modality's, else none.
+const std::vector<FrameTiming>* studyTiming(const LoadedStudy& loaded) {
+  for (const auto& s : loaded.sequences)
+    if (!s.isStatic()) return &s.timing();
+  return nullptr;
+}
+
 void frameName(char* buf, std::size_t n, int frame, const char* ext) {
   std::snprintf(buf, n, "frame_%04d.%s", frame, ext);
 }
@@ -63,6 +73,60 @@ void progressBar(int done, int total) {
                total);
   if (done == total) std::fprintf(stderr, "\n");
   std::fflush(stderr);
+}
+
+// A colour bar as CSS: its colours at 17 stops and its ends' values.
+nlohmann::json barJson(const ColourBar& b) {
+  nlohmann::json g = nlohmann::json::array();
+  for (int i = 0; i <= 16; ++i) {
+    const glm::dvec3& c = b.colours[std::size_t(std::lround(i / 16.0 * double(b.colours.size() - 1)))];
+    char css[64];
+    std::snprintf(css, sizeof css, "rgb(%ld, %ld, %ld) %.2f%%", std::lround(std::clamp(c.x, 0.0, 1.0) * 255.0),
+                  std::lround(std::clamp(c.y, 0.0, 1.0) * 255.0), std::lround(std::clamp(c.z, 0.0, 1.0) * 255.0), i * 6.25);
+    g.push_back(css);
+  }
+  return {{"label", b.label}, {"units", b.units}, {"lo", b.lo}, {"hi", b.hi}, {"gradient", g}};
+}
+
+// What the viewer page shows of frames first..last (viewer_page.h).
+nlohmann::json viewerData(const LoadedStudy& loaded, int first, int last, int fps, const std::string& video,
+                          const AnimationResult* timed) {
+  const Study& study = loaded.study;
+  const std::vector<FrameTiming>* timing = studyTiming(loaded);
+  nlohmann::json frames = nlohmann::json::array(), barSets = nlohmann::json::array();
+  std::vector<std::vector<TransferFunction>> sets;
+  for (int f = first; f <= last; ++f) {
+    char name[64];
+    frameName(name, sizeof name, f, "png");
+    const std::vector<TransferFunction> tfs = loaded.transferFunctionsAt(f);
+    if (sets.empty() || sets.back() != tfs) {
+      sets.push_back(tfs);
+      nlohmann::json set = nlohmann::json::array();
+      for (const ColourBar& b : frameAnnotation(loaded, f).bars) set.push_back(barJson(b));
+      barSets.push_back(set);
+    }
+    const FrameTiming t = timing ? (*timing)[std::size_t(f)] : FrameTiming{double(f), 1.0};
+    frames.push_back({{"file", name}, {"start_s", t.start_s}, {"duration_s", t.duration_s},
+                      {"label", frameTimeLabel(f, loaded.frames(), timing ? &t.start_s : nullptr)},
+                      {"bars", sets.size() - 1}});
+  }
+  std::string modalities;
+  for (const auto& m : study.modalities) modalities += (modalities.empty() ? "" : ", ") + m.name + " (" + toString(m.kind) + ")";
+  char step[32];
+  std::snprintf(step, sizeof step, "%g mm", study.render.step_mm);
+  const nlohmann::json settings = nlohmann::json::array(
+      {nlohmann::json::array({"method", toString(study.render.method) + (timed && timed->outOfCore ? ", out of core" : "")}),
+       nlohmann::json::array({"modalities", modalities}),
+       nlohmann::json::array({"image", std::to_string(study.width) + " x " + std::to_string(study.height) + " pixels"}),
+       nlohmann::json::array({"step", step}),
+       nlohmann::json::array({"compositing", study.render.compositing == Compositing::Mip ? "maximum intensity" : "emission-absorption"})});
+  nlohmann::json timings = nullptr;
+  if (timed) {
+    timings = {{"preprocess_s", timed->preprocessSeconds}, {"frames_s", nlohmann::json::array()}};
+    for (const auto& f : timed->frames) timings["frames_s"].push_back(f.seconds);
+  }
+  return {{"title", study.name}, {"frames", frames}, {"bars", barSets}, {"fps", fps}, {"settings", settings},
+          {"video", video.empty() ? nlohmann::json(nullptr) : nlohmann::json(video)}, {"timings", timings}};
 }
 
 void writeStats(const std::filesystem::path& file, const Study& study, const AnimationResult& r, int threads) {
@@ -140,10 +204,23 @@ AnimationResult renderStudyFrames(const LoadedStudy& loaded, int first, int last
 AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOptions& opt) {
   const Study& study = loaded.study;
   if (opt.statsFile) checkOutputFile(*opt.statsFile, "the stats file");
+  if (study.output.video)
+    if (const std::string why = VideoWriter::problem(*study.output.video); !why.empty())
+      throw InputError(study.file.string() + ": /output/video: " + why);
   OutputStage stage(opt.outDir);
   std::vector<std::vector<unsigned char>> gifFrames;
   const int last = opt.lastFrame < 0 ? loaded.frames() - 1 : opt.lastFrame;
   const int total = last - opt.firstFrame + 1;
+  std::unique_ptr<VideoWriter> video;
+  std::vector<long long> video_ms;
+  const std::string videoName = study.output.video ? "animation." + study.output.video->container : "";
+  if (study.output.video && total > 0) {
+    video = std::make_unique<VideoWriter>(stage.path(videoName), *study.output.video, study.width, study.height);
+    std::vector<double> durations;
+    const std::vector<FrameTiming>* timing = studyTiming(loaded);
+    for (int f = opt.firstFrame; f <= last; ++f) durations.push_back(timing ? (*timing)[std::size_t(f)].duration_s : 1.0);
+    video_ms = VideoWriter::frameDurations_ms(*study.output.video, durations);
+  }
   if (opt.progress && total > 0) progressBar(0, total);
   const FrameSink sink = [&](int f, const Image& image, const FrameStats&) {
     char name[64];
@@ -154,11 +231,18 @@ AnimationResult renderAnimation(const LoadedStudy& loaded, const AnimationOption
       frameName(name, sizeof name, f, "exr");
       writeExr(stage.path(name), image);
     }
+    if (video) video->add(rgb, video_ms[std::size_t(f - opt.firstFrame)]);
     if (study.output.gif) gifFrames.push_back(std::move(rgb));
     if (opt.progress) progressBar(f - opt.firstFrame + 1, total);
   };
   const AnimationResult result = renderStudyFrames(loaded, opt.firstFrame, opt.lastFrame, opt.memoryBudget, sink);
+  if (video) video->finish();
   if (study.output.gif) writeGif(stage.path("animation.gif"), gifFrames, study.width, study.height, study.output.gifFps);
+  if (study.output.viewer) {
+    const int fps = study.output.video ? study.output.video->fps : study.output.gifFps;
+    const std::string page = viewerPage(viewerData(loaded, opt.firstFrame, last, fps, videoName, opt.statsFile ? &result : nullptr));
+    writeFileAtomically(stage.path("index.html"), page, "the viewer page");
+  }
   if (opt.statsFile) writeStats(*opt.statsFile, study, result, resolveThreads(study.render.threads));
   stage.commit();
   return result;

@@ -328,6 +328,21 @@ void parseOutput(JsonObject o, Study& s) {
   s.output.gifFps = o.integer("gif_fps", s.output.gifFps, 1, 100);
   s.output.floatFrames = o.boolean("float").value_or(s.output.floatFrames);
   s.output.annotations = o.boolean("annotations").value_or(s.output.annotations);
+  s.output.viewer = o.boolean("viewer").value_or(s.output.viewer);
+  if (auto container = o.choice("video", {"mp4", "webm"})) {
+    VideoSpec v;
+    v.container = *container;
+    v.fps = o.integer("fps", v.fps, 1, 120);
+    v.timeTrue = o.boolean("time_true").value_or(false);
+    v.length_s = o.number("length_s", 0.0, 0.0, 3600.0);
+    if (v.length_s > 0 && !v.timeTrue) o.fail("length_s", "only with \"time_true\": true (else the length is frames / fps)");
+    if (auto chroma = o.choice("chroma", {"420", "444"})) v.chroma444 = *chroma == "444";
+    v.crf = o.integer("crf", 0, v.container == "mp4" ? 51 : 63);
+    s.output.video = v;
+  } else {
+    for (const char* key : {"fps", "time_true", "length_s", "chroma", "crf"})
+      if (o.has(key)) o.fail(key, "a video setting without \"video\": \"mp4\" or \"webm\"");
+  }
   if (auto bg = o.vec3("background")) {
     for (int c = 0; c < 3; ++c)
       if ((*bg)[c] < 0 || (*bg)[c] > 1) o.fail("background", "components must be in [0, 1]");

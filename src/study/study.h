@@ -66,6 +66,16 @@ struct CameraSpec {
   std::string where = "/camera";   // "<study file>: /camera", for errors found when the camera is fitted
 };
 
+// An MP4 (H.264) or WebM (VP9) of the frames, through FFmpeg's libraries.
+struct VideoSpec {
+  std::string container = "mp4";  // "mp4" (H.264) or "webm" (VP9)
+  int fps = 5;                     // frames per second (time_true: the mean rate)
+  bool timeTrue = false;           // each frame shown for a time proportional to its real duration
+  double length_s = 0.0;           // time_true: the video's length in seconds (0: frames / fps)
+  bool chroma444 = false;          // yuv444p (colour fidelity) instead of yuv420p
+  std::optional<int> crf;          // constant rate factor (lower is better): H.264 0..51 (18), VP9 0..63 (24)
+};
+
 struct OutputSpec {
   std::optional<std::filesystem::path> dir;  // resolved against the study file
   bool gif = true;
@@ -73,6 +83,8 @@ struct OutputSpec {
   bool floatFrames = false;
   glm::dvec3 background{0.0};
   bool annotations = true;  // the study's name, the frame's time and colour bars on PNG and GIF frames
+  std::optional<VideoSpec> video;  // absent: no video
+  bool viewer = false;             // index.html beside the frames: a page that plays them
 };
 
 // Out-of-core rendering (a block store under a memory budget), as the study gives it.
