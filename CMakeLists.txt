@@ -108,6 +108,16 @@ add_executable(tvcast ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp)
 target_link_libraries(tvcast PRIVATE tvcast_app)
 target_compile_options(tvcast PRIVATE ${TVCAST_WARNINGS})
 
+# ---- tvcast-mpi: mpi/ (docs/mpi.md); the plain tvcast needs no MPI ---------------------
+option(TVCAST_MPI "Build tvcast-mpi (mpi/; needs libopenmpi-dev)" ON)
+if(TVCAST_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  file(GLOB TVCAST_MPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/*.cpp)
+  add_executable(tvcast-mpi ${TVCAST_MPI_SOURCES})
+  target_link_libraries(tvcast-mpi PRIVATE tvcast_app MPI::MPI_CXX)
+  target_compile_options(tvcast-mpi PRIVATE ${TVCAST_WARNINGS})
+endif()
+
 # ---- the Python module: python/ (docs/python.md) -------------------------------
 # build/python/tvcast/ holds the package: its Python files, copied, and the extension _core.
 if(TVCAST_PYTHON)
@@ -157,7 +167,7 @@ if(TVCAST_BUILD_TESTS)
       get_filename_component(n ${f} NAME_WE)
       add_test(NAME Python.${n} COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${f})
       set_tests_properties(Python.${n} PROPERTIES ENVIRONMENT
-        "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TVCAST_BINARY=$<TARGET_FILE:tvcast>;TVCAST_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}")
+        "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TVCAST_BINARY=$<TARGET_FILE:tvcast>;TVCAST_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR};TVCAST_MPI_BINARY=$<$<BOOL:${TVCAST_MPI}>:$<TARGET_FILE:tvcast-mpi>>")
     endforeach()
   endif()
   add_test(NAME Layout.CheckerFindsAnUpwardInclude

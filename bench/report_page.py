@@ -32,10 +32,14 @@ def frame_gallery(frames):
 def write_report_page(out, markdown_text, frames, title="tvcast benchmark report"):
     """Writes out/REPORT.html beside REPORT.md; returns its path."""
     body = markdown.markdown(markdown_text, extensions=["tables", "fenced_code"], output_format="html5")
+    # The frames after the report's opening paragraph (the machine and the command).
+    cut = body.find("</p>")
+    cut = cut + len("</p>") if cut >= 0 else 0
+    body = body[:cut] + frame_gallery(frames) + body[cut:]
     page = ("<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
             "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>%s</title>\n"
-            "<style>%s</style>\n</head>\n<body>\n<main>\n%s\n%s\n</main>\n</body>\n</html>\n") % (
-        html.escape(title), STYLE, frame_gallery(frames), body)
+            "<style>%s</style>\n</head>\n<body>\n<main>\n%s\n</main>\n</body>\n</html>\n") % (
+        html.escape(title), STYLE, body)
     path = os.path.join(out, "REPORT.html")
     with open(path + ".partial", "w", encoding="utf-8") as f:
         f.write(page)

@@ -20,6 +20,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from mpi_bench import mpi_section  # noqa: E402
 from report_page import write_report_page  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -601,6 +602,7 @@ def main():
     if a.large:
         r += large_in_core_section(out)
     r += out_of_core_section(out, a.large)
+    r += mpi_section(os.path.join(out, "mpi"), a.large)
     r += peers_section(out, benches["fireball"]) if a.peers else [
         "## Peers", "", "Not measured in this run: `scripts/bench --peers` builds and runs the VTK harness (`bench/peers/`).", ""]
     with open(os.path.join(out, "REPORT.md"), "w") as f:

@@ -12,7 +12,8 @@ class FolderLock {
   // Locks `path` without waiting: an existing folder itself, else a lock file made there if
   // needed. Throws std::runtime_error naming `what` when another process holds the lock, or
   // `path` when it cannot be opened.
-  FolderLock(const std::filesystem::path& path, const std::string& what);
+  // shared: a reader's lock, which other readers share and a writer's refuses.
+  FolderLock(const std::filesystem::path& path, const std::string& what, bool shared = false);
   ~FolderLock();
   FolderLock(const FolderLock&) = delete;
   FolderLock& operator=(const FolderLock&) = delete;

@@ -57,6 +57,19 @@ Volume Sequence::frame(int f) const {
   return v;
 }
 
+Sequence Sequence::window(int first, int last) const {
+  if (first < 0 || last >= frameCount() || first > last)
+    throw std::out_of_range("sequence '" + name_ + "': frames " + std::to_string(first) + ".." + std::to_string(last) +
+                            " out of 0.." + std::to_string(frameCount() - 1));
+  const Sequence whole = *this;
+  std::vector<FrameTiming> t(timing_.begin() + first, timing_.begin() + last + 1);
+  Sequence w(name_, layout_, std::move(t), [whole, first](int f) { return whole.frame(first + f); });
+  w.into_ = [whole, first](int f, Volume& out) { whole.frameInto(first + f, out); };
+  w.units_ = units_;
+  if (*valueRange_) w.setValueRange(**valueRange_);
+  return w;
+}
+
 ValueRange Sequence::valueRange() const {
   if (!*valueRange_) {
     ValueRange r = frame(0).valueRange();

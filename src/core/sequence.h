@@ -54,6 +54,10 @@ class Sequence {
     return s;
   }
 
+  // Frames first..last (inclusive) as a sequence of their own (frame 0 is this one's `first`),
+  // read from this one when asked for; its value range this one's when known.
+  Sequence window(int first, int last) const;
+
   // 0 <= frame < frameCount(); throws std::out_of_range otherwise.
   Volume frame(int frame) const;
   // The frame's voxels without a copy where the sequence holds them (fromFrames), else read. Its

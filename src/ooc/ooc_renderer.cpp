@@ -39,7 +39,9 @@ void footprint(const Camera& cam, const Camera::Basis& b, const glm::dvec3& lo, 
       sx = glm::dot(v, b.right) / b.halfWidth;
       sy = glm::dot(v, b.up) / b.halfHeight;
     }
-    const double px = (sx + 1.0) * cam.width / 2.0 - 0.5, py = (1.0 - sy) * cam.height / 2.0 - 0.5;
+    // The tile's pixels (the whole image's, less the tile's offset).
+    const double px = (sx + 1.0) * cam.imageWidth() / 2.0 - 0.5 - cam.tileX,
+                 py = (1.0 - sy) * cam.imageHeight() / 2.0 - 0.5 - cam.tileY;
     minX = std::min(minX, px), maxX = std::max(maxX, px);
     minY = std::min(minY, py), maxY = std::max(maxY, py);
   }

@@ -1,5 +1,7 @@
 #include "output/output_stage.h"
 
+#include <algorithm>
+
 #include <unistd.h>
 
 #include <stdexcept>
@@ -35,7 +37,7 @@ OutputStage::~OutputStage() {
 }
 
 fs::path OutputStage::path(const std::string& name) {
-  names_.push_back(name);
+  if (std::find(names_.begin(), names_.end(), name) == names_.end()) names_.push_back(name);  // asked again: once
   return stage_ / name;
 }
 

@@ -20,6 +20,8 @@ class OutputStage {
 
   // Where to write `name`; it is moved to outDir/name on commit().
   std::filesystem::path path(const std::string& name);
+  // The staging folder itself (other processes write frames into it: tvcast-mpi).
+  const std::filesystem::path& dir() const { return stage_; }
   void commit();
 
  private:

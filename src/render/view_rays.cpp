@@ -39,15 +39,16 @@ ViewRays::PixelRect ViewRays::footprint(const std::optional<Box>& box) const {
     for (int a = 0; a < 2; ++a) lo[a] = std::min(lo[a], s[a]), hi[a] = std::max(hi[a], s[a]);
   }
   // sx = 2 (x + 0.5) / width - 1, sy = 1 - 2 (y + 0.5) / height.
-  auto pixels = [](double a, double b, int n, bool flip, int& p0, int& p1) {
+  // n: the whole image's pixels; offset and size: the tile's.
+  auto pixels = [](double a, double b, int n, int offset, int size, bool flip, int& p0, int& p1) {
     double u0 = (a + 1.0) * 0.5 * n - 0.5, u1 = (b + 1.0) * 0.5 * n - 0.5;
     if (flip) u0 = (1.0 - b) * 0.5 * n - 0.5, u1 = (1.0 - a) * 0.5 * n - 0.5;
-    p0 = int(std::clamp(std::floor(u0) - 1.0, 0.0, double(n)));
-    p1 = int(std::clamp(std::ceil(u1) + 2.0, 0.0, double(n)));
+    p0 = int(std::clamp(std::floor(u0) - 1.0 - offset, 0.0, double(size)));
+    p1 = int(std::clamp(std::ceil(u1) + 2.0 - offset, 0.0, double(size)));
   };
   PixelRect r;
-  pixels(lo[0], hi[0], camera.width, false, r.x0, r.x1);
-  pixels(lo[1], hi[1], camera.height, true, r.y0, r.y1);
+  pixels(lo[0], hi[0], camera.imageWidth(), camera.tileX, camera.width, false, r.x0, r.x1);
+  pixels(lo[1], hi[1], camera.imageHeight(), camera.tileY, camera.height, true, r.y0, r.y1);
   if (r.x0 >= r.x1 || r.y0 >= r.y1) return {};
   return r;
 }

@@ -24,10 +24,14 @@ class ViewRays {
   Camera camera;  // the view (a new view: a new ViewRays)
   double step_mm;
 
-  IndexRay ray(int x, int y) const { return jitter_ ? jittered(unjitteredRay(x, y), x, y) : unjitteredRay(x, y); }
+  IndexRay ray(int x, int y) const {
+    return jitter_ ? jittered(unjitteredRay(x, y), x + camera.tileX, y + camera.tileY) : unjitteredRay(x, y);
+  }
   // The pixel's ray from the eye (perspective) or the image plane, its sample k at t = k * step.
   IndexRay unjitteredRay(int x, int y) const {
-    const double sx = 2.0 * (x + 0.5) / camera.width - 1.0, sy = 1.0 - 2.0 * (y + 0.5) / camera.height;
+    // The whole image's pixel (a tile's pixel x is the image's x + tileX): the same bits in a tile.
+    const double sx = 2.0 * ((x + camera.tileX) + 0.5) / camera.imageWidth() - 1.0,
+                 sy = 1.0 - 2.0 * ((y + camera.tileY) + 0.5) / camera.imageHeight();
     IndexRay r;
     if (perspective_) {
       const glm::dvec3 world = worldForward_ + sx * worldRight_ + sy * worldUp_;
@@ -56,7 +60,7 @@ class ViewRays {
   }
 
  private:
-  static IndexRay jittered(IndexRay r, int x, int y) {
+  static IndexRay jittered(IndexRay r, int x, int y) {  // x, y: the whole image's pixel
     r.o += latticeOffset(x, y) * r.d;  // sample k at t = (k + offset) * step
     r.of = glm::vec3(r.o);
     return r;

@@ -23,6 +23,20 @@ std::vector<TransferFunction> LoadedStudy::transferFunctionsAt(int t) const {
   return out;
 }
 
+LoadedStudy LoadedStudy::window(int first, int last) const {
+  LoadedStudy w = *this;
+  for (auto& s : w.sequences)
+    if (!s.isStatic()) s = s.window(first, last);
+  w.tfs = transferFunctionsAt(first);
+  for (auto& changes : w.tfChanges) {
+    std::vector<TransferFunctionChange> kept;
+    for (const auto& c : changes)
+      if (c.first > first && c.first <= last) kept.push_back({c.first - first, c.tf});
+    changes = std::move(kept);
+  }
+  return w;
+}
+
 TransferFunction LoadedStudy::codingTransferFunction(std::size_t i) const {
   TransferFunction coding = tfs[i];
   if (i < tfChanges.size())

@@ -25,6 +25,10 @@ struct LoadedStudy {
   };
   std::vector<std::vector<TransferFunctionChange>> tfChanges;
 
+  // Frames first..last of the study as a study of their own (its frame 0 is this one's `first`):
+  // each time-varying modality's frames cut to them, the transfer functions those in effect.
+  LoadedStudy window(int first, int last) const;
+
   // Every modality's transfer function at frame t.
   std::vector<TransferFunction> transferFunctionsAt(int t) const;
 

@@ -105,23 +105,28 @@ std::string storeFingerprint(const LoadedStudy& loaded, const StoreOptions& opti
 std::shared_ptr<const BlockStore> openOrBuildStore(const LoadedStudy& loaded, const OutOfCorePlan& plan,
                                                    std::ostream* log) {
   // The store stays locked while it is used: another process neither rebuilds it under this one
-  // nor reads it while this one builds it. The lock file sits beside the store (which a rebuild
-  // replaces).
+  // nor reads it while this one builds it; readers share their lock (the ranks of tvcast-mpi). The
+  // lock file sits beside the store (which a rebuild replaces).
   const fs::path dir = plan.storeDir;
   const fs::path parent = dir.parent_path().empty() ? fs::path(".") : dir.parent_path();
   fs::create_directories(parent);
   struct Held {
-    Held(const fs::path& lockFile, const std::string& what) : lock(lockFile, what) {}
+    Held(const fs::path& lockFile, const std::string& what, bool shared) : lock(lockFile, what, shared) {}
     FolderLock lock;
     std::optional<BlockStore> store;
   };
   std::string lockName(1, '.');
   lockName += dir.filename().string();
   lockName += ".tvcast-lock";
-  auto held = std::make_shared<Held>(parent / lockName, "the block store " + dir.string());
-  const std::string fingerprint = storeFingerprint(loaded, plan.options);
+  const std::string what = "the block store " + dir.string(), fingerprint = storeFingerprint(loaded, plan.options);
+  auto held = std::make_shared<Held>(parent / lockName, what, true);
   std::string why;
   held->store = BlockStore::open(dir, fingerprint, &why);
+  if (!held->store) {  // to build it: alone
+    held.reset();
+    held = std::make_shared<Held>(parent / lockName, what, false);
+    held->store = BlockStore::open(dir, fingerprint, &why);
+  }
   if (held->store) {
     if (log) *log << "block store " << dir.string() << ": " << held->store->blockCount() << " blocks, "
                   << (held->store->fileBytes() >> 10) << " KiB on disk\n";

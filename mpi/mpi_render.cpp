@@ -1,0 +1,247 @@
+#include "mpi_render.h"
+
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <sstream>
+#include <stdexcept>
+
+#include "mpi_context.h"
+#include "output/animation.h"
+#include "study/ooc_study.h"
+#include "study_loader.h"
+
+namespace tvcast::mpi {
+
+namespace {
+
+// Another rank failed: this one stops its frames (its own error is not the cause).
+struct PeerFailed : std::runtime_error {
+  PeerFailed() : std::runtime_error("another rank failed") {}
+};
+
+// What one rank does and how it went.
+struct RankShare {
+  int first = 0, last = -1;  // frames (inclusive); first > last: none
+  int y0 = 0, y1 = 0;        // image decomposition: rows [y0, y1)
+  bool failed = false;
+  std::string error;
+  AnimationResult result;
+};
+
+std::string describe(const RenderJob& job, int rank, const RankShare& s) {
+  std::string where = "rank " + std::to_string(rank) + " (";
+  if (s.first > s.last) return where + "no frames)";
+  where += "frames " + std::to_string(s.first) + ".." + std::to_string(s.last);
+  if (job.decomposition == Decomposition::Image) where += ", rows " + std::to_string(s.y0) + ".." + std::to_string(s.y1 - 1);
+  return where + ")";
+}
+
+// The study as `tvcast render` reads it, with the job's options.
+struct Prepared {
+  Study study;
+  AnimationOptions options;
+};
+
+Prepared prepare(const RenderJob& job) {
+  Prepared p{Study::load(job.study), {}};
+  Study& study = p.study;
+  if (job.method) study.render.method = methodNamed(*job.method, "--method");
+  p.options.memoryBudget = job.overrides.applyTo(study);
+  if (job.noGif) study.output.gif = false;
+  if (job.video) {
+    if (!study.output.video) study.output.video = VideoSpec{};
+    study.output.video->container = *job.video;
+  }
+  if (job.viewer) study.output.viewer = true;
+  p.options.floatFrames = job.floatFrames || study.output.floatFrames;
+  if (job.stats) p.options.statsFile = *job.stats;
+  p.options.outDir = job.out ? std::filesystem::path(*job.out)
+                             : study.output.dir ? study.resolve(*study.output.dir) : std::filesystem::path("out") / study.name;
+  if (job.frames) {
+    const auto c = job.frames->find(':');
+    if (c == std::string::npos) throw UsageError("--frames: expected A:B, got '" + *job.frames + "'");
+    p.options.firstFrame = wholeNumber(job.frames->substr(0, c), "--frames", "A:B", *job.frames);
+    p.options.lastFrame = wholeNumber(job.frames->substr(c + 1), "--frames", "A:B", *job.frames);
+    if (p.options.firstFrame < 0 || p.options.lastFrame < p.options.firstFrame)
+      throw UsageError("--frames: expected 0 <= A <= B");
+  }
+  return p;
+}
+
+nlohmann::json rankJson(const RenderJob& job, int rank, const RankShare& s) {
+  nlohmann::json frames = nlohmann::json::array();
+  for (const auto& f : s.result.frames) frames.push_back(toJson(f));
+  nlohmann::json j = {{"rank", rank}, {"first_frame", s.first}, {"last_frame", s.last},
+                      {"preprocess_s", s.result.preprocessSeconds}, {"trl_s", s.result.trlSeconds},
+                      {"store_s", s.result.storeSeconds}, {"peak_rss_bytes", peakResidentBytes()}, {"frames", frames}};
+  if (job.decomposition == Decomposition::Image) j["rows"] = {s.y0, s.y1};
+  return j;
+}
+
+// Runs `work`, catching what it throws into the share.
+void attempt(RankShare& s, const std::function<void()>& work) {
+  try {
+    work();
+  } catch (const PeerFailed&) {
+    s.failed = true;  // the error is the other rank's
+  } catch (const std::exception& e) {
+    s.failed = true;
+    s.error = e.what();
+  }
+}
+
+// Time decomposition: each rank its run, its frame files written into rank 0's stage.
+void renderRun(const LoadedStudy& d, const AnimationOptions& opt, AnimationWriter& writer, RankShare& s, int rank) {
+  if (s.first > s.last) return;
+  FrameShare share;
+  share.ownTrl = true;  // in core: the run's own TRL (out of core: its spans' blocks)
+  s.result = renderStudyFrames(d, s.first, s.last, opt.memoryBudget,
+                               [&](int f, const Image& image, const FrameStats&) {
+                                 if (rank == 0) writer.writeFiles(f, image);
+                                 else writer.frame(f, image);
+                               },
+                               share);
+}
+
+// Image decomposition: each rank its rows of every frame; rank 0 gathers them (one collective
+// per frame, preceded by a check that no rank has failed).
+void renderRows(const LoadedStudy& d, const AnimationOptions& opt, AnimationWriter* writer, RankShare& s, int& collectives) {
+  const int width = d.study.width, height = d.study.height;
+  FrameShare share;
+  share.tile = FrameShare::Tile{0, s.y0, width, s.y1 - s.y0};
+  Image whole(width, height);
+  std::vector<char> gathered;
+  s.result = renderStudyFrames(d, s.first, s.last, opt.memoryBudget,
+                               [&](int f, const Image& image, const FrameStats&) {
+                                 ++collectives;
+                                 if (anyFailed(false)) throw PeerFailed();
+                                 gatherBytes(image.pixels.data(), image.pixels.size() * sizeof(Rgba), gathered);
+                                 if (!writer) return;  // rank 0 writes the whole frame
+                                 std::memcpy(whole.pixels.data(), gathered.data(), whole.pixels.size() * sizeof(Rgba));
+                                 writer->frame(f, whole);
+                               },
+                               share);
+}
+
+// Rank 0: the run's stats over the ranks (frames in order; pre-processing the slowest rank's).
+AnimationResult merged(const std::vector<std::string>& ranks, const RenderJob& job, const RankShare& mine) {
+  AnimationResult r = mine.result;
+  if (job.decomposition == Decomposition::Image) return r;  // rank 0's frames are every frame
+  r.frames.clear();
+  for (const auto& text : ranks) {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    r.preprocessSeconds = std::max(r.preprocessSeconds, j["preprocess_s"].get<double>());
+    r.trlSeconds = std::max(r.trlSeconds, j["trl_s"].get<double>());
+    for (const auto& f : j["frames"]) {
+      FrameStats s;
+      s.frame = f["frame"].get<int>();
+      s.seconds = f["seconds"].get<double>();
+      s.raysCast = f["rays_cast"].get<std::int64_t>();
+      s.raysMissed = f["rays_missed"].get<std::int64_t>();
+      s.raysUnchanged = f["rays_unchanged"].get<std::int64_t>();
+      s.samples = f["samples"].get<std::int64_t>();
+      r.frames.push_back(s);
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+std::pair<int, int> runOf(int rank, int ranks, int first, int last, int spanFrames) {
+  const int n = last - first + 1;
+  if (spanFrames <= 0) return {first + int(long(rank) * n / ranks), first + int(long(rank + 1) * n / ranks) - 1};
+  // Whole spans: the spans meeting [first, last], rank r taking those whose first frame (clipped to
+  // the range) falls in its share of the frames.
+  int lo = first, hi = first - 1;
+  bool any = false;
+  for (int s0 = (first / spanFrames) * spanFrames; s0 <= last; s0 += spanFrames) {
+    const int a = std::max(s0, first), b = std::min(s0 + spanFrames - 1, last);
+    const int owner = int(long(a - first) * ranks / n);
+    if (owner != rank) continue;
+    if (!any) lo = a, any = true;
+    hi = b;
+  }
+  return any ? std::pair{lo, hi} : std::pair{first, first - 1};
+}
+
+int renderOnRanks(const RenderJob& job) {
+  const int rank = worldRank(), ranks = worldSize();
+  RankShare mine;
+  std::optional<Prepared> p;
+  std::optional<LoadedStudy> d;
+  std::unique_ptr<AnimationWriter> writer;
+  int collectives = 0, frameCount = 0;
+  // 1. Every rank reads the study; rank 0 opens the output stage and, out of core, the store.
+  attempt(mine, [&] {
+    p = prepare(job);
+    d = loadStudy(p->study);
+    const int last = p->options.lastFrame < 0 ? d->frames() - 1 : p->options.lastFrame;
+    if (p->options.firstFrame >= d->frames() || last >= d->frames())
+      throw std::runtime_error("--frames " + std::to_string(p->options.firstFrame) + ":" + std::to_string(last) +
+                               " is outside the study's frames 0:" + std::to_string(d->frames() - 1));
+    p->options.lastFrame = last;
+    frameCount = last - p->options.firstFrame + 1;
+    const bool outOfCore = p->study.outOfCore || p->options.memoryBudget > 0;
+    if (job.decomposition == Decomposition::Time) {
+      const int span = outOfCore ? planOutOfCore(*d, p->options.memoryBudget).options.spanFrames : 0;
+      std::tie(mine.first, mine.last) = runOf(rank, ranks, p->options.firstFrame, last, span);
+    } else {
+      mine.first = p->options.firstFrame, mine.last = last;
+      mine.y0 = int(long(rank) * p->study.height / ranks), mine.y1 = int(long(rank + 1) * p->study.height / ranks);
+      if (mine.y1 <= mine.y0) throw std::runtime_error("more ranks than image rows");
+    }
+    if (rank == 0) {
+      AnimationOptions opt = p->options;
+      opt.progress = false;
+      writer = std::make_unique<AnimationWriter>(*d, opt);
+      if (outOfCore) {  // built once, here, before the ranks read it
+        std::ostringstream log;
+        openOrBuildStore(*d, planOutOfCore(*d, p->options.memoryBudget), &log);
+        std::fputs(log.str().c_str(), stderr);
+      }
+    }
+  });
+  bool failed = anyFailed(mine.failed);
+  // 2. Every rank its share, its frame files into rank 0's stage.
+  if (!failed) {
+    const std::string stage = broadcast(writer ? writer->stageDir().string() : std::string());
+    attempt(mine, [&] {
+      if (!writer) {
+        AnimationOptions opt = p->options;
+        writer = std::make_unique<AnimationWriter>(*d, opt, std::filesystem::path(stage));
+      }
+      if (job.decomposition == Decomposition::Time) renderRun(*d, p->options, *writer, mine, rank);
+      else renderRows(*d, p->options, rank == 0 ? writer.get() : nullptr, mine, collectives);
+    });
+    // A rank that failed between the image decomposition's per-frame checks tells the others at
+    // the check they wait in.
+    if (job.decomposition == Decomposition::Image && mine.failed && collectives < frameCount) anyFailed(true);
+    failed = anyFailed(mine.failed);
+  }
+  // 3. What went wrong, named by rank; or rank 0 finishes and commits.
+  const std::vector<std::string> errors = gather(mine.error.empty() ? std::string() : describe(job, rank, mine) + ": " + mine.error);
+  const std::vector<std::string> stats = gather(failed ? std::string() : rankJson(job, rank, mine).dump());
+  if (failed) {
+    if (rank == 0)
+      for (const auto& e : errors)
+        if (!e.empty()) std::fprintf(stderr, "tvcast-mpi: error: %s\n", e.c_str());
+    return 1;
+  }
+  if (rank != 0) return 0;
+  try {
+    nlohmann::json perRank = nlohmann::json::array();
+    for (const auto& s : stats) perRank.push_back(nlohmann::json::parse(s));
+    writer->finish(merged(stats, job, mine), job.decomposition == Decomposition::Time, perRank);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tvcast-mpi: error: rank 0 (writing the outputs): %s\n", e.what());
+    return 1;
+  }
+  std::printf("%s: %d frames with %s on %d ranks (%s decomposition) -> %s\n", p->study.name.c_str(), frameCount,
+              toString(p->study.render.method).c_str(), ranks, job.decomposition == Decomposition::Time ? "time" : "image",
+              p->options.outDir.string().c_str());
+  return 0;
+}
+
+}  // namespace tvcast::mpi

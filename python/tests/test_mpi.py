@@ -1,0 +1,104 @@
+"""tvcast-mpi on loopback: every frame of 3 ranks equals one process's, bit for bit, for every method."""
+import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, run_cli
+
+MPIRUN = shutil.which("mpirun")
+MPI_BINARY = Path(os.environ.get("TVCAST_MPI_BINARY") or ROOT / "build" / "tvcast-mpi")
+# Open MPI refuses root unless told (CI runs as root); the ranks share the machine's cores.
+ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1", "OMPI_MCA_rmaps_base_oversubscribe": "1"}
+ALL = ["bf-sl1", "bf-sl2", "coh-sl1", "coh-sl2", "coh-sl3", "simul"]
+OOC = ["bf-sl1", "coh-sl1", "coh-sl3", "simul"]  # the methods out of core
+
+
+def mpirun(*args, ranks=3, check=True):
+    assert MPIRUN and MPI_BINARY.exists(), ("the MPI tests need Open MPI's mpirun (openmpi-bin, installed by scripts/setup) "
+                                           f"and {MPI_BINARY}; they are missing, so tvcast-mpi is untested")
+    return subprocess.run([MPIRUN, "--oversubscribe", "-np", str(ranks), str(MPI_BINARY), *map(str, args)],
+                          capture_output=True, text=True, env=ENV, check=check, timeout=600)
+
+
+def exr_frames(folder):
+    import OpenImageIO as oiio
+
+    out = {}
+    for f in sorted(Path(folder).glob("frame_*.exr")):
+        image = oiio.ImageInput.open(str(f))
+        out[f.name] = image.read_image("float").view(np.uint32)
+        image.close()
+    return out
+
+
+def assert_same_frames(single, ranks, what):
+    a, b = exr_frames(single), exr_frames(ranks)
+    assert a and sorted(a) == sorted(b), what
+    for name in a:
+        assert np.array_equal(a[name], b[name]), f"{what}: {name}"
+
+
+CASES = [("fireball.json", ALL, ["--size", "64x48", "--frames", "1:8"]),
+         ("movingball-ooc.json", OOC, ["--size", "48x48"]),
+         ("brain-spect-mr.json", ALL, ["--size", "64x64", "--frames", "3:9"])]
+
+
+@pytest.mark.parametrize("study,methods,args", CASES, ids=[c[0] for c in CASES])
+@pytest.mark.parametrize("decompose", ["time", "image"])
+def test_three_ranks_give_one_process_frames(tmp_path, study, methods, args, decompose):
+    store = ["--store", tmp_path / "store"] if "ooc" in study else []
+    for m in methods:
+        common = [ROOT / "studies" / study, "--method", m, "--float", "--no-gif", "--threads", "1", *args, *store]
+        run_cli("render", *common, "--out", tmp_path / m / "one")
+        r = mpirun("render", *common, "--decompose", decompose, "--out", tmp_path / m / "ranks", "--stats",
+                   tmp_path / m / "stats.json")
+        assert "on 3 ranks" in r.stdout
+        assert_same_frames(tmp_path / m / "one", tmp_path / m / "ranks", f"{study} {m} {decompose}")
+        stats = json.loads((tmp_path / m / "stats.json").read_text())
+        assert [r["rank"] for r in stats["ranks"]] == [0, 1, 2]
+        assert all(r["peak_rss_bytes"] > 0 for r in stats["ranks"])
+        frames = [f["frame"] for f in stats["frames"]]
+        assert frames == sorted(frames) and len(frames) == len(exr_frames(tmp_path / m / "one"))
+
+
+def test_the_time_decomposition_gives_whole_spans_and_the_other_outputs(tmp_path):
+    run_cli("render", ROOT / "studies" / "movingball-ooc.json", "--size", "48x48", "--store", tmp_path / "store",
+            "--out", tmp_path / "one")
+    mpirun("render", ROOT / "studies" / "movingball-ooc.json", "--size", "48x48", "--store", tmp_path / "store",
+           "--out", tmp_path / "ranks", "--stats", tmp_path / "stats.json", "--viewer")
+    stats = json.loads((tmp_path / "stats.json").read_text())
+    assert [(r["first_frame"], r["last_frame"]) for r in stats["ranks"]] == [(0, 3), (4, 7), (8, 11)]  # spans of 4
+    # The GIF rank 0 makes from every rank's PNGs is the single process's, byte for byte.
+    assert (tmp_path / "one" / "animation.gif").read_bytes() == (tmp_path / "ranks" / "animation.gif").read_bytes()
+    assert (tmp_path / "ranks" / "index.html").exists()
+
+
+def test_a_rank_that_fails_fails_the_run_naming_it_and_leaves_no_output(tmp_path):
+    study = ROOT / "studies" / "movingball-ooc.json"
+    run_cli("store", study, "--store", tmp_path / "store")
+    for block in (tmp_path / "store" / "m0" / "s0002").iterdir():  # the last span's files: rank 2's
+        data = bytearray(block.read_bytes())
+        data[len(data) // 2] ^= 0xFF
+        block.write_bytes(bytes(data))
+    r = mpirun("render", study, "--size", "48x48", "--store", tmp_path / "store", "--out", tmp_path / "out", check=False)
+    assert r.returncode != 0
+    assert "tvcast-mpi: error: rank 2 (frames 8..11)" in r.stderr, r.stderr
+    assert "rank 0 (" not in r.stderr and "rank 1 (" not in r.stderr  # the others did their spans
+    assert not (tmp_path / "out").exists()
+
+
+def test_batch_spreads_studies_over_the_ranks_and_names_a_failed_one(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"name": "bad", "modalities": [{"kind": "PET", "source": {"nifti": "missing.nii.gz"}}]}))
+    studies = [ROOT / "studies" / "fireball.json", ROOT / "studies" / "movingball.json", ROOT / "studies" / "multiball.json", bad]
+    r = mpirun("batch", *studies, "--out", tmp_path / "out", "--threads", "1", "--no-gif", check=False)
+    assert r.returncode != 0
+    for name in ("fireball", "movingball", "multiball"):
+        assert (tmp_path / "out" / name / "frame_0000.png").exists(), r.stdout + r.stderr
+    assert "(study " + str(bad) + "): " in r.stderr and "missing.nii.gz" in r.stderr
+    assert not (tmp_path / "out" / "bad").exists()
