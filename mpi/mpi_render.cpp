@@ -25,6 +25,7 @@ struct RankShare {
   int first = 0, last = -1;  // frames (inclusive); first > last: none
   int y0 = 0, y1 = 0;        // image decomposition: rows [y0, y1)
   bool failed = false;
+  bool peer = false;  // stopped because another rank failed
   std::string error;
   AnimationResult result;
 };
@@ -84,7 +85,7 @@ void attempt(RankShare& s, const std::function<void()>& work) {
   try {
     work();
   } catch (const PeerFailed&) {
-    s.failed = true;  // the error is the other rank's
+    s.failed = s.peer = true;  // the error is the other rank's
   } catch (const std::exception& e) {
     s.failed = true;
     s.error = e.what();
@@ -166,64 +167,72 @@ std::pair<int, int> runOf(int rank, int ranks, int first, int last, int spanFram
   return any ? std::pair{lo, hi} : std::pair{first, first - 1};
 }
 
-int renderOnRanks(const RenderJob& job) {
-  const int rank = worldRank(), ranks = worldSize();
+namespace {
+
+// One rank's render: its study, share, writer and how far it got.
+struct Run {
   RankShare mine;
   std::optional<Prepared> p;
   std::optional<LoadedStudy> d;
   std::unique_ptr<AnimationWriter> writer;
   int collectives = 0, frameCount = 0;
-  // 1. Every rank reads the study; rank 0 opens the output stage and, out of core, the store.
-  attempt(mine, [&] {
-    p = prepare(job);
-    d = loadStudy(p->study);
-    const int last = p->options.lastFrame < 0 ? d->frames() - 1 : p->options.lastFrame;
-    if (p->options.firstFrame >= d->frames() || last >= d->frames())
-      throw std::runtime_error("--frames " + std::to_string(p->options.firstFrame) + ":" + std::to_string(last) +
-                               " is outside the study's frames 0:" + std::to_string(d->frames() - 1));
-    p->options.lastFrame = last;
-    frameCount = last - p->options.firstFrame + 1;
-    const bool outOfCore = p->study.outOfCore || p->options.memoryBudget > 0;
-    if (job.decomposition == Decomposition::Time) {
-      const int span = outOfCore ? planOutOfCore(*d, p->options.memoryBudget).options.spanFrames : 0;
-      std::tie(mine.first, mine.last) = runOf(rank, ranks, p->options.firstFrame, last, span);
-    } else {
-      mine.first = p->options.firstFrame, mine.last = last;
-      mine.y0 = int(long(rank) * p->study.height / ranks), mine.y1 = int(long(rank + 1) * p->study.height / ranks);
-      if (mine.y1 <= mine.y0) throw std::runtime_error("more ranks than image rows");
-    }
-    if (rank == 0) {
-      AnimationOptions opt = p->options;
-      opt.progress = false;
-      writer = std::make_unique<AnimationWriter>(*d, opt);
-      if (outOfCore) {  // built once, here, before the ranks read it
-        std::ostringstream log;
-        openOrBuildStore(*d, planOutOfCore(*d, p->options.memoryBudget), &log);
-        std::fputs(log.str().c_str(), stderr);
-      }
-    }
-  });
-  bool failed = anyFailed(mine.failed);
-  // 2. Every rank its share, its frame files into rank 0's stage.
-  if (!failed) {
-    const std::string stage = broadcast(writer ? writer->stageDir().string() : std::string());
-    attempt(mine, [&] {
-      if (!writer) {
-        AnimationOptions opt = p->options;
-        writer = std::make_unique<AnimationWriter>(*d, opt, std::filesystem::path(stage));
-      }
-      if (job.decomposition == Decomposition::Time) renderRun(*d, p->options, *writer, mine, rank);
-      else renderRows(*d, p->options, rank == 0 ? writer.get() : nullptr, mine, collectives);
-    });
-    // A rank that failed between the image decomposition's per-frame checks tells the others at
-    // the check they wait in.
-    if (job.decomposition == Decomposition::Image && mine.failed && collectives < frameCount) anyFailed(true);
-    failed = anyFailed(mine.failed);
+};
+
+// 1. Every rank reads the study and finds its share; rank 0 opens the output stage and, out of
+// core, the store (built once, here, before the ranks read it).
+void setUp(const RenderJob& job, Run& run, int rank, int ranks) {
+  run.p = prepare(job);
+  run.d = loadStudy(run.p->study);
+  Prepared& p = *run.p;
+  const LoadedStudy& d = *run.d;
+  const int last = p.options.lastFrame < 0 ? d.frames() - 1 : p.options.lastFrame;
+  if (p.options.firstFrame >= d.frames() || last >= d.frames())
+    throw std::runtime_error("--frames " + std::to_string(p.options.firstFrame) + ":" + std::to_string(last) +
+                             " is outside the study's frames 0:" + std::to_string(d.frames() - 1));
+  p.options.lastFrame = last;
+  run.frameCount = last - p.options.firstFrame + 1;
+  const bool outOfCore = p.study.outOfCore || p.options.memoryBudget > 0;
+  RankShare& mine = run.mine;
+  if (job.decomposition == Decomposition::Time) {
+    const int span = outOfCore ? planOutOfCore(d, p.options.memoryBudget).options.spanFrames : 0;
+    std::tie(mine.first, mine.last) = runOf(rank, ranks, p.options.firstFrame, last, span);
+  } else {
+    mine.first = p.options.firstFrame, mine.last = last;
+    mine.y0 = int(long(rank) * p.study.height / ranks), mine.y1 = int(long(rank + 1) * p.study.height / ranks);
+    if (mine.y1 <= mine.y0) throw std::runtime_error("more ranks than image rows");
   }
-  // 3. What went wrong, named by rank; or rank 0 finishes and commits.
+  if (rank != 0) return;
+  AnimationOptions opt = p.options;
+  opt.progress = false;
+  run.writer = std::make_unique<AnimationWriter>(d, opt);
+  if (outOfCore) {
+    std::ostringstream log;
+    openOrBuildStore(d, planOutOfCore(d, p.options.memoryBudget), &log);
+    std::fputs(log.str().c_str(), stderr);
+  }
+}
+
+// 2. Every rank its share, its frame files into rank 0's stage; false when any rank failed.
+bool renderShare(const RenderJob& job, Run& run, int rank) {
+  const std::string stage = broadcast(run.writer ? run.writer->stageDir().string() : std::string());
+  attempt(run.mine, [&] {
+    if (!run.writer) run.writer = std::make_unique<AnimationWriter>(*run.d, run.p->options, std::filesystem::path(stage));
+    if (job.decomposition == Decomposition::Time) renderRun(*run.d, run.p->options, *run.writer, run.mine, rank);
+    else renderRows(*run.d, run.p->options, rank == 0 ? run.writer.get() : nullptr, run.mine, run.collectives);
+  });
+  // A rank whose own error came between the image decomposition's per-frame checks answers the
+  // check the others wait in (a rank stopped by such a check has answered it already).
+  if (job.decomposition == Decomposition::Image && run.mine.failed && !run.mine.peer && run.collectives < run.frameCount)
+    anyFailed(true);
+  return !anyFailed(run.mine.failed);
+}
+
+// 3. What went wrong, named by rank; or rank 0 finishes and commits.
+int finish(const RenderJob& job, Run& run, bool ok, int rank, int ranks) {
+  const RankShare& mine = run.mine;
   const std::vector<std::string> errors = gather(mine.error.empty() ? std::string() : describe(job, rank, mine) + ": " + mine.error);
-  const std::vector<std::string> stats = gather(failed ? std::string() : rankJson(job, rank, mine).dump());
-  if (failed) {
+  const std::vector<std::string> stats = gather(ok ? rankJson(job, rank, mine).dump() : std::string());
+  if (!ok) {
     if (rank == 0)
       for (const auto& e : errors)
         if (!e.empty()) std::fprintf(stderr, "tvcast-mpi: error: %s\n", e.c_str());
@@ -233,15 +242,25 @@ int renderOnRanks(const RenderJob& job) {
   try {
     nlohmann::json perRank = nlohmann::json::array();
     for (const auto& s : stats) perRank.push_back(nlohmann::json::parse(s));
-    writer->finish(merged(stats, job, mine), job.decomposition == Decomposition::Time, perRank);
+    run.writer->finish(merged(stats, job, mine), job.decomposition == Decomposition::Time, perRank);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tvcast-mpi: error: rank 0 (writing the outputs): %s\n", e.what());
     return 1;
   }
-  std::printf("%s: %d frames with %s on %d ranks (%s decomposition) -> %s\n", p->study.name.c_str(), frameCount,
-              toString(p->study.render.method).c_str(), ranks, job.decomposition == Decomposition::Time ? "time" : "image",
-              p->options.outDir.string().c_str());
+  std::printf("%s: %d frames with %s on %d ranks (%s decomposition) -> %s\n", run.p->study.name.c_str(), run.frameCount,
+              toString(run.p->study.render.method).c_str(), ranks, job.decomposition == Decomposition::Time ? "time" : "image",
+              run.p->options.outDir.string().c_str());
   return 0;
+}
+
+}  // namespace
+
+int renderOnRanks(const RenderJob& job) {
+  const int rank = worldRank(), ranks = worldSize();
+  Run run;
+  attempt(run.mine, [&] { setUp(job, run, rank, ranks); });
+  const bool ok = !anyFailed(run.mine.failed) && renderShare(job, run, rank);
+  return finish(job, run, ok, rank, ranks);
 }
 
 }  // namespace tvcast::mpi

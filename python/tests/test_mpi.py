@@ -90,6 +90,13 @@ def test_a_rank_that_fails_fails_the_run_naming_it_and_leaves_no_output(tmp_path
     assert "tvcast-mpi: error: rank 2 (frames 8..11)" in r.stderr, r.stderr
     assert "rank 0 (" not in r.stderr and "rank 1 (" not in r.stderr  # the others did their spans
     assert not (tmp_path / "out").exists()
+    # Image decomposition: every rank reads span 2 and fails there; none waits for ever at a gather.
+    r = mpirun("render", study, "--size", "48x48", "--store", tmp_path / "store", "--out", tmp_path / "out",
+               "--decompose", "image", check=False)
+    assert r.returncode != 0
+    for rank, rows in ((0, "0..15"), (1, "16..31"), (2, "32..47")):
+        assert f"tvcast-mpi: error: rank {rank} (frames 0..11, rows {rows}): " in r.stderr, r.stderr
+    assert "checksum mismatch" in r.stderr and not (tmp_path / "out").exists()
 
 
 def test_batch_spreads_studies_over_the_ranks_and_names_a_failed_one(tmp_path):
