@@ -401,6 +401,9 @@ def study_frames(out, benches):
         f = b["frames"] // 2
         folder = os.path.join(out, "frames", name)
         run(["render", study_path(name), "--size", "256x256", "--frames", "%d:%d" % (f, f), "--no-gif", "--out", folder])
+        for other in os.listdir(folder):  # the page shows the frame; a study's video and viewer are not kept
+            if other != "frame_%04d.png" % f:
+                os.remove(os.path.join(folder, other))
         frames.append((name, os.path.relpath(os.path.join(folder, "frame_%04d.png" % f), out),
                        "%s, frame %d of %d" % (name, f + 1, b["frames"])))
     return frames
