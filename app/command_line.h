@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/sequence.h"
+#include "output/animation_writer.h"
 #include "render/render_settings.h"
 #include "study/study.h"
 
@@ -48,6 +49,20 @@ struct StudyOverrides {
   // Applies them; returns the memory budget given (0: none). The budget given on the command line
   // also bounds what the loaders keep of the sources: it becomes the study's out-of-core budget.
   std::size_t applyTo(Study& study) const;
+};
+
+// tvcast render's options; tvcast-mpi render takes the same.
+struct RenderFlags {
+  std::string study;
+  std::optional<std::string> method, out, frames, stats, video;
+  bool floatFrames = false, noGif = false, viewer = false;
+  StudyOverrides overrides;
+
+  // Adds them to `cmd` (STUDY.json, --method, --out, --frames, --float, --stats, --no-gif, --video,
+  // --viewer and the overrides).
+  void addTo(CLI::App& cmd);
+  // The study file with them applied; `opt` gets the animation's options (frames, outputs, budget).
+  Study load(AnimationOptions& opt) const;
 };
 
 // The whole of `text` as an int; UsageError "<flag>: expected <expected>, got '<whole>'" otherwise.

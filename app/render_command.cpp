@@ -12,13 +12,6 @@ namespace tvcast {
 
 namespace {
 
-struct RenderOptions {
-  std::string study;
-  std::optional<std::string> method, out, frames, stats, video;
-  bool floatFrames = false, noGif = false, viewer = false;
-  StudyOverrides overrides;
-};
-
 // --frames A:B (inclusive, 0-based).
 void applyFrames(const std::string& frames, AnimationOptions& opt) {
   const auto c = frames.find(':');
@@ -28,22 +21,9 @@ void applyFrames(const std::string& frames, AnimationOptions& opt) {
   if (opt.firstFrame < 0 || opt.lastFrame < opt.firstFrame) throw UsageError("--frames: expected 0 <= A <= B");
 }
 
-int runRender(const RenderOptions& o) {
-  Study study = Study::load(o.study);
-  if (o.method) study.render.method = methodNamed(*o.method, "--method");
+int runRender(const RenderFlags& o) {
   AnimationOptions opt;
-  opt.memoryBudget = o.overrides.applyTo(study);
-  if (o.noGif) study.output.gif = false;
-  if (o.video) {
-    if (!study.output.video) study.output.video = VideoSpec{};
-    study.output.video->container = *o.video;
-  }
-  if (o.viewer) study.output.viewer = true;
-  if (o.frames) applyFrames(*o.frames, opt);
-  opt.floatFrames = o.floatFrames || study.output.floatFrames;
-  if (o.stats) opt.statsFile = *o.stats;
-  opt.outDir = o.out ? std::filesystem::path(*o.out)
-                     : study.output.dir ? study.resolve(*study.output.dir) : std::filesystem::path("out") / study.name;
+  const Study study = o.load(opt);
   opt.progress = ::isatty(2);
 
   const LoadedStudy d = loadStudy(study);
@@ -58,21 +38,42 @@ int runRender(const RenderOptions& o) {
 
 }  // namespace
 
-Command addRenderCommand(CLI::App& tvcast) {
-  auto o = std::make_shared<RenderOptions>();
-  CLI::App* cmd = tvcast.add_subcommand("render", "render the study's animation");
-  cmd->add_option("STUDY.json", o->study, "the study file")->required();
-  cmd->add_option("--method", o->method, "bf-sl1 | bf-sl2 | coh-sl1 | coh-sl2 | coh-sl3 | simul (default: the study's)")
+Study RenderFlags::load(AnimationOptions& opt) const {
+  Study s = Study::load(study);
+  if (method) s.render.method = methodNamed(*method, "--method");
+  opt.memoryBudget = overrides.applyTo(s);
+  if (noGif) s.output.gif = false;
+  if (video) {
+    if (!s.output.video) s.output.video = VideoSpec{};
+    s.output.video->container = *video;
+  }
+  if (viewer) s.output.viewer = true;
+  if (frames) applyFrames(*frames, opt);
+  opt.floatFrames = floatFrames || s.output.floatFrames;
+  if (stats) opt.statsFile = *stats;
+  opt.outDir = out ? std::filesystem::path(*out) : s.output.dir ? s.resolve(*s.output.dir) : std::filesystem::path("out") / s.name;
+  return s;
+}
+
+void RenderFlags::addTo(CLI::App& cmd) {
+  cmd.add_option("STUDY.json", study, "the study file")->required();
+  cmd.add_option("--method", method, "bf-sl1 | bf-sl2 | coh-sl1 | coh-sl2 | coh-sl3 | simul (default: the study's)")
       ->type_name("M");
-  cmd->add_option("--out", o->out, "output folder (default: the study's output.dir, else out/<study name>)")->type_name("DIR");
-  cmd->add_option("--frames", o->frames, "render frames A..B, inclusive, 0-based (default: all)")->type_name("A:B");
-  cmd->add_flag("--float", o->floatFrames, "also write float frames (EXR) for accuracy work");
-  cmd->add_option("--stats", o->stats, "write per-frame statistics as JSON")->type_name("FILE");
-  cmd->add_flag("--no-gif", o->noGif, "do not write animation.gif");
-  cmd->add_option("--video", o->video, "also write animation.mp4 (H.264) or animation.webm (VP9)")
+  cmd.add_option("--out", out, "output folder (default: the study's output.dir, else out/<study name>)")->type_name("DIR");
+  cmd.add_option("--frames", frames, "render frames A..B, inclusive, 0-based (default: all)")->type_name("A:B");
+  cmd.add_flag("--float", floatFrames, "also write float frames (EXR) for accuracy work");
+  cmd.add_option("--stats", stats, "write per-frame statistics as JSON")->type_name("FILE");
+  cmd.add_flag("--no-gif", noGif, "do not write animation.gif");
+  cmd.add_option("--video", video, "also write animation.mp4 (H.264) or animation.webm (VP9)")
       ->type_name("mp4|webm")->check(CLI::IsMember({"mp4", "webm"}));
-  cmd->add_flag("--viewer", o->viewer, "also write index.html, a page that plays the frames");
-  o->overrides.addTo(*cmd, {"size", "threads", "budget", "store", "simd"});
+  cmd.add_flag("--viewer", viewer, "also write index.html, a page that plays the frames");
+  overrides.addTo(cmd, {"size", "threads", "budget", "store", "simd"});
+}
+
+Command addRenderCommand(CLI::App& tvcast) {
+  auto o = std::make_shared<RenderFlags>();
+  CLI::App* cmd = tvcast.add_subcommand("render", "render the study's animation");
+  o->addTo(*cmd);
   cmd->footer("outputs: DIR/frame_0000.png ..., DIR/animation.gif, and as asked DIR/animation.mp4 or .webm and "
               "DIR/index.html; written together, or not at all.");
   return {cmd, [o] { return runRender(*o); }};

@@ -76,10 +76,11 @@ nlohmann::json dynamicModality(const BidsImage& img) {
 nlohmann::json anatomyCamera(const BidsImage& anat) {
   const NiftiHeader h = readNiftiHeader(anat.file);
   const Box box = gridBox(h.dims).transformed(h.worldFromIndex);  // LPS mm
-  const glm::dvec3 c = 0.5 * (box.lo + box.hi);
-  const double radius = 0.5 * glm::length(box.hi - box.lo), fov_deg = 30.0;
-  return {{"view", "left"}, {"fov_deg", fov_deg}, {"center", {c.x, c.y, c.z}},
-          {"distance_mm", 1.08 * radius / std::sin(glm::radians(fov_deg) * 0.5)}};
+  CameraSpec spec;
+  spec.view = "left";
+  const Camera fitted = fitCamera(spec, box.lo, box.hi, 512, 512);  // the study's fit, to the anatomy's box
+  return {{"view", spec.view}, {"fov_deg", spec.fovY_deg}, {"center", {fitted.center.x, fitted.center.y, fitted.center.z}},
+          {"distance_mm", glm::length(fitted.eye - fitted.center)}};
 }
 
 // Writes the transform (when registered) and the study; a folder it made is removed should that fail.

@@ -46,20 +46,21 @@ struct FileTiming {
 
 FileTiming readFileTiming(JsonObject& o) {
   FileTiming t;
-  auto numbers = [&](const char* key, double lo) -> std::optional<std::vector<double>> {
+  // Seconds, each >= 0 (positive: > 0) and below 1e9.
+  auto numbers = [&](const char* key, bool positive) -> std::optional<std::vector<double>> {
     const nlohmann::json* a = o.raw(key);
     if (!a) return std::nullopt;
     if (!a->is_array() || a->empty()) o.fail(key, "expected a list of seconds, one per frame");
     std::vector<double> v;
     for (const auto& x : *a) {
-      if (!x.is_number() || !(x.get<double>() >= lo) || !(x.get<double>() < 1e9) || (lo > 0 && x.get<double>() == 0))
-        o.fail(key, lo > 0 ? "expected seconds > 0" : "expected seconds >= 0");
-      v.push_back(x.get<double>());
+      const double s = x.is_number() ? x.get<double>() : -1.0;
+      if (!(positive ? s > 0 : s >= 0) || !(s < 1e9)) o.fail(key, positive ? "expected seconds > 0" : "expected seconds >= 0");
+      v.push_back(s);
     }
     return v;
   };
-  t.starts = numbers("frame_times_s", 0.0);
-  t.durations = numbers("frame_durations_s", 1e-300);
+  t.starts = numbers("frame_times_s", false);
+  t.durations = numbers("frame_durations_s", true);
   t.units = o.string("units");
   if (t.units && (t.units->empty() || t.units->size() > 32)) o.fail("units", "expected a short unit such as \"Bq/mL\"");
   return t;

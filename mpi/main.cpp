@@ -20,20 +20,11 @@ int main(int argc, char** argv) {
 
   mpi::RenderJob render;
   CLI::App* r = app.add_subcommand("render", "render one study's frames over the ranks");
-  r->add_option("STUDY.json", render.study, "the study file")->required();
+  render.flags.addTo(*r);
   std::string decompose = "time";
   r->add_option("--decompose", decompose,
                 "time: runs of frames per rank (out of core: whole spans); image: rows of every frame per rank")
       ->check(CLI::IsMember({"time", "image"}))->capture_default_str();
-  r->add_option("--method", render.method, "bf-sl1 | bf-sl2 | coh-sl1 | coh-sl2 | coh-sl3 | simul")->type_name("M");
-  r->add_option("--out", render.out, "output folder (default: the study's)")->type_name("DIR");
-  r->add_option("--frames", render.frames, "frames A..B, inclusive")->type_name("A:B");
-  r->add_flag("--float", render.floatFrames, "also write float frames (EXR)");
-  r->add_option("--stats", render.stats, "write per-frame statistics, per rank and in all, as JSON")->type_name("FILE");
-  r->add_flag("--no-gif", render.noGif, "do not write animation.gif");
-  r->add_option("--video", render.video, "also write animation.mp4 or .webm")->check(CLI::IsMember({"mp4", "webm"}));
-  r->add_flag("--viewer", render.viewer, "also write index.html");
-  render.overrides.addTo(*r, {"size", "threads", "budget", "store", "simd"});
 
   mpi::BatchJob batch;
   CLI::App* b = app.add_subcommand("batch", "render many studies, spread over the ranks (largest first)");

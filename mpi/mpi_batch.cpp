@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <numeric>
 
+#include "command_line.h"
 #include "core/json_object.h"
 #include "mpi_context.h"
 #include "nifti_loader.h"
@@ -43,11 +44,7 @@ double studyCost(const std::string& file) {
 std::string renderOne(const BatchJob& job, const std::string& file) {
   try {
     Study study = Study::load(file);
-    if (job.method) {
-      Method m;
-      if (!parseMethod(*job.method, m)) throw std::runtime_error("--method: unknown method '" + *job.method + "'");
-      study.render.method = m;
-    }
+    if (job.method) study.render.method = methodNamed(*job.method, "--method");
     if (job.threads) study.render.threads = *job.threads;
     if (job.noGif) study.output.gif = false;
     AnimationOptions opt;

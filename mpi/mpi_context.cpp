@@ -45,7 +45,7 @@ std::string broadcast(const std::string& text) {
   return out;
 }
 
-void gatherBytes(const void* data, std::size_t bytes, std::vector<char>& out) {
+void gatherBytes(const void* data, std::size_t bytes, std::vector<char>& out, std::vector<int>* countsOut) {
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
@@ -60,35 +60,21 @@ void gatherBytes(const void* data, std::size_t bytes, std::vector<char>& out) {
     out.resize(std::size_t(total));
   }
   MPI_Gatherv(data, n, MPI_BYTE, rank == 0 ? out.data() : nullptr, counts.data(), offsets.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
+  if (countsOut) *countsOut = std::move(counts);
 }
 
 std::vector<std::string> gather(const std::string& text) {
-  int rank = 0, size = 1;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &size);
-  unsigned long long n = text.size();
-  std::vector<unsigned long long> sizes(static_cast<std::size_t>(size));
-  MPI_Gather(&n, 1, MPI_UNSIGNED_LONG_LONG, sizes.data(), 1, MPI_UNSIGNED_LONG_LONG, 0, MPI_COMM_WORLD);
   std::vector<char> all;
-  gatherBytes(text.data(), text.size(), all);
+  std::vector<int> counts;
+  gatherBytes(text.data(), text.size(), all, &counts);
   std::vector<std::string> out;
-  if (rank != 0) return out;
+  if (worldRank() != 0) return out;
   std::size_t at = 0;
-  for (int r = 0; r < size; ++r) {
-    out.emplace_back(all.data() + at, std::size_t(sizes[std::size_t(r)]));
-    at += std::size_t(sizes[std::size_t(r)]);
+  for (const int n : counts) {
+    out.emplace_back(all.data() + at, std::size_t(n));
+    at += std::size_t(n);
   }
   return out;
-}
-
-void reduceToRoot(std::vector<long long>& values, std::vector<double>& maxOf) {
-  int rank = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  std::vector<long long> sum(values.size());
-  std::vector<double> mx(maxOf.size());
-  MPI_Reduce(values.data(), sum.data(), int(values.size()), MPI_LONG_LONG, MPI_SUM, 0, MPI_COMM_WORLD);
-  MPI_Reduce(maxOf.data(), mx.data(), int(maxOf.size()), MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
-  if (rank == 0) values = sum, maxOf = mx;
 }
 
 std::size_t peakResidentBytes() {

@@ -27,10 +27,9 @@ bool anyFailed(bool failed);
 std::string broadcast(const std::string& text);
 // Every rank's text, on rank 0 (other ranks get an empty list).
 std::vector<std::string> gather(const std::string& text);
-// Sums of `values` over the ranks on rank 0 (element by element), max for `maxOf`.
-void reduceToRoot(std::vector<long long>& values, std::vector<double>& maxOf);
-// Bytes from every rank concatenated in rank order on rank 0 (MPI_Gatherv); `out` is left alone elsewhere.
-void gatherBytes(const void* data, std::size_t bytes, std::vector<char>& out);
+// Bytes from every rank concatenated in rank order on rank 0 (MPI_Gatherv), with each rank's count
+// in `counts` when given; `out` is left alone elsewhere.
+void gatherBytes(const void* data, std::size_t bytes, std::vector<char>& out, std::vector<int>* counts = nullptr);
 
 // This process's peak resident set (bytes; getrusage).
 std::size_t peakResidentBytes();

@@ -45,28 +45,8 @@ struct Prepared {
 };
 
 Prepared prepare(const RenderJob& job) {
-  Prepared p{Study::load(job.study), {}};
-  Study& study = p.study;
-  if (job.method) study.render.method = methodNamed(*job.method, "--method");
-  p.options.memoryBudget = job.overrides.applyTo(study);
-  if (job.noGif) study.output.gif = false;
-  if (job.video) {
-    if (!study.output.video) study.output.video = VideoSpec{};
-    study.output.video->container = *job.video;
-  }
-  if (job.viewer) study.output.viewer = true;
-  p.options.floatFrames = job.floatFrames || study.output.floatFrames;
-  if (job.stats) p.options.statsFile = *job.stats;
-  p.options.outDir = job.out ? std::filesystem::path(*job.out)
-                             : study.output.dir ? study.resolve(*study.output.dir) : std::filesystem::path("out") / study.name;
-  if (job.frames) {
-    const auto c = job.frames->find(':');
-    if (c == std::string::npos) throw UsageError("--frames: expected A:B, got '" + *job.frames + "'");
-    p.options.firstFrame = wholeNumber(job.frames->substr(0, c), "--frames", "A:B", *job.frames);
-    p.options.lastFrame = wholeNumber(job.frames->substr(c + 1), "--frames", "A:B", *job.frames);
-    if (p.options.firstFrame < 0 || p.options.lastFrame < p.options.firstFrame)
-      throw UsageError("--frames: expected 0 <= A <= B");
-  }
+  Prepared p;
+  p.study = job.flags.load(p.options);
   return p;
 }
 

@@ -13,11 +13,8 @@ enum class Decomposition {
 };
 
 struct RenderJob {
-  std::string study;
-  std::optional<std::string> method, out, frames, stats, video;
-  bool floatFrames = false, noGif = false, viewer = false;
+  RenderFlags flags;  // tvcast render's options
   Decomposition decomposition = Decomposition::Time;
-  StudyOverrides overrides;
 };
 
 // Every rank calls it; returns the exit code (0 on every rank, or 1 on every rank when any rank

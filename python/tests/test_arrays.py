@@ -31,6 +31,8 @@ def test_a_nibabel_image_gives_the_frames_the_cli_gives_for_its_file(tvcast, tmp
                                        size=(64, 64)).render()[..., :3]
     # nibabel's affine and ITK's geometry of the same header agree to float rounding (~1e-7 mm),
     # so a sample on a cell's edge may fall on the other side: at most a step of one level.
+    print(f"\nnibabel against ITK, example4d at 64x64: {100 * (got == cli).mean():.3f} % of the values equal, "
+          f"largest difference {np.abs(got.astype(int) - cli).max()}")  # pytest -s
     assert np.abs(got.astype(int) - cli).max() <= 1
     assert (got == cli).mean() > 0.999
 

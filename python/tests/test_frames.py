@@ -15,8 +15,8 @@ def test_frames_equal_the_cli_pngs(tvcast, tmp_path, study, method, size, frames
     run_cli("render", path, "--method", method, "--size", f"{size[0]}x{size[1]}", "--frames", f"{frames[0]}:{frames[1]}",
             "--out", tmp_path / "cli", "--no-gif", "--store", tmp_path / "store")
     s = tvcast.Study.load(path)
-    if "out_of_core" in _json(path):  # the store the CLI built, not one beside the study's output
-        d = _json(path)
+    d = _json(path)
+    if "out_of_core" in d:  # the store the CLI built, not one beside the study's output
         d["out_of_core"]["store"] = str(tmp_path / "store")
         s = tvcast.Study.from_dict(d, base_dir=path.parent)
     got = s.render(method=method, size=size, frames=range(frames[0], frames[1] + 1))

@@ -39,10 +39,9 @@ def psnr(a, b):
 def _study(tmp_path, base, output, name="s.json"):
     d = json.loads((ROOT / "studies" / base).read_text())
     d.setdefault("output", {}).update(output)
-    for m in d["modalities"]:  # sources relative to the shipped study
-        for k in ("nifti",):
-            if k in m["source"] and not m["source"][k].startswith("/"):
-                m["source"][k] = str((ROOT / "studies" / m["source"][k]).resolve())
+    for m in d["modalities"]:  # a NIfTI path relative to the shipped study
+        if "nifti" in m["source"]:
+            m["source"]["nifti"] = str((ROOT / "studies" / m["source"]["nifti"]).resolve())
     (tmp_path / name).write_text(json.dumps(d))
     return tmp_path / name
 
@@ -61,7 +60,7 @@ def test_an_mp4_has_the_frames_size_and_rate_asked(tmp_path):
 @pytest.mark.parametrize("container,codec", [("mp4", "h264"), ("webm", "vp9")])
 def test_the_flagships_video_at_the_default_quality_is_close_to_its_pngs(tmp_path, container, codec):
     # The flagship at its own 512 x 512. (yuv420p halves the colour's resolution: small frames of
-    # fine colour detail, the fireball at 160 x 120, fall to 33 dB; "chroma": "444" keeps them.)
+    # fine colour detail lose more; see the next test.)
     study = _study(tmp_path, "brain-spect-mr.json", {"video": container, "fps": 10, "gif": False})
     run_cli("render", study, "--frames", "4:7", "--out", tmp_path / "out")
     stream, frames = probe(tmp_path / "out" / f"animation.{container}")
@@ -69,7 +68,9 @@ def test_the_flagships_video_at_the_default_quality_is_close_to_its_pngs(tmp_pat
     starts = [float(f["best_effort_timestamp_time"]) for f in frames]
     assert np.allclose(np.diff(starts), 0.1, atol=1e-3)
     video = decoded(tmp_path / "out" / f"animation.{container}", 512, 512)
-    worst = min(psnr(video[i], p) for i, p in enumerate(read_png_frames(tmp_path / "out", range(4, 8))))
+    values = [psnr(video[i], p) for i, p in enumerate(read_png_frames(tmp_path / "out", range(4, 8)))]
+    print(f"\n{container} at 512x512, frames 4..7: PSNR " + ", ".join(f"{v:.1f}" for v in values) + " dB")  # pytest -s
+    worst = min(values)
     assert worst >= 35.0, f"PSNR {worst:.1f} dB"
 
 
@@ -100,6 +101,7 @@ def test_chroma_444_keeps_colour_and_odd_sides_are_padded(tmp_path):
     stream, _ = probe(tmp_path / "b" / "animation.mp4")
     assert stream["pix_fmt"] == "yuv420p" and (stream["width"], stream["height"]) == (258, 194)
     p420 = psnr(decoded(tmp_path / "b" / "animation.mp4", 258, 194)[0, :193, :257], read_png_frames(tmp_path / "b", [3])[0])
+    print(f"\nfireball at 257x193, frame 3: PSNR 4:4:4 {p444:.1f} dB, 4:2:0 {p420:.1f} dB")  # pytest -s
     assert p444 >= 35.0 and p444 > p420 + 2  # 4:4:4 keeps the colour 4:2:0 halves
     assert p420 >= 30.0  # the padding is outside the frame: the frame itself is there
 

@@ -64,25 +64,21 @@ AnimationResult renderStudyFrames(const LoadedStudy& loaded, int first, int last
     result.preprocessSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     renderer->render(first, last, wallClockFrames(counted, std::chrono::steady_clock::now()));
     result.peakResidentBytes = renderer->peakResidentBytes();
-  } else if (share.ownTrl) {  // frames first..last as frames 0..last - first of a study of them alone
+  } else {
+    // ownTrl: frames first..last rendered as frames 0..last - first of a study of them alone, with
+    // the whole study's view segments (cameras, transfer-function cuts) shifted into it.
+    const int offset = share.ownTrl ? first : 0;
     const auto t0 = std::chrono::steady_clock::now();
-    const Scene scene = loaded.window(first, last).makeScene();
+    const Scene scene = share.ownTrl ? loaded.window(first, last).makeScene() : loaded.makeScene();
     result.trlSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     result.preprocessSeconds = result.trlSeconds;
-    std::vector<ViewSegment> segments = viewSegments(loaded, camera, first, last);  // the study's cameras and cuts
-    for (auto& seg : segments) seg.first -= first, seg.last -= first;
+    std::vector<ViewSegment> segments = viewSegments(loaded, camera, first, last);
+    for (auto& seg : segments) seg.first -= offset, seg.last -= offset;
     renderSegments(scene, segments, study.render, [&](int f, const Image& image, const FrameStats& stats) {
       FrameStats s = stats;
-      s.frame = f + first;
-      counted(f + first, image, s);
+      s.frame = f + offset;
+      counted(f + offset, image, s);
     }, result.preprocessSeconds);
-  } else {
-    const auto t0 = std::chrono::steady_clock::now();
-    const Scene scene = loaded.makeScene();
-    result.trlSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    result.preprocessSeconds = result.trlSeconds;
-    const std::vector<ViewSegment> segments = viewSegments(loaded, camera, first, last);
-    renderSegments(scene, segments, study.render, counted, result.preprocessSeconds);
   }
   return result;
 }

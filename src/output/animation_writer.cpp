@@ -198,7 +198,10 @@ void AnimationWriter::finish(const AnimationResult& result, bool framesOnDisk, c
   if (framesOnDisk)  // the other processes' files join the stage, and feed the GIF and the video
     for (int f = options_.firstFrame; f <= last_; ++f) {
       char name[64];
-      if (options_.floatFrames) frameName(name, sizeof name, f, "exr"), stage_->path(name);
+      if (options_.floatFrames) {
+        frameName(name, sizeof name, f, "exr");
+        stage_->path(name);  // joins the stage's outputs
+      }
       frameName(name, sizeof name, f, "png");
       int w = 0, h = 0;
       std::vector<unsigned char> rgb = readRgb8(stage_->path(name), w, h);
