@@ -307,6 +307,35 @@ TEST(Cli, TheOutOfCoreStudyRendersAndEveryMethodEqualsBruteForce) {
   EXPECT_GT(skippedUnchanged, 0);  // coh-sl3 leaves blocks none of whose pixels is due
 }
 
+TEST(Cli, AShadedTimeVaryingStudyRendersOutOfCoreAsInCore) {
+  // A lit SPECT phantom over spans of 2 frames and small blocks: the frames (PNG files) are the
+  // in-core ones with every out-of-core method.
+  TempDir t;
+  const std::string modality = R"({"name": "tiny", "modalities": [{"kind": "SPECT",
+    "source": {"phantom": "fireball", "size": 20, "frames": 5},
+    "transfer_function": {"empty_threshold": 1, "opacity": [[1, 0], [255, 0.6]], "shading": true}}],
+    "render": {"width": 48, "height": 40})";
+  std::ofstream(t.path / "in.json") << modality << "}";
+  std::ofstream(t.path / "ooc.json") << modality << R"(, "out_of_core": {"span_frames": 2, "block_bytes": "3K"}})";
+  ASSERT_EQ(run("render " + (t.path / "in.json").string() + " --no-gif --out " + (t.path / "in").string(),
+                t.path / "log"),
+            0)
+      << slurp(t.path / "log");
+  for (const char* m : {"bf-sl1", "coh-sl3", "simul"}) {
+    ASSERT_EQ(run("render " + (t.path / "ooc.json").string() + " --method " + m + " --no-gif --store " +
+                      (t.path / "store").string() + " --out " + (t.path / m).string(),
+                  t.path / "log"),
+              0)
+        << slurp(t.path / "log");
+    for (int f = 0; f < 5; ++f) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%04d.png", f);
+      ASSERT_TRUE(fs::exists(t.path / m / name)) << m << " " << name;
+      EXPECT_EQ(slurp(t.path / "in" / name), slurp(t.path / m / name)) << m << " " << name;
+    }
+  }
+}
+
 TEST(Cli, OutOfCoreErrorsNameTheirSource) {
   TempDir t;
   writeStudy(t.path / "s.json");

@@ -58,10 +58,6 @@ OocScene makeOocScene(unsigned seed) {
   for (int m = 0; m < n; ++m) {
     const bool isStatic = n > 1 && pick(0, 2) == 0;
     auto s = scenes::makeRandomScene(seed * 31u + unsigned(m) + 7u, isStatic ? 1 : frames);
-    if (s.sequence.frameCount() > 1) {  // out of core shades static modalities only (ShadingIsRefusedByName)
-      s.tf.shading.reset();
-      s.tf.gradientOpacity.clear();
-    }
     if (m == 0) {
       out.camera = s.camera;
       out.settings = s.settings;
@@ -172,18 +168,57 @@ TEST(OutOfCore, EveryMethodEqualsInCoreOnRandomScenesAndBudgets) {
   EXPECT_GT(evicting, 20);    // and some budgets make blocks be read more than once
 }
 
-TEST(OutOfCore, ShadingIsRefusedByName) {
+TEST(OutOfCore, AStoreBuiltUnshadedIsRefusedForAShadedTimeVaryingModalityByName) {
   OocScene s = singleModalityScene(makeFireball(12, 2), 0, 1 << 20, 110, 16, 1.0);
   StoreDir dir;
   auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "test"));
+  EXPECT_EQ(store->modalities()[0].halo, 0);
   s.scene.modalities[0].tf.shading = TransferFunction::Shading{};
   try {
     renderOutOfCore(store, s, Method::CohSl3, 0);
-    FAIL() << "a shaded time-varying modality was rendered out of core";
+    FAIL() << "a shaded time-varying modality was rendered from a store without halos";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("shades static modalities only: modality 'fireball'"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("block store of modality 'fireball' was built without shading"), std::string::npos)
         << e.what();
   }
+}
+
+TEST(OutOfCore, AShadedTimeVaryingModalityEqualsInCoreAcrossSpansAndBlocks) {
+  // The fireball shaded, with a gradient opacity: spans of 1 to 5 frames, blocks from a few cells
+  // to the whole grid; every method's every frame is the in-core one's.
+  const Sequence seq = makeFireball(20, 6);
+  int shadedPixels = 0;
+  const std::pair<int, std::size_t> cases[] = {{0, std::size_t(1) << 20}, {1, 9000}, {2, 2000}, {5, 3000}};
+  for (const auto& [spanFrames, blockBytes] : cases) {
+    OocScene s = singleModalityScene(seq, spanFrames, blockBytes, 70, 40, 0.6);
+    TransferFunction tf = scenes::fireballTf();
+    tf.shading = TransferFunction::Shading{};
+    tf.gradientOpacity = {{0.0, 0.2}, {30.0, 1.0}};
+    s.inputs[0].coding = tf;
+    s.scene.modalities[0] = makeModalityData(seq, tf, 0.0, nullptr, spanFrames);
+    StoreDir dir;
+    auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "shaded"));
+    ASSERT_EQ(store->modalities()[0].halo, 1);
+    const std::vector<Image> ref = renderInCore(s.scene, s.camera, s.settings);
+    for (const Image& im : ref)
+      for (const Rgba& p : im.pixels) shadedPixels += p.a > 0 ? 1 : 0;
+    auto expectInCoreFrames = [&](const OocScene& sc, const std::vector<Image>& want, const char* what) {
+      for (Method m : {Method::BfSl1, Method::CohSl1, Method::CohSl3, Method::Simul}) {
+        const std::vector<Image> got = renderOutOfCore(store, sc, m, 0);
+        ASSERT_EQ(got.size(), want.size());
+        for (std::size_t f = 0; f < want.size(); ++f)
+          ASSERT_TRUE(got[f] == want[f]) << toString(m) << " frame " << f << ", spans of " << spanFrames << ", "
+                                         << store->blockCount() << " blocks, " << what;
+      }
+    };
+    expectInCoreFrames(s, ref, "the store's transfer function (frame files)");
+    // Another empty threshold: the frame files' activity does not serve, the blocks' TRLs do.
+    TransferFunction other = tf;
+    other.emptyThreshold = 20;
+    s.scene.modalities[0] = makeModalityData(seq, other, 0.0, nullptr, spanFrames);
+    expectInCoreFrames(s, renderInCore(s.scene, s.camera, s.settings), "a higher empty threshold (TRL blocks)");
+  }
+  EXPECT_GT(shadedPixels, 2000);
 }
 
 TEST(OutOfCore, FrameToFrameReadsOnlyEachFramesSlices) {

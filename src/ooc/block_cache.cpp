@@ -22,7 +22,7 @@ std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block
   const BlockInfo& info = m.spans[std::size_t(span)].blocks[std::size_t(block)];
   // Room for the block and for what reading it needs for a while (its file, payload and the
   // activity's scratch): about twice its resident size.
-  const Dims cells = CellGrid::cellDims(info.voxelDims(m.layout.dims));
+  const Dims cells = CellGrid::cellDims(m.blockVoxels(info));
   const std::size_t estimate = std::size_t(info.trlBytes + info.rawBytes + info.bytes) +
                                (withActivity ? cells.count() * 6 : 0);
   evictFor(estimate);
@@ -37,7 +37,9 @@ std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block
     rb->block.regionCells = {};
     rb->region = std::move(region);
   }
-  if (withActivity) rb->activity = CellActivity::build(rb->block.trl, classifier, rb->region.get(), frames, threads_);
+  // With a halo, the changes of the voxels a shaded sample's gradients read are the cell's too.
+  if (withActivity)
+    rb->activity = CellActivity::build(rb->block.trl, classifier, rb->region.get(), frames, threads_, m.halo);
   rb->bytes = rb->block.trl.bytes() + rb->activity.bytes() + (rb->region ? rb->region->flag.size() : 0);
   insert(key, Entry{rb, nullptr, rb->bytes, {}});
   return rb;

@@ -24,8 +24,8 @@ namespace tvcast {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-Dims BlockInfo::voxelDimsOf(const glm::ivec3& lo, const glm::ivec3& hi, const Dims& grid) {
-  auto axis = [](int lo, int hi, int n) { return std::min(hi, n - 1) - lo + 1; };
+Dims BlockInfo::voxelDimsOf(const glm::ivec3& lo, const glm::ivec3& hi, const Dims& grid, int halo) {
+  auto axis = [&](int lo, int hi, int n) { return std::min(hi + halo, n - 1) - std::max(lo - halo, 0) + 1; };
   return {axis(lo.x, hi.x, grid.x), axis(lo.y, hi.y, grid.y), axis(lo.z, hi.z, grid.z)};
 }
 
@@ -142,7 +142,7 @@ SpanEstimate estimateSpan(const StoreInput& in, int first, int frames, int grain
 // Bytes of a block in memory: its TRL (values, bits, cursors, codes) and the cell activity built
 // from it at load (a state per cell, bit sets, relevant change frames).
 double residentEstimate(const StoredModality& m, const SpanEstimate& e, const glm::ivec3& lo, const glm::ivec3& hi) {
-  const Dims vd = BlockInfo::voxelDimsOf(lo, hi, m.layout.dims);
+  const Dims vd = BlockInfo::voxelDimsOf(lo, hi, m.layout.dims, m.halo);
   const double voxels = double(vd.count());
   const double bpv = double(bytesPerVoxel(m.layout.type));
   const glm::ivec3 blo = lo / m.grain, bhi = glm::min((hi + m.grain - 1) / m.grain, e.bricks);
@@ -165,7 +165,7 @@ bool separatesEmptySpace(const StoredModality& m, const SpanEstimate& e, const g
 
 // Memory of a block's encoder over a span.
 double encoderEstimate(const StoredModality& m, const SpanEstimate& e, const OctreeLeaf& leaf) {
-  const Dims vd = BlockInfo::voxelDimsOf(leaf.lo, leaf.hi, m.layout.dims);
+  const Dims vd = BlockInfo::voxelDimsOf(leaf.lo, leaf.hi, m.layout.dims, m.halo);
   const double bpv = double(bytesPerVoxel(m.layout.type));
   const glm::ivec3 blo = leaf.lo / m.grain, bhi = glm::min((leaf.hi + m.grain - 1) / m.grain, e.bricks);
   return double(vd.count()) * (3.0 * bpv + 2.0) + e.sum(e.changes, blo, bhi) * 12.0 + 1024.0;
@@ -235,23 +235,11 @@ StoredFile writeCompressed(const fs::path& store, const std::string& name, const
   return {name, file.size(), payload.size(), fnv1a64(file)};
 }
 
-// Writes the block's voxels into a full frame (the inverse of crop).
-void uncrop(const void* block, std::size_t bpv, const Dims& d, const glm::ivec3& lo, const Dims& bd,
-            std::vector<std::uint8_t>& full) {
-  const auto* src = static_cast<const std::uint8_t*>(block);
-  std::size_t o = 0;
-  for (int k = 0; k < bd.z; ++k)
-    for (int j = 0; j < bd.y; ++j) {
-      std::memcpy(full.data() + d.linear(lo.x, lo.y + j, lo.z + k) * bpv, src + o, std::size_t(bd.x) * bpv);
-      o += std::size_t(bd.x) * bpv;
-    }
-}
-
 // The block's frame-to-frame base and slices (FrameBlock), from its TRL (cursors at frame 0,
 // left at the span's last frame).
 void writeFrameFiles(const fs::path& store, const Classifier& coarse, Trl& trl, const CellGrid* region,
-                     const std::vector<std::uint64_t>& changedAtStart, BlockInfo& bi) {
-  CellActivity a = CellActivity::build(trl, coarse, region);
+                     const std::vector<std::uint64_t>& changedAtStart, int stencil, BlockInfo& bi) {
+  CellActivity a = CellActivity::build(trl, coarse, region, 0, 0, stencil);
   const std::string stem = bi.file.substr(0, bi.file.size() - 4);  // without ".blk"
   bi.base = writeCompressed(store, stem + ".base",
                             FrameBlock::basePayload(trl, a, region ? region->flag : std::vector<std::uint8_t>{}, changedAtStart),
@@ -351,21 +339,15 @@ class ModalityEncoder {
     span_ = m_.frames == 1 || options.spanFrames == 0 ? m_.frames : std::min(options.spanFrames, m_.frames);
     bpv_ = bytesPerVoxel(m_.layout.type);
     coarse_ = coarseClassifier(in.coding, m_.valueRange, m_.layout.type);
-    // With several spans, the previous span's last decoded frame and this span's, whole: a span's
-    // blocks mark the cells that change relevantly at its first frame.
+    // With several spans, a span's blocks mark the cells that change relevantly at its first
+    // frame, from the raw frame before it (docs/out-of-core.md: each span is encoded on its own).
     acrossSpans_ = m_.hasSlices() && span_ < m_.frames;
-    if (acrossSpans_) decodedNow_.assign(m_.layout.dims.count() * bpv_, 0);
+    // A time-varying modality read through gradients: its blocks hold the voxels those read.
+    m_.halo = m_.hasSlices() && in.coding.usesGradient() ? 1 : 0;
   }
 
   StoredModality encode() {
-    for (int first = 0; first < m_.frames; first += span_) {
-      encodeSpan(first);
-      // Every voxel of decodedNow is written again by the next span's blocks.
-      if (acrossSpans_) {
-        lastDecoded_.swap(decodedNow_);
-        decodedNow_.resize(lastDecoded_.size());
-      }
-    }
+    for (int first = 0; first < m_.frames; first += span_) encodeSpan(first);
     return std::move(m_);
   }
 
@@ -377,6 +359,8 @@ class ModalityEncoder {
     si.first = first;
     si.frames = std::min(span_, m_.frames - first);
     const SpanEstimate est = estimateSpan(in_, first, si.frames, m_.grain);
+    before_.reset();
+    if (acrossSpans_ && first > 0) before_ = in_.raw.frame(first - 1);
     const std::vector<OctreeLeaf> leaves = buildBonOctree(
         cellCount(m_.layout.dims), m_.grain, double(options_.blockBytes),
         [&](const glm::ivec3& lo, const glm::ivec3& hi) { return residentEstimate(m_, est, lo, hi); },
@@ -402,11 +386,12 @@ class ModalityEncoder {
     std::vector<std::vector<std::uint8_t>> insides(end - next), regionCells(end - next);
     std::vector<std::uint8_t> scratch;
     for (std::size_t b = next; b < end; ++b) {
-      const Dims bd = BlockInfo::voxelDimsOf(leaves[b].lo, leaves[b].hi, m_.layout.dims);
+      const Dims bd = BlockInfo::voxelDimsOf(leaves[b].lo, leaves[b].hi, m_.layout.dims, m_.halo);
+      const glm::ivec3 o = BlockInfo::originOf(leaves[b].lo, m_.halo);
       GridLayout bl{bd, m_.layout.type, m_.layout.worldFromIndex};
       if (in_.region) {
-        crop(insideVoxels_.data(), 1, m_.layout.dims, leaves[b].lo, bd, insides[b - next]);
-        crop(in_.region->flag.data(), 1, in_.region->cells, leaves[b].lo, CellGrid::cellDims(bd), regionCells[b - next]);
+        crop(insideVoxels_.data(), 1, m_.layout.dims, o, bd, insides[b - next]);
+        crop(in_.region->flag.data(), 1, in_.region->cells, o, CellGrid::cellDims(bd), regionCells[b - next]);
       }
       encoders.emplace_back(m_.name + " block " + leaves[b].path, bl, si.frames, in_.coding, in_.tolerance,
                             in_.region ? insides[b - next].data() : nullptr, 0);
@@ -419,8 +404,8 @@ class ModalityEncoder {
       const void* data = nullptr;
       std::visit([&](const auto& s) { data = s.data(); }, f.storage());
       for (std::size_t b = next; b < end; ++b) {
-        const Dims bd = BlockInfo::voxelDimsOf(leaves[b].lo, leaves[b].hi, m_.layout.dims);
-        crop(data, bpv_, m_.layout.dims, leaves[b].lo, bd, scratch);
+        const Dims bd = BlockInfo::voxelDimsOf(leaves[b].lo, leaves[b].hi, m_.layout.dims, m_.halo);
+        crop(data, bpv_, m_.layout.dims, BlockInfo::originOf(leaves[b].lo, m_.halo), bd, scratch);
         encoders[b - next].add(scratch.data());
       }
     }
@@ -442,8 +427,8 @@ class ModalityEncoder {
     bi.rawBytes = payload.size();
     bi.trlBytes = trl.bytes();
     bi.checksum = fnv1a64(file);
-    if (trl.nonEmptyVoxels())
-      bi.nonEmpty = Box{trl.nonEmptyVoxels()->lo + glm::dvec3(bi.lo), trl.nonEmptyVoxels()->hi + glm::dvec3(bi.lo)};
+    const glm::dvec3 o(bi.origin(m_.halo));
+    if (trl.nonEmptyVoxels()) bi.nonEmpty = Box{trl.nonEmptyVoxels()->lo + o, trl.nonEmptyVoxels()->hi + o};
     si.nonEmpty = unite(si.nonEmpty, bi.nonEmpty);
     writeFile(tmp_ / bi.file, file);
     if (!m_.hasSlices()) return;
@@ -454,17 +439,14 @@ class ModalityEncoder {
       region->flag = regionCells;
     }
     std::vector<std::uint64_t> changed;
-    if (!lastDecoded_.empty()) {
-      crop(lastDecoded_.data(), bpv_, m_.layout.dims, bi.lo, bd, scratchBefore_);
+    if (before_) {  // the TRL's first frame holds every voxel's raw value
+      std::visit([&](const auto& v) { crop(v.data(), bpv_, m_.layout.dims, bi.origin(m_.halo), bd, scratchBefore_); },
+                 before_->storage());
       changed = FrameBlock::changedCells(scratchBefore_.data(), trl.currentData(), bd, m_.layout.type, coarse_,
-                                         region ? &*region : nullptr);
+                                         region ? &*region : nullptr, m_.halo);
       bi.changedAtStart = !changed.empty();
     }
-    if (bi.nonEmpty) writeFrameFiles(tmp_, coarse_, trl, region ? &*region : nullptr, changed, bi);
-    if (acrossSpans_) {
-      trl.seek(trl.frames() - 1);
-      uncrop(trl.currentData(), bpv_, m_.layout.dims, bi.lo, bd, decodedNow_);
-    }
+    if (bi.nonEmpty) writeFrameFiles(tmp_, coarse_, trl, region ? &*region : nullptr, changed, m_.halo, bi);
   }
 
   const fs::path& tmp_;
@@ -476,7 +458,8 @@ class ModalityEncoder {
   std::size_t bpv_ = 1;
   Classifier coarse_;
   bool acrossSpans_ = false;
-  std::vector<std::uint8_t> lastDecoded_, decodedNow_, scratchBefore_;
+  std::optional<Volume> before_;  // the raw frame before the span being encoded; empty for the first
+  std::vector<std::uint8_t> scratchBefore_;
   std::vector<std::uint8_t> insideVoxels_;  // full grid: the voxels the TRL codes in the region
 };
 
@@ -619,7 +602,7 @@ std::shared_ptr<FrameBlock> BlockStore::readBase(int mi, int span, int block) co
   const std::string what = describe(mi, span, block, "block base " + b.base->file);
   const std::vector<std::uint8_t> payload = readPayload(*b.base, b, what);
   try {
-    return FrameBlock::fromBase(payload, b.voxelDims(m.layout.dims), m.layout.type,
+    return FrameBlock::fromBase(payload, m.blockVoxels(b), m.layout.type,
                                 m.spans.at(std::size_t(span)).frames, m.region);
   } catch (const std::exception& e) {
     throw BlockStoreError(what + ": " + e.what());
@@ -648,7 +631,7 @@ LoadedBlock BlockStore::read(int mi, int span, int block) const {
   try {
     if (payload.size() < 8) throw std::runtime_error("no region entry");
     // The payload is the TRL image, then the length and bytes of the block's cells of the region.
-    const Dims bd = b.voxelDims(m.layout.dims);
+    const Dims bd = m.blockVoxels(b);
     const std::uint64_t regionBytes = m.region ? CellGrid::cellDims(bd).count() : 0;
     if (payload.size() < regionBytes + 8) throw std::runtime_error("the region's cells are cut off");
     const std::size_t trlBytes = payload.size() - regionBytes - 8;

@@ -31,9 +31,10 @@ struct StoredFile {
 };
 
 // One stored block: the TRL of a span over the cells lo..hi-1 of its modality's grid (index
-// space of the full grid); its voxels are lo..min(hi, n-1), so the +1 voxels trilinear
-// interpolation needs across the block's high faces are inside it. The StoredFile is the span's
-// block file (`<octree path>.blk`).
+// space of the full grid); its voxels are max(lo - halo, 0)..min(hi + halo, n-1) (halo: its
+// modality's), so the +1 voxels trilinear interpolation needs across the block's high faces are
+// inside it, and with a halo of 1 the voxels the gradients of a shaded sample read too. The
+// StoredFile is the span's block file (`<octree path>.blk`).
 struct BlockInfo : StoredFile {
   std::string path;          // octree path
   glm::ivec3 lo{0}, hi{0};   // cells, full grid
@@ -44,11 +45,14 @@ struct BlockInfo : StoredFile {
   std::optional<StoredFile> base;
   std::vector<StoredFile> slices;
   // A cell of the block changes relevantly (for the activity's classifier) at the span's first
-  // frame from the previous span's last decoded frame (its base has the cells; an empty block
-  // only this flag).
+  // frame from the previous span's last frame, judged on the raw frames (its base has the cells;
+  // an empty block only this flag).
   bool changedAtStart = false;
-  Dims voxelDims(const Dims& grid) const { return voxelDimsOf(lo, hi, grid); }
-  static Dims voxelDimsOf(const glm::ivec3& lo, const glm::ivec3& hi, const Dims& grid);
+  // The block's voxels: their count per axis and the first one's index in the full grid.
+  Dims voxelDims(const Dims& grid, int halo) const { return voxelDimsOf(lo, hi, grid, halo); }
+  glm::ivec3 origin(int halo) const { return originOf(lo, halo); }
+  static Dims voxelDimsOf(const glm::ivec3& lo, const glm::ivec3& hi, const Dims& grid, int halo);
+  static glm::ivec3 originOf(const glm::ivec3& lo, int halo) { return glm::max(lo - halo, glm::ivec3(0)); }
 };
 
 struct SpanInfo {
@@ -64,6 +68,12 @@ struct StoredModality {
   ValueRange valueRange;
   int grain = 1;  // octree grain, cells
   bool region = false;  // blocks carry their cells of a region
+  // Voxels a block holds beyond its cells' on every side (within the grid): 1 for a time-varying
+  // modality whose transfer function reads gradients (a shaded sample reads the 4 x 4 x 4 voxels
+  // around its cell, docs/exactness.md §7), else 0. Its blocks' cell activity takes the changes of
+  // those voxels (stencil 1).
+  int halo = 0;
+  Dims blockVoxels(const BlockInfo& b) const { return b.voxelDims(layout.dims, halo); }
   // The empty threshold and selection of the cell activity in the blocks' slices (FrameBlock):
   // exact for a transfer function with both the same.
   double activityThreshold = 0.0;
@@ -105,7 +115,7 @@ struct LoadedBlock {
 // only that frame's slice.
 class BlockStore {
  public:
-  static constexpr int kEncoderVersion = 7;  // 7: files name their block in their header
+  static constexpr int kEncoderVersion = 8;  // 8: halos; changes at a span's start from the raw frames
 
   // Streams every modality's frames into a new store at `dir` (a span is read once per pass of
   // block encoders that fit buildBytes). The store is built beside `dir` and renamed into place

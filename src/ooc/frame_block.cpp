@@ -47,22 +47,54 @@ std::vector<std::uint8_t> FrameBlock::basePayload(const Trl& trl, const CellActi
 
 namespace {
 
+// Per cell of a grid of voxels d: whether one of the voxels i - r .. i + 1 + r (each axis, clipped
+// to the grid) changed. Separable OR of the changed voxels over the windows, axis by axis.
+template <class T>
+std::vector<std::uint8_t> cellsWithChangedStencil(const T* before, const T* now, const Dims& d, int r) {
+  std::vector<std::uint8_t> v(d.count());
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = before[i] != now[i];
+  const Dims cells = CellGrid::cellDims(d);
+  // Along x into (cells.x, d.y, d.z), then y into (cells.x, cells.y, d.z), then z into the cells.
+  auto window = [&](const std::uint8_t* in, int n, std::size_t stride, int i) {
+    std::uint8_t any = 0;
+    for (int a = std::max(i - r, 0), e = std::min(i + 1 + r, n - 1); a <= e; ++a) any |= in[std::size_t(a) * stride];
+    return any;
+  };
+  std::vector<std::uint8_t> x(std::size_t(cells.x) * std::size_t(d.y) * std::size_t(d.z));
+  for (int k = 0; k < d.z; ++k)
+    for (int j = 0; j < d.y; ++j)
+      for (int i = 0; i < cells.x; ++i)
+        x[(std::size_t(k) * std::size_t(d.y) + std::size_t(j)) * std::size_t(cells.x) + std::size_t(i)] =
+            window(v.data() + d.linear(0, j, k), d.x, 1, i);
+  std::vector<std::uint8_t> y(std::size_t(cells.x) * std::size_t(cells.y) * std::size_t(d.z));
+  for (int k = 0; k < d.z; ++k)
+    for (int j = 0; j < cells.y; ++j)
+      for (int i = 0; i < cells.x; ++i)
+        y[(std::size_t(k) * std::size_t(cells.y) + std::size_t(j)) * std::size_t(cells.x) + std::size_t(i)] =
+            window(x.data() + std::size_t(k) * std::size_t(d.y) * std::size_t(cells.x) + std::size_t(i), d.y,
+                   std::size_t(cells.x), j);
+  std::vector<std::uint8_t> c(cells.count());
+  const std::size_t plane = std::size_t(cells.x) * std::size_t(cells.y);
+  for (int k = 0; k < cells.z; ++k)
+    for (std::size_t p = 0; p < plane; ++p) c[std::size_t(k) * plane + p] = window(y.data() + p, d.z, plane, k);
+  return c;
+}
+
 template <class T>
 std::vector<std::uint64_t> changedTyped(const T* before, const T* now, const Dims& d, const Classifier& cl,
-                                        const CellGrid* region) {
+                                        const CellGrid* region, int stencil) {
   const Dims cells = CellGrid::cellDims(d);
+  const std::vector<std::uint8_t> stencilChanged = cellsWithChangedStencil(before, now, d, stencil);
   std::vector<std::uint64_t> bits((cells.count() + 63) / 64, 0);
   bool any = false;
   for (int k = 0; k < cells.z; ++k)
     for (int j = 0; j < cells.y; ++j)
       for (int i = 0; i < cells.x; ++i) {
+        const std::size_t cell = cells.linear(i, j, k);
+        if (!stencilChanged[cell]) continue;
+        if (region && !region->at(cell)) continue;
         std::size_t o[8];
         CellGrid::corners(d, i, j, k, o);
-        bool changed = false;
-        for (int c = 0; c < 8 && !changed; ++c) changed = before[o[c]] != now[o[c]];
-        if (!changed) continue;
-        const std::size_t cell = cells.linear(i, j, k);
-        if (region && !region->at(cell)) continue;
         float blo = float(before[o[0]]), bhi = blo, nlo = float(now[o[0]]), nhi = nlo;
         for (int c = 1; c < 8; ++c) {
           blo = std::min(blo, float(before[o[c]])), bhi = std::max(bhi, float(before[o[c]]));
@@ -79,14 +111,14 @@ std::vector<std::uint64_t> changedTyped(const T* before, const T* now, const Dim
 }  // namespace
 
 std::vector<std::uint64_t> FrameBlock::changedCells(const void* before, const void* now, const Dims& d, VoxelType type,
-                                                    const Classifier& cl, const CellGrid* region) {
+                                                    const Classifier& cl, const CellGrid* region, int stencil) {
   switch (type) {
     case VoxelType::UInt8:
-      return changedTyped(static_cast<const std::uint8_t*>(before), static_cast<const std::uint8_t*>(now), d, cl, region);
+      return changedTyped(static_cast<const std::uint8_t*>(before), static_cast<const std::uint8_t*>(now), d, cl, region, stencil);
     case VoxelType::UInt16:
-      return changedTyped(static_cast<const std::uint16_t*>(before), static_cast<const std::uint16_t*>(now), d, cl, region);
+      return changedTyped(static_cast<const std::uint16_t*>(before), static_cast<const std::uint16_t*>(now), d, cl, region, stencil);
     case VoxelType::Float32:
-      return changedTyped(static_cast<const float*>(before), static_cast<const float*>(now), d, cl, region);
+      return changedTyped(static_cast<const float*>(before), static_cast<const float*>(now), d, cl, region, stencil);
   }
   return {};
 }

@@ -36,10 +36,12 @@ class FrameBlock {
                                                const std::vector<std::uint8_t>& regionCells,
                                                const std::vector<std::uint64_t>& changedAtStart);
   // Bit per cell of a grid of `voxels` whose values go from `before` to `now` (x fastest, typed as
-  // `type`): the change is relevant unless the cell is inactive (classifier, region) at both.
+  // `type`) with a changed corner, or with `stencil` = 1 a changed voxel of the 4 x 4 x 4 around
+  // it (CellActivity::build): the change is relevant unless the cell is inactive (classifier,
+  // region) at both. Empty when no cell changes relevantly.
   static std::vector<std::uint64_t> changedCells(const void* before, const void* now, const Dims& voxels,
                                                  VoxelType type, const Classifier& classifier,
-                                                 const CellGrid* region);
+                                                 const CellGrid* region, int stencil = 0);
   static std::vector<std::uint8_t> slicePayload(const Trl& trl, const CellActivity& activity);
 
   // The block from its base payload, at no frame yet; std::runtime_error saying what does not fit.

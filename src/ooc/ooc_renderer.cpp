@@ -132,10 +132,14 @@ std::size_t OutOfCoreRenderer::setUpShading(std::size_t m, const TransferFunctio
                                             const std::shared_ptr<const GradientVolume>& gradients) {
   const StoredModality& sm = store_->modalities()[m];
   if (!tf.usesGradient() || settings_.compositing != Compositing::Emission) return 0;
-  if (sm.frames > 1)
-    throw std::invalid_argument("out-of-core rendering shades static modalities only: modality '" + sm.name +
-                                "' changes over time and has shading or a gradient opacity (render it in core, or "
-                                "turn them off)");
+  if (sm.frames > 1) {  // lit from its blocks' voxels, which need the halo the gradients read
+    if (sm.halo < 1)
+      throw std::invalid_argument("out-of-core rendering: the block store of modality '" + sm.name +
+                                  "' was built without shading, so its blocks lack the voxels the gradients read "
+                                  "(rebuild the store with the shaded transfer function)");
+    shaders_[m] = std::make_unique<SampleShader>(tf, sm.layout.worldFromIndex, nullptr, camera_.basis().forward);
+    return std::size_t(1) << 12;
+  }
   if (!gradients || !(gradients->dims == sm.layout.dims))
     throw std::invalid_argument("out-of-core rendering: no normals for the shaded modality '" + sm.name + "'");
   shaders_[m] = std::make_unique<SampleShader>(tf, sm.layout.worldFromIndex, gradients, camera_.basis().forward);

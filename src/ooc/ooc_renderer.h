@@ -47,9 +47,10 @@ class OutOfCoreRenderer : public Renderer {
   // blocks (0: unlimited); with `countProcess`, also for what the process holds already (its
   // resident set when the renderer is made, freed heap returned first). Throws
   // std::invalid_argument when the budget cannot hold that, the image and its per-pixel state.
-  // `gradients`: per modality whose transfer function shades (or has a gradient opacity), its
-  // normals (GradientVolume::of its frame, as in core), held beside the blocks; only a static
-  // modality is shaded out of core (a time-varying one's samples read beyond its blocks).
+  // `gradients`: per static modality whose transfer function shades (or has a gradient opacity),
+  // its normals (GradientVolume::of its frame, as in core), held beside the blocks. A shaded
+  // time-varying modality is lit from its blocks' voxels, as in core from the frame's: its store
+  // must have been built shaded (StoredModality::halo), else std::invalid_argument naming it.
   // `regions`: per modality the study's region in its index space (Region::inIndexSpace), for
   // exactly the modalities the store's blocks are clipped for.
   OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, const std::vector<TransferFunction>& tfs,

@@ -197,6 +197,7 @@ class Reader {
     m.valueRange = {real(vr[0], p + "/value_range/0", -1e300, 1e300), real(vr[1], p + "/value_range/1", -1e300, 1e300)};
     m.grain = int(integer(jm, p, "grain", 1, 1 << 20));
     m.region = flag(jm, p, "region");
+    m.halo = int(integer(jm, p, "halo", 0, m.frames > 1 ? 1 : 0));
     m.activityThreshold = real(jm, p, "activity_threshold");
     const json& sel = array(jm, p, "activity_selection");
     for (std::size_t r = 0; r < sel.size(); ++r) {
@@ -243,7 +244,7 @@ json manifestJson(const StoreManifest& s) {
   for (const auto& m : s.modalities) {
     json jm = {{"name", m.name}, {"layout", layoutJson(m.layout)}, {"frames", m.frames},
                {"value_range", {m.valueRange.lo, m.valueRange.hi}}, {"grain", m.grain}, {"region", m.region},
-               {"activity_threshold", m.activityThreshold}};
+               {"halo", m.halo}, {"activity_threshold", m.activityThreshold}};
     jm["activity_selection"] = json::array();
     for (const auto& r : m.activitySelection) jm["activity_selection"].push_back({r.lo, r.hi});
     jm["spans"] = json::array();

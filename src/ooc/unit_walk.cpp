@@ -67,6 +67,7 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
     um.grid = sm.layout.dims;
     um.lo = bi.lo;
     um.hi = bi.hi;
+    um.origin = bi.origin(sm.halo);
     const Dims gc = CellGrid::cellDims(um.grid);
     const int gn[3] = {gc.x, gc.y, gc.z};
     for (int a = 0; a < 3; ++a) {
@@ -81,6 +82,7 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
     }
     um.classifier = &classifiers[std::size_t(m)];
     um.shader = shaders[m].get();
+    um.litFromBlock = um.shader && sm.frames > 1;
     um.sampleRegion = regions[m].get();
     if (sliceFrame >= 0 && fromSlices[m]) {
       auto fb = copies && copies[m] ? cache.getFrameCopy(m, modalitySpan[m], u.leaf[m], sliceFrame)

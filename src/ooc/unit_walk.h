@@ -33,14 +33,18 @@ struct UnitModality {
   int status = kBeforeBlock;  // a block, or kBefore / kAfter
   const void* data = nullptr;
   VoxelType type = VoxelType::UInt8;
-  Dims voxels, cells;   // the block's
+  Dims voxels, cells;   // the block's (its halo included)
   glm::ivec3 lo{0}, hi{0};  // the block's cells, full grid
+  glm::ivec3 origin{0};     // the block's first voxel, full grid: a cell position in the block is the grid's less this
   Dims grid;            // the full grid's voxels
   const CellActivity* activity = nullptr;
   const CellGrid* region = nullptr;               // the block's cells of the region; nullptr: none
   const SampleRegion* sampleRegion = nullptr;     // the region in the full grid's index space
   const Classifier* classifier = nullptr;
-  const SampleShader* shader = nullptr;  // a static modality's, on the full grid; nullptr: unshaded
+  // nullptr: unshaded. A static modality's lights from the full grid's normals; a time-varying
+  // one's (litFromBlock) from the block's voxels, whose halo holds every voxel its gradients read.
+  const SampleShader* shader = nullptr;
+  bool litFromBlock = false;
   bool empty = false;   // no voxel of the block is non-empty in the span: its samples are zero
   bool dead = false;    // no cell of the block is active from the walk's frame on (with activity)
   // At a span's first frame: bit per cell changing relevantly from the previous span's last frame
@@ -99,9 +103,9 @@ inline SampleAt locateSample(const UnitModality* u, int n, const SceneRay& ray, 
     CellPosition c = locate(um.grid, ray.modality[m].position(k));
     if (c.i < um.lo.x || c.i >= um.hi.x || c.j < um.lo.y || c.j >= um.hi.y || c.k < um.lo.z || c.k >= um.hi.z)
       return SampleAt::kOutside;
-    c.i -= um.lo.x;
-    c.j -= um.lo.y;
-    c.k -= um.lo.z;
+    c.i -= um.origin.x;
+    c.j -= um.origin.y;
+    c.k -= um.origin.z;
     cp[m] = c;
   }
   return SampleAt::kIn;
@@ -173,12 +177,14 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
       const float v = sampleView(VolumeView{um.data, um.type, um.voxels}, cp[m], interp);
       if (mip) {
         mipTakeClassified(st.acc, m, v, *um.classifier);
+      } else if (um.litFromBlock || !um.shader) {
+        s[m] = litSample(*um.classifier, um.shader, v, um.data, um.type, um.voxels, cp[m], interp);
       } else {
         // A static modality is lit from the full grid's normals, at the cell's place in the grid.
         CellPosition g = cp[m];
-        g.i += um.lo.x;
-        g.j += um.lo.y;
-        g.k += um.lo.z;
+        g.i += um.origin.x;
+        g.j += um.origin.y;
+        g.k += um.origin.z;
         s[m] = litSample(*um.classifier, um.shader, v, nullptr, um.type, um.grid, g, interp);
       }
       active |= ModalityMask(1u << m);

@@ -84,6 +84,7 @@ std::string storeFingerprint(const LoadedStudy& loaded, const StoreOptions& opti
     jm["files"] = stamps;
     const TransferFunction coding = loaded.codingTransferFunction(i);
     jm["empty_threshold"] = coding.emptyThreshold;
+    jm["gradients"] = coding.usesGradient();  // what the TRL codes and the blocks' halo
     nlohmann::json sel = nlohmann::json::array();
     for (const auto& r : coding.selection) sel.push_back({r.lo, r.hi});
     jm["selection"] = sel;
@@ -142,8 +143,8 @@ std::shared_ptr<const BlockStore> openOrBuildStore(const LoadedStudy& loaded, co
 std::unique_ptr<OutOfCoreRenderer> makeOutOfCoreRenderer(const LoadedStudy& loaded,
                                                          std::shared_ptr<const BlockStore> store, const Camera& camera,
                                                          const RenderSettings& settings, std::size_t memoryBudget) {
-  // A shaded static modality's normals, from its one frame (the in-core ones): time-varying
-  // shaded modalities are refused by the renderer.
+  // A shaded static modality's normals, from its one frame (the in-core ones); a time-varying one
+  // is lit from its blocks.
   std::vector<std::shared_ptr<const GradientVolume>> gradients(loaded.tfs.size());
   if (settings.compositing == Compositing::Emission)
     for (std::size_t m = 0; m < loaded.tfs.size(); ++m)
