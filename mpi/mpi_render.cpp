@@ -3,10 +3,10 @@
 #include <cstdio>
 #include <cstring>
 #include <functional>
-#include <sstream>
 #include <stdexcept>
 
 #include "mpi_context.h"
+#include "mpi_store.h"
 #include "output/animation.h"
 #include "study/ooc_study.h"
 #include "study_loader.h"
@@ -28,6 +28,7 @@ struct RankShare {
   bool peer = false;  // stopped because another rank failed
   std::string error;
   AnimationResult result;
+  StoreShare store;  // out of core: this rank's part of the store build
 };
 
 std::string describe(const RenderJob& job, int rank, const RankShare& s) {
@@ -55,7 +56,8 @@ nlohmann::json rankJson(const RenderJob& job, int rank, const RankShare& s) {
   for (const auto& f : s.result.frames) frames.push_back(toJson(f));
   nlohmann::json j = {{"rank", rank}, {"first_frame", s.first}, {"last_frame", s.last},
                       {"preprocess_s", s.result.preprocessSeconds}, {"trl_s", s.result.trlSeconds},
-                      {"store_s", s.result.storeSeconds}, {"peak_rss_bytes", peakResidentBytes()}, {"frames", frames}};
+                      {"store_s", s.result.storeSeconds}, {"store_build_s", s.store.seconds},
+                      {"store_spans_encoded", s.store.spansEncoded}, {"peak_rss_bytes", peakResidentBytes()}, {"frames", frames}};
   if (job.decomposition == Decomposition::Image) j["rows"] = {s.y0, s.y1};
   return j;
 }
@@ -158,8 +160,7 @@ struct Run {
   int collectives = 0, frameCount = 0;
 };
 
-// 1. Every rank reads the study and finds its share; rank 0 opens the output stage and, out of
-// core, the store (built once, here, before the ranks read it).
+// 1. Every rank reads the study and finds its share; rank 0 opens the output stage.
 void setUp(const RenderJob& job, Run& run, int rank, int ranks) {
   run.p = prepare(job);
   run.d = loadStudy(run.p->study);
@@ -185,14 +186,22 @@ void setUp(const RenderJob& job, Run& run, int rank, int ranks) {
   AnimationOptions opt = p.options;
   opt.progress = false;
   run.writer = std::make_unique<AnimationWriter>(d, opt);
-  if (outOfCore) {
-    std::ostringstream log;
-    openOrBuildStore(d, planOutOfCore(d, p.options.memoryBudget), &log);
-    std::fputs(log.str().c_str(), stderr);
-  }
 }
 
-// 2. Every rank its share, its frame files into rank 0's stage; false when any rank failed.
+// 2. Out of core: the store, current or built by every rank (mpi_store.h).
+bool shareStore(Run& run, int rank, int ranks) {
+  if (!run.p->study.outOfCore && run.p->options.memoryBudget == 0) return true;
+  const bool ok = buildStoreOnRanks(*run.d, planOutOfCore(*run.d, run.p->options.memoryBudget), rank, ranks, run.mine.store);
+  if (run.mine.store.failed) {
+    run.mine.failed = true;
+    run.mine.error = "building the block store: " + run.mine.store.error;
+  } else if (!ok) {
+    run.mine.failed = run.mine.peer = true;
+  }
+  return ok;
+}
+
+// 3. Every rank its share, its frame files into rank 0's stage; false when any rank failed.
 bool renderShare(const RenderJob& job, Run& run, int rank) {
   const std::string stage = broadcast(run.writer ? run.writer->stageDir().string() : std::string());
   attempt(run.mine, [&] {
@@ -207,7 +216,7 @@ bool renderShare(const RenderJob& job, Run& run, int rank) {
   return !anyFailed(run.mine.failed);
 }
 
-// 3. What went wrong, named by rank; or rank 0 finishes and commits.
+// 4. What went wrong, named by rank; or rank 0 finishes and commits.
 int finish(const RenderJob& job, Run& run, bool ok, int rank, int ranks) {
   const RankShare& mine = run.mine;
   const std::vector<std::string> errors = gather(mine.error.empty() ? std::string() : describe(job, rank, mine) + ": " + mine.error);
@@ -239,7 +248,7 @@ int renderOnRanks(const RenderJob& job) {
   const int rank = worldRank(), ranks = worldSize();
   Run run;
   attempt(run.mine, [&] { setUp(job, run, rank, ranks); });
-  const bool ok = !anyFailed(run.mine.failed) && renderShare(job, run, rank);
+  const bool ok = !anyFailed(run.mine.failed) && shareStore(run, rank, ranks) && renderShare(job, run, rank);
   return finish(job, run, ok, rank, ranks);
 }
 

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <functional>
 #include <random>
@@ -697,5 +699,54 @@ TEST(OutOfCore, SwappedBlockFilesAreCaughtByTheirHeaders) {
     EXPECT_NE(w.find("block store " + dir.path.string()), std::string::npos) << w;
     EXPECT_NE(w.find("the file says it is"), std::string::npos) << w;
     EXPECT_NE(w.find("octree path " + blocks[0]["path"].get<std::string>()), std::string::npos) << w;
+  }
+}
+
+// tvcast-mpi's shared build: parts encoded by separate "processes" (their spans' manifest
+// entries through JSON) merge into the files of one build; a span missing or encoded twice is refused.
+TEST(OutOfCore, AStoreBuiltInPartsHasTheFilesOfOneBuild) {
+  auto filesOf = [](const fs::path& dir) {
+    std::map<std::string, std::string> files;
+    for (const auto& e : fs::recursive_directory_iterator(dir)) {
+      if (!e.is_regular_file() || e.path().filename() == "manifest.json") continue;
+      std::ifstream f(e.path(), std::ios::binary);
+      files[fs::relative(e.path(), dir).string()] = std::string(std::istreambuf_iterator<char>(f), {});
+    }
+    return files;
+  };
+  for (unsigned seed = 1; seed <= 12; ++seed) {
+    OocScene s = makeOocScene(seed);
+    int frames = 1;
+    for (const auto& in : s.inputs) frames = std::max(frames, in.raw.frameCount());
+    s.options.spanFrames = int(seed % 2) + 1;
+    StoreDir one, parts;
+    const BlockStore whole = BlockStore::build(one.path, s.inputs, s.options, "t");
+    const fs::path tmp = BlockStore::beginBuild(parts.path);
+    std::vector<std::vector<StoredModality>> got;
+    const int cut = frames / 2;  // part 0: spans starting before `cut`, part 1: the others
+    for (int p = 0; p < 2; ++p) {
+      const auto part = BlockStore::encodeSpans(tmp, s.inputs, s.options, [&](int first) { return (first < cut) == (p == 0); });
+      got.push_back(parsePart(nlohmann::json::parse(partJson(part).dump()), "part", s.options.spanFrames));
+    }
+    auto hasSpans = [](const std::vector<StoredModality>& part) {
+      return std::any_of(part.begin(), part.end(), [](const StoredModality& m) { return !m.spans.empty(); });
+    };
+    const std::size_t full = hasSpans(got[1]) ? 1 : 0;  // a part with spans (frames / 2 may be 0)
+    auto missing = got, twice = got;
+    for (auto& m : missing[full]) m.spans.clear();
+    EXPECT_THROW(BlockStore::commitBuild(parts.path, tmp, missing, s.options, "t", 0.0), BlockStoreError) << seed;
+    twice.push_back(got[full]);
+    EXPECT_THROW(BlockStore::commitBuild(parts.path, tmp, twice, s.options, "t", 0.0), BlockStoreError) << seed;
+    const BlockStore merged = BlockStore::commitBuild(parts.path, tmp, got, s.options, "t", 0.0);
+    EXPECT_EQ(merged.blockCount(), whole.blockCount()) << seed;
+    EXPECT_EQ(filesOf(parts.path), filesOf(one.path)) << seed;
+    auto manifestOf = [](const fs::path& dir) {
+      nlohmann::json j = nlohmann::json::parse(std::ifstream(dir / "manifest.json"));
+      j.erase("build_seconds");
+      j.erase("manifest_checksum");
+      return j;
+    };
+    EXPECT_EQ(manifestOf(parts.path), manifestOf(one.path)) << seed;
+    EXPECT_TRUE(BlockStore::open(parts.path, "t").has_value()) << seed;
   }
 }

@@ -178,7 +178,7 @@ TEST(Mip, APixelShowsTheColourOfItsMaximum) {
 }
 
 TEST(Mip, OrderKeysKeepTheOrderOfValues) {
-  const float values[] = {-INFINITY, -1e30f, -2.5f, -1e-40f, -0.0f, 0.0f, 1e-40f, 1.0f, 3.5e38f, INFINITY};
+  const float values[] = {-INFINITY, -1e30f, -2.5f, -1e-40f, -0.0f, 0.0f, 1e-40f, 1.0f, 3.0e38f, INFINITY};
   for (std::size_t a = 0; a < std::size(values); ++a) {
     EXPECT_GT(mipKey(values[a]), 0u);
     EXPECT_EQ(std::bit_cast<std::uint32_t>(mipValueOfKey(mipKey(values[a]))), std::bit_cast<std::uint32_t>(values[a]));

@@ -66,13 +66,26 @@ def test_three_ranks_give_one_process_frames(tmp_path, study, methods, args, dec
         assert frames == sorted(frames) and len(frames) == len(exr_frames(tmp_path / m / "one"))
 
 
+def store_files(store):
+    """Every file of a store but its manifest, and the manifest without what differs between builds."""
+    files = {str(f.relative_to(store)): f.read_bytes() for f in sorted(store.rglob("*")) if f.is_file()}
+    manifest = json.loads(files.pop("manifest.json"))
+    for key in ("build_seconds", "manifest_checksum"):
+        manifest.pop(key)
+    return files, manifest
+
+
 def test_the_time_decomposition_gives_whole_spans_and_the_other_outputs(tmp_path):
+    # The ranks build the store together (each its span), into the files one process writes.
+    mpirun("render", ROOT / "studies" / "movingball-ooc.json", "--size", "48x48", "--store", tmp_path / "ranks-store",
+           "--out", tmp_path / "ranks", "--stats", tmp_path / "stats.json", "--viewer")
     run_cli("render", ROOT / "studies" / "movingball-ooc.json", "--size", "48x48", "--store", tmp_path / "store",
             "--out", tmp_path / "one")
-    mpirun("render", ROOT / "studies" / "movingball-ooc.json", "--size", "48x48", "--store", tmp_path / "store",
-           "--out", tmp_path / "ranks", "--stats", tmp_path / "stats.json", "--viewer")
     stats = json.loads((tmp_path / "stats.json").read_text())
     assert [(r["first_frame"], r["last_frame"]) for r in stats["ranks"]] == [(0, 3), (4, 7), (8, 11)]  # spans of 4
+    assert [r["store_spans_encoded"] for r in stats["ranks"]] == [1, 1, 1]
+    assert store_files(tmp_path / "ranks-store") == store_files(tmp_path / "store")
+    assert not list(tmp_path.glob("ranks-store.partial-*"))
     # The GIF rank 0 makes from every rank's PNGs is the single process's, byte for byte.
     assert (tmp_path / "one" / "animation.gif").read_bytes() == (tmp_path / "ranks" / "animation.gif").read_bytes()
     assert (tmp_path / "ranks" / "index.html").exists()
@@ -97,6 +110,17 @@ def test_a_rank_that_fails_fails_the_run_naming_it_and_leaves_no_output(tmp_path
     for rank, rows in ((0, "0..15"), (1, "16..31"), (2, "32..47")):
         assert f"tvcast-mpi: error: rank {rank} (frames 0..11, rows {rows}): " in r.stderr, r.stderr
     assert "checksum mismatch" in r.stderr and not (tmp_path / "out").exists()
+
+
+def test_a_store_folder_that_is_not_a_store_fails_the_build_naming_rank_zero_and_is_kept(tmp_path):
+    (tmp_path / "store").mkdir()
+    (tmp_path / "store" / "notes.txt").write_text("mine")
+    r = mpirun("render", ROOT / "studies" / "movingball-ooc.json", "--size", "48x48", "--store", tmp_path / "store",
+               "--out", tmp_path / "out", check=False)
+    assert r.returncode != 0
+    assert "tvcast-mpi: error: rank 0 (frames 0..3): building the block store: " in r.stderr, r.stderr
+    assert "it is not a block store; not overwriting it" in r.stderr and "rank 1 (" not in r.stderr
+    assert (tmp_path / "store" / "notes.txt").read_text() == "mine" and not (tmp_path / "out").exists()
 
 
 def test_batch_spreads_studies_over_the_ranks_and_names_a_failed_one(tmp_path):

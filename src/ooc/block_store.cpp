@@ -346,8 +346,10 @@ class ModalityEncoder {
     m_.halo = m_.hasSlices() && in.coding.usesGradient() ? 1 : 0;
   }
 
-  StoredModality encode() {
-    for (int first = 0; first < m_.frames; first += span_) encodeSpan(first);
+  // The spans whose first frame `mine` takes.
+  StoredModality encode(const std::function<bool(int)>& mine) {
+    for (int first = 0; first < m_.frames; first += span_)
+      if (mine(first)) encodeSpan(first);
     return std::move(m_);
   }
 
@@ -421,7 +423,7 @@ class ModalityEncoder {
     bi.path = leaf.path;
     bi.lo = leaf.lo;
     bi.hi = leaf.hi;
-    bi.file = storeFileName(index_, m_.spans.size(), leaf.path, ".blk");
+    bi.file = storeFileName(index_, std::size_t(si.first / span_), leaf.path, ".blk");  // the span's index in the modality
     const std::vector<std::uint8_t> file = compressBlock(payload, storeFileIdentity(bi.file, bi.lo, bi.hi));
     bi.bytes = file.size();
     bi.rawBytes = payload.size();
@@ -470,25 +472,68 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
   const auto start = std::chrono::steady_clock::now();
   if (inputs.empty()) throw std::invalid_argument("a block store needs at least one modality");
   if (options.spanFrames < 0) throw std::invalid_argument("span_frames must be >= 0");
-  const fs::path tmp = prepareBuildFolder(dir);
-  StoreManifest manifest;
+  const fs::path tmp = beginBuild(dir);
   try {
-    manifest.fingerprint = fingerprint;
-    manifest.options = options;
-    for (std::size_t mi = 0; mi < inputs.size(); ++mi)
-      manifest.modalities.push_back(ModalityEncoder(tmp, mi, inputs[mi], options).encode());
-    manifest.buildSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::ofstream f(tmp / "manifest.json");
-    f << manifestJson(manifest).dump(1) << "\n";
-    f.close();
-    if (!f) throw BlockStoreError((tmp / "manifest.json").string() + ": cannot write the manifest");
-    if (fs::exists(dir)) fs::remove_all(dir);  // a store tvcast wrote (prepareBuildFolder)
-    fs::rename(tmp, dir);
+    std::vector<std::vector<StoredModality>> parts{encodeSpans(tmp, inputs, options, [](int) { return true; })};
+    return commitBuild(dir, tmp, parts, options, fingerprint,
+                       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   } catch (...) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
+    abandonBuild(tmp);
     throw;
   }
+}
+
+fs::path BlockStore::beginBuild(const fs::path& dir) { return prepareBuildFolder(dir); }
+
+void BlockStore::abandonBuild(const fs::path& tmp) {
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+}
+
+std::vector<StoredModality> BlockStore::encodeSpans(const fs::path& tmp, const std::vector<StoreInput>& inputs,
+                                                    const StoreOptions& options, const std::function<bool(int)>& mine) {
+  if (inputs.empty()) throw std::invalid_argument("a block store needs at least one modality");
+  if (options.spanFrames < 0) throw std::invalid_argument("span_frames must be >= 0");
+  std::vector<StoredModality> out;
+  for (std::size_t mi = 0; mi < inputs.size(); ++mi) out.push_back(ModalityEncoder(tmp, mi, inputs[mi], options).encode(mine));
+  return out;
+}
+
+BlockStore BlockStore::commitBuild(const fs::path& dir, const fs::path& tmp,
+                                   const std::vector<std::vector<StoredModality>>& parts, const StoreOptions& options,
+                                   const std::string& fingerprint, double buildSeconds) {
+  StoreManifest manifest;
+  manifest.fingerprint = fingerprint;
+  manifest.options = options;
+  manifest.buildSeconds = buildSeconds;
+  if (parts.empty()) throw BlockStoreError(tmp.string() + ": no part of the store was encoded");
+  for (std::size_t mi = 0; mi < parts[0].size(); ++mi) {
+    StoredModality m = parts[0][mi];
+    m.spans.clear();
+    for (const auto& part : parts) {
+      if (part.size() != parts[0].size() || part[mi].name != m.name || part[mi].frames != m.frames)
+        throw BlockStoreError(tmp.string() + ": the parts of the store disagree on modality " + std::to_string(mi));
+      m.spans.insert(m.spans.end(), part[mi].spans.begin(), part[mi].spans.end());
+    }
+    std::sort(m.spans.begin(), m.spans.end(), [](const SpanInfo& a, const SpanInfo& b) { return a.first < b.first; });
+    int next = 0;
+    for (const SpanInfo& s : m.spans) {
+      if (s.first != next)
+        throw BlockStoreError(tmp.string() + ": modality '" + m.name + "': the span at frame " + std::to_string(next) +
+                              (s.first < next ? " was encoded twice" : " was encoded by no part"));
+      next += s.frames;
+    }
+    if (next != m.frames)
+      throw BlockStoreError(tmp.string() + ": modality '" + m.name + "': the span at frame " + std::to_string(next) +
+                            " was encoded by no part");
+    manifest.modalities.push_back(std::move(m));
+  }
+  std::ofstream f(tmp / "manifest.json");
+  f << manifestJson(manifest).dump(1) << "\n";
+  f.close();
+  if (!f) throw BlockStoreError((tmp / "manifest.json").string() + ": cannot write the manifest");
+  if (fs::exists(dir)) fs::remove_all(dir);  // a store tvcast wrote (prepareBuildFolder)
+  fs::rename(tmp, dir);
   BlockStore store;
   store.options_ = manifest.options;
   store.modalities_ = std::move(manifest.modalities);

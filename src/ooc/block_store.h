@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -122,6 +123,23 @@ class BlockStore {
   // when complete, so an interrupted build leaves no store. `fingerprint` names the inputs.
   static BlockStore build(const std::filesystem::path& dir, const std::vector<StoreInput>& inputs,
                           const StoreOptions& options, const std::string& fingerprint);
+
+  // build() in its three steps, for a store that several processes build together (tvcast-mpi:
+  // each encodes its own spans into one build folder on a shared filesystem). Each span is encoded
+  // alone (its start judged against the raw frame before it), so the parts are independent.
+  // begin: the build folder beside `dir`, leftovers of dead builds removed (one process).
+  static std::filesystem::path beginBuild(const std::filesystem::path& dir);
+  // Encodes into the build folder `tmp` the spans whose first frame `mine` takes (a static
+  // modality's one span has first frame 0); returns every modality with those spans only.
+  static std::vector<StoredModality> encodeSpans(const std::filesystem::path& tmp, const std::vector<StoreInput>& inputs,
+                                                 const StoreOptions& options, const std::function<bool(int)>& mine);
+  // Merges the parts' spans (every span of every modality in exactly one part, else
+  // BlockStoreError naming it), writes the manifest and renames `tmp` into `dir` (one process).
+  static BlockStore commitBuild(const std::filesystem::path& dir, const std::filesystem::path& tmp,
+                                const std::vector<std::vector<StoredModality>>& parts, const StoreOptions& options,
+                                const std::string& fingerprint, double buildSeconds);
+  // Removes a build folder that will not be committed.
+  static void abandonBuild(const std::filesystem::path& tmp);
   // The store at `dir` when it is complete and was built from `fingerprint` by this encoder
   // (kEncoderVersion and this tvcast version); otherwise nullopt with the reason.
   static std::optional<BlockStore> open(const std::filesystem::path& dir, const std::string& fingerprint,

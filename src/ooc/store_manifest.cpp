@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "trl/cell_grid.h"
 #include "trl/trl_codec.h"
@@ -188,7 +189,10 @@ class Reader {
     return b;
   }
 
-  StoredModality modality(const json& jm, const std::string& p, std::size_t mi) const {
+  // partialSpans: a part of a shared build, with spans of that many frames (0: one span) that
+  // need not cover the frames; a span's files are named by its index among all the spans.
+  StoredModality modality(const json& jm, const std::string& p, std::size_t mi,
+                          std::optional<int> partialSpans = std::nullopt) const {
     StoredModality m;
     m.name = text(jm, p, "name");
     m.layout = layout(at(jm, p, "layout"), p + "/layout");
@@ -210,17 +214,27 @@ class Reader {
     for (std::size_t s = 0; s < spans.size(); ++s) {
       const std::string sp = p + "/spans/" + std::to_string(s);
       SpanInfo si;
-      si.first = int(integer(spans[s], sp, "first", next, next));
-      si.frames = int(integer(spans[s], sp, "frames", 1, m.frames - next));
-      next += si.frames;
+      std::size_t index = s;
+      if (partialSpans) {
+        const int length = *partialSpans > 0 ? std::min(*partialSpans, m.frames) : m.frames;
+        si.first = int(integer(spans[s], sp, "first", next, m.frames - 1));
+        if (si.first % length != 0) bad(sp + "/first", "not the first frame of a span of " + std::to_string(length));
+        const int frames = std::min(length, m.frames - si.first);
+        si.frames = int(integer(spans[s], sp, "frames", frames, frames));
+        index = std::size_t(si.first / length);
+      } else {
+        si.first = int(integer(spans[s], sp, "first", next, next));
+        si.frames = int(integer(spans[s], sp, "frames", 1, m.frames - si.first));
+      }
+      next = si.first + si.frames;
       si.nonEmpty = box(spans[s], sp, "non_empty");
       const json& blocks = array(spans[s], sp, "blocks");
       if (blocks.empty()) bad(sp + "/blocks", "a span has at least one block");
       for (std::size_t b = 0; b < blocks.size(); ++b)
-        si.blocks.push_back(block(blocks[b], sp + "/blocks/" + std::to_string(b), mi, s, m.layout.dims, si.frames));
+        si.blocks.push_back(block(blocks[b], sp + "/blocks/" + std::to_string(b), mi, index, m.layout.dims, si.frames));
       m.spans.push_back(std::move(si));
     }
-    if (next != m.frames) bad(p + "/spans", "the spans do not cover the modality's " + std::to_string(m.frames) + " frames");
+    if (!partialSpans && next != m.frames) bad(p + "/spans", "the spans do not cover the modality's " + std::to_string(m.frames) + " frames");
     return m;
   }
 
@@ -240,8 +254,14 @@ json manifestJson(const StoreManifest& s) {
   j["block_bytes"] = s.options.blockBytes;
   j["build_bytes"] = s.options.buildBytes;
   j["build_seconds"] = s.buildSeconds;
-  j["modalities"] = json::array();
-  for (const auto& m : s.modalities) {
+  j["modalities"] = partJson(s.modalities);
+  j[kChecksumKey] = hex(checksumOf(j));
+  return j;
+}
+
+json partJson(const std::vector<StoredModality>& part) {
+  json mods = json::array();
+  for (const auto& m : part) {
     json jm = {{"name", m.name}, {"layout", layoutJson(m.layout)}, {"frames", m.frames},
                {"value_range", {m.valueRange.lo, m.valueRange.hi}}, {"grain", m.grain}, {"region", m.region},
                {"halo", m.halo}, {"activity_threshold", m.activityThreshold}};
@@ -254,10 +274,21 @@ json manifestJson(const StoreManifest& s) {
       for (const auto& b : sp.blocks) js["blocks"].push_back(blockJson(b));
       jm["spans"].push_back(js);
     }
-    j["modalities"].push_back(jm);
+    mods.push_back(jm);
   }
-  j[kChecksumKey] = hex(checksumOf(j));
-  return j;
+  return mods;
+}
+
+std::vector<StoredModality> parsePart(const json& j, const std::string& where, int spanFrames) {
+  const Reader r(where);
+  if (!j.is_array() || j.empty() || j.size() > 4) r.bad("", "a part of a store has 1 to 4 modalities");
+  std::vector<StoredModality> out;
+  for (std::size_t m = 0; m < j.size(); ++m) {
+    std::string path(1, '/');  // appended, not "/" + ...: g++ 12 warns falsely on that (-Wrestrict)
+    path += std::to_string(m);
+    out.push_back(r.modality(j[m], path, m, spanFrames));
+  }
+  return out;
 }
 
 bool isStoreManifest(const json& j) { return j.is_object() && j.value("format", "") == StoreManifest::kFormat; }

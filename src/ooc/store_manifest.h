@@ -36,6 +36,13 @@ std::string storeFileIdentity(const std::string& name, const glm::ivec3& lo, con
 // The manifest as written, "manifest_checksum" included (FNV-1a 64 of the rest, dumped compact).
 nlohmann::json manifestJson(const StoreManifest& m);
 
+// A part of a store that several processes build (BlockStore::encodeSpans): its modalities with
+// the spans it encoded, as the manifest writes them, and back, checked as a manifest's entries are
+// except that the spans need not cover the frames (BlockStore::commitBuild checks the whole).
+nlohmann::json partJson(const std::vector<StoredModality>& part);
+// `spanFrames`: the store's option (0: one span).
+std::vector<StoredModality> parsePart(const nlohmann::json& j, const std::string& where, int spanFrames);
+
 // Whether `j` is a tvcast store's manifest at all (its "format"), whatever its version.
 bool isStoreManifest(const nlohmann::json& j);
 

@@ -103,6 +103,14 @@ std::string storeFingerprint(const LoadedStudy& loaded, const StoreOptions& opti
   return hex;
 }
 
+fs::path storeLockFile(const fs::path& dir) {
+  const fs::path parent = dir.parent_path().empty() ? fs::path(".") : dir.parent_path();
+  std::string name(1, '.');  // appended, not "." + ...: g++ 12 warns falsely on that (-Wrestrict)
+  name += dir.filename().string();
+  name += ".tvcast-lock";
+  return parent / name;
+}
+
 std::shared_ptr<const BlockStore> openOrBuildStore(const LoadedStudy& loaded, const OutOfCorePlan& plan,
                                                    std::ostream* log) {
   // The store stays locked while it is used: another process neither rebuilds it under this one
@@ -116,16 +124,13 @@ std::shared_ptr<const BlockStore> openOrBuildStore(const LoadedStudy& loaded, co
     FolderLock lock;
     std::optional<BlockStore> store;
   };
-  std::string lockName(1, '.');
-  lockName += dir.filename().string();
-  lockName += ".tvcast-lock";
   const std::string what = "the block store " + dir.string(), fingerprint = storeFingerprint(loaded, plan.options);
-  auto held = std::make_shared<Held>(parent / lockName, what, true);
+  auto held = std::make_shared<Held>(storeLockFile(dir), what, true);
   std::string why;
   held->store = BlockStore::open(dir, fingerprint, &why);
   if (!held->store) {  // to build it: alone
     held.reset();
-    held = std::make_shared<Held>(parent / lockName, what, false);
+    held = std::make_shared<Held>(storeLockFile(dir), what, false);
     held->store = BlockStore::open(dir, fingerprint, &why);
   }
   if (held->store) {

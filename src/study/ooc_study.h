@@ -31,6 +31,9 @@ std::vector<StoreInput> storeInputs(const LoadedStudy& study);
 // name), transforms, empty thresholds, selections and regions, and the store's options.
 std::string storeFingerprint(const LoadedStudy& study, const StoreOptions& options);
 
+// The lock file beside a store (FolderLock): readers share it, a build holds it alone.
+std::filesystem::path storeLockFile(const std::filesystem::path& storeDir);
+
 // The study's store: opened when it is complete and was built from these inputs by this encoder,
 // else (re)built by streaming the frames. Says which on `log`.
 std::shared_ptr<const BlockStore> openOrBuildStore(const LoadedStudy& study, const OutOfCorePlan& plan,
