@@ -106,10 +106,32 @@ def md_table(header, rows):
     return "\n".join(out)
 
 
+def simulated_pet_study():
+    """A simulated dynamic PET of 160^3 float voxels x 24 frames (4D NIfTI, about 390 MB as floats; made once
+    in out/bench-data/), in core: each rank reads only its frames of the file."""
+    folder = os.path.join(ROOT, "out", "bench-data")
+    os.makedirs(folder, exist_ok=True)
+    nifti = os.path.join(folder, "pet-160.nii.gz")
+    if not os.path.exists(nifti):
+        subprocess.run([TVCAST, "simulate", "pet", "--size", "160", "--frames", "24", "--out", nifti], check=True,
+                       capture_output=True)
+    study = os.path.join(folder, "pet-160.json")
+    with open(os.path.join(ROOT, "studies", "brain-pet-mip.json")) as f:
+        s = json.load(f)
+    s["name"] = "pet-160"
+    s["modalities"][0]["source"] = {"nifti": nifti}
+    s["camera"] = {"view": "anterior", "fov_deg": 18}
+    s["render"].update({"compositing": "emission", "width": 256, "height": 256})
+    with open(study, "w") as f:
+        json.dump(s, f, indent=1)
+    return study
+
+
 def mpi_section(out, large):
     """The report's lines for "Many machines"."""
     os.makedirs(out, exist_ok=True)
-    runs = [("fireball", os.path.join(ROOT, "studies", "fireball.json"), [], None)]
+    runs = [("fireball", os.path.join(ROOT, "studies", "fireball.json"), [], None),
+            ("PET 160^3 x 24 (4D NIfTI)", simulated_pet_study(), [], None)]
     if large:
         store = os.path.join(ROOT, "out", "movingball-512", "store")
         runs.append(("movingball-512 (out of core)", os.path.join(ROOT, "studies", "movingball-512.json"),
@@ -123,7 +145,9 @@ def mpi_section(out, large):
     r = ["## Many machines", "",
          "`tvcast render STUDY --threads 2` against `mpirun -np 2 tvcast-mpi render STUDY --threads 1` (time decomposition: "
          "each rank its run of frames, out of core whole spans) on this machine's 2 cores; every rank's frames are the single "
-         "process's, bit for bit (`python/tests/test_mpi.py`). Wall: the whole command (loading, MPI start-up, writing the "
+         "process's, bit for bit (`python/tests/test_mpi.py`). The simulated PET (`tvcast simulate pet --size 160 --frames 24`) "
+         "is a 4D NIfTI file of which each rank reads only its frames (and its share for the value range), so its peak RSS "
+         "is about half the single process's. Wall: the whole command (loading, MPI start-up, writing the "
          "PNGs); render: the frames' seconds; peak RSS per rank.", "",
          md_table(["study", "processes", "frames", "pre-processing (s)", "render (s)", "wall (s)", "peak RSS (MiB)"], rows), ""]
     text, mrows = model(measured["fireball"], "fireball")

@@ -163,21 +163,32 @@ NiftiRawHeader readNiftiRawHeader(const std::filesystem::path& file) {
   return r;
 }
 
-double checkNiftiData(const std::filesystem::path& file) {
+double checkNiftiData(const std::filesystem::path& file, int firstFrame, int lastFrame) {
   GzFile in(gzopen(file.string().c_str(), "rb"), gzclose);
   if (!in) fail(file, "cannot open");
   const NiftiRawHeader r = readHeader(file, in.get());
   const std::uint64_t nvox = checkLayout(file, r);
   const std::size_t bytes = std::size_t(r.bitpix / 8);
-  // Skip to the voxels, then read them in chunks.
+  // The frames' voxels: frames t0..t1 of the 4D file (its 5th and higher dims, when any, count as frames).
+  const std::uint64_t perFrame = std::uint64_t(std::max<std::int64_t>(r.dim[1], 1)) * std::uint64_t(std::max<std::int64_t>(r.dim[2], 1)) *
+                                 std::uint64_t(std::max<std::int64_t>(r.dim[3], 1));
+  const std::uint64_t frames = nvox / perFrame;
+  const std::uint64_t t0 = std::uint64_t(std::max(firstFrame, 0));
+  const std::uint64_t t1 = std::min<std::uint64_t>(std::uint64_t(std::max(lastFrame, 0)), frames - 1);
+  const bool none = lastFrame < firstFrame || t0 > t1;
+  const std::uint64_t first = none ? 0 : t0 * perFrame, total = none ? 0 : (t1 + 1 - t0) * perFrame * bytes;
+  // Skip to the voxels (a seek in a .nii, a decompression in a .nii.gz), then read them in chunks.
   std::vector<unsigned char> buf(1 << 20);
-  std::uint64_t skip = std::uint64_t(r.voxOffset) - r.headerBytes;
+  std::uint64_t skip = std::uint64_t(r.voxOffset) - r.headerBytes + first * bytes;
   while (skip > 0) {
     const int n = gzread(in.get(), buf.data(), unsigned(std::min<std::uint64_t>(skip, buf.size())));
-    if (n <= 0) fail(file, "truncated before its voxel data (vox_offset " + std::to_string(r.voxOffset) + ")");
+    if (n <= 0) fail(file, "truncated before the voxel data of frame " + std::to_string(t0) + " (vox_offset " + std::to_string(r.voxOffset) + ")");
     skip -= std::uint64_t(n);
   }
-  const std::uint64_t total = nvox * bytes;
+  auto voxel = [&](std::uint64_t i) {
+    const std::uint64_t v = first + i;
+    return frames > 1 ? "voxel " + std::to_string(v % perFrame) + " of frame " + std::to_string(v / perFrame) : "voxel " + std::to_string(v);
+  };
   std::uint64_t done = 0;
   const bool isFloat = r.datatype == 16, isDouble = r.datatype == 64;
   while (done < total) {
@@ -188,13 +199,12 @@ double checkNiftiData(const std::filesystem::path& file) {
       fail(file, std::string("corrupt compressed data: ") + gzerror(in.get(), &err));
     }
     if (n == 0)
-      fail(file, "truncated: the header promises " + std::to_string(total) + " bytes of voxel data, the file holds " +
-                     std::to_string(done));
+      fail(file, "truncated: the header promises " + std::to_string(nvox * bytes) + " bytes of voxel data, the file holds " +
+                     std::to_string(first * bytes + done));
     if ((isFloat || isDouble) && (done % bytes) == 0 && std::size_t(n) % bytes == 0) {
       for (std::size_t i = 0; i < std::size_t(n); i += bytes) {
         const double v = isFloat ? double(get<float>(buf.data(), i, r.swap)) : get<double>(buf.data(), i, r.swap);
-        if (!std::isfinite(v))
-          fail(file, "voxel " + std::to_string((done + i) / bytes) + " is NaN or infinite: tvcast refuses such data");
+        if (!std::isfinite(v)) fail(file, voxel((done + i) / bytes) + " is NaN or infinite: tvcast refuses such data");
       }
     }
     done += std::uint64_t(n);

@@ -2,6 +2,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 
 namespace tvcast {
 
@@ -31,10 +32,11 @@ struct NiftiRawHeader {
 };
 NiftiRawHeader readNiftiRawHeader(const std::filesystem::path& file);
 
-// Reads the voxel data once (through zlib, so .nii and .nii.gz alike) and refuses voxel data
-// shorter than the header promises (ITK zero-fills it), a corrupt compressed stream, and NaN or
-// infinite float voxels (ITK maps NaN to 0). Returns the seconds per unit of pixdim[4], from the
+// Reads the voxel data of frames firstFrame..lastFrame (default: all) once (through zlib, so .nii
+// and .nii.gz alike) and refuses voxel data shorter than the header promises (ITK zero-fills it),
+// a corrupt compressed stream, and NaN or infinite float voxels (ITK maps NaN to 0), naming the
+// voxel and, in a 4D file, its frame. Returns the seconds per unit of pixdim[4], from the
 // header's xyzt_units (seconds when unset).
-double checkNiftiData(const std::filesystem::path& file);
+double checkNiftiData(const std::filesystem::path& file, int firstFrame = 0, int lastFrame = std::numeric_limits<int>::max());
 
 }  // namespace tvcast

@@ -9,10 +9,13 @@
 
 #include <cmath>
 #include <cstring>
+#include <exception>
+#include <functional>
 #include <fstream>
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "core/json_object.h"
@@ -256,12 +259,14 @@ Volume toVolume(const NiftiHeader& h, VoxelType type, const float* src) {
   return v;
 }
 
-// The frames of a streamed 4D file: at most one chunk of consecutive frames, converted, kept.
+// The frames of a streamed 4D file (those of its window, first..last): at most one chunk of
+// consecutive frames, converted, kept.
 struct FrameChunks {
   fs::path file;
   NiftiHeader header;
   VoxelType type;
   int chunkFrames = 1;
+  int windowFirst = 0, windowLast = 0;
   std::mutex mutex;
   int first = 0;
   std::vector<Volume> chunk;
@@ -270,7 +275,7 @@ struct FrameChunks {
     std::lock_guard<std::mutex> lock(mutex);
     if (f < first || f >= first + int(chunk.size())) {
       chunk.clear();  // the old chunk goes before the new one is read
-      const int n = std::min(chunkFrames, header.frames - f);
+      const int n = std::min(chunkFrames, windowLast + 1 - f);
       const FramesRead r = readFrames(file, f, n);
       for (int i = 0; i < n; ++i) chunk.push_back(toVolume(header, type, r.px + std::size_t(i) * header.dims.count()));
       first = f;
@@ -279,54 +284,133 @@ struct FrameChunks {
   }
 };
 
+// The frames first..last of a file that a process keeps (all of them unless a window is given),
+// and the hull lo..hi of those and the frames whose values it summarizes.
+struct Window {
+  int first = 0, last = -1;
+  int lo = 0, hi = -1;
+  int count() const { return std::max(0, last - first + 1); }
+  bool whole(const NiftiHeader& h) const { return first == 0 && last == h.frames - 1; }
+  [[noreturn]] void refuse(const fs::path& file, int f) const {
+    fail(file, "frame " + std::to_string(f) + " is not among the frames this process reads (" + std::to_string(first) +
+                   ".." + std::to_string(last) + ")");
+  }
+};
+
+Window windowOf(const NiftiHeader& h, const FrameWindow* window) {
+  if (!window || h.frames == 1) return {0, h.frames - 1, 0, h.frames - 1};
+  const WindowFrames f = window->framesOf(h.frames);
+  Window w{std::max(f.first, 0), std::min(f.last, h.frames - 1), 0, -1};
+  const int s0 = std::max(f.scanFirst, 0), s1 = std::min(f.scanLast, h.frames - 1);
+  if (w.count()) w.lo = w.first, w.hi = w.last;
+  if (s0 <= s1) w.lo = w.count() ? std::min(w.lo, s0) : s0, w.hi = w.count() ? std::max(w.hi, s1) : s1;
+  return w;
+}
+
+// The kept frames read (held, a single read) or scanned (streamed, in chunks of `chunkFrames`),
+// and the hull's other frames scanned in chunks.
+FramesRead readWindow(const fs::path& file, const Window& w, bool streamed, int chunkFrames, std::size_t perFrame,
+                      ValueScan& scan) {
+  auto scanFrames = [&](int a, int b) {
+    for (int f = a; f <= b; f += chunkFrames) {
+      const int n = std::min(chunkFrames, b + 1 - f);
+      scan.add(file, readFrames(file, f, n).px, perFrame, f, n);
+    }
+  };
+  if (w.count() == 0) {
+    scanFrames(w.lo, w.hi);
+    return {};
+  }
+  scanFrames(w.lo, w.first - 1);
+  scanFrames(w.last + 1, w.hi);
+  if (streamed) {
+    scanFrames(w.first, w.last);
+    return {};
+  }
+  FramesRead r = readFrames(file, w.first, w.count());
+  scan.add(file, r.px, perFrame, w.first, w.count());
+  return r;
+}
+
+// What every process's window holds (window->combine), called even when this process's read
+// failed, whose error then goes on.
+void combineScans(const FrameWindow& window, const std::function<void()>& read, ValueScan& scan) {
+  ValueSummary mine;
+  std::exception_ptr error;
+  try {
+    read();
+    mine = {scan.lo, scan.hi, scan.integral, false};
+  } catch (...) {
+    error = std::current_exception();
+    mine.failed = true;
+  }
+  const ValueSummary all = window.combine(mine);
+  if (error) std::rethrow_exception(error);
+  scan.lo = all.lo, scan.hi = all.hi, scan.integral = all.integral;
+}
+
 }  // namespace
 
-Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t holdBytes) {
+Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t holdBytes, const FrameWindow* window) {
   const NiftiHeader h = readNiftiHeader(file);
-  // Refuse absurd sizes before allocating: the float read buffer of every frame, or of one frame
-  // when the file is streamed.
-  const double frameBytes = double(h.dims.count()) * 4.0, bytes = frameBytes * double(h.frames);
-  const bool streamed = h.frames > 1 && bytes > double(holdBytes);
+  const bool windowed = window && h.frames > 1;
+  const Window w = windowOf(h, window);
+  // Refuse absurd sizes before allocating: the float read buffer of the window's frames, or of
+  // one frame when they are streamed.
+  const double frameBytes = double(h.dims.count()) * 4.0, bytes = frameBytes * double(w.count());
+  const bool streamed = w.count() > 1 && bytes > double(holdBytes);
   const double need = streamed ? frameBytes : bytes;
   if (h.dims.x < 1 || h.dims.y < 1 || h.dims.z < 1 || h.frames < 1 || need > double(memoryLimit))
     fail(file, "dims " + std::to_string(h.dims.x) + "x" + std::to_string(h.dims.y) + "x" + std::to_string(h.dims.z) +
                    "x" + std::to_string(h.frames) + " need " + std::to_string(need / 1e9) +
                    " GB, more than the memory limit of " + std::to_string(double(memoryLimit) / 1e9) + " GB");
-  const double secondsPerUnit = checkNiftiData(file);
-  std::vector<FrameTiming> timing = uniformTiming(h.frames, h.timeStep_s * secondsPerUnit);
   const Sidecar sidecar = readSidecar(file, h.frames);
-  if (sidecar.timing) timing = *sidecar.timing;
   const std::size_t perFrame = h.dims.count();
+  const int chunkFrames = int(std::clamp(double(holdBytes) / frameBytes, 1.0, double(h.frames)));
+  // 1. The window's voxel data checked (a window of no frames: only the header's time unit), its
+  // frames read and their values scanned (streamed: a first pass; the frames are read again, a
+  // chunk at a time, when asked for); 2. the voxel type from every process's values.
   ValueScan scan;
+  FramesRead held;
+  double secondsPerUnit = 1.0;
+  auto read = [&] {
+    secondsPerUnit = checkNiftiData(file, w.lo <= w.hi ? w.lo : 0, w.lo <= w.hi ? w.hi : -1);
+    held = readWindow(file, w, streamed, chunkFrames, perFrame, scan);
+  };
+  if (windowed) combineScans(*window, read, scan);
+  else read();
+  std::vector<FrameTiming> timing = uniformTiming(h.frames, h.timeStep_s * secondsPerUnit);
+  if (sidecar.timing) timing = *sidecar.timing;
+  const VoxelType type = storageType(h, scan.lo, scan.hi, scan.integral);
+  std::optional<Sequence> s;
   if (streamed) {
-    // A first pass in chunks of frames finds the value range and the voxel type; the frames are
-    // then read again, a chunk at a time, when asked for.
     auto chunks = std::make_shared<FrameChunks>();
-    chunks->chunkFrames = int(std::clamp(double(holdBytes) / frameBytes, 1.0, double(h.frames)));
-    for (int f = 0; f < h.frames; f += chunks->chunkFrames) {
-      const int n = std::min(chunks->chunkFrames, h.frames - f);
-      scan.add(file, readFrames(file, f, n).px, perFrame, f, n);
-    }
     chunks->file = file;
     chunks->header = h;
-    chunks->type = storageType(h, scan.lo, scan.hi, scan.integral);
-    Sequence s(file.filename().string(), GridLayout{h.dims, chunks->type, h.worldFromIndex}, timing,
-               [chunks](int f) { return chunks->frame(f); });
-    s.setValueRange({scan.lo, scan.hi});
-    s.setUnits(sidecar.units);
-    return s;
+    chunks->type = type;
+    chunks->chunkFrames = chunkFrames;
+    chunks->windowFirst = w.first, chunks->windowLast = w.last;
+    s.emplace(file.filename().string(), GridLayout{h.dims, type, h.worldFromIndex}, timing, [chunks, w, file](int f) {
+      if (f < w.first || f > w.last) w.refuse(file, f);
+      return chunks->frame(f);
+    });
+  } else {
+    std::vector<Volume> frames;
+    frames.reserve(std::size_t(w.count()));
+    for (int i = 0; i < w.count(); ++i) frames.push_back(toVolume(h, type, held.px + std::size_t(i) * perFrame));
+    if (w.whole(h)) {
+      s = Sequence::fromFrames(file.filename().string(), std::move(frames), timing);
+    } else {
+      auto mine = std::make_shared<const std::vector<Volume>>(std::move(frames));
+      s.emplace(file.filename().string(), GridLayout{h.dims, type, h.worldFromIndex}, timing, [mine, w, file](int f) {
+        if (f < w.first || f > w.last) w.refuse(file, f);
+        return (*mine)[std::size_t(f - w.first)];
+      });
+    }
   }
-  const FramesRead whole = readFrames(file, 0, h.frames);
-  const float* px = whole.px;
-  scan.add(file, px, perFrame, 0, h.frames);
-  const VoxelType type = storageType(h, scan.lo, scan.hi, scan.integral);
-  std::vector<Volume> frames;
-  frames.reserve(std::size_t(h.frames));
-  for (int f = 0; f < h.frames; ++f) frames.push_back(toVolume(h, type, px + std::size_t(f) * perFrame));
-  Sequence s = Sequence::fromFrames(file.filename().string(), std::move(frames), timing);
-  s.setValueRange({scan.lo, scan.hi});
-  s.setUnits(sidecar.units);
-  return s;
+  s->setValueRange({scan.lo, scan.hi});
+  s->setUnits(sidecar.units);
+  return *std::move(s);
 }
 
 Sequence loadNiftiFrames(const std::vector<fs::path>& files, std::size_t memoryLimit, std::size_t holdBytes) {

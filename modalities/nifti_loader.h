@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "core/sequence.h"
+#include "frame_window.h"
 
 namespace tvcast {
 
@@ -37,8 +38,11 @@ NiftiHeader readNiftiHeader(const std::filesystem::path& file);
 // of frames (at most holdBytes each) for the value range and the voxel type, and the sequence
 // then reads a chunk of frames when a frame outside the chunk it keeps is asked for (ITK reads only
 // those frames' part of the file), so the file is never held whole.
+// `window` (a 4D file only): only the window's frames are read (held or streamed as above); the
+// voxel type and value range are those of the whole file, from window->combine; reading another
+// frame throws.
 Sequence loadNifti(const std::filesystem::path& file, std::size_t memoryLimit,
-                   std::size_t holdBytes = kHoldAll);
+                   std::size_t holdBytes = kHoldAll, const FrameWindow* window = nullptr);
 
 // The frame timing a BIDS sidecar's JSON `j` gives for `frames` frames: FrameTimesStart with
 // FrameDuration (PET), else RepetitionTime (BOLD: frame f at f * TR, lasting TR); nullopt when it

@@ -68,7 +68,7 @@ FileTiming readFileTiming(JsonObject& o) {
 
 }  // namespace
 
-Sequence loadSource(const Study& study, const ModalitySpec& m, const SourceArrays* arrays) {
+Sequence loadSource(const Study& study, const ModalitySpec& m, const SourceArrays* arrays, const FrameWindow* window) {
   JsonObject o(m.source, m.sourcePath, study.file.string());
   if (auto name = o.string("array")) {
     o.finish();
@@ -111,7 +111,7 @@ Sequence loadSource(const Study& study, const ModalitySpec& m, const SourceArray
   if (auto file = o.string("nifti")) {
     const FileTiming timing = readFileTiming(o);
     o.finish();
-    return timing.applyTo(loadNifti(study.resolve(*file), memoryLimit, hold), o);
+    return timing.applyTo(loadNifti(study.resolve(*file), memoryLimit, hold, window), o);
   }
   if (auto dir = o.string("dicom")) {
     const std::string series = o.string("series").value_or("");

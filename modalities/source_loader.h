@@ -3,6 +3,7 @@
 #include <string>
 
 #include "core/sequence.h"
+#include "frame_window.h"
 #include "study/study.h"
 
 namespace tvcast {
@@ -17,8 +18,11 @@ namespace tvcast {
 // per frame, seconds) and "units", over what the file and its sidecar say.
 // Paths resolve against the study file. Errors name the study file and the source's JSON path,
 // or the data file and what is wrong with it.
+// `window`: of a 4D "nifti" source only the window's frames are read (loadNifti); other sources are
+// read whole.
 using SourceArrays = std::map<std::string, Sequence>;
-Sequence loadSource(const Study& study, const ModalitySpec& modality, const SourceArrays* arrays = nullptr);
+Sequence loadSource(const Study& study, const ModalitySpec& modality, const SourceArrays* arrays = nullptr,
+                    const FrameWindow* window = nullptr);
 
 // A NIfTI source whose voxels (as floats) exceed this is streamed, frame chunks read when asked
 // for (loadNifti): a quarter of the machine's memory, and of the study's out-of-core budget.

@@ -74,11 +74,11 @@ Region loadRegion(const RegionSpec& spec, const std::string& studyFile) {
   throw fail("unknown region");
 }
 
-LoadedStudy loadStudy(const Study& study, const SourceArrays* arrays) {
+LoadedStudy loadStudy(const Study& study, const SourceArrays* arrays, const FrameWindow* window) {
   LoadedStudy d{study, {}, {}, {}, {}};
   for (std::size_t i = 0; i < study.modalities.size(); ++i) {
     const ModalitySpec& m = study.modalities[i];
-    Sequence s = loadSource(study, m, arrays);
+    Sequence s = loadSource(study, m, arrays, window);
     if (m.transform) s = s.withWorldFromIndex(registered(study, *m.transform, s.worldFromIndex()));
     d.tfs.push_back(m.transferFunction.over(presetTransferFunction(m.kind, s.valueRange())));
     std::vector<LoadedStudy::TransferFunctionChange> changes;

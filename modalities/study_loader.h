@@ -9,8 +9,9 @@ namespace tvcast {
 // Reads every modality of a study (sources, registration transforms, transfer functions over the
 // modality presets) and resolves its regions (reading atlases and label lists). Throws with the
 // file and the JSON path on bad input; nothing is written.
-// `arrays`: the frames of the study's {"array": name} sources.
-LoadedStudy loadStudy(const Study& study, const SourceArrays* arrays = nullptr);
+// `arrays`: the frames of the study's {"array": name} sources. `window`: the frames of 4D NIfTI
+// sources this process reads (tvcast-mpi; loadSource); the others cannot be read.
+LoadedStudy loadStudy(const Study& study, const SourceArrays* arrays = nullptr, const FrameWindow* window = nullptr);
 
 // A region of the study, atlases read. `studyFile` names the study in errors.
 Region loadRegion(const RegionSpec& spec, const std::string& studyFile);

@@ -35,6 +35,12 @@ bool anyFailed(bool failed) {
   return any != 0;
 }
 
+std::vector<double> minOverRanks(std::vector<double> values) {
+  std::vector<double> out(values.size());
+  MPI_Allreduce(values.data(), out.data(), int(values.size()), MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+  return out;
+}
+
 std::string broadcast(const std::string& text) {
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);

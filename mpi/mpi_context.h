@@ -23,6 +23,8 @@ int worldRank();
 int worldSize();
 // True on every rank when `failed` is true on any (MPI_Allreduce, max).
 bool anyFailed(bool failed);
+// Element by element the least of every rank's values (MPI_Allreduce, min; the same count on every rank).
+std::vector<double> minOverRanks(std::vector<double> values);
 // Rank 0's text on every rank.
 std::string broadcast(const std::string& text);
 // Every rank's text, on rank 0 (other ranks get an empty list).

@@ -160,10 +160,40 @@ struct Run {
   int collectives = 0, frameCount = 0;
 };
 
-// 1. Every rank reads the study and finds its share; rank 0 opens the output stage.
+// Time decomposition: the frames of its 4D NIfTI sources a rank reads: its run, and out of core
+// the spans it encodes into the store with the frame before them (docs/mpi.md). Image
+// decomposition: every frame (nullopt). The rank's run goes into `mine` as soon as a source's
+// frame count gives it, so that a rank failing on its frames is named with them.
+std::optional<FrameWindow> sourceWindow(const RenderJob& job, const Prepared& p, int rank, int ranks, RankShare& mine) {
+  if (job.decomposition != Decomposition::Time) return std::nullopt;
+  const bool outOfCore = p.study.outOfCore || p.options.memoryBudget > 0;
+  const int span = outOfCore && p.study.outOfCore ? p.study.outOfCore->spanFrames : 0;
+  const AnimationOptions opt = p.options;
+  FrameWindow w;
+  w.framesOf = [=, &mine](int frames) {
+    const int last = opt.lastFrame < 0 ? frames - 1 : std::min(opt.lastFrame, frames - 1);
+    std::pair<int, int> run = runOf(rank, ranks, std::min(opt.firstFrame, last), last, span);
+    std::tie(mine.first, mine.last) = run;
+    const auto [s0, s1] = runOf(rank, ranks, 0, frames - 1, span);  // its share of every frame
+    if (outOfCore && s0 <= s1) {  // and the spans it encodes, with the frame before them
+      if (run.first > run.second) run = {std::max(s0 - 1, 0), s1};
+      else run = {std::min(run.first, std::max(s0 - 1, 0)), std::max(run.second, s1)};
+    }
+    return WindowFrames{run.first, run.second, s0, s1};
+  };
+  w.combine = [](const ValueSummary& mine) {
+    const std::vector<double> all = minOverRanks({mine.lo, -mine.hi, mine.integral ? 1.0 : 0.0, mine.failed ? 0.0 : 1.0});
+    if (all[3] == 0.0 && !mine.failed) throw PeerFailed();  // another rank could not read its frames
+    return ValueSummary{all[0], -all[1], all[2] != 0.0, all[3] == 0.0};
+  };
+  return w;
+}
+
+// 1. Every rank reads the study (its frames of it) and finds its share; rank 0 opens the output stage.
 void setUp(const RenderJob& job, Run& run, int rank, int ranks) {
   run.p = prepare(job);
-  run.d = loadStudy(run.p->study);
+  const std::optional<FrameWindow> window = sourceWindow(job, *run.p, rank, ranks, run.mine);
+  run.d = loadStudy(run.p->study, nullptr, window ? &*window : nullptr);
   Prepared& p = *run.p;
   const LoadedStudy& d = *run.d;
   const int last = p.options.lastFrame < 0 ? d.frames() - 1 : p.options.lastFrame;

@@ -421,3 +421,52 @@ for name, kind in (("q", "qform"), ("s", "sform")):
   }
   fs::remove_all(dir);
 }
+
+// tvcast-mpi's windows: a process keeps its frames only, scans its share, and the voxel type and
+// value range come from the combined summaries; a failed read still takes part in the combine.
+TEST(NiftiLoader, AWindowKeepsItsFramesAndTakesTheCombinedRange) {
+  std::vector<Volume> frames;
+  for (int t = 0; t < 6; ++t) {
+    Volume v({4, 3, 2}, VoxelType::Float32);
+    for (std::size_t i = 0; i < v.dims().count(); ++i) v.set(i, double(t * 100 + int(i)) + 0.5);
+    frames.push_back(v);
+  }
+  const fs::path p = temp("window.nii");
+  writeNifti(p, frames);
+  const Sequence whole = loadNifti(p, kLimit);
+  for (std::size_t hold : {kHoldAll, std::size_t(100)}) {  // held, and streamed in chunks of one frame
+    std::vector<ValueSummary> seen;
+    FrameWindow w;
+    w.framesOf = [](int n) { return WindowFrames{2, 3, 0, n / 2}; };  // keeps 2..3, scans 0..3
+    w.combine = [&](const ValueSummary& mine) {
+      seen.push_back(mine);
+      return ValueSummary{-7.0, 1e4, false, false};  // as if others held lower and higher values
+    };
+    const Sequence s = loadNifti(p, kLimit, hold, &w);
+    ASSERT_EQ(seen.size(), 1u);
+    EXPECT_EQ(seen[0].lo, 0.5);    // the scan's frames 0..3
+    EXPECT_EQ(seen[0].hi, 323.5);
+    EXPECT_FALSE(seen[0].integral);
+    EXPECT_EQ(s.frameCount(), 6);
+    EXPECT_EQ(s.valueRange().lo, -7.0);
+    EXPECT_EQ(s.valueRange().hi, 1e4);
+    for (int t = 2; t <= 3; ++t) EXPECT_EQ(s.frame(t).get(5), whole.frame(t).get(5));
+    const std::string e = testdata::errorOf([&] { s.frame(4); });
+    EXPECT_NE(e.find("window.nii: frame 4 is not among the frames this process reads (2..3)"), std::string::npos) << e;
+  }
+  // A NaN in a scanned frame: this process's error, after a combine that says it failed.
+  frames[1].data<float>()[3] = std::nanf("");
+  writeNifti(p, frames);
+  std::vector<ValueSummary> seen;
+  FrameWindow w;
+  w.framesOf = [](int) { return WindowFrames{2, 3, 0, 3}; };
+  w.combine = [&](const ValueSummary& mine) { return seen.push_back(mine), mine; };
+  const std::string e = testdata::errorOf([&] { loadNifti(p, kLimit, kHoldAll, &w); });
+  EXPECT_NE(e.find("window.nii: voxel 3 of frame 1 is NaN or infinite"), std::string::npos) << e;
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_TRUE(seen[0].failed);
+  // Outside every range it reads, the NaN is another process's: this one loads.
+  w.framesOf = [](int) { return WindowFrames{2, 3, 2, 5}; };
+  EXPECT_EQ(loadNifti(p, kLimit, kHoldAll, &w).frame(3).get(0), whole.frame(3).get(0));
+  fs::remove(p);
+}

@@ -112,6 +112,34 @@ def test_a_rank_that_fails_fails_the_run_naming_it_and_leaves_no_output(tmp_path
     assert "checksum mismatch" in r.stderr and not (tmp_path / "out").exists()
 
 
+def test_each_rank_reads_only_its_frames_of_a_4d_nifti(tmp_path):
+    # A NaN in frame 10 of 12: one process refuses the file; of 3 ranks (runs 0..3, 4..7, 8..11) only
+    # rank 2 reads that frame, so only rank 2 fails on it; the file's value range is agreed by all.
+    import nibabel as nib
+
+    rng = np.random.default_rng(3)
+    data = rng.uniform(0, 1000, size=(12, 10, 9, 12)).astype(np.float32)
+    nib.save(nib.Nifti1Image(data, np.diag([2.0, 2.0, 2.5, 1.0])), tmp_path / "good.nii.gz")
+    data[4, 5, 6, 10] = np.nan
+    nib.save(nib.Nifti1Image(data, np.diag([2.0, 2.0, 2.5, 1.0])), tmp_path / "nan.nii.gz")
+    for name, file in (("good", "good"), ("nan", "nan"), ("good-ooc", "good")):
+        study = {"name": name, "modalities": [{"name": "pet", "kind": "PET", "source": {"nifti": f"{file}.nii.gz"}}],
+                 "render": {"width": 32, "height": 24}}
+        if name.endswith("ooc"):  # out of core: the ranks also encode their spans (and read the frame before)
+            study["out_of_core"] = {"span_frames": 3, "memory_budget": "1G", "block_bytes": "4K", "store": "store"}
+        (tmp_path / f"{name}.json").write_text(json.dumps(study))
+    common = ["--float", "--no-gif", "--threads", "1", "--method", "coh-sl3", "--frames", "2:9"]
+    for name in ("good", "good-ooc"):
+        run_cli("render", tmp_path / f"{name}.json", *common, "--out", tmp_path / name / "one", "--store", tmp_path / "one-store")
+        mpirun("render", tmp_path / f"{name}.json", *common, "--out", tmp_path / name / "ranks")
+        assert_same_frames(tmp_path / name / "one", tmp_path / name / "ranks", f"{name}: a 4D NIfTI read by windows")
+    r = mpirun("render", tmp_path / "nan.json", *common[:-2], "--out", tmp_path / "nan", check=False)
+    assert r.returncode != 0
+    assert "tvcast-mpi: error: rank 2 (frames 8..11): " in r.stderr and "of frame 10 is NaN" in r.stderr, r.stderr
+    assert "rank 0 (" not in r.stderr and "rank 1 (" not in r.stderr, r.stderr
+    assert not (tmp_path / "nan").exists()
+
+
 def test_a_store_folder_that_is_not_a_store_fails_the_build_naming_rank_zero_and_is_kept(tmp_path):
     (tmp_path / "store").mkdir()
     (tmp_path / "store" / "notes.txt").write_text("mine")
