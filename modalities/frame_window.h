@@ -13,6 +13,7 @@ struct ValueSummary {
   double hi = -std::numeric_limits<double>::infinity();  // largest
   bool integral = true;                                   // every value an integer
   bool failed = false;                                    // the process could not read its frames
+  int widestType = 0;  // a frame list's widest voxel type (VoxelType as an int; the widest wins)
 };
 
 // Of a source's frames, those one process keeps and those whose values it summarizes. Inclusive
@@ -26,7 +27,7 @@ struct FrameWindow {
   // The frames of a source of `frames` frames this process keeps and summarizes; frames in neither
   // are never read.
   std::function<WindowFrames(int frames)> framesOf;
-  // This process's summary combined with every other process's (min, max, and, or). Collective:
+  // This process's summary combined with every other process's (min, max, and, or, max). Collective:
   // every process calls it once per windowed source, in the same order, even when its read failed.
   std::function<ValueSummary(const ValueSummary&)> combine;
 };

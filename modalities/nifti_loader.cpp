@@ -290,18 +290,19 @@ struct Window {
   int first = 0, last = -1;
   int lo = 0, hi = -1;
   int count() const { return std::max(0, last - first + 1); }
-  bool whole(const NiftiHeader& h) const { return first == 0 && last == h.frames - 1; }
+  bool whole(int frames) const { return first == 0 && last == frames - 1; }
   [[noreturn]] void refuse(const fs::path& file, int f) const {
     fail(file, "frame " + std::to_string(f) + " is not among the frames this process reads (" + std::to_string(first) +
                    ".." + std::to_string(last) + ")");
   }
 };
 
-Window windowOf(const NiftiHeader& h, const FrameWindow* window) {
-  if (!window || h.frames == 1) return {0, h.frames - 1, 0, h.frames - 1};
-  const WindowFrames f = window->framesOf(h.frames);
-  Window w{std::max(f.first, 0), std::min(f.last, h.frames - 1), 0, -1};
-  const int s0 = std::max(f.scanFirst, 0), s1 = std::min(f.scanLast, h.frames - 1);
+// Of `frames` frames, those a process keeps and reads.
+Window windowOf(int frames, const FrameWindow* window) {
+  if (!window || frames == 1) return {0, frames - 1, 0, frames - 1};
+  const WindowFrames f = window->framesOf(frames);
+  Window w{std::max(f.first, 0), std::min(f.last, frames - 1), 0, -1};
+  const int s0 = std::max(f.scanFirst, 0), s1 = std::min(f.scanLast, frames - 1);
   if (w.count()) w.lo = w.first, w.hi = w.last;
   if (s0 <= s1) w.lo = w.count() ? std::min(w.lo, s0) : s0, w.hi = w.count() ? std::max(w.hi, s1) : s1;
   return w;
@@ -334,12 +335,12 @@ FramesRead readWindow(const fs::path& file, const Window& w, bool streamed, int 
 
 // What every process's window holds (window->combine), called even when this process's read
 // failed, whose error then goes on.
-void combineScans(const FrameWindow& window, const std::function<void()>& read, ValueScan& scan) {
+void combineScans(const FrameWindow& window, const std::function<void()>& read, ValueScan& scan, int* widestType = nullptr) {
   ValueSummary mine;
   std::exception_ptr error;
   try {
     read();
-    mine = {scan.lo, scan.hi, scan.integral, false};
+    mine = {scan.lo, scan.hi, scan.integral, false, widestType ? *widestType : 0};
   } catch (...) {
     error = std::current_exception();
     mine.failed = true;
@@ -347,6 +348,7 @@ void combineScans(const FrameWindow& window, const std::function<void()>& read, 
   const ValueSummary all = window.combine(mine);
   if (error) std::rethrow_exception(error);
   scan.lo = all.lo, scan.hi = all.hi, scan.integral = all.integral;
+  if (widestType) *widestType = all.widestType;
 }
 
 }  // namespace
@@ -354,7 +356,7 @@ void combineScans(const FrameWindow& window, const std::function<void()>& read, 
 Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t holdBytes, const FrameWindow* window) {
   const NiftiHeader h = readNiftiHeader(file);
   const bool windowed = window && h.frames > 1;
-  const Window w = windowOf(h, window);
+  const Window w = windowOf(h.frames, window);
   // Refuse absurd sizes before allocating: the float read buffer of the window's frames, or of
   // one frame when they are streamed.
   const double frameBytes = double(h.dims.count()) * 4.0, bytes = frameBytes * double(w.count());
@@ -398,7 +400,7 @@ Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t ho
     std::vector<Volume> frames;
     frames.reserve(std::size_t(w.count()));
     for (int i = 0; i < w.count(); ++i) frames.push_back(toVolume(h, type, held.px + std::size_t(i) * perFrame));
-    if (w.whole(h)) {
+    if (w.whole(h.frames)) {
       s = Sequence::fromFrames(file.filename().string(), std::move(frames), timing);
     } else {
       auto mine = std::make_shared<const std::vector<Volume>>(std::move(frames));
@@ -413,47 +415,65 @@ Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t ho
   return *std::move(s);
 }
 
-Sequence loadNiftiFrames(const std::vector<fs::path>& files, std::size_t memoryLimit, std::size_t holdBytes) {
+Sequence loadNiftiFrames(const std::vector<fs::path>& files, std::size_t memoryLimit, std::size_t holdBytes,
+                         const FrameWindow* window) {
   if (files.empty()) throw InputError("a frame list needs at least one file");
-  // One pass over the files, one at a time: geometry, value range and the widest storage type.
-  std::optional<Volume> firstFrame;
-  VoxelType widest = VoxelType::UInt8;
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo, bytes = 0;
+  const int count = int(files.size());
+  const Window w = windowOf(count, window);
+  // One pass over the window's files, one at a time: geometry (against the first file's header),
+  // value range and the widest storage type; the kept frames held while they fit.
+  const NiftiHeader first = readNiftiHeader(files.front());
+  const Volume reference(Dims{1, 1, 1}, VoxelType::UInt8, first.worldFromIndex);
+  ValueScan scan;
+  int widest = int(VoxelType::UInt8);
+  double bytes = 0;
   std::vector<Volume> frames;
-  for (const auto& f : files) {
-    Sequence one = loadNifti(f, memoryLimit, holdBytes);
-    if (one.frameCount() != 1) fail(f, "a frame of a frame list must be 3D, this file has " + std::to_string(one.frameCount()) + " frames");
-    Volume v = one.frame(0);
-    if (firstFrame && !v.sameGeometry(*firstFrame, 1e-4))
-      fail(f, "dims or geometry differ from the first frame, " + files.front().string());
-    lo = std::min(lo, one.valueRange().lo);
-    hi = std::max(hi, one.valueRange().hi);
-    if (int(v.type()) > int(widest)) widest = v.type();
-    bytes += double(v.dims().count()) * 4.0;
-    if (!firstFrame) firstFrame = v;
-    frames.push_back(std::move(v));
-    // Past the hold limit the frames are not kept: they are read again, one file at a time.
-    if (bytes > double(holdBytes)) frames.clear();
-  }
-  auto widen = [widest](Volume v) {
-    if (v.type() == widest) return v;
-    Volume w(v.dims(), widest, v.worldFromIndex());
-    for (std::size_t i = 0; i < v.dims().count(); ++i) w.set(i, v.get(i));
-    return w;
+  auto read = [&] {
+    for (int f = w.lo; f <= w.hi; ++f) {
+      const fs::path& file = files[std::size_t(f)];
+      Sequence one = loadNifti(file, memoryLimit, holdBytes);
+      if (one.frameCount() != 1) fail(file, "a frame of a frame list must be 3D, this file has " + std::to_string(one.frameCount()) + " frames");
+      Volume v = one.frame(0);
+      if (!(v.dims() == first.dims) || !Volume(Dims{1, 1, 1}, VoxelType::UInt8, v.worldFromIndex()).sameGeometry(reference, 1e-4))
+        fail(file, "dims or geometry differ from the first frame, " + files.front().string());
+      scan.lo = std::min(scan.lo, one.valueRange().lo);
+      scan.hi = std::max(scan.hi, one.valueRange().hi);
+      widest = std::max(widest, int(v.type()));
+      if (f < w.first || f > w.last) continue;
+      bytes += double(v.dims().count()) * 4.0;
+      frames.push_back(std::move(v));
+      // Past the hold limit the frames are not kept: they are read again, one file at a time.
+      if (bytes > double(holdBytes)) frames.clear();
+    }
   };
-  if (bytes <= double(holdBytes)) {
+  if (window && count > 1) combineScans(*window, read, scan, &widest);
+  else read();
+  const VoxelType type = VoxelType(widest);
+  auto widen = [type](Volume v) {
+    if (v.type() == type) return v;
+    Volume wide(v.dims(), type, v.worldFromIndex());
+    for (std::size_t i = 0; i < v.dims().count(); ++i) wide.set(i, v.get(i));
+    return wide;
+  };
+  std::optional<Sequence> s;
+  if (bytes <= double(holdBytes) && w.whole(count)) {
     for (auto& v : frames) v = widen(std::move(v));
-    Sequence s = Sequence::fromFrames(files.front().filename().string(), std::move(frames));
-    s.setValueRange({lo, hi});
-    return s;
+    s = Sequence::fromFrames(files.front().filename().string(), std::move(frames));
+  } else {
+    const bool held = bytes <= double(holdBytes);
+    auto mine = std::make_shared<std::vector<Volume>>();
+    if (held)
+      for (auto& v : frames) mine->push_back(widen(std::move(v)));
+    const GridLayout layout{first.dims, type, first.worldFromIndex};
+    s.emplace(files.front().filename().string(), layout, uniformTiming(count),
+              [files, memoryLimit, holdBytes, widen, w, held, mine](int f) {
+                if (f < w.first || f > w.last) w.refuse(files[std::size_t(f)], f);
+                if (held) return (*mine)[std::size_t(f - w.first)];
+                return widen(loadNifti(files[std::size_t(f)], memoryLimit, holdBytes).frame(0));
+              });
   }
-  const GridLayout layout{firstFrame->dims(), widest, firstFrame->worldFromIndex()};
-  Sequence s(files.front().filename().string(), layout, uniformTiming(int(files.size())),
-             [files, memoryLimit, holdBytes, widen](int f) {
-               return widen(loadNifti(files[std::size_t(f)], memoryLimit, holdBytes).frame(0));
-             });
-  s.setValueRange({lo, hi});
-  return s;
+  s->setValueRange({scan.lo, scan.hi});
+  return *std::move(s);
 }
 
 }  // namespace tvcast

@@ -52,7 +52,8 @@ std::optional<std::vector<FrameTiming>> sidecarFrameTiming(const std::filesystem
 
 // A list of 3D NIfTI files as the frames of one sequence; all must share dims and geometry.
 // Beyond `holdBytes` of float voxels in all, each frame's file is read when the frame is asked for.
+// `window`: only the files of the frames it keeps and scans are read (as loadNifti's).
 Sequence loadNiftiFrames(const std::vector<std::filesystem::path>& files, std::size_t memoryLimit,
-                         std::size_t holdBytes = kHoldAll);
+                         std::size_t holdBytes = kHoldAll, const FrameWindow* window = nullptr);
 
 }  // namespace tvcast

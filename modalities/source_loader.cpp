@@ -127,7 +127,7 @@ Sequence loadSource(const Study& study, const ModalitySpec& m, const SourceArray
     }
     const FileTiming timing = readFileTiming(o);
     o.finish();
-    return timing.applyTo(loadNiftiFrames(files, memoryLimit, hold), o);
+    return timing.applyTo(loadNiftiFrames(files, memoryLimit, hold, window), o);
   }
   o.fail("phantom", "missing: a source needs \"phantom\", \"nifti\", \"frames\", \"dicom\" or \"array\"");
 }

@@ -18,8 +18,8 @@ namespace tvcast {
 // per frame, seconds) and "units", over what the file and its sidecar say.
 // Paths resolve against the study file. Errors name the study file and the source's JSON path,
 // or the data file and what is wrong with it.
-// `window`: of a 4D "nifti" source only the window's frames are read (loadNifti); other sources are
-// read whole.
+// `window`: of a 4D "nifti" source or a "frames" list only the window's frames are read (loadNifti,
+// loadNiftiFrames); the others are read whole (DICOM is one frame; phantoms make a frame when asked).
 using SourceArrays = std::map<std::string, Sequence>;
 Sequence loadSource(const Study& study, const ModalitySpec& modality, const SourceArrays* arrays = nullptr,
                     const FrameWindow* window = nullptr);

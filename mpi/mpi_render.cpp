@@ -182,9 +182,10 @@ std::optional<FrameWindow> sourceWindow(const RenderJob& job, const Prepared& p,
     return WindowFrames{run.first, run.second, s0, s1};
   };
   w.combine = [](const ValueSummary& mine) {
-    const std::vector<double> all = minOverRanks({mine.lo, -mine.hi, mine.integral ? 1.0 : 0.0, mine.failed ? 0.0 : 1.0});
+    const std::vector<double> all = minOverRanks(
+        {mine.lo, -mine.hi, mine.integral ? 1.0 : 0.0, mine.failed ? 0.0 : 1.0, -double(mine.widestType)});
     if (all[3] == 0.0 && !mine.failed) throw PeerFailed();  // another rank could not read its frames
-    return ValueSummary{all[0], -all[1], all[2] != 0.0, all[3] == 0.0};
+    return ValueSummary{all[0], -all[1], all[2] != 0.0, all[3] == 0.0, int(-all[4])};
   };
   return w;
 }

@@ -470,3 +470,33 @@ TEST(NiftiLoader, AWindowKeepsItsFramesAndTakesTheCombinedRange) {
   EXPECT_EQ(loadNifti(p, kLimit, kHoldAll, &w).frame(3).get(0), whole.frame(3).get(0));
   fs::remove(p);
 }
+
+TEST(NiftiLoader, AWindowOfAFrameListReadsOnlyItsFilesAndTakesTheWidestType) {
+  std::vector<fs::path> files;
+  for (int t = 0; t < 4; ++t) {
+    Volume v({3, 2, 2}, VoxelType::UInt8);
+    for (std::size_t i = 0; i < v.dims().count(); ++i) v.set(i, double(10 * t + int(i)));
+    files.push_back(temp("list" + std::to_string(t) + ".nii"));
+    writeNifti(files.back(), {v});
+  }
+  const Sequence whole = loadNiftiFrames(files, kLimit);
+  fs::remove(files[3]);  // beyond the window: never read
+  std::vector<ValueSummary> seen;
+  FrameWindow w;
+  w.framesOf = [](int) { return WindowFrames{1, 2, 0, 1}; };
+  w.combine = [&](const ValueSummary& mine) {
+    seen.push_back(mine);
+    return ValueSummary{mine.lo, 400.0, true, false, int(VoxelType::Float32)};  // another process's frames are wider
+  };
+  const Sequence s = loadNiftiFrames(files, kLimit, kHoldAll, &w);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].widestType, int(VoxelType::UInt8));
+  EXPECT_EQ(seen[0].lo, 0.0);
+  EXPECT_EQ(seen[0].hi, 31.0);  // files 0..2
+  EXPECT_EQ(s.type(), VoxelType::Float32);
+  EXPECT_EQ(s.valueRange().hi, 400.0);
+  EXPECT_EQ(s.frame(2).get(4), whole.frame(2).get(4));
+  EXPECT_NE(testdata::errorOf([&] { s.frame(0); }).find("frame 0 is not among the frames this process reads (1..2)"),
+            std::string::npos);
+  for (int t = 0; t < 3; ++t) fs::remove(files[std::size_t(t)]);
+}
