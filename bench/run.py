@@ -12,6 +12,7 @@ import csv
 import json
 import os
 import re
+import statistics
 import subprocess
 import sys
 import time
@@ -288,8 +289,9 @@ def peers_section(out, fb_bench):
             ""]
 
 
-def shading_section(out, benches, size, repeat):
-    """The cost of shading: brain-spect-mr with the MR shaded (as shipped) and unshaded, every method."""
+def shading_section(out, size, repeat, rounds):
+    """The cost of shading: brain-spect-mr with the MR shaded (as shipped) and unshaded, every method, benched in
+    alternation for `rounds` rounds (so that the machine's drift hits both alike); per method the median cost."""
     log("Shading")
     s = json.load(open(study_path("brain-spect-mr")))
     s["name"] = "brain-spect-mr-unshaded"
@@ -299,21 +301,33 @@ def shading_section(out, benches, size, repeat):
         src = m["source"]
         if "nifti" in src and not os.path.isabs(src["nifti"]):
             src["nifti"] = os.path.normpath(os.path.join(ROOT, "studies", src["nifti"]))
-    plain = bench(write_study(os.path.join(out, "studies", s["name"] + ".json"), s), out, s["name"], size, repeat)
-    lit = benches["brain-spect-mr"]
+    plain_study = write_study(os.path.join(out, "studies", s["name"] + ".json"), s)
+    lit_runs, plain_runs = [], []
+    for r in range(rounds):
+        lit_runs.append(bench(study_path("brain-spect-mr"), out, "brain-spect-mr-shaded-%d" % r, size, repeat))
+        plain_runs.append(bench(plain_study, out, "brain-spect-mr-unshaded-%d" % r, size, repeat))
+
+    def per_method(runs, key):
+        return {m["method"]: [next(x[key] for x in b["methods"] if x["method"] == m["method"]) for b in runs]
+                for m in runs[0]["methods"]}
+
     rows = []
-    by = {m["method"]: m for m in plain["methods"]}
-    for m in lit["methods"]:
-        u = by[m["method"]]
-        rows.append([m["method"], "%.4f" % u["next_frames_s"], "%.4f" % m["next_frames_s"],
-                     "%+.0f%%" % (100 * (m["next_frames_s"] / u["next_frames_s"] - 1)), "%.3f" % u["total_s"],
-                     "%.3f" % m["total_s"], "%+.0f%%" % (100 * (m["total_s"] / u["total_s"] - 1)), "%.3f" % m["gain"]])
+    lit_next, plain_next = per_method(lit_runs, "next_frames_s"), per_method(plain_runs, "next_frames_s")
+    lit_total, plain_total = per_method(lit_runs, "total_s"), per_method(plain_runs, "total_s")
+    for method in lit_next:
+        cost = [100 * (a / b - 1) for a, b in zip(lit_next[method], plain_next[method])]
+        total = [100 * (a / b - 1) for a, b in zip(lit_total[method], plain_total[method])]
+        rows.append([method, "%.4f" % statistics.median(plain_next[method]), "%.4f" % statistics.median(lit_next[method]),
+                     "%+.0f%%" % statistics.median(cost), "%+.0f..%+.0f%%" % (min(cost), max(cost)),
+                     "%+.0f%%" % statistics.median(total)])
+    lit = lit_runs[0]
     return ["## Shading", "",
-            "brain-spect-mr (%dx%d, %d frames) with its MR shaded, as shipped, and with `\"shading\": false`, in two runs of "
-            "`tvcast bench`. Next fr.: mean of the frames after the first; total: the animation, pre-processing (the MR's "
-            "normals, once per study) included. Gain: the shaded run's, relative to its BF-SL1." % (lit["width"], lit["height"], lit["frames"]), "",
-            md_table(["method", "next fr. unshaded (s)", "next fr. shaded (s)", "cost", "total unshaded (s)", "total shaded (s)",
-                      "cost", "gain"], rows), ""]
+            "brain-spect-mr (%dx%d, %d frames) with its MR shaded, as shipped, and with `\"shading\": false`: `tvcast bench` "
+            "of each in alternation, %d rounds (so that the machine's drift hits both alike). Next fr.: mean of the frames "
+            "after the first, the median over the rounds; cost: the median of the rounds' costs, and their range; total: the "
+            "animation, pre-processing (the MR's normals, once per study) included. Issue 16's target: at most +30 %%." %
+            (lit["width"], lit["height"], lit["frames"], rounds), "",
+            md_table(["method", "next fr. unshaded (s)", "next fr. shaded (s)", "cost", "cost, rounds", "total cost"], rows), ""]
 
 
 def out_of_core_section(out, large):
@@ -462,7 +476,7 @@ def main():
         benches[name] = bench(study_path(name), out, name, size, repeat)
         gains[name] = {m["method"]: m["gain"] for m in benches[name]["methods"]}
 
-    shading = shading_section(out, benches, size, repeat)
+    shading = shading_section(out, size, repeat, 1 if quick else 3)
 
     log("Speed against accuracy")
     sweeps = {}
