@@ -40,13 +40,17 @@ void writeSeeds(const std::filesystem::path& dir) {
   a.seek(0);
   const std::vector<std::uint8_t> base = FrameBlock::basePayload(trl, a, {}, {});
   const std::vector<std::uint8_t> slice = FrameBlock::slicePayload(trl, a);
-  std::vector<std::uint8_t> block = {std::uint8_t(seq.dims().x - 1), std::uint8_t(seq.dims().y - 1),
-                                     std::uint8_t(seq.dims().z - 1), std::uint8_t(trl.type()),
-                                     std::uint8_t(trl.frames() - 1), 0, 0, 0, 0, 0};
+  // Header (10 bytes: dims - 1, voxel type, frames - 1, pad, the base's byte count), base, slice;
+  // sized once (g++ 12 warns falsely of an overread on inserts into a small vector).
+  std::vector<std::uint8_t> block(10 + base.size() + slice.size(), 0);
+  const std::uint8_t head[6] = {std::uint8_t(seq.dims().x - 1), std::uint8_t(seq.dims().y - 1),
+                                std::uint8_t(seq.dims().z - 1), std::uint8_t(trl.type()),
+                                std::uint8_t(trl.frames() - 1), 0};
+  std::memcpy(block.data(), head, sizeof head);
   const std::uint32_t n = std::uint32_t(base.size());
   std::memcpy(block.data() + 6, &n, 4);
-  block.insert(block.end(), base.begin(), base.end());
-  block.insert(block.end(), slice.begin(), slice.end());
+  if (!base.empty()) std::memcpy(block.data() + 10, base.data(), base.size());
+  if (!slice.empty()) std::memcpy(block.data() + 10 + base.size(), slice.data(), slice.size());
   put("frame_block", 2, block);
 }
 
