@@ -437,6 +437,9 @@ def main():
     ap.add_argument("--sweep-charts", action="store_true", help="only redraw the speed-accuracy charts from DIR/raw")
     ap.add_argument("--out-of-core-only", action="store_true",
                     help="only the out-of-core benches, written to DIR/OUT_OF_CORE.md")
+    ap.add_argument("--shading-only", action="store_true",
+                    help="only the cost of shading (alternated rounds on brain-spect-mr), written to DIR/SHADING.md")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of the shading cost (3)")
     ap.add_argument("--large", action="store_true",
                     help="also the out-of-core movingball-512 and multiball-512 under 2 GiB (about a minute, three more to build their stores)")
     a = ap.parse_args()
@@ -460,6 +463,13 @@ def main():
             f.write("\n".join(r))
         log("wrote %s (%.0f s)" % (os.path.join(out, "OUT_OF_CORE.md"), time.time() - t0))
         return
+    if a.shading_only:
+        r = ["# tvcast shading cost", "", "Made by `scripts/bench --shading-only --rounds %d --out DIR` (%s)." %
+             (a.rounds, time.strftime("%Y-%m-%d"))] + [""] + shading_section(out, None, 2, a.rounds)
+        with open(os.path.join(out, "SHADING.md"), "w") as f:
+            f.write("\n".join(r))
+        log("wrote %s (%.0f s)" % (os.path.join(out, "SHADING.md"), time.time() - t0))
+        return
     quick = a.quick
     size = "400x400" if quick else None  # the studies' own 800x800 / 512x512 in the full run
     repeat = 1 if quick else 2
@@ -476,7 +486,7 @@ def main():
         benches[name] = bench(study_path(name), out, name, size, repeat)
         gains[name] = {m["method"]: m["gain"] for m in benches[name]["methods"]}
 
-    shading = shading_section(out, size, repeat, 1 if quick else 3)
+    shading = shading_section(out, size, repeat, 1 if quick else a.rounds)
 
     log("Speed against accuracy")
     sweeps = {}
