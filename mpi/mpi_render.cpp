@@ -175,9 +175,12 @@ std::optional<FrameWindow> sourceWindow(const RenderJob& job, const Prepared& p,
     std::pair<int, int> run = runOf(rank, ranks, std::min(opt.firstFrame, last), last, span);
     std::tie(mine.first, mine.last) = run;
     const auto [s0, s1] = runOf(rank, ranks, 0, frames - 1, span);  // its share of every frame
-    if (outOfCore && s0 <= s1) {  // and the spans it encodes, with the frame before them
-      if (run.first > run.second) run = {std::max(s0 - 1, 0), s1};
-      else run = {std::min(run.first, std::max(s0 - 1, 0)), std::max(run.second, s1)};
+    // Out of core also the spans it encodes, with the frame before them (as buildStoreOnRanks
+    // shares them: span_frames 0 is one span of every frame).
+    const auto [e0, e1] = runOf(rank, ranks, 0, frames - 1, span > 0 ? span : frames);
+    if (outOfCore && e0 <= e1) {
+      if (run.first > run.second) run = {std::max(e0 - 1, 0), e1};
+      else run = {std::min(run.first, std::max(e0 - 1, 0)), std::max(run.second, e1)};
     }
     return WindowFrames{run.first, run.second, s0, s1};
   };

@@ -125,15 +125,17 @@ def test_each_rank_reads_only_its_frames_of_a_4d_nifti(tmp_path):
     for t in range(12):  # the same frames as a list of 3D files, integers (uint16) but for frame 7's floats
         frame = np.nan_to_num(data[..., t]) if t == 7 else np.round(np.nan_to_num(data[..., t]))
         nib.save(nib.Nifti1Image(frame.astype(np.float32), np.diag([2.0, 2.0, 2.5, 1.0])), tmp_path / f"f{t}.nii.gz")
-    for name, file in (("good", "good"), ("nan", "nan"), ("good-ooc", "good"), ("good-list", None)):
+    for name, file in (("good", "good"), ("nan", "nan"), ("good-ooc", "good"), ("good-ooc1", "good"), ("good-list", None)):
         source = {"nifti": f"{file}.nii.gz"} if file else {"frames": [f"f{t}.nii.gz" for t in range(12)]}
         study = {"name": name, "modalities": [{"name": "pet", "kind": "PET", "source": source}],
                  "render": {"width": 32, "height": 24}}
-        if name.endswith("ooc"):  # out of core: the ranks also encode their spans (and read the frame before)
-            study["out_of_core"] = {"span_frames": 3, "memory_budget": "1G", "block_bytes": "4K", "store": "store"}
+        if "ooc" in name:  # out of core: the ranks also encode their spans (and read the frame before)
+            study["out_of_core"] = {"memory_budget": "1G", "block_bytes": "4K", "store": f"{name}-store"}
+            if name == "good-ooc":
+                study["out_of_core"]["span_frames"] = 3  # else one span of every frame, rank 0's
         (tmp_path / f"{name}.json").write_text(json.dumps(study))
     common = ["--float", "--no-gif", "--threads", "1", "--method", "coh-sl3", "--frames", "2:9"]
-    for name in ("good", "good-ooc", "good-list"):
+    for name in ("good", "good-ooc", "good-ooc1", "good-list"):
         run_cli("render", tmp_path / f"{name}.json", *common, "--out", tmp_path / name / "one", "--store", tmp_path / "one-store")
         mpirun("render", tmp_path / f"{name}.json", *common, "--out", tmp_path / name / "ranks")
         assert_same_frames(tmp_path / name / "one", tmp_path / name / "ranks", f"{name}: a 4D NIfTI read by windows")
