@@ -358,14 +358,18 @@ Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t ho
   const bool windowed = window && h.frames > 1;
   const Window w = windowOf(h.frames, window);
   // Refuse absurd sizes before allocating: the float read buffer of the window's frames, or of
-  // one frame when they are streamed.
+  // one frame when they are streamed (in the read, as windows differ: every process then still
+  // takes part in the combine).
   const double frameBytes = double(h.dims.count()) * 4.0, bytes = frameBytes * double(w.count());
   const bool streamed = w.count() > 1 && bytes > double(holdBytes);
   const double need = streamed ? frameBytes : bytes;
-  if (h.dims.x < 1 || h.dims.y < 1 || h.dims.z < 1 || h.frames < 1 || need > double(memoryLimit))
-    fail(file, "dims " + std::to_string(h.dims.x) + "x" + std::to_string(h.dims.y) + "x" + std::to_string(h.dims.z) +
-                   "x" + std::to_string(h.frames) + " need " + std::to_string(need / 1e9) +
-                   " GB, more than the memory limit of " + std::to_string(double(memoryLimit) / 1e9) + " GB");
+  auto checkSize = [&](bool memory) {
+    if (h.dims.x < 1 || h.dims.y < 1 || h.dims.z < 1 || h.frames < 1 || (memory && need > double(memoryLimit)))
+      fail(file, "dims " + std::to_string(h.dims.x) + "x" + std::to_string(h.dims.y) + "x" + std::to_string(h.dims.z) +
+                     "x" + std::to_string(h.frames) + " need " + std::to_string(need / 1e9) +
+                     " GB, more than the memory limit of " + std::to_string(double(memoryLimit) / 1e9) + " GB");
+  };
+  checkSize(!windowed);
   const Sidecar sidecar = readSidecar(file, h.frames);
   const std::size_t perFrame = h.dims.count();
   const int chunkFrames = int(std::clamp(double(holdBytes) / frameBytes, 1.0, double(h.frames)));
@@ -376,6 +380,7 @@ Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t ho
   FramesRead held;
   double secondsPerUnit = 1.0;
   auto read = [&] {
+    checkSize(true);
     secondsPerUnit = checkNiftiData(file, w.lo <= w.hi ? w.lo : 0, w.lo <= w.hi ? w.hi : -1);
     held = readWindow(file, w, streamed, chunkFrames, perFrame, scan);
   };

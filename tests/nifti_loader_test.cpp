@@ -465,6 +465,13 @@ TEST(NiftiLoader, AWindowKeepsItsFramesAndTakesTheCombinedRange) {
   EXPECT_NE(e.find("window.nii: voxel 3 of frame 1 is NaN or infinite"), std::string::npos) << e;
   ASSERT_EQ(seen.size(), 1u);
   EXPECT_TRUE(seen[0].failed);
+  // A window too large for the memory limit: refused, after a combine that says so (windows differ,
+  // so the other processes must not wait).
+  seen.clear();
+  const std::string big = testdata::errorOf([&] { loadNifti(p, 150, kHoldAll, &w); });
+  EXPECT_NE(big.find("window.nii: dims 4x3x2x6 need"), std::string::npos) << big;
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_TRUE(seen[0].failed);
   // Outside every range it reads, the NaN is another process's: this one loads.
   w.framesOf = [](int) { return WindowFrames{2, 3, 2, 5}; };
   EXPECT_EQ(loadNifti(p, kLimit, kHoldAll, &w).frame(3).get(0), whole.frame(3).get(0));
