@@ -266,7 +266,7 @@ struct FrameChunks {
   NiftiHeader header;
   VoxelType type;
   int chunkFrames = 1;
-  int windowFirst = 0, windowLast = 0;
+  int last = 0;  // the window's last frame: no chunk reads past it
   std::mutex mutex;
   int first = 0;
   std::vector<Volume> chunk;
@@ -275,7 +275,7 @@ struct FrameChunks {
     std::lock_guard<std::mutex> lock(mutex);
     if (f < first || f >= first + int(chunk.size())) {
       chunk.clear();  // the old chunk goes before the new one is read
-      const int n = std::min(chunkFrames, windowLast + 1 - f);
+      const int n = std::min(chunkFrames, last + 1 - f);
       const FramesRead r = readFrames(file, f, n);
       for (int i = 0; i < n; ++i) chunk.push_back(toVolume(header, type, r.px + std::size_t(i) * header.dims.count()));
       first = f;
@@ -396,7 +396,7 @@ Sequence loadNifti(const fs::path& file, std::size_t memoryLimit, std::size_t ho
     chunks->header = h;
     chunks->type = type;
     chunks->chunkFrames = chunkFrames;
-    chunks->windowFirst = w.first, chunks->windowLast = w.last;
+    chunks->last = w.last;
     s.emplace(file.filename().string(), GridLayout{h.dims, type, h.worldFromIndex}, timing, [chunks, w, file](int f) {
       if (f < w.first || f > w.last) w.refuse(file, f);
       return chunks->frame(f);
@@ -428,7 +428,6 @@ Sequence loadNiftiFrames(const std::vector<fs::path>& files, std::size_t memoryL
   // One pass over the window's files, one at a time: geometry (against the first file's header),
   // value range and the widest storage type; the kept frames held while they fit.
   const NiftiHeader first = readNiftiHeader(files.front());
-  const Volume reference(Dims{1, 1, 1}, VoxelType::UInt8, first.worldFromIndex);
   ValueScan scan;
   int widest = int(VoxelType::UInt8);
   double bytes = 0;
@@ -439,7 +438,7 @@ Sequence loadNiftiFrames(const std::vector<fs::path>& files, std::size_t memoryL
       Sequence one = loadNifti(file, memoryLimit, holdBytes);
       if (one.frameCount() != 1) fail(file, "a frame of a frame list must be 3D, this file has " + std::to_string(one.frameCount()) + " frames");
       Volume v = one.frame(0);
-      if (!(v.dims() == first.dims) || !Volume(Dims{1, 1, 1}, VoxelType::UInt8, v.worldFromIndex()).sameGeometry(reference, 1e-4))
+      if (!(v.dims() == first.dims) || !Volume::samePlacement(v.worldFromIndex(), first.worldFromIndex, 1e-4))
         fail(file, "dims or geometry differ from the first frame, " + files.front().string());
       scan.lo = std::min(scan.lo, one.valueRange().lo);
       scan.hi = std::max(scan.hi, one.valueRange().hi);

@@ -57,10 +57,13 @@ ValueRange Volume::valueRange() const {
 }
 
 bool Volume::sameGeometry(const Volume& o, double tolerance) const {
-  if (!(dims_ == o.dims_)) return false;
+  return dims_ == o.dims_ && samePlacement(worldFromIndex_, o.worldFromIndex_, tolerance);
+}
+
+bool Volume::samePlacement(const glm::dmat4& a, const glm::dmat4& b, double tolerance) {
   for (int c = 0; c < 4; ++c)
     for (int r = 0; r < 4; ++r)
-      if (std::abs(worldFromIndex_[c][r] - o.worldFromIndex_[c][r]) > tolerance) return false;
+      if (std::abs(a[c][r] - b[c][r]) > tolerance) return false;
   return true;
 }
 

@@ -52,6 +52,8 @@ class Volume {
   std::size_t bytes() const { return dims_.count() * bytesPerVoxel(type_); }
 
   bool sameGeometry(const Volume& o, double tolerance = 1e-6) const;
+  // Whether two worldFromIndex matrices agree within `tolerance` in every entry.
+  static bool samePlacement(const glm::dmat4& a, const glm::dmat4& b, double tolerance = 1e-6);
 
  private:
   Dims dims_;

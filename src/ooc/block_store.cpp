@@ -465,13 +465,17 @@ class ModalityEncoder {
   std::vector<std::uint8_t> insideVoxels_;  // full grid: the voxels the TRL codes in the region
 };
 
+void checkBuildInputs(const std::vector<StoreInput>& inputs, const StoreOptions& options) {
+  if (inputs.empty()) throw std::invalid_argument("a block store needs at least one modality");
+  if (options.spanFrames < 0) throw std::invalid_argument("span_frames must be >= 0");
+}
+
 }  // namespace
 
 BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>& inputs, const StoreOptions& options,
                              const std::string& fingerprint) {
   const auto start = std::chrono::steady_clock::now();
-  if (inputs.empty()) throw std::invalid_argument("a block store needs at least one modality");
-  if (options.spanFrames < 0) throw std::invalid_argument("span_frames must be >= 0");
+  checkBuildInputs(inputs, options);  // before the build folder is made
   const fs::path tmp = beginBuild(dir);
   try {
     std::vector<std::vector<StoredModality>> parts{encodeSpans(tmp, inputs, options, [](int) { return true; })};
@@ -492,8 +496,7 @@ void BlockStore::abandonBuild(const fs::path& tmp) {
 
 std::vector<StoredModality> BlockStore::encodeSpans(const fs::path& tmp, const std::vector<StoreInput>& inputs,
                                                     const StoreOptions& options, const std::function<bool(int)>& mine) {
-  if (inputs.empty()) throw std::invalid_argument("a block store needs at least one modality");
-  if (options.spanFrames < 0) throw std::invalid_argument("span_frames must be >= 0");
+  checkBuildInputs(inputs, options);
   std::vector<StoredModality> out;
   for (std::size_t mi = 0; mi < inputs.size(); ++mi) out.push_back(ModalityEncoder(tmp, mi, inputs[mi], options).encode(mine));
   return out;
