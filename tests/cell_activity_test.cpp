@@ -35,8 +35,9 @@ TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
           }
       return false;
     };
+    std::vector<int> lastActive(nc, -1);
     for (std::size_t c = 0; c < nc; ++c) {
-      int last = -1;
+      int& last = lastActive[c];
       for (int t = 0; t < nf; ++t)
         if (active(c, t)) last = t;
       ASSERT_EQ(act.everActive(c), last >= 0) << "seed " << seed;
@@ -59,6 +60,7 @@ TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
         const bool events = (act.hasEvents[c >> 6] >> (c & 63)) & 1u;
         if (act.everActive(c) || events) ASSERT_EQ(int(act.state[c].next), act.nextRelevantChange(c, t));
         else ASSERT_EQ(act.nextRelevantChange(c, t), act.frames);
+        ASSERT_EQ(act.live(c), lastActive[c] >= t) << "seed " << seed << " cell " << c << " frame " << t;
       }
     }
   }

@@ -1,15 +1,19 @@
 #include <gtest/gtest.h>
 
 #include <glm/gtc/matrix_transform.hpp>
+#include <algorithm>
 #include <random>
 
+#include "classify/classifier.h"
 #include "phantoms.h"
 #include "random_scene.h"
+#include "render/brick_grid.h"
 #include "render/brute_force_renderer.h"
 #include "render/frame_bricks.h"
 #include "render/sampler.h"
 #include "render/view_rays.h"
 #include "study/region.h"
+#include "trl/cell_activity.h"
 
 using namespace tvcast;
 
@@ -283,4 +287,50 @@ TEST(BrickGrid, ALeapPassesOnlySamplesInInactiveBricks) {
     }
   }
   EXPECT_GT(passed, 100000);
+}
+
+// The empty radius is the Chebyshev distance in bricks to the nearest brick ever active (capped at
+// 255), by brute force; the grid's bricks hold the last active frame of their cells.
+TEST(BrickGrid, RadiiAreChebyshevDistancesToTheNearestActiveBrick) {
+  Draw r{std::mt19937(5)};
+  for (int grid = 0; grid < 60; ++grid) {
+    const Dims voxels{r.pick(2, 50), r.pick(1, 50), r.pick(2, 50)};
+    BrickGrid g = randomBricks(r, voxels);
+    if (grid % 7 == 0) std::fill(g.lastActive.begin(), g.lastActive.end(), -1);  // none active: 255 everywhere
+    g.setRadii();
+    const Dims& b = g.bricks;
+    for (int k = 0; k < b.z; ++k)
+      for (int j = 0; j < b.y; ++j)
+        for (int i = 0; i < b.x; ++i) {
+          int best = 255;
+          for (int n = 0; n < int(b.count()); ++n) {
+            if (g.lastActive[std::size_t(n)] < 0) continue;
+            const int ni = n % b.x, nj = (n / b.x) % b.y, nk = n / (b.x * b.y);
+            best = std::min(best, std::max({std::abs(ni - i), std::abs(nj - j), std::abs(nk - k)}));
+          }
+          ASSERT_EQ(int(g.emptyRadius[b.linear(i, j, k)]), best) << "grid " << grid << " brick " << i << " " << j << " " << k;
+        }
+  }
+}
+
+TEST(BrickGrid, BuildHoldsEachBricksLastActiveFrameForAnyThreadCount) {
+  for (unsigned seed = 1; seed <= 40; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    Trl trl = Trl::build(scene.sequence, scene.tf);
+    const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
+    const CellActivity act = CellActivity::build(trl, cl);
+    const BrickGrid one = BrickGrid::build(act, 1), two = BrickGrid::build(act, 2);
+    EXPECT_EQ(one.lastActive, two.lastActive) << "seed " << seed;
+    EXPECT_EQ(one.emptyRadius, two.emptyRadius) << "seed " << seed;
+    std::vector<std::int32_t> expected(one.bricks.count(), -1);
+    for (int k = 0; k < act.cells.z; ++k)
+      for (int j = 0; j < act.cells.y; ++j)
+        for (int i = 0; i < act.cells.x; ++i) {
+          const std::size_t c = act.cells.linear(i, j, k);
+          if (!act.everActive(c)) continue;
+          std::int32_t& e = expected[one.bricks.linear(i / BrickGrid::kSize, j / BrickGrid::kSize, k / BrickGrid::kSize)];
+          e = std::max(e, std::int32_t(act.state[c].lastActive));
+        }
+    EXPECT_EQ(one.lastActive, expected) << "seed " << seed;
+  }
 }

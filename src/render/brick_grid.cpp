@@ -9,51 +9,68 @@
 
 namespace tvcast {
 
-BrickGrid BrickGrid::build(const CellActivity& a) {
+BrickGrid BrickGrid::build(const CellActivity& a, int threads) {
   BrickGrid g;
   const Dims& c = a.cells;
   g.bricks = bricksOver(c);
   g.lastActive.assign(g.bricks.count(), -1);
-  // The cells ever active, from their bits (the state of the others is not kept).
-  for (std::size_t w = 0; w < a.everActiveBits.size(); ++w)
-    for (std::uint64_t bits = a.everActiveBits[w]; bits; bits &= bits - 1) {
-      const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
-      const int i = int(cell % std::size_t(c.x)), j = int((cell / std::size_t(c.x)) % std::size_t(c.y));
-      const int k = int(cell / (std::size_t(c.x) * std::size_t(c.y)));
-      auto& b = g.lastActive[g.bricks.linear(i / kSize, j / kSize, k / kSize)];
-      b = std::max(b, std::int32_t(a.state[cell].lastActive));
-    }
+  // The cells ever active, from their bits (the state of the others is not kept), row by row; a
+  // plane of bricks (kSize cell planes) per work item, its own bricks.
+  forEachIndex(g.bricks.z, threads, [&](int bk) {
+    for (int k = bk * kSize; k < std::min(c.z, (bk + 1) * kSize); ++k)
+      for (int j = 0; j < c.y; ++j) {
+        const std::size_t s = c.linear(0, j, k), e = s + std::size_t(c.x);  // the row's cells [s, e)
+        std::int32_t* bricksOfRow = g.lastActive.data() + g.bricks.linear(0, j / kSize, bk);
+        for (std::size_t w = s >> 6; w <= (e - 1) >> 6; ++w) {
+          std::uint64_t bits = a.everActiveBits[w];
+          if (!bits) continue;
+          if (w == s >> 6) bits &= ~std::uint64_t(0) << (s & 63);
+          if (w == (e - 1) >> 6 && (e & 63)) bits &= (std::uint64_t(1) << (e & 63)) - 1;
+          for (; bits; bits &= bits - 1) {
+            const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
+            std::int32_t& b = bricksOfRow[(cell - s) / kSize];
+            b = std::max(b, std::int32_t(a.state[cell].lastActive));
+          }
+        }
+      }
+  });
   g.setRadii();
   return g;
 }
 
 void BrickGrid::setRadii() {
-  BrickGrid& g = *this;
-  // Chebyshev distance transform: a forward and a backward pass over the 26-neighbourhood.
-  const Dims& b = g.bricks;
-  std::vector<int> dist(b.count());
-  for (std::size_t n = 0; n < dist.size(); ++n) dist[n] = g.lastActive[n] >= 0 ? 0 : 255;
-  auto relax = [&](int i, int j, int k, int sign) {
-    int& d = dist[b.linear(i, j, k)];
-    for (int dk = -1; dk <= 1; ++dk)
-      for (int dj = -1; dj <= 1; ++dj)
-        for (int di = -1; di <= 1; ++di) {
-          // Only the neighbours already visited in this pass's order.
-          const int order = dk * 9 + dj * 3 + di;
-          if (order * sign >= 0) continue;
-          const int ni = i + di, nj = j + dj, nk = k + dk;
-          if (ni < 0 || nj < 0 || nk < 0 || ni >= b.x || nj >= b.y || nk >= b.z) continue;
-          d = std::min(d, dist[b.linear(ni, nj, nk)] + 1);
-        }
-  };
+  // Chebyshev distance transform: a forward and a backward pass over the 26-neighbourhood (each
+  // looks at the 13 neighbours its order has visited), on a copy of the grid with a border of 255
+  // on every side, which stands for "no brick" and changes no distance.
+  const Dims& b = bricks;
+  const Dims p{b.x + 2, b.y + 2, b.z + 2};
+  std::vector<std::uint8_t> dist(p.count(), 255);
   for (int k = 0; k < b.z; ++k)
     for (int j = 0; j < b.y; ++j)
-      for (int i = 0; i < b.x; ++i) relax(i, j, k, 1);
-  for (int k = b.z - 1; k >= 0; --k)
-    for (int j = b.y - 1; j >= 0; --j)
-      for (int i = b.x - 1; i >= 0; --i) relax(i, j, k, -1);
-  g.emptyRadius.resize(dist.size());
-  for (std::size_t n = 0; n < dist.size(); ++n) g.emptyRadius[n] = std::uint8_t(std::min(dist[n], 255));
+      for (int i = 0; i < b.x; ++i)
+        if (lastActive[b.linear(i, j, k)] >= 0) dist[p.linear(i + 1, j + 1, k + 1)] = 0;
+  std::ptrdiff_t before[13];  // offsets of the neighbours earlier in x-fastest order
+  int n = 0;
+  for (int dk = -1; dk <= 1; ++dk)
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di)
+        if (dk * 9 + dj * 3 + di < 0)
+          before[n++] = (std::ptrdiff_t(dk) * p.y + dj) * p.x + di;
+  auto relax = [&](std::size_t at, int sign) {
+    int d = dist[at];
+    for (const std::ptrdiff_t o : before) d = std::min(d, int(dist[std::size_t(std::ptrdiff_t(at) + sign * o)]) + 1);
+    dist[at] = std::uint8_t(std::min(d, 255));
+  };
+  for (int k = 1; k <= b.z; ++k)
+    for (int j = 1; j <= b.y; ++j)
+      for (int i = 1; i <= b.x; ++i) relax(p.linear(i, j, k), 1);
+  for (int k = b.z; k >= 1; --k)
+    for (int j = b.y; j >= 1; --j)
+      for (int i = b.x; i >= 1; --i) relax(p.linear(i, j, k), -1);
+  emptyRadius.resize(b.count());
+  for (int k = 0; k < b.z; ++k)
+    for (int j = 0; j < b.y; ++j)
+      for (int i = 0; i < b.x; ++i) emptyRadius[b.linear(i, j, k)] = dist[p.linear(i + 1, j + 1, k + 1)];
 }
 
 void BrickGrid::setNearRadii(int threads) {

@@ -18,7 +18,8 @@ struct BrickGrid {
   std::vector<std::int32_t> lastActive;  // per brick: max over its cells; -1: never active
   std::vector<std::uint8_t> emptyRadius;  // per brick: distance to the nearest ever-active brick, <= 255
 
-  static BrickGrid build(const CellActivity& activity);
+  // On `threads` threads (0: all cores); the same grid for any number.
+  static BrickGrid build(const CellActivity& activity, int threads = 0);
   // The bricks over a grid of `cells` interpolation cells (the last ones partly outside it).
   static Dims bricksOver(const Dims& cells) {
     return {(cells.x + kSize - 1) / kSize, (cells.y + kSize - 1) / kSize, (cells.z + kSize - 1) / kSize};

@@ -36,7 +36,7 @@ void CoherentModel::prepare(bool withBricks, ActivityCache* cache) {
     if (!e.activity)
       e.activity = std::make_shared<CellActivity>(
           CellActivity::build(*m.trl, m.classifier, m.region.get(), frames, threads_, stencil));
-    if (withBricks && !e.bricks) e.bricks = std::make_shared<BrickGrid>(BrickGrid::build(*e.activity));
+    if (withBricks && !e.bricks) e.bricks = std::make_shared<BrickGrid>(BrickGrid::build(*e.activity, threads_));
     m.activity = e.activity;
     if (withBricks) m.bricks = e.bricks;
   }

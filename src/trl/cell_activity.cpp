@@ -14,18 +14,54 @@ namespace tvcast {
 
 namespace {
 
-// Per-cell range of the 8 corner voxels (edge voxels repeat on axes of one voxel), typed values.
+// The value ranges of the cells ci = i0..i1 of cell row (cj, ck) over their 8 corner voxels (edge
+// voxels repeat on axes of one voxel, as CellGrid::corners): lo[ci - i0], hi[ci - i0], typed values.
+// A row at a time, so that the compiler vectorizes it.
 template <class T>
-void cellRange(const T* v, const Dims& d, int i, int j, int k, float& lo, float& hi) {
-  std::size_t o[8];
-  CellGrid::corners(d, i, j, k, o);
-  lo = hi = float(v[o[0]]);
-  for (int c = 1; c < 8; ++c) {
-    const float x = float(v[o[c]]);
-    lo = std::min(lo, x);
-    hi = std::max(hi, x);
+void rowCellRanges(const T* v, const Dims& d, int cj, int ck, int i0, int i1, T* lo, T* hi) {
+  const std::size_t sy = d.y > 1 ? std::size_t(d.x) : 0;
+  const std::size_t sz = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
+  const T* a = v + d.linear(i0, cj, ck);
+  const T *b = a + sy, *c = a + sz, *e = a + sy + sz;
+  const int n = i1 - i0 + 1;
+  auto lower = [](T x, T y) { return y < x ? y : x; };
+  auto upper = [](T x, T y) { return x < y ? y : x; };
+  if (d.x > 1) {
+    for (int m = 0; m < n; ++m) {
+      lo[m] = lower(lower(lower(a[m], a[m + 1]), lower(b[m], b[m + 1])), lower(lower(c[m], c[m + 1]), lower(e[m], e[m + 1])));
+      hi[m] = upper(upper(upper(a[m], a[m + 1]), upper(b[m], b[m + 1])), upper(upper(c[m], c[m + 1]), upper(e[m], e[m + 1])));
+    }
+  } else {
+    for (int m = 0; m < n; ++m) {
+      lo[m] = lower(lower(a[m], b[m]), lower(c[m], e[m]));
+      hi[m] = upper(upper(a[m], b[m]), upper(c[m], e[m]));
+    }
   }
 }
+
+// Sets bits of a bit set shared by threads, ascending (or at least word by word): a word's bits
+// are gathered and ORed into it atomically once. Threads share the words at the ends of their
+// ranges; OR commutes, so the bits are the same for any order.
+class WordOr {
+ public:
+  explicit WordOr(std::vector<std::uint64_t>& words) : words_(words) {}
+  void set(std::size_t i) {
+    if ((i >> 6) != word_) {
+      store();
+      word_ = i >> 6;
+    }
+    bits_ |= std::uint64_t(1) << (i & 63);
+  }
+  void store() {
+    if (bits_) std::atomic_ref<std::uint64_t>(words_[word_]).fetch_or(bits_, std::memory_order_relaxed);
+    bits_ = 0;
+  }
+
+ private:
+  std::vector<std::uint64_t>& words_;
+  std::size_t word_ = 0;
+  std::uint64_t bits_ = 0;  // of word_, not yet stored
+};
 
 // The cell activity of one TRL, built in the steps of docs/exactness.md §3: which cells are
 // active at frame 0, the relevant changes frame by frame, those changes grouped by cell, and the
@@ -84,11 +120,10 @@ class ActivityBuilder {
     });
   }
 
-  // The chunk's cells [first, second).
+  // The chunk's cells [first, second) from its first cell in the box to its last.
   std::pair<std::size_t, std::size_t> chunkCells(int c) const {
-    const std::size_t planeCells = std::size_t(a_.cells.x) * std::size_t(a_.cells.y);
     const int k0 = clo_.z + c * kPlanesPerChunk, k1 = std::min(chi_.z, k0 + kPlanesPerChunk - 1);
-    return {std::size_t(k0) * planeCells, std::size_t(k1 + 1) * planeCells};
+    return {a_.cells.linear(clo_.x, clo_.y, k0), a_.cells.linear(chi_.x, chi_.y, k1) + 1};
   }
 
   // Every cell never active and without changes; the box of cells that can be active at all:
@@ -119,14 +154,16 @@ class ActivityBuilder {
   // the last frame (a cell that stops being active gets tau - 1 < frames - 1).
   void markActiveAtFirstFrame() {
     forPlaneChunks(clo_.z, chi_.z, [&](int, int k0, int k1) {
+      thread_local std::vector<T> lo, hi;
+      lo.resize(std::size_t(chi_.x - clo_.x + 1));
+      hi.resize(lo.size());
       for (int k = k0; k <= k1; ++k)
-        for (int j = clo_.y; j <= chi_.y; ++j)
-          for (int i = clo_.x; i <= chi_.x; ++i) {
-            float lo, hi;
-            cellRange(v_, d_, i, j, k, lo, hi);
-            const std::size_t c = a_.cells.linear(i, j, k);
-            if (may(c, lo, hi)) a_.state[c].lastActive = stillActive_;
-          }
+        for (int j = clo_.y; j <= chi_.y; ++j) {
+          rowCellRanges(v_, d_, j, k, clo_.x, chi_.x, lo.data(), hi.data());
+          const std::size_t row = a_.cells.linear(clo_.x, j, k);
+          for (std::size_t m = 0; m < lo.size(); ++m)
+            if (may(row + m, float(lo[m]), float(hi[m]))) a_.state[row + m].lastActive = stillActive_;
+        }
     });
   }
 
@@ -159,54 +196,73 @@ class ActivityBuilder {
   // The relevant changes at frame tau of the cells of planes k0..k1 within blo..bhi.
   void chunkChanges(const std::uint8_t* voxelChanged, int tau, int k0, int k1, const glm::ivec3& blo,
                     const glm::ivec3& bhi, AscendingIndices& events) {
-    std::vector<std::uint8_t> cellChanged(std::size_t(a_.cells.x) * std::size_t(a_.cells.y));
+    const int w = bhi.x - blo.x + 1;
+    thread_local std::vector<std::uint8_t> cellChanged;
+    thread_local std::vector<T> lo, hi;
+    cellChanged.resize(std::size_t(w) * std::size_t(bhi.y - blo.y + 1));
+    lo.resize(std::size_t(w));
+    hi.resize(std::size_t(w));
     for (int ck = k0; ck <= k1; ++ck) {
       markChangedCells(voxelChanged, ck, blo, bhi, cellChanged.data());
-      for (int cj = blo.y; cj <= bhi.y; ++cj)
-        for (int ci = blo.x; ci <= bhi.x; ++ci) {
-          if (!cellChanged[std::size_t(cj) * std::size_t(a_.cells.x) + std::size_t(ci)]) continue;
-          const std::size_t c = a_.cells.linear(ci, cj, ck);
-          float lo, hi;
-          cellRange(v_, d_, ci, cj, ck, lo, hi);
-          const bool now = may(c, lo, hi), before = a_.state[c].lastActive == stillActive_;
+      for (int cj = blo.y; cj <= bhi.y; ++cj) {
+        const std::uint8_t* changed = cellChanged.data() + std::size_t(cj - blo.y) * std::size_t(w);
+        int m0 = 0, m1 = w - 1;  // the row's first and last changed cell
+        while (m0 < w && !changed[m0]) ++m0;
+        if (m0 == w) continue;
+        while (!changed[m1]) --m1;
+        rowCellRanges(v_, d_, cj, ck, blo.x + m0, blo.x + m1, lo.data(), hi.data());
+        const std::size_t row = a_.cells.linear(blo.x, cj, ck);
+        for (int m = m0; m <= m1; ++m) {
+          if (!changed[m]) continue;
+          const std::size_t c = row + std::size_t(m);
+          const bool now = may(c, float(lo[std::size_t(m - m0)]), float(hi[std::size_t(m - m0)]));
+          const bool before = a_.state[c].lastActive == stillActive_;
           if (!now && !before) continue;
           events.push(std::uint32_t(c));
           if (before && !now) a_.state[c].lastActive = std::uint16_t(tau - 1);
           if (!before && now) a_.state[c].lastActive = stillActive_;
         }
+      }
     }
   }
 
-  // cellChanged[cj * cells.x + ci] for the cells of plane ck within blo..bhi: whether a voxel the
-  // cell's samples read changed (voxels ci - r .. ci + 1 + r on each axis, clipped to the grid).
-  // Separable OR: over z and x into `rows_`, then over y.
+  // cellChanged[(cj - blo.y) * w + (ci - blo.x)] (w = bhi.x - blo.x + 1) for the cells of plane ck
+  // within blo..bhi: whether a voxel the cell's samples read changed (voxels ci - r .. ci + 1 + r on
+  // each axis, clipped to the grid). Separable OR, row by row so that it vectorizes: over z into
+  // rows padded with r + 1 empty voxels on each side, over x, then over y.
   void markChangedCells(const std::uint8_t* voxelChanged, int ck, const glm::ivec3& blo, const glm::ivec3& bhi,
                         std::uint8_t* cellChanged) const {
     const std::size_t planeVoxels = std::size_t(d_.x) * std::size_t(d_.y);
+    const int w = bhi.x - blo.x + 1, pad = r_ + 1;
     const int z0 = std::max(ck - r_, 0), z1 = std::min(ck + 1 + r_, d_.z - 1);
     const int j0 = std::max(blo.y - r_, 0), j1 = std::min(bhi.y + 1 + r_, d_.y - 1);
-    thread_local std::vector<std::uint8_t> rows;
-    rows.assign(std::size_t(a_.cells.x) * std::size_t(d_.y), 0);
-    for (int z = z0; z <= z1; ++z) {
-      const std::uint8_t* f = voxelChanged + std::size_t(z) * planeVoxels;
-      for (int j = j0; j <= j1; ++j) {
-        const std::uint8_t* row = f + std::size_t(j) * std::size_t(d_.x);
-        std::uint8_t* out = rows.data() + std::size_t(j) * std::size_t(a_.cells.x);
-        for (int i = blo.x; i <= bhi.x; ++i) {
-          const int x0 = std::max(i - r_, 0), x1 = std::min(i + 1 + r_, d_.x - 1);
-          std::uint8_t any = 0;
-          for (int x = x0; x <= x1; ++x) any |= row[x];
-          out[i] |= any;
-        }
+    // Voxels x0..x1 of the grid, at column x - (blo.x - pad) of a padded row.
+    const int x0 = std::max(blo.x - r_, 0), x1 = std::min(bhi.x + 1 + r_, d_.x - 1);
+    const std::size_t padded = std::size_t(w + 2 * pad), rowsOfCells = std::size_t(j1 - j0 + 1);
+    thread_local std::vector<std::uint8_t> zOr, xOr;
+    zOr.assign(padded, 0);
+    xOr.resize(std::size_t(w) * rowsOfCells);
+    for (int j = j0; j <= j1; ++j) {
+      std::uint8_t* acc = zOr.data() + (x0 - (blo.x - pad));
+      std::fill(acc, acc + (x1 - x0 + 1), std::uint8_t(0));
+      for (int z = z0; z <= z1; ++z) {
+        const std::uint8_t* row = voxelChanged + std::size_t(z) * planeVoxels + std::size_t(j) * std::size_t(d_.x) + x0;
+        for (int x = 0; x <= x1 - x0; ++x) acc[x] |= row[x];
       }
+      // Cell ci reads padded columns (ci - blo.x) + pad - r .. (ci - blo.x) + pad + 1 + r.
+      std::uint8_t* out = xOr.data() + std::size_t(j - j0) * std::size_t(w);
+      const std::uint8_t* in = zOr.data() + (pad - r_);
+      std::fill(out, out + w, std::uint8_t(0));
+      for (int o = 0; o <= 2 * r_ + 1; ++o)
+        for (int m = 0; m < w; ++m) out[m] |= in[m + o];
     }
     for (int cj = blo.y; cj <= bhi.y; ++cj) {
-      std::uint8_t* out = cellChanged + std::size_t(cj) * std::size_t(a_.cells.x);
+      std::uint8_t* out = cellChanged + std::size_t(cj - blo.y) * std::size_t(w);
       const int y0 = std::max(cj - r_, 0), y1 = std::min(cj + 1 + r_, d_.y - 1);
-      for (int i = blo.x; i <= bhi.x; ++i) {
-        std::uint8_t any = 0;
-        for (int y = y0; y <= y1; ++y) any |= rows[std::size_t(y) * std::size_t(a_.cells.x) + std::size_t(i)];
-        out[i] = any;
+      std::fill(out, out + w, std::uint8_t(0));
+      for (int y = y0; y <= y1; ++y) {
+        const std::uint8_t* in = xOr.data() + std::size_t(y - j0) * std::size_t(w);
+        for (int m = 0; m < w; ++m) out[m] |= in[m];
       }
     }
   }
@@ -226,14 +282,13 @@ class ActivityBuilder {
       for (int tau = 1; tau < nf_; ++tau)
         chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach([&](std::uint32_t cell) { ++n[cell - first]; });
       std::uint32_t events = 0;
+      WordOr bits(a_.hasEvents);
       for (std::size_t i = 0; i < n.size(); ++i) {
         if (!n[i]) continue;
         events += n[i];
-        const std::size_t cell = first + i;
-        // Chunks share the words at their ends; OR commutes, so the bits are the same for any order.
-        std::atomic_ref<std::uint64_t>(a_.hasEvents[cell >> 6]).fetch_or(std::uint64_t(1) << (cell & 63),
-                                                                         std::memory_order_relaxed);
+        bits.set(first + i);
       }
+      bits.store();
       chunkEvent[std::size_t(c) + 1] = events;
     });
     for (int c = 0; c < chunks_; ++c) chunkEvent[std::size_t(c) + 1] += chunkEvent[std::size_t(c)];
@@ -244,48 +299,69 @@ class ActivityBuilder {
     forEachIndex(chunks_, threads_, [&](int c) {
       const std::size_t first = chunkCells(c).first;
       const std::vector<std::uint16_t>& n = counts[std::size_t(c)];
-      std::vector<std::uint32_t> at(n.size(), 0);  // per cell of the chunk: where its next change goes
       std::size_t r = a_.rank(first);
       std::uint32_t e = chunkEvent[std::size_t(c)];
       for (std::size_t i = 0; i < n.size(); ++i) {
         if (!n[i]) continue;
         a_.eventStart[r++] = e;
-        at[i] = e;
         e += n[i];
       }
+    });
+    // A cell's next change goes n changes before the start of the next cell with changes.
+    forEachIndex(chunks_, threads_, [&](int c) {
+      const std::size_t first = chunkCells(c).first;
+      std::vector<std::uint16_t>& n = counts[std::size_t(c)];  // per cell of the chunk: its changes not yet placed
       for (int tau = 1; tau < nf_; ++tau)
-        chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach(
-            [&](std::uint32_t cell) { a_.eventFrame[at[cell - first]++] = std::uint16_t(tau); });
+        chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach([&](std::uint32_t cell) {
+          a_.eventFrame[a_.eventStart[a_.rank(cell) + 1] - n[cell - first]--] = std::uint16_t(tau);
+        });
     });
   }
 
   // The cells ever active, and the cells by their last active frame (for the live bits' updates
-  // as the cursor moves on). Only the cells of the box's planes can be active.
+  // as the cursor moves on). Only the cells of the box can be active. Per plane chunk on the
+  // threads: its cells' count per last active frame, then (after the prefix sums, frame by frame
+  // and chunk by chunk) its cells in place, ascending within each frame as one pass would put them.
   void indexByLastActive() {
-    const std::size_t planeCells = std::size_t(a_.cells.x) * std::size_t(a_.cells.y);
-    const std::size_t boxBegin = chunks_ ? std::size_t(clo_.z) * planeCells : 0;
-    const std::size_t boxEnd = chunks_ ? std::size_t(chi_.z + 1) * planeCells : 0;
+    const std::size_t nfr = std::size_t(a_.frames);
     a_.everActiveBits.assign((nc_ + 63) / 64, 0);
-    a_.byLastActiveStart.assign(std::size_t(a_.frames) + 1, 0);
-    auto inBox = [&](std::size_t c) {
-      const int i = int(c % std::size_t(a_.cells.x)), j = int((c / std::size_t(a_.cells.x)) % std::size_t(a_.cells.y));
-      return i >= clo_.x && i <= chi_.x && j >= clo_.y && j <= chi_.y;
+    a_.byLastActiveStart.assign(nfr + 1, 0);
+    std::vector<std::uint32_t> at(std::size_t(chunks_) * nfr, 0);  // per chunk, per frame: count, then slot
+    auto forBoxCells = [&](int c, const auto& fn) {
+      const int k0 = clo_.z + c * kPlanesPerChunk, k1 = std::min(chi_.z, k0 + kPlanesPerChunk - 1);
+      for (int k = k0; k <= k1; ++k)
+        for (int j = clo_.y; j <= chi_.y; ++j) {
+          const std::size_t row = a_.cells.linear(clo_.x, j, k);
+          for (std::size_t cell = row; cell <= row + std::size_t(chi_.x - clo_.x); ++cell) {
+            const std::uint16_t last = a_.state[cell].lastActive;
+            if (last != CellActivity::kNever) fn(cell, last);
+          }
+        }
     };
-    for (std::size_t c = boxBegin; c < boxEnd; ++c) {
-      if (!inBox(c)) continue;
-      const std::uint16_t last = a_.state[c].lastActive;
-      if (last == CellActivity::kNever) continue;
-      a_.everActiveBits[c >> 6] |= std::uint64_t(1) << (c & 63);
-      ++a_.byLastActiveStart[std::size_t(last) + 1];
-    }
-    for (std::size_t f = 1; f < a_.byLastActiveStart.size(); ++f) a_.byLastActiveStart[f] += a_.byLastActiveStart[f - 1];
-    a_.byLastActive.resize(a_.byLastActiveStart.back());
-    std::vector<std::uint32_t> at(a_.byLastActiveStart.begin(), a_.byLastActiveStart.end() - 1);
-    for (std::size_t w = boxBegin / 64; w < (boxEnd + 63) / 64; ++w)
-      for (std::uint64_t bits = a_.everActiveBits[w]; bits; bits &= bits - 1) {
-        const std::size_t c = w * 64 + std::size_t(std::countr_zero(bits));
-        a_.byLastActive[at[a_.state[c].lastActive]++] = std::uint32_t(c);
+    forEachIndex(chunks_, threads_, [&](int c) {
+      std::uint32_t* n = at.data() + std::size_t(c) * nfr;
+      WordOr bits(a_.everActiveBits);
+      forBoxCells(c, [&](std::size_t cell, std::uint16_t last) {
+        bits.set(cell);
+        ++n[last];
+      });
+      bits.store();
+    });
+    std::uint32_t total = 0;
+    for (std::size_t f = 0; f < nfr; ++f) {
+      a_.byLastActiveStart[f] = total;
+      for (int c = 0; c < chunks_; ++c) {
+        const std::uint32_t n = at[std::size_t(c) * nfr + f];
+        at[std::size_t(c) * nfr + f] = total;
+        total += n;
       }
+    }
+    a_.byLastActiveStart[nfr] = total;
+    a_.byLastActive.resize(total);
+    forEachIndex(chunks_, threads_, [&](int c) {
+      std::uint32_t* slot = at.data() + std::size_t(c) * nfr;
+      forBoxCells(c, [&](std::size_t cell, std::uint16_t last) { a_.byLastActive[slot[last]++] = std::uint32_t(cell); });
+    });
   }
 
   Trl& trl_;

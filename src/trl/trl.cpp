@@ -182,6 +182,8 @@ std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::
   struct alignas(64) Range {  // one cache line per chunk: the threads do not share them
     std::size_t lo = SIZE_MAX, hi = 0;
     glm::ivec3 blo{INT_MAX}, bhi{INT_MIN};
+    std::size_t rowStart = 1, rowEnd = 0;  // the voxel row of the last change: [rowStart, rowEnd)
+    int j = 0, k = 0;                      // and its place
   };
   std::vector<Range> range(seekChunks());
   const std::size_t nx = std::size_t(layout_.dims.x), ny = std::size_t(layout_.dims.y);
@@ -193,7 +195,15 @@ std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::
         r.lo = std::min(r.lo, v);
         r.hi = std::max(r.hi, v);
         if (box) {
-          const glm::ivec3 p(int(v % nx), int((v / nx) % ny), int(v / (nx * ny)));
+          // Changes come in voxel order within a chunk: a division per row, not per voxel.
+          if (v < r.rowStart || v >= r.rowEnd) {
+            const std::size_t row = v / nx;
+            r.rowStart = row * nx;
+            r.rowEnd = r.rowStart + nx;
+            r.j = int(row % ny);
+            r.k = int(row / ny);
+          }
+          const glm::ivec3 p(int(v - r.rowStart), r.j, r.k);
           r.blo = glm::min(r.blo, p);
           r.bhi = glm::max(r.bhi, p);
         }
