@@ -75,6 +75,7 @@ class ActivityBuilder {
       : trl_(trl), cl_(cl), region_(region), threads_(threads), r_(stencil), d_(trl.dims()), nf_(trl.frames()) {
     a_.cells = CellGrid::cellDims(d_);
     a_.frames = std::max(nf_, frames);  // a static modality is the same at every frame of the study
+    a_.threads = threads;
     nc_ = a_.cells.count();
     stillActive_ = std::uint16_t(a_.frames - 1);
     if constexpr (std::is_same_v<T, std::uint8_t>) {  // every (lo, hi) pair of a cell range, once
@@ -418,27 +419,33 @@ void CellActivity::seek(int t) {
   const bool forward = t > cursor && cursor >= 0 && wordNext.size() == hasEvents.size();
   cursor = t;
   // Forward, only the cells whose next change is due by t move on (per 64-cell word, the first
-  // next change); otherwise every cell with events finds its next change again.
+  // next change); otherwise every cell with events finds its next change again. Words in fixed
+  // chunks, on the threads (each word is its own).
   if (!forward) wordNext.assign(hasEvents.size(), std::uint16_t(frames));
-  for (std::size_t w = 0; w < hasEvents.size(); ++w) {
-    if (forward && int(wordNext[w]) > t) continue;
-    std::uint64_t bits = hasEvents[w];
-    std::size_t r = rankBase[w];
-    int soonest = frames;
-    while (bits) {
-      const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
-      if (!forward || int(state[cell].next) <= t) {
-        const auto* b = eventFrame.data() + eventStart[r];
-        const auto* e = eventFrame.data() + eventStart[r + 1];
-        const auto* it = std::upper_bound(b, e, std::uint16_t(t));
-        state[cell].next = it == e ? std::uint16_t(frames) : *it;
+  constexpr std::size_t kWordsPerChunk = 4096;
+  const std::size_t words = hasEvents.size();
+  forEachIndex(int((words + kWordsPerChunk - 1) / kWordsPerChunk), threads, [&](int chunk) {
+    const std::size_t w1 = std::min(words, (std::size_t(chunk) + 1) * kWordsPerChunk);
+    for (std::size_t w = std::size_t(chunk) * kWordsPerChunk; w < w1; ++w) {
+      if (forward && int(wordNext[w]) > t) continue;
+      std::uint64_t bits = hasEvents[w];
+      std::size_t r = rankBase[w];
+      int soonest = frames;
+      while (bits) {
+        const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
+        if (!forward || int(state[cell].next) <= t) {
+          const auto* b = eventFrame.data() + eventStart[r];
+          const auto* e = eventFrame.data() + eventStart[r + 1];
+          const auto* it = std::upper_bound(b, e, std::uint16_t(t));
+          state[cell].next = it == e ? std::uint16_t(frames) : *it;
+        }
+        soonest = std::min<int>(soonest, state[cell].next);
+        ++r;
+        bits &= bits - 1;
       }
-      soonest = std::min<int>(soonest, state[cell].next);
-      ++r;
-      bits &= bits - 1;
+      wordNext[w] = std::uint16_t(soonest);
     }
-    wordNext[w] = std::uint16_t(soonest);
-  }
+  });
 }
 
 int CellActivity::nextRelevantChange(std::size_t cell, int t) const {

@@ -32,6 +32,7 @@ struct CellActivity {
   Dims cells;
   int frames = 0;
   int cursor = 0;
+  int threads = 0;  // seek's (build's; 0: all cores)
   // Per cell; set for the cells that can be active at all (a box), read only for cells ever
   // active or with events (everActiveBits, hasEvents): the rest of it is never touched.
   UninitializedVector<State> state;
@@ -53,7 +54,7 @@ struct CellActivity {
   // 4 x 4 x 4 around a cell is a change of the cell (docs/exactness.md §7); 0: its 8 corners.
   static CellActivity build(Trl& trl, const Classifier& classifier, const CellGrid* region = nullptr, int frames = 0,
                             int threads = 0, int stencil = 0);
-  // Moves the cursor to frame t (any direction).
+  // Moves the cursor to frame t (any direction), on the threads given to build().
   void seek(int t);
 
   bool everActive(std::size_t cell) const { return (everActiveBits[cell >> 6] >> (cell & 63)) & 1u; }
