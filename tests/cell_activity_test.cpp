@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <climits>
+
 #include "classify/classifier.h"
 #include "random_scene.h"
+#include "render/index_ray.h"
 #include "render/temporal_summary.h"
 #include "trl/cell_activity.h"
 
@@ -146,5 +149,52 @@ TEST(CellActivity, BuildDoesNotDependOnTheThreadCount) {
     ASSERT_EQ(one.eventFrame, three.eventFrame) << "seed " << seed;
     ASSERT_EQ(one.everActiveBits, three.everActiveBits) << "seed " << seed;
     for (std::size_t c = 0; c < one.cells.count(); ++c) ASSERT_EQ(one.state[c].lastActive, three.state[c].lastActive);
+  }
+}
+
+// SL1's box against its definition: around the voxels non-empty (not below the threshold) at some
+// frame, for thresholds at, between and beyond the voxel values, of every voxel type.
+TEST(TemporalSummary, NonEmptyBoxSurroundsTheVoxelsNonEmptyAtSomeFrame) {
+  for (unsigned seed = 1; seed <= 80; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    const Sequence& seq = scene.sequence;
+    const Dims d = seq.dims();
+    for (const double threshold : {scene.tf.emptyThreshold, 0.0, -1.0, 0.5, 1.0, 37.25, 70000.0, 1e30}) {
+      glm::ivec3 lo(INT_MAX), hi(INT_MIN);
+      for (int f = 0; f < seq.frameCount(); ++f) {
+        const Volume v = seq.frame(f);
+        for (int k = 0; k < d.z; ++k)
+          for (int j = 0; j < d.y; ++j)
+            for (int i = 0; i < d.x; ++i)
+              if (!(v.get(d.linear(i, j, k)) < threshold)) {
+                lo = glm::min(lo, glm::ivec3(i, j, k));
+                hi = glm::max(hi, glm::ivec3(i, j, k));
+              }
+      }
+      const TemporalSummary s = TemporalSummary::scan(seq, threshold, nullptr, 2);
+      ASSERT_EQ(s.nonEmptyBox.has_value(), lo.x <= hi.x) << "seed " << seed << " threshold " << threshold;
+      if (!s.nonEmptyBox) continue;
+      const Box grid = gridBox(d);
+      const Box expected = sampleBoxAround(Box{glm::dvec3(lo), glm::dvec3(hi)}, grid.lo, grid.hi);
+      EXPECT_EQ(s.nonEmptyBox->lo, expected.lo) << "seed " << seed << " threshold " << threshold;
+      EXPECT_EQ(s.nonEmptyBox->hi, expected.hi) << "seed " << seed << " threshold " << threshold;
+    }
+  }
+}
+
+// One voxel exactly at the threshold is non-empty; just above it, nothing is.
+TEST(TemporalSummary, AVoxelAtTheThresholdIsNonEmpty) {
+  for (const VoxelType type : {VoxelType::UInt8, VoxelType::UInt16, VoxelType::Float32}) {
+    Volume v(Dims{70, 4, 3}, type);
+    v.set(66, 2, 1, 7.0);
+    const Sequence seq = Sequence::fromFrames("one", {v});
+    for (const double threshold : {6.5, 7.0}) {
+      const TemporalSummary s = TemporalSummary::scan(seq, threshold, nullptr, 1);
+      ASSERT_TRUE(s.nonEmptyBox.has_value()) << toString(type) << " threshold " << threshold;
+      EXPECT_LE(s.nonEmptyBox->lo.x, 66.0);
+      EXPECT_GE(s.nonEmptyBox->hi.x, 66.0);
+      EXPECT_GT(s.nonEmptyBox->lo.x, 60.0);
+    }
+    EXPECT_FALSE(TemporalSummary::scan(seq, 7.25, nullptr, 1).nonEmptyBox.has_value()) << toString(type);
   }
 }

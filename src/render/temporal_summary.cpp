@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <limits>
 
 #include "core/parallel.h"
 
@@ -52,6 +53,25 @@ void cellRanges(const Volume& vol, std::vector<float>& cmin, std::vector<float>&
 
 namespace {
 
+// Whether one of the n voxels of a row is non-empty (its value not below the threshold, as
+// `double(x) < threshold` decides), in a form the compiler vectorizes: integers by their maximum
+// against the least integer not below the threshold; floats by an OR of the lanes' tests.
+template <class T>
+bool anyNonEmpty(const T* row, int n, double threshold) {
+  if constexpr (std::is_integral_v<T>) {
+    if (!(threshold > 0)) return n > 0;  // every value is non-empty
+    if (threshold > double(std::numeric_limits<T>::max())) return false;
+    const T least = T(std::ceil(threshold));
+    T most = 0;
+    for (int i = 0; i < n; ++i) most = std::max(most, row[i]);
+    return most >= least;
+  } else {
+    unsigned any = 0;
+    for (int i = 0; i < n; ++i) any |= double(row[i]) < threshold ? 0u : 1u;
+    return any != 0;
+  }
+}
+
 // Frame f's part of the scan, by cell planes on the threads: the box of its non-empty voxels
 // (per plane, joined in plane order) and the cells that may contribute set in `flag` (cells
 // already set are not looked at again; OR commutes, so any thread count gives the same grid).
@@ -63,9 +83,9 @@ void scanFrame(const T* v, const Dims& d, double emptyThreshold, const Classifie
   forEachIndex(d.z, threads, [&](int k) {
     const T* row = v + std::size_t(k) * plane;
     for (int j = 0; j < d.y; ++j, row += d.x) {
+      if (!anyNonEmpty(row, d.x, emptyThreshold)) continue;  // most rows of a sparse grid
       int a = 0, b = d.x - 1;
-      while (a < d.x && double(row[a]) < emptyThreshold) ++a;
-      if (a == d.x) continue;  // every voxel of the row is empty
+      while (double(row[a]) < emptyThreshold) ++a;
       while (double(row[b]) < emptyThreshold) --b;
       plo[std::size_t(k)] = glm::min(plo[std::size_t(k)], glm::ivec3(a, j, k));
       phi[std::size_t(k)] = glm::max(phi[std::size_t(k)], glm::ivec3(b, j, k));

@@ -108,10 +108,15 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
   if (t < 0 || t >= frames_) throw std::out_of_range("TRL seek to frame " + std::to_string(t));
   std::visit(
       [&](auto& d) {
-        if (t < frame_) {
-          forEachChanging(d, frames_, [&](std::size_t v, std::size_t r, std::size_t first) {
-            d.cursor.set(r, 0);
-            d.current[v] = d.codeValue[first];
+        if (t < frame_) {  // back to frame 0, in the word chunks on the threads
+          const std::size_t words = d.changing.size();
+          forEachIndex(int(seekChunks()), threads_, [&](int c) {
+            const std::size_t w0 = std::size_t(c) * kSeekWordsPerChunk, w1 = std::min(words, w0 + kSeekWordsPerChunk);
+            for (std::size_t w = w0; w < w1; ++w)
+              forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t first) {
+                d.cursor.set(r, 0);
+                d.current[v] = d.codeValue[first];
+              });
           });
           frame_ = 0;
           wordNext_.clear();
@@ -120,9 +125,13 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
         const std::size_t words = d.changing.size();
         if (wordNext_.size() != words) {  // per word, the first change after the cursor frame
           wordNext_.assign(words, std::uint16_t(frames_));
-          forEachChanging(d, frames_, [&](std::size_t v, std::size_t r, std::size_t first) {
-            std::uint16_t& n = wordNext_[v >> 6];
-            n = std::min<std::uint16_t>(n, d.codeNext[first + d.cursor[r]]);
+          forEachIndex(int(seekChunks()), threads_, [&](int c) {
+            const std::size_t w0 = std::size_t(c) * kSeekWordsPerChunk, w1 = std::min(words, w0 + kSeekWordsPerChunk);
+            for (std::size_t w = w0; w < w1; ++w)
+              forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t first) {
+                std::uint16_t& n = wordNext_[v >> 6];
+                n = std::min<std::uint16_t>(n, d.codeNext[first + d.cursor[r]]);
+              });
           });
         }
         // Words are walked in fixed chunks of kSeekWordsPerChunk, by the threads on a large grid;
@@ -233,10 +242,17 @@ void Trl::decodeInto(int t, Volume& out) const {
       [&](const auto& d) {
         using T = typename std::decay_t<decltype(d.current)>::value_type;
         T* o = out.data<T>();
-        std::copy(d.current.begin(), d.current.end(), o);
-        forEachChanging(d, frames_, [&](std::size_t v, std::size_t, std::size_t i) {
-          while (d.codeNext[i] <= t) ++i;
-          o[v] = d.codeValue[i];
+        // In the seek's word chunks, on the threads: each chunk its own voxels.
+        const std::size_t words = d.changing.size(), voxels = d.current.size();
+        forEachIndex(int(seekChunks()), threads_, [&](int c) {
+          const std::size_t w0 = std::size_t(c) * kSeekWordsPerChunk, w1 = std::min(words, w0 + kSeekWordsPerChunk);
+          std::copy(d.current.begin() + std::ptrdiff_t(w0 * 64),
+                    d.current.begin() + std::ptrdiff_t(std::min(voxels, w1 * 64)), o + w0 * 64);
+          for (std::size_t w = w0; w < w1; ++w)
+            forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t, std::size_t i) {
+              while (d.codeNext[i] <= t) ++i;
+              o[v] = d.codeValue[i];
+            });
         });
       },
       data_);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -103,12 +104,18 @@ struct Typed {
     return false;
   }
 
-  // Whether voxels a[0..kRun) equal b[0..kRun) (==, as the per-voxel test; vectorized).
+  // Whether voxels a[0..kRun) equal b[0..kRun) (==, as the per-voxel test). Integers: their
+  // bytes, by the C library's vectorized memcmp (g++ 12 leaves a loop of bools scalar); floats:
+  // == lane by lane (NaN differs, -0 equals 0), a reduction the compiler vectorizes.
   static constexpr std::size_t kRun = 64;
   static bool sameRun(const T* a, const T* b) {
-    bool differ = false;
-    for (std::size_t i = 0; i < kRun; ++i) differ |= !(a[i] == b[i]);
-    return !differ;
+    if constexpr (std::is_integral_v<T>) {
+      return std::memcmp(a, b, kRun * sizeof(T)) == 0;
+    } else {
+      unsigned differ = 0;
+      for (std::size_t i = 0; i < kRun; ++i) differ |= a[i] == b[i] ? 0u : 1u;
+      return differ == 0;
+    }
   }
 
   // Codes the changes of frame t (> 0) of the voxels of chunk c into chunkOut[c]. Not coded: a
