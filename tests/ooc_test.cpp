@@ -548,6 +548,28 @@ TEST(TrlCodec, RoundTripAndTruncation) {
     for (std::size_t v = 0; v < a.dims().count(); ++v) ASSERT_EQ(a.get(v), b.get(v));
   }
   EXPECT_THROW(TrlCodec::deserialize({bytes.data(), bytes.size() - 1}), std::runtime_error);
+  // The cursors the reader places seek as the encoder's do.
+  Trl seeking = TrlCodec::deserialize(bytes), encoded = Trl::build(r.sequence, r.tf);
+  for (int t = 0; t < trl.frames(); ++t) {
+    seeking.seek(t);
+    encoded.seek(t);
+    for (std::size_t v = 0; v < trl.dims().count(); ++v) {
+      ASSERT_EQ(seeking.valueAtCursor(v), trl.valueAt(v, t)) << "frame " << t << " voxel " << v;
+      ASSERT_EQ(seeking.nextChange(v), encoded.nextChange(v)) << "frame " << t << " voxel " << v;
+    }
+  }
+  // Code lists that never end (every codeNext, the image's last bytes, set to frame 0) are refused.
+  ASSERT_LE(trl.frames(), 255);
+  std::vector<std::uint8_t> endless = bytes;
+  const std::size_t codes = trl.stats().codes - (trl.dims().count() - trl.stats().changingVoxels);
+  ASSERT_GT(codes, 0u);
+  std::fill(endless.end() - std::ptrdiff_t(codes), endless.end(), std::uint8_t(0));
+  try {
+    TrlCodec::deserialize(endless);
+    ADD_FAILURE() << "an image with endless code lists was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("code list"), std::string::npos) << e.what();
+  }
 }
 
 TEST(BonOctree, FrontToBackPutsTheEyeSideFirst) {

@@ -82,7 +82,7 @@ int Trl::nextChange(std::size_t v) const {
   return std::visit(
       [&](const auto& d) {
         if (!changingBit(d, v)) return frames_;
-        return int(d.codeNext[firstCodeOf(d, frames_, v) + d.cursor[rankOf(d, v)]]);
+        return int(d.codeNext[d.cursor[rankOf(d, v)]]);
       },
       data_);
 }
@@ -114,7 +114,7 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
             const std::size_t w0 = std::size_t(c) * kSeekWordsPerChunk, w1 = std::min(words, w0 + kSeekWordsPerChunk);
             for (std::size_t w = w0; w < w1; ++w)
               forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t first) {
-                d.cursor.set(r, 0);
+                d.cursor[r] = std::uint32_t(first);
                 d.current[v] = d.codeValue[first];
               });
           });
@@ -127,11 +127,11 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
           wordNext_.assign(words, std::uint16_t(frames_));
           forEachIndex(int(seekChunks()), threads_, [&](int c) {
             const std::size_t w0 = std::size_t(c) * kSeekWordsPerChunk, w1 = std::min(words, w0 + kSeekWordsPerChunk);
-            for (std::size_t w = w0; w < w1; ++w)
-              forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t first) {
-                std::uint16_t& n = wordNext_[v >> 6];
-                n = std::min<std::uint16_t>(n, d.codeNext[first + d.cursor[r]]);
-              });
+            for (std::size_t w = w0; w < w1; ++w) {
+              const std::size_t r0 = d.rankBase[w], r1 = r0 + std::size_t(std::popcount(d.changing[w]));
+              for (std::size_t r = r0; r < r1; ++r)
+                wordNext_[w] = std::min<std::uint16_t>(wordNext_[w], d.codeNext[d.cursor[r]]);
+            }
           });
         }
         // Words are walked in fixed chunks of kSeekWordsPerChunk, by the threads on a large grid;
@@ -145,15 +145,16 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
             for (std::size_t w = w0; w < w1; ++w) {
               if (wordNext_[w] != next) continue;
               int soonest = frames_;
-              forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t first) {
-                const std::size_t i = first + d.cursor[r];
+              std::size_t r = d.rankBase[w];
+              for (std::uint64_t bits = d.changing[w]; bits; bits &= bits - 1, ++r) {
+                std::uint32_t& i = d.cursor[r];
                 if (d.codeNext[i] == next) {
-                  d.cursor.set(r, d.cursor[r] + 1);
-                  d.current[v] = d.codeValue[i + 1];
+                  const std::size_t v = w * 64 + std::size_t(std::countr_zero(bits));
+                  d.current[v] = d.codeValue[++i];
                   onChange(chunk, v);
                 }
-                soonest = std::min<int>(soonest, d.codeNext[first + d.cursor[r]]);
-              });
+                soonest = std::min<int>(soonest, d.codeNext[i]);
+              }
               wordNext_[w] = std::uint16_t(soonest);
             }
           };
@@ -274,7 +275,7 @@ std::size_t Trl::bytes() const {
   return std::visit(
       [](const auto& d) {
         auto b = [](const auto& v) { return v.size() * sizeof(v[0]); };
-        return b(d.current) + b(d.changing) + b(d.rankBase) + b(d.codeBase) + d.cursor.bytes() + b(d.codeValue) +
+        return b(d.current) + b(d.changing) + b(d.rankBase) + b(d.codeBase) + b(d.cursor) + b(d.codeValue) +
                d.codeNext.bytes();
       },
       data_);

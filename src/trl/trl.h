@@ -52,7 +52,8 @@ class FrameArray {
 // voxels are numbered by their rank among the set bits. Their codes are stored in rank order; the
 // codes of the changing voxels of 64-voxel word w start at codeBase[w], and each voxel's last code
 // has codeNext == frames, which delimits the lists. A changing voxel's cursor is the index of its
-// current code within its list (one byte while frames <= 255, as the paper assumes).
+// current code among all codes (four bytes where the paper has one, the code within the voxel's
+// list: a seek then reads each due voxel's code at once instead of walking the lists before it).
 //
 // A change that leaves a voxel empty (value < emptyThreshold) is not coded while no voxel it
 // shares an interpolation cell with is non-empty at that frame (inside the region): then no sample
@@ -67,7 +68,7 @@ struct TrlData {
   std::vector<std::uint64_t> changing;   // bit v: voxel v has more than one code
   std::vector<std::uint32_t> rankBase;   // set bits before word w
   std::vector<std::uint32_t> codeBase;   // first code of word w's changing voxels, plus an end entry
-  FrameArray cursor;                     // per changing voxel: its current code within its list
+  UninitializedVector<std::uint32_t> cursor;  // per changing voxel: the index of its current code
   UninitializedVector<T> codeValue;      // per code
   FrameArray codeNext;                   // per code: first frame of the next code; `frames` on the last
 

@@ -46,6 +46,28 @@ struct Reader : ByteReader {
 
 constexpr std::uint32_t kMagic = 0x4c525456;  // "VTRL"
 
+// Each changing voxel's cursor at its first code, walking the lists word by word; an image whose
+// counts, ranks or lists do not fit together is refused (a list must end inside its word's codes).
+template <class T>
+void placeCursors(TrlData<T>& d, int frames, std::size_t changingVoxels) {
+  if (countSetBits(d.changing) != changingVoxels)
+    throw std::runtime_error("the TRL image's cursors do not match its changing voxels");
+  d.cursor.resize(changingVoxels);
+  std::size_t r = 0;
+  for (std::size_t w = 0; w < d.changing.size(); ++w) {
+    if (d.rankBase[w] != r || d.codeBase[w] > d.codeBase[w + 1])
+      throw std::runtime_error("the TRL image's word ranks or code starts do not fit together");
+    std::size_t code = d.codeBase[w];
+    for (std::uint64_t bits = d.changing[w]; bits; bits &= bits - 1) {
+      d.cursor[r++] = std::uint32_t(code);
+      while (code < d.codeBase[w + 1] && d.codeNext[code] != frames) ++code;
+      if (code == d.codeBase[w + 1]) throw std::runtime_error("the TRL image has a code list that does not end");
+      ++code;
+    }
+    if (code != d.codeBase[w + 1]) throw std::runtime_error("the TRL image's code lists do not fill their words");
+  }
+}
+
 }  // namespace
 
 std::vector<std::uint8_t> TrlCodec::serialize(const Trl& trl) {
@@ -66,7 +88,9 @@ std::vector<std::uint8_t> TrlCodec::serialize(const Trl& trl) {
         w.array(d.changing);
         w.array(d.rankBase);
         w.array(d.codeBase);
-        w.frames(d.cursor, wide);
+        FrameArray cursors;  // each changing voxel's code within its list: 0 at frame 0
+        cursors.assign(d.cursor.size(), wide);
+        w.frames(cursors, wide);
         w.array(d.codeValue);
         w.frames(d.codeNext, wide);
       },
@@ -98,14 +122,16 @@ Trl TrlCodec::deserialize(std::span<const std::uint8_t> bytes) {
     r.array(data.changing, words);
     r.array(data.rankBase, words);
     r.array(data.codeBase, words + 1);
-    r.frames(data.cursor, wide, nv);
+    FrameArray cursors;
+    r.frames(cursors, wide, nv);
     r.array(data.codeValue, maxCodes);
     r.frames(data.codeNext, wide, maxCodes);
     if (data.current.size() != nv || data.changing.size() != words || data.codeBase.size() != words + 1 ||
         data.codeValue.size() != data.codeNext.size() || data.codeBase.back() != data.codeValue.size())
       throw std::runtime_error("the TRL image's arrays do not fit together");
-    for (std::size_t i = 0; i < data.cursor.size(); ++i)
-      if (data.cursor[i] != 0) throw std::runtime_error("the TRL image's cursors are not at frame 0");
+    for (std::size_t i = 0; i < cursors.size(); ++i)
+      if (cursors[i] != 0) throw std::runtime_error("the TRL image's cursors are not at frame 0");
+    placeCursors(data, trl.frames_, cursors.size());
   };
   switch (trl.layout_.type) {
     case VoxelType::UInt8: fill(trl.data_.emplace<0>()); break;

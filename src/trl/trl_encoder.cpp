@@ -288,7 +288,7 @@ struct Typed {
     const std::size_t changingVoxels = chunkRank[chunks], codes = chunkCode[chunks];
     d.codeBase[words] = std::uint32_t(codes);
     const bool wide = nf > 255;
-    d.cursor.assign(changingVoxels, wide);
+    d.cursor.resize(changingVoxels);  // every cursor is set below, at its voxel's first code
     d.codeValue.resize(codes);       // every code is set below
     d.codeNext.allocate(codes, wide);
     writeCodes(chunkRank, chunkCode);
@@ -313,6 +313,7 @@ struct Typed {
       std::size_t code = chunkCode[c], r = 0;
       for (std::size_t v = v0; v < v1; ++v)
         if (n[v - v0]) {
+          d.cursor[chunkRank[c] + r] = std::uint32_t(code);
           fill[r++] = std::uint32_t(code);
           d.codeValue[code] = d.current[v];
           code += std::size_t(n[v - v0]) + 1;
