@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <climits>
 #include <random>
 
 #include "phantoms.h"
@@ -298,4 +299,48 @@ TEST(Trl, ThreadsCodeTheSameTrl) {
           ASSERT_LE(std::abs(raw.get(v) - dec.get(v)), tolerance) << "frame " << t << " voxel " << v;
     }
   }
+}
+
+// The boxes of the voxels non-empty and selected at some frame, against the decoded frames, with
+// and without a region, in core and with time spans.
+TEST(Trl, TemporalBoxesMatchTheDecodedFrames) {
+  std::mt19937 rng(17);
+  int boxes = 0;
+  for (unsigned seed = 1; seed <= 60; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    const Dims d = scene.sequence.dims();
+    std::vector<std::uint8_t> inside(d.count());
+    for (auto& f : inside) f = std::uint8_t(rng() % 4 != 0);
+    for (int variant = 0; variant < 3; ++variant) {
+      const bool region = variant == 1;
+      const int spans = variant == 2 ? 2 : 0;
+      const Trl trl = Trl::build(scene.sequence, scene.tf, 0.0, region ? &inside : nullptr, spans);
+      glm::ivec3 nlo(INT_MAX), nhi(INT_MIN), slo(INT_MAX), shi(INT_MIN);
+      for (int t = 0; t < trl.frames(); ++t) {
+        const Volume v = trl.decode(t);
+        for (std::size_t n = 0; n < d.count(); ++n) {
+          if (region && !inside[n]) continue;
+          const double x = v.get(n);
+          if (x < scene.tf.emptyThreshold) continue;
+          const glm::ivec3 p(int(n % std::size_t(d.x)), int((n / std::size_t(d.x)) % std::size_t(d.y)),
+                             int(n / (std::size_t(d.x) * std::size_t(d.y))));
+          nlo = glm::min(nlo, p), nhi = glm::max(nhi, p);
+          if (scene.tf.selected(x)) slo = glm::min(slo, p), shi = glm::max(shi, p);
+        }
+      }
+      const std::string what = "seed " + std::to_string(seed) + " variant " + std::to_string(variant);
+      ASSERT_EQ(trl.nonEmptyVoxels().has_value(), nlo.x <= nhi.x) << what;
+      ASSERT_EQ(trl.selectedVoxels().has_value(), slo.x <= shi.x) << what;
+      if (trl.nonEmptyVoxels()) {
+        EXPECT_EQ(trl.nonEmptyVoxels()->lo, glm::dvec3(nlo)) << what;
+        EXPECT_EQ(trl.nonEmptyVoxels()->hi, glm::dvec3(nhi)) << what;
+        ++boxes;
+      }
+      if (trl.selectedVoxels()) {
+        EXPECT_EQ(trl.selectedVoxels()->lo, glm::dvec3(slo)) << what;
+        EXPECT_EQ(trl.selectedVoxels()->hi, glm::dvec3(shi)) << what;
+      }
+    }
+  }
+  EXPECT_GT(boxes, 100);
 }

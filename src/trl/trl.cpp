@@ -1,6 +1,7 @@
 #include "trl/trl.h"
 
 #include "core/parallel.h"
+#include "trl/row_box.h"
 #include "trl/trl_encoder.h"
 
 #include <algorithm>
@@ -191,12 +192,10 @@ std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::
                                                                      std::pair<glm::ivec3, glm::ivec3>* box) {
   struct alignas(64) Range {  // one cache line per chunk: the threads do not share them
     std::size_t lo = SIZE_MAX, hi = 0;
-    glm::ivec3 blo{INT_MAX}, bhi{INT_MIN};
-    std::size_t rowStart = 1, rowEnd = 0;  // the voxel row of the last change: [rowStart, rowEnd)
-    int j = 0, k = 0;                      // and its place
+    RowBox box;
   };
   std::vector<Range> range(seekChunks());
-  const std::size_t nx = std::size_t(layout_.dims.x), ny = std::size_t(layout_.dims.y);
+  const Dims& d = layout_.dims;
   seekWalk(
       t,
       [&](std::size_t chunk, std::size_t v) {
@@ -204,29 +203,19 @@ std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::
         Range& r = range[chunk];
         r.lo = std::min(r.lo, v);
         r.hi = std::max(r.hi, v);
-        if (box) {
-          // Changes come in voxel order within a chunk: a division per row, not per voxel.
-          if (v < r.rowStart || v >= r.rowEnd) {
-            const std::size_t row = v / nx;
-            r.rowStart = row * nx;
-            r.rowEnd = r.rowStart + nx;
-            r.j = int(row % ny);
-            r.k = int(row / ny);
-          }
-          const glm::ivec3 p(int(v - r.rowStart), r.j, r.k);
-          r.blo = glm::min(r.blo, p);
-          r.bhi = glm::max(r.bhi, p);
-        }
+        if (box) r.box.add(v, d);  // changes come in voxel order within a chunk
       },
       [] {});
-  Range all;
-  for (const Range& r : range) {
-    all.lo = std::min(all.lo, r.lo), all.hi = std::max(all.hi, r.hi);
-    all.blo = glm::min(all.blo, r.blo), all.bhi = glm::max(all.bhi, r.bhi);
+  std::size_t lo = SIZE_MAX, hi = 0;
+  BoxAccumulator all;
+  for (Range& r : range) {
+    lo = std::min(lo, r.lo), hi = std::max(hi, r.hi);
+    r.box.flush();
+    all.join(r.box.box);
   }
-  if (all.lo == SIZE_MAX) return std::nullopt;
-  if (box) *box = {all.blo, all.bhi};
-  return std::pair<std::size_t, std::size_t>(all.lo, all.hi);
+  if (lo == SIZE_MAX) return std::nullopt;
+  if (box) *box = {all.lo, all.hi};
+  return std::pair<std::size_t, std::size_t>(lo, hi);
 }
 
 Volume Trl::decode(int t) const {

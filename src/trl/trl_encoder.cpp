@@ -10,26 +10,11 @@
 #include "core/ascending_indices.h"
 #include "core/parallel.h"
 #include "core/uninitialized_allocator.h"
+#include "trl/row_box.h"
 
 namespace tvcast {
 
 namespace {
-
-struct BoxAccumulator {
-  glm::ivec3 lo{INT_MAX}, hi{INT_MIN};
-  void add(int i, int j, int k) {
-    lo = glm::min(lo, glm::ivec3(i, j, k));
-    hi = glm::max(hi, glm::ivec3(i, j, k));
-  }
-  void join(const BoxAccumulator& o) {
-    lo = glm::min(lo, o.lo);
-    hi = glm::max(hi, o.hi);
-  }
-  std::optional<Box> box() const {
-    if (lo.x > hi.x) return std::nullopt;
-    return Box{glm::dvec3(lo), glm::dvec3(hi)};
-  }
-};
 
 // One voxel type's encoding state.
 template <class T>
@@ -65,7 +50,17 @@ struct Typed {
   double maxErr = 0.0, sumSq = 0.0;
   // Voxel classes of the decoded values: bit 0 non-empty, bit 1 selected (a table for integers).
   std::vector<std::uint8_t> table;
-  UninitializedVector<std::uint8_t> ever;  // classes a voxel's decoded value had at some frame
+  // Per chunk, the boxes of its voxels whose decoded value is non-empty, and selected, at some
+  // frame: every voxel classified at frame 0, then each coded change (an uncoded one keeps its
+  // class), so no per-voxel record of the classes is kept.
+  struct alignas(64) ChunkBoxes {
+    RowBox nonEmpty, selected;
+    void add(std::size_t v, std::uint8_t cls, const Dims& d) {
+      if (cls & 1) nonEmpty.add(v, d);
+      if (cls & 2) selected.add(v, d);
+    }
+  };
+  std::vector<ChunkBoxes> boxes;
   std::int64_t selectedNow = 0;    // decoded voxels selected at the frame being read
   std::size_t selectedValues = 0;
 
@@ -81,6 +76,7 @@ struct Typed {
     chunks = (nv + kChunkVoxels - 1) / kChunkVoxels;
     changes.resize(chunks * std::size_t(nf));
     chunkOut.resize(chunks);
+    boxes.resize(chunks);
     if constexpr (std::is_integral_v<T>) {
       table.resize(std::size_t(std::numeric_limits<T>::max()) + 1);
       for (std::size_t x = 0; x < table.size(); ++x)
@@ -134,12 +130,13 @@ struct Typed {
     for (std::size_t r = c * kChunkVoxels; r < v1; r += kRun) {
       const std::size_t r1 = std::min(v1, r + kRun);
       if (r1 - r == kRun && sameRun(x + r, coded.data() + r)) continue;  // most runs do not change
-      for (std::size_t v = r; v < r1; ++v) codeVoxel(x, in, restart, v, o, st);
+      for (std::size_t v = r; v < r1; ++v) codeVoxel(x, in, restart, v, o, st, boxes[c]);
     }
   }
 
   // codeChunk's step for one voxel v.
-  void codeVoxel(const T* x, const std::uint8_t* in, bool restart, std::size_t v, FrameChanges& o, ChunkStats& st) {
+  void codeVoxel(const T* x, const std::uint8_t* in, bool restart, std::size_t v, FrameChanges& o, ChunkStats& st,
+                 ChunkBoxes& box) {
     const T cv0 = coded[v];
     if (x[v] == cv0) return;
     const bool out = in && !in[v];
@@ -160,7 +157,7 @@ struct Typed {
     o.voxels.push(std::uint32_t(v));
     o.values.push_back(x[v]);
     const std::uint8_t cls = out ? 0 : classOf(x[v]);
-    ever[v] |= cls;
+    box.add(v, cls, dims);
     st.selected += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(cv0) >> 1);
     coded[v] = x[v];
   }
@@ -170,7 +167,6 @@ struct Typed {
     if (t == 0) {
       d.current.assign(x, x + nv);
       coded.resize(nv);  // set, and first touched, by the threads chunk by chunk
-      ever.resize(nv);
       std::vector<std::int64_t> selected(chunks, 0);
       forEachIndex(int(chunks), threads, [&](int ci) {
         const std::size_t c = std::size_t(ci), v1 = std::min(nv, (c + 1) * kChunkVoxels);
@@ -178,7 +174,7 @@ struct Typed {
         for (std::size_t v = c * kChunkVoxels; v < v1; ++v) {
           coded[v] = x[v];
           const std::uint8_t cls = in && !in[v] ? 0 : classOf(x[v]);
-          ever[v] = cls;
+          boxes[c].add(v, cls, dims);
           n += cls >> 1;
         }
         selected[c] = n;
@@ -205,34 +201,17 @@ struct Typed {
     groupChangesByVoxel(stats);
   }
 
-  // Index-space boxes of the voxels non-empty, and selected, at some frame.
-  // Planes by the threads, each its own boxes, joined (min and max commute: any thread count).
+  // Index-space boxes of the voxels non-empty, and selected, at some frame: the chunks' joined
+  // (min and max commute: any thread count).
   void temporalBoxes(std::optional<Box>& nonEmpty, std::optional<Box>& selected) {
-    std::vector<BoxAccumulator> nonEmptyPart(std::size_t(dims.z)), selectedPart(std::size_t(dims.z));
-    const std::size_t plane = std::size_t(dims.x) * std::size_t(dims.y);
-    forEachIndex(dims.z, threads, [&](int k) {
-      const std::uint8_t* e = ever.data() + std::size_t(k) * plane;
-      for (int j = 0; j < dims.y; ++j, e += dims.x) {
-        std::uint8_t any = 0;
-        for (int i = 0; i < dims.x; ++i) any |= e[i];
-        if (!any) continue;  // most rows of a sparse grid are empty at every frame
-        for (std::uint8_t bit : {std::uint8_t(1), std::uint8_t(2)}) {  // the row's first and last voxel of each class
-          if (!(any & bit)) continue;
-          int a = 0, b = dims.x - 1;
-          while (!(e[a] & bit)) ++a;
-          while (!(e[b] & bit)) --b;
-          BoxAccumulator& part = (bit == 1 ? nonEmptyPart : selectedPart)[std::size_t(k)];
-          part.add(a, j, k);
-          part.add(b, j, k);
-        }
-      }
-    });
     BoxAccumulator nonEmptyBox, selectedBox;
-    for (int k = 0; k < dims.z; ++k) {
-      nonEmptyBox.join(nonEmptyPart[std::size_t(k)]);
-      selectedBox.join(selectedPart[std::size_t(k)]);
+    for (ChunkBoxes& b : boxes) {
+      b.nonEmpty.flush();
+      b.selected.flush();
+      nonEmptyBox.join(b.nonEmpty.box);
+      selectedBox.join(b.selected.box);
     }
-    ever = {};
+    boxes = {};
     coded = {};
     nonEmpty = nonEmptyBox.box();
     selected = selectedBox.box();
