@@ -104,21 +104,17 @@ void scanFrame(const T* v, const Dims& d, double emptyThreshold, const Classifie
   const float threshold = relevance->threshold();
   forEachIndex(chi.z - clo.z + 1, threads, [&](int dk) {
     const int k = clo.z + dk;
-    for (int j = clo.y; j <= chi.y; ++j)
-      for (int i = clo.x; i <= chi.x; ++i) {
-        const std::size_t cell = c.linear(i, j, k);
-        if ((*flag)[cell]) continue;
-        std::size_t o[8];
-        CellGrid::corners(d, i, j, k, o);
-        float clo = float(v[o[0]]), chi = clo;
-        for (int n = 1; n < 8; ++n) {
-          const float x = float(v[o[n]]);
-          clo = std::min(clo, x);
-          chi = std::max(chi, x);
-        }
-        if (chi + 1e-5f * (std::abs(clo) + std::abs(chi) + 1.0f) < threshold) continue;
-        if (relevance->mayContribute(clo, chi)) (*flag)[cell] = 1;
+    std::vector<T> lo(std::size_t(chi.x - clo.x + 1)), hi(lo.size());
+    for (int j = clo.y; j <= chi.y; ++j) {
+      CellGrid::rowRanges(v, d, j, k, clo.x, chi.x, lo.data(), hi.data());
+      const std::size_t row = c.linear(clo.x, j, k);
+      for (std::size_t m = 0; m < lo.size(); ++m) {
+        if ((*flag)[row + m]) continue;
+        const float a = float(lo[m]), b = float(hi[m]);
+        if (b + 1e-5f * (std::abs(a) + std::abs(b) + 1.0f) < threshold) continue;
+        if (relevance->mayContribute(a, b)) (*flag)[row + m] = 1;
       }
+    }
   });
 }
 

@@ -14,31 +14,6 @@ namespace tvcast {
 
 namespace {
 
-// The value ranges of the cells ci = i0..i1 of cell row (cj, ck) over their 8 corner voxels (edge
-// voxels repeat on axes of one voxel, as CellGrid::corners): lo[ci - i0], hi[ci - i0], typed values.
-// A row at a time, so that the compiler vectorizes it.
-template <class T>
-void rowCellRanges(const T* v, const Dims& d, int cj, int ck, int i0, int i1, T* lo, T* hi) {
-  const std::size_t sy = d.y > 1 ? std::size_t(d.x) : 0;
-  const std::size_t sz = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
-  const T* a = v + d.linear(i0, cj, ck);
-  const T *b = a + sy, *c = a + sz, *e = a + sy + sz;
-  const int n = i1 - i0 + 1;
-  auto lower = [](T x, T y) { return y < x ? y : x; };
-  auto upper = [](T x, T y) { return x < y ? y : x; };
-  if (d.x > 1) {
-    for (int m = 0; m < n; ++m) {
-      lo[m] = lower(lower(lower(a[m], a[m + 1]), lower(b[m], b[m + 1])), lower(lower(c[m], c[m + 1]), lower(e[m], e[m + 1])));
-      hi[m] = upper(upper(upper(a[m], a[m + 1]), upper(b[m], b[m + 1])), upper(upper(c[m], c[m + 1]), upper(e[m], e[m + 1])));
-    }
-  } else {
-    for (int m = 0; m < n; ++m) {
-      lo[m] = lower(lower(a[m], b[m]), lower(c[m], e[m]));
-      hi[m] = upper(upper(a[m], b[m]), upper(c[m], e[m]));
-    }
-  }
-}
-
 // Sets bits of a bit set shared by threads, ascending (or at least word by word): a word's bits
 // are gathered and ORed into it atomically once. Threads share the words at the ends of their
 // ranges; OR commutes, so the bits are the same for any order.
@@ -160,7 +135,7 @@ class ActivityBuilder {
       hi.resize(lo.size());
       for (int k = k0; k <= k1; ++k)
         for (int j = clo_.y; j <= chi_.y; ++j) {
-          rowCellRanges(v_, d_, j, k, clo_.x, chi_.x, lo.data(), hi.data());
+          CellGrid::rowRanges(v_, d_, j, k, clo_.x, chi_.x, lo.data(), hi.data());
           const std::size_t row = a_.cells.linear(clo_.x, j, k);
           for (std::size_t m = 0; m < lo.size(); ++m)
             if (may(row + m, float(lo[m]), float(hi[m]))) a_.state[row + m].lastActive = stillActive_;
@@ -211,7 +186,7 @@ class ActivityBuilder {
         while (m0 < w && !changed[m0]) ++m0;
         if (m0 == w) continue;
         while (!changed[m1]) --m1;
-        rowCellRanges(v_, d_, cj, ck, blo.x + m0, blo.x + m1, lo.data(), hi.data());
+        CellGrid::rowRanges(v_, d_, cj, ck, blo.x + m0, blo.x + m1, lo.data(), hi.data());
         const std::size_t row = a_.cells.linear(blo.x, cj, ck);
         for (int m = m0; m <= m1; ++m) {
           if (!changed[m]) continue;

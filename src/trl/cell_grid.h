@@ -27,6 +27,31 @@ struct CellGrid {
     o[0] = b, o[1] = b + sx, o[2] = b + sy, o[3] = b + sx + sy;
     o[4] = b + sz, o[5] = b + sx + sz, o[6] = b + sy + sz, o[7] = b + sx + sy + sz;
   }
+
+  // The value ranges of the cells ci = i0..i1 of cell row (cj, ck) over their 8 corner voxels (edge
+  // voxels repeat on axes of one voxel, as corners()): lo[ci - i0], hi[ci - i0], typed values.
+  // A row at a time, so that the compiler vectorizes it.
+  template <class T>
+  static void rowRanges(const T* v, const Dims& d, int cj, int ck, int i0, int i1, T* lo, T* hi) {
+    const std::size_t sy = d.y > 1 ? std::size_t(d.x) : 0;
+    const std::size_t sz = d.z > 1 ? std::size_t(d.x) * std::size_t(d.y) : 0;
+    const T* a = v + d.linear(i0, cj, ck);
+    const T *b = a + sy, *c = a + sz, *e = a + sy + sz;
+    const int n = i1 - i0 + 1;
+    auto lower = [](T x, T y) { return y < x ? y : x; };
+    auto upper = [](T x, T y) { return x < y ? y : x; };
+    if (d.x > 1) {
+      for (int m = 0; m < n; ++m) {
+        lo[m] = lower(lower(lower(a[m], a[m + 1]), lower(b[m], b[m + 1])), lower(lower(c[m], c[m + 1]), lower(e[m], e[m + 1])));
+        hi[m] = upper(upper(upper(a[m], a[m + 1]), upper(b[m], b[m + 1])), upper(upper(c[m], c[m + 1]), upper(e[m], e[m + 1])));
+      }
+    } else {
+      for (int m = 0; m < n; ++m) {
+        lo[m] = lower(lower(a[m], b[m]), lower(c[m], e[m]));
+        hi[m] = upper(upper(a[m], b[m]), upper(c[m], e[m]));
+      }
+    }
+  }
 };
 
 // A region's cells (render/sample_region.h): the region holds none of a cell's points, all of

@@ -104,15 +104,22 @@ std::size_t Trl::seekChunks() const {
   return (words + kSeekWordsPerChunk - 1) / kSeekWordsPerChunk;
 }
 
+template <class Fn>
+void Trl::forEachWordChunk(const Fn& fn) const {
+  const std::size_t words = std::visit([](const auto& d) { return d.changing.size(); }, data_);
+  forEachIndex(int(seekChunks()), threads_, [&](int c) {
+    const std::size_t w0 = std::size_t(c) * kSeekWordsPerChunk;
+    fn(std::size_t(c), w0, std::min(words, w0 + kSeekWordsPerChunk));
+  });
+}
+
 template <class OnChange, class AfterStep>
 void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) {
   if (t < 0 || t >= frames_) throw std::out_of_range("TRL seek to frame " + std::to_string(t));
   std::visit(
       [&](auto& d) {
-        if (t < frame_) {  // back to frame 0, in the word chunks on the threads
-          const std::size_t words = d.changing.size();
-          forEachIndex(int(seekChunks()), threads_, [&](int c) {
-            const std::size_t w0 = std::size_t(c) * kSeekWordsPerChunk, w1 = std::min(words, w0 + kSeekWordsPerChunk);
+        if (t < frame_) {  // back to frame 0
+          forEachWordChunk([&](std::size_t, std::size_t w0, std::size_t w1) {
             for (std::size_t w = w0; w < w1; ++w)
               forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t first) {
                 d.cursor[r] = std::uint32_t(first);
@@ -126,8 +133,7 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
         const std::size_t words = d.changing.size();
         if (wordNext_.size() != words) {  // per word, the first change after the cursor frame
           wordNext_.assign(words, std::uint16_t(frames_));
-          forEachIndex(int(seekChunks()), threads_, [&](int c) {
-            const std::size_t w0 = std::size_t(c) * kSeekWordsPerChunk, w1 = std::min(words, w0 + kSeekWordsPerChunk);
+          forEachWordChunk([&](std::size_t, std::size_t w0, std::size_t w1) {
             for (std::size_t w = w0; w < w1; ++w) {
               const std::size_t r0 = d.rankBase[w], r1 = r0 + std::size_t(std::popcount(d.changing[w]));
               for (std::size_t r = r0; r < r1; ++r)
@@ -137,12 +143,11 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
         }
         // Words are walked in fixed chunks of kSeekWordsPerChunk, by the threads on a large grid;
         // onChange(chunk, voxel) is called in voxel order within a chunk.
-        const std::size_t chunks = seekChunks();
         while (frame_ < t) {
           const int next = frame_ + 1;
-          // Only the words with a voxel changing at `next` are walked (their codes from the
-          // word's first), in voxel order.
-          auto walk = [&](std::size_t chunk, std::size_t w0, std::size_t w1) {
+          // Only the words with a voxel changing at `next` are walked, in voxel order; each
+          // changing voxel's cursor is its current code.
+          forEachWordChunk([&](std::size_t chunk, std::size_t w0, std::size_t w1) {
             for (std::size_t w = w0; w < w1; ++w) {
               if (wordNext_[w] != next) continue;
               int soonest = frames_;
@@ -158,9 +163,6 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
               }
               wordNext_[w] = std::uint16_t(soonest);
             }
-          };
-          forEachIndex(int(chunks), threads_, [&](int c) {
-            walk(std::size_t(c), std::size_t(c) * kSeekWordsPerChunk, std::min(words, std::size_t(c + 1) * kSeekWordsPerChunk));
           });
           afterStep();
           frame_ = next;
@@ -232,10 +234,8 @@ void Trl::decodeInto(int t, Volume& out) const {
       [&](const auto& d) {
         using T = typename std::decay_t<decltype(d.current)>::value_type;
         T* o = out.data<T>();
-        // In the seek's word chunks, on the threads: each chunk its own voxels.
-        const std::size_t words = d.changing.size(), voxels = d.current.size();
-        forEachIndex(int(seekChunks()), threads_, [&](int c) {
-          const std::size_t w0 = std::size_t(c) * kSeekWordsPerChunk, w1 = std::min(words, w0 + kSeekWordsPerChunk);
+        const std::size_t voxels = d.current.size();
+        forEachWordChunk([&](std::size_t, std::size_t w0, std::size_t w1) {
           std::copy(d.current.begin() + std::ptrdiff_t(w0 * 64),
                     d.current.begin() + std::ptrdiff_t(std::min(voxels, w1 * 64)), o + w0 * 64);
           for (std::size_t w = w0; w < w1; ++w)

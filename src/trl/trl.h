@@ -169,6 +169,10 @@ class Trl {
   static constexpr std::size_t kSeekWordsPerChunk = 2048;
   // The word chunks seek walks, on the threads.
   std::size_t seekChunks() const;
+  // fn(chunk, w0, w1) for each chunk of words [w0, w1), on the threads given to build(); each
+  // chunk owns its words' voxels, cursors and codes.
+  template <class Fn>
+  void forEachWordChunk(const Fn& fn) const;
   template <class OnChange, class AfterStep>
   void seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep);
   Data data_;
