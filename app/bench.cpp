@@ -129,13 +129,14 @@ OracleTiming timeOracle(const BenchScene& b, const Reference& ref) {
     oracle->renderFrame(f, st, full ? nullptr : &ref.changed[std::size_t(f)]);
     const double s = since(t);
     if (f == 0) out.firstFrame_s = s;
-    else out.nextFrames_s += s;
+    else out.nextFrames_s += s, out.nextStep_s += st.stepSeconds;
     if (f > 0)
       for (auto c : ref.changed[std::size_t(f)]) changedPixels += c;
   }
   out.total_s = out.firstFrame_s + out.nextFrames_s;
   if (b.frames > 1) {
     out.nextFrames_s /= double(b.frames - 1);
+    out.nextStep_s /= double(b.frames - 1);
     out.changedShare = changedPixels / (double(b.pixels) * double(b.frames - 1));
   }
   return out;
@@ -186,9 +187,10 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
 
 void summarizeTiming(MethodTiming& run) {
   run.firstFrame_s = run.frames.empty() ? 0.0 : run.frames.front().seconds;
-  double next = 0;
-  for (std::size_t f = 1; f < run.frames.size(); ++f) next += run.frames[f].seconds;
+  double next = 0, step = 0;
+  for (std::size_t f = 1; f < run.frames.size(); ++f) next += run.frames[f].seconds, step += run.frames[f].stepSeconds;
   run.nextFrames_s = run.frames.size() > 1 ? next / double(run.frames.size() - 1) : 0.0;
+  run.nextStep_s = run.frames.size() > 1 ? step / double(run.frames.size() - 1) : 0.0;
   run.total_s = run.preprocess_s + run.firstFrame_s + next;
 }
 
@@ -198,6 +200,7 @@ nlohmann::json timingJson(const MethodTiming& m) {
   r["preprocess_s"] = m.preprocess_s;
   r["first_frame_s"] = m.firstFrame_s;
   r["next_frames_s"] = m.nextFrames_s;
+  r["next_frames_step_s"] = m.nextStep_s;
   r["total_s"] = m.total_s;
   r["gain"] = m.gain;
   r["identical_to_bf_sl1"] = m.identical;
@@ -230,6 +233,7 @@ nlohmann::json BenchResult::toJson() const {
   j["trl_voxel_frames"] = voxelFrames;
   j["read_bandwidth_GBps"] = readBandwidth_GBps;
   j["oracle"] = {{"first_frame_s", oracle.firstFrame_s}, {"next_frames_s", oracle.nextFrames_s},
+                 {"next_frames_step_s", oracle.nextStep_s},
                  {"total_s", oracle.total_s}, {"changed_share", oracle.changedShare}};
   for (const auto& m : methods) {
     nlohmann::json r = timingJson(m);
@@ -254,7 +258,7 @@ std::string BenchResult::table() const {
                 study.c_str(), width, height, frames, threads, sampleKernelTarget(), trl_s,
                 trl_s > 0 ? voxelFrames / trl_s * 1e-9 : 0.0, readBandwidth_GBps);
   s << line;
-  s << "Method    PP (s)  First fr. (s)  next fr. (s)  gain   skipped rays  samples      ns/sample  = BF-SL1  recast  "
+  s << "Method    PP (s)  First fr. (s)  next fr. (s)  step (s)  gain   skipped rays  samples      ns/sample  = BF-SL1  recast  "
        "precision  x oracle\n";
   for (const auto& m : methods) {
     double cast = 0, all = 0, samples = 0;
@@ -264,17 +268,17 @@ std::string BenchResult::table() const {
       samples += double(f.samples);
     }
     std::snprintf(line, sizeof line,
-                  "%-8s  %6.3f  %13.4f  %12.4f  %5.3f  %11.1f%%  %11.0f  %9.2f  %-6s  %5.1f%%  %8.1f%%  %8.2f\n",
-                  toString(m.method).c_str(), m.preprocess_s, m.firstFrame_s, m.nextFrames_s, m.gain,
+                  "%-8s  %6.3f  %13.4f  %12.4f  %8.4f  %5.3f  %11.1f%%  %11.0f  %9.2f  %-6s  %5.1f%%  %8.1f%%  %8.2f\n",
+                  toString(m.method).c_str(), m.preprocess_s, m.firstFrame_s, m.nextFrames_s, m.nextStep_s, m.gain,
                   all > 0 ? 100.0 * (1.0 - cast / all) : 0.0, samples, nsPerSampleThread(m, threads),
                   m.identical ? "yes" : "NO",
                   100.0 * m.recastShare, 100.0 * m.precision, m.vsOracle);
     s << line;
   }
   std::snprintf(line, sizeof line,
-                "oracle    (exactly the changed rays, BF-SL2 intervals): first %.4f s, next %.4f s, total %.3f s; "
-                "%.1f%% of the pixels change per frame\n",
-                oracle.firstFrame_s, oracle.nextFrames_s, oracle.total_s, 100.0 * oracle.changedShare);
+                "oracle    (exactly the changed rays, BF-SL2 intervals): first %.4f s, next %.4f s (step %.4f s), total "
+                "%.3f s; %.1f%% of the pixels change per frame\n",
+                oracle.firstFrame_s, oracle.nextFrames_s, oracle.nextStep_s, oracle.total_s, 100.0 * oracle.changedShare);
   s << line;
   return s.str();
 }

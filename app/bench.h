@@ -18,6 +18,7 @@ struct MethodTiming {
   double preprocess_s = 0;   // the TRL build plus the method's own pre-processing
   double firstFrame_s = 0;
   double nextFrames_s = 0;   // mean over the frames after the first
+  double nextStep_s = 0;     // of nextFrames_s: the data's step to the frame (FrameStats::stepSeconds)
   double total_s = 0;
   double gain = 0;           // total relative to BF-SL1's total
   bool identical = false;    // every frame equals BF-SL1's, bit for bit
@@ -46,6 +47,7 @@ struct BenchOptions {
 // BF-SL1 pixel changed, each over its BF-SL2 interval (no pre-processing counted).
 struct OracleTiming {
   double firstFrame_s = 0, nextFrames_s = 0, total_s = 0;
+  double nextStep_s = 0;    // of nextFrames_s: decoding the frame
   double changedShare = 0;  // changed pixels over all pixels, frames after the first
 };
 

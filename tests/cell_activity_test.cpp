@@ -69,6 +69,39 @@ TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
   }
 }
 
+// A lazy seek leaves the states of the cells whose change fell due; nextOf answers as an eager
+// seek's state does, through lazy steps forward, eager steps after lazy ones, and seeks back.
+TEST(CellActivity, LazySeeksAnswerLikeEagerOnes) {
+  for (unsigned seed = 1; seed <= 80; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    Trl trl = Trl::build(scene.sequence, scene.tf);
+    const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
+    CellActivity lazy = CellActivity::build(trl, cl), eager = lazy;
+    const int nf = trl.frames();
+    if (nf < 2) continue;
+    const std::size_t nc = lazy.cells.count();
+    unsigned state = seed * 2654435761u;
+    int t = 0;
+    for (int step = 0; step < 3 * nf; ++step) {
+      state = state * 1103515245u + 12345u;
+      const unsigned r = (state >> 16) % 8;
+      // Mostly one frame on (every due cell then has next == t), sometimes more, sometimes back.
+      t = r < 5 ? std::min(t + 1, nf - 1) : r == 5 ? std::min(t + 2, nf - 1) : r == 6 ? int((state >> 8) % unsigned(nf)) : t;
+      const bool isLazy = (state >> 24) % 3 != 0;
+      lazy.seek(t, isLazy);
+      eager.seek(t);
+      for (std::size_t c = 0; c < nc; ++c) {
+        const bool events = (eager.hasEvents[c >> 6] >> (c & 63)) & 1u;
+        if (!eager.everActive(c) && !events) continue;
+        ASSERT_EQ(lazy.nextOf(c, lazy.state[c]), int(eager.state[c].next)) << "seed " << seed << " cell " << c << " frame " << t;
+        ASSERT_EQ(lazy.nextRelevantChange(c, t), int(eager.state[c].next)) << "seed " << seed << " cell " << c;
+        ASSERT_EQ(lazy.live(c), eager.live(c)) << "seed " << seed << " cell " << c << " frame " << t;
+        if (!isLazy) ASSERT_EQ(lazy.state[c].next, eager.state[c].next) << "seed " << seed << " cell " << c;
+      }
+    }
+  }
+}
+
 // A voxel that stays "empty" still changes the samples it shares with a selected neighbour: the
 // change is relevant on the cell, not on the voxel.
 TEST(CellActivity, EmptyVoxelChangeNextToASelectedOneIsRelevant) {

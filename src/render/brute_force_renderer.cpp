@@ -104,6 +104,7 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
     if (!seq.isStatic() || !read) seq.frameInto(seq.isStatic() ? 0 : frame, frameBuffers_[i]);  // a static frame once
   }
   if (leapFrameBricks_) buildFrameBricks(frame);
+  const double step = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (int i = 0; i < n; ++i) {
     scene.modality[i].volume = VolumeView::of(frameBuffers_[std::size_t(i)]);
     scene.modality[i].classifier = &modalities_[std::size_t(i)].classifier;
@@ -155,6 +156,7 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
   });
   stats = tiles.sum();
   stats.frame = frame;
+  stats.stepSeconds = step;
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return image;
 }

@@ -118,7 +118,7 @@ int visitSamples(const SceneSampler& scene, const SceneRay& ray, const RayInterv
       if (cell < 0) continue;
       const CellActivity::State cs = ms.activity->state[std::size_t(cell)];  // cursor at `frame`
       v.active |= ModalityMask(1u << m);
-      v.next = std::min(v.next, int(cs.next));
+      v.next = std::min(v.next, ms.activity->nextOf(std::size_t(cell), cs));
       if (CellActivity::activeFrom(cs, frame + 1)) v.later |= ModalityMask(1u << m);
       v.slot[m] = b[m].count;
       b[m].k[b[m].count++] = k;

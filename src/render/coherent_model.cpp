@@ -46,7 +46,7 @@ void CoherentModel::prepare(bool withBricks, ActivityCache* cache) {
 void CoherentModel::seek(int t) {
   for (auto& m : modalities) {
     if (m.trl->frames() > 1) m.trl->seek(t);
-    if (frames > 1) m.activity->seek(t);
+    if (frames > 1) m.activity->seek(t, true);  // lazily: the rays visit few of the cells that change
   }
 }
 

@@ -110,10 +110,12 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
   for (int t = first; t <= last; ++t) {
     const auto start = std::chrono::steady_clock::now();
     model_.seek(t);
+    const double step = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const bool plain = plainCasts.at(t, last, tbuf.next);
     castDueRays(t, plain, tbuf, image, tiles);
     FrameStats stats = tiles.sum();
     stats.frame = t;
+    stats.stepSeconds = step;
     plainCasts.cast(plain, stats.raysCast);
     stats.tbufferBytes = std::int64_t(tbuf.bytes());
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

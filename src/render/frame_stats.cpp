@@ -5,6 +5,7 @@ namespace tvcast {
 nlohmann::json toJson(const FrameStats& f) {
   nlohmann::json j = {{"frame", f.frame},
           {"seconds", f.seconds},
+          {"step_s", f.stepSeconds},
           {"rays_cast", f.raysCast},
           {"rays_missed", f.raysMissed},
           {"rays_unchanged", f.raysUnchanged},

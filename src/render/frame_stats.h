@@ -7,6 +7,10 @@ namespace tvcast {
 struct FrameStats {
   int frame = 0;
   double seconds = 0.0;
+  // Of `seconds`: bringing the data to this frame before any ray is cast (the coherent methods:
+  // the TRL's cursors and the cell activity; brute force: decoding the frame and its bricks). Out
+  // of core 0: there the blocks step as they are rendered.
+  double stepSeconds = 0.0;
   std::int64_t raysCast = 0;       // rays cast at this frame
   std::int64_t raysMissed = 0;     // rays skipped: outside the volume, or an empty sampling interval
   std::int64_t raysUnchanged = 0;  // rays skipped: predicted unchanged since their last cast

@@ -69,7 +69,7 @@ int visitSpanSamples(const SceneSampler& scene, const SceneRay& ray, const RayIn
       v.active |= ModalityMask(1u << m);
       v.slot[m] = b[m].count;
       b[m].k[b[m].count++] = k;
-      if (ms.activity->state[std::size_t(cell)].next <= last)
+      if (ms.activity->nextOf(std::size_t(cell), ms.activity->state[std::size_t(cell)]) <= last)
         ms.activity->relevantChangesIn(std::size_t(cell), a, last, events);
     }
     if (!v.active) {
@@ -163,6 +163,7 @@ void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
   for (int a = first; a <= last; ++a) {
     const auto start = std::chrono::steady_clock::now();
     model_.seek(a);
+    const double step = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const SceneSampler scene = model_.sampler(false);
     beginCasts(std::size_t(w) * std::size_t(h));
     Image image(w, h);
@@ -185,6 +186,7 @@ void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
     });
     FrameStats fs = tiles.sum();
     fs.frame = a;
+    fs.stepSeconds = step;
     fs.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     sink(a, image, fs);
   }
@@ -209,6 +211,7 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
     FrameStats fs;
     fs.frame = a;
     model_.seek(a);
+    fs.stepSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const SceneSampler scene = model_.sampler(true);
     beginCasts(std::size_t(w) * std::size_t(h));
     queue.swap(pending[std::size_t(a - first)]);

@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <new>
 #include <stdexcept>
 
 #include "core/ascending_indices.h"
@@ -147,26 +151,37 @@ class ActivityBuilder {
   // (chunkEvents_[chunk * nf + tau], ascending); their last active frames follow.
   void collectRelevantChanges() {
     chunkEvents_.resize(std::size_t(chunks_) * std::size_t(nf_));
-    std::vector<std::uint8_t> voxelChanged(d_.count(), 0);
+    // One byte per voxel, set by the walk for the voxels that change. calloc'ed: its pages are
+    // zero until written, so only those that hold changes are ever faulted in and zeroed (a dense
+    // 512^3 mask filled with zeros cost more than the rest of the build), and the marks are
+    // cleared row by row within the changed box, rows without marks left as they are.
+    const std::unique_ptr<std::uint8_t, decltype(&std::free)> mask(
+        static_cast<std::uint8_t*>(std::calloc(d_.count(), 1)), &std::free);
+    if (!mask) throw std::bad_alloc();
+    std::uint8_t* voxelChanged = mask.get();
     for (int tau = 1; tau < nf_; ++tau) {
       std::pair<glm::ivec3, glm::ivec3> box;  // of the changed voxels
-      const auto changed = trl_.seekMarking(tau, voxelChanged.data(), &box);  // lowest and highest changed voxel
-      if (!changed) continue;
+      if (!trl_.seekMarking(tau, voxelChanged, &box)) continue;
       // The cells with a changed corner (or stencil voxel) lie next to the changed voxels' box,
       // within the cells that can be active at all.
       const glm::ivec3 blo = glm::max(box.first - 1 - r_, clo_), bhi = glm::min(box.second + r_, chi_);
-      if (glm::any(glm::greaterThan(blo, bhi))) {
-        std::fill(voxelChanged.begin() + std::ptrdiff_t(changed->first),
-                  voxelChanged.begin() + std::ptrdiff_t(changed->second) + 1, std::uint8_t(0));
-        continue;
-      }
-      forPlaneChunks(blo.z, bhi.z, [&](int chunk, int k0, int k1) {
-        chunkChanges(voxelChanged.data(), tau, k0, k1, blo, bhi,
-                     chunkEvents_[std::size_t(chunk) * std::size_t(nf_) + std::size_t(tau)]);
-      });
-      std::fill(voxelChanged.begin() + std::ptrdiff_t(changed->first),
-                voxelChanged.begin() + std::ptrdiff_t(changed->second) + 1, std::uint8_t(0));
+      if (!glm::any(glm::greaterThan(blo, bhi)))
+        forPlaneChunks(blo.z, bhi.z, [&](int chunk, int k0, int k1) {
+          chunkChanges(voxelChanged, tau, k0, k1, blo, bhi,
+                       chunkEvents_[std::size_t(chunk) * std::size_t(nf_) + std::size_t(tau)]);
+        });
+      clearMarks(voxelChanged, box);
     }
+  }
+
+  // Zeroes the marks of the voxels in `box` (inclusive index-space box holding every mark).
+  void clearMarks(std::uint8_t* voxelChanged, const std::pair<glm::ivec3, glm::ivec3>& box) const {
+    const std::size_t n = std::size_t(box.second.x - box.first.x + 1);
+    for (int z = box.first.z; z <= box.second.z; ++z)
+      for (int y = box.first.y; y <= box.second.y; ++y) {
+        std::uint8_t* row = voxelChanged + d_.linear(box.first.x, y, z);
+        if (std::memchr(row, 1, n)) std::memset(row, 0, n);
+      }
   }
 
   // The relevant changes at frame tau of the cells of planes k0..k1 within blo..bhi.
@@ -377,22 +392,31 @@ std::size_t CellActivity::rank(std::size_t cell) const {
   return rankOf(hasEvents, rankBase, cell);
 }
 
-void CellActivity::seek(int t) {
-  if (t == cursor) return;
+void CellActivity::seek(int t, bool lazy) {
+  if (t == cursor && (lazy || !stale)) return;
+  // The live bits (at t == cursor, an eager seek after lazy ones, they hold).
   if (t > cursor && cursor >= 0) {  // forward: the cells last active before t die
     for (std::uint32_t i = byLastActiveStart[std::size_t(cursor)]; i < byLastActiveStart[std::size_t(t)]; ++i) {
       const std::uint32_t c = byLastActive[i];
       liveBits[c >> 6] &= ~(std::uint64_t(1) << (c & 63));
     }
-  } else {
+  } else if (t != cursor) {
     liveBits = everActiveBits;
     for (std::uint32_t i = 0; i < byLastActiveStart[std::size_t(t)]; ++i) {
       const std::uint32_t c = byLastActive[i];
       liveBits[c >> 6] &= ~(std::uint64_t(1) << (c & 63));
     }
   }
-  const bool forward = t > cursor && cursor >= 0 && wordNext.size() == hasEvents.size();
+  const bool forward = t >= cursor && cursor >= 0 && wordNext.size() == hasEvents.size();
   cursor = t;
+  // Lazily the states stay: every cell's `next` is its first change after the old cursor, so a
+  // stale one is <= t, and wordNext stays the minimum of its word's (an eager seek after lazy
+  // ones still finds every cell whose `next` is due).
+  if (forward && lazy) {
+    stale = true;
+    return;
+  }
+  stale = false;
   // Forward, only the cells whose next change is due by t move on (per 64-cell word, the first
   // next change); otherwise every cell with events finds its next change again. Words in fixed
   // chunks, on the threads (each word is its own).
@@ -423,9 +447,11 @@ void CellActivity::seek(int t) {
   });
 }
 
+int CellActivity::staleNext(std::size_t cell) const { return nextRelevantChange(cell, cursor); }
+
 int CellActivity::nextRelevantChange(std::size_t cell, int t) const {
   if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return frames;
-  if (t == cursor) return state[cell].next;
+  if (t == cursor && int(state[cell].next) > t) return state[cell].next;
   const std::size_t r = rank(cell);
   const auto* b = eventFrame.data() + eventStart[r];
   const auto* e = eventFrame.data() + eventStart[r + 1];

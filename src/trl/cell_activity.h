@@ -20,12 +20,15 @@ namespace tvcast {
 // sample in the cell contributes the same as before.
 //
 // Like the TRL, the grid has a cursor frame: `state[cell].next` is the cell's first relevant
-// change after it, so the per-sample queries of the casters are one load.
+// change after it, so the per-sample queries of the casters are one load (nextOf). A lazy seek
+// leaves the `next` of the cells whose change fell due as it was; nextOf then finds it again.
 struct CellActivity {
   static constexpr std::uint16_t kNever = 0xFFFF;
 
   struct State {
-    std::uint16_t next;        // first relevant change after the cursor frame; `frames` if none
+    // First relevant change after the cursor frame, `frames` if none; or, after a lazy seek, a
+    // frame <= cursor (stale: read it through nextOf).
+    std::uint16_t next;
     std::uint16_t lastActive;  // last frame the cell is active; kNever: never
   };
 
@@ -33,6 +36,7 @@ struct CellActivity {
   int frames = 0;
   int cursor = 0;
   int threads = 0;  // seek's (build's; 0: all cores)
+  bool stale = false;  // a lazy seek since the last eager one: some `next` may be stale
   // Per cell; set for the cells that can be active at all (a box), read only for cells ever
   // active or with events (everActiveBits, hasEvents): the rest of it is never touched.
   UninitializedVector<State> state;
@@ -54,8 +58,13 @@ struct CellActivity {
   // 4 x 4 x 4 around a cell is a change of the cell (docs/exactness.md §7); 0: its 8 corners.
   static CellActivity build(Trl& trl, const Classifier& classifier, const CellGrid* region = nullptr, int frames = 0,
                             int threads = 0, int stencil = 0);
-  // Moves the cursor to frame t (any direction), on the threads given to build().
-  void seek(int t);
+  // Moves the cursor to frame t (any direction), on the threads given to build(). Lazily (only
+  // forward; backward seeks are eager), the cells' `next` is left as it was: a step then costs
+  // the cells that die only, and a query of a cell whose change fell due costs a search of its
+  // changes. The casters' rays visit far fewer cells per frame than change (in-core rendering).
+  void seek(int t, bool lazy = false);
+  // The cell's first relevant change after the cursor frame; s = state[cell].
+  int nextOf(std::size_t cell, State s) const { return int(s.next) > cursor ? int(s.next) : staleNext(cell); }
 
   bool everActive(std::size_t cell) const { return (everActiveBits[cell >> 6] >> (cell & 63)) & 1u; }
   // Active at some frame >= the cursor frame (activeFrom(cell, cursor), from a bit: the casters'
@@ -71,6 +80,9 @@ struct CellActivity {
   std::size_t bytes() const;
   // Rank of a cell among those with events (valid when its bit is set).
   std::size_t rank(std::size_t cell) const;
+
+ private:
+  int staleNext(std::size_t cell) const;
 };
 
 }  // namespace tvcast
