@@ -380,7 +380,8 @@ def large_in_core_section(out):
     pre-processing, its frames against BF-SL1's, and `tvcast render`'s peak RSS."""
     log("In core, 512^3")
     study = os.path.join(ROOT, "bench", "studies", "movingball-512-10f.json")
-    b = bench(study, out, "movingball-512-10f")
+    rounds = 3
+    b = bench(study, out, "movingball-512-10f", repeat=rounds)
     trl, vf = b["trl_s"], b["trl_voxel_frames"]
     frames_bf = None
     rows = []
@@ -388,8 +389,12 @@ def large_in_core_section(out):
         fr = m["total_s"] - m["preprocess_s"]
         frames_bf = frames_bf if frames_bf is not None else fr
         rows.append([m["method"], "%.3f" % (m["preprocess_s"] - trl), "%.3f" % fr, "%.2f" % (fr / frames_bf),
+                     "%.4f" % m["next_frames_s"], "%.4f" % m["next_frames_step_s"],
                      "%.3f" % m["total_s"], "%.3f" % m["gain"], "%.2f" % m["ns_per_sample_thread"],
                      "yes" if m["identical_to_bf_sl1"] else "NO"])
+    o = b["oracle"]
+    rows.append(["oracle", "—", "%.3f" % o["total_s"], "%.2f" % (o["total_s"] / frames_bf), "%.4f" % o["next_frames_s"],
+                 "%.4f" % o["next_frames_step_s"], "—", "—", "—", "—"])
     rss = []
     frame_bytes = 512 ** 3  # one 8-bit frame
     for method in ("bf-sl1", "coh-sl3"):
@@ -400,10 +405,14 @@ def large_in_core_section(out):
             "`tvcast bench bench/studies/movingball-512-10f.json` (sources in memory). The TRL build, which every method "
             "pays, took %.3f s: %.2f G voxel-frames per second on %d threads; the machine reads memory at %.1f GB/s "
             "(measured in the same run, the limit of a pass that streams the frames: %.1f GB of 8-bit frames here). "
-            "Own PP: the method's pre-processing beyond the TRL." % (trl, vf / trl * 1e-9 if trl > 0 else 0, b["threads"],
-                                                                    b["read_bandwidth_GBps"], vf * 1e-9), "",
-            md_table(["method", "own PP (s)", "frames (s)", "frames / BF-SL1's", "total (s)", "gain", "ns/sample/thread",
-                      "= BF-SL1"], rows), "",
+            "Own PP: the method's pre-processing beyond the TRL. %d rounds of every method in turn, each method's "
+            "best round (`--repeat %d`). Step: the part of a next frame spent bringing the data to it before any ray "
+            "is cast (the coherent methods' TRL cursors and cell activity; brute force and the oracle decode the "
+            "frame); it follows the data's changes, not the image. The oracle casts exactly the changed rays, "
+            "without pre-processing." % (trl, vf / trl * 1e-9 if trl > 0 else 0, b["threads"],
+                                       b["read_bandwidth_GBps"], vf * 1e-9, rounds, rounds), "",
+            md_table(["method", "own PP (s)", "frames (s)", "frames / BF-SL1's", "next fr. (s)", "of it step (s)",
+                      "total (s)", "gain", "ns/sample/thread", "= BF-SL1"], rows), "",
             "Peak resident memory of `tvcast render` on this study (frames of %.0f MiB each):" % (frame_bytes / 2**20), "",
             md_table(["method", "peak RSS"], rss), ""]
 

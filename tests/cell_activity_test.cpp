@@ -129,6 +129,26 @@ TEST(CellActivity, EmptyVoxelChangeNextToASelectedOneIsRelevant) {
   EXPECT_EQ(act2.nextRelevantChange(0, 0), 1);
 }
 
+// More than 256 frames: a cell that changes at every frame has more changes than a byte counts.
+TEST(CellActivity, ACellChangingAtEveryOneOf300FramesKeepsEveryChange) {
+  std::vector<Volume> frames;
+  for (int t = 0; t < 300; ++t) {
+    Volume v(Dims{2, 1, 1}, VoxelType::UInt8);
+    v.set(0, t % 2 ? 150 : 200);
+    v.set(1, 180);
+    frames.push_back(v);
+  }
+  TransferFunction tf;
+  tf.opacity = {{0, 0.5}, {255, 0.5}};
+  Trl trl = Trl::build(Sequence::fromFrames("s", frames), tf);
+  CellActivity act = CellActivity::build(trl, Classifier(tf, 1.0, {0, 255}, 256));
+  for (int t = 0; t < 300; ++t) {
+    ASSERT_EQ(act.nextRelevantChange(0, t), t + 1 < 300 ? t + 1 : 300) << "frame " << t;
+    act.seek(t);
+    ASSERT_EQ(int(act.state[0].next), t + 1 < 300 ? t + 1 : 300) << "frame " << t;
+  }
+}
+
 TEST(CellActivity, ChangesAmongNonSelectedValuesAreIrrelevant) {
   std::vector<Volume> frames;
   for (double x : {30.0, 40.0, 200.0}) {

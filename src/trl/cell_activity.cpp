@@ -259,16 +259,23 @@ class ActivityBuilder {
   }
 
   // The changes by cell, frames ascending: per chunk its cells' change counts, then each chunk's
-  // first change (prefix sums), then per chunk its list starts and, frame by frame, lists.
+  // first change (prefix sums), then per chunk its list starts and, frame by frame, lists. A
+  // cell changes at most once per frame after the first: with at most 256 frames its count is a
+  // byte.
   void groupChangesByCell() {
-    std::vector<std::vector<std::uint16_t>> counts(static_cast<std::size_t>(chunks_));  // per chunk, per cell
+    if (nf_ <= 256) groupChangesByCellCounting<std::uint8_t>();
+    else groupChangesByCellCounting<std::uint16_t>();
+  }
+  template <class Count>
+  void groupChangesByCellCounting() {
+    std::vector<std::vector<Count>> counts(static_cast<std::size_t>(chunks_));  // per chunk, per cell
     std::vector<std::uint32_t> chunkEvent(std::size_t(chunks_) + 1, 0);  // per chunk its changes, then their prefix
     a_.hasEvents.assign((nc_ + 63) / 64, 0);
     forEachIndex(chunks_, threads_, [&](int c) {
       // Plain variables: clang 14 (the fuzz build) cannot capture structured bindings.
       const auto range = chunkCells(c);
       const auto first = range.first, end = range.second;
-      std::vector<std::uint16_t>& n = counts[std::size_t(c)];
+      std::vector<Count>& n = counts[std::size_t(c)];
       n.assign(end - first, 0);
       for (int tau = 1; tau < nf_; ++tau)
         chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach([&](std::uint32_t cell) { ++n[cell - first]; });
@@ -289,7 +296,7 @@ class ActivityBuilder {
     a_.eventFrame.resize(chunkEvent.back());
     forEachIndex(chunks_, threads_, [&](int c) {
       const std::size_t first = chunkCells(c).first;
-      const std::vector<std::uint16_t>& n = counts[std::size_t(c)];
+      const std::vector<Count>& n = counts[std::size_t(c)];
       std::size_t r = a_.rank(first);
       std::uint32_t e = chunkEvent[std::size_t(c)];
       for (std::size_t i = 0; i < n.size(); ++i) {
@@ -301,7 +308,7 @@ class ActivityBuilder {
     // A cell's next change goes n changes before the start of the next cell with changes.
     forEachIndex(chunks_, threads_, [&](int c) {
       const std::size_t first = chunkCells(c).first;
-      std::vector<std::uint16_t>& n = counts[std::size_t(c)];  // per cell of the chunk: its changes not yet placed
+      std::vector<Count>& n = counts[std::size_t(c)];  // per cell of the chunk: its changes not yet placed
       for (int tau = 1; tau < nf_; ++tau)
         chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach([&](std::uint32_t cell) {
           a_.eventFrame[a_.eventStart[a_.rank(cell) + 1] - n[cell - first]--] = std::uint16_t(tau);

@@ -43,7 +43,7 @@ struct CellActivity {
   std::vector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame
   std::vector<std::uint64_t> liveBits;        // bit per cell: active at some frame >= cursor
   std::vector<std::uint32_t> byLastActiveStart;  // cells whose last active frame is f: [start[f], start[f+1])
-  std::vector<std::uint32_t> byLastActive;
+  UninitializedVector<std::uint32_t> byLastActive;
   std::vector<std::uint64_t> hasEvents;   // bit per cell: it has a relevant change
   std::vector<std::uint32_t> rankBase;    // set bits of hasEvents before word w
   UninitializedVector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
