@@ -17,6 +17,11 @@ namespace tvcast {
 namespace {
 
 constexpr int kBatch = kBatchSamples;
+// Plain casts (brute force, and the coherent methods' casts without prediction) have no
+// per-sample bookkeeping: a full batch per kernel call amortizes the call better, while the
+// predicting casts, whose rays often stop or resume within a few samples, keep the smaller batch
+// (either is faster where it is used: tvcast bench studies/fireball.json).
+constexpr int kPlainBatch = SampleBatch::kCapacity;
 
 template <class T0>
 RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
@@ -28,8 +33,8 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
   SampleBatch b[kSlots<T0>];
   for (int m = 0; m < n; ++m) b[m].withCells = scene.modality[m].region || scene.modality[m].shader;  // their cells
   while (const auto iv = intervals.next()) {
-    for (int k0 = iv->samples.k0; k0 <= iv->samples.k1; k0 += kBatch) {
-      const int count = std::min(kBatch, iv->samples.k1 - k0 + 1);
+    for (int k0 = iv->samples.k0; k0 <= iv->samples.k1; k0 += kPlainBatch) {
+      const int count = std::min(kPlainBatch, iv->samples.k1 - k0 + 1);
       for (int m = 0; m < n; ++m) {
         if (!((iv->modalities >> m) & 1u)) continue;
         for (int i = 0; i < count; ++i) b[m].k[i] = k0 + i;

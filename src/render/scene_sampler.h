@@ -103,7 +103,8 @@ inline void mipTakeClassified(Rgba& acc, int m, float value, const Classifier& c
   if (classifier.classify(value).a > 0.0f) mipTake(acc, m, value);
 }
 
-// The casters value and classify a ray's samples kBatchSamples at a time (fillBatch), then
+// The casters value and classify a ray's samples a batch at a time (fillBatch: kBatchSamples
+// when they predict, SampleBatch::kCapacity in plain casts), then
 // composite them one by one in ray order; past early termination a batch's samples are neither
 // composited nor counted, so colours and counts are those of a cast sample by sample.
 inline constexpr int kBatchSamples = 16;
