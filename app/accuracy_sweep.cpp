@@ -7,6 +7,7 @@
 
 #include "bench.h"
 #include "core/parallel.h"
+#include "core/seconds_since.h"
 #include "output/animation.h"
 #include "output/image_error.h"
 #include "output/image_io.h"
@@ -17,7 +18,6 @@ namespace tvcast {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 struct Setting {
   std::string knob, value;
@@ -72,7 +72,7 @@ std::vector<RgbImage> renderReference(const LoadedStudy& memory, const Camera& c
                  },
                  pp);
   out["reference"] = {{"method", "bf-sl1 on the raw frames"}, {"step_mm", rs.step_mm}, {"max_opacity", 1.0},
-                      {"interpolation", "trilinear"}, {"seconds", since(t0)}};
+                      {"interpolation", "trilinear"}, {"seconds", secondsSince(t0)}};
   return reference;
 }
 
@@ -131,7 +131,7 @@ void sweepPoint(const LoadedStudy& memory, const Setting& set, const std::vector
   const Study& study = memory.study;
   const auto t0 = Clock::now();
   const Scene scene = memory.makeScene(set.epsilon);
-  const double trl_s = since(t0);
+  const double trl_s = secondsSince(t0);
   const Camera cam = fitCamera(study.camera, lo, hi, std::max(1, study.width / set.downscale),
                                std::max(1, study.height / set.downscale));
   const std::vector<ViewSegment> segments = viewSegments(memory, cam, 0, memory.frames() - 1);

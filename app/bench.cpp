@@ -10,6 +10,7 @@
 
 #include "core/large_allocator.h"
 #include "core/parallel.h"
+#include "core/seconds_since.h"
 #include "output/animation.h"
 #include "output/view_segments.h"
 #include "render/brute_force_renderer.h"
@@ -20,7 +21,6 @@ namespace tvcast {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 }  // namespace
 
@@ -127,9 +127,13 @@ OracleTiming timeOracle(const BenchScene& b, const Reference& ref) {
     // A new view or transfer function changes every pixel: the segment's first frame is cast in full.
     const bool full = f == b.segments[segment].first;
     oracle->renderFrame(f, st, full ? nullptr : &ref.changed[std::size_t(f)]);
-    const double s = since(t);
-    if (f == 0) out.firstFrame_s = s;
-    else out.nextFrames_s += s, out.nextStep_s += st.stepSeconds;
+    const double s = secondsSince(t);
+    if (f == 0) {
+      out.firstFrame_s = s;
+    } else {
+      out.nextFrames_s += s;
+      out.nextStep_s += st.stepSeconds;
+    }
     if (f > 0)
       for (auto c : ref.changed[std::size_t(f)]) changedPixels += c;
   }
@@ -155,7 +159,7 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
   static_cast<BenchHead&>(out) = BenchHead::of(memory);
   const auto t0 = Clock::now();
   const Scene data = memory.makeScene();
-  out.trl_s = since(t0);
+  out.trl_s = secondsSince(t0);
   for (const auto& s : memory.sequences) out.voxelFrames += double(s.dims().count()) * s.frameCount();
   out.readBandwidth_GBps = measureReadBandwidth(study.render.threads);
   const std::vector<ViewSegment> segments = viewSegments(memory, camera, 0, out.frames - 1);
@@ -188,7 +192,10 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
 void summarizeTiming(MethodTiming& run) {
   run.firstFrame_s = run.frames.empty() ? 0.0 : run.frames.front().seconds;
   double next = 0, step = 0;
-  for (std::size_t f = 1; f < run.frames.size(); ++f) next += run.frames[f].seconds, step += run.frames[f].stepSeconds;
+  for (std::size_t f = 1; f < run.frames.size(); ++f) {
+    next += run.frames[f].seconds;
+    step += run.frames[f].stepSeconds;
+  }
   run.nextFrames_s = run.frames.size() > 1 ? next / double(run.frames.size() - 1) : 0.0;
   run.nextStep_s = run.frames.size() > 1 ? step / double(run.frames.size() - 1) : 0.0;
   run.total_s = run.preprocess_s + run.firstFrame_s + next;
@@ -297,7 +304,7 @@ double measureReadBandwidth(int threads) {
       for (std::size_t i = 0; i < kChunk / 8; ++i) sum += p[i];
       sums[std::size_t(c)] = sum;
     });
-    const double s = since(t0);
+    const double s = secondsSince(t0);
     if (s > 0) best = std::max(best, double(kBytes) / s * 1e-9);
   }
   std::uint64_t total = 0;

@@ -7,6 +7,7 @@
 
 #include "core/memory.h"
 #include "core/parallel.h"
+#include "core/seconds_since.h"
 #include "output/animation.h"
 #include "study/ooc_study.h"
 
@@ -14,7 +15,6 @@ namespace tvcast {
 
 OutOfCoreBenchResult runOutOfCoreBench(const LoadedStudy& loaded, const BenchOptions& opt, std::size_t budgetOverride) {
   using Clock = std::chrono::steady_clock;
-  auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
   const Study& study = loaded.study;
   const OutOfCorePlan plan = planOutOfCore(loaded, budgetOverride);
   OutOfCoreBenchResult out;
@@ -24,7 +24,7 @@ OutOfCoreBenchResult runOutOfCoreBench(const LoadedStudy& loaded, const BenchOpt
   auto t0 = Clock::now();
   std::ostringstream log;
   auto store = openOrBuildStore(loaded, plan, &log);
-  out.store_s = since(t0);
+  out.store_s = secondsSince(t0);
   out.storeBuilt = log.str().find("building") != std::string::npos;
   std::fputs(log.str().c_str(), stderr);
   out.blocks = store->blockCount();
@@ -51,7 +51,7 @@ OutOfCoreBenchResult runOutOfCoreBench(const LoadedStudy& loaded, const BenchOpt
       t0 = Clock::now();
       auto renderer = makeOutOfCoreRenderer(loaded, store, camera, rs, plan.memoryBudget);
       renderer->preprocess();
-      run.preprocess_s = since(t0);
+      run.preprocess_s = secondsSince(t0);
       std::int64_t r = 0, b = 0, o = 0, u = 0;
       renderer->render(0, out.frames - 1, wallClockFrames([&](int, const Image& image, const FrameStats& stats) {
         run.frames.push_back(stats);

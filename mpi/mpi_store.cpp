@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/folder_lock.h"
+#include "core/seconds_since.h"
 #include "mpi_context.h"
 #include "mpi_render.h"
 #include "ooc/store_manifest.h"
@@ -81,7 +82,7 @@ bool buildStoreOnRanks(const LoadedStudy& d, const OutOfCorePlan& plan, int rank
           for (std::size_t r = 0; r < parts.size(); ++r)
             all.push_back(parsePart(nlohmann::json::parse(parts[r]), "rank " + std::to_string(r) + "'s part of the store",
                                     plan.options.spanFrames));
-          const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          const double seconds = secondsSince(start);
           const BlockStore store = BlockStore::commitBuild(plan.storeDir, tmp, all, plan.options,
                                                            storeFingerprint(d, plan.options), seconds);
           std::fprintf(stderr, "block store %s: %zu blocks, %llu KiB on disk, built in %.3f s\n", plan.storeDir.string().c_str(),
@@ -91,7 +92,7 @@ bool buildStoreOnRanks(const LoadedStudy& d, const OutOfCorePlan& plan, int rank
     }
     ok = !anyFailed(out.failed) && ok;
   }
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.seconds = secondsSince(start);
   return ok;
 }
 

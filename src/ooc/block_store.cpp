@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "core/memory.h"
+#include "core/seconds_since.h"
 #include "ooc/store_manifest.h"
 #include "trl/cell_grid.h"
 #include "trl/trl_codec.h"
@@ -480,7 +481,7 @@ BlockStore BlockStore::build(const fs::path& dir, const std::vector<StoreInput>&
   try {
     std::vector<std::vector<StoredModality>> parts{encodeSpans(tmp, inputs, options, [](int) { return true; })};
     return commitBuild(dir, tmp, parts, options, fingerprint,
-                       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+                       secondsSince(start));
   } catch (...) {
     abandonBuild(tmp);
     throw;

@@ -5,6 +5,7 @@
 #include <climits>
 #include <stdexcept>
 
+#include "core/seconds_since.h"
 #include "ooc/ooc_renderer.h"
 
 namespace tvcast {
@@ -65,7 +66,7 @@ void OutOfCoreRenderer::renderFrames(int first, int last, const FrameSink& sink)
     stats.blocksRead = cache_.reads() - reads0;
     stats.bytesRead = cache_.bytesRead() - bytes0;
     stats.residentBytes = std::int64_t(cache_.residentBytes());
-    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats.seconds = secondsSince(start);
     sink(t, image, stats);
   }
 }

@@ -7,6 +7,7 @@
 #include <climits>
 #include <cstring>
 
+#include "core/seconds_since.h"
 #include "ooc/ooc_renderer.h"
 
 namespace tvcast {
@@ -65,7 +66,7 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
       rays.finished[p] = rays.kAt[p] == INT_MAX;
     });
     for (const Unit& u : sp.units) simulUnit(u, sp, t0, t1, uses, rays, spanStats);
-    const double spanSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double spanSeconds = secondsSince(start);
     emitSimulFrames(sp, t0, t1, rays, spanStats, spanSeconds, reads0, bytes0, sink);
   }
 }

@@ -11,6 +11,7 @@
 #include "core/atomic_file.h"
 #include "core/json_object.h"
 #include "core/parallel.h"
+#include "core/seconds_since.h"
 #include "output/annotation.h"
 #include "output/image_io.h"
 #include "output/output_stage.h"
@@ -57,11 +58,11 @@ AnimationResult renderStudyFrames(const LoadedStudy& loaded, int first, int last
     std::ostringstream log;
     auto store = openOrBuildStore(loaded, plan, &log);
     std::fputs(log.str().c_str(), stderr);
-    result.storeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    result.storeSeconds = secondsSince(t0);
     t0 = std::chrono::steady_clock::now();
     auto renderer = makeOutOfCoreRenderer(loaded, store, camera, study.render, plan.memoryBudget);
     renderer->preprocess();
-    result.preprocessSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    result.preprocessSeconds = secondsSince(t0);
     renderer->render(first, last, wallClockFrames(counted, std::chrono::steady_clock::now()));
     result.peakResidentBytes = renderer->peakResidentBytes();
   } else {
@@ -70,7 +71,7 @@ AnimationResult renderStudyFrames(const LoadedStudy& loaded, int first, int last
     const int offset = share.ownTrl ? first : 0;
     const auto t0 = std::chrono::steady_clock::now();
     const Scene scene = share.ownTrl ? loaded.window(first, last).makeScene() : loaded.makeScene();
-    result.trlSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    result.trlSeconds = secondsSince(t0);
     result.preprocessSeconds = result.trlSeconds;
     std::vector<ViewSegment> segments = viewSegments(loaded, camera, first, last);
     for (auto& seg : segments) seg.first -= offset, seg.last -= offset;

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "core/parallel.h"
+#include "core/seconds_since.h"
 #include "render/caster.h"
 #include "render/tile_stats.h"
 
@@ -104,7 +105,7 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
     if (!seq.isStatic() || !read) seq.frameInto(seq.isStatic() ? 0 : frame, frameBuffers_[i]);  // a static frame once
   }
   if (leapFrameBricks_) buildFrameBricks(frame);
-  const double step = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double step = secondsSince(start);
   for (int i = 0; i < n; ++i) {
     scene.modality[i].volume = VolumeView::of(frameBuffers_[std::size_t(i)]);
     scene.modality[i].classifier = &modalities_[std::size_t(i)].classifier;
@@ -157,7 +158,7 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
   stats = tiles.sum();
   stats.frame = frame;
   stats.stepSeconds = step;
-  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats.seconds = secondsSince(start);
   return image;
 }
 

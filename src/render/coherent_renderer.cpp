@@ -1,5 +1,6 @@
 #include "render/coherent_renderer.h"
 
+#include "core/seconds_since.h"
 #include "render/tile_stats.h"
 
 #include <algorithm>
@@ -110,7 +111,7 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
   for (int t = first; t <= last; ++t) {
     const auto start = std::chrono::steady_clock::now();
     model_.seek(t);
-    const double step = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double step = secondsSince(start);
     const bool plain = plainCasts.at(t, last, tbuf.next);
     castDueRays(t, plain, tbuf, image, tiles);
     FrameStats stats = tiles.sum();
@@ -118,7 +119,7 @@ void CoherentRenderer::render(int first, int last, const FrameSink& sink) {
     stats.stepSeconds = step;
     plainCasts.cast(plain, stats.raysCast);
     stats.tbufferBytes = std::int64_t(tbuf.bytes());
-    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats.seconds = secondsSince(start);
     sink(t, image, stats);
   }
 }

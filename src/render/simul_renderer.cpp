@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <climits>
 
+#include "core/seconds_since.h"
 #include "render/caster.h"
 #include "render/compositing.h"
 #include "render/modality_visit.h"
@@ -163,7 +164,7 @@ void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
   for (int a = first; a <= last; ++a) {
     const auto start = std::chrono::steady_clock::now();
     model_.seek(a);
-    const double step = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double step = secondsSince(start);
     const SceneSampler scene = model_.sampler(false);
     beginCasts(std::size_t(w) * std::size_t(h));
     Image image(w, h);
@@ -187,7 +188,7 @@ void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
     FrameStats fs = tiles.sum();
     fs.frame = a;
     fs.stepSeconds = step;
-    fs.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fs.seconds = secondsSince(start);
     sink(a, image, fs);
   }
 }
@@ -211,7 +212,7 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
     FrameStats fs;
     fs.frame = a;
     model_.seek(a);
-    fs.stepSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fs.stepSeconds = secondsSince(start);
     const SceneSampler scene = model_.sampler(true);
     beginCasts(std::size_t(w) * std::size_t(h));
     queue.swap(pending[std::size_t(a - first)]);
@@ -247,7 +248,7 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
       fs.raysMissed = firstStats.raysMissed;
       fs.raysUnchanged = firstStats.raysCast - fs.raysCast;
     }
-    fs.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fs.seconds = secondsSince(start);
     sink(a, image, fs);
     // Incoherent data: when nearly every ray's span splits already at the next frame, the spans
     // would split at every frame; the frames after are then cast in full without prediction.

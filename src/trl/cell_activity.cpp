@@ -152,9 +152,9 @@ class ActivityBuilder {
   void collectRelevantChanges() {
     chunkEvents_.resize(std::size_t(chunks_) * std::size_t(nf_));
     // One byte per voxel, set by the walk for the voxels that change. calloc'ed: its pages are
-    // zero until written, so only those that hold changes are ever faulted in and zeroed (a dense
-    // 512^3 mask filled with zeros cost more than the rest of the build), and the marks are
-    // cleared row by row within the changed box, rows without marks left as they are.
+    // zero until written, so only those that hold changes are ever faulted in and zeroed (filling
+    // the whole grid with zeros would touch every page of it), and the marks are cleared row by
+    // row within the changed box, rows without marks left as they are.
     const std::unique_ptr<std::uint8_t, decltype(&std::free)> mask(
         static_cast<std::uint8_t*>(std::calloc(d_.count(), 1)), &std::free);
     if (!mask) throw std::bad_alloc();
@@ -416,9 +416,9 @@ void CellActivity::seek(int t, bool lazy) {
   }
   const bool forward = t >= cursor && cursor >= 0 && wordNext.size() == hasEvents.size();
   cursor = t;
-  // Lazily the states stay: every cell's `next` is its first change after the old cursor, so a
-  // stale one is <= t, and wordNext stays the minimum of its word's (an eager seek after lazy
-  // ones still finds every cell whose `next` is due).
+  // Lazily the states stay: every cell's `next` is its first change after the cursor of the last
+  // eager seek, so a stale one is <= t, and wordNext stays the minimum of its word's (an eager
+  // seek after lazy ones still finds every cell whose `next` is due).
   if (forward && lazy) {
     stale = true;
     return;
