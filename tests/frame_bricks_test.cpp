@@ -86,6 +86,14 @@ BrickGrid randomBricks(Draw& r, const Dims& voxels) {
   return g;
 }
 
+// A caster's leap at frame 0 from sample k in cell c: past the cube of inactive bricks around
+// c's brick (its empty radius, at least the brick itself), or -1 in an active brick.
+int leapAtFrame0(const BrickGrid& g, const IndexRay& ray, const CellPosition& c, int k) {
+  const std::size_t b = g.brickOf(c);
+  if (g.lastActive[b] >= 0) return -1;
+  return g.leap(ray, c, k, std::max<int>(g.emptyRadius[b], 1));
+}
+
 }  // namespace
 
 TEST(FrameBricks, EveryCellThatMayContributeLiesInAnActiveBrickInsideTheActiveBox) {
@@ -274,7 +282,7 @@ TEST(BrickGrid, ALeapPassesOnlySamplesInInactiveBricks) {
       ray.df = glm::vec3(ray.d);
       for (int k = 0; k < 400;) {
         const CellPosition c = locate(voxels, ray.position(k));
-        const int to = g.skipFrom(ray, c, k, 0);
+        const int to = leapAtFrame0(g, ray, c, k);
         if (to < 0) {
           ++k;
           continue;

@@ -9,6 +9,7 @@
 #include "render/renderer_factory.h"
 #include "render/sample_kernel.h"
 #include "render/scene_sampler.h"
+#include "trl/cell_grid.h"
 
 using namespace tvcast;
 
@@ -122,6 +123,49 @@ TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
     }
   }
   EXPECT_GT(visible, compared / 10);  // the samples are not all transparent
+}
+
+// The casters' cell batches: locate()'s cells of consecutive samples, their linear cells and the
+// cells' bits, on every target.
+TEST(SampleKernel, CellBatchesGiveTheScalarCellsAndTheirBitsOnEveryTarget) {
+  BestTargetAfter restore;
+  long set = 0, compared = 0;
+  for (const std::string& target : sampleKernelTargets()) {
+    useSampleKernelTarget(target);
+    std::mt19937 rng(23);
+    for (int scene = 0; scene < 300; ++scene) {
+      const RandomGrid g = randomGrid(rng);
+      const Dims cells = CellGrid::cellDims(g.dims);
+      std::vector<std::uint64_t> bits((cells.count() + 63) / 64);
+      const double share = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+      for (std::size_t c = 0; c < cells.count(); ++c)
+        if (std::uniform_real_distribution<double>(0.0, 1.0)(rng) < share) bits[c >> 6] |= std::uint64_t(1) << (c & 63);
+      for (int ray = 0; ray < 8; ++ray) {
+        const IndexRay r = randomRay(rng, g.dims);
+        const int k0 = std::uniform_int_distribution<int>(0, 40)(rng);
+        const int count = std::uniform_int_distribution<int>(1, CellBatch::kCapacity)(rng);
+        CellBatch b;
+        b.set = ~0u;
+        cellBatch(g.dims, bits.data(), r, k0, count, b);
+        for (int i = 0; i < count; ++i) {
+          const CellPosition cp = locate(g.dims, r.position(k0 + i));
+          const CellPosition got = b.position(i);
+          ASSERT_TRUE(got.i == cp.i && got.j == cp.j && got.k == cp.k && sameBits(got.wx, cp.wx) &&
+                      sameBits(got.wy, cp.wy) && sameBits(got.wz, cp.wz))
+              << target << " scene " << scene << " sample " << i;
+          const std::size_t cell = cellIndex(cells, cp);
+          ASSERT_EQ(b.cell[i], std::int32_t(cell)) << target << " scene " << scene << " sample " << i;
+          const bool bit = (bits[cell >> 6] >> (cell & 63)) & 1u;
+          ASSERT_EQ(bool((b.set >> i) & 1u), bit) << target << " scene " << scene << " sample " << i;
+          set += bit ? 1 : 0;
+          ++compared;
+        }
+        if (count < CellBatch::kCapacity) EXPECT_EQ(b.set >> count, 0u) << target << " scene " << scene;
+      }
+    }
+  }
+  EXPECT_GT(set, compared / 10);
+  EXPECT_LT(set, compared - compared / 10);
 }
 
 TEST(SampleKernel, AnUnknownTargetIsRefusedByName) {

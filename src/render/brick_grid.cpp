@@ -38,10 +38,36 @@ BrickGrid BrickGrid::build(const CellActivity& a, int threads) {
   return g;
 }
 
+namespace {
+
+// One row of a pass of the Chebyshev distance transform over a padded grid (a border of 255 on
+// every side): a brick takes the least of its distance and one more than that of a neighbour the
+// pass has visited. Those are the 3 x 4 bricks of the rows in `earlier` (a row before it in the
+// same plane, three in the plane before), then the brick before it in its own row, in the pass's
+// direction `dir`. The first part is the same for every brick of the row (it vectorizes); the
+// second is a scan. row[-1], row[n] and each earlier row's [-1], [n] are the border.
+void relaxRow(std::uint8_t* __restrict row, const std::uint8_t* const earlier[4], int n, int dir) {
+  const std::uint8_t *__restrict a = earlier[0], *__restrict b = earlier[1], *__restrict c = earlier[2],
+                     *__restrict d = earlier[3];
+  for (int i = 0; i < n; ++i) {
+    unsigned m = std::min(std::min(a[i - 1], a[i]), a[i + 1]);
+    m = std::min<unsigned>(m, std::min(std::min(b[i - 1], b[i]), b[i + 1]));
+    m = std::min<unsigned>(m, std::min(std::min(c[i - 1], c[i]), c[i + 1]));
+    m = std::min<unsigned>(m, std::min(std::min(d[i - 1], d[i]), d[i + 1]));
+    row[i] = std::uint8_t(std::min<unsigned>(row[i], std::min(m + 1, 255u)));
+  }
+  if (dir > 0)
+    for (int i = 0; i < n; ++i) row[i] = std::uint8_t(std::min(int(row[i]), int(row[i - 1]) + 1));
+  else
+    for (int i = n - 1; i >= 0; --i) row[i] = std::uint8_t(std::min(int(row[i]), int(row[i + 1]) + 1));
+}
+
+}  // namespace
+
 void BrickGrid::setRadii() {
   // Chebyshev distance transform: a forward and a backward pass over the 26-neighbourhood (each
   // looks at the 13 neighbours its order has visited), on a copy of the grid with a border of 255
-  // on every side, which stands for "no brick" and changes no distance.
+  // on every side, which stands for "no brick" and changes no distance. Row by row (relaxRow).
   const Dims& b = bricks;
   const Dims p{b.x + 2, b.y + 2, b.z + 2};
   std::vector<std::uint8_t> dist(p.count(), 255);
@@ -49,28 +75,19 @@ void BrickGrid::setRadii() {
     for (int j = 0; j < b.y; ++j)
       for (int i = 0; i < b.x; ++i)
         if (lastActive[b.linear(i, j, k)] >= 0) dist[p.linear(i + 1, j + 1, k + 1)] = 0;
-  std::ptrdiff_t before[13];  // offsets of the neighbours earlier in x-fastest order
-  int n = 0;
-  for (int dk = -1; dk <= 1; ++dk)
-    for (int dj = -1; dj <= 1; ++dj)
-      for (int di = -1; di <= 1; ++di)
-        if (dk * 9 + dj * 3 + di < 0)
-          before[n++] = (std::ptrdiff_t(dk) * p.y + dj) * p.x + di;
-  auto relax = [&](std::size_t at, int sign) {
-    int d = dist[at];
-    for (const std::ptrdiff_t o : before) d = std::min(d, int(dist[std::size_t(std::ptrdiff_t(at) + sign * o)]) + 1);
-    dist[at] = std::uint8_t(std::min(d, 255));
+  auto rowAt = [&](int j, int k) { return dist.data() + p.linear(1, j, k); };
+  auto pass = [&](int k, int j, int dir) {
+    const std::uint8_t* const earlier[4] = {rowAt(j - dir, k), rowAt(j - 1, k - dir), rowAt(j, k - dir),
+                                            rowAt(j + 1, k - dir)};
+    relaxRow(rowAt(j, k), earlier, b.x, dir);
   };
   for (int k = 1; k <= b.z; ++k)
-    for (int j = 1; j <= b.y; ++j)
-      for (int i = 1; i <= b.x; ++i) relax(p.linear(i, j, k), 1);
+    for (int j = 1; j <= b.y; ++j) pass(k, j, 1);
   for (int k = b.z; k >= 1; --k)
-    for (int j = b.y; j >= 1; --j)
-      for (int i = b.x; i >= 1; --i) relax(p.linear(i, j, k), -1);
+    for (int j = b.y; j >= 1; --j) pass(k, j, -1);
   emptyRadius.resize(b.count());
   for (int k = 0; k < b.z; ++k)
-    for (int j = 0; j < b.y; ++j)
-      for (int i = 0; i < b.x; ++i) emptyRadius[b.linear(i, j, k)] = dist[p.linear(i + 1, j + 1, k + 1)];
+    for (int j = 0; j < b.y; ++j) std::copy_n(rowAt(j + 1, k + 1), b.x, emptyRadius.data() + b.linear(0, j, k));
 }
 
 void BrickGrid::setNearRadii(int threads) {

@@ -40,12 +40,6 @@ struct BrickGrid {
   // The samples of r from the first to the last in a brick active at some frame >= `frame`
   // (empty: none); those left out lie in bricks inactive from `frame` on.
   SampleRange trim(const IndexRay& ray, SampleRange r, int frame) const;
-  // One step of a caster's brick test: the sample to go on from, or -1 when sample k must be taken.
-  int skipFrom(const IndexRay& ray, const CellPosition& c, int k, int frame) const {
-    const std::size_t b = brickOf(c);
-    if (lastActive[b] >= frame) return -1;
-    return leap(ray, c, k, emptyRadius[b] > 0 ? emptyRadius[b] : 1);
-  }
 };
 
 // Sample k lies in the index-space region lo..hi (per axis, -inf / inf where it is open): the next

@@ -111,7 +111,9 @@ int visitSamples(const SceneSampler& scene, const SceneRay& ray, const RayInterv
   const int n = kSingle<T0> ? 1 : scene.count;
   count = 0;
   for (int m = 0; m < n; ++m) b[m].count = 0;
+  IntervalCells<kSlots<T0>> cells;
   while (k <= iv.samples.k1 && count < kBatch) {
+    const int i = cells.at(scene, ray, iv, n, k);
     Visit& v = visits[count];
     v.active = v.later = 0;
     v.next = frames;
@@ -119,8 +121,9 @@ int visitSamples(const SceneSampler& scene, const SceneRay& ray, const RayInterv
     for (int m = 0; m < n; ++m) {
       if (!((iv.modalities >> m) & 1u)) continue;
       const ModalitySampler& ms = scene.modality[m];
-      const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], k, frame, v.cp[m], leapTo);
+      const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], cells.cells(m), i, k, frame, leapTo);
       if (cell < 0) continue;
+      if (ms.shader) v.cp[m] = cells.cells(m).position(i);  // read by the shader only
       const CellActivity::State cs = ms.activity->state[std::size_t(cell)];  // cursor at `frame`
       v.active |= ModalityMask(1u << m);
       v.next = std::min(v.next, ms.activity->nextOf(std::size_t(cell), cs));

@@ -16,7 +16,7 @@ namespace tvcast {
 // a cell not outside the region and the value range of its voxels at that frame (a superset of
 // every cell's range) may contribute (Classifier::mayContribute): in any other brick every sample
 // is exactly zero at that frame (docs/exactness.md §12). The grid's lastActive is 0 for the active
-// bricks and -1 for the others, so BrickGrid::skipFrom(ray, cell, k, 0) leaps.
+// bricks and -1 for the others, so BrickGrid::trim(ray, range, 0) leaves the others out.
 class FrameBricks {
  public:
   // voxels: the modality's grid; region: its cells (kCellOutside ...) or nullptr.

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "render/sample_kernel.h"
+#include "trl/cell_grid.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace tvcast {
@@ -124,6 +125,19 @@ HWY_INLINE VF interpolate(const Grid& g, const Dims& d, Interpolation interp, VF
   return lerp(y0, y1, wz);
 }
 
+// Lanes s.. of a batch's cells and weights (SampleBatch, CellBatch).
+template <class Batch>
+HWY_INLINE void storeCells(const Cells& c, Batch& b, int s) {
+  const DF df;
+  const DI di;
+  hn::Store(c.i, di, b.ci + s);
+  hn::Store(c.j, di, b.cj + s);
+  hn::Store(c.k, di, b.ck + s);
+  hn::Store(c.wx, df, b.wx + s);
+  hn::Store(c.wy, df, b.wy + s);
+  hn::Store(c.wz, df, b.wz + s);
+}
+
 // Classifier::classify of values f: the table's colour, zero where f is empty or not selected.
 HWY_INLINE void classify(const Classifier::Table& t, VF f, VF& r, VF& g, VF& b, VF& a) {
   const DF df;
@@ -169,14 +183,7 @@ void SampleBatchT(const void* data, VoxelType type, const Dims& d, Interpolation
     Cells c;
     const VF v = interpolate(g, d, interp, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)),
                              hn::Add(oz, hn::Mul(kf, dz)), c);
-    if (b.withCells) {
-      hn::Store(c.i, di, b.ci + s);
-      hn::Store(c.j, di, b.cj + s);
-      hn::Store(c.k, di, b.ck + s);
-      hn::Store(c.wx, df, b.wx + s);
-      hn::Store(c.wy, df, b.wy + s);
-      hn::Store(c.wz, df, b.wz + s);
-    }
+    if (b.withCells) storeCells(c, b, s);
     VF r, gr, bl, a;
     classify(classifier, v, r, gr, bl, a);
     hn::Store(v, df, b.value + s);
@@ -189,6 +196,36 @@ void SampleBatchT(const void* data, VoxelType type, const Dims& d, Interpolation
   b.anyVisible = !hn::AllFalse(df, visible);
 }
 
+void CellBatchT(const Dims& d, const std::uint64_t* bits, const IndexRay& ray, int k0, int count, CellBatch& b) {
+  const DF df;
+  const DI di;
+  const DU du;
+  const int lanes = int(hn::Lanes(df));
+  const std::int32_t cx = d.x > 1 ? d.x - 1 : 1, cy = d.y > 1 ? d.y - 1 : 1;  // CellGrid::cellDims
+  const std::uint32_t* words = reinterpret_cast<const std::uint32_t*>(bits);  // bit c: word c / 32, bit c % 32
+  const VF ox = hn::Set(df, ray.of.x), oy = hn::Set(df, ray.of.y), oz = hn::Set(df, ray.of.z);
+  const VF dx = hn::Set(df, ray.df.x), dy = hn::Set(df, ray.df.y), dz = hn::Set(df, ray.df.z);
+  b.set = 0;
+  for (int s = 0; s < count; s += lanes) {
+    const VF kf = hn::ConvertTo(df, hn::Iota(di, k0 + s));  // IndexRay::position: of + float(k) * df
+    Cells c;
+    locateAxis(hn::Add(ox, hn::Mul(kf, dx)), hn::Set(df, float(d.x - 1)), hn::Set(di, d.x > 1 ? d.x - 2 : 0), c.i, c.wx);
+    locateAxis(hn::Add(oy, hn::Mul(kf, dy)), hn::Set(df, float(d.y - 1)), hn::Set(di, d.y > 1 ? d.y - 2 : 0), c.j, c.wy);
+    locateAxis(hn::Add(oz, hn::Mul(kf, dz)), hn::Set(df, float(d.z - 1)), hn::Set(di, d.z > 1 ? d.z - 2 : 0), c.k, c.wz);
+    const VI cell = hn::Add(hn::Mul(hn::Add(hn::Mul(c.k, hn::Set(di, cy)), c.j), hn::Set(di, cx)), c.i);
+    const VU word = hn::GatherIndex(du, words, hn::ShiftRight<5>(cell));
+    const VU bit = hn::And(word >> hn::BitCast(du, hn::And(cell, hn::Set(di, 31))), hn::Set(du, 1u));
+    storeCells(c, b, s);
+    hn::Store(cell, di, b.cell + s);
+    std::uint8_t maskBytes[8] = {};
+    hn::StoreMaskBits(du, hn::Ne(bit, hn::Zero(du)), maskBytes);
+    std::uint64_t m = 0;
+    for (int i = 0; i < (lanes + 7) / 8; ++i) m |= std::uint64_t(maskBytes[i]) << (8 * i);
+    b.set |= std::uint32_t(m << s);
+  }
+  if (count < CellBatch::kCapacity) b.set &= (std::uint32_t(1) << count) - 1;
+}
+
 const char* KernelTargetT() { return hwy::TargetName(HWY_TARGET); }
 
 }  // namespace HWY_NAMESPACE
@@ -199,6 +236,7 @@ HWY_AFTER_NAMESPACE();
 namespace tvcast {
 
 HWY_EXPORT(SampleBatchT);
+HWY_EXPORT(CellBatchT);
 HWY_EXPORT(KernelTargetT);
 
 static_assert(std::endian::native == std::endian::little, "the kernel reads pairs of voxels as little-endian words");
@@ -211,6 +249,22 @@ bool batchSamplable(const Dims& d) {
 void sampleBatch(const void* data, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
   HWY_DYNAMIC_DISPATCH(SampleBatchT)(data, type, d, interp, classifier, ray, b);
+}
+
+void cellBatch(const Dims& voxels, const std::uint64_t* bits, const IndexRay& ray, int k0, int count, CellBatch& b) {
+  const Dims cells = CellGrid::cellDims(voxels);
+  if (cells.count() <= std::size_t(INT_MAX) && k0 <= INT_MAX - CellBatch::kCapacity) {
+    HWY_DYNAMIC_DISPATCH(CellBatchT)(voxels, bits, ray, k0, count, b);
+    return;
+  }
+  b.set = 0;  // cells beyond 32 bits (or samples near INT_MAX): one by one
+  for (int i = 0; i < count; ++i) {
+    const CellPosition c = locate(voxels, ray.position(k0 + i));
+    const std::size_t cell = cellIndex(cells, c);
+    b.ci[i] = c.i, b.cj[i] = c.j, b.ck[i] = c.k, b.wx[i] = c.wx, b.wy[i] = c.wy, b.wz[i] = c.wz;
+    b.cell[i] = -1;
+    if ((bits[cell >> 6] >> (cell & 63)) & 1u) b.set |= std::uint32_t(1) << i;
+  }
 }
 
 const char* sampleKernelTarget() { return HWY_DYNAMIC_DISPATCH(KernelTargetT)(); }

@@ -32,6 +32,18 @@ struct SampleBatch {
   CellPosition cell(int i) const { return {ci[i], cj[i], ck[i], wx[i], wy[i], wz[i]}; }
 };
 
+// The cells of consecutive samples of one ray and whether each cell's bit is set in a bit set
+// over the cells (CellActivity::live): the TRL-based casters' first per-sample test, taken a
+// batch at a time by the same kernel (the cells are locate()'s, bit for bit).
+struct CellBatch {
+  static constexpr int kCapacity = SampleBatch::kCapacity;
+  alignas(64) std::int32_t ci[kCapacity], cj[kCapacity], ck[kCapacity];
+  alignas(64) float wx[kCapacity], wy[kCapacity], wz[kCapacity];
+  alignas(64) std::int32_t cell[kCapacity];  // linear, in CellGrid::cellDims(voxels)
+  std::uint32_t set = 0;                     // bit i: the bit of cell[i] (sample k0 + i)
+  CellPosition position(int i) const { return {ci[i], cj[i], ck[i], wx[i], wy[i], wz[i]}; }
+};
+
 // Whether the kernel can sample a grid of `d` voxels: at least 2 voxels along x, 4 in all, and
 // byte offsets that fit 31 bits; else the casters take the scalar path (the same bits).
 bool batchSamplable(const Dims& d);
@@ -41,6 +53,11 @@ bool batchSamplable(const Dims& d);
 // b.(r, g, b, a)[i] = classifier.classify(b.value[i]); with b.withCells, b.cell(i) = locate(d, ray.position(k)).
 void sampleBatch(const void* data, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b);
+
+// Samples k0 .. k0 + count - 1 (0 < count <= CellBatch::kCapacity, k0 >= 0) of `ray` in a grid of
+// `voxels`: b.position(i) = locate(voxels, ray.position(k0 + i)), b.cell[i] its linear cell and
+// bit i of b.set the bit of that cell in `bits` (a bit per cell, little-endian 64-bit words).
+void cellBatch(const Dims& voxels, const std::uint64_t* bits, const IndexRay& ray, int k0, int count, CellBatch& b);
 
 // The SIMD target the kernel runs on ("AVX3", "AVX2", "SSE4", ...).
 const char* sampleKernelTarget();

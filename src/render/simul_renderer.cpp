@@ -58,15 +58,18 @@ int visitSpanSamples(const SceneSampler& scene, const SceneRay& ray, const RayIn
   const int n = kSingle<T0> ? 1 : scene.count;
   count = 0;
   for (int m = 0; m < n; ++m) b[m].count = 0;
+  IntervalCells<kSlots<T0>> cells;
   while (k <= iv.samples.k1 && count < kBatchSamples) {
+    const int i = cells.at(scene, ray, iv, n, k);
     SpanVisit& v = visits[count];
     v.active = 0;
     int leapTo = INT_MAX;
     for (int m = 0; m < n; ++m) {
       if (!((iv.modalities >> m) & 1u)) continue;
       const ModalitySampler& ms = scene.modality[m];
-      const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], k, a, v.cp[m], leapTo);
+      const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], cells.cells(m), i, k, a, leapTo);
       if (cell < 0) continue;  // exactly zero at every frame of the span
+      if (ms.shader) v.cp[m] = cells.cells(m).position(i);  // read by the shader only
       v.active |= ModalityMask(1u << m);
       v.slot[m] = b[m].count;
       b[m].k[b[m].count++] = k;
