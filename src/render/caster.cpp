@@ -111,17 +111,20 @@ int visitSamples(const SceneSampler& scene, const SceneRay& ray, const RayInterv
   const int n = kSingle<T0> ? 1 : scene.count;
   count = 0;
   for (int m = 0; m < n; ++m) b[m].count = 0;
-  IntervalCells<kSlots<T0>> cells;
+  IntervalCells<kSlots<T0>> cells(scene, ray, iv, n);
   while (k <= iv.samples.k1 && count < kBatch) {
-    const int i = cells.at(scene, ray, iv, n, k);
+    const int i = cells.at(k);
+    if (!cells.anyLive(i)) {
+      k = cells.pastZeros(k, i, frame);
+      continue;
+    }
     Visit& v = visits[count];
     v.active = v.later = 0;
     v.next = frames;
-    int leapTo = INT_MAX;
     for (int m = 0; m < n; ++m) {
-      if (!((iv.modalities >> m) & 1u)) continue;
+      if (!((iv.modalities >> m) & 1u) || !cells.live(m, i)) continue;
       const ModalitySampler& ms = scene.modality[m];
-      const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], cells.cells(m), i, k, frame, leapTo);
+      const std::ptrdiff_t cell = liveCell(ms, ray.modality[m], cells.cells(m), i, k);
       if (cell < 0) continue;
       if (ms.shader) v.cp[m] = cells.cells(m).position(i);  // read by the shader only
       const CellActivity::State cs = ms.activity->state[std::size_t(cell)];  // cursor at `frame`
@@ -131,8 +134,8 @@ int visitSamples(const SceneSampler& scene, const SceneRay& ray, const RayInterv
       v.slot[m] = b[m].count;
       b[m].k[b[m].count++] = k;
     }
-    if (!v.active) {
-      k = leapTo;
+    if (!v.active) {  // cut by the regions
+      ++k;
       continue;
     }
     v.k = k++;

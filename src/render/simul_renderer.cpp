@@ -58,16 +58,19 @@ int visitSpanSamples(const SceneSampler& scene, const SceneRay& ray, const RayIn
   const int n = kSingle<T0> ? 1 : scene.count;
   count = 0;
   for (int m = 0; m < n; ++m) b[m].count = 0;
-  IntervalCells<kSlots<T0>> cells;
+  IntervalCells<kSlots<T0>> cells(scene, ray, iv, n);
   while (k <= iv.samples.k1 && count < kBatchSamples) {
-    const int i = cells.at(scene, ray, iv, n, k);
+    const int i = cells.at(k);
+    if (!cells.anyLive(i)) {  // exactly zero at every frame of the span
+      k = cells.pastZeros(k, i, a);
+      continue;
+    }
     SpanVisit& v = visits[count];
     v.active = 0;
-    int leapTo = INT_MAX;
     for (int m = 0; m < n; ++m) {
-      if (!((iv.modalities >> m) & 1u)) continue;
+      if (!((iv.modalities >> m) & 1u) || !cells.live(m, i)) continue;
       const ModalitySampler& ms = scene.modality[m];
-      const std::ptrdiff_t cell = visitModality(ms, ray.modality[m], cells.cells(m), i, k, a, leapTo);
+      const std::ptrdiff_t cell = liveCell(ms, ray.modality[m], cells.cells(m), i, k);
       if (cell < 0) continue;  // exactly zero at every frame of the span
       if (ms.shader) v.cp[m] = cells.cells(m).position(i);  // read by the shader only
       v.active |= ModalityMask(1u << m);
@@ -76,8 +79,8 @@ int visitSpanSamples(const SceneSampler& scene, const SceneRay& ray, const RayIn
       if (ms.activity->nextOf(std::size_t(cell), ms.activity->state[std::size_t(cell)]) <= last)
         ms.activity->relevantChangesIn(std::size_t(cell), a, last, events);
     }
-    if (!v.active) {
-      k = leapTo;
+    if (!v.active) {  // cut by the regions
+      ++k;
       continue;
     }
     if (!events.empty()) {
