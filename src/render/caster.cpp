@@ -94,12 +94,13 @@ namespace {
 
 // The TRL methods visit samples one by one (cells, activity, leaps) up to kBatch of them with some
 // modality active, take their values and colours together (fillBatch), then composite and
-// predict in ray order.
+// predict in ray order. Trivial, so that a ray's array of them costs nothing to set up: visits
+// write every member they read (slot and cp for the active modalities, cp for shaded ones only).
 struct Visit {
-  int k = 0;
-  ModalityMask active = 0, later = 0;  // modalities sampled; those whose cell is active after `frame`
-  int next = 0;                        // the sample's first relevant change
-  int slot[kMaxModalities];            // its entry in each active modality's batch
+  int k;
+  ModalityMask active, later;  // modalities sampled; those whose cell is active after `frame`
+  int next;                    // the sample's first relevant change
+  int slot[kMaxModalities];    // its entry in each active modality's batch
   CellPosition cp[kMaxModalities];
 };
 

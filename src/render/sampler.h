@@ -12,9 +12,11 @@ enum class Interpolation { Trilinear, Nearest };
 
 // The cell a sample falls in and its weights. Index-space positions are clamped to the voxel
 // centres [0, n-1], so the grid's outer half voxels repeat the edge values.
+// Trivial (no default values): the casters keep arrays of them per sample and per batch, written
+// only where they are read (locate sets every member).
 struct CellPosition {
-  int i = 0, j = 0, k = 0;      // cell origin, 0 <= i <= max(nx-2, 0)
-  float wx = 0, wy = 0, wz = 0;  // weights of the +1 voxels, in [0, 1]
+  int i, j, k;      // cell origin, 0 <= i <= max(nx-2, 0)
+  float wx, wy, wz;  // weights of the +1 voxels, in [0, 1]
 };
 
 inline CellPosition locate(const Dims& d, const glm::vec3& p) {

@@ -39,13 +39,14 @@ struct SpanResult {
 };
 
 // A sample of a span's batch: its modalities' cells and batch entries, and the end of the
-// continuations it split off (in `later`).
+// continuations it split off (in `later`). Trivial, as the casters' Visit: every member read is
+// written by the visit.
 struct SpanVisit {
-  int k = 0;
-  ModalityMask active = 0;
+  int k;
+  ModalityMask active;
   int slot[kMaxModalities];
   CellPosition cp[kMaxModalities];
-  std::size_t laterEnd = 0;
+  std::size_t laterEnd;
 };
 
 // Visits samples k.. of interval iv at frame a, up to kBatchSamples with some modality active:
