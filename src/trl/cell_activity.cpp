@@ -454,7 +454,14 @@ void CellActivity::seek(int t, bool lazy) {
   });
 }
 
-int CellActivity::staleNext(std::size_t cell) const { return nextRelevantChange(cell, cursor); }
+int CellActivity::staleNext(std::size_t cell) const {
+  // A stale `next` is one of the cell's changes, at or before the cursor: the cell has changes.
+  const std::size_t r = rank(cell);
+  const auto* b = eventFrame.data() + eventStart[r];
+  const auto* e = eventFrame.data() + eventStart[r + 1];
+  const auto* it = std::upper_bound(b, e, std::uint16_t(cursor));
+  return it == e ? frames : int(*it);
+}
 
 int CellActivity::nextRelevantChange(std::size_t cell, int t) const {
   if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return frames;
