@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <climits>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -142,7 +143,8 @@ TEST(SampleKernel, CellBatchesGiveTheScalarCellsAndTheirBitsOnEveryTarget) {
         if (std::uniform_real_distribution<double>(0.0, 1.0)(rng) < share) bits[c >> 6] |= std::uint64_t(1) << (c & 63);
       for (int ray = 0; ray < 8; ++ray) {
         const IndexRay r = randomRay(rng, g.dims);
-        const int k0 = std::uniform_int_distribution<int>(0, 40)(rng);
+        // Samples near INT_MAX too, which take the scalar path.
+        const int k0 = ray == 7 ? INT_MAX - 40 : std::uniform_int_distribution<int>(0, 40)(rng);
         const int count = std::uniform_int_distribution<int>(1, CellBatch::kCapacity)(rng);
         CellBatch b;
         b.set = ~0u;

@@ -257,12 +257,12 @@ void cellBatch(const Dims& voxels, const std::uint64_t* bits, const IndexRay& ra
     HWY_DYNAMIC_DISPATCH(CellBatchT)(voxels, bits, ray, k0, count, b);
     return;
   }
-  b.set = 0;  // cells beyond 32 bits (or samples near INT_MAX): one by one
+  b.set = 0;  // cells beyond 31 bits (or samples near INT_MAX): one by one
   for (int i = 0; i < count; ++i) {
     const CellPosition c = locate(voxels, ray.position(k0 + i));
     const std::size_t cell = cellIndex(cells, c);
     b.ci[i] = c.i, b.cj[i] = c.j, b.ck[i] = c.k, b.wx[i] = c.wx, b.wy[i] = c.wy, b.wz[i] = c.wz;
-    b.cell[i] = -1;
+    b.cell[i] = cell <= std::size_t(INT_MAX) ? std::int32_t(cell) : -1;
     if ((bits[cell >> 6] >> (cell & 63)) & 1u) b.set |= std::uint32_t(1) << i;
   }
 }

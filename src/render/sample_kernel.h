@@ -55,7 +55,8 @@ void sampleBatch(const void* data, VoxelType type, const Dims& d, Interpolation 
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b);
 
 // Samples k0 .. k0 + count - 1 (0 < count <= CellBatch::kCapacity, k0 >= 0) of `ray` in a grid of
-// `voxels`: b.position(i) = locate(voxels, ray.position(k0 + i)), b.cell[i] its linear cell and
+// `voxels`: b.position(i) = locate(voxels, ray.position(k0 + i)), b.cell[i] its linear cell (-1
+// beyond 2^31 - 1: cellIndex of the position then) and
 // bit i of b.set the bit of that cell in `bits` (a bit per cell, little-endian 64-bit words).
 void cellBatch(const Dims& voxels, const std::uint64_t* bits, const IndexRay& ray, int k0, int count, CellBatch& b);
 
