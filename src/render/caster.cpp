@@ -94,8 +94,8 @@ namespace {
 
 // The TRL methods visit samples one by one (cells, activity, leaps) up to kBatch of them with some
 // modality active, take their values and colours together (fillBatch), then composite and
-// predict in ray order. Trivial, so that a ray's array of them costs nothing to set up: visits
-// write every member they read (slot and cp for the active modalities, cp for shaded ones only).
+// predict in ray order. Trivial, so that a ray's array of them costs nothing to set up: a visit
+// writes every member that is read (slot for its active modalities, cp for the shaded ones).
 struct Visit {
   int k;
   ModalityMask active, later;  // modalities sampled; those whose cell is active after `frame`
