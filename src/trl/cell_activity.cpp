@@ -399,6 +399,13 @@ std::size_t CellActivity::rank(std::size_t cell) const {
   return rankOf(hasEvents, rankBase, cell);
 }
 
+int CellActivity::changeAfter(std::size_t r, int t) const {
+  const auto* b = eventFrame.data() + eventStart[r];
+  const auto* e = eventFrame.data() + eventStart[r + 1];
+  const auto* it = std::upper_bound(b, e, std::uint16_t(t));
+  return it == e ? frames : int(*it);
+}
+
 void CellActivity::seek(int t, bool lazy) {
   if (t == cursor && (lazy || !stale)) return;
   // The live bits (at t == cursor, an eager seek after lazy ones, they hold).
@@ -439,12 +446,7 @@ void CellActivity::seek(int t, bool lazy) {
       int soonest = frames;
       while (bits) {
         const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
-        if (!forward || int(state[cell].next) <= t) {
-          const auto* b = eventFrame.data() + eventStart[r];
-          const auto* e = eventFrame.data() + eventStart[r + 1];
-          const auto* it = std::upper_bound(b, e, std::uint16_t(t));
-          state[cell].next = it == e ? std::uint16_t(frames) : *it;
-        }
+        if (!forward || int(state[cell].next) <= t) state[cell].next = std::uint16_t(changeAfter(r, t));
         soonest = std::min<int>(soonest, state[cell].next);
         ++r;
         bits &= bits - 1;
@@ -454,23 +456,13 @@ void CellActivity::seek(int t, bool lazy) {
   });
 }
 
-int CellActivity::staleNext(std::size_t cell) const {
-  // A stale `next` is one of the cell's changes, at or before the cursor: the cell has changes.
-  const std::size_t r = rank(cell);
-  const auto* b = eventFrame.data() + eventStart[r];
-  const auto* e = eventFrame.data() + eventStart[r + 1];
-  const auto* it = std::upper_bound(b, e, std::uint16_t(cursor));
-  return it == e ? frames : int(*it);
-}
+// A stale `next` is one of the cell's changes, at or before the cursor: the cell has changes.
+int CellActivity::staleNext(std::size_t cell) const { return changeAfter(rank(cell), cursor); }
 
 int CellActivity::nextRelevantChange(std::size_t cell, int t) const {
   if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return frames;
   if (t == cursor && int(state[cell].next) > t) return state[cell].next;
-  const std::size_t r = rank(cell);
-  const auto* b = eventFrame.data() + eventStart[r];
-  const auto* e = eventFrame.data() + eventStart[r + 1];
-  const auto* it = std::upper_bound(b, e, std::uint16_t(t));
-  return it == e ? frames : int(*it);
+  return changeAfter(rank(cell), t);
 }
 
 void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector<int>& out) const {

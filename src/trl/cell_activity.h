@@ -83,6 +83,8 @@ struct CellActivity {
 
  private:
   int staleNext(std::size_t cell) const;
+  // The first change frame > t of the cell of rank r among those with events; `frames` if none.
+  int changeAfter(std::size_t r, int t) const;
 };
 
 }  // namespace tvcast
