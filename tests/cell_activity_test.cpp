@@ -191,6 +191,39 @@ TEST(CellActivity, SeeksInAnyOrderMatchAFreshCursor) {
   }
 }
 
+// A step clears the live bits of the cells last active before it in parts on the threads: with
+// more than one part per frame (about 10^5 cells die at frame 1), every cell's bit is its
+// definition (active at some frame >= the cursor), for any thread count and any seek order.
+TEST(CellActivity, LiveBitsOfManyDyingCellsFollowTheirLastActiveFrame) {
+  constexpr int kFrames = 4;
+  const Dims d{128, 128, 30};
+  std::vector<Volume> frames;
+  std::uint32_t state = 12345u;
+  for (int t = 0; t < kFrames; ++t) {
+    Volume v(d, VoxelType::UInt8);
+    for (int k = 0; k < d.z - 7 * t; ++k)  // the slab thins by 7 planes a frame
+      for (int j = 0; j < d.y; ++j)
+        for (int i = 0; i < d.x; ++i) {
+          state = state * 1664525u + 1013904223u;
+          v.set(i, j, k, (state >> 24) % 4 == 0 ? 0.0 : double(100 + (state >> 16) % 100));
+        }
+    frames.push_back(v);
+  }
+  TransferFunction tf;
+  tf.emptyThreshold = 1;
+  tf.opacity = {{0, 0.0}, {1, 0.5}, {255, 0.5}};
+  for (int threads : {1, 2, 3}) {
+    Trl trl = Trl::build(Sequence::fromFrames("slab", frames), tf);
+    CellActivity act = CellActivity::build(trl, Classifier(tf, 1.0, {0, 255}, 256), nullptr, 0, threads);
+    ASSERT_GT(act.byLastActiveStart[1] - act.byLastActiveStart[0], 1u << 16) << "cells dying at frame 1: one part or more";
+    for (const int t : {1, 2, 3, 0, 3, 2, 3}) {
+      act.seek(t, t % 2 == 1);
+      for (std::size_t c = 0; c < act.cells.count(); ++c)
+        ASSERT_EQ(act.live(c), act.activeFrom(c, t)) << threads << " threads, frame " << t << ", cell " << c;
+    }
+  }
+}
+
 // The same activity for any thread count.
 TEST(CellActivity, BuildDoesNotDependOnTheThreadCount) {
   for (unsigned seed = 1; seed <= 40; ++seed) {

@@ -406,20 +406,34 @@ int CellActivity::changeAfter(std::size_t r, int t) const {
   return it == e ? frames : int(*it);
 }
 
+void CellActivity::clearLive(int f) {
+  const std::uint32_t a = byLastActiveStart[std::size_t(f)], b = byLastActiveStart[std::size_t(f) + 1];
+  // Parts of the frame's cells (ascending) on the threads; each part ends at a word's end, so no
+  // two threads write one word.
+  constexpr std::uint32_t kPart = 1u << 16;
+  const std::uint32_t parts = (b - a) / kPart + 1;
+  auto bound = [&](std::uint32_t p) {
+    std::uint32_t i = p >= parts ? b : a + p * kPart;
+    while (i > a && i < b && byLastActive[i] >> 6 == byLastActive[i - 1] >> 6) ++i;
+    return i;
+  };
+  forEachIndex(int(parts), threads, [&](int p) {
+    const std::uint32_t i1 = bound(std::uint32_t(p) + 1);
+    for (std::uint32_t i = bound(std::uint32_t(p)); i < i1; ++i) {
+      const std::uint32_t c = byLastActive[i];
+      liveBits[c >> 6] &= ~(std::uint64_t(1) << (c & 63));
+    }
+  });
+}
+
 void CellActivity::seek(int t, bool lazy) {
   if (t == cursor && (lazy || !stale)) return;
   // The live bits (at t == cursor, an eager seek after lazy ones, they hold).
   if (t > cursor && cursor >= 0) {  // forward: the cells last active before t die
-    for (std::uint32_t i = byLastActiveStart[std::size_t(cursor)]; i < byLastActiveStart[std::size_t(t)]; ++i) {
-      const std::uint32_t c = byLastActive[i];
-      liveBits[c >> 6] &= ~(std::uint64_t(1) << (c & 63));
-    }
+    for (int f = cursor; f < t; ++f) clearLive(f);
   } else if (t != cursor) {
     liveBits = everActiveBits;
-    for (std::uint32_t i = 0; i < byLastActiveStart[std::size_t(t)]; ++i) {
-      const std::uint32_t c = byLastActive[i];
-      liveBits[c >> 6] &= ~(std::uint64_t(1) << (c & 63));
-    }
+    for (int f = 0; f < t; ++f) clearLive(f);
   }
   const bool forward = t >= cursor && cursor >= 0 && wordNext.size() == hasEvents.size();
   cursor = t;

@@ -82,6 +82,8 @@ struct CellActivity {
   std::size_t rank(std::size_t cell) const;
 
  private:
+  // Clears the live bits of the cells whose last active frame is f.
+  void clearLive(int f);
   int staleNext(std::size_t cell) const;
   // The first change frame > t of the cell of rank r among those with events; `frames` if none.
   int changeAfter(std::size_t r, int t) const;

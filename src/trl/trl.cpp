@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 #include <stdexcept>
 
 namespace tvcast {
@@ -99,6 +100,51 @@ double Trl::valueAt(std::size_t v, int frame) const {
       data_);
 }
 
+namespace {
+
+// seekWalk's onChange when no one hears of the changes.
+struct NoVoxel {
+  void operator()(std::size_t, std::size_t) const {}
+};
+
+// One frame's step over the words [w0, w1): in each word due at `next` (its wordNext), the voxels
+// changing at `next` move their cursors on to their next code and take its value, and
+// onChange(chunk, voxel) hears of each in voxel order; the word's wordNext becomes its first change
+// after `next`. Through local pointers: a store to a voxel's value (of one byte) may alias any
+// array's bookkeeping, which the compiler would otherwise load again at every voxel.
+template <class T, class Next, class OnChange>
+void stepWords(TrlData<T>& d, const Next* codeNext, std::uint16_t* wordNext, std::size_t chunk, std::size_t w0,
+               std::size_t w1, int next, int frames, const OnChange& onChange) {
+  const std::uint64_t* changing = d.changing.data();
+  const std::uint32_t* rankBase = d.rankBase.data();
+  std::uint32_t* cursor = d.cursor.data();
+  const T* codeValue = d.codeValue.data();
+  T* current = d.current.data();
+  for (std::size_t w = w0; w < w1; ++w) {
+    if (wordNext[w] != next) continue;
+    int soonest = frames;
+    std::uint32_t* c = cursor + rankBase[w];
+    for (std::uint64_t bits = changing[w]; bits; bits &= bits - 1, ++c) {
+      const std::size_t v = w * 64 + std::size_t(std::countr_zero(bits));
+      std::uint32_t i = *c;
+      if constexpr (std::is_same_v<OnChange, NoVoxel>) {
+        // Without a branch (about half of a due word's voxels change): a voxel that stays is
+        // written its current code's value, which it holds.
+        i += codeNext[i] == next ? 1u : 0u;
+        current[v] = codeValue[i];
+      } else if (codeNext[i] == next) {
+        current[v] = codeValue[++i];
+        onChange(chunk, v);
+      }
+      *c = i;
+      soonest = std::min<int>(soonest, codeNext[i]);
+    }
+    wordNext[w] = std::uint16_t(soonest);
+  }
+}
+
+}  // namespace
+
 std::size_t Trl::seekChunks() const {
   const std::size_t words = std::visit([](const auto& d) { return d.changing.size(); }, data_);
   return (words + kSeekWordsPerChunk - 1) / kSeekWordsPerChunk;
@@ -148,21 +194,9 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
           // Only the words with a voxel changing at `next` are walked, in voxel order; each
           // changing voxel's cursor is its current code.
           forEachWordChunk([&](std::size_t chunk, std::size_t w0, std::size_t w1) {
-            for (std::size_t w = w0; w < w1; ++w) {
-              if (wordNext_[w] != next) continue;
-              int soonest = frames_;
-              std::size_t r = d.rankBase[w];
-              for (std::uint64_t bits = d.changing[w]; bits; bits &= bits - 1, ++r) {
-                std::uint32_t& i = d.cursor[r];
-                if (d.codeNext[i] == next) {
-                  const std::size_t v = w * 64 + std::size_t(std::countr_zero(bits));
-                  d.current[v] = d.codeValue[++i];
-                  onChange(chunk, v);
-                }
-                soonest = std::min<int>(soonest, d.codeNext[i]);
-              }
-              wordNext_[w] = std::uint16_t(soonest);
-            }
+            d.codeNext.withData([&](const auto* codeNext) {
+              stepWords(d, codeNext, wordNext_.data(), chunk, w0, w1, next, frames_, onChange);
+            });
           });
           afterStep();
           frame_ = next;
@@ -173,7 +207,7 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
 
 void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
   if (!changed) {
-    seekWalk(t, [](std::size_t, std::size_t) {}, [] {});
+    seekWalk(t, NoVoxel{}, [] {});
     return;
   }
   // Each chunk's changed voxels are kept apart and joined in chunk order after each frame

@@ -35,6 +35,11 @@ class FrameArray {
     else narrow_[i] = std::uint8_t(v);
   }
   std::size_t size() const { return wide_ ? wideData_.size() : narrow_.size(); }
+  // f(pointer to the entries), typed by their width: for loops that test the width once.
+  template <class F>
+  decltype(auto) withData(F&& f) const {
+    return wide_ ? f(wideData_.data()) : f(narrow_.data());
+  }
   std::size_t bytes() const { return wide_ ? wideData_.size() * 2 : narrow_.size(); }
 
  private:
