@@ -164,16 +164,20 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
   if (t < 0 || t >= frames_) throw std::out_of_range("TRL seek to frame " + std::to_string(t));
   std::visit(
       [&](auto& d) {
-        if (t < frame_) {  // back to frame 0
+        if (t < frame_) {  // back to frame 0, and each word's first change after it
+          wordNext_.resize(d.changing.size());
           forEachWordChunk([&](std::size_t, std::size_t w0, std::size_t w1) {
-            for (std::size_t w = w0; w < w1; ++w)
+            for (std::size_t w = w0; w < w1; ++w) {
+              int soonest = frames_;
               forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t first) {
                 d.cursor[r] = std::uint32_t(first);
                 d.current[v] = d.codeValue[first];
+                soonest = std::min<int>(soonest, d.codeNext[first]);
               });
+              wordNext_[w] = std::uint16_t(soonest);
+            }
           });
           frame_ = 0;
-          wordNext_.clear();
         }
         if (frame_ == t) return;
         const std::size_t words = d.changing.size();
