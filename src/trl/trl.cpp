@@ -108,10 +108,13 @@ struct NoVoxel {
 };
 
 // One frame's step over the words [w0, w1): in each word due at `next` (its wordNext), the voxels
-// changing at `next` move their cursors on to their next code and take its value, and
+// changing at `next` move their cursors on to their next code and take its value, and then
 // onChange(chunk, voxel) hears of each in voxel order; the word's wordNext becomes its first change
-// after `next`. Through local pointers: a store to a voxel's value (of one byte) may alias any
-// array's bookkeeping, which the compiler would otherwise load again at every voxel.
+// after `next`. About half of a due word's voxels change, and a branch on it mispredicts: every
+// voxel of the word moves its cursor by 0 or 1 and is written the value at it (a voxel that stays
+// is written the value it holds), and the changes are told from their bits afterwards. Through
+// local pointers: a store to a voxel's value (of one byte) may alias any array's bookkeeping,
+// which the compiler would otherwise load again at every voxel.
 template <class T, class Next, class OnChange>
 void stepWords(TrlData<T>& d, const Next* codeNext, std::uint16_t* wordNext, std::size_t chunk, std::size_t w0,
                std::size_t w1, int next, int frames, const OnChange& onChange) {
@@ -124,22 +127,20 @@ void stepWords(TrlData<T>& d, const Next* codeNext, std::uint16_t* wordNext, std
     if (wordNext[w] != next) continue;
     int soonest = frames;
     std::uint32_t* c = cursor + rankBase[w];
+    std::uint64_t changed = 0;
     for (std::uint64_t bits = changing[w]; bits; bits &= bits - 1, ++c) {
-      const std::size_t v = w * 64 + std::size_t(std::countr_zero(bits));
+      const int bit = std::countr_zero(bits);
       std::uint32_t i = *c;
-      if constexpr (std::is_same_v<OnChange, NoVoxel>) {
-        // Without a branch (about half of a due word's voxels change): a voxel that stays is
-        // written its current code's value, which it holds.
-        i += codeNext[i] == next ? 1u : 0u;
-        current[v] = codeValue[i];
-      } else if (codeNext[i] == next) {
-        current[v] = codeValue[++i];
-        onChange(chunk, v);
-      }
+      const std::uint32_t moves = codeNext[i] == next ? 1u : 0u;
+      i += moves;
+      current[w * 64 + std::size_t(bit)] = codeValue[i];
+      changed |= std::uint64_t(moves) << bit;
       *c = i;
       soonest = std::min<int>(soonest, codeNext[i]);
     }
     wordNext[w] = std::uint16_t(soonest);
+    if constexpr (!std::is_same_v<OnChange, NoVoxel>)
+      for (; changed; changed &= changed - 1) onChange(chunk, w * 64 + std::size_t(std::countr_zero(changed)));
   }
 }
 
