@@ -108,6 +108,12 @@ add_executable(tvcast ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp)
 target_link_libraries(tvcast PRIVATE tvcast_app)
 target_compile_options(tvcast PRIVATE ${TVCAST_WARNINGS})
 
+# ---- layout_probe: bench/layout/ (the issue's bricked-layout question, measured) ---------
+add_executable(layout_probe ${CMAKE_CURRENT_SOURCE_DIR}/bench/layout/layout_probe.cpp)
+target_include_directories(layout_probe PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(layout_probe PRIVATE tvcast_core hwy::hwy)
+target_compile_options(layout_probe PRIVATE ${TVCAST_WARNINGS})
+
 # ---- tvcast-mpi: mpi/ (docs/mpi.md); the plain tvcast needs no MPI ---------------------
 option(TVCAST_MPI "Build tvcast-mpi (mpi/; needs libopenmpi-dev)" ON)
 if(TVCAST_MPI)

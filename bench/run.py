@@ -26,6 +26,7 @@ from report_page import write_report_page  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TVCAST = os.path.join(ROOT, "build", "tvcast")
+LAYOUT_PROBE = os.path.join(ROOT, "build", "layout_probe")
 METHODS = ["bf-sl1", "bf-sl2", "coh-sl1", "coh-sl2", "coh-sl3", "simul"]
 
 # The paper's published figures (Tables 1-3), for the side-by-side columns.
@@ -417,6 +418,36 @@ def large_in_core_section(out):
             md_table(["method", "peak RSS"], rss), ""]
 
 
+def layout_section(out):
+    """The bricked voxel layout against the linear one (bench/layout/layout_probe.cpp): the kernel's
+    sampling steps over the same rays of a 512^3 uint8 volume in each layout."""
+    log("Voxel layout probe")
+    t = time.time()
+    p = subprocess.run([LAYOUT_PROBE, "--size", "512", "--image", "512", "--threads", "2"], capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit("scripts/bench: layout_probe failed (%d): %s" % (p.returncode, p.stderr.strip()))
+    log("  layout_probe --size 512 --image 512 --threads 2  (%.1f s)" % (time.time() - t))
+    with open(os.path.join(out, "raw", "layout-probe.txt"), "w") as f:
+        f.write(p.stdout)
+    lines = p.stdout.splitlines()
+    rows, linear = [], {}
+    for line in lines[2:]:
+        view, rest = line[:18].strip(), line[18:].split()
+        layout, spr, ns, checksum = " ".join(rest[:-3]), rest[-3], float(rest[-2]), rest[-1]
+        if layout == "linear":
+            linear[view] = (ns, checksum)
+        base, same = linear[view]
+        rows.append([view, layout, spr, "%.2f" % ns, "%.2f" % (ns / base), "yes" if checksum == same else "NO"])
+    return ["## Voxel layout: bricks against the linear grid", "",
+            "`build/layout_probe --size 512 --image 512 --threads 2` (%s): the sampling kernel's steps (locate, "
+            "trilinear interpolation from 32-bit gathers of voxel pairs, the classifier's interpolated table) over "
+            "the same rays, 16x16 tiles of them as tvcast schedules, of a 512³ uint8 volume stored linearly (x "
+            "fastest, as tvcast keeps its frames) or in bricks of B³ cells with a one-voxel apron (every cell's "
+            "corners in one brick; 2.0x (4³) and 1.5x (8³) the bytes). Best of 3 rounds; time / linear's below 1: "
+            "faster than the linear layout on that view." % lines[0].split(": ", 1)[1], "",
+            md_table(["view", "layout", "samples/ray", "ns/sample/thread", "time / linear's", "same values"], rows), ""]
+
+
 def study_frames(out, benches):
     """A middle frame of each benched study at 256 x 256 (frames/NAME/frame_NNNN.png), for the page."""
     frames = []
@@ -637,6 +668,7 @@ def main():
         r += [md_table([label] + METHODS, [[x] + ["%.3f" % t.get(m, float("nan")) for m in METHODS] for x, t in scaling[key]]), ""]
     if a.large:
         r += large_in_core_section(out)
+        r += layout_section(out)
     r += out_of_core_section(out, a.large)
     r += mpi_section(os.path.join(out, "mpi"), a.large)
     r += peers_section(out, benches["fireball"]) if a.peers else [
