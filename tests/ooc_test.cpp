@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <fstream>
@@ -569,6 +570,28 @@ TEST(TrlCodec, RoundTripAndTruncation) {
     ADD_FAILURE() << "an image with endless code lists was read";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("code list"), std::string::npos) << e.what();
+  }
+  // A changing voxel whose value at frame 0 is not its first code's is refused (a seek writes
+  // the value at the cursor). The values array follows the header (docs/trl.md, "Byte image"):
+  // magic, dims, type, worldFromIndex, frames, statistics, two boxes with presence bytes.
+  const std::size_t nv = trl.dims().count(), size = bytesPerVoxel(trl.type());
+  const std::size_t header = 4 + sizeof(Dims) + 4 + sizeof(glm::dmat4) + 4 + sizeof(TrlStats) + 2 +
+                             (trl.nonEmptyVoxels() ? sizeof(Box) : 0) + (trl.selectedVoxels() ? sizeof(Box) : 0);
+  std::uint64_t count = 0;
+  ASSERT_LE(header + 8 + nv * size, bytes.size());
+  std::memcpy(&count, bytes.data() + header, 8);
+  ASSERT_EQ(count, nv) << "the values array's count";
+  const std::size_t values = header + 8;
+  std::size_t v = 0;
+  while (v < nv && !trl.isChanging(v)) ++v;
+  ASSERT_LT(v, nv);
+  std::vector<std::uint8_t> stale = bytes;
+  stale[values + v * size + size - 1] ^= 0x40;  // the value's most significant byte
+  try {
+    TrlCodec::deserialize(stale);
+    ADD_FAILURE() << "an image whose changing voxel does not hold its first code's value was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("changing voxel " + std::to_string(v)), std::string::npos) << e.what();
   }
 }
 

@@ -1,6 +1,8 @@
 #include "trl/trl_codec.h"
 
+#include <bit>
 #include <cstring>
+#include <string>
 
 #include "core/byte_io.h"
 
@@ -60,6 +62,13 @@ void placeCursors(TrlData<T>& d, int frames, std::size_t changingVoxels) {
     std::size_t code = d.codeBase[w];
     for (std::uint64_t bits = d.changing[w]; bits; bits &= bits - 1) {
       d.cursor[r++] = std::uint32_t(code);
+      // A seek writes a changing voxel's value from its cursor (docs/trl.md): at frame 0 it must
+      // be its first code's (the bytes compared, so that a NaN equals itself).
+      const std::size_t v = w * 64 + std::size_t(std::countr_zero(bits));
+      if (v >= d.current.size() || code >= d.codeValue.size() ||
+          std::memcmp(&d.current[v], &d.codeValue[code], sizeof(T)) != 0)
+        throw std::runtime_error("the TRL image's value of changing voxel " + std::to_string(v) +
+                                 " is not its first code's");
       while (code < d.codeBase[w + 1] && d.codeNext[code] != frames) ++code;
       if (code == d.codeBase[w + 1]) throw std::runtime_error("the TRL image has a code list that does not end");
       ++code;
