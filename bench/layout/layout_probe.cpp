@@ -14,6 +14,7 @@
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -29,9 +30,9 @@
 #define LAYOUT_PROBE_TYPES
 namespace probe {
 
-// A layout's voxels: the byte of voxel (i, j, k) is at offset(i, j, k). Linear: bricks of the whole
-// grid (one brick, no apron); bricked: brick (i / B, j / B, k / B) of (B + 1)³ voxels, padded to a
-// multiple of 64 bytes.
+// A layout's voxels, one byte each. Linear (brick 0): voxel (i, j, k) at (k n + j) n + i. Bricked
+// (B a power of two): cell (i, j, k) in brick (i / B, j / B, k / B), whose (B + 1)³ voxels are stored
+// x fastest from the brick's start, padded to a multiple of 64 bytes.
 struct Layout {
   int brick = 0;  // B; 0: linear
   int n = 0;      // voxels per axis
@@ -96,7 +97,7 @@ double castRay(const Layout& L, const float* table, float ox, float oy, float oz
     if (!L.brick) {
       base = hn::Add(hn::Mul(hn::Add(hn::Mul(c[2], hn::Set(di, L.n)), c[1]), hn::Set(di, L.n)), c[0]);
     } else {  // brick index, then the cell's corner within it
-      const int shift = L.brick == 4 ? 2 : 3;
+      const int shift = std::countr_zero(unsigned(L.brick));
       const VI bm = hn::Set(di, L.brick - 1);
       const VI b = hn::Add(hn::Mul(hn::Add(hn::Mul(hn::ShiftRightSame(c[2], shift), hn::Set(di, L.nb)),
                                            hn::ShiftRightSame(c[1], shift)),
