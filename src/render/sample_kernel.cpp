@@ -138,6 +138,45 @@ HWY_INLINE void storeCells(const Cells& c, Batch& b, int s) {
   hn::Store(c.wz, df, b.wz + s);
 }
 
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+// classify()'s table lookup on 16 lanes without gathers: each lane's entries i and i + 1 (8
+// consecutive floats, i <= entries - 2) are loaded as one row, and the 16 rows are transposed into
+// the 8 channel vectors: the floats the gathers below would give, so the same lerp and bits. Eight
+// 16-lane gathers cost more than the 16 loads and 24 shuffles: about 10 % of BF-SL1's time per
+// sample on this project's AMD Zen 5 machines (tvcast bench studies/fireball.json --methods bf-sl1).
+HWY_INLINE void tableRows(const Classifier::Table& t, VI i, VF w, hn::Mask<DF> pass, VF& r, VF& g, VF& b, VF& a) {
+  static_assert(HWY_LANES(float) == 16);
+  alignas(64) std::int32_t entry[16];
+  _mm512_store_si512(entry, i.raw);
+  __m512 row[8];  // row l: lane l's 8 floats in its low half, lane l + 8's in its high half
+  for (int l = 0; l < 8; ++l)
+    row[l] = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_loadu_ps(t.rgba + 4 * entry[l])),
+                                _mm256_loadu_ps(t.rgba + 4 * entry[l + 8]), 1);
+  // An 8 x 8 transpose within each 256-bit half: unpack pairs of rows, then pairs of pairs ...
+  const __m512 p0 = _mm512_unpacklo_ps(row[0], row[1]), p1 = _mm512_unpackhi_ps(row[0], row[1]);
+  const __m512 p2 = _mm512_unpacklo_ps(row[2], row[3]), p3 = _mm512_unpackhi_ps(row[2], row[3]);
+  const __m512 p4 = _mm512_unpacklo_ps(row[4], row[5]), p5 = _mm512_unpackhi_ps(row[4], row[5]);
+  const __m512 p6 = _mm512_unpacklo_ps(row[6], row[7]), p7 = _mm512_unpackhi_ps(row[6], row[7]);
+  constexpr int kLow = _MM_SHUFFLE(1, 0, 1, 0), kHigh = _MM_SHUFFLE(3, 2, 3, 2);
+  const __m512 q0 = _mm512_shuffle_ps(p0, p2, kLow), q1 = _mm512_shuffle_ps(p0, p2, kHigh);
+  const __m512 q2 = _mm512_shuffle_ps(p1, p3, kLow), q3 = _mm512_shuffle_ps(p1, p3, kHigh);
+  const __m512 q4 = _mm512_shuffle_ps(p4, p6, kLow), q5 = _mm512_shuffle_ps(p4, p6, kHigh);
+  const __m512 q6 = _mm512_shuffle_ps(p5, p7, kLow), q7 = _mm512_shuffle_ps(p5, p7, kHigh);
+  // ... then the 128-bit quarters joined in lane order: q<c> (rows 0-3 of each half) and q<c + 4>
+  // (rows 4-7) hold column c (entry i's channel c) in quarters 0 and 2, column c + 4 (entry
+  // i + 1's) in quarters 1 and 3.
+  const __m512i first = _mm512_set_epi32(27, 26, 25, 24, 11, 10, 9, 8, 19, 18, 17, 16, 3, 2, 1, 0);
+  const __m512i second = _mm512_set_epi32(31, 30, 29, 28, 15, 14, 13, 12, 23, 22, 21, 20, 7, 6, 5, 4);
+  const auto channel = [&](__m512 lo, __m512 hi) {
+    return hn::IfThenElseZero(pass, lerp(VF{_mm512_permutex2var_ps(lo, first, hi)}, VF{_mm512_permutex2var_ps(lo, second, hi)}, w));
+  };
+  r = channel(q0, q4);
+  g = channel(q1, q5);
+  b = channel(q2, q6);
+  a = channel(q3, q7);
+}
+#endif
+
 // Classifier::classify of values f: the table's colour, zero where f is empty or not selected.
 HWY_INLINE void classify(const Classifier::Table& t, VF f, VF& r, VF& g, VF& b, VF& a) {
   const DF df;
@@ -159,6 +198,10 @@ HWY_INLINE void classify(const Classifier::Table& t, VF f, VF& r, VF& g, VF& b, 
   u = hn::IfThenElse(u < zero, zero, hn::IfThenElse(u > maxU, maxU, u));
   const VI i = hn::Min(hn::ConvertTo(di, u), hn::Set(di, t.entries - 2));
   const VF w = hn::Sub(u, hn::ConvertTo(df, i));
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+  tableRows(t, i, w, pass, r, g, b, a);
+  return;
+#endif
   const VI p = hn::ShiftLeft<2>(i), q = hn::Add(p, hn::Set(di, 4));
   const VI one = hn::Set(di, 1), two = hn::Set(di, 2), three = hn::Set(di, 3);
   r = hn::IfThenElseZero(pass, lerp(hn::GatherIndex(df, t.rgba, p), hn::GatherIndex(df, t.rgba, q), w));
