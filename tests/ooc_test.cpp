@@ -128,7 +128,7 @@ std::vector<Image> renderOutOfCore(std::shared_ptr<const BlockStore> store, cons
 }  // namespace
 
 TEST(OutOfCore, EveryMethodEqualsInCoreOnRandomScenesAndBudgets) {
-  int nonEmpty = 0, multiBlock = 0, evicting = 0;
+  int nonEmpty = 0, multiBlock = 0, evicting = 0, copying = 0;
   for (unsigned seed = 1; seed <= 160; ++seed) {
     const OocScene s = makeOocScene(seed);
     StoreDir dir;
@@ -161,14 +161,16 @@ TEST(OutOfCore, EveryMethodEqualsInCoreOnRandomScenesAndBudgets) {
       for (std::size_t f = 0; f < ref.size(); ++f)
         ASSERT_TRUE(got[f] == ref[f]) << "seed " << seed << ": " << toString(m) << " frame " << f << " of "
                                       << ref.size() << ", " << store->blockCount() << " blocks, budget " << budget;
-      std::int64_t reads = 0;
-      for (const auto& st : stats) reads += st.blocksRead;
+      std::int64_t reads = 0, copies = 0;
+      for (const auto& st : stats) reads += st.blocksRead, copies += st.blockCopies;
+      copying += copies > 0 ? 1 : 0;
       evicting += std::size_t(reads) > store->blockCount() ? 1 : 0;
     }
   }
   EXPECT_GT(nonEmpty, 1000);  // the scenes are not all empty
   EXPECT_GT(multiBlock, 80);  // most stores split into several blocks
   EXPECT_GT(evicting, 20);    // and some budgets make blocks be read more than once
+  EXPECT_GT(copying, 20);     // and Simul keeps blocks several units share as copies per frame
 }
 
 TEST(OutOfCore, AStoreBuiltUnshadedIsRefusedForAShadedTimeVaryingModalityByName) {

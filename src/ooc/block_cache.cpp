@@ -95,6 +95,7 @@ std::shared_ptr<FrameBlock> BlockCache::getFrameCopy(int modality, int span, int
   ++reads_;
   bytesRead_ += std::int64_t(info.slices[std::size_t(t)].bytes);
   insert(key, Entry{nullptr, fb, fb->bytes(), {}});
+  ++copies_;
   return fb;
 }
 

@@ -54,6 +54,7 @@ class BlockCache {
   std::size_t residentBytes() const { return resident_; }
   std::size_t peakBytes() const { return peak_; }
   std::int64_t reads() const { return reads_; }
+  std::int64_t copies() const { return copies_; }  // frame copies made (getFrameCopy)
   std::int64_t bytesRead() const { return bytesRead_; }
   std::size_t budget() const { return budget_; }
 
@@ -76,7 +77,7 @@ class BlockCache {
   std::map<Key, Entry> entries_;
   std::list<Key> lru_;  // most recent first
   std::size_t resident_ = 0, peak_ = 0;
-  std::int64_t reads_ = 0, bytesRead_ = 0;
+  std::int64_t reads_ = 0, bytesRead_ = 0, copies_ = 0;
 };
 
 }  // namespace tvcast

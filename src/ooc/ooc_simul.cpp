@@ -44,7 +44,7 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
   SimulRays rays(pixels, n, longest);
   for (int s = spanOf(first); s <= spanOf(last); ++s) {
     const auto start = std::chrono::steady_clock::now();
-    const std::int64_t reads0 = cache_.reads(), bytes0 = cache_.bytesRead();
+    const std::int64_t reads0 = cache_.reads(), bytes0 = cache_.bytesRead(), copies0 = cache_.copies();
     const Span& sp = spans_[std::size_t(s)];
     const int L = sp.frames;
     for (int m = 0; m < n; ++m)
@@ -67,6 +67,7 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
     });
     for (const Unit& u : sp.units) simulUnit(u, sp, t0, t1, uses, rays, spanStats);
     const double spanSeconds = secondsSince(start);
+    spanStats.blockCopies = cache_.copies() - copies0;
     emitSimulFrames(sp, t0, t1, rays, spanStats, spanSeconds, reads0, bytes0, sink);
   }
 }
@@ -86,14 +87,21 @@ void OutOfCoreRenderer::simulUnit(const Unit& u, const Span& sp, int t0, int t1,
   if (!unitHasWork(u, w, [&](std::size_t p) { return !rays.finished[p]; }, liveAtSomeFrame, spanStats)) return;
   ++spanStats.blocksRendered;
   UnitBlocks ub;
-  // A block several units share goes through every frame once per unit. When its slices are
-  // large against the block (most voxels change), a copy per frame costs less than reading
-  // them again; else they are read again.
+  // A block several units share goes through every frame once per unit. Without copies each unit
+  // after the first rewinds it, reading its base and the span's slices again; a copy per frame
+  // (kept in the cache for the other units) copies about twice its base's bytes per frame, once
+  // per span. Copies are kept when they cost fewer bytes than the rewinds, and the span's copies of
+  // the block take at most a quarter of the budget.
   bool copies[kMaxModalities] = {};
   for (int m = 0; m < n; ++m) {
-    if (u.leaf[m] < 0 || uses[std::size_t(m)][std::size_t(u.leaf[m])] < 2) continue;
+    const int sharing = u.leaf[m] < 0 ? 0 : uses[std::size_t(m)][std::size_t(u.leaf[m])];  // units holding it
+    if (sharing < 2) continue;
     const BlockInfo& b = mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
-    copies[m] = b.base && b.slices[std::size_t(t0)].rawBytes * 4 > b.base->rawBytes;
+    if (!b.base) continue;
+    std::uint64_t rewind = b.base->rawBytes;  // bytes read and applied per rewind
+    for (int lt = t0; lt <= t1; ++lt) rewind += b.slices[std::size_t(lt)].rawBytes;
+    const std::uint64_t copyBytes = std::uint64_t(t1 - t0 + 1) * b.base->rawBytes * 2;  // BlockCache's estimate
+    copies[m] = std::uint64_t(sharing - 1) * rewind > copyBytes && copyBytes <= cache_.budget() / 4;
   }
   loadUnit(cache_, mods, classifiers_, shaders_, regions_, u, n, sp.modalitySpan, L, true, fromSlices_, t0, copies, ub,
            spanStats.blocksEmpty);
@@ -192,7 +200,7 @@ void OutOfCoreRenderer::emitSimulFrames(const Span& sp, int t0, int t1, const Si
       }
     }
     stats.seconds = lt == t0 ? spanSeconds : 0.0;
-    if (lt != t0) stats.blocksRendered = stats.blocksSkippedOpaque = stats.blocksSkippedUnchanged = 0;
+    if (lt != t0) stats.blocksRendered = stats.blocksSkippedOpaque = stats.blocksSkippedUnchanged = stats.blockCopies = 0;
     stats.blocksRead = lt == t0 ? cache_.reads() - reads0 : 0;
     stats.bytesRead = lt == t0 ? cache_.bytesRead() - bytes0 : 0;
     stats.residentBytes = std::int64_t(cache_.residentBytes());

@@ -19,6 +19,7 @@ nlohmann::json toJson(const FrameStats& f) {
     j["blocks_read"] = f.blocksRead;
     j["bytes_read"] = f.bytesRead;
     j["resident_bytes"] = f.residentBytes;
+    j["block_copies"] = f.blockCopies;
   }
   return j;
 }

@@ -22,6 +22,7 @@ struct FrameStats {
   std::int64_t blocksRendered = -1, blocksSkippedOpaque = 0, blocksSkippedUnchanged = 0;
   std::int64_t blocksEmpty = 0;  // blocks of rendered units left unread: nothing in them is non-empty
   std::int64_t blocksRead = 0, bytesRead = 0, residentBytes = 0;
+  std::int64_t blockCopies = 0;  // Simul: frames of blocks that several units share kept as copies
   FrameStats& operator+=(const FrameStats& o) {
     raysCast += o.raysCast;
     raysMissed += o.raysMissed;
