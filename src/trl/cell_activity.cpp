@@ -460,7 +460,9 @@ void CellActivity::seek(int t, bool lazy) {
       int soonest = frames;
       while (bits) {
         const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
-        if (!forward || int(state[cell].next) <= t) state[cell].next = std::uint16_t(changeAfter(r, t));
+        // Every change is at a frame >= 1: at t = 0 a cell's next is its first.
+        if (t == 0) state[cell].next = eventFrame[eventStart[r]];
+        else if (!forward || int(state[cell].next) <= t) state[cell].next = std::uint16_t(changeAfter(r, t));
         soonest = std::min<int>(soonest, state[cell].next);
         ++r;
         bits &= bits - 1;
