@@ -226,6 +226,37 @@ TEST(OutOfCore, AShadedTimeVaryingModalityEqualsInCoreAcrossSpansAndBlocks) {
   EXPECT_GT(shadedPixels, 2000);
 }
 
+// Every voxel of the slab y < size / 3 changes at every frame, within the fireball's selection;
+// the rest stays selected. The slab's cells are active and change relevantly at every frame, whole
+// rows of them, so a block's frame files hold whole words of changing voxels and of cells with
+// changes; the rays through the rest only are not recast.
+Sequence slabChanging(int size, int frames) {
+  std::vector<Volume> v;
+  for (int t = 0; t < frames; ++t) {
+    Volume f(Dims{size, size, size}, VoxelType::UInt8);
+    std::uint8_t* p = f.data<std::uint8_t>();
+    for (int z = 0; z < size; ++z)
+      for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) *p++ = std::uint8_t(80 + (x * 7 + y * 3 + z * 5 + (3 * y < size ? t * 11 : 0)) % 150);
+    v.push_back(std::move(f));
+  }
+  return Sequence::fromFrames("slab", std::move(v));
+}
+
+TEST(OutOfCore, BlocksWithWholeWordsOfChangesEqualInCore) {
+  // Frame files apply runs of 64 changing voxels and of cells with changes at once.
+  const Sequence seq = slabChanging(24, 5);
+  const OocScene s = singleModalityScene(seq, 3, std::size_t(1) << 24, 80, 32, 0.7);
+  StoreDir dir;
+  auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "w"));
+  const std::vector<Image> ref = renderInCore(s.scene, s.camera, s.settings);
+  for (Method m : {Method::CohSl1, Method::CohSl3, Method::Simul}) {
+    const std::vector<Image> got = renderOutOfCore(store, s, m, 0);
+    ASSERT_EQ(got.size(), ref.size());
+    for (std::size_t f = 0; f < ref.size(); ++f) ASSERT_TRUE(got[f] == ref[f]) << toString(m) << " frame " << f;
+  }
+}
+
 TEST(OutOfCore, FrameToFrameReadsOnlyEachFramesSlices) {
   // The fireball changes everywhere at every frame until its layers freeze: a span's block files
   // hold every code of the span, a frame's slices only the current ones.

@@ -201,17 +201,44 @@ void FrameBlock::applySlice(int t, std::span<const std::uint8_t> slice) {
   const std::uint8_t* nexts = r.bytes(eventCells_ * frameBytes);
   const std::uint8_t* live = r.bytes(a.liveBits.size() * sizeof(std::uint64_t));
   if (!r.done()) throw std::runtime_error("the slice has trailing bytes");
+  // The changing voxels' values, in voxel order; a word of 64 changing voxels takes 64 values at
+  // once (most words of a block where the data moves).
+  const auto placeValues = [&]<std::size_t B>() {  // B = bpv, a constant for the copies
+    std::uint8_t* values = values_.data();
+    std::size_t i = 0;
+    for (std::size_t w = 0; w < changing_.size(); ++w) {
+      std::uint64_t bits = changing_[w];
+      if (bits == ~std::uint64_t(0)) {
+        std::memcpy(values + w * 64 * B, changed + i * B, 64 * B);
+        i += 64;
+        continue;
+      }
+      for (; bits; bits &= bits - 1)
+        std::memcpy(values + (w * 64 + std::size_t(std::countr_zero(bits))) * B, changed + B * i++, B);
+    }
+  };
+  if (bpv == 1) placeValues.template operator()<1>();
+  else if (bpv == 2) placeValues.template operator()<2>();
+  else placeValues.template operator()<4>();
+  // The next relevant change of every cell with events, in cell order.
   std::size_t i = 0;
-  forEachBit(changing_, [&](std::size_t v) { std::memcpy(values_.data() + v * bpv, changed + bpv * i++, bpv); });
-  i = 0;
   bool bad = false;
-  forEachBit(a.hasEvents, [&](std::size_t c) {
+  CellActivity::State* state = a.state.data();
+  const auto take = [&](std::size_t c) {
     std::uint16_t n = nexts[i];
     if (frameBytes == 2) std::memcpy(&n, nexts + 2 * i, 2);
     ++i;
     bad |= int(n) <= t || int(n) > a.frames;
-    a.state[c].next = n;
-  });
+    state[c].next = n;
+  };
+  for (std::size_t w = 0; w < a.hasEvents.size(); ++w) {
+    std::uint64_t bits = a.hasEvents[w];
+    if (bits == ~std::uint64_t(0)) {
+      for (std::size_t c = w * 64; c < w * 64 + 64; ++c) take(c);
+      continue;
+    }
+    for (; bits; bits &= bits - 1) take(w * 64 + std::size_t(std::countr_zero(bits)));
+  }
   if (bad) throw std::runtime_error("the slice has a change outside the span");
   std::memcpy(a.liveBits.data(), live, a.liveBits.size() * sizeof(std::uint64_t));
   anyLive_ = false;
