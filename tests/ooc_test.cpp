@@ -229,8 +229,8 @@ TEST(OutOfCore, AShadedTimeVaryingModalityEqualsInCoreAcrossSpansAndBlocks) {
 // Every voxel of the slab y < size / 3 changes at every frame, within the fireball's selection;
 // the rest stays selected. The slab's cells are active and change relevantly at every frame, whole
 // rows of them, so a block's frame files hold whole words of changing voxels and of cells with
-// changes; the rays through the rest only are not recast.
-Sequence slabChanging(int size, int frames) {
+// changes, while the rays that miss the slab are not recast.
+static Sequence slabChanging(int size, int frames) {
   std::vector<Volume> v;
   for (int t = 0; t < frames; ++t) {
     Volume f(Dims{size, size, size}, VoxelType::UInt8);

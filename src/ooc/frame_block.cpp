@@ -201,8 +201,8 @@ void FrameBlock::applySlice(int t, std::span<const std::uint8_t> slice) {
   const std::uint8_t* nexts = r.bytes(eventCells_ * frameBytes);
   const std::uint8_t* live = r.bytes(a.liveBits.size() * sizeof(std::uint64_t));
   if (!r.done()) throw std::runtime_error("the slice has trailing bytes");
-  // The changing voxels' values, in voxel order; a word of 64 changing voxels takes 64 values at
-  // once (most words of a block where the data moves).
+  // The changing voxels' values, in voxel order; a word whose 64 voxels all change takes its 64
+  // values in one copy.
   const auto placeValues = [&]<std::size_t B>() {  // B = bpv, a constant for the copies
     std::uint8_t* values = values_.data();
     std::size_t i = 0;
