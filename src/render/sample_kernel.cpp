@@ -138,13 +138,15 @@ HWY_INLINE void storeCells(const Cells& c, Batch& b, int s) {
   hn::Store(c.wz, df, b.wz + s);
 }
 
+// The classifier table's entries i and i + 1 of each lane (0 <= i <= entries - 2), channel by
+// channel: (r0, g0, b0, a0) entry i's, (r1, g1, b1, a1) entry i + 1's.
+HWY_INLINE void tableEntries(const Classifier::Table& t, VI i, VF& r0, VF& g0, VF& b0, VF& a0, VF& r1, VF& g1,
+                             VF& b1, VF& a1) {
 #if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
-// classify()'s table lookup on 16 lanes without gathers: each lane's entries i and i + 1 (8
-// consecutive floats, i <= entries - 2) are loaded as one row, and the 16 rows are transposed into
-// the 8 channel vectors: the floats the gathers below would give, so the same lerp and bits. Eight
-// 16-lane gathers cost more than the 16 loads and 24 shuffles: about 10 % of BF-SL1's time per
-// sample on this project's AMD Zen 5 machines (tvcast bench studies/fireball.json --methods bf-sl1).
-HWY_INLINE void tableRows(const Classifier::Table& t, VI i, VF w, hn::Mask<DF> pass, VF& r, VF& g, VF& b, VF& a) {
+  // Without gathers: a lane's two entries are 8 consecutive floats, loaded as one row, and the 16
+  // rows are transposed into the 8 channel vectors (the floats the gathers would give). Eight
+  // 16-lane gathers cost more than the 16 loads and 24 shuffles: about 10 % of BF-SL1's time per
+  // sample on this project's AMD Zen 5 machines (tvcast bench studies/fireball.json --methods bf-sl1).
   static_assert(HWY_LANES(float) == 16);
   alignas(64) std::int32_t entry[16];
   _mm512_store_si512(entry, i.raw);
@@ -167,15 +169,21 @@ HWY_INLINE void tableRows(const Classifier::Table& t, VI i, VF w, hn::Mask<DF> p
   // i + 1's) in quarters 1 and 3.
   const __m512i first = _mm512_set_epi32(27, 26, 25, 24, 11, 10, 9, 8, 19, 18, 17, 16, 3, 2, 1, 0);
   const __m512i second = _mm512_set_epi32(31, 30, 29, 28, 15, 14, 13, 12, 23, 22, 21, 20, 7, 6, 5, 4);
-  const auto channel = [&](__m512 lo, __m512 hi) {
-    return hn::IfThenElseZero(pass, lerp(VF{_mm512_permutex2var_ps(lo, first, hi)}, VF{_mm512_permutex2var_ps(lo, second, hi)}, w));
-  };
-  r = channel(q0, q4);
-  g = channel(q1, q5);
-  b = channel(q2, q6);
-  a = channel(q3, q7);
-}
+  r0 = VF{_mm512_permutex2var_ps(q0, first, q4)}, r1 = VF{_mm512_permutex2var_ps(q0, second, q4)};
+  g0 = VF{_mm512_permutex2var_ps(q1, first, q5)}, g1 = VF{_mm512_permutex2var_ps(q1, second, q5)};
+  b0 = VF{_mm512_permutex2var_ps(q2, first, q6)}, b1 = VF{_mm512_permutex2var_ps(q2, second, q6)};
+  a0 = VF{_mm512_permutex2var_ps(q3, first, q7)}, a1 = VF{_mm512_permutex2var_ps(q3, second, q7)};
+#else
+  const DF df;
+  const DI di;
+  const VI p = hn::ShiftLeft<2>(i), q = hn::Add(p, hn::Set(di, 4));
+  const VI one = hn::Set(di, 1), two = hn::Set(di, 2), three = hn::Set(di, 3);
+  r0 = hn::GatherIndex(df, t.rgba, p), r1 = hn::GatherIndex(df, t.rgba, q);
+  g0 = hn::GatherIndex(df, t.rgba, hn::Add(p, one)), g1 = hn::GatherIndex(df, t.rgba, hn::Add(q, one));
+  b0 = hn::GatherIndex(df, t.rgba, hn::Add(p, two)), b1 = hn::GatherIndex(df, t.rgba, hn::Add(q, two));
+  a0 = hn::GatherIndex(df, t.rgba, hn::Add(p, three)), a1 = hn::GatherIndex(df, t.rgba, hn::Add(q, three));
 #endif
+}
 
 // Classifier::classify of values f: the table's colour, zero where f is empty or not selected.
 HWY_INLINE void classify(const Classifier::Table& t, VF f, VF& r, VF& g, VF& b, VF& a) {
@@ -198,16 +206,12 @@ HWY_INLINE void classify(const Classifier::Table& t, VF f, VF& r, VF& g, VF& b, 
   u = hn::IfThenElse(u < zero, zero, hn::IfThenElse(u > maxU, maxU, u));
   const VI i = hn::Min(hn::ConvertTo(di, u), hn::Set(di, t.entries - 2));
   const VF w = hn::Sub(u, hn::ConvertTo(df, i));
-#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
-  tableRows(t, i, w, pass, r, g, b, a);
-  return;
-#endif
-  const VI p = hn::ShiftLeft<2>(i), q = hn::Add(p, hn::Set(di, 4));
-  const VI one = hn::Set(di, 1), two = hn::Set(di, 2), three = hn::Set(di, 3);
-  r = hn::IfThenElseZero(pass, lerp(hn::GatherIndex(df, t.rgba, p), hn::GatherIndex(df, t.rgba, q), w));
-  g = hn::IfThenElseZero(pass, lerp(hn::GatherIndex(df, t.rgba, hn::Add(p, one)), hn::GatherIndex(df, t.rgba, hn::Add(q, one)), w));
-  b = hn::IfThenElseZero(pass, lerp(hn::GatherIndex(df, t.rgba, hn::Add(p, two)), hn::GatherIndex(df, t.rgba, hn::Add(q, two)), w));
-  a = hn::IfThenElseZero(pass, lerp(hn::GatherIndex(df, t.rgba, hn::Add(p, three)), hn::GatherIndex(df, t.rgba, hn::Add(q, three)), w));
+  VF r0, g0, b0, a0, r1, g1, b1, a1;
+  tableEntries(t, i, r0, g0, b0, a0, r1, g1, b1, a1);
+  r = hn::IfThenElseZero(pass, lerp(r0, r1, w));
+  g = hn::IfThenElseZero(pass, lerp(g0, g1, w));
+  b = hn::IfThenElseZero(pass, lerp(b0, b1, w));
+  a = hn::IfThenElseZero(pass, lerp(a0, a1, w));
 }
 
 void SampleBatchT(const void* data, VoxelType type, const Dims& d, Interpolation interp,
