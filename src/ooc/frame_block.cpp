@@ -16,11 +16,25 @@ namespace {
 constexpr std::uint32_t kBaseMagic = 0x42465654;   // "TVFB"
 constexpr std::uint32_t kSliceMagic = 0x53465654;  // "TVFS"
 
-// Calls fn(index) for every set bit, ascending.
+// Calls one(index) for every set bit, ascending, except in a word whose 64 bits are all set:
+// there all(first) once, for indices first .. first + 63.
+template <class One, class All>
+void forEachBitOrWord(const std::vector<std::uint64_t>& bits, const One& one, const All& all) {
+  for (std::size_t w = 0; w < bits.size(); ++w) {
+    if (bits[w] == ~std::uint64_t(0)) {
+      all(w * 64);
+      continue;
+    }
+    for (std::uint64_t b = bits[w]; b; b &= b - 1) one(w * 64 + std::size_t(std::countr_zero(b)));
+  }
+}
+
+// Calls fn(index) for every set bit, ascending (a whole word in a plain loop).
 template <class Fn>
 void forEachBit(const std::vector<std::uint64_t>& bits, const Fn& fn) {
-  for (std::size_t w = 0; w < bits.size(); ++w)
-    for (std::uint64_t b = bits[w]; b; b &= b - 1) fn(w * 64 + std::size_t(std::countr_zero(b)));
+  forEachBitOrWord(bits, fn, [&](std::size_t first) {
+    for (std::size_t i = first; i < first + 64; ++i) fn(i);
+  });
 }
 
 }  // namespace
@@ -206,16 +220,12 @@ void FrameBlock::applySlice(int t, std::span<const std::uint8_t> slice) {
   const auto placeValues = [&]<std::size_t B>() {  // B = bpv, a constant for the copies
     std::uint8_t* values = values_.data();
     std::size_t i = 0;
-    for (std::size_t w = 0; w < changing_.size(); ++w) {
-      std::uint64_t bits = changing_[w];
-      if (bits == ~std::uint64_t(0)) {
-        std::memcpy(values + w * 64 * B, changed + i * B, 64 * B);
-        i += 64;
-        continue;
-      }
-      for (; bits; bits &= bits - 1)
-        std::memcpy(values + (w * 64 + std::size_t(std::countr_zero(bits))) * B, changed + B * i++, B);
-    }
+    forEachBitOrWord(
+        changing_, [&](std::size_t v) { std::memcpy(values + v * B, changed + B * i++, B); },
+        [&](std::size_t v) {
+          std::memcpy(values + v * B, changed + B * i, 64 * B);
+          i += 64;
+        });
   };
   if (bpv == 1) placeValues.template operator()<1>();
   else if (bpv == 2) placeValues.template operator()<2>();
@@ -231,14 +241,7 @@ void FrameBlock::applySlice(int t, std::span<const std::uint8_t> slice) {
     bad |= int(n) <= t || int(n) > a.frames;
     state[c].next = n;
   };
-  for (std::size_t w = 0; w < a.hasEvents.size(); ++w) {
-    std::uint64_t bits = a.hasEvents[w];
-    if (bits == ~std::uint64_t(0)) {
-      for (std::size_t c = w * 64; c < w * 64 + 64; ++c) take(c);
-      continue;
-    }
-    for (; bits; bits &= bits - 1) take(w * 64 + std::size_t(std::countr_zero(bits)));
-  }
+  forEachBit(a.hasEvents, take);
   if (bad) throw std::runtime_error("the slice has a change outside the span");
   std::memcpy(a.liveBits.data(), live, a.liveBits.size() * sizeof(std::uint64_t));
   anyLive_ = false;

@@ -460,7 +460,8 @@ void CellActivity::seek(int t, bool lazy) {
       int soonest = frames;
       while (bits) {
         const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
-        // Every change is at a frame >= 1: at t = 0 a cell's next is its first.
+        // Every change is at a frame >= 1: at t = 0 a cell's next is its first, with no search (the
+        // same test inside changeAfter, measured, made the build's last seek slower).
         if (t == 0) state[cell].next = eventFrame[eventStart[r]];
         else if (!forward || int(state[cell].next) <= t) state[cell].next = std::uint16_t(changeAfter(r, t));
         soonest = std::min<int>(soonest, state[cell].next);
