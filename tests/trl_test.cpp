@@ -301,6 +301,39 @@ TEST(Trl, ThreadsCodeTheSameTrl) {
   }
 }
 
+namespace {
+// The TRL's boxes of the voxels non-empty and selected at some frame against its decoded frames'
+// (inside the region, if any); true when there is a non-empty box.
+bool expectTemporalBoxes(const Trl& trl, const TransferFunction& tf, const std::vector<std::uint8_t>* inside,
+                         const std::string& what) {
+  const Dims d = trl.dims();
+  glm::ivec3 nlo(INT_MAX), nhi(INT_MIN), slo(INT_MAX), shi(INT_MIN);
+  for (int t = 0; t < trl.frames(); ++t) {
+    const Volume v = trl.decode(t);
+    for (std::size_t n = 0; n < d.count(); ++n) {
+      if (inside && !(*inside)[n]) continue;
+      const double x = v.get(n);
+      if (x < tf.emptyThreshold) continue;
+      const glm::ivec3 p(int(n % std::size_t(d.x)), int((n / std::size_t(d.x)) % std::size_t(d.y)),
+                         int(n / (std::size_t(d.x) * std::size_t(d.y))));
+      nlo = glm::min(nlo, p), nhi = glm::max(nhi, p);
+      if (tf.selected(x)) slo = glm::min(slo, p), shi = glm::max(shi, p);
+    }
+  }
+  EXPECT_EQ(trl.nonEmptyVoxels().has_value(), nlo.x <= nhi.x) << what;
+  EXPECT_EQ(trl.selectedVoxels().has_value(), slo.x <= shi.x) << what;
+  if (trl.nonEmptyVoxels()) {
+    EXPECT_EQ(trl.nonEmptyVoxels()->lo, glm::dvec3(nlo)) << what;
+    EXPECT_EQ(trl.nonEmptyVoxels()->hi, glm::dvec3(nhi)) << what;
+  }
+  if (trl.selectedVoxels()) {
+    EXPECT_EQ(trl.selectedVoxels()->lo, glm::dvec3(slo)) << what;
+    EXPECT_EQ(trl.selectedVoxels()->hi, glm::dvec3(shi)) << what;
+  }
+  return trl.nonEmptyVoxels().has_value();
+}
+}  // namespace
+
 // The boxes of the voxels non-empty and selected at some frame, against the decoded frames, with
 // and without a region, in core and with time spans.
 TEST(Trl, TemporalBoxesMatchTheDecodedFrames) {
@@ -315,32 +348,36 @@ TEST(Trl, TemporalBoxesMatchTheDecodedFrames) {
       const bool region = variant == 1;
       const int spans = variant == 2 ? 2 : 0;
       const Trl trl = Trl::build(scene.sequence, scene.tf, 0.0, region ? &inside : nullptr, spans);
-      glm::ivec3 nlo(INT_MAX), nhi(INT_MIN), slo(INT_MAX), shi(INT_MIN);
-      for (int t = 0; t < trl.frames(); ++t) {
-        const Volume v = trl.decode(t);
-        for (std::size_t n = 0; n < d.count(); ++n) {
-          if (region && !inside[n]) continue;
-          const double x = v.get(n);
-          if (x < scene.tf.emptyThreshold) continue;
-          const glm::ivec3 p(int(n % std::size_t(d.x)), int((n / std::size_t(d.x)) % std::size_t(d.y)),
-                             int(n / (std::size_t(d.x) * std::size_t(d.y))));
-          nlo = glm::min(nlo, p), nhi = glm::max(nhi, p);
-          if (scene.tf.selected(x)) slo = glm::min(slo, p), shi = glm::max(shi, p);
-        }
-      }
-      const std::string what = "seed " + std::to_string(seed) + " variant " + std::to_string(variant);
-      ASSERT_EQ(trl.nonEmptyVoxels().has_value(), nlo.x <= nhi.x) << what;
-      ASSERT_EQ(trl.selectedVoxels().has_value(), slo.x <= shi.x) << what;
-      if (trl.nonEmptyVoxels()) {
-        EXPECT_EQ(trl.nonEmptyVoxels()->lo, glm::dvec3(nlo)) << what;
-        EXPECT_EQ(trl.nonEmptyVoxels()->hi, glm::dvec3(nhi)) << what;
-        ++boxes;
-      }
-      if (trl.selectedVoxels()) {
-        EXPECT_EQ(trl.selectedVoxels()->lo, glm::dvec3(slo)) << what;
-        EXPECT_EQ(trl.selectedVoxels()->hi, glm::dvec3(shi)) << what;
-      }
+      boxes += expectTemporalBoxes(trl, scene.tf, region ? &inside : nullptr,
+                                   "seed " + std::to_string(seed) + " variant " + std::to_string(variant));
     }
   }
   EXPECT_GT(boxes, 100);
+}
+
+// The same on rows of 64 voxels and more, with few non-empty voxels: frame 0 is classified a run
+// of 64 voxels at a time, and a run within a row adds only its first and last voxel of a class.
+TEST(Trl, TemporalBoxesOfLongRowsMatchTheDecodedFrames) {
+  std::mt19937 rng(29);
+  auto pick = [&](int lo, int hi) { return lo + int(rng() % unsigned(hi - lo + 1)); };
+  TransferFunction tf;
+  tf.emptyThreshold = 10;
+  tf.selection = {ValueRange{200, 255}};
+  int boxes = 0;
+  for (int scene = 0; scene < 40; ++scene) {
+    const Dims d{scene % 2 ? 64 * pick(1, 3) : pick(65, 200), pick(1, 4), pick(1, 3)};
+    std::vector<Volume> frames;
+    for (int t = 0; t < pick(1, 3); ++t) {
+      Volume v(d, VoxelType::UInt8);
+      for (int n = pick(0, 6); n > 0; --n) v.set(std::size_t(rng() % d.count()), double(pick(10, 255)));
+      frames.push_back(std::move(v));
+    }
+    std::vector<std::uint8_t> inside(d.count());
+    for (auto& f : inside) f = std::uint8_t(rng() % 8 != 0);
+    const Sequence s = Sequence::fromFrames("s", std::move(frames));
+    for (int region = 0; region < 2; ++region)
+      boxes += expectTemporalBoxes(Trl::build(s, tf, 0.0, region ? &inside : nullptr), tf, region ? &inside : nullptr,
+                                   "scene " + std::to_string(scene) + " region " + std::to_string(region));
+  }
+  EXPECT_GT(boxes, 50);
 }

@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <cstdlib>
 #include <new>
+#include <vector>
 
 namespace tvcast {
 
@@ -39,5 +40,8 @@ struct LargeAllocator {
   template <class U>
   bool operator==(const LargeAllocator<U>&) const noexcept { return true; }
 };
+
+template <class T>
+using LargeVector = std::vector<T, LargeAllocator<T>>;
 
 }  // namespace tvcast

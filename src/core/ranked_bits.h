@@ -17,13 +17,16 @@ inline std::size_t setBitsBelowInWord(std::uint64_t word, std::size_t i) {
 }
 
 // The set bits before bit i, 0 <= i < 64 * words.size().
-inline std::size_t rankOf(const std::vector<std::uint64_t>& words, const std::vector<std::uint32_t>& rankBase,
-                          std::size_t i) {
+template <class WordAlloc, class RankAlloc>
+std::size_t rankOf(const std::vector<std::uint64_t, WordAlloc>& words,
+                   const std::vector<std::uint32_t, RankAlloc>& rankBase, std::size_t i) {
   return rankBase[i >> 6] + setBitsBelowInWord(words[i >> 6], i);
 }
 
 // rankBase[w] = the set bits in the words before w; returns the set bits in all.
-inline std::uint32_t fillRankBase(const std::vector<std::uint64_t>& words, std::vector<std::uint32_t>& rankBase) {
+template <class WordAlloc, class RankAlloc>
+std::uint32_t fillRankBase(const std::vector<std::uint64_t, WordAlloc>& words,
+                           std::vector<std::uint32_t, RankAlloc>& rankBase) {
   rankBase.resize(words.size());
   std::uint32_t running = 0;
   for (std::size_t w = 0; w < words.size(); ++w) {
@@ -33,7 +36,8 @@ inline std::uint32_t fillRankBase(const std::vector<std::uint64_t>& words, std::
   return running;
 }
 
-inline std::size_t countSetBits(const std::vector<std::uint64_t>& words) {
+template <class WordAlloc>
+std::size_t countSetBits(const std::vector<std::uint64_t, WordAlloc>& words) {
   std::size_t n = 0;
   for (const std::uint64_t w : words) n += std::size_t(std::popcount(w));
   return n;

@@ -18,8 +18,8 @@ constexpr std::uint32_t kSliceMagic = 0x53465654;  // "TVFS"
 
 // Calls one(index) for every set bit, ascending, except in a word whose 64 bits are all set:
 // there all(first) once, for indices first .. first + 63.
-template <class One, class All>
-void forEachBitOrWord(const std::vector<std::uint64_t>& bits, const One& one, const All& all) {
+template <class Words, class One, class All>
+void forEachBitOrWord(const Words& bits, const One& one, const All& all) {
   for (std::size_t w = 0; w < bits.size(); ++w) {
     if (bits[w] == ~std::uint64_t(0)) {
       all(w * 64);
@@ -30,8 +30,8 @@ void forEachBitOrWord(const std::vector<std::uint64_t>& bits, const One& one, co
 }
 
 // Calls fn(index) for every set bit, ascending (a whole word in a plain loop).
-template <class Fn>
-void forEachBit(const std::vector<std::uint64_t>& bits, const Fn& fn) {
+template <class Words, class Fn>
+void forEachBit(const Words& bits, const Fn& fn) {
   forEachBitOrWord(bits, fn, [&](std::size_t first) {
     for (std::size_t i = first; i < first + 64; ++i) fn(i);
   });

@@ -3,15 +3,16 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
-#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <new>
+#include <span>
 #include <stdexcept>
 
 #include "core/ascending_indices.h"
 #include "core/parallel.h"
 #include "core/ranked_bits.h"
+#include "core/zeroed_pages.h"
 #include "trl/cell_grid.h"
 
 namespace tvcast {
@@ -23,7 +24,7 @@ namespace {
 // ranges; OR commutes, so the bits are the same for any order.
 class WordOr {
  public:
-  explicit WordOr(std::vector<std::uint64_t>& words) : words_(words) {}
+  explicit WordOr(LargeVector<std::uint64_t>& words) : words_(words) {}
   void set(std::size_t i) {
     if ((i >> 6) != word_) {
       store();
@@ -37,7 +38,7 @@ class WordOr {
   }
 
  private:
-  std::vector<std::uint64_t>& words_;
+  LargeVector<std::uint64_t>& words_;
   std::size_t word_ = 0;
   std::uint64_t bits_ = 0;  // of word_, not yet stored
 };
@@ -151,14 +152,12 @@ class ActivityBuilder {
   // (chunkEvents_[chunk * nf + tau], ascending); their last active frames follow.
   void collectRelevantChanges() {
     chunkEvents_.resize(std::size_t(chunks_) * std::size_t(nf_));
-    // One byte per voxel, set by the walk for the voxels that change. calloc'ed: its pages are
-    // zero until written, so only those that hold changes are ever faulted in and zeroed (filling
-    // the whole grid with zeros would touch every page of it), and the marks are cleared row by
-    // row within the changed box, rows without marks left as they are.
-    const std::unique_ptr<std::uint8_t, decltype(&std::free)> mask(
-        static_cast<std::uint8_t*>(std::calloc(d_.count(), 1)), &std::free);
-    if (!mask) throw std::bad_alloc();
-    std::uint8_t* voxelChanged = mask.get();
+    // One byte per voxel, set by the walk for the voxels that change. Zero pages: only those that
+    // hold changes are ever faulted in (filling the whole grid with zeros would touch every page
+    // of it), and the marks are cleared row by row within the changed box, rows without marks
+    // left as they are.
+    ZeroedPages mask(d_.count());
+    std::uint8_t* voxelChanged = mask.data();
     for (int tau = 1; tau < nf_; ++tau) {
       std::pair<glm::ivec3, glm::ivec3> box;  // of the changed voxels
       if (!trl_.seekMarking(tau, voxelChanged, &box)) continue;
@@ -268,15 +267,20 @@ class ActivityBuilder {
   }
   template <class Count>
   void groupChangesByCellCounting() {
-    std::vector<std::vector<Count>> counts(static_cast<std::size_t>(chunks_));  // per chunk, per cell
+    // Per cell of the chunks, cell - the first chunk's first cell; each chunk zeroes its own.
+    const std::size_t base = chunks_ ? chunkCells(0).first : 0;
+    UninitializedVector<Count> counts(chunks_ ? chunkCells(chunks_ - 1).second - base : 0);
+    auto countsOf = [&](int c) {
+      const auto range = chunkCells(c);
+      return std::span<Count>(counts.data() + (range.first - base), range.second - range.first);
+    };
     std::vector<std::uint32_t> chunkEvent(std::size_t(chunks_) + 1, 0);  // per chunk its changes, then their prefix
     a_.hasEvents.assign((nc_ + 63) / 64, 0);
     forEachIndex(chunks_, threads_, [&](int c) {
       // Plain variables: clang 14 (the fuzz build) cannot capture structured bindings.
-      const auto range = chunkCells(c);
-      const auto first = range.first, end = range.second;
-      std::vector<Count>& n = counts[std::size_t(c)];
-      n.assign(end - first, 0);
+      const std::size_t first = chunkCells(c).first;
+      const std::span<Count> n = countsOf(c);
+      std::fill(n.begin(), n.end(), Count(0));
       for (int tau = 1; tau < nf_; ++tau)
         chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach([&](std::uint32_t cell) { ++n[cell - first]; });
       std::uint32_t events = 0;
@@ -296,7 +300,7 @@ class ActivityBuilder {
     a_.eventFrame.resize(chunkEvent.back());
     forEachIndex(chunks_, threads_, [&](int c) {
       const std::size_t first = chunkCells(c).first;
-      const std::vector<Count>& n = counts[std::size_t(c)];
+      const std::span<const Count> n = countsOf(c);
       std::size_t r = a_.rank(first);
       std::uint32_t e = chunkEvent[std::size_t(c)];
       for (std::size_t i = 0; i < n.size(); ++i) {
@@ -308,7 +312,7 @@ class ActivityBuilder {
     // A cell's next change goes n changes before the start of the next cell with changes.
     forEachIndex(chunks_, threads_, [&](int c) {
       const std::size_t first = chunkCells(c).first;
-      std::vector<Count>& n = counts[std::size_t(c)];  // per cell of the chunk: its changes not yet placed
+      const std::span<Count> n = countsOf(c);  // per cell of the chunk: its changes not yet placed
       for (int tau = 1; tau < nf_; ++tau)
         chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach([&](std::uint32_t cell) {
           a_.eventFrame[a_.eventStart[a_.rank(cell) + 1] - n[cell - first]--] = std::uint16_t(tau);

@@ -40,15 +40,16 @@ struct CellActivity {
   // Per cell; set for the cells that can be active at all (a box), read only for cells ever
   // active or with events (everActiveBits, hasEvents): the rest of it is never touched.
   UninitializedVector<State> state;
-  std::vector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame
-  std::vector<std::uint64_t> liveBits;        // bit per cell: active at some frame >= cursor
+  // The arrays per cell or per word of cells come from the LargeAllocator (huge pages, see there).
+  LargeVector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame
+  LargeVector<std::uint64_t> liveBits;        // bit per cell: active at some frame >= cursor
   std::vector<std::uint32_t> byLastActiveStart;  // cells whose last active frame is f: [start[f], start[f+1])
   UninitializedVector<std::uint32_t> byLastActive;
-  std::vector<std::uint64_t> hasEvents;   // bit per cell: it has a relevant change
-  std::vector<std::uint32_t> rankBase;    // set bits of hasEvents before word w
+  LargeVector<std::uint64_t> hasEvents;   // bit per cell: it has a relevant change
+  LargeVector<std::uint32_t> rankBase;    // set bits of hasEvents before word w
   UninitializedVector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
   UninitializedVector<std::uint16_t> eventFrame;  // relevant change frames, ascending per cell
-  std::vector<std::uint16_t> wordNext;    // per 64-cell word of hasEvents: min of its cells' `next`
+  LargeVector<std::uint16_t> wordNext;    // per 64-cell word of hasEvents: min of its cells' `next`
 
   // Seeks `trl` through every frame and leaves it and the cursor at frame 0. With `region`, cells
   // outside it (flag 0) are never active. `frames` > trl.frames() (a static modality, one frame, in

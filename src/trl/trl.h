@@ -69,10 +69,12 @@ class FrameArray {
 // lossless). The decoded frames are what every method renders.
 template <class T>
 struct TrlData {
-  std::vector<T> current;                // value at the cursor, per voxel; index space, x fastest
-  std::vector<std::uint64_t> changing;   // bit v: voxel v has more than one code
-  std::vector<std::uint32_t> rankBase;   // set bits before word w
-  std::vector<std::uint32_t> codeBase;   // first code of word w's changing voxels, plus an end entry
+  // The per-voxel arrays come from the LargeAllocator (huge pages): first touching a 512^3 grid's
+  // in 4 KiB pages took 0.3 s on the benchmark VM. `current` is set in full by its builder.
+  UninitializedVector<T> current;        // value at the cursor, per voxel; index space, x fastest
+  LargeVector<std::uint64_t> changing;   // bit v: voxel v has more than one code
+  LargeVector<std::uint32_t> rankBase;   // set bits before word w
+  LargeVector<std::uint32_t> codeBase;   // first code of word w's changing voxels, plus an end entry
   UninitializedVector<std::uint32_t> cursor;  // per changing voxel: the index of its current code
   UninitializedVector<T> codeValue;      // per code
   FrameArray codeNext;                   // per code: first frame of the next code; `frames` on the last

@@ -162,24 +162,58 @@ struct Typed {
     coded[v] = x[v];
   }
 
-  void add(const T* x) {
+  // Frame 0, chunk by chunk on the threads: the values (the TRL's and the decoded ones, both
+  // first touched there), the boxes of the voxels non-empty and selected, and the selected count.
+  void firstFrame(const T* x) {
     const std::uint8_t* in = inside.empty() ? nullptr : inside.data();
+    d.current.resize(nv);
+    coded.resize(nv);
+    std::vector<std::int64_t> selected(chunks, 0);
+    forEachIndex(int(chunks), threads, [&](int ci) {
+      const std::size_t c = std::size_t(ci), v0 = c * kChunkVoxels, v1 = std::min(nv, v0 + kChunkVoxels);
+      std::copy(x + v0, x + v1, d.current.data() + v0);
+      std::copy(x + v0, x + v1, coded.data() + v0);
+      selected[c] = classifyRuns(x, in, v0, v1, boxes[c]);
+    });
+    for (const std::int64_t n : selected) selectedNow += n;
+  }
+
+  // Adds the classes of voxels v0..v1 (ascending) to `box` and returns how many are selected. A
+  // run of kRun voxels within one row adds only its first and last voxel of each class: the box
+  // is the same as from all of them.
+  std::int64_t classifyRuns(const T* x, const std::uint8_t* in, std::size_t v0, std::size_t v1, ChunkBoxes& box) const {
+    std::int64_t n = 0;
+    std::uint8_t cls[kRun];
+    const std::size_t rowLength = std::size_t(dims.x);
+    for (std::size_t r = v0; r < v1; r += kRun) {
+      const std::size_t len = std::min(kRun, v1 - r);
+      unsigned any = 0, count = 0;
+      for (std::size_t i = 0; i < len; ++i) {
+        cls[i] = in && !in[r + i] ? 0 : classOf(x[r + i]);
+        any |= cls[i];
+        count += cls[i] >> 1;
+      }
+      n += count;
+      if (!any) continue;
+      if (r / rowLength != (r + len - 1) / rowLength) {
+        for (std::size_t i = 0; i < len; ++i) box.add(r + i, cls[i], dims);
+        continue;
+      }
+      for (std::uint8_t bit = 1; bit <= 2; bit <<= 1) {
+        if (!(any & bit)) continue;
+        std::size_t first = 0, last = len - 1;
+        while (!(cls[first] & bit)) ++first;
+        while (!(cls[last] & bit)) --last;
+        box.add(r + first, bit, dims);
+        box.add(r + last, bit, dims);
+      }
+    }
+    return n;
+  }
+
+  void add(const T* x) {
     if (t == 0) {
-      d.current.assign(x, x + nv);
-      coded.resize(nv);  // set, and first touched, by the threads chunk by chunk
-      std::vector<std::int64_t> selected(chunks, 0);
-      forEachIndex(int(chunks), threads, [&](int ci) {
-        const std::size_t c = std::size_t(ci), v1 = std::min(nv, (c + 1) * kChunkVoxels);
-        std::int64_t n = 0;
-        for (std::size_t v = c * kChunkVoxels; v < v1; ++v) {
-          coded[v] = x[v];
-          const std::uint8_t cls = in && !in[v] ? 0 : classOf(x[v]);
-          boxes[c].add(v, cls, dims);
-          n += cls >> 1;
-        }
-        selected[c] = n;
-      });
-      for (const std::int64_t n : selected) selectedNow += n;
+      firstFrame(x);
     } else {
       forEachIndex(int(chunks), threads, [&](int c) { codeChunk(x, std::size_t(c)); });
       for (const ChunkStats& st : chunkOut) {
