@@ -278,19 +278,23 @@ class ActivityBuilder {
     a_.hasEvents.assign((nc_ + 63) / 64, 0);
     forEachIndex(chunks_, threads_, [&](int c) {
       // Plain variables: clang 14 (the fuzz build) cannot capture structured bindings.
-      const std::size_t first = chunkCells(c).first;
+      const auto range = chunkCells(c);
+      const std::size_t first = range.first, firstWord = range.first >> 6, lastWord = (range.second - 1) >> 6;
       const std::span<Count> n = countsOf(c);
       std::fill(n.begin(), n.end(), Count(0));
-      for (int tau = 1; tau < nf_; ++tau)
-        chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach([&](std::uint32_t cell) { ++n[cell - first]; });
       std::uint32_t events = 0;
-      WordOr bits(a_.hasEvents);
-      for (std::size_t i = 0; i < n.size(); ++i) {
-        if (!n[i]) continue;
-        events += n[i];
-        bits.set(first + i);
+      for (int tau = 1; tau < nf_; ++tau) {
+        const AscendingIndices& list = chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)];
+        events += std::uint32_t(list.size());
+        list.forEach([&](std::uint32_t cell) {
+          if (n[cell - first]++) return;
+          // A cell's first change sets its bit; the chunk's end words may be another chunk's too.
+          const std::size_t w = cell >> 6;
+          const std::uint64_t bit = std::uint64_t(1) << (cell & 63);
+          if (w != firstWord && w != lastWord) a_.hasEvents[w] |= bit;
+          else std::atomic_ref<std::uint64_t>(a_.hasEvents[w]).fetch_or(bit, std::memory_order_relaxed);
+        });
       }
-      bits.store();
       chunkEvent[std::size_t(c) + 1] = events;
     });
     for (int c = 0; c < chunks_; ++c) chunkEvent[std::size_t(c) + 1] += chunkEvent[std::size_t(c)];
@@ -299,14 +303,19 @@ class ActivityBuilder {
     a_.eventStart.back() = chunkEvent.back();
     a_.eventFrame.resize(chunkEvent.back());
     forEachIndex(chunks_, threads_, [&](int c) {
-      const std::size_t first = chunkCells(c).first;
+      const auto range = chunkCells(c);
+      const std::size_t first = range.first, end = range.second;
       const std::span<const Count> n = countsOf(c);
       std::size_t r = a_.rank(first);
       std::uint32_t e = chunkEvent[std::size_t(c)];
-      for (std::size_t i = 0; i < n.size(); ++i) {
-        if (!n[i]) continue;
-        a_.eventStart[r++] = e;
-        e += n[i];
+      for (std::size_t w = first >> 6; w <= (end - 1) >> 6; ++w) {
+        std::uint64_t bits = a_.hasEvents[w];
+        if (w == first >> 6) bits &= ~std::uint64_t(0) << (first & 63);
+        if (w == (end - 1) >> 6 && (end & 63)) bits &= (std::uint64_t(1) << (end & 63)) - 1;
+        for (; bits; bits &= bits - 1) {
+          a_.eventStart[r++] = e;
+          e += n[w * 64 + std::size_t(std::countr_zero(bits)) - first];
+        }
       }
     });
     // A cell's next change goes n changes before the start of the next cell with changes.

@@ -9,6 +9,7 @@
 #include <climits>
 #include <cstdint>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 #include <stdexcept>
@@ -104,12 +105,12 @@ namespace {
 
 // seekWalk's onChange when no one hears of the changes.
 struct NoVoxel {
-  void operator()(std::size_t, std::size_t) const {}
+  void operator()(std::size_t, std::size_t, std::uint64_t) const {}
 };
 
 // One frame's step over the words [w0, w1): in each word due at `next` (its wordNext), the voxels
 // changing at `next` move their cursors on to their next code and take its value, and then
-// onChange(chunk, voxel) hears of each in voxel order; the word's wordNext becomes its first change
+// onChange(chunk, w, bits) hears of them, bit i for voxel 64 w + i; the word's wordNext becomes its first change
 // after `next`. About half of a due word's voxels change, and a branch on it mispredicts: every
 // voxel of the word moves its cursor by 0 or 1 and is written the value at it (a voxel that stays
 // is written the value it holds), and the changes are told from their bits afterwards. Through
@@ -140,7 +141,22 @@ void stepWords(TrlData<T>& d, const Next* codeNext, std::uint16_t* wordNext, std
     }
     wordNext[w] = std::uint16_t(soonest);
     if constexpr (!std::is_same_v<OnChange, NoVoxel>)
-      for (; changed; changed &= changed - 1) onChange(chunk, w * 64 + std::size_t(std::countr_zero(changed)));
+      if (changed) onChange(chunk, w, changed);
+  }
+}
+
+// mask[i] |= 1 for the set bits i of `bits` (64 bytes), 8 bytes at a time: each byte of
+// b * 0x0101010101010101 is b, of which the AND keeps bit i in byte i; adding 0x7F to a byte
+// carries into its bit 7 exactly when that bit was set.
+inline void markWord(std::uint8_t* mask, std::uint64_t bits) {
+  for (int i = 0; i < 8; ++i) {
+    const std::uint64_t b = (bits >> (8 * i)) & 0xFF;
+    const std::uint64_t spread =
+        ((((b * 0x0101010101010101ull) & 0x8040201008040201ull) + 0x7F7F7F7F7F7F7F7Full) >> 7) & 0x0101010101010101ull;
+    std::uint64_t m;
+    std::memcpy(&m, mask + 8 * i, 8);
+    m |= spread;
+    std::memcpy(mask + 8 * i, &m, 8);
   }
 }
 
@@ -193,7 +209,7 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
           });
         }
         // Words are walked in fixed chunks of kSeekWordsPerChunk, by the threads on a large grid;
-        // onChange(chunk, voxel) is called in voxel order within a chunk.
+        // onChange(chunk, word, bits) is called in word order within a chunk.
         while (frame_ < t) {
           const int next = frame_ + 1;
           // Only the words with a voxel changing at `next` are walked, in voxel order; each
@@ -220,7 +236,10 @@ void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
   seekParts_.resize(seekChunks());
   for (auto& part : seekParts_) part.voxels.clear();
   seekWalk(
-      t, [&](std::size_t chunk, std::size_t v) { seekParts_[chunk].voxels.push_back(std::uint32_t(v)); },
+      t,
+      [&](std::size_t chunk, std::size_t w, std::uint64_t bits) {
+        for (; bits; bits &= bits - 1) seekParts_[chunk].voxels.push_back(std::uint32_t(w * 64 + std::size_t(std::countr_zero(bits))));
+      },
       [&] {
         for (auto& part : seekParts_) {
           changed->insert(changed->end(), part.voxels.begin(), part.voxels.end());
@@ -237,14 +256,26 @@ std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::
   };
   std::vector<Range> range(seekChunks());
   const Dims& d = layout_.dims;
+  const std::size_t voxels = d.count(), rowLength = std::size_t(d.x);
   seekWalk(
       t,
-      [&](std::size_t chunk, std::size_t v) {
-        mask[v] = 1;
+      [&](std::size_t chunk, std::size_t w, std::uint64_t bits) {
+        const std::size_t first = w * 64 + std::size_t(std::countr_zero(bits));
+        const std::size_t last = w * 64 + 63 - std::size_t(std::countl_zero(bits));
+        if (w * 64 + 64 <= voxels) markWord(mask + w * 64, bits);
+        else for (std::uint64_t b = bits; b; b &= b - 1) mask[w * 64 + std::size_t(std::countr_zero(b))] = 1;
         Range& r = range[chunk];
-        r.lo = std::min(r.lo, v);
-        r.hi = std::max(r.hi, v);
-        if (box) r.box.add(v, d);  // changes come in voxel order within a chunk
+        r.lo = std::min(r.lo, first);
+        r.hi = std::max(r.hi, last);
+        if (!box) return;
+        // Changes come in voxel order within a chunk. Within one row, the word's first and last
+        // change give the box all of them would.
+        if (first / rowLength == last / rowLength) {
+          r.box.add(first, d);
+          r.box.add(last, d);
+        } else {
+          for (std::uint64_t b = bits; b; b &= b - 1) r.box.add(w * 64 + std::size_t(std::countr_zero(b)), d);
+        }
       },
       [] {});
   std::size_t lo = SIZE_MAX, hi = 0;
