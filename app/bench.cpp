@@ -1,8 +1,11 @@
 #include "bench.h"
 
+#include <sys/mman.h>
+
 #include <bit>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <sstream>
@@ -162,6 +165,7 @@ BenchResult runBench(const LoadedStudy& loaded, const BenchOptions& opt) {
   out.trl_s = secondsSince(t0);
   for (const auto& s : memory.sequences) out.voxelFrames += double(s.dims().count()) * s.frameCount();
   out.readBandwidth_GBps = measureReadBandwidth(study.render.threads);
+  out.firstTouch = measureFirstTouch(study.render.threads);
   const std::vector<ViewSegment> segments = viewSegments(memory, camera, 0, out.frames - 1);
   const BenchScene b{data, segments, study.render, std::size_t(study.width) * std::size_t(study.height), out.frames,
                      out.trl_s};
@@ -239,6 +243,7 @@ nlohmann::json BenchResult::toJson() const {
   j["trl_s"] = trl_s;
   j["trl_voxel_frames"] = voxelFrames;
   j["read_bandwidth_GBps"] = readBandwidth_GBps;
+  j["first_touch_GBps"] = {{"small_pages", firstTouch.smallPages_GBps}, {"huge_pages", firstTouch.hugePages_GBps}};
   j["oracle"] = {{"first_frame_s", oracle.firstFrame_s}, {"next_frames_s", oracle.nextFrames_s},
                  {"next_frames_step_s", oracle.nextStep_s},
                  {"total_s", oracle.total_s}, {"changed_share", oracle.changedShare}};
@@ -261,9 +266,10 @@ std::string BenchResult::table() const {
   char line[256];
   std::snprintf(line, sizeof line,
                 "%s: %dx%d, %d frames, %d threads, SIMD %s, TRL built in %.3f s (%.2f G voxel-frames/s; memory reads "
-                "%.1f GB/s)\n",
+                "%.1f GB/s; first writes to fresh pages %.1f GB/s in 4 KiB pages, %.1f GB/s in 2 MiB pages)\n",
                 study.c_str(), width, height, frames, threads, sampleKernelTarget(), trl_s,
-                trl_s > 0 ? voxelFrames / trl_s * 1e-9 : 0.0, readBandwidth_GBps);
+                trl_s > 0 ? voxelFrames / trl_s * 1e-9 : 0.0, readBandwidth_GBps, firstTouch.smallPages_GBps,
+                firstTouch.hugePages_GBps);
   s << line;
   s << "Method    PP (s)  First fr. (s)  next fr. (s)  step (s)  gain   skipped rays  samples      ns/sample  = BF-SL1  recast  "
        "precision  x oracle\n";
@@ -310,6 +316,25 @@ double measureReadBandwidth(int threads) {
   std::uint64_t total = 0;
   for (std::uint64_t x : sums) total += x;
   return total == kBytes / 8 ? best : 0.0;  // the sum keeps the reads from being optimized away
+}
+
+FirstTouch measureFirstTouch(int threads) {
+  constexpr std::size_t kBytes = std::size_t(256) << 20, kChunk = std::size_t(8) << 20;
+  auto rate = [&](int advice) {
+    void* p = mmap(nullptr, kBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) return 0.0;
+    madvise(p, kBytes, advice);
+    const auto t0 = Clock::now();
+    forEachIndex(int(kBytes / kChunk), threads,
+                 [&](int c) { std::memset(static_cast<char*>(p) + std::size_t(c) * kChunk, 1, kChunk); });
+    const double s = secondsSince(t0);
+    munmap(p, kBytes);
+    return s > 0 ? double(kBytes) / s * 1e-9 : 0.0;
+  };
+  FirstTouch out;
+  out.smallPages_GBps = rate(MADV_NOHUGEPAGE);
+  out.hugePages_GBps = rate(MADV_HUGEPAGE);
+  return out;
 }
 
 nlohmann::json machineInfo() {

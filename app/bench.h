@@ -60,10 +60,20 @@ struct BenchHead {
   nlohmann::json toJson() const;
 };
 
+// First writes to fresh memory in GB/s on `threads` threads (0: all cores): a new 256 MiB mapping
+// written once in 4 KiB pages, another in 2 MiB pages (transparent huge pages, as LargeAllocator
+// asks for). What the first fill of a new array costs beyond the writes (page faults, the
+// kernel's zeroing, a virtual machine's backing of the pages); 0 where a mapping fails.
+struct FirstTouch {
+  double smallPages_GBps = 0, hugePages_GBps = 0;
+};
+FirstTouch measureFirstTouch(int threads);
+
 struct BenchResult : BenchHead {
   double trl_s = 0;
   double voxelFrames = 0;       // the TRLs' voxels times their frames, encoded in trl_s
   double readBandwidth_GBps = 0;  // the machine's memory read bandwidth on the bench's threads, measured
+  FirstTouch firstTouch;          // and its first writes to fresh memory
   OracleTiming oracle;
   std::vector<MethodTiming> methods;
   nlohmann::json toJson() const;

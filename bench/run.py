@@ -405,13 +405,18 @@ def large_in_core_section(out):
     return ["## In core, movingball 512³ × 10 frames (400x400)", "",
             "`tvcast bench bench/studies/movingball-512-10f.json` (sources in memory). The TRL build, which every method "
             "pays, took %.3f s: %.2f G voxel-frames per second on %d threads; the machine reads memory at %.1f GB/s "
-            "(measured in the same run, the limit of a pass that streams the frames: %.1f GB of 8-bit frames here). "
+            "(measured in the same run, the limit of a pass that streams the frames: %.1f GB of 8-bit frames here), "
+            "and its first writes to fresh memory ran at %.1f GB/s in 4 KiB pages, %.1f GB/s in 2 MiB pages (the TRL "
+            "and the cell activity keep their large arrays in the latter; pre-processing that fills new arrays "
+            "varies with it from run to run). "
             "Own PP: the method's pre-processing beyond the TRL. %d rounds of every method in turn, each method's "
             "best round (`--repeat %d`). Step: the part of a next frame spent bringing the data to it before any ray "
             "is cast (the coherent methods' TRL cursors and cell activity; brute force and the oracle decode the "
             "frame); it follows the data's changes, not the image. The oracle casts exactly the changed rays, "
             "without pre-processing." % (trl, vf / trl * 1e-9 if trl > 0 else 0, b["threads"],
-                                       b["read_bandwidth_GBps"], vf * 1e-9, rounds, rounds), "",
+                                       b["read_bandwidth_GBps"], vf * 1e-9,
+                                       b["first_touch_GBps"]["small_pages"], b["first_touch_GBps"]["huge_pages"],
+                                       rounds, rounds), "",
             md_table(["method", "own PP (s)", "frames (s)", "frames / BF-SL1's", "next fr. (s)", "of it step (s)",
                       "total (s)", "gain", "ns/sample/thread", "= BF-SL1"], rows), "",
             "Peak resident memory of `tvcast render` on this study (frames of %.0f MiB each):" % (frame_bytes / 2**20), "",
