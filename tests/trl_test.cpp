@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <climits>
 #include <random>
 
@@ -240,39 +241,78 @@ TEST(Trl, SeeksInAnyOrderMatchTheDecodedFrames) {
   }
 }
 
-// On a grid of several word chunks seek walks them on the threads: for any number of threads,
-// every forward step reports (seek) or marks (seekMarking) exactly the voxels whose decoded value
-// changes, ascending, and the cursor values are the decoded frame's.
-TEST(Trl, ThreadsSeekAndMarkTheChangedVoxels) {
-  const Sequence s = makeNoise(Dims{90, 64, 64}, 6, 0.3, 0.4, 7, glm::dvec3(1.0));  // 5760 words: 3 chunks
+namespace {
+// ThreadsSeekAndMarkTheChangedVoxels on one grid and thread count.
+void expectSeeksAndMarks(const Dims& dims, int threads) {
+  const Sequence s = makeNoise(dims, 6, 0.3, 0.4, 7, glm::dvec3(1.0));
   TransferFunction tf;
   tf.emptyThreshold = 100;
-  for (int threads : {1, 2, 3}) {
-    Trl listing = Trl::build(s, tf, 0.0, nullptr, 0, threads), marking = Trl::build(s, tf, 0.0, nullptr, 0, threads);
-    const std::vector<Volume> dec = decodedFrames(listing);
-    const std::size_t nv = dec[0].dims().count();
-    std::vector<std::uint8_t> mask(nv, 0);
-    for (int t = 1; t < listing.frames(); ++t) {
-      std::vector<std::uint32_t> expected, changed;
-      for (std::size_t v = 0; v < nv; ++v)
-        if (dec[std::size_t(t)].get(v) != dec[std::size_t(t - 1)].get(v)) expected.push_back(std::uint32_t(v));
-      ASSERT_FALSE(expected.empty());
-      listing.seek(t, &changed);
-      EXPECT_EQ(changed, expected) << threads << " threads, frame " << t;
-      std::fill(mask.begin(), mask.end(), std::uint8_t(0));
-      const auto range = marking.seekMarking(t, mask.data());
-      ASSERT_TRUE(range.has_value());
-      EXPECT_EQ(range->first, expected.front());
-      EXPECT_EQ(range->second, expected.back());
-      std::size_t marked = 0;
-      for (std::size_t v = 0; v < nv; ++v) marked += mask[v];
-      EXPECT_EQ(marked, expected.size());
-      for (const std::uint32_t v : expected) ASSERT_EQ(mask[v], 1) << threads << " threads, frame " << t;
-      expectCursorAt(marking, dec, t, std::to_string(threads) + " threads");
+  Trl listing = Trl::build(s, tf, 0.0, nullptr, 0, threads), marking = Trl::build(s, tf, 0.0, nullptr, 0, threads);
+  const std::vector<Volume> dec = decodedFrames(listing);
+  const std::size_t nv = dec[0].dims().count();
+  std::vector<std::uint8_t> mask(nv, 0);
+  for (int t = 1; t < listing.frames(); ++t) {
+    std::vector<std::uint32_t> expected, changed;
+    for (std::size_t v = 0; v < nv; ++v)
+      if (dec[std::size_t(t)].get(v) != dec[std::size_t(t - 1)].get(v)) expected.push_back(std::uint32_t(v));
+    ASSERT_FALSE(expected.empty());
+    listing.seek(t, &changed);
+    EXPECT_EQ(changed, expected) << threads << " threads, frame " << t;
+    std::fill(mask.begin(), mask.end(), std::uint8_t(0));
+    std::pair<glm::ivec3, glm::ivec3> box;
+    const auto range = marking.seekMarking(t, mask.data(), &box);
+    ASSERT_TRUE(range.has_value());
+    EXPECT_EQ(range->first, expected.front());
+    EXPECT_EQ(range->second, expected.back());
+    glm::ivec3 lo(INT_MAX), hi(INT_MIN);
+    for (const std::uint32_t v : expected) {
+      const glm::ivec3 p(int(v % std::uint32_t(dims.x)), int(v / std::uint32_t(dims.x) % std::uint32_t(dims.y)),
+                         int(v / (std::uint32_t(dims.x) * std::uint32_t(dims.y))));
+      lo = glm::min(lo, p), hi = glm::max(hi, p);
     }
-    std::vector<std::uint8_t> none(nv, 0);
-    EXPECT_FALSE(marking.seekMarking(marking.frames() - 1, none.data()).has_value());  // no step, no change
+    EXPECT_EQ(box.first, lo) << threads << " threads, frame " << t;
+    EXPECT_EQ(box.second, hi) << threads << " threads, frame " << t;
+    std::size_t marked = 0;
+    for (std::size_t v = 0; v < nv; ++v) marked += mask[v];
+    EXPECT_EQ(marked, expected.size());
+    for (const std::uint32_t v : expected) ASSERT_EQ(mask[v], 1) << threads << " threads, frame " << t;
+    expectCursorAt(marking, dec, t, std::to_string(threads) + " threads");
   }
+  std::vector<std::uint8_t> none(nv, 0);
+  EXPECT_FALSE(marking.seekMarking(marking.frames() - 1, none.data()).has_value());  // no step, no change
+}
+}  // namespace
+
+// On a grid of several word chunks seek walks them on the threads: for any number of threads,
+// every forward step reports (seek) or marks (seekMarking) exactly the voxels whose decoded value
+// changes, ascending, with their box, and the cursor values are the decoded frame's. Rows of 90
+// voxels: words within a row and across two; the second grid ends inside a word.
+TEST(Trl, ThreadsSeekAndMarkTheChangedVoxels) {
+  for (const Dims dims : {Dims{90, 64, 64}, Dims{90, 61, 61}})  // 5760 words: 3 chunks; 5233 words
+    for (int threads : {1, 2, 3}) expectSeeksAndMarks(dims, threads);
+}
+
+// Sparse changes, two in one word of a row: the box spans both (a word within a row gives the box
+// its first and last change).
+TEST(Trl, SeekMarkingBoxesTheChangesOfAWord) {
+  const Dims d{128, 2, 2};
+  std::vector<Volume> frames(3, Volume(d, VoxelType::UInt8));
+  frames[1].set(d.linear(3, 0, 0), 50);
+  frames[1].set(d.linear(40, 0, 0), 50);
+  frames[2].set(d.linear(70, 1, 1), 50);  // and frame 1's two turn empty again
+  frames[2].set(d.linear(120, 1, 1), 50);
+  TransferFunction tf;
+  tf.emptyThreshold = 1;
+  Trl trl = Trl::build(Sequence::fromFrames("s", std::move(frames)), tf);
+  std::vector<std::uint8_t> mask(d.count(), 0);
+  std::pair<glm::ivec3, glm::ivec3> box;
+  ASSERT_TRUE(trl.seekMarking(1, mask.data(), &box));
+  EXPECT_EQ(box.first, glm::ivec3(3, 0, 0));
+  EXPECT_EQ(box.second, glm::ivec3(40, 0, 0));
+  ASSERT_TRUE(trl.seekMarking(2, mask.data(), &box));
+  EXPECT_EQ(box.first, glm::ivec3(3, 0, 0));
+  EXPECT_EQ(box.second, glm::ivec3(120, 1, 1));
+  EXPECT_EQ(std::count(mask.begin(), mask.end(), std::uint8_t(1)), 4);  // marks add up
 }
 
 // A grid of several voxel chunks is coded by the threads: the TRL is the same for any number of

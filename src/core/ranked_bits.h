@@ -36,6 +36,19 @@ std::uint32_t fillRankBase(const std::vector<std::uint64_t, WordAlloc>& words,
   return running;
 }
 
+// fn(i) for the set bits i of words in [first, end), ascending (first < end <= 64 * words.size()).
+template <class WordAlloc, class Fn>
+void forEachSetBitIn(const std::vector<std::uint64_t, WordAlloc>& words, std::size_t first, std::size_t end,
+                     const Fn& fn) {
+  for (std::size_t w = first >> 6; w <= (end - 1) >> 6; ++w) {
+    std::uint64_t bits = words[w];
+    if (!bits) continue;  // sparse sets: most words are empty
+    if (w == first >> 6) bits &= ~std::uint64_t(0) << (first & 63);
+    if (w == (end - 1) >> 6 && (end & 63)) bits &= (std::uint64_t(1) << (end & 63)) - 1;
+    for (; bits; bits &= bits - 1) fn(w * 64 + std::size_t(std::countr_zero(bits)));
+  }
+}
+
 template <class WordAlloc>
 std::size_t countSetBits(const std::vector<std::uint64_t, WordAlloc>& words) {
   std::size_t n = 0;

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/parallel.h"
+#include "core/ranked_bits.h"
 
 namespace tvcast {
 
@@ -21,17 +22,10 @@ BrickGrid BrickGrid::build(const CellActivity& a, int threads) {
       for (int j = 0; j < c.y; ++j) {
         const std::size_t s = c.linear(0, j, k), e = s + std::size_t(c.x);  // the row's cells [s, e)
         std::int32_t* bricksOfRow = g.lastActive.data() + g.bricks.linear(0, j / kSize, bk);
-        for (std::size_t w = s >> 6; w <= (e - 1) >> 6; ++w) {
-          std::uint64_t bits = a.everActiveBits[w];
-          if (!bits) continue;
-          if (w == s >> 6) bits &= ~std::uint64_t(0) << (s & 63);
-          if (w == (e - 1) >> 6 && (e & 63)) bits &= (std::uint64_t(1) << (e & 63)) - 1;
-          for (; bits; bits &= bits - 1) {
-            const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
-            std::int32_t& b = bricksOfRow[(cell - s) / kSize];
-            b = std::max(b, std::int32_t(a.state[cell].lastActive));
-          }
-        }
+        forEachSetBitIn(a.everActiveBits, s, e, [&](std::size_t cell) {
+          std::int32_t& b = bricksOfRow[(cell - s) / kSize];
+          b = std::max(b, std::int32_t(a.state[cell].lastActive));
+        });
       }
   });
   g.setRadii();

@@ -304,19 +304,14 @@ class ActivityBuilder {
     a_.eventFrame.resize(chunkEvent.back());
     forEachIndex(chunks_, threads_, [&](int c) {
       const auto range = chunkCells(c);
-      const std::size_t first = range.first, end = range.second;
+      const std::size_t first = range.first;
       const std::span<const Count> n = countsOf(c);
       std::size_t r = a_.rank(first);
       std::uint32_t e = chunkEvent[std::size_t(c)];
-      for (std::size_t w = first >> 6; w <= (end - 1) >> 6; ++w) {
-        std::uint64_t bits = a_.hasEvents[w];
-        if (w == first >> 6) bits &= ~std::uint64_t(0) << (first & 63);
-        if (w == (end - 1) >> 6 && (end & 63)) bits &= (std::uint64_t(1) << (end & 63)) - 1;
-        for (; bits; bits &= bits - 1) {
-          a_.eventStart[r++] = e;
-          e += n[w * 64 + std::size_t(std::countr_zero(bits)) - first];
-        }
-      }
+      forEachSetBitIn(a_.hasEvents, first, range.second, [&](std::size_t cell) {
+        a_.eventStart[r++] = e;
+        e += n[cell - first];
+      });
     });
     // A cell's next change goes n changes before the start of the next cell with changes.
     forEachIndex(chunks_, threads_, [&](int c) {

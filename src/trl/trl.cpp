@@ -110,8 +110,8 @@ struct NoVoxel {
 
 // One frame's step over the words [w0, w1): in each word due at `next` (its wordNext), the voxels
 // changing at `next` move their cursors on to their next code and take its value, and then
-// onChange(chunk, w, bits) hears of them, bit i for voxel 64 w + i; the word's wordNext becomes its first change
-// after `next`. About half of a due word's voxels change, and a branch on it mispredicts: every
+// onChange(chunk, w, bits) hears of them (bit i: voxel 64 w + i); the word's wordNext becomes its
+// first change after `next`. About half of a due word's voxels change, and a branch on it mispredicts: every
 // voxel of the word moves its cursor by 0 or 1 and is written the value at it (a voxel that stays
 // is written the value it holds), and the changes are told from their bits afterwards. Through
 // local pointers: a store to a voxel's value (of one byte) may alias any array's bookkeeping,
@@ -262,8 +262,11 @@ std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::
       [&](std::size_t chunk, std::size_t w, std::uint64_t bits) {
         const std::size_t first = w * 64 + std::size_t(std::countr_zero(bits));
         const std::size_t last = w * 64 + 63 - std::size_t(std::countl_zero(bits));
-        if (w * 64 + 64 <= voxels) markWord(mask + w * 64, bits);
-        else for (std::uint64_t b = bits; b; b &= b - 1) mask[w * 64 + std::size_t(std::countr_zero(b))] = 1;
+        if (w * 64 + 64 <= voxels) {
+          markWord(mask + w * 64, bits);
+        } else {  // the grid's last word: its bytes past the grid are not the mask's
+          for (std::uint64_t b = bits; b; b &= b - 1) mask[w * 64 + std::size_t(std::countr_zero(b))] = 1;
+        }
         Range& r = range[chunk];
         r.lo = std::min(r.lo, first);
         r.hi = std::max(r.hi, last);
