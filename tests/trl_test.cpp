@@ -407,7 +407,8 @@ TEST(Trl, TemporalBoxesOfLongRowsMatchTheDecodedFrames) {
   for (int scene = 0; scene < 40; ++scene) {
     const Dims d{scene % 2 ? 64 * pick(1, 3) : pick(65, 200), pick(1, 4), pick(1, 3)};
     std::vector<Volume> frames;
-    for (int t = 0; t < pick(1, 3); ++t) {
+    const int count = pick(1, 3);
+    for (int t = 0; t < count; ++t) {
       Volume v(d, VoxelType::UInt8);
       for (int n = pick(0, 6); n > 0; --n) v.set(std::size_t(rng() % d.count()), double(pick(10, 255)));
       frames.push_back(std::move(v));

@@ -4,10 +4,10 @@
 #include <atomic>
 #include <bit>
 #include <cstring>
-#include <memory>
 #include <new>
 #include <span>
 #include <stdexcept>
+#include <utility>
 
 #include "core/ascending_indices.h"
 #include "core/parallel.h"

@@ -69,8 +69,8 @@ class FrameArray {
 // lossless). The decoded frames are what every method renders.
 template <class T>
 struct TrlData {
-  // The per-voxel arrays come from the LargeAllocator (huge pages): first touching a 512^3 grid's
-  // in 4 KiB pages took 0.3 s on the benchmark VM. `current` is set in full by its builder.
+  // The per-voxel and per-word arrays come from the LargeAllocator (huge pages; why: docs/trl.md,
+  // and `tvcast bench`'s first_touch_GBps). `current` is set in full by its builder.
   UninitializedVector<T> current;        // value at the cursor, per voxel; index space, x fastest
   LargeVector<std::uint64_t> changing;   // bit v: voxel v has more than one code
   LargeVector<std::uint32_t> rankBase;   // set bits before word w
