@@ -33,7 +33,7 @@ std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block
   bytesRead_ += std::int64_t(rb->info->bytes);
   if (!rb->block.regionCells.empty()) {
     auto region = std::make_shared<CellGrid>(rb->block.trl.dims());
-    region->flag = std::move(rb->block.regionCells);
+    region->flag.assign(rb->block.regionCells.begin(), rb->block.regionCells.end());
     rb->block.regionCells = {};
     rb->region = std::move(region);
   }

@@ -243,7 +243,7 @@ void writeFrameFiles(const fs::path& store, const Classifier& coarse, Trl& trl, 
   CellActivity a = CellActivity::build(trl, coarse, region, 0, 0, stencil);
   const std::string stem = bi.file.substr(0, bi.file.size() - 4);  // without ".blk"
   bi.base = writeCompressed(store, stem + ".base",
-                            FrameBlock::basePayload(trl, a, region ? region->flag : std::vector<std::uint8_t>{}, changedAtStart),
+                            FrameBlock::basePayload(trl, a, region ? std::vector<std::uint8_t>(region->flag.begin(), region->flag.end()) : std::vector<std::uint8_t>{}, changedAtStart),
                             bi);
   for (int t = 0; t < trl.frames(); ++t) {
     trl.seek(t);
@@ -439,7 +439,7 @@ class ModalityEncoder {
     std::optional<CellGrid> region;
     if (in_.region) {
       region.emplace(bd);
-      region->flag = regionCells;
+      region->flag.assign(regionCells.begin(), regionCells.end());
     }
     std::vector<std::uint64_t> changed;
     if (before_) {  // the TRL's first frame holds every voxel's raw value

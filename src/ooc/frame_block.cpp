@@ -198,7 +198,7 @@ std::shared_ptr<FrameBlock> FrameBlock::fromBase(std::span<const std::uint8_t> b
     if (c > kCellPartial) throw std::runtime_error("a cell of the region has a bad state");
   if (region) {
     auto g = std::make_shared<CellGrid>(voxels);
-    g->flag = std::move(regionCells);
+    g->flag.assign(regionCells.begin(), regionCells.end());
     fb->region_ = std::move(g);
   }
   return fb;

@@ -77,7 +77,7 @@ bool anyNonEmpty(const T* row, int n, double threshold) {
 // already set are not looked at again; OR commutes, so any thread count gives the same grid).
 template <class T>
 void scanFrame(const T* v, const Dims& d, double emptyThreshold, const Classifier* relevance, int threads,
-               glm::ivec3& lo, glm::ivec3& hi, std::vector<std::uint8_t>* flag) {
+               glm::ivec3& lo, glm::ivec3& hi, LargeVector<std::uint8_t>* flag) {
   std::vector<glm::ivec3> plo(std::size_t(d.z), glm::ivec3(INT_MAX)), phi(std::size_t(d.z), glm::ivec3(INT_MIN));
   const std::size_t plane = std::size_t(d.x) * std::size_t(d.y);
   forEachIndex(d.z, threads, [&](int k) {

@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "core/dims.h"
+#include "core/large_allocator.h"
 
 namespace tvcast {
 
@@ -10,7 +11,7 @@ namespace tvcast {
 // Cell (i, j, k) spans voxels i..i+1, j..j+1, k..k+1; an axis of one voxel has one cell.
 struct CellGrid {
   Dims cells;
-  std::vector<std::uint8_t> flag;  // non-zero: the cell may contribute (a region's: kCellInside, kCellPartial)
+  LargeVector<std::uint8_t> flag;  // huge pages (core/large_allocator.h); non-zero: the cell may contribute (a region's: kCellInside, kCellPartial)
 
   static Dims cellDims(const Dims& voxels) {
     return {voxels.x > 1 ? voxels.x - 1 : 1, voxels.y > 1 ? voxels.y - 1 : 1, voxels.z > 1 ? voxels.z - 1 : 1};
