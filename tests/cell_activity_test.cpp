@@ -3,6 +3,7 @@
 #include <climits>
 
 #include "classify/classifier.h"
+#include "core/ranked_bits.h"
 #include "random_scene.h"
 #include "render/index_ray.h"
 #include "render/temporal_summary.h"
@@ -44,7 +45,7 @@ TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
       for (int t = 0; t < nf; ++t)
         if (active(c, t)) last = t;
       ASSERT_EQ(act.everActive(c), last >= 0) << "seed " << seed;
-      if (last >= 0) ASSERT_EQ(int(act.state[c].lastActive), last) << "seed " << seed << " cell " << c;
+      if (last >= 0) ASSERT_EQ(int(act.stateOf(c).lastActive), last) << "seed " << seed << " cell " << c;
       for (int t = 0; t < nf; ++t) {
         int expected = nf;
         for (int u = t + 1; u < nf; ++u)
@@ -55,13 +56,15 @@ TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
         ASSERT_EQ(act.nextRelevantChange(c, t), expected) << "seed " << seed << " cell " << c << " frame " << t;
       }
     }
-    // The cursor gives the same answers, one load per cell (the state of a cell never active and
-    // without changes is not kept).
+    // The states are kept for the cells with events only (a cell with events is ever active).
+    ASSERT_EQ(act.state.size(), countSetBits(act.hasEvents)) << "seed " << seed;
+    // The cursor gives the same answers from a cell's state (not read for a cell never active).
     for (int t = 0; t < nf; ++t) {
       act.seek(t);
       for (std::size_t c = 0; c < nc; ++c) {
         const bool events = (act.hasEvents[c >> 6] >> (c & 63)) & 1u;
-        if (act.everActive(c) || events) ASSERT_EQ(int(act.state[c].next), act.nextRelevantChange(c, t));
+        ASSERT_TRUE(act.everActive(c) || !events) << "seed " << seed << " cell " << c;
+        if (act.everActive(c)) ASSERT_EQ(int(act.stateOf(c).next), act.nextRelevantChange(c, t));
         else ASSERT_EQ(act.nextRelevantChange(c, t), act.frames);
         ASSERT_EQ(act.live(c), lastActive[c] >= t) << "seed " << seed << " cell " << c << " frame " << t;
       }
@@ -93,10 +96,10 @@ TEST(CellActivity, LazySeeksAnswerLikeEagerOnes) {
       for (std::size_t c = 0; c < nc; ++c) {
         const bool events = (eager.hasEvents[c >> 6] >> (c & 63)) & 1u;
         if (!eager.everActive(c) && !events) continue;
-        ASSERT_EQ(lazy.nextOf(c, lazy.state[c]), int(eager.state[c].next)) << "seed " << seed << " cell " << c << " frame " << t;
-        ASSERT_EQ(lazy.nextRelevantChange(c, t), int(eager.state[c].next)) << "seed " << seed << " cell " << c;
+        ASSERT_EQ(lazy.nextOf(c, lazy.stateOf(c)), int(eager.stateOf(c).next)) << "seed " << seed << " cell " << c << " frame " << t;
+        ASSERT_EQ(lazy.nextRelevantChange(c, t), int(eager.stateOf(c).next)) << "seed " << seed << " cell " << c;
         ASSERT_EQ(lazy.live(c), eager.live(c)) << "seed " << seed << " cell " << c << " frame " << t;
-        if (!isLazy) ASSERT_EQ(lazy.state[c].next, eager.state[c].next) << "seed " << seed << " cell " << c;
+        if (!isLazy) ASSERT_EQ(lazy.stateOf(c).next, eager.stateOf(c).next) << "seed " << seed << " cell " << c;
       }
     }
   }
@@ -145,7 +148,7 @@ TEST(CellActivity, ACellChangingAtEveryOneOf300FramesKeepsEveryChange) {
   for (int t = 0; t < 300; ++t) {
     ASSERT_EQ(act.nextRelevantChange(0, t), t + 1 < 300 ? t + 1 : 300) << "frame " << t;
     act.seek(t);
-    ASSERT_EQ(int(act.state[0].next), t + 1 < 300 ? t + 1 : 300) << "frame " << t;
+    ASSERT_EQ(int(act.stateOf(0).next), t + 1 < 300 ? t + 1 : 300) << "frame " << t;
   }
 }
 
@@ -164,7 +167,7 @@ TEST(CellActivity, ChangesAmongNonSelectedValuesAreIrrelevant) {
   Trl trl = Trl::build(Sequence::fromFrames("s", frames), tf);
   const CellActivity act = CellActivity::build(trl, Classifier(tf, 1.0, {0, 255}, 256));
   EXPECT_EQ(act.nextRelevantChange(0, 0), 2);  // 30 -> 40 changes nothing that is shown
-  EXPECT_EQ(int(act.state[0].lastActive), 2);
+  EXPECT_EQ(int(act.stateOf(0).lastActive), 2);
 }
 
 // The cursor moved in any order gives what a cursor moved straight there gives.
@@ -184,7 +187,7 @@ TEST(CellActivity, SeeksInAnyOrderMatchAFreshCursor) {
       fresh.cursor = -1;
       fresh.seek(t);
       for (std::size_t c = 0; c < act.cells.count(); ++c) {
-        ASSERT_EQ(act.state[c].next, fresh.state[c].next) << "seed " << seed << " frame " << t << " cell " << c;
+        if (act.everActive(c)) ASSERT_EQ(act.stateOf(c).next, fresh.stateOf(c).next) << "seed " << seed << " frame " << t << " cell " << c;
         ASSERT_EQ(act.live(c), fresh.live(c)) << "seed " << seed << " frame " << t << " cell " << c;
       }
     }
@@ -234,7 +237,8 @@ TEST(CellActivity, BuildDoesNotDependOnTheThreadCount) {
     ASSERT_EQ(one.eventStart, three.eventStart) << "seed " << seed;
     ASSERT_EQ(one.eventFrame, three.eventFrame) << "seed " << seed;
     ASSERT_EQ(one.everActiveBits, three.everActiveBits) << "seed " << seed;
-    for (std::size_t c = 0; c < one.cells.count(); ++c) ASSERT_EQ(one.state[c].lastActive, three.state[c].lastActive);
+    for (std::size_t c = 0; c < one.cells.count(); ++c)
+      if (one.everActive(c)) ASSERT_EQ(one.stateOf(c).lastActive, three.stateOf(c).lastActive);
   }
 }
 

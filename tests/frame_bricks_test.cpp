@@ -337,7 +337,7 @@ TEST(BrickGrid, BuildHoldsEachBricksLastActiveFrameForAnyThreadCount) {
           const std::size_t c = act.cells.linear(i, j, k);
           if (!act.everActive(c)) continue;
           std::int32_t& e = expected[one.bricks.linear(i / BrickGrid::kSize, j / BrickGrid::kSize, k / BrickGrid::kSize)];
-          e = std::max(e, std::int32_t(act.state[c].lastActive));
+          e = std::max(e, std::int32_t(act.stateOf(c).lastActive));
         }
     EXPECT_EQ(one.lastActive, expected) << "seed " << seed;
   }

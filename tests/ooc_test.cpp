@@ -11,6 +11,7 @@
 
 #include "ooc/block_store.h"
 #include "ooc/bon_octree.h"
+#include "ooc/frame_block.h"
 #include "ooc/ooc_renderer.h"
 #include "ooc/store_manifest.h"
 #include "phantoms.h"
@@ -827,4 +828,51 @@ TEST(OutOfCore, AStoreBuiltInPartsHasTheFilesOfOneBuild) {
     EXPECT_EQ(manifestOf(parts.path), manifestOf(one.path)) << seed;
     EXPECT_TRUE(BlockStore::open(parts.path, "t").has_value()) << seed;
   }
+}
+
+// A block's base and slices keep a state for the cells with changes only (CellActivity::state);
+// one whose cells contradict that is refused before any query reads a state that is not kept:
+// changes of a cell never active, a cell without changes that stops being active, a live cell
+// that is never active.
+TEST(FrameBlock, BasesAndSlicesWhoseCellsContradictTheirStatesAreRefused) {
+  const Dims d{4, 1, 1};  // cells 0..2; voxel 0 lights up at frame 1 only: cell 0 has changes, 1 and 2 none
+  std::vector<Volume> frames;
+  for (double x : {0.0, 200.0, 0.0}) {
+    Volume v(d, VoxelType::UInt8);
+    v.set(0, x);
+    frames.push_back(v);
+  }
+  TransferFunction tf;
+  tf.emptyThreshold = 1;
+  tf.opacity = {{0, 0.5}, {255, 0.5}};
+  Trl trl = Trl::build(Sequence::fromFrames("s", frames), tf);
+  CellActivity a = CellActivity::build(trl, Classifier(tf, 1.0, {0, 255}, 256));
+  ASSERT_TRUE(a.everActive(0));
+  ASSERT_FALSE(a.everActive(1));
+  const std::vector<std::uint8_t> base = FrameBlock::basePayload(trl, a, {}, {});
+  trl.seek(0);
+  a.seek(0);
+  const std::vector<std::uint8_t> slice = FrameBlock::slicePayload(trl, a);
+  FrameBlock::fromBase(base, d, VoxelType::UInt8, 3, false)->applySlice(0, slice);  // as written: fine
+  // The base: header, values, the changing voxels' words, then per cell its last active frame,
+  // then the cells with changes (arrays as a 64-bit count and their elements).
+  const std::size_t lastActiveAt = 4 + sizeof(Dims) + 4 + 4 + d.count() + 8 + 8 + 8, eventsAt = lastActiveAt + 3 * 2 + 8;
+  auto expectRefused = [&](const std::vector<std::uint8_t>& b, const std::vector<std::uint8_t>& s, const char* what) {
+    try {
+      FrameBlock::fromBase(b, d, VoxelType::UInt8, 3, false)->applySlice(0, s);
+      FAIL() << "accepted: " << what;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  std::vector<std::uint8_t> neverActive = base;
+  const std::uint16_t never = CellActivity::kNever;
+  std::memcpy(neverActive.data() + lastActiveAt, &never, 2);  // cell 0 never active, with changes
+  expectRefused(neverActive, slice, "changes of a cell never active");
+  std::vector<std::uint8_t> noChanges = base;
+  noChanges[eventsAt] = 0;  // cell 0 (last active at frame 1 of 3) without changes
+  expectRefused(noChanges, slice, "without changes that stops being active");
+  std::vector<std::uint8_t> liveNever = slice;
+  liveNever[liveNever.size() - 8] |= 2;  // cell 1 live
+  expectRefused(base, liveNever, "live cell that is never active");
 }

@@ -50,8 +50,8 @@ std::vector<std::uint8_t> FrameBlock::basePayload(const Trl& trl, const CellActi
   w.pod(std::int32_t(a.frames));
   w.bytes(trl.currentData(), trl.dims().count() * bytesPerVoxel(trl.type()));
   std::visit([&](const auto& d) { w.array(d.changing); }, trl.data());
-  std::vector<std::uint16_t> lastActive(a.state.size());
-  for (std::size_t c = 0; c < a.state.size(); ++c) lastActive[c] = a.everActive(c) ? a.state[c].lastActive : CellActivity::kNever;
+  std::vector<std::uint16_t> lastActive(a.cells.count(), CellActivity::kNever);
+  forEachBit(a.everActiveBits, [&](std::size_t c) { lastActive[c] = a.stateOf(c).lastActive; });
   w.array(lastActive);
   w.array(a.hasEvents);
   w.array(regionCells);
@@ -149,8 +149,9 @@ std::vector<std::uint8_t> FrameBlock::slicePayload(const Trl& trl, const CellAct
              trl.data());
   // Frames in one byte while the span has at most 255 (as the TRL's).
   forEachBit(a.hasEvents, [&](std::size_t c) {
-    if (a.frames > 255) w.pod(a.state[c].next);
-    else w.pod(std::uint8_t(a.state[c].next));
+    const std::uint16_t next = a.stateOf(c).next;
+    if (a.frames > 255) w.pod(next);
+    else w.pod(std::uint8_t(next));
   });
   w.bytes(a.liveBits.data(), a.liveBits.size() * sizeof(std::uint64_t));
   return std::move(w.out);
@@ -185,11 +186,22 @@ std::shared_ptr<FrameBlock> FrameBlock::fromBase(std::span<const std::uint8_t> b
       regionCells.size() != (region ? nc : 0) || (!fb->changedAtStart_.empty() && fb->changedAtStart_.size() != cellWords) ||
       !r.done())
     throw std::runtime_error("the block's base arrays do not fit its grid");
-  a.state.resize(nc);
+  // The states of the cells with events, by rank (CellActivity::state); a cell ever active without
+  // events is active to the span's end.
+  a.everActiveBits.assign(cellWords, 0);
+  a.state.resize(fillRankBase(a.hasEvents, a.rankBase));
+  std::size_t rank = 0;
   for (std::size_t c = 0; c < nc; ++c) {
-    if (lastActive[c] != CellActivity::kNever && lastActive[c] >= frames)
-      throw std::runtime_error("the block's base has a cell active after the span");
-    a.state[c] = {std::uint16_t(frames), lastActive[c]};
+    const bool events = (a.hasEvents[c >> 6] >> (c & 63)) & 1u;
+    if (lastActive[c] == CellActivity::kNever) {
+      if (events) throw std::runtime_error("the block's base has changes of a cell never active");
+      continue;
+    }
+    if (lastActive[c] >= frames) throw std::runtime_error("the block's base has a cell active after the span");
+    a.everActiveBits[c >> 6] |= std::uint64_t(1) << (c & 63);
+    if (events) a.state[rank++] = {std::uint16_t(frames), lastActive[c]};
+    else if (lastActive[c] != frames - 1)
+      throw std::runtime_error("the block's base has a cell without changes that stops being active");
   }
   a.liveBits.assign(cellWords, 0);
   fb->changingCount_ = countSetBits(fb->changing_);
@@ -230,28 +242,30 @@ void FrameBlock::applySlice(int t, std::span<const std::uint8_t> slice) {
   if (bpv == 1) placeValues.template operator()<1>();
   else if (bpv == 2) placeValues.template operator()<2>();
   else placeValues.template operator()<4>();
-  // The next relevant change of every cell with events, in cell order.
-  std::size_t i = 0;
+  // The next relevant change of every cell with events, in cell order: their states' order.
   bool bad = false;
   CellActivity::State* state = a.state.data();
-  const auto take = [&](std::size_t c) {
+  for (std::size_t i = 0; i < eventCells_; ++i) {
     std::uint16_t n = nexts[i];
     if (frameBytes == 2) std::memcpy(&n, nexts + 2 * i, 2);
-    ++i;
     bad |= int(n) <= t || int(n) > a.frames;
-    state[c].next = n;
-  };
-  forEachBit(a.hasEvents, take);
+    state[i].next = n;
+  }
   if (bad) throw std::runtime_error("the slice has a change outside the span");
   std::memcpy(a.liveBits.data(), live, a.liveBits.size() * sizeof(std::uint64_t));
   anyLive_ = false;
-  for (const std::uint64_t word : a.liveBits) anyLive_ = anyLive_ || word != 0;
+  for (std::size_t w = 0; w < a.liveBits.size(); ++w) {
+    anyLive_ = anyLive_ || a.liveBits[w] != 0;
+    bad |= (a.liveBits[w] & ~a.everActiveBits[w]) != 0;  // the casters read a live cell's state
+  }
+  if (bad) throw std::runtime_error("the slice has a live cell that is never active");
   a.cursor = t;
 }
 
 std::size_t FrameBlock::bytes() const {
   return values_.size() + (changing_.size() + changedAtStart_.size()) * 8 + activity_.state.size() * sizeof(CellActivity::State) +
-         (activity_.liveBits.size() + activity_.hasEvents.size()) * 8 + (region_ ? region_->flag.size() : 0);
+         (activity_.liveBits.size() + activity_.hasEvents.size() + activity_.everActiveBits.size()) * 8 +
+         activity_.rankBase.size() * 4 + (region_ ? region_->flag.size() : 0);
 }
 
 Classifier coarseClassifier(const TransferFunction& tf, ValueRange domain, VoxelType type) {

@@ -54,7 +54,7 @@ class FrameBlock {
   const void* data() const { return values_.data(); }
   const Dims& dims() const { return dims_; }
   VoxelType type() const { return type_; }
-  // Valid for the casters' cursor queries (live, state); not to be seeked.
+  // Valid for the casters' cursor queries (live, stateOf); not to be seeked.
   const CellActivity& activity() const { return activity_; }
   const CellGrid* region() const { return region_.get(); }
   // Some cell is active at a frame >= frame().
@@ -70,7 +70,7 @@ class FrameBlock {
   std::vector<std::uint8_t> values_;      // per voxel at frame(), x fastest
   std::vector<std::uint64_t> changing_;   // bit per voxel: it changes in the span
   std::size_t changingCount_ = 0, eventCells_ = 0;
-  CellActivity activity_;                 // cells, frames, cursor, state, liveBits, hasEvents
+  CellActivity activity_;                 // cells, frames, cursor, state, the bits and ranks they need
   std::shared_ptr<const CellGrid> region_;
   std::vector<std::uint64_t> changedAtStart_;
   bool anyLive_ = false;

@@ -43,7 +43,7 @@ void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange*
         return;
       }
       if (!um.activity->live(cell)) continue;
-      const CellActivity::State cs = um.activity->state[cell];
+      const CellActivity::State cs = um.activity->stateOf(cell);
       st.next = std::min(st.next, um.activity->nextOf(cell, cs));
       if (CellActivity::activeFrom(cs, 1)) {
         if (st.firstActive[m] == INT_MAX) st.firstActive[m] = k;

@@ -164,7 +164,7 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
         const std::size_t cell = cellIndex(um.cells, cp[m]);
         if (!um.activity->live(cell)) continue;  // zero from t on
         if (um.region && cutByRegion(um.region, um.sampleRegion, cell, ray.modality[m].position(k))) continue;
-        const CellActivity::State cs = um.activity->state[cell];
+        const CellActivity::State cs = um.activity->stateOf(cell);
         st.next = std::min(st.next, um.activity->nextOf(cell, cs));
         if (CellActivity::activeFrom(cs, t + 1)) {
           if (st.firstActive[m] == INT_MAX) st.firstActive[m] = k;

@@ -24,7 +24,7 @@ BrickGrid BrickGrid::build(const CellActivity& a, int threads) {
         std::int32_t* bricksOfRow = g.lastActive.data() + g.bricks.linear(0, j / kSize, bk);
         forEachSetBitIn(a.everActiveBits, s, e, [&](std::size_t cell) {
           std::int32_t& b = bricksOfRow[(cell - s) / kSize];
-          b = std::max(b, std::int32_t(a.state[cell].lastActive));
+          b = std::max(b, std::int32_t(a.stateOf(cell).lastActive));
         });
       }
   });

@@ -128,7 +128,7 @@ int visitSamples(const SceneSampler& scene, const SceneRay& ray, const RayInterv
       const std::ptrdiff_t cell = liveCell(ms, ray.modality[m], cells.cells(m), i, k);
       if (cell < 0) continue;
       if (ms.shader) v.cp[m] = cells.cells(m).position(i);  // read by the shader only
-      const CellActivity::State cs = ms.activity->state[std::size_t(cell)];  // cursor at `frame`
+      const CellActivity::State cs = ms.activity->stateOf(std::size_t(cell));  // cursor at `frame`
       v.active |= ModalityMask(1u << m);
       v.next = std::min(v.next, ms.activity->nextOf(std::size_t(cell), cs));
       if (CellActivity::activeFrom(cs, frame + 1)) v.later |= ModalityMask(1u << m);

@@ -77,7 +77,7 @@ int visitSpanSamples(const SceneSampler& scene, const SceneRay& ray, const RayIn
       v.active |= ModalityMask(1u << m);
       v.slot[m] = b[m].count;
       b[m].k[b[m].count++] = k;
-      if (ms.activity->nextOf(std::size_t(cell), ms.activity->state[std::size_t(cell)]) <= last)
+      if (ms.activity->nextOf(std::size_t(cell), ms.activity->stateOf(std::size_t(cell))) <= last)
         ms.activity->relevantChangesIn(std::size_t(cell), a, last, events);
     }
     if (!v.active) {  // cut by the regions

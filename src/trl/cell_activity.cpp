@@ -107,28 +107,29 @@ class ActivityBuilder {
     return {a_.cells.linear(clo_.x, clo_.y, k0), a_.cells.linear(chi_.x, chi_.y, k1) + 1};
   }
 
-  // Every cell never active and without changes; the box of cells that can be active at all:
-  // those with a corner among the voxels non-empty at some frame (every value of the others is
-  // below the empty threshold at every frame).
-  // The state is set only in that box, row by row on the threads: cells outside it are never
-  // live and have no events, so no query reads their state, and its pages outside the box are
-  // never touched (a mostly empty grid costs memory for its box only).
+  // The box of cells that can be active at all: those with a corner among the voxels non-empty at
+  // some frame (every value of the others is below the empty threshold at every frame); every
+  // cell of it never active so far. Cells outside it are never active and have no events, so the
+  // build keeps the last active frames of the box's cells only (a mostly empty grid costs memory
+  // for its box only), filled plane by plane on the threads.
   void initialState() {
-    a_.state.resize(nc_);
     if (const auto& ne = trl_.nonEmptyVoxels()) {
       const glm::ivec3 cmax(a_.cells.x - 1, a_.cells.y - 1, a_.cells.z - 1);
       clo_ = glm::clamp(glm::ivec3(ne->lo) - 1, glm::ivec3(0), cmax);
       chi_ = glm::clamp(glm::ivec3(ne->hi), glm::ivec3(0), cmax);
     }
-    chunks_ = chi_.z < clo_.z ? 0 : (chi_.z - clo_.z) / kPlanesPerChunk + 1;
-    const CellActivity::State never{std::uint16_t(a_.frames), CellActivity::kNever};
+    chunks_ = glm::any(glm::greaterThan(clo_, chi_)) ? 0 : (chi_.z - clo_.z) / kPlanesPerChunk + 1;
+    if (chunks_) boxRow_ = std::size_t(chi_.x - clo_.x + 1), boxPlane_ = boxRow_ * std::size_t(chi_.y - clo_.y + 1);
+    last_.resize(chunks_ ? boxPlane_ * std::size_t(chi_.z - clo_.z + 1) : 0);
     forPlaneChunks(clo_.z, chi_.z, [&](int, int k0, int k1) {
-      for (int k = k0; k <= k1; ++k)
-        for (int j = clo_.y; j <= chi_.y; ++j) {
-          const auto row = a_.state.begin() + std::ptrdiff_t(a_.cells.linear(clo_.x, j, k));
-          std::fill(row, row + (chi_.x - clo_.x + 1), never);
-        }
+      std::fill(last_.begin() + std::ptrdiff_t(boxAt(clo_.y, k0)), last_.begin() + std::ptrdiff_t(boxAt(clo_.y, k1 + 1)),
+                CellActivity::kNever);
     });
+  }
+
+  // last_'s index of cell (clo_.x, j, k) of the box, the first of its row (k up to chi_.z + 1).
+  std::size_t boxAt(int j, int k) const {
+    return std::size_t(k - clo_.z) * boxPlane_ + std::size_t(j - clo_.y) * boxRow_;
   }
 
   // While frame tau is read, a cell is active at tau exactly when its last active frame is still
@@ -141,9 +142,9 @@ class ActivityBuilder {
       for (int k = k0; k <= k1; ++k)
         for (int j = clo_.y; j <= chi_.y; ++j) {
           CellGrid::rowRanges(v_, d_, j, k, clo_.x, chi_.x, lo.data(), hi.data());
-          const std::size_t row = a_.cells.linear(clo_.x, j, k);
+          const std::size_t row = a_.cells.linear(clo_.x, j, k), boxRow = boxAt(j, k);
           for (std::size_t m = 0; m < lo.size(); ++m)
-            if (may(row + m, float(lo[m]), float(hi[m]))) a_.state[row + m].lastActive = stillActive_;
+            if (may(row + m, float(lo[m]), float(hi[m]))) last_[boxRow + m] = stillActive_;
         }
     });
   }
@@ -202,15 +203,16 @@ class ActivityBuilder {
         while (!changed[m1]) --m1;
         CellGrid::rowRanges(v_, d_, cj, ck, blo.x + m0, blo.x + m1, lo.data(), hi.data());
         const std::size_t row = a_.cells.linear(blo.x, cj, ck);
+        std::uint16_t* last = last_.data() + boxAt(cj, ck) + std::size_t(blo.x - clo_.x);
         for (int m = m0; m <= m1; ++m) {
           if (!changed[m]) continue;
           const std::size_t c = row + std::size_t(m);
           const bool now = may(c, float(lo[std::size_t(m - m0)]), float(hi[std::size_t(m - m0)]));
-          const bool before = a_.state[c].lastActive == stillActive_;
+          const bool before = last[m] == stillActive_;
           if (!now && !before) continue;
           events.push(std::uint32_t(c));
-          if (before && !now) a_.state[c].lastActive = std::uint16_t(tau - 1);
-          if (!before && now) a_.state[c].lastActive = stillActive_;
+          if (before && !now) last[m] = std::uint16_t(tau - 1);
+          if (!before && now) last[m] = stillActive_;
         }
       }
     }
@@ -324,10 +326,11 @@ class ActivityBuilder {
     });
   }
 
-  // The cells ever active, and the cells by their last active frame (for the live bits' updates
-  // as the cursor moves on). Only the cells of the box can be active. Per plane chunk on the
-  // threads: its cells' count per last active frame, then (after the prefix sums, frame by frame
-  // and chunk by chunk) its cells in place, ascending within each frame as one pass would put them.
+  // The cells ever active, the states of those with events, and the cells by their last active frame (for
+  // the live bits' updates as the cursor moves on). Only the cells of the box can be active. Per
+  // plane chunk on the threads: its cells' count per last active frame, then (after the prefix
+  // sums, frame by frame and chunk by chunk) its cells in place, ascending within each frame as
+  // one pass would put them, and their states. The box's last active frames are freed after.
   void indexByLastActive() {
     const std::size_t nfr = std::size_t(a_.frames);
     a_.everActiveBits.assign((nc_ + 63) / 64, 0);
@@ -338,10 +341,9 @@ class ActivityBuilder {
       for (int k = k0; k <= k1; ++k)
         for (int j = clo_.y; j <= chi_.y; ++j) {
           const std::size_t row = a_.cells.linear(clo_.x, j, k);
-          for (std::size_t cell = row; cell <= row + std::size_t(chi_.x - clo_.x); ++cell) {
-            const std::uint16_t last = a_.state[cell].lastActive;
-            if (last != CellActivity::kNever) fn(cell, last);
-          }
+          const std::uint16_t* last = last_.data() + boxAt(j, k);
+          for (std::size_t m = 0; m < boxRow_; ++m)
+            if (last[m] != CellActivity::kNever) fn(row + m, last[m]);
         }
     };
     forEachIndex(chunks_, threads_, [&](int c) {
@@ -364,10 +366,17 @@ class ActivityBuilder {
     }
     a_.byLastActiveStart[nfr] = total;
     a_.byLastActive.resize(total);
+    a_.state.resize(a_.eventStart.size() - 1);  // per cell with events
     forEachIndex(chunks_, threads_, [&](int c) {
       std::uint32_t* slot = at.data() + std::size_t(c) * nfr;
-      forBoxCells(c, [&](std::size_t cell, std::uint16_t last) { a_.byLastActive[slot[last]++] = std::uint32_t(cell); });
+      std::size_t r = a_.rank(chunkCells(c).first);
+      forBoxCells(c, [&](std::size_t cell, std::uint16_t last) {
+        a_.byLastActive[slot[last]++] = std::uint32_t(cell);
+        // A cell without events is active at every frame (it never stops): steady().
+        if ((a_.hasEvents[cell >> 6] >> (cell & 63)) & 1u) a_.state[r++] = {std::uint16_t(a_.frames), last};
+      });
     });
+    UninitializedVector<std::uint16_t>().swap(last_);
   }
 
   Trl& trl_;
@@ -382,6 +391,10 @@ class ActivityBuilder {
   std::vector<std::uint8_t> table_;  // uint8: mayContribute of every (lo, hi)
   const T* v_ = nullptr;             // the values at frame 0, then at the frame being read
   glm::ivec3 clo_{0}, chi_{-1};      // inclusive box of the cells that can be active
+  std::size_t boxRow_ = 0, boxPlane_ = 0;  // cells per row and per plane of that box
+  // Per cell of the box (boxAt), during the build: the last frame it is active so far, kNever:
+  // never; stillActive_ while it is active at the frame being read.
+  UninitializedVector<std::uint16_t> last_;
   int chunks_ = 0;
   std::vector<AscendingIndices> chunkEvents_;
   CellActivity a_;
@@ -467,12 +480,12 @@ void CellActivity::seek(int t, bool lazy) {
       std::size_t r = rankBase[w];
       int soonest = frames;
       while (bits) {
-        const std::size_t cell = w * 64 + std::size_t(std::countr_zero(bits));
+        std::uint16_t& next = state[r].next;
         // Every change is at a frame >= 1: at t = 0 a cell's next is its first, with no search (the
         // same test inside changeAfter, measured, made the build's last seek slower).
-        if (t == 0) state[cell].next = eventFrame[eventStart[r]];
-        else if (!forward || int(state[cell].next) <= t) state[cell].next = std::uint16_t(changeAfter(r, t));
-        soonest = std::min<int>(soonest, state[cell].next);
+        if (t == 0) next = eventFrame[eventStart[r]];
+        else if (!forward || int(next) <= t) next = std::uint16_t(changeAfter(r, t));
+        soonest = std::min<int>(soonest, next);
         ++r;
         bits &= bits - 1;
       }
@@ -486,7 +499,7 @@ int CellActivity::staleNext(std::size_t cell) const { return changeAfter(rank(ce
 
 int CellActivity::nextRelevantChange(std::size_t cell, int t) const {
   if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return frames;
-  if (t == cursor && int(state[cell].next) > t) return state[cell].next;
+  if (t == cursor && int(stateOf(cell).next) > t) return stateOf(cell).next;
   return changeAfter(rank(cell), t);
 }
 

@@ -4,6 +4,7 @@
 
 #include "classify/classifier.h"
 #include "core/dims.h"
+#include "core/ranked_bits.h"
 #include "core/uninitialized_allocator.h"
 #include "trl/cell_grid.h"
 #include "trl/trl.h"
@@ -19,9 +20,13 @@ namespace tvcast {
 // relevant unless the cell is inactive both at tau-1 and at tau. Between relevant changes every
 // sample in the cell contributes the same as before.
 //
-// Like the TRL, the grid has a cursor frame: `state[cell].next` is the cell's first relevant
-// change after it, so the per-sample queries of the casters are one load (nextOf). A lazy seek
+// Like the TRL, the grid has a cursor frame: a cell's `next` is its first relevant change after it,
+// so the per-sample queries of the casters are a rank and one load (stateOf, nextOf). A lazy seek
 // leaves the `next` of the cells whose change fell due as it was; nextOf then finds it again.
+// The state is kept for the cells with relevant changes only, by their rank among them (as their
+// changes): a cell ever active without one is active at every frame and never changes
+// (steady()), and one never active is never read. Memory in proportion to what changes, not to
+// the grid.
 struct CellActivity {
   static constexpr std::uint16_t kNever = 0xFFFF;
 
@@ -37,8 +42,7 @@ struct CellActivity {
   int cursor = 0;
   int threads = 0;  // seek's (build's; 0: all cores)
   bool stale = false;  // a lazy seek since the last eager one: some `next` may be stale
-  // Per cell; set for the cells that can be active at all (a box), read only for cells ever
-  // active or with events (everActiveBits, hasEvents): the rest of it is never touched.
+  // Per cell with events, by its rank among them (rank): its state.
   UninitializedVector<State> state;
   // The arrays per cell or per word of cells come from the LargeAllocator (huge pages, see there).
   LargeVector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame
@@ -64,7 +68,15 @@ struct CellActivity {
   // the cells that die only, and a query of a cell whose change fell due costs a search of its
   // changes. The casters' rays visit far fewer cells per frame than change (in-core rendering).
   void seek(int t, bool lazy = false);
-  // The cell's first relevant change after the cursor frame; s = state[cell].
+  // The state of a cell ever active (a cell live or with events is).
+  State stateOf(std::size_t cell) const {
+    const std::uint64_t word = hasEvents[cell >> 6];
+    if (!((word >> (cell & 63)) & 1u)) return steady();
+    return state[rankBase[cell >> 6] + setBitsBelowInWord(word, cell)];
+  }
+  // The state of an ever-active cell without events: active at every frame, no change ahead.
+  State steady() const { return {std::uint16_t(frames), std::uint16_t(frames - 1)}; }
+  // The cell's first relevant change after the cursor frame; s = stateOf(cell).
   int nextOf(std::size_t cell, State s) const { return int(s.next) > cursor ? int(s.next) : staleNext(cell); }
 
   bool everActive(std::size_t cell) const { return (everActiveBits[cell >> 6] >> (cell & 63)) & 1u; }
@@ -73,7 +85,7 @@ struct CellActivity {
   bool live(std::size_t cell) const { return (liveBits[cell >> 6] >> (cell & 63)) & 1u; }
   // Active at some frame >= t.
   static bool activeFrom(State s, int t) { return s.lastActive != kNever && int(s.lastActive) >= t; }
-  bool activeFrom(std::size_t cell, int t) const { return everActive(cell) && activeFrom(state[cell], t); }
+  bool activeFrom(std::size_t cell, int t) const { return everActive(cell) && activeFrom(stateOf(cell), t); }
   // The first relevant change frame > t, for any t; `frames` when there is none.
   int nextRelevantChange(std::size_t cell, int t) const;
   // Relevant change frames in (a, b], ascending, appended to out.
