@@ -194,8 +194,8 @@ TEST(CellActivity, SeeksInAnyOrderMatchAFreshCursor) {
   }
 }
 
-// A step clears the live bits of the cells last active before it in parts on the threads: with
-// more than one part per frame (about 10^5 cells die at frame 1), every cell's bit is its
+// A step clears the live bits of the cells last active before it, word chunks on the threads: with
+// many chunks of dying cells (about 10^5 cells die at frame 1), every cell's bit is its
 // definition (active at some frame >= the cursor), for any thread count and any seek order.
 TEST(CellActivity, LiveBitsOfManyDyingCellsFollowTheirLastActiveFrame) {
   constexpr int kFrames = 4;
@@ -218,7 +218,9 @@ TEST(CellActivity, LiveBitsOfManyDyingCellsFollowTheirLastActiveFrame) {
   for (int threads : {1, 2, 3}) {
     Trl trl = Trl::build(Sequence::fromFrames("slab", frames), tf);
     CellActivity act = CellActivity::build(trl, Classifier(tf, 1.0, {0, 255}, 256), nullptr, 0, threads);
-    ASSERT_GT(act.byLastActiveStart[1] - act.byLastActiveStart[0], 1u << 16) << "cells dying at frame 1: one part or more";
+    std::size_t dying = 0;  // last active at frame 0: dead at frame 1
+    for (std::size_t c = 0; c < act.cells.count(); ++c) dying += act.everActive(c) && act.stateOf(c).lastActive == 0;
+    ASSERT_GT(dying, std::size_t(1) << 16) << "cells dying at frame 1: many word chunks of them";
     for (const int t : {1, 2, 3, 0, 3, 2, 3}) {
       act.seek(t, t % 2 == 1);
       for (std::size_t c = 0; c < act.cells.count(); ++c)
@@ -235,7 +237,8 @@ TEST(CellActivity, BuildDoesNotDependOnTheThreadCount) {
     const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
     const CellActivity one = CellActivity::build(trl, cl, nullptr, 0, 1), three = CellActivity::build(trl, cl, nullptr, 0, 3);
     ASSERT_EQ(one.eventStart, three.eventStart) << "seed " << seed;
-    ASSERT_EQ(one.eventFrame, three.eventFrame) << "seed " << seed;
+    ASSERT_EQ(one.eventFrame8, three.eventFrame8) << "seed " << seed;
+    ASSERT_EQ(one.eventFrame16, three.eventFrame16) << "seed " << seed;
     ASSERT_EQ(one.everActiveBits, three.everActiveBits) << "seed " << seed;
     for (std::size_t c = 0; c < one.cells.count(); ++c)
       if (one.everActive(c)) ASSERT_EQ(one.stateOf(c).lastActive, three.stateOf(c).lastActive);

@@ -15,6 +15,8 @@ void tuneAllocator() {
   mallopt(M_TOP_PAD, 64 << 20);
 }
 
+void releaseFreeMemory() { malloc_trim(0); }
+
 std::size_t physicalMemory() {
   const long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
   return pages > 0 && size > 0 ? std::size_t(pages) * std::size_t(size) : std::size_t(1) << 34;
@@ -23,7 +25,7 @@ std::size_t physicalMemory() {
 std::size_t inputMemoryLimit() { return physicalMemory() / 10 * 8; }
 
 std::size_t residentSetBytes() {
-  malloc_trim(0);
+  releaseFreeMemory();
   long pages = 0, resident = 0;
   if (FILE* f = std::fopen("/proc/self/statm", "r")) {
     if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;

@@ -12,6 +12,10 @@ namespace tvcast {
 // frame does not fault its pages in again. Call once at the start of main.
 void tuneAllocator();
 
+// Returns the heap's free pages to the system (which tuneAllocator's heap keeps): after a build
+// whose temporary blocks are not made again, so that they do not stay in the resident set.
+void releaseFreeMemory();
+
 // Physical memory of this machine, bytes (16 GiB when the system does not say).
 std::size_t physicalMemory();
 // The most that the inputs of one run may take: 80 % of physical memory. Larger images or

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/memory.h"
 #include "core/study_frames.h"
 
 namespace tvcast {
@@ -17,6 +18,7 @@ ModalityData makeModalityData(const Sequence& raw, const TransferFunction& tf, d
     inside = voxelsOfCells(*cells, raw.dims());
   }
   auto trl = std::make_shared<Trl>(Trl::build(raw, tf, tolerance, region ? &inside : nullptr, spanFrames));
+  releaseFreeMemory();  // the encoder's working blocks, before the pre-processing's arrays
   Sequence decoded = Trl::decodedSequence(trl, raw.name());
   decoded.setValueRange(raw.valueRange());  // decoded values are raw values
   std::shared_ptr<const GradientVolume> gradients;

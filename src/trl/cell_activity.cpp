@@ -4,6 +4,7 @@
 #include <atomic>
 #include <bit>
 #include <cstring>
+#include <limits>
 #include <new>
 #include <span>
 #include <stdexcept>
@@ -45,10 +46,11 @@ class WordOr {
 
 // The cell activity of one TRL, built in the steps of docs/exactness.md §3: which cells are
 // active at frame 0, the relevant changes frame by frame, those changes grouped by cell, and the
-// cells by their last active frame. Cell planes are handed to the threads in fixed chunks of
-// kPlanesPerChunk planes; each chunk keeps its own changes, so the result does not depend on the
-// thread count.
-template <class T>
+// cells ever active with the states of those with changes. Cell planes are handed to the threads
+// in fixed chunks of kPlanesPerChunk planes; each chunk keeps its own changes, so the result does
+// not depend on the thread count. T: the voxels' type; L: the type of a cell's last active frame
+// while building (a byte for up to 255 frames).
+template <class T, class L>
 class ActivityBuilder {
  public:
   ActivityBuilder(Trl& trl, const Classifier& cl, const CellGrid* region, int frames, int threads, int stencil)
@@ -57,7 +59,7 @@ class ActivityBuilder {
     a_.frames = std::max(nf_, frames);  // a static modality is the same at every frame of the study
     a_.threads = threads;
     nc_ = a_.cells.count();
-    stillActive_ = std::uint16_t(a_.frames - 1);
+    stillActive_ = L(a_.frames - 1);
     if constexpr (std::is_same_v<T, std::uint8_t>) {  // every (lo, hi) pair of a cell range, once
       table_.resize(256 * 256);
       for (int lo = 0; lo < 256; ++lo)
@@ -74,7 +76,9 @@ class ActivityBuilder {
     collectRelevantChanges();
     trl_.seek(0);
     groupChangesByCell();
-    indexByLastActive();
+    // The lists by frame are placed: their blocks go back to the heap for the next phase's.
+    std::vector<AscendingIndices>().swap(chunkEvents_);
+    indexEverActive();
     a_.cursor = -1;
     a_.seek(0);
     return std::move(a_);
@@ -123,7 +127,7 @@ class ActivityBuilder {
     last_.resize(chunks_ ? boxPlane_ * std::size_t(chi_.z - clo_.z + 1) : 0);
     forPlaneChunks(clo_.z, chi_.z, [&](int, int k0, int k1) {
       std::fill(last_.begin() + std::ptrdiff_t(boxAt(clo_.y, k0)), last_.begin() + std::ptrdiff_t(boxAt(clo_.y, k1 + 1)),
-                CellActivity::kNever);
+                kNever);
     });
   }
 
@@ -203,7 +207,7 @@ class ActivityBuilder {
         while (!changed[m1]) --m1;
         CellGrid::rowRanges(v_, d_, cj, ck, blo.x + m0, blo.x + m1, lo.data(), hi.data());
         const std::size_t row = a_.cells.linear(blo.x, cj, ck);
-        std::uint16_t* last = last_.data() + boxAt(cj, ck) + std::size_t(blo.x - clo_.x);
+        L* last = last_.data() + boxAt(cj, ck) + std::size_t(blo.x - clo_.x);
         for (int m = m0; m <= m1; ++m) {
           if (!changed[m]) continue;
           const std::size_t c = row + std::size_t(m);
@@ -211,7 +215,7 @@ class ActivityBuilder {
           const bool before = last[m] == stillActive_;
           if (!now && !before) continue;
           events.push(std::uint32_t(c));
-          if (before && !now) last[m] = std::uint16_t(tau - 1);
+          if (before && !now) last[m] = L(tau - 1);
           if (!before && now) last[m] = stillActive_;
         }
       }
@@ -303,7 +307,13 @@ class ActivityBuilder {
     const std::uint32_t cellsWithEvents = fillRankBase(a_.hasEvents, a_.rankBase);
     a_.eventStart.resize(std::size_t(cellsWithEvents) + 1);
     a_.eventStart.back() = chunkEvent.back();
-    a_.eventFrame.resize(chunkEvent.back());
+    // The changes' frames, a byte each when the counts are (up to 256 frames).
+    a_.byteFrames = std::is_same_v<Count, std::uint8_t>;
+    auto& frameOf = [&]() -> auto& {
+      if constexpr (std::is_same_v<Count, std::uint8_t>) return a_.eventFrame8;
+      else return a_.eventFrame16;
+    }();
+    frameOf.resize(chunkEvent.back());
     forEachIndex(chunks_, threads_, [&](int c) {
       const auto range = chunkCells(c);
       const std::size_t first = range.first;
@@ -321,63 +331,102 @@ class ActivityBuilder {
       const std::span<Count> n = countsOf(c);  // per cell of the chunk: its changes not yet placed
       for (int tau = 1; tau < nf_; ++tau)
         chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach([&](std::uint32_t cell) {
-          a_.eventFrame[a_.eventStart[a_.rank(cell) + 1] - n[cell - first]--] = std::uint16_t(tau);
+          frameOf[a_.eventStart[a_.rank(cell) + 1] - n[cell - first]--] = Count(tau);
         });
     });
   }
 
-  // The cells ever active, the states of those with events, and the cells by their last active frame (for
-  // the live bits' updates as the cursor moves on). Only the cells of the box can be active. Per
-  // plane chunk on the threads: its cells' count per last active frame, then (after the prefix
-  // sums, frame by frame and chunk by chunk) its cells in place, ascending within each frame as
-  // one pass would put them, and their states. The box's last active frames are freed after.
-  void indexByLastActive() {
+  // The cells ever active, the states of those with events by rank, and the cells by the frame
+  // after which they die, as words of cells (for the live bits' updates as the cursor moves on).
+  // Per plane chunk on the threads: its cells in order, from its first cell's rank, and its words
+  // of dying cells; then (after the prefix sums, frame by frame and chunk by chunk) those in
+  // place, ascending within each frame as one pass would put them. The box's last active frames
+  // are freed after.
+  void indexEverActive() {
     const std::size_t nfr = std::size_t(a_.frames);
     a_.everActiveBits.assign((nc_ + 63) / 64, 0);
-    a_.byLastActiveStart.assign(nfr + 1, 0);
+    a_.state.resize(a_.eventStart.size() - 1);  // per cell with events
+    std::vector<std::vector<Dying>> dying(static_cast<std::size_t>(chunks_));
     std::vector<std::uint32_t> at(std::size_t(chunks_) * nfr, 0);  // per chunk, per frame: count, then slot
-    auto forBoxCells = [&](int c, const auto& fn) {
+    forEachIndex(chunks_, threads_, [&](int c) {
+      WordOr bits(a_.everActiveBits);
+      DyingWords words(dying[std::size_t(c)]);
+      std::size_t r = a_.rank(chunkCells(c).first);
       const int k0 = clo_.z + c * kPlanesPerChunk, k1 = std::min(chi_.z, k0 + kPlanesPerChunk - 1);
       for (int k = k0; k <= k1; ++k)
         for (int j = clo_.y; j <= chi_.y; ++j) {
           const std::size_t row = a_.cells.linear(clo_.x, j, k);
-          const std::uint16_t* last = last_.data() + boxAt(j, k);
-          for (std::size_t m = 0; m < boxRow_; ++m)
-            if (last[m] != CellActivity::kNever) fn(row + m, last[m]);
+          const L* last = last_.data() + boxAt(j, k);
+          for (std::size_t m = 0; m < boxRow_; ++m) {
+            if (last[m] == kNever) continue;
+            const std::size_t cell = row + m;
+            bits.set(cell);
+            // A cell without events is active at every frame (it never stops): steady().
+            if (!((a_.hasEvents[cell >> 6] >> (cell & 63)) & 1u)) continue;
+            a_.state[r++] = {std::uint16_t(a_.frames), last[m]};
+            if (last[m] != stillActive_) words.add(cell, last[m]);
+          }
         }
-    };
-    forEachIndex(chunks_, threads_, [&](int c) {
-      std::uint32_t* n = at.data() + std::size_t(c) * nfr;
-      WordOr bits(a_.everActiveBits);
-      forBoxCells(c, [&](std::size_t cell, std::uint16_t last) {
-        bits.set(cell);
-        ++n[last];
-      });
       bits.store();
+      words.flush();
+      for (const Dying& e : dying[std::size_t(c)]) ++at[std::size_t(c) * nfr + e.frame];
     });
+    UninitializedVector<L>().swap(last_);
+    a_.dyingStart.assign(nfr + 1, 0);
     std::uint32_t total = 0;
     for (std::size_t f = 0; f < nfr; ++f) {
-      a_.byLastActiveStart[f] = total;
+      a_.dyingStart[f] = total;
       for (int c = 0; c < chunks_; ++c) {
         const std::uint32_t n = at[std::size_t(c) * nfr + f];
         at[std::size_t(c) * nfr + f] = total;
         total += n;
       }
     }
-    a_.byLastActiveStart[nfr] = total;
-    a_.byLastActive.resize(total);
-    a_.state.resize(a_.eventStart.size() - 1);  // per cell with events
+    a_.dyingStart[nfr] = total;
+    a_.dyingWord.resize(total);
+    a_.dyingMask.resize(total);
     forEachIndex(chunks_, threads_, [&](int c) {
       std::uint32_t* slot = at.data() + std::size_t(c) * nfr;
-      std::size_t r = a_.rank(chunkCells(c).first);
-      forBoxCells(c, [&](std::size_t cell, std::uint16_t last) {
-        a_.byLastActive[slot[last]++] = std::uint32_t(cell);
-        // A cell without events is active at every frame (it never stops): steady().
-        if ((a_.hasEvents[cell >> 6] >> (cell & 63)) & 1u) a_.state[r++] = {std::uint16_t(a_.frames), last};
-      });
+      for (const Dying& e : dying[std::size_t(c)]) {
+        const std::uint32_t i = slot[e.frame]++;
+        a_.dyingWord[i] = e.word;
+        a_.dyingMask[i] = e.mask;
+      }
+      std::vector<Dying>().swap(dying[std::size_t(c)]);
     });
-    UninitializedVector<std::uint16_t>().swap(last_);
   }
+
+  // A word of cells dying after one frame.
+  struct Dying {
+    std::uint64_t mask;
+    std::uint32_t word;
+    std::uint16_t frame;
+  };
+  // Gathers the dying cells of a chunk (ascending) word by word: per word, a mask per frame.
+  class DyingWords {
+   public:
+    explicit DyingWords(std::vector<Dying>& out) : out_(out) {}
+    void add(std::size_t cell, int frame) {
+      const auto word = std::uint32_t(cell >> 6);
+      if (word != word_) flush(), word_ = word;
+      const std::uint64_t bit = std::uint64_t(1) << (cell & 63);
+      for (Dying& d : pending_)
+        if (d.frame == frame) {
+          d.mask |= bit;
+          return;
+        }
+      pending_.push_back({bit, word, std::uint16_t(frame)});
+    }
+    void flush() {
+      out_.insert(out_.end(), pending_.begin(), pending_.end());
+      pending_.clear();
+    }
+
+   private:
+    std::vector<Dying>& out_;
+    std::vector<Dying> pending_;  // of word_
+    std::uint32_t word_ = ~std::uint32_t(0);
+  };
 
   Trl& trl_;
   const Classifier& cl_;
@@ -387,14 +436,15 @@ class ActivityBuilder {
   const Dims d_;
   const int nf_;
   std::size_t nc_ = 0;
-  std::uint16_t stillActive_ = 0;
+  static constexpr L kNever = std::numeric_limits<L>::max();  // in last_: never active so far
+  L stillActive_ = 0;
   std::vector<std::uint8_t> table_;  // uint8: mayContribute of every (lo, hi)
   const T* v_ = nullptr;             // the values at frame 0, then at the frame being read
   glm::ivec3 clo_{0}, chi_{-1};      // inclusive box of the cells that can be active
   std::size_t boxRow_ = 0, boxPlane_ = 0;  // cells per row and per plane of that box
   // Per cell of the box (boxAt), during the build: the last frame it is active so far, kNever:
   // never; stillActive_ while it is active at the frame being read.
-  UninitializedVector<std::uint16_t> last_;
+  UninitializedVector<L> last_;
   int chunks_ = 0;
   std::vector<AscendingIndices> chunkEvents_;
   CellActivity a_;
@@ -408,10 +458,16 @@ CellActivity CellActivity::build(Trl& trl, const Classifier& cl, const CellGrid*
     throw std::invalid_argument("CellActivity: only a static modality spans more frames than its TRL");
   if (region && region->cells.count() != CellGrid::cellDims(trl.dims()).count())
     throw std::invalid_argument("CellActivity: the region's cells do not match the grid");
+  // A cell's last active frame fits a byte (below its "never", 255) with up to 255 frames.
+  const bool byte = std::max(trl.frames(), frames) <= 255;
+  auto run = [&]<class T>() {
+    if (byte) return ActivityBuilder<T, std::uint8_t>(trl, cl, region, frames, threads, stencil).build();
+    return ActivityBuilder<T, std::uint16_t>(trl, cl, region, frames, threads, stencil).build();
+  };
   switch (trl.type()) {
-    case VoxelType::UInt8: return ActivityBuilder<std::uint8_t>(trl, cl, region, frames, threads, stencil).build();
-    case VoxelType::UInt16: return ActivityBuilder<std::uint16_t>(trl, cl, region, frames, threads, stencil).build();
-    case VoxelType::Float32: return ActivityBuilder<float>(trl, cl, region, frames, threads, stencil).build();
+    case VoxelType::UInt8: return run.template operator()<std::uint8_t>();
+    case VoxelType::UInt16: return run.template operator()<std::uint16_t>();
+    case VoxelType::Float32: return run.template operator()<float>();
   }
   return {};
 }
@@ -421,36 +477,36 @@ std::size_t CellActivity::rank(std::size_t cell) const {
 }
 
 int CellActivity::changeAfter(std::size_t r, int t) const {
-  const auto* b = eventFrame.data() + eventStart[r];
-  const auto* e = eventFrame.data() + eventStart[r + 1];
-  const auto* it = std::upper_bound(b, e, std::uint16_t(t));
-  return it == e ? frames : int(*it);
+  auto after = [&](const auto* f) {
+    const auto *b = f + eventStart[r], *e = f + eventStart[r + 1];
+    const auto* it = std::upper_bound(b, e, t, [](int x, auto y) { return x < int(y); });
+    return it == e ? frames : int(*it);
+  };
+  return byteFrames ? after(eventFrame8.data()) : after(eventFrame16.data());
 }
 
 void CellActivity::clearLive(int f) {
-  const std::uint32_t a = byLastActiveStart[std::size_t(f)], b = byLastActiveStart[std::size_t(f) + 1];
-  // Parts of the frame's cells (ascending) on the threads; each part ends at a word's end, so no
-  // two threads write one word.
-  constexpr std::uint32_t kPart = 1u << 16;
+  const std::uint32_t a = dyingStart[std::size_t(f)], b = dyingStart[std::size_t(f) + 1];
+  // Parts of the frame's words (ascending) on the threads; a word of two chunks (two entries) is
+  // kept in one part, so no two threads write one word.
+  constexpr std::uint32_t kPart = 1u << 14;
   const std::uint32_t parts = (b - a) / kPart + 1;
   auto bound = [&](std::uint32_t p) {
     std::uint32_t i = p >= parts ? b : a + p * kPart;
-    while (i > a && i < b && byLastActive[i] >> 6 == byLastActive[i - 1] >> 6) ++i;
+    while (i > a && i < b && dyingWord[i] == dyingWord[i - 1]) ++i;
     return i;
   };
   forEachIndex(int(parts), threads, [&](int p) {
     const std::uint32_t i1 = bound(std::uint32_t(p) + 1);
-    for (std::uint32_t i = bound(std::uint32_t(p)); i < i1; ++i) {
-      const std::uint32_t c = byLastActive[i];
-      liveBits[c >> 6] &= ~(std::uint64_t(1) << (c & 63));
-    }
+    for (std::uint32_t i = bound(std::uint32_t(p)); i < i1; ++i) liveBits[dyingWord[i]] &= ~dyingMask[i];
   });
 }
 
 void CellActivity::seek(int t, bool lazy) {
   if (t == cursor && (lazy || !stale)) return;
-  // The live bits (at t == cursor, an eager seek after lazy ones, they hold).
-  if (t > cursor && cursor >= 0) {  // forward: the cells last active before t die
+  // The live bits (at t == cursor, an eager seek after lazy ones, they hold); forward, the cells
+  // last active before t die.
+  if (t > cursor && cursor >= 0) {
     for (int f = cursor; f < t; ++f) clearLive(f);
   } else if (t != cursor) {
     liveBits = everActiveBits;
@@ -483,7 +539,7 @@ void CellActivity::seek(int t, bool lazy) {
         std::uint16_t& next = state[r].next;
         // Every change is at a frame >= 1: at t = 0 a cell's next is its first, with no search (the
         // same test inside changeAfter, measured, made the build's last seek slower).
-        if (t == 0) next = eventFrame[eventStart[r]];
+        if (t == 0) next = std::uint16_t(eventFrame(eventStart[r]));
         else if (!forward || int(next) <= t) next = std::uint16_t(changeAfter(r, t));
         soonest = std::min<int>(soonest, next);
         ++r;
@@ -507,16 +563,17 @@ void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector
   if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return;
   const std::size_t r = rank(cell);
   for (std::uint32_t i = eventStart[r]; i < eventStart[r + 1]; ++i) {
-    const int f = eventFrame[i];
+    const int f = eventFrame(i);
     if (f > b) break;
     if (f > a) out.push_back(f);
   }
 }
 
 std::size_t CellActivity::bytes() const {
-  return state.size() * sizeof(State) + everActiveBits.size() * 8 + liveBits.size() * 8 + byLastActiveStart.size() * 4 +
-         byLastActive.size() * 4 + hasEvents.size() * 8 + rankBase.size() * 4 + eventStart.size() * 4 +
-         eventFrame.size() * 2 + wordNext.size() * 2;
+  return state.size() * sizeof(State) + everActiveBits.size() * 8 + liveBits.size() * 8 + dyingStart.size() * 4 + dyingWord.size() * 4 +
+         dyingMask.size() * 8 +
+         hasEvents.size() * 8 + rankBase.size() * 4 + eventStart.size() * 4 +
+         eventFrame8.size() + eventFrame16.size() * 2 + wordNext.size() * 2;
 }
 
 }  // namespace tvcast

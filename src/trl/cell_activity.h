@@ -47,13 +47,21 @@ struct CellActivity {
   // The arrays per cell or per word of cells come from the LargeAllocator (huge pages, see there).
   LargeVector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame
   LargeVector<std::uint64_t> liveBits;        // bit per cell: active at some frame >= cursor
-  std::vector<std::uint32_t> byLastActiveStart;  // cells whose last active frame is f: [start[f], start[f+1])
-  UninitializedVector<std::uint32_t> byLastActive;
   LargeVector<std::uint64_t> hasEvents;   // bit per cell: it has a relevant change
   LargeVector<std::uint32_t> rankBase;    // set bits of hasEvents before word w
   UninitializedVector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
-  UninitializedVector<std::uint16_t> eventFrame;  // relevant change frames, ascending per cell
+  // Relevant change frames, ascending per cell from eventStart: a byte each for TRLs of up to 256
+  // frames (changes are at frames 1 .. 255), else two (byteFrames: which; the other is empty).
+  UninitializedVector<std::uint8_t> eventFrame8;
+  UninitializedVector<std::uint16_t> eventFrame16;
+  bool byteFrames = true;
+  int eventFrame(std::size_t i) const { return byteFrames ? int(eventFrame8[i]) : int(eventFrame16[i]); }
   LargeVector<std::uint16_t> wordNext;    // per 64-cell word of hasEvents: min of its cells' `next`
+  // The cells that die after frame f (last active at f), as words of cells: entries
+  // [dyingStart[f], dyingStart[f + 1]), word indices ascending, each with the mask of its cells.
+  std::vector<std::uint32_t> dyingStart;
+  UninitializedVector<std::uint32_t> dyingWord;
+  UninitializedVector<std::uint64_t> dyingMask;
 
   // Seeks `trl` through every frame and leaves it and the cursor at frame 0. With `region`, cells
   // outside it (flag 0) are never active. `frames` > trl.frames() (a static modality, one frame, in
