@@ -96,7 +96,8 @@ TEST(CellActivity, LazySeeksAnswerLikeEagerOnes) {
       for (std::size_t c = 0; c < nc; ++c) {
         const bool events = (eager.hasEvents[c >> 6] >> (c & 63)) & 1u;
         if (!eager.everActive(c) && !events) continue;
-        ASSERT_EQ(lazy.nextOf(c, lazy.stateOf(c)), int(eager.stateOf(c).next)) << "seed " << seed << " cell " << c << " frame " << t;
+        ASSERT_EQ(lazy.nextOf(c, lazy.stateOf(c)), int(eager.stateOf(c).next))
+            << "seed " << seed << " cell " << c << " frame " << t;
         ASSERT_EQ(lazy.nextRelevantChange(c, t), int(eager.stateOf(c).next)) << "seed " << seed << " cell " << c;
         ASSERT_EQ(lazy.live(c), eager.live(c)) << "seed " << seed << " cell " << c << " frame " << t;
         if (!isLazy) ASSERT_EQ(lazy.stateOf(c).next, eager.stateOf(c).next) << "seed " << seed << " cell " << c;
@@ -187,7 +188,8 @@ TEST(CellActivity, SeeksInAnyOrderMatchAFreshCursor) {
       fresh.cursor = -1;
       fresh.seek(t);
       for (std::size_t c = 0; c < act.cells.count(); ++c) {
-        if (act.everActive(c)) ASSERT_EQ(act.stateOf(c).next, fresh.stateOf(c).next) << "seed " << seed << " frame " << t << " cell " << c;
+        if (act.everActive(c))
+          ASSERT_EQ(act.stateOf(c).next, fresh.stateOf(c).next) << "seed " << seed << " frame " << t << " cell " << c;
         ASSERT_EQ(act.live(c), fresh.live(c)) << "seed " << seed << " frame " << t << " cell " << c;
       }
     }

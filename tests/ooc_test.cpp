@@ -856,7 +856,8 @@ TEST(FrameBlock, BasesAndSlicesWhoseCellsContradictTheirStatesAreRefused) {
   FrameBlock::fromBase(base, d, VoxelType::UInt8, 3, false)->applySlice(0, slice);  // as written: fine
   // The base: header, values, the changing voxels' words, then per cell its last active frame,
   // then the cells with changes (arrays as a 64-bit count and their elements).
-  const std::size_t lastActiveAt = 4 + sizeof(Dims) + 4 + 4 + d.count() + 8 + 8 + 8, eventsAt = lastActiveAt + 3 * 2 + 8;
+  const std::size_t lastActiveAt = 4 + sizeof(Dims) + 4 + 4 + d.count() + 8 + 8 + 8;
+  const std::size_t eventsAt = lastActiveAt + 3 * 2 + 8;
   auto expectRefused = [&](const std::vector<std::uint8_t>& b, const std::vector<std::uint8_t>& s, const char* what) {
     try {
       FrameBlock::fromBase(b, d, VoxelType::UInt8, 3, false)->applySlice(0, s);

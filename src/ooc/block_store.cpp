@@ -242,9 +242,9 @@ void writeFrameFiles(const fs::path& store, const Classifier& coarse, Trl& trl, 
                      const std::vector<std::uint64_t>& changedAtStart, int stencil, BlockInfo& bi) {
   CellActivity a = CellActivity::build(trl, coarse, region, 0, 0, stencil);
   const std::string stem = bi.file.substr(0, bi.file.size() - 4);  // without ".blk"
-  bi.base = writeCompressed(store, stem + ".base",
-                            FrameBlock::basePayload(trl, a, region ? std::vector<std::uint8_t>(region->flag.begin(), region->flag.end()) : std::vector<std::uint8_t>{}, changedAtStart),
-                            bi);
+  const std::vector<std::uint8_t> regionCells =
+      region ? std::vector<std::uint8_t>(region->flag.begin(), region->flag.end()) : std::vector<std::uint8_t>{};
+  bi.base = writeCompressed(store, stem + ".base", FrameBlock::basePayload(trl, a, regionCells, changedAtStart), bi);
   for (int t = 0; t < trl.frames(); ++t) {
     trl.seek(t);
     a.seek(t);

@@ -126,8 +126,8 @@ class ActivityBuilder {
     if (chunks_) boxRow_ = std::size_t(chi_.x - clo_.x + 1), boxPlane_ = boxRow_ * std::size_t(chi_.y - clo_.y + 1);
     last_.resize(chunks_ ? boxPlane_ * std::size_t(chi_.z - clo_.z + 1) : 0);
     forPlaneChunks(clo_.z, chi_.z, [&](int, int k0, int k1) {
-      std::fill(last_.begin() + std::ptrdiff_t(boxAt(clo_.y, k0)), last_.begin() + std::ptrdiff_t(boxAt(clo_.y, k1 + 1)),
-                kNever);
+      std::fill(last_.begin() + std::ptrdiff_t(boxAt(clo_.y, k0)),
+                last_.begin() + std::ptrdiff_t(boxAt(clo_.y, k1 + 1)), kNever);
     });
   }
 
@@ -570,8 +570,8 @@ void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector
 }
 
 std::size_t CellActivity::bytes() const {
-  return state.size() * sizeof(State) + everActiveBits.size() * 8 + liveBits.size() * 8 + dyingStart.size() * 4 + dyingWord.size() * 4 +
-         dyingMask.size() * 8 +
+  return state.size() * sizeof(State) + everActiveBits.size() * 8 + liveBits.size() * 8 + dyingStart.size() * 4 +
+         dyingWord.size() * 4 + dyingMask.size() * 8 +
          hasEvents.size() * 8 + rankBase.size() * 4 + eventStart.size() * 4 +
          eventFrame8.size() + eventFrame16.size() * 2 + wordNext.size() * 2;
 }

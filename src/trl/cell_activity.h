@@ -58,7 +58,8 @@ struct CellActivity {
   int eventFrame(std::size_t i) const { return byteFrames ? int(eventFrame8[i]) : int(eventFrame16[i]); }
   LargeVector<std::uint16_t> wordNext;    // per 64-cell word of hasEvents: min of its cells' `next`
   // The cells that die after frame f (last active at f), as words of cells: entries
-  // [dyingStart[f], dyingStart[f + 1]), word indices ascending, each with the mask of its cells.
+  // [dyingStart[f], dyingStart[f + 1]), word indices ascending, each with the mask of its cells
+  // (a word shared by two of the build's plane chunks has two entries, one after the other).
   std::vector<std::uint32_t> dyingStart;
   UninitializedVector<std::uint32_t> dyingWord;
   UninitializedVector<std::uint64_t> dyingMask;

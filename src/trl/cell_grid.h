@@ -11,7 +11,9 @@ namespace tvcast {
 // Cell (i, j, k) spans voxels i..i+1, j..j+1, k..k+1; an axis of one voxel has one cell.
 struct CellGrid {
   Dims cells;
-  LargeVector<std::uint8_t> flag;  // huge pages (core/large_allocator.h); non-zero: the cell may contribute (a region's: kCellInside, kCellPartial)
+  // Non-zero: the cell may contribute (a region's: kCellInside, kCellPartial). In huge pages
+  // (core/large_allocator.h): a 512^3 grid's is 134 MB.
+  LargeVector<std::uint8_t> flag;
 
   static Dims cellDims(const Dims& voxels) {
     return {voxels.x > 1 ? voxels.x - 1 : 1, voxels.y > 1 ? voxels.y - 1 : 1, voxels.z > 1 ? voxels.z - 1 : 1};
