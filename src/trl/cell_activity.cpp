@@ -555,8 +555,9 @@ int CellActivity::staleNext(std::size_t cell) const { return changeAfter(rank(ce
 
 int CellActivity::nextRelevantChange(std::size_t cell, int t) const {
   if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return frames;
-  if (t == cursor && int(stateOf(cell).next) > t) return stateOf(cell).next;
-  return changeAfter(rank(cell), t);
+  const std::size_t r = rank(cell);
+  if (t == cursor && int(state[r].next) > t) return state[r].next;
+  return changeAfter(r, t);
 }
 
 void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector<int>& out) const {

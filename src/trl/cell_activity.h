@@ -79,9 +79,8 @@ struct CellActivity {
   void seek(int t, bool lazy = false);
   // The state of a cell ever active (a cell live or with events is).
   State stateOf(std::size_t cell) const {
-    const std::uint64_t word = hasEvents[cell >> 6];
-    if (!((word >> (cell & 63)) & 1u)) return steady();
-    return state[rankBase[cell >> 6] + setBitsBelowInWord(word, cell)];
+    if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return steady();
+    return state[rankOf(hasEvents, rankBase, cell)];
   }
   // The state of an ever-active cell without events: active at every frame, no change ahead.
   State steady() const { return {std::uint16_t(frames), std::uint16_t(frames - 1)}; }
