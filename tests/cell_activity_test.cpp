@@ -11,13 +11,18 @@
 
 using namespace tvcast;
 
-// The cell grid against its definition, computed by brute force from the decoded frames.
+// The ways a built activity keeps its cells' changes, each test's activities built both ways.
+constexpr CellActivity::Events kEventStores[] = {CellActivity::Events::Auto, CellActivity::Events::Lists};
+
+// The cell grid against its definition, computed by brute force from the decoded frames, with the
+// changes kept as masks (the random scenes have up to 6 frames) and as lists.
 TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
-  for (unsigned seed = 1; seed <= 150; ++seed) {
-    const auto scene = scenes::makeRandomScene(seed);
+  for (unsigned seed = 1; seed <= 300; ++seed) {
+    const auto scene = scenes::makeRandomScene((seed + 1) / 2);
     Trl trl = Trl::build(scene.sequence, scene.tf);
     const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
-    CellActivity act = CellActivity::build(trl, cl);
+    CellActivity act = CellActivity::build(trl, cl, nullptr, 0, 0, 0, kEventStores[seed % 2]);
+    ASSERT_EQ(act.eventMasks, seed % 2 == 0) << "seed " << seed;
     const int nf = trl.frames();
     std::vector<std::vector<float>> lo(static_cast<std::size_t>(nf)), hi(static_cast<std::size_t>(nf));
     std::vector<Volume> dec;
@@ -47,17 +52,20 @@ TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
       ASSERT_EQ(act.everActive(c), last >= 0) << "seed " << seed;
       if (last >= 0) ASSERT_EQ(int(act.stateOf(c).lastActive), last) << "seed " << seed << " cell " << c;
       for (int t = 0; t < nf; ++t) {
-        int expected = nf;
+        std::vector<int> relevant;  // the relevant changes after t
         for (int u = t + 1; u < nf; ++u)
-          if (changed(c, u) && (active(c, u - 1) || active(c, u))) {
-            expected = u;
-            break;
-          }
+          if (changed(c, u) && (active(c, u - 1) || active(c, u))) relevant.push_back(u);
+        const int expected = relevant.empty() ? nf : relevant.front();
         ASSERT_EQ(act.nextRelevantChange(c, t), expected) << "seed " << seed << " cell " << c << " frame " << t;
+        std::vector<int> found;
+        act.relevantChangesIn(c, t, nf - 1, found);
+        ASSERT_EQ(found, relevant) << "seed " << seed << " cell " << c << " frame " << t;
       }
     }
-    // The states are kept for the cells with events only (a cell with events is ever active).
-    ASSERT_EQ(act.state.size(), countSetBits(act.hasEvents)) << "seed " << seed;
+    // The states (or masks) are kept for the cells with events only (a cell with events is ever
+    // active), and only one of the two.
+    ASSERT_EQ(act.eventMasks ? act.eventBits.size() : act.state.size(), countSetBits(act.hasEvents)) << "seed " << seed;
+    ASSERT_EQ(act.eventMasks ? act.state.size() + act.eventStart.size() : act.eventBits.size(), 0u) << "seed " << seed;
     // The cursor gives the same answers from a cell's state (not read for a cell never active).
     for (int t = 0; t < nf; ++t) {
       act.seek(t);
@@ -75,11 +83,11 @@ TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
 // A lazy seek leaves the states of the cells whose change fell due; nextOf answers as an eager
 // seek's state does, through lazy steps forward, eager steps after lazy ones, and seeks back.
 TEST(CellActivity, LazySeeksAnswerLikeEagerOnes) {
-  for (unsigned seed = 1; seed <= 80; ++seed) {
-    const auto scene = scenes::makeRandomScene(seed);
+  for (unsigned seed = 1; seed <= 160; ++seed) {
+    const auto scene = scenes::makeRandomScene((seed + 1) / 2);
     Trl trl = Trl::build(scene.sequence, scene.tf);
     const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
-    CellActivity lazy = CellActivity::build(trl, cl), eager = lazy;
+    CellActivity lazy = CellActivity::build(trl, cl, nullptr, 0, 0, 0, kEventStores[seed % 2]), eager = lazy;
     const int nf = trl.frames();
     if (nf < 2) continue;
     const std::size_t nc = lazy.cells.count();
@@ -133,23 +141,60 @@ TEST(CellActivity, EmptyVoxelChangeNextToASelectedOneIsRelevant) {
   EXPECT_EQ(act2.nextRelevantChange(0, 0), 1);
 }
 
+namespace {
+
+// nf frames of two voxels, one cell, opaque everywhere, that changes at every frame: voxel 0
+// alternates 200 and 150, voxel 1 stays 180.
+struct AlternatingCell {
+  TransferFunction tf;
+  Trl trl;
+  explicit AlternatingCell(int nf) {
+    tf.opacity = {{0, 0.5}, {255, 0.5}};
+    std::vector<Volume> frames;
+    for (int t = 0; t < nf; ++t) {
+      Volume v(Dims{2, 1, 1}, VoxelType::UInt8);
+      v.set(0, t % 2 ? 150 : 200);
+      v.set(1, 180);
+      frames.push_back(v);
+    }
+    trl = Trl::build(Sequence::fromFrames("s", frames), tf);
+  }
+  CellActivity activity() { return CellActivity::build(trl, Classifier(tf, 1.0, {0, 255}, 256)); }
+};
+
+}  // namespace
+
 // More than 256 frames: a cell that changes at every frame has more changes than a byte counts.
 TEST(CellActivity, ACellChangingAtEveryOneOf300FramesKeepsEveryChange) {
-  std::vector<Volume> frames;
-  for (int t = 0; t < 300; ++t) {
-    Volume v(Dims{2, 1, 1}, VoxelType::UInt8);
-    v.set(0, t % 2 ? 150 : 200);
-    v.set(1, 180);
-    frames.push_back(v);
-  }
-  TransferFunction tf;
-  tf.opacity = {{0, 0.5}, {255, 0.5}};
-  Trl trl = Trl::build(Sequence::fromFrames("s", frames), tf);
-  CellActivity act = CellActivity::build(trl, Classifier(tf, 1.0, {0, 255}, 256));
+  AlternatingCell cell(300);
+  CellActivity act = cell.activity();
   for (int t = 0; t < 300; ++t) {
     ASSERT_EQ(act.nextRelevantChange(0, t), t + 1 < 300 ? t + 1 : 300) << "frame " << t;
     act.seek(t);
     ASSERT_EQ(int(act.stateOf(0).next), t + 1 < 300 ? t + 1 : 300) << "frame " << t;
+  }
+}
+
+// A cell that changes at every frame, at the masks' limit (24 frames: masks) and one past it
+// (lists): its next change after every frame, and its state at every cursor, lazily and not.
+TEST(CellActivity, ACellChangingAtEveryFrameAtTheMasksLimitKeepsEveryChange) {
+  for (const int nf : {CellActivity::kMaskFrames, CellActivity::kMaskFrames + 1}) {
+    AlternatingCell cell(nf);
+    CellActivity act = cell.activity();
+    ASSERT_EQ(act.eventMasks, nf <= CellActivity::kMaskFrames) << nf << " frames";
+    std::vector<int> all;
+    act.relevantChangesIn(0, 0, nf - 1, all);
+    ASSERT_EQ(int(all.size()), nf - 1) << nf << " frames";
+    for (int t = 0; t < nf; ++t) {
+      const int expected = t + 1 < nf ? t + 1 : nf;
+      ASSERT_EQ(act.nextRelevantChange(0, t), expected) << nf << " frames, frame " << t;
+      act.seek(t, t % 3 != 0);
+      ASSERT_EQ(act.nextOf(0, act.stateOf(0)), expected) << nf << " frames, frame " << t;
+      ASSERT_EQ(int(act.stateOf(0).lastActive), nf - 1) << nf << " frames";
+      std::vector<int> between;
+      act.relevantChangesIn(0, t, std::min(t + 2, nf - 1), between);
+      ASSERT_EQ(int(between.size()), std::min(t + 2, nf - 1) - t) << nf << " frames, frame " << t;
+    }
   }
 }
 
@@ -177,7 +222,7 @@ TEST(CellActivity, SeeksInAnyOrderMatchAFreshCursor) {
     const auto scene = scenes::makeRandomScene(seed);
     Trl trl = Trl::build(scene.sequence, scene.tf);
     const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
-    CellActivity act = CellActivity::build(trl, cl, nullptr, 0, 1 + int(seed % 3));
+    CellActivity act = CellActivity::build(trl, cl, nullptr, 0, 1 + int(seed % 3), 0, kEventStores[seed % 2]);
     const int nf = trl.frames();
     std::uint32_t state = seed * 2246822519u;
     for (int step = 0; step < 12; ++step) {
@@ -237,7 +282,10 @@ TEST(CellActivity, BuildDoesNotDependOnTheThreadCount) {
     const auto scene = scenes::makeRandomScene(seed);
     Trl trl = Trl::build(scene.sequence, scene.tf);
     const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
-    const CellActivity one = CellActivity::build(trl, cl, nullptr, 0, 1), three = CellActivity::build(trl, cl, nullptr, 0, 3);
+    const CellActivity::Events events = kEventStores[seed % 2];
+    const CellActivity one = CellActivity::build(trl, cl, nullptr, 0, 1, 0, events),
+                       three = CellActivity::build(trl, cl, nullptr, 0, 3, 0, events);
+    ASSERT_EQ(one.eventBits, three.eventBits) << "seed " << seed;
     ASSERT_EQ(one.eventStart, three.eventStart) << "seed " << seed;
     ASSERT_EQ(one.eventFrame8, three.eventFrame8) << "seed " << seed;
     ASSERT_EQ(one.eventFrame16, three.eventFrame16) << "seed " << seed;

@@ -133,7 +133,7 @@ SpanResult runSpan(const SceneSampler& scene, const SceneRay& ray, const SampleR
 
 // Work items of a frame: image tiles at the first frame (every ray starts there), chunks of
 // kChunk continuations of the frame's queue after it.
-constexpr int kChunk = 2048;
+constexpr int kChunk = 256;
 
 int workItems(bool firstFrame, int w, int h, int tile, std::size_t queued) {
   if (firstFrame) return ((w + tile - 1) / tile) * ((h + tile - 1) / tile);

@@ -53,11 +53,13 @@ class WordOr {
 template <class T, class L>
 class ActivityBuilder {
  public:
-  ActivityBuilder(Trl& trl, const Classifier& cl, const CellGrid* region, int frames, int threads, int stencil)
+  ActivityBuilder(Trl& trl, const Classifier& cl, const CellGrid* region, int frames, int threads, int stencil,
+                  CellActivity::Events events)
       : trl_(trl), cl_(cl), region_(region), threads_(threads), r_(stencil), d_(trl.dims()), nf_(trl.frames()) {
     a_.cells = CellGrid::cellDims(d_);
     a_.frames = std::max(nf_, frames);  // a static modality is the same at every frame of the study
     a_.threads = threads;
+    a_.eventMasks = events == CellActivity::Events::Auto && a_.frames <= CellActivity::kMaskFrames;
     nc_ = a_.cells.count();
     stillActive_ = L(a_.frames - 1);
     if constexpr (std::is_same_v<T, std::uint8_t>) {  // every (lo, hi) pair of a cell range, once
@@ -268,9 +270,34 @@ class ActivityBuilder {
   // cell changes at most once per frame after the first: with at most 256 frames its count is a
   // byte.
   void groupChangesByCell() {
-    if (nf_ <= 256) groupChangesByCellCounting<std::uint8_t>();
+    if (a_.eventMasks) groupChangesByCellMasks();
+    else if (nf_ <= 256) groupChangesByCellCounting<std::uint8_t>();
     else groupChangesByCellCounting<std::uint16_t>();
   }
+  // Masks: a cell's changes set its bit in hasEvents, then (ranked) their frames' bits in its mask
+  // word. Each chunk owns its cells, so its cells' words of eventBits are its own; its end words of
+  // hasEvents may be another chunk's too.
+  void groupChangesByCellMasks() {
+    a_.hasEvents.assign((nc_ + 63) / 64, 0);
+    forEachIndex(chunks_, threads_, [&](int c) {
+      const auto range = chunkCells(c);
+      const std::size_t firstWord = range.first >> 6, lastWord = (range.second - 1) >> 6;
+      for (int tau = 1; tau < nf_; ++tau)
+        chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach([&](std::uint32_t cell) {
+          const std::size_t w = cell >> 6;
+          const std::uint64_t bit = std::uint64_t(1) << (cell & 63);
+          if (w != firstWord && w != lastWord) a_.hasEvents[w] |= bit;
+          else std::atomic_ref<std::uint64_t>(a_.hasEvents[w]).fetch_or(bit, std::memory_order_relaxed);
+        });
+    });
+    a_.eventBits.assign(fillRankBase(a_.hasEvents, a_.rankBase), 0);
+    forEachIndex(chunks_, threads_, [&](int c) {
+      for (int tau = 1; tau < nf_; ++tau)
+        chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach(
+            [&](std::uint32_t cell) { a_.eventBits[a_.rank(cell)] |= std::uint32_t(1) << tau; });
+    });
+  }
+
   template <class Count>
   void groupChangesByCellCounting() {
     // Per cell of the chunks, cell - the first chunk's first cell; each chunk zeroes its own.
@@ -345,7 +372,7 @@ class ActivityBuilder {
   void indexEverActive() {
     const std::size_t nfr = std::size_t(a_.frames);
     a_.everActiveBits.assign((nc_ + 63) / 64, 0);
-    a_.state.resize(a_.eventStart.size() - 1);  // per cell with events
+    if (!a_.eventMasks) a_.state.resize(a_.eventStart.size() - 1);  // per cell with events
     std::vector<std::vector<Dying>> dying(static_cast<std::size_t>(chunks_));
     std::vector<std::uint32_t> at(std::size_t(chunks_) * nfr, 0);  // per chunk, per frame: count, then slot
     forEachIndex(chunks_, threads_, [&](int c) {
@@ -363,7 +390,8 @@ class ActivityBuilder {
             bits.set(cell);
             // A cell without events is active at every frame (it never stops): steady().
             if (!((a_.hasEvents[cell >> 6] >> (cell & 63)) & 1u)) continue;
-            a_.state[r++] = {std::uint16_t(a_.frames), last[m]};
+            if (a_.eventMasks) a_.eventBits[r++] |= std::uint32_t(last[m]) << CellActivity::kMaskFrames;
+            else a_.state[r++] = {std::uint16_t(a_.frames), last[m]};
             if (last[m] != stillActive_) words.add(cell, last[m]);
           }
         }
@@ -453,7 +481,7 @@ class ActivityBuilder {
 }  // namespace
 
 CellActivity CellActivity::build(Trl& trl, const Classifier& cl, const CellGrid* region, int frames, int threads,
-                                 int stencil) {
+                                 int stencil, Events events) {
   if (frames > trl.frames() && trl.frames() != 1)
     throw std::invalid_argument("CellActivity: only a static modality spans more frames than its TRL");
   if (region && region->cells.count() != CellGrid::cellDims(trl.dims()).count())
@@ -461,8 +489,8 @@ CellActivity CellActivity::build(Trl& trl, const Classifier& cl, const CellGrid*
   // A cell's last active frame fits a byte (below its "never", 255) with up to 255 frames.
   const bool byte = std::max(trl.frames(), frames) <= 255;
   auto run = [&]<class T>() {
-    if (byte) return ActivityBuilder<T, std::uint8_t>(trl, cl, region, frames, threads, stencil).build();
-    return ActivityBuilder<T, std::uint16_t>(trl, cl, region, frames, threads, stencil).build();
+    if (byte) return ActivityBuilder<T, std::uint8_t>(trl, cl, region, frames, threads, stencil, events).build();
+    return ActivityBuilder<T, std::uint16_t>(trl, cl, region, frames, threads, stencil, events).build();
   };
   switch (trl.type()) {
     case VoxelType::UInt8: return run.template operator()<std::uint8_t>();
@@ -514,6 +542,11 @@ void CellActivity::seek(int t, bool lazy) {
   }
   const bool forward = t >= cursor && cursor >= 0 && wordNext.size() == hasEvents.size();
   cursor = t;
+  if (eventMasks) {  // the masks answer for any cursor: nothing else moves
+    laterThanCursor = maskAfter(t);
+    stale = false;
+    return;
+  }
   // Lazily the states stay: every cell's `next` is its first change after the cursor of the last
   // eager seek, so a stale one is <= t, and wordNext stays the minimum of its word's (an eager
   // seek after lazy ones still finds every cell whose `next` is due).
@@ -556,6 +589,7 @@ int CellActivity::staleNext(std::size_t cell) const { return changeAfter(rank(ce
 int CellActivity::nextRelevantChange(std::size_t cell, int t) const {
   if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return frames;
   const std::size_t r = rank(cell);
+  if (eventMasks) return maskChangeAfter(eventBits[r], t);
   if (t == cursor && int(state[r].next) > t) return state[r].next;
   return changeAfter(r, t);
 }
@@ -563,6 +597,14 @@ int CellActivity::nextRelevantChange(std::size_t cell, int t) const {
 void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector<int>& out) const {
   if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return;
   const std::size_t r = rank(cell);
+  if (eventMasks) {  // the bits of frames a + 1 .. b (changes are at frames 1 .. frames - 1)
+    a = std::max(a, 0);
+    b = std::min(b, kMaskFrames - 1);
+    if (b <= a) return;
+    const std::uint32_t span = (~std::uint32_t(1) << a) & ((std::uint32_t(2) << b) - 1);
+    for (std::uint32_t m = eventBits[r] & span; m; m &= m - 1) out.push_back(std::countr_zero(m));
+    return;
+  }
   for (std::uint32_t i = eventStart[r]; i < eventStart[r + 1]; ++i) {
     const int f = eventFrame(i);
     if (f > b) break;
@@ -571,7 +613,7 @@ void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector
 }
 
 std::size_t CellActivity::bytes() const {
-  return state.size() * sizeof(State) + everActiveBits.size() * 8 + liveBits.size() * 8 + dyingStart.size() * 4 +
+  return state.size() * sizeof(State) + eventBits.size() * 4 + everActiveBits.size() * 8 + liveBits.size() * 8 + dyingStart.size() * 4 +
          dyingWord.size() * 4 + dyingMask.size() * 8 +
          hasEvents.size() * 8 + rankBase.size() * 4 + eventStart.size() * 4 +
          eventFrame8.size() + eventFrame16.size() * 2 + wordNext.size() * 2;

@@ -1,4 +1,6 @@
 #pragma once
+#include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <vector>
 
@@ -20,15 +22,23 @@ namespace tvcast {
 // relevant unless the cell is inactive both at tau-1 and at tau. Between relevant changes every
 // sample in the cell contributes the same as before.
 //
-// Like the TRL, the grid has a cursor frame: a cell's `next` is its first relevant change after it,
-// so the per-sample queries of the casters are a rank and one load (stateOf, nextOf). A lazy seek
-// leaves the `next` of the cells whose change fell due as it was; nextOf then finds it again.
-// The state is kept for the cells with relevant changes only, by their rank among them (as their
-// changes): a cell ever active without one is active at every frame and never changes
-// (steady()), and one never active is never read. Memory in proportion to what changes, not to
-// the grid.
+// Like the TRL, the grid has a cursor frame, and the per-sample queries of the casters are a rank
+// and one load (stateOf, nextOf). A state is kept for the cells with relevant changes only, by
+// their rank among them: a cell ever active without one is active at every frame and never
+// changes (steady()), and one never active is never read. Memory in proportion to what changes,
+// not to the grid. How a cell with changes keeps them (docs/exactness.md §3):
+// - up to kMaskFrames frames, as a mask of frames beside its last active frame, in one 4-byte
+//   word (eventBits, as small as a state): its next change after the cursor is the mask's lowest
+//   bit above it, so a seek moves no state and none is ever stale;
+// - beyond, as a list (eventStart, eventFrame), with a state holding its first relevant change
+//   after the cursor. A lazy seek leaves the `next` of the cells whose change fell due as it was;
+//   nextOf then finds it again.
 struct CellActivity {
   static constexpr std::uint16_t kNever = 0xFFFF;
+  static constexpr int kMaskFrames = 24;  // a change at frame f (1 <= f < frames) is bit f
+  static constexpr std::uint32_t kMaskBits = (std::uint32_t(1) << kMaskFrames) - 1;
+  // How a built activity keeps its cells' changes: masks where they fit (Auto), or lists.
+  enum class Events { Auto, Lists };
 
   struct State {
     // First relevant change after the cursor frame, `frames` if none; or, after a lazy seek, a
@@ -42,8 +52,13 @@ struct CellActivity {
   int cursor = 0;
   int threads = 0;  // seek's (build's; 0: all cores)
   bool stale = false;  // a lazy seek since the last eager one: some `next` may be stale
-  // Per cell with events, by its rank among them (rank): its state.
+  // With lists (eventMasks false): per cell with events, by its rank among them (rank), its state.
   UninitializedVector<State> state;
+  // With masks: per cell with events, by rank, its change frames (bits 0-23) and its last active
+  // frame (bits 24-31); state, eventStart, eventFrame and wordNext are then empty.
+  bool eventMasks = false;
+  LargeVector<std::uint32_t> eventBits;
+  std::uint32_t laterThanCursor = 0;  // with masks: the bits of the frames after the cursor (seek's)
   // The arrays per cell or per word of cells come from the LargeAllocator (huge pages, see there).
   LargeVector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame
   LargeVector<std::uint64_t> liveBits;        // bit per cell: active at some frame >= cursor
@@ -70,17 +85,24 @@ struct CellActivity {
   // share the cell planes; the result is the same for any number. With `stencil` = 1 (shaded
   // samples, whose gradients read one voxel more on every side), a change of any voxel of the
   // 4 x 4 x 4 around a cell is a change of the cell (docs/exactness.md §7); 0: its 8 corners.
+  // `events`: how the cells' changes are kept (Auto: masks up to kMaskFrames frames).
   static CellActivity build(Trl& trl, const Classifier& classifier, const CellGrid* region = nullptr, int frames = 0,
-                            int threads = 0, int stencil = 0);
+                            int threads = 0, int stencil = 0, Events events = Events::Auto);
   // Moves the cursor to frame t (any direction), on the threads given to build(). Lazily (only
   // forward; backward seeks are eager), the cells' `next` is left as it was: a step then costs
   // the cells that die only, and a query of a cell whose change fell due costs a search of its
   // changes. The casters' rays visit far fewer cells per frame than change (in-core rendering).
+  // With masks only the live bits move, lazily or not.
   void seek(int t, bool lazy = false);
   // The state of a cell ever active (a cell live or with events is).
   State stateOf(std::size_t cell) const {
     if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return steady();
-    return state[rankOf(hasEvents, rankBase, cell)];
+    const std::size_t r = rankOf(hasEvents, rankBase, cell);
+    if (eventMasks) {  // no bit left: countr_zero is 32, past every frame
+      const std::uint32_t e = eventBits[r];
+      return {std::uint16_t(std::min(std::countr_zero(e & laterThanCursor), frames)), std::uint16_t(e >> kMaskFrames)};
+    }
+    return state[r];
   }
   // The state of an ever-active cell without events: active at every frame, no change ahead.
   State steady() const { return {std::uint16_t(frames), std::uint16_t(frames - 1)}; }
@@ -108,6 +130,15 @@ struct CellActivity {
   int staleNext(std::size_t cell) const;
   // The first change frame > t of the cell of rank r among those with events; `frames` if none.
   int changeAfter(std::size_t r, int t) const;
+  // The same from a cell's mask word e (eventMasks), for any t.
+  int maskChangeAfter(std::uint32_t e, int t) const {
+    const std::uint32_t later = e & maskAfter(t);
+    return later ? std::countr_zero(later) : frames;
+  }
+  // The mask bits of the frames after t, for any t.
+  static std::uint32_t maskAfter(int t) {
+    return t < 0 ? kMaskBits : t >= kMaskFrames ? 0 : kMaskBits & (~std::uint32_t(1) << t);
+  }
 };
 
 }  // namespace tvcast
