@@ -613,8 +613,8 @@ void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector
 }
 
 std::size_t CellActivity::bytes() const {
-  return state.size() * sizeof(State) + eventBits.size() * 4 + everActiveBits.size() * 8 + liveBits.size() * 8 + dyingStart.size() * 4 +
-         dyingWord.size() * 4 + dyingMask.size() * 8 +
+  return state.size() * sizeof(State) + eventBits.size() * 4 + everActiveBits.size() * 8 + liveBits.size() * 8 +
+         dyingStart.size() * 4 + dyingWord.size() * 4 + dyingMask.size() * 8 +
          hasEvents.size() * 8 + rankBase.size() * 4 + eventStart.size() * 4 +
          eventFrame8.size() + eventFrame16.size() * 2 + wordNext.size() * 2;
 }
