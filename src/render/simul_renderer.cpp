@@ -77,7 +77,9 @@ int visitSpanSamples(const SceneSampler& scene, const SceneRay& ray, const RayIn
       v.active |= ModalityMask(1u << m);
       v.slot[m] = b[m].count;
       b[m].k[b[m].count++] = k;
-      if (ms.activity->nextOf(std::size_t(cell), ms.activity->stateOf(std::size_t(cell))) <= last)
+      // Once the span is down to frame a alone, no change (all after a) can split it: the state is
+      // not read, so the samples after the last split cost no load of it.
+      if (last > a && ms.activity->nextOf(std::size_t(cell), ms.activity->stateOf(std::size_t(cell))) <= last)
         ms.activity->relevantChangesIn(std::size_t(cell), a, last, events);
     }
     if (!v.active) {  // cut by the regions
