@@ -274,21 +274,23 @@ class ActivityBuilder {
     else if (nf_ <= 256) groupChangesByCellCounting<std::uint8_t>();
     else groupChangesByCellCounting<std::uint16_t>();
   }
+  // Sets a cell's bit in hasEvents from the chunk of cells `range`, whose end words may be another
+  // chunk's too (those atomically).
+  void markHasEvents(std::size_t cell, const std::pair<std::size_t, std::size_t>& range) {
+    const std::size_t w = cell >> 6;
+    const std::uint64_t bit = std::uint64_t(1) << (cell & 63);
+    if (w != range.first >> 6 && w != (range.second - 1) >> 6) a_.hasEvents[w] |= bit;
+    else std::atomic_ref<std::uint64_t>(a_.hasEvents[w]).fetch_or(bit, std::memory_order_relaxed);
+  }
   // Masks: a cell's changes set its bit in hasEvents, then (ranked) their frames' bits in its mask
-  // word. Each chunk owns its cells, so its cells' words of eventBits are its own; its end words of
-  // hasEvents may be another chunk's too.
+  // word. Each chunk owns its cells, so its cells' words of eventBits are its own.
   void groupChangesByCellMasks() {
     a_.hasEvents.assign((nc_ + 63) / 64, 0);
     forEachIndex(chunks_, threads_, [&](int c) {
       const auto range = chunkCells(c);
-      const std::size_t firstWord = range.first >> 6, lastWord = (range.second - 1) >> 6;
       for (int tau = 1; tau < nf_; ++tau)
-        chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach([&](std::uint32_t cell) {
-          const std::size_t w = cell >> 6;
-          const std::uint64_t bit = std::uint64_t(1) << (cell & 63);
-          if (w != firstWord && w != lastWord) a_.hasEvents[w] |= bit;
-          else std::atomic_ref<std::uint64_t>(a_.hasEvents[w]).fetch_or(bit, std::memory_order_relaxed);
-        });
+        chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach(
+            [&](std::uint32_t cell) { markHasEvents(cell, range); });
     });
     a_.eventBits.assign(fillRankBase(a_.hasEvents, a_.rankBase), 0);
     forEachIndex(chunks_, threads_, [&](int c) {
@@ -312,7 +314,7 @@ class ActivityBuilder {
     forEachIndex(chunks_, threads_, [&](int c) {
       // Plain variables: clang 14 (the fuzz build) cannot capture structured bindings.
       const auto range = chunkCells(c);
-      const std::size_t first = range.first, firstWord = range.first >> 6, lastWord = (range.second - 1) >> 6;
+      const std::size_t first = range.first;
       const std::span<Count> n = countsOf(c);
       std::fill(n.begin(), n.end(), Count(0));
       std::uint32_t events = 0;
@@ -320,12 +322,7 @@ class ActivityBuilder {
         const AscendingIndices& list = chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)];
         events += std::uint32_t(list.size());
         list.forEach([&](std::uint32_t cell) {
-          if (n[cell - first]++) return;
-          // A cell's first change sets its bit; the chunk's end words may be another chunk's too.
-          const std::size_t w = cell >> 6;
-          const std::uint64_t bit = std::uint64_t(1) << (cell & 63);
-          if (w != firstWord && w != lastWord) a_.hasEvents[w] |= bit;
-          else std::atomic_ref<std::uint64_t>(a_.hasEvents[w]).fetch_or(bit, std::memory_order_relaxed);
+          if (!n[cell - first]++) markHasEvents(cell, range);  // at the cell's first change
         });
       }
       chunkEvent[std::size_t(c) + 1] = events;
@@ -597,12 +594,9 @@ int CellActivity::nextRelevantChange(std::size_t cell, int t) const {
 void CellActivity::relevantChangesIn(std::size_t cell, int a, int b, std::vector<int>& out) const {
   if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return;
   const std::size_t r = rank(cell);
-  if (eventMasks) {  // the bits of frames a + 1 .. b (changes are at frames 1 .. frames - 1)
-    a = std::max(a, 0);
-    b = std::min(b, kMaskFrames - 1);
-    if (b <= a) return;
-    const std::uint32_t span = (~std::uint32_t(1) << a) & ((std::uint32_t(2) << b) - 1);
-    for (std::uint32_t m = eventBits[r] & span; m; m &= m - 1) out.push_back(std::countr_zero(m));
+  if (eventMasks) {  // the bits of the frames after a and not after b
+    for (std::uint32_t m = eventBits[r] & maskAfter(a) & ~maskAfter(b); m; m &= m - 1)
+      out.push_back(std::countr_zero(m));
     return;
   }
   for (std::uint32_t i = eventStart[r]; i < eventStart[r + 1]; ++i) {

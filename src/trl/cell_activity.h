@@ -98,9 +98,9 @@ struct CellActivity {
   State stateOf(std::size_t cell) const {
     if (!((hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return steady();
     const std::size_t r = rankOf(hasEvents, rankBase, cell);
-    if (eventMasks) {  // no bit left: countr_zero is 32, past every frame
+    if (eventMasks) {
       const std::uint32_t e = eventBits[r];
-      return {std::uint16_t(std::min(std::countr_zero(e & laterThanCursor), frames)), std::uint16_t(e >> kMaskFrames)};
+      return {std::uint16_t(lowestFrame(e & laterThanCursor)), std::uint16_t(e >> kMaskFrames)};
     }
     return state[r];
   }
@@ -131,10 +131,9 @@ struct CellActivity {
   // The first change frame > t of the cell of rank r among those with events; `frames` if none.
   int changeAfter(std::size_t r, int t) const;
   // The same from a cell's mask word e (eventMasks), for any t.
-  int maskChangeAfter(std::uint32_t e, int t) const {
-    const std::uint32_t later = e & maskAfter(t);
-    return later ? std::countr_zero(later) : frames;
-  }
+  int maskChangeAfter(std::uint32_t e, int t) const { return lowestFrame(e & maskAfter(t)); }
+  // The lowest frame among mask bits; `frames` for none (countr_zero is then 32, past every frame).
+  int lowestFrame(std::uint32_t bits) const { return std::min(std::countr_zero(bits), frames); }
   // The mask bits of the frames after t, for any t.
   static std::uint32_t maskAfter(int t) {
     return t < 0 ? kMaskBits : t >= kMaskFrames ? 0 : kMaskBits & (~std::uint32_t(1) << t);
