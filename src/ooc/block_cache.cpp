@@ -1,6 +1,9 @@
 #include "ooc/block_cache.h"
 
 #include <climits>
+#include <stdexcept>
+
+#include "core/parallel.h"
 
 #include "trl/cell_grid.h"
 
@@ -75,13 +78,7 @@ std::shared_ptr<FrameBlock> BlockCache::getFrameCopy(int modality, int span, int
     return it->second.frame;
   }
   const BlockInfo& info = store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
-  // A resident state of the block: its frame block or another frame's copy (the keys sort by block).
-  std::shared_ptr<FrameBlock> from;
-  for (auto it = entries_.lower_bound(Key{modality, span, block, INT_MIN, INT_MIN});
-       it != entries_.end() && std::get<0>(it->first) == modality && std::get<1>(it->first) == span &&
-       std::get<2>(it->first) == block && !from;
-       ++it)
-    if (it->second.frame && it->second.frame->frame() >= 0) from = it->second.frame;
+  const std::shared_ptr<FrameBlock> from = residentState(modality, span, block);
   evictFor(from ? from->bytes() : std::size_t(info.base->rawBytes * 2 + info.base->bytes));
   std::shared_ptr<FrameBlock> fb;
   if (from) {
@@ -97,6 +94,64 @@ std::shared_ptr<FrameBlock> BlockCache::getFrameCopy(int modality, int span, int
   insert(key, Entry{nullptr, fb, fb->bytes(), {}});
   ++copies_;
   return fb;
+}
+
+std::vector<std::shared_ptr<FrameBlock>> BlockCache::getFrameCopies(int modality, int span, int block, int t0,
+                                                                    int t1) {
+  std::vector<std::shared_ptr<FrameBlock>> out(std::size_t(t1 - t0 + 1));
+  std::vector<int> missing;  // span frames
+  for (int t = t0; t <= t1; ++t)
+    if (auto it = entries_.find(Key{modality, span, block, t + 1, 3}); it != entries_.end()) {
+      lru_.splice(lru_.begin(), lru_, it->second.lru);
+      out[std::size_t(t - t0)] = it->second.frame;
+    } else {
+      missing.push_back(t);
+    }
+  if (missing.empty()) return out;
+  const std::shared_ptr<const FrameBlock> from = residentState(modality, span, block);
+  if (!from) throw std::logic_error("BlockCache::getFrameCopies: no resident state of the block to copy");
+  evictFor(from->bytes() * missing.size());
+  // Each copy is the resident state with its frame's slice applied (any slice applies to any state),
+  // so they are made independently, on the cache's threads.
+  forEachIndex(int(missing.size()), threads_, [&](int i) {
+    auto fb = std::make_shared<FrameBlock>(*from);
+    store_->readSlice(modality, span, block, missing[std::size_t(i)], *fb);
+    out[std::size_t(missing[std::size_t(i)] - t0)] = std::move(fb);
+  });
+  const BlockInfo& info = store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
+  for (const int t : missing) {
+    const std::shared_ptr<FrameBlock>& fb = out[std::size_t(t - t0)];
+    insert(Key{modality, span, block, t + 1, 3}, Entry{nullptr, fb, fb->bytes(), {}});
+    ++reads_;
+    bytesRead_ += std::int64_t(info.slices[std::size_t(t)].bytes);
+    ++copies_;
+  }
+  return out;
+}
+
+std::shared_ptr<FrameBlock> BlockCache::residentState(int modality, int span, int block) const {
+  // The keys sort by block: the block's entries are consecutive.
+  for (auto it = entries_.lower_bound(Key{modality, span, block, INT_MIN, INT_MIN});
+       it != entries_.end() && std::get<0>(it->first) == modality && std::get<1>(it->first) == span &&
+       std::get<2>(it->first) == block;
+       ++it)
+    if (it->second.frame && it->second.frame->frame() >= 0) return it->second.frame;
+  return nullptr;
+}
+
+void BlockCache::dropFrameCopies(int modality, int span, int block) {
+  for (auto it = entries_.lower_bound(Key{modality, span, block, INT_MIN, INT_MIN});
+       it != entries_.end() && std::get<0>(it->first) == modality && std::get<1>(it->first) == span &&
+       std::get<2>(it->first) == block;) {
+    const auto at = it++;
+    if (std::get<4>(at->first) == 3 && at->second.users() == 1) erase(at);
+  }
+}
+
+void BlockCache::erase(std::map<Key, Entry>::iterator it) {
+  resident_ -= it->second.bytes;
+  lru_.erase(it->second.lru);
+  entries_.erase(it);
 }
 
 void BlockCache::insert(const Key& key, Entry e) {
@@ -122,13 +177,8 @@ void BlockCache::evictFor(std::size_t bytes) {
 
 void BlockCache::dropOtherSpans(int modality, int span) {
   for (auto it = entries_.begin(); it != entries_.end();) {
-    if (std::get<0>(it->first) == modality && std::get<1>(it->first) != span && it->second.users() == 1) {
-      resident_ -= it->second.bytes;
-      lru_.erase(it->second.lru);
-      it = entries_.erase(it);
-    } else {
-      ++it;
-    }
+    const auto at = it++;
+    if (std::get<0>(at->first) == modality && std::get<1>(at->first) != span && at->second.users() == 1) erase(at);
   }
 }
 

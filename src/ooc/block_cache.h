@@ -4,6 +4,7 @@
 #include <map>
 #include <memory>
 #include <tuple>
+#include <vector>
 
 #include "classify/classifier.h"
 #include "ooc/block_store.h"
@@ -48,6 +49,14 @@ class BlockCache {
   // the budget holds them.
   std::shared_ptr<FrameBlock> getFrameCopy(int modality, int span, int block, int t);
 
+  // The block at each span frame t0..t1 as copies (getFrameCopy), those not resident made in
+  // parallel from one resident state of the block, which must exist (getFrame or getFrameCopy
+  // first). Element i is frame t0 + i.
+  std::vector<std::shared_ptr<FrameBlock>> getFrameCopies(int modality, int span, int block, int t0, int t1);
+
+  // Drops the block's frame copies nobody holds (the last unit that shares it is done).
+  void dropFrameCopies(int modality, int span, int block);
+
   // Evicts the blocks of a modality's other spans (a time-varying modality never goes back).
   void dropOtherSpans(int modality, int span);
 
@@ -71,6 +80,9 @@ class BlockCache {
     long users() const { return block ? block.use_count() : frame.use_count(); }
   };
   void insert(const Key& key, Entry e);
+  // A resident state of the block (its frame block at a frame, or a frame copy); nullptr: none.
+  std::shared_ptr<FrameBlock> residentState(int modality, int span, int block) const;
+  void erase(std::map<Key, Entry>::iterator it);
   std::shared_ptr<const BlockStore> store_;
   std::size_t budget_;
   int threads_ = 0;

@@ -99,8 +99,17 @@ class OutOfCoreRenderer : public Renderer {
   // Modality m's shader when its transfer function shades; returns the bytes it holds.
   std::size_t setUpShading(std::size_t m, const TransferFunction& tf, const std::shared_ptr<const GradientVolume>& gradients);
   void simulUnit(const Unit& u, const Span& sp, int t0, int t1, const std::vector<std::vector<int>>& uses,
-                 SimulRays& rays, FrameStats& spanStats);
+                 std::vector<std::vector<int>>& unitsLeft, SimulRays& rays, FrameStats& spanStats);
+  // Whether the unit's frames t0..t1 are rendered together (simulUnitFrames), else one frame at a
+  // time (simulUnitFrame; with per-frame copies of the blocks flagged in `copies`).
+  bool simulTogether(const Unit& u, const Span& sp, int t0, int t1, const std::vector<std::vector<int>>& uses,
+                     bool* copies) const;
   void simulUnitFrame(const UnitBlocks& ub, int lt, int L, SimulRays& rays);
+  void simulUnitFrames(const std::vector<UnitBlocks>& ubs, int t0, int t1, int L, SimulRays& rays);
+  // One ray's run through the unit at span frame lt; `ray` is computed on first use. Returns the
+  // samples taken.
+  int simulStep(const UnitBlocks& ub, std::size_t p, int lt, int L, SimulRays& rays,
+                std::optional<SceneRay>& ray) const;
   void emitSimulFrames(const Span& sp, int t0, int t1, const SimulRays& rays, const FrameStats& spanStats,
                        double spanSeconds, std::int64_t reads0, std::int64_t bytes0, const FrameSink& sink);
 

@@ -116,12 +116,16 @@ void seekUnit(BlockCache& cache, UnitBlocks& ub, const BlockUnit& u, int n, cons
       ub.mod[m].data = ub.held[m]->block.trl.currentData();
       ub.mod[m].dead = ub.mod[m].activity && noCellLive(*ub.mod[m].activity);
     } else if (ub.frameHeld[m] && ub.frameHeld[m]->frame() != t) {
-      ub.frameHeld[m] = copies && copies[m] ? cache.getFrameCopy(m, modalitySpan[m], u.leaf[m], t)
-                                            : cache.getFrame(m, modalitySpan[m], u.leaf[m], t);
-      ub.mod[m].data = ub.frameHeld[m]->data();
-      ub.mod[m].activity = &ub.frameHeld[m]->activity();
-      ub.mod[m].dead = !ub.frameHeld[m]->anyLive();
+      holdFrame(ub, m, copies && copies[m] ? cache.getFrameCopy(m, modalitySpan[m], u.leaf[m], t)
+                                           : cache.getFrame(m, modalitySpan[m], u.leaf[m], t));
     }
+}
+
+void holdFrame(UnitBlocks& ub, int m, std::shared_ptr<FrameBlock> fb) {
+  ub.mod[m].data = fb->data();
+  ub.mod[m].activity = &fb->activity();
+  ub.mod[m].dead = !fb->anyLive();
+  ub.frameHeld[m] = std::move(fb);
 }
 
 void forEachTileIn(int x0, int y0, int x1, int y1, int tile, int threads, const std::function<void(int, int, int, int)>& fn) {

@@ -228,6 +228,9 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
               const bool* fromSlices, int sliceFrame, const bool* copies, UnitBlocks& ub,
               std::int64_t& emptyBlocks);
 
+// Makes modality m of the unit's view the frame block `fb` (a state of the unit's block).
+void holdFrame(UnitBlocks& ub, int m, std::shared_ptr<FrameBlock> fb);
+
 // Moves the unit's blocks to span frame t: a TRL block by its cursors, a frame block by reading
 // its slice of t.
 void seekUnit(BlockCache& cache, UnitBlocks& ub, const BlockUnit& u, int n, const int* modalitySpan, int t,
