@@ -491,6 +491,13 @@ TEST(OutOfCore, CorruptTruncatedAndMissingBlocksAreErrorsNamingTheBlock) {
     expectError("missing");
     // A renderer meeting the missing file fails instead of rendering a wrong frame.
     EXPECT_THROW(renderOutOfCore(store, *c.scene, c.method, 0), BlockStoreError) << c.file;
+    // The right bytes behind a symbolic link are not the store's file.
+    const fs::path target = file.string() + ".elsewhere";
+    std::ofstream(target, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+    fs::create_symlink(target, file);
+    expectError("symbolic link");
+    fs::remove(file);
+    fs::remove(target);
     std::ofstream(file, std::ios::binary | std::ios::trunc).write(bytes.data(), std::streamsize(bytes.size()));
   }
   // Restored, every file reads again.

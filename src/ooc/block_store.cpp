@@ -1,6 +1,8 @@
 #include "ooc/block_store.h"
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <zstd.h>
 
@@ -10,6 +12,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -600,6 +603,40 @@ std::size_t BlockStore::blockCount() const {
   return n;
 }
 
+namespace {
+
+// The `bytes` bytes of a file the store wrote (a name the manifest's reader checked: inside the
+// store), with one open, one stat and as few reads as it takes (the out-of-core renderers read
+// thousands of small files); BlockStoreError saying why not, `what` naming the file.
+UninitializedVector<std::uint8_t> readWholeFile(const fs::path& p, std::uint64_t bytes, const std::string& what) {
+  const int fd = ::open(p.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) {
+    const int e = errno;
+    if (e == ELOOP) throw BlockStoreError(what + ": a symbolic link, not a file the store wrote");
+    if (e == ENOENT) throw BlockStoreError(what + ": missing");
+    throw BlockStoreError(what + ": cannot be opened (" + std::strerror(e) + ")");
+  }
+  const struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) throw BlockStoreError(what + ": not a regular file");
+  if (std::uint64_t(st.st_size) != bytes)
+    throw BlockStoreError(what + ": " + std::to_string(st.st_size) + " bytes, the manifest says " +
+                          std::to_string(bytes) + " (truncated or replaced)");
+  UninitializedVector<std::uint8_t> out(static_cast<std::size_t>(bytes));  // read in full below
+  for (std::size_t got = 0; got < out.size();) {
+    const ssize_t n = ::pread(fd, out.data() + got, out.size() - got, off_t(got));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw BlockStoreError(what + ": cannot be read");
+    got += std::size_t(n);
+  }
+  return out;
+}
+
+}  // namespace
+
 std::string BlockStore::describe(int mi, int span, int block, const std::string& file) const {
   const StoredModality& m = modalities_.at(std::size_t(mi));
   const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
@@ -607,20 +644,9 @@ std::string BlockStore::describe(int mi, int span, int block, const std::string&
          ", octree path " + b.path + ")";
 }
 
-std::vector<std::uint8_t> BlockStore::readPayload(const StoredFile& sf, const BlockInfo& block, const std::string& what) const {
-  const fs::path p = dir_ / sf.file;  // a name the manifest's reader checked: inside the store
-  std::error_code ec;
-  if (fs::is_symlink(p, ec)) throw BlockStoreError(what + ": a symbolic link, not a file the store wrote");
-  std::ifstream f(p, std::ios::binary | std::ios::ate);
-  if (!f) throw BlockStoreError(what + ": missing");
-  const std::streamoff size = f.tellg();
-  if (size < 0 || std::uint64_t(size) != sf.bytes)
-    throw BlockStoreError(what + ": " + std::to_string(size) + " bytes, the manifest says " + std::to_string(sf.bytes) +
-                          " (truncated or replaced)");
-  std::vector<std::uint8_t> bytes(std::size_t(sf.bytes));
-  f.seekg(0);
-  f.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size()));
-  if (!f) throw BlockStoreError(what + ": cannot be read");
+UninitializedVector<std::uint8_t> BlockStore::readPayload(const StoredFile& sf, const BlockInfo& block,
+                                                          const std::string& what) const {
+  const UninitializedVector<std::uint8_t> bytes = readWholeFile(dir_ / sf.file, sf.bytes, what);
   if (fnv1a64(bytes) != sf.checksum) throw BlockStoreError(what + ": checksum mismatch (corrupted)");
   // The header: magic, identity, payload size.
   std::uint16_t len = 0;
@@ -638,8 +664,12 @@ std::vector<std::uint8_t> BlockStore::readPayload(const StoredFile& sf, const Bl
   if (raw != sf.rawBytes) throw BlockStoreError(what + ": payload size differs from the manifest's");
   const unsigned long long framed = ZSTD_getFrameContentSize(bytes.data() + head, bytes.size() - head);
   if (framed != raw || raw > physicalMemory()) throw BlockStoreError(what + ": its compressed payload does not have the size it says");
-  std::vector<std::uint8_t> payload(static_cast<std::size_t>(raw));
-  const std::size_t n = ZSTD_decompress(payload.data(), payload.size(), bytes.data() + head, bytes.size() - head);
+  UninitializedVector<std::uint8_t> payload(static_cast<std::size_t>(raw));  // decompressed in full below
+  // A decompression context per thread, kept: ZSTD_decompress makes and frees one per call.
+  thread_local const std::unique_ptr<ZSTD_DCtx, std::size_t (*)(ZSTD_DCtx*)> dctx(ZSTD_createDCtx(), &ZSTD_freeDCtx);
+  if (!dctx) throw BlockStoreError(what + ": no memory to decompress it");
+  const std::size_t n =
+      ZSTD_decompressDCtx(dctx.get(), payload.data(), payload.size(), bytes.data() + head, bytes.size() - head);
   if (ZSTD_isError(n) || n != raw) throw BlockStoreError(what + ": cannot be decompressed");
   return payload;
 }
@@ -649,7 +679,7 @@ std::shared_ptr<FrameBlock> BlockStore::readBase(int mi, int span, int block) co
   const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
   if (!b.base) throw std::logic_error("BlockStore::readBase: block " + b.file + " has no frame files");
   const std::string what = describe(mi, span, block, "block base " + b.base->file);
-  const std::vector<std::uint8_t> payload = readPayload(*b.base, b, what);
+  const UninitializedVector<std::uint8_t> payload = readPayload(*b.base, b, what);
   try {
     return FrameBlock::fromBase(payload, m.blockVoxels(b), m.layout.type,
                                 m.spans.at(std::size_t(span)).frames, m.region);
@@ -663,7 +693,7 @@ void BlockStore::readSlice(int mi, int span, int block, int t, FrameBlock& into)
   if (t < 0 || std::size_t(t) >= b.slices.size())
     throw std::logic_error("BlockStore::readSlice: block " + b.file + " has no slice of frame " + std::to_string(t));
   const std::string what = describe(mi, span, block, "frame slice " + b.slices[std::size_t(t)].file);
-  const std::vector<std::uint8_t> payload = readPayload(b.slices[std::size_t(t)], b, what);
+  const UninitializedVector<std::uint8_t> payload = readPayload(b.slices[std::size_t(t)], b, what);
   try {
     into.applySlice(t, payload);
   } catch (const std::exception& e) {
@@ -675,7 +705,7 @@ LoadedBlock BlockStore::read(int mi, int span, int block) const {
   const StoredModality& m = modalities_.at(std::size_t(mi));
   const BlockInfo& b = m.spans.at(std::size_t(span)).blocks.at(std::size_t(block));
   const std::string what = describe(mi, span, block, "block " + b.file);
-  const std::vector<std::uint8_t> payload = readPayload(b, b, what);
+  const UninitializedVector<std::uint8_t> payload = readPayload(b, b, what);
   LoadedBlock out;
   try {
     if (payload.size() < 8) throw std::runtime_error("no region entry");

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "classify/transfer_function.h"
+#include "core/uninitialized_allocator.h"
 #include "core/sequence.h"
 #include "ooc/bon_octree.h"
 #include "ooc/frame_block.h"
@@ -160,9 +161,9 @@ class BlockStore {
   void readSlice(int modality, int span, int block, int t, FrameBlock& into) const;
 
  private:
-  // The checked, decompressed payload of one file; `what` names it in errors.
-  // A file of `block` read and checked (size, checksum, the identity in its header), decompressed.
-  std::vector<std::uint8_t> readPayload(const StoredFile& f, const BlockInfo& block, const std::string& what) const;
+  // A file of `block` read and checked (size, checksum, the identity in its header), decompressed;
+  // `what` names it in errors.
+  UninitializedVector<std::uint8_t> readPayload(const StoredFile& f, const BlockInfo& block, const std::string& what) const;
   std::string describe(int modality, int span, int block, const std::string& file) const;
 
   std::filesystem::path dir_;
