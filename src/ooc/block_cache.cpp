@@ -118,7 +118,8 @@ std::vector<std::shared_ptr<FrameBlock>> BlockCache::getFrameCopies(int modality
     store_->readSlice(modality, span, block, missing[std::size_t(i)], *fb);
     out[std::size_t(missing[std::size_t(i)] - t0)] = std::move(fb);
   });
-  const BlockInfo& info = store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
+  const BlockInfo& info =
+      store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
   for (const int t : missing) {
     const std::shared_ptr<FrameBlock>& fb = out[std::size_t(t - t0)];
     insert(Key{modality, span, block, t + 1, 3}, Entry{nullptr, fb, fb->bytes(), {}});

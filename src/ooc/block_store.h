@@ -163,7 +163,8 @@ class BlockStore {
  private:
   // A file of `block` read and checked (size, checksum, the identity in its header), decompressed;
   // `what` names it in errors.
-  UninitializedVector<std::uint8_t> readPayload(const StoredFile& f, const BlockInfo& block, const std::string& what) const;
+  UninitializedVector<std::uint8_t> readPayload(const StoredFile& f, const BlockInfo& block,
+                                                const std::string& what) const;
   std::string describe(int modality, int span, int block, const std::string& file) const;
 
   std::filesystem::path dir_;

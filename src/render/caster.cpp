@@ -105,10 +105,15 @@ struct Visit {
 };
 
 // Visits samples k.. of interval iv into `visits` and the batches until kBatch of them have some
-// modality active or the interval ends; returns the next sample to visit.
-template <class T0>
-int visitSamples(const SceneSampler& scene, const SceneRay& ray, const RayInterval& iv, int k, int frame,
-                 int frames, Visit* visits, int& count, SampleBatch* b) {
+// modality active or the interval ends; returns the next sample to visit. Without `States` the
+// cells' states are not read: each visit's `next` is `frames` and `later` empty (for a caller that
+// needs neither: no SL3 ranges, and a next change at frame + 1 already, the earliest there is).
+// Inlined into predictT, as the single instantiation was (left to the compiler, the two made
+// Coh-SL3 about 1 % slower: tvcast bench studies/fireball.json).
+template <class T0, bool States>
+[[gnu::always_inline]] inline int visitSamples(const SceneSampler& scene, const SceneRay& ray, const RayInterval& iv,
+                                               int k, int frame, int frames, Visit* visits, int& count,
+                                               SampleBatch* b) {
   const int n = kSingle<T0> ? 1 : scene.count;
   count = 0;
   for (int m = 0; m < n; ++m) b[m].count = 0;
@@ -128,10 +133,12 @@ int visitSamples(const SceneSampler& scene, const SceneRay& ray, const RayInterv
       const std::ptrdiff_t cell = liveCell(ms, ray.modality[m], cells.cells(m), i, k);
       if (cell < 0) continue;
       if (ms.shader) v.cp[m] = cells.cells(m).position(i);  // read by the shader only
-      const CellActivity::State cs = ms.activity->stateOf(std::size_t(cell));  // cursor at `frame`
       v.active |= ModalityMask(1u << m);
-      v.next = std::min(v.next, ms.activity->nextOf(std::size_t(cell), cs));
-      if (CellActivity::activeFrom(cs, frame + 1)) v.later |= ModalityMask(1u << m);
+      if constexpr (States) {
+        const CellActivity::State cs = ms.activity->stateOf(std::size_t(cell));  // cursor at `frame`
+        v.next = std::min(v.next, ms.activity->nextOf(std::size_t(cell), cs));
+        if (CellActivity::activeFrom(cs, frame + 1)) v.later |= ModalityMask(1u << m);
+      }
       v.slot[m] = b[m].count;
       b[m].k[b[m].count++] = k;
     }
@@ -167,7 +174,10 @@ RayPrediction predictT(const SceneSampler& scene, const SceneRay& ray, const Sam
     if (!iv) break;
     for (int k = iv->samples.k0; k <= iv->samples.k1 && !terminated;) {
       int count = 0;
-      k = visitSamples<T0>(scene, ray, *iv, k, frame, frames, visits, count, b);
+      // Once the earliest change is at frame + 1, no later sample changes `best`; only SL3's ranges
+      // still need the states.
+      k = refined || best > frame + 1 ? visitSamples<T0, true>(scene, ray, *iv, k, frame, frames, visits, count, b)
+                                      : visitSamples<T0, false>(scene, ray, *iv, k, frame, frames, visits, count, b);
       for (int m = 0; m < n; ++m)
         if (b[m].count) fillBatch(scene.modality[m], ray.modality[m], settings.interpolation, b[m]);
       for (int i = 0; i < count; ++i) {
