@@ -155,6 +155,7 @@ void OutOfCoreRenderer::selectDueRays(int t, const Span& sp, FrameRays& rays, Im
     WalkState& st = rays.state[p];
     st = WalkState{};
     startWalk(st, rp, n, sp.frames);
+    st.activeSpans = settings_.method == Method::CohSl3;  // SL3 refines the ranges with them
   }
 }
 

@@ -70,6 +70,7 @@ struct WalkState {
   int samples = 0;
   int stop = INT_MAX;   // the sample of early termination
   int firstActive[kMaxModalities], lastActive[kMaxModalities];
+  bool activeSpans = true;  // walk: keeps firstActive and lastActive (SL3 refines with them)
   bool changed = false;  // probe: a sample's cell changed at the span's first frame
 };
 
@@ -164,11 +165,15 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
         const std::size_t cell = cellIndex(um.cells, cp[m]);
         if (!um.activity->live(cell)) continue;  // zero from t on
         if (um.region && cutByRegion(um.region, um.sampleRegion, cell, ray.modality[m].position(k))) continue;
-        const CellActivity::State cs = um.activity->stateOf(cell);
-        st.next = std::min(st.next, um.activity->nextOf(cell, cs));
-        if (CellActivity::activeFrom(cs, t + 1)) {
-          if (st.firstActive[m] == INT_MAX) st.firstActive[m] = k;
-          st.lastActive[m] = k;
+        // Once the earliest change is t + 1, the first frame after t, no sample lowers it: without
+        // active spans to keep, the cell's state is not read (docs/exactness.md §4).
+        if (st.activeSpans || st.next > t + 1) {
+          const CellActivity::State cs = um.activity->stateOf(cell);
+          st.next = std::min(st.next, um.activity->nextOf(cell, cs));
+          if (CellActivity::activeFrom(cs, t + 1)) {
+            if (st.firstActive[m] == INT_MAX) st.firstActive[m] = k;
+            st.lastActive[m] = k;
+          }
         }
       } else {
         if (um.region && outsideRegion(um.region, um.sampleRegion, cellIndex(um.cells, cp[m]), ray.modality[m], k))
