@@ -4,7 +4,6 @@
 #include <stdexcept>
 
 #include "core/parallel.h"
-
 #include "trl/cell_grid.h"
 
 namespace tvcast {
@@ -130,26 +129,27 @@ std::vector<std::shared_ptr<FrameBlock>> BlockCache::getFrameCopies(int modality
   return out;
 }
 
-std::shared_ptr<FrameBlock> BlockCache::residentState(int modality, int span, int block) const {
+std::pair<BlockCache::Entries::iterator, BlockCache::Entries::iterator> BlockCache::entriesOf(int modality, int span,
+                                                                                                int block) {
   // The keys sort by block: the block's entries are consecutive.
-  for (auto it = entries_.lower_bound(Key{modality, span, block, INT_MIN, INT_MIN});
-       it != entries_.end() && std::get<0>(it->first) == modality && std::get<1>(it->first) == span &&
-       std::get<2>(it->first) == block;
-       ++it)
+  return {entries_.lower_bound(Key{modality, span, block, INT_MIN, INT_MIN}),
+          entries_.upper_bound(Key{modality, span, block, INT_MAX, INT_MAX})};
+}
+
+std::shared_ptr<FrameBlock> BlockCache::residentState(int modality, int span, int block) {
+  for (auto [it, end] = entriesOf(modality, span, block); it != end; ++it)
     if (it->second.frame && it->second.frame->frame() >= 0) return it->second.frame;
   return nullptr;
 }
 
 void BlockCache::dropFrameCopies(int modality, int span, int block) {
-  for (auto it = entries_.lower_bound(Key{modality, span, block, INT_MIN, INT_MIN});
-       it != entries_.end() && std::get<0>(it->first) == modality && std::get<1>(it->first) == span &&
-       std::get<2>(it->first) == block;) {
+  for (auto [it, end] = entriesOf(modality, span, block); it != end;) {
     const auto at = it++;
     if (std::get<4>(at->first) == 3 && at->second.users() == 1) erase(at);
   }
 }
 
-void BlockCache::erase(std::map<Key, Entry>::iterator it) {
+void BlockCache::erase(Entries::iterator it) {
   resident_ -= it->second.bytes;
   lru_.erase(it->second.lru);
   entries_.erase(it);

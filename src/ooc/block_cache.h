@@ -4,6 +4,7 @@
 #include <map>
 #include <memory>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "classify/classifier.h"
@@ -79,14 +80,17 @@ class BlockCache {
     std::list<Key>::iterator lru;
     long users() const { return block ? block.use_count() : frame.use_count(); }
   };
+  using Entries = std::map<Key, Entry>;
   void insert(const Key& key, Entry e);
+  // The block's entries, [first, second).
+  std::pair<Entries::iterator, Entries::iterator> entriesOf(int modality, int span, int block);
   // A resident state of the block (its frame block at a frame, or a frame copy); nullptr: none.
-  std::shared_ptr<FrameBlock> residentState(int modality, int span, int block) const;
-  void erase(std::map<Key, Entry>::iterator it);
+  std::shared_ptr<FrameBlock> residentState(int modality, int span, int block);
+  void erase(Entries::iterator it);
   std::shared_ptr<const BlockStore> store_;
   std::size_t budget_;
   int threads_ = 0;
-  std::map<Key, Entry> entries_;
+  Entries entries_;
   std::list<Key> lru_;  // most recent first
   std::size_t resident_ = 0, peak_ = 0;
   std::int64_t reads_ = 0, bytesRead_ = 0, copies_ = 0;

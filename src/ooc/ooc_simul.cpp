@@ -16,8 +16,8 @@ namespace tvcast {
 
 // Simul's per-pixel state over a span of L frames.
 struct OutOfCoreRenderer::SimulRays {
-  // Per pixel and span frame (acc, done, cast) reserved once for the longest span: no page faults
-  // per span, and huge pages for the first (LargeVector).
+  // The per-frame arrays (acc, done, cast) reserved once for every pixel over the longest span: no
+  // page faults per span, and huge pages for the first (LargeVector).
   SimulRays(std::size_t pixels, int modalities, int longestSpan)
       : ranges(pixels * std::size_t(modalities)), kAt(pixels), kOut(pixels), finished(pixels), finishedOut(pixels),
         prevIn(pixels), prevOut(pixels), prevFrame(pixels), runNext(pixels), prevDone(pixels), slot(pixels) {
