@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "classify/transfer_function.h"
-#include "core/uninitialized_allocator.h"
 #include "core/sequence.h"
+#include "core/uninitialized_allocator.h"
 #include "ooc/bon_octree.h"
 #include "ooc/frame_block.h"
 #include "trl/trl.h"

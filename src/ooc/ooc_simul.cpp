@@ -205,7 +205,6 @@ int OutOfCoreRenderer::simulStep(const UnitBlocks& ub, std::size_t p, int lt, in
   st.acc = in;
   st.k = rays.kAt[p];
   st.next = L;
-  for (int m = 0; m < n; ++m) st.firstActive[m] = INT_MAX, st.lastActive[m] = -1;
   st.activeSpans = false;  // only the run's next change is kept
   walk<true>(ub.mod, n, fusion_, *ray, rays.ranges.data() + p * std::size_t(n), settings_, lt, st);
   rays.cast[q] = 1;

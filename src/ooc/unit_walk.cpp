@@ -90,12 +90,9 @@ void loadUnit(BlockCache& cache, const std::vector<StoredModality>& mods, const 
       um.type = fb->type();
       um.voxels = fb->dims();
       um.cells = CellGrid::cellDims(um.voxels);
-      um.activity = &fb->activity();
       um.region = fb->region();
-      um.data = fb->data();
-      um.dead = !fb->anyLive();
       um.changed = fb->changedAtStart().empty() ? nullptr : fb->changedAtStart().data();
-      ub.frameHeld[m] = std::move(fb);
+      holdFrame(ub, m, std::move(fb));
       continue;
     }
     auto rb = cache.get(m, modalitySpan[m], u.leaf[m], frames, classifiers[std::size_t(m)], withActivity);

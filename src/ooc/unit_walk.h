@@ -70,7 +70,7 @@ struct WalkState {
   int samples = 0;
   int stop = INT_MAX;   // the sample of early termination
   int firstActive[kMaxModalities], lastActive[kMaxModalities];
-  bool activeSpans = true;  // walk: keeps firstActive and lastActive (SL3 refines with them)
+  bool activeSpans = true;  // walk: keeps firstActive and lastActive (SL3 refines with them; else unset)
   bool changed = false;  // probe: a sample's cell changed at the span's first frame
 };
 
@@ -170,7 +170,7 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
         if (st.activeSpans || st.next > t + 1) {
           const CellActivity::State cs = um.activity->stateOf(cell);
           st.next = std::min(st.next, um.activity->nextOf(cell, cs));
-          if (CellActivity::activeFrom(cs, t + 1)) {
+          if (st.activeSpans && CellActivity::activeFrom(cs, t + 1)) {
             if (st.firstActive[m] == INT_MAX) st.firstActive[m] = k;
             st.lastActive[m] = k;
           }
