@@ -10,6 +10,7 @@
 #include "render/renderer_factory.h"
 #include "render/sample_kernel.h"
 #include "render/scene_sampler.h"
+#include "render/voxel_quads.h"
 #include "trl/cell_grid.h"
 
 using namespace tvcast;
@@ -92,6 +93,13 @@ TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
       const RandomGrid g = randomGrid(rng);
       const Classifier c = randomClassifier(rng, g.type);
       const Interpolation interp = scene % 4 == 3 ? Interpolation::Nearest : Interpolation::Trilinear;
+      // An 8-bit grid's odd rays read its VoxelQuads (with nearest samples too: they ignore them).
+      VoxelQuads quads;
+      if (g.type == VoxelType::UInt8) {
+        Volume v(g.dims, VoxelType::UInt8);
+        std::memcpy(v.data<std::uint8_t>(), g.u8.data(), g.u8.size());
+        quads.build(v, 1 + scene % 2);
+      }
       for (int ray = 0; ray < 8; ++ray) {
         const IndexRay r = randomRay(rng, g.dims);
         SampleBatch b;
@@ -99,8 +107,9 @@ TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
         const int k0 = std::uniform_int_distribution<int>(0, 40)(rng);
         for (int i = 0; i < b.count; ++i) b.k[i] = k0 + i * (1 + ray % 3);  // runs with gaps too
         b.withCells = ray % 2 == 0;
-        sampleBatch(g.data(), g.type, g.dims, interp, c.table(), r, b);
-        bool anyVisible = false;
+        const bool withQuads = g.type == VoxelType::UInt8 && ray % 2 == 1;
+        sampleBatch(g.data(), withQuads ? quads.words() : nullptr, g.type, g.dims, interp, c.table(), r, b);
+        std::uint32_t visibleBits = 0;
         for (int i = 0; i < b.count; ++i) {
           VolumeView v{g.data(), g.type, g.dims};
           const CellPosition cp = locate(g.dims, r.position(b.k[i]));
@@ -112,14 +121,14 @@ TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
                 << target << " scene " << scene << " sample " << i;
           }
           const Rgba s = c.classify(value);
-          ASSERT_TRUE(sameBits(b.value[i], value)) << target << " scene " << scene << " sample " << i;
+          ASSERT_TRUE(sameBits(b.value[i], value)) << target << " scene " << scene << " sample " << i << " quads " << withQuads;
           ASSERT_TRUE(sameBits(b.r[i], s.r) && sameBits(b.g[i], s.g) && sameBits(b.b[i], s.b) && sameBits(b.a[i], s.a))
               << target << " scene " << scene << " sample " << i << " value " << value;
-          anyVisible = anyVisible || s.a > 0.0f;
+          if (s.a > 0.0f) visibleBits |= std::uint32_t(1) << i;
           visible += s.a > 0.0f ? 1 : 0;
           ++compared;
         }
-        EXPECT_EQ(b.anyVisible, anyVisible);
+        EXPECT_EQ(b.visible, visibleBits) << target << " scene " << scene;
       }
     }
   }

@@ -26,6 +26,7 @@ void BruteForceRenderer::setCamera(const Camera& camera) {
     m.view = ViewRays(camera, glm::inverse(m.sequence.worldFromIndex()), settings_);
     m.shader = settings_.compositing == Compositing::Emission ? makeShader(m.data, camera) : nullptr;
   }
+  forgetSl1Ranges();
   if (prepared_ && settings_.method == Method::BfSl2) prepareSl2();
 }
 
@@ -34,7 +35,13 @@ void BruteForceRenderer::preprocess() {
   for (Modality& m : modalities_)
     m.summary = TemporalSummary::scan(m.sequence, m.tf.emptyThreshold, sl2 ? &m.classifier : nullptr, settings_.threads);
   if (sl2) prepareSl2();
+  forgetSl1Ranges();
   prepared_ = true;
+}
+
+void BruteForceRenderer::forgetSl1Ranges() {
+  sl1Ranges_ = {};
+  sl1Kept_ = false;
 }
 
 void BruteForceRenderer::prepareSl2() {
@@ -99,10 +106,17 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
   scene.count = n;
   scene.fusion = fusion_;
   frameBuffers_.resize(modalities_.size());
+  quads_.resize(modalities_.size());
+  quadsFor_.resize(modalities_.size(), -1);
   for (std::size_t i = 0; i < modalities_.size(); ++i) {
     const Sequence& seq = modalities_[i].sequence;
+    const int f = seq.isStatic() ? 0 : frame;
     const bool read = frameBuffers_[i].dims().count() > 0;
-    if (!seq.isStatic() || !read) seq.frameInto(seq.isStatic() ? 0 : frame, frameBuffers_[i]);  // a static frame once
+    if (!seq.isStatic() || !read) seq.frameInto(f, frameBuffers_[i]);  // a static frame once
+    if (quadsFor_[i] != f && VoxelQuads::suits(frameBuffers_[i], settings_.interpolation)) {
+      quads_[i].build(frameBuffers_[i], settings_.threads);
+      quadsFor_[i] = f;
+    }
   }
   if (leapFrameBricks_) buildFrameBricks(frame);
   const double step = secondsSince(start);
@@ -112,6 +126,7 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
     scene.modality[i].region = modalities_[std::size_t(i)].region.get();
     scene.modality[i].sampleRegion = modalities_[std::size_t(i)].sampleRegion.get();
     scene.modality[i].shader = modalities_[std::size_t(i)].shader.get();
+    if (quadsFor_[std::size_t(i)] >= 0) scene.modality[i].quads = quads_[std::size_t(i)].words();
   }
   const int w = modalities_.front().view.camera.width, h = modalities_.front().view.camera.height;
   const int tile = settings_.tileSize;
@@ -120,8 +135,14 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
   const bool sl2 = settings_.method == Method::BfSl2;
   std::optional<Box> boxes[kMaxModalities];
   const ViewRays::PixelRect reach = sl1Boxes(boxes);
+  // SL1's ranges depend on the view and the temporal boxes only: computed in the view's first whole
+  // frame, read in the next (perf showed the ray-box tests at about 4 % of BF-SL1's frames).
+  const bool reuse = sl1Kept_ && !leapFrameBricks_, keep = !sl2 && !leapFrameBricks_ && !only && !sl1Kept_;
+  if (keep) sl1Ranges_.resize(std::size_t(w) * std::size_t(h) * std::size_t(n));
   TileStats tiles(w, h, tile);
   tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) {
+    SceneRay ray;  // modalities 0 .. n - 1 set per pixel (made once: zeroing it per pixel showed in perf)
+    SampleRange ranges[kMaxModalities];
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
@@ -133,13 +154,14 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
           ++ts.raysMissed;
           continue;
         }
-        SceneRay ray;
-        SampleRange ranges[kMaxModalities];
         bool empty = true;
         for (int i = 0; i < n; ++i) {
           const Modality& m = modalities_[std::size_t(i)];
           ray.modality[i] = m.view.ray(x, y);
-          ranges[i] = sl2 ? sl2Ranges_[p * std::size_t(n) + std::size_t(i)] : m.view.sl1(ray.modality[i], boxes[i]);
+          const std::size_t at = p * std::size_t(n) + std::size_t(i);
+          if (sl2 || reuse) ranges[i] = sl2 ? sl2Ranges_[at] : sl1Ranges_[at];
+          else ranges[i] = m.view.sl1(ray.modality[i], boxes[i]);
+          if (keep) sl1Ranges_[at] = ranges[i];
           if (leapFrameBricks_ && !ranges[i].empty())
             ranges[i] = frameBricks_[std::size_t(i)]->grid().trim(ray.modality[i], ranges[i], 0);
           empty = empty && ranges[i].empty();
@@ -155,6 +177,7 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
         image.at(x, y) = res.color;
       }
   });
+  sl1Kept_ = sl1Kept_ || keep;
   stats = tiles.sum();
   stats.frame = frame;
   stats.stepSeconds = step;

@@ -10,6 +10,7 @@
 #include "render/scene.h"
 #include "render/temporal_summary.h"
 #include "render/view_rays.h"
+#include "render/voxel_quads.h"
 
 namespace tvcast {
 
@@ -48,6 +49,7 @@ class BruteForceRenderer : public Renderer {
     ModalityData data;  // the source, for a new view's shader
   };
   void prepareSl2();
+  void forgetSl1Ranges();
   void buildFrameBricks(int frame) const;  // frameBricks_ for the frame in frameBuffers_
   // Per modality SL1's box (leaping frame bricks, only its part where some brick is active) into
   // boxes[0 .. modalities); the pixels outside the rectangle returned miss every one.
@@ -57,10 +59,17 @@ class BruteForceRenderer : public Renderer {
   int frames_;
   std::vector<Modality> modalities_;
   mutable std::vector<Volume> frameBuffers_;  // per modality, the frame being rendered (static: frame 0)
+  // Per modality, frameBuffers_' VoxelQuads where they suit (quadsFor_: the frame they are of, -1 none).
+  mutable std::vector<VoxelQuads> quads_;
+  mutable std::vector<int> quadsFor_;
   bool leapFrameBricks_ = false;
   mutable std::vector<std::optional<FrameBricks>> frameBricks_;  // per modality, those of bricksFrame_
   mutable std::vector<int> bricksFrame_;                          // -1: none built
   std::vector<SampleRange> sl2Ranges_;  // BF-SL2: pixel p, modality m at p * modalities + m
+  // BF-SL1 without frame bricks: the SL1 ranges of the view (same index), kept from its first
+  // whole frame (sl1Kept_) for the next ones; a new view or summary clears them.
+  mutable std::vector<SampleRange> sl1Ranges_;
+  mutable bool sl1Kept_ = false;
   bool prepared_ = false;
 };
 

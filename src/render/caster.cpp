@@ -1,6 +1,7 @@
 #include "render/caster.h"
 
 #include <algorithm>
+#include <bit>
 #include <climits>
 #include <cmath>
 #include <type_traits>
@@ -20,8 +21,26 @@ constexpr int kBatch = kBatchSamples;
 // Plain casts (brute force, and the coherent methods' casts without prediction) have no
 // per-sample bookkeeping: a full batch per kernel call amortizes the call better, while the
 // predicting casts, whose rays often stop or resume within a few samples, keep the smaller batch
-// (either is faster where it is used: tvcast bench studies/fireball.json).
+// (either is faster where it is used: tvcast bench studies/fireball.json). Once a ray's opacity
+// passes kNearlyOpaque, a plain cast goes on in the smaller batch too, so that fewer samples past
+// its early termination are taken for nothing (the batch size changes no colour or count).
 constexpr int kPlainBatch = SampleBatch::kCapacity;
+constexpr float kNearlyOpaque = 0.8f;
+
+// One modality, unclipped, unshaded, emission: the batch's visible samples (b.visible) onto the
+// accumulator in ray order, as takeBatchPoint would composite them (the others leave it as it
+// is); true when the ray terminates, with the samples taken up to there added to `samples`.
+inline bool compositeVisible(const SampleBatch& b, float maxOpacity, Rgba& acc, int& samples) {
+  for (std::uint32_t v = b.visible; v; v &= v - 1) {
+    const int i = std::countr_zero(v);
+    if (compositeSample(acc, b.color(i), maxOpacity)) {
+      samples += i + 1;
+      return true;
+    }
+  }
+  samples += b.count;
+  return false;
+}
 
 template <class T0>
 RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
@@ -32,9 +51,11 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
   RayIntervals intervals(ranges, n, settings.step_mm);
   SampleBatch b[kSlots<T0>];
   for (int m = 0; m < n; ++m) b[m].withCells = scene.modality[m].region || scene.modality[m].shader;  // their cells
+  const bool emission = settings.compositing == Compositing::Emission;
+  const bool plain = kSingle<T0> && !scene.modality[0].region && !scene.modality[0].shader && emission;
   while (const auto iv = intervals.next()) {
-    for (int k0 = iv->samples.k0; k0 <= iv->samples.k1; k0 += kPlainBatch) {
-      const int count = std::min(kPlainBatch, iv->samples.k1 - k0 + 1);
+    for (int k0 = iv->samples.k0, count = 0; k0 <= iv->samples.k1; k0 += count) {
+      count = std::min(emission && acc.a >= kNearlyOpaque ? kBatch : kPlainBatch, iv->samples.k1 - k0 + 1);
       for (int m = 0; m < n; ++m) {
         if (!((iv->modalities >> m) & 1u)) continue;
         for (int i = 0; i < count; ++i) b[m].k[i] = k0 + i;
@@ -42,9 +63,14 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
         fillBatch(scene.modality[m], ray.modality[m], settings.interpolation, b[m]);
       }
       // One modality, unclipped, all samples zero: each is taken and leaves the accumulator as it is.
-      if (kSingle<T0> && !scene.modality[0].region && !b[0].anyVisible) {
+      if (kSingle<T0> && !scene.modality[0].region && !b[0].anyVisible()) {
         out.samples += count;
         continue;
+      }
+      if (plain && (iv->modalities & 1u)) {
+        if (!compositeVisible(b[0], settings.maxOpacity, acc, out.samples)) continue;
+        out.color = acc;
+        return out;
       }
       for (int i = 0; i < count; ++i) {
         CellPosition cp[kSlots<T0>];

@@ -41,13 +41,26 @@ HWY_INLINE void locateAxis(VF x, VF hi, VI maxCell, VI& i, VF& w) {
 
 HWY_INLINE VF lerp(VF a, VF b, VF w) { return hn::Add(a, hn::Mul(w, hn::Sub(b, a))); }
 
-// The grid being sampled: its voxels and the linear strides of the +1 neighbours (0 along an axis
-// of one voxel, as sampleWith has them).
+// The grid being sampled: its voxels, its VoxelQuads words (8-bit grids; nullptr: none) and the
+// linear strides of the +1 neighbours (0 along an axis of one voxel, as sampleWith has them).
 struct Grid {
   const void* data;
+  const std::uint32_t* quads;
   VoxelType type;
   std::int32_t nx, ny, voxels, sy, sz;
 };
+
+// The four voxels of VoxelQuads words q (bytes 0 to 3: o, o + 1, o + sy, o + sy + 1), as floats.
+HWY_INLINE void quadAt(VU q, VF& v00, VF& v10, VF& v01, VF& v11) {
+  const DF df;
+  const DI di;
+  const DU du;
+  const VU byte = hn::Set(du, 0xFFu);
+  v00 = hn::ConvertTo(df, hn::BitCast(di, hn::And(q, byte)));
+  v10 = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<8>(q), byte)));
+  v01 = hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<16>(q), byte)));
+  v11 = hn::ConvertTo(df, hn::BitCast(di, hn::ShiftRight<24>(q)));
+}
 
 // The voxels at linear offsets o and o + 1 (x neighbours, o + 1 < voxels), as floats.
 HWY_INLINE void pairAt(const Grid& g, VI o, VF& v0, VF& v1) {
@@ -115,14 +128,30 @@ HWY_INLINE VF interpolate(const Grid& g, const Dims& d, Interpolation interp, VF
     return voxelAt(g, o);
   }
   VF v000, v100, v010, v110, v001, v101, v011, v111;
-  pairAt(g, base, v000, v100);
-  pairAt(g, hn::Add(base, sy), v010, v110);
-  pairAt(g, hn::Add(base, sz), v001, v101);
-  pairAt(g, hn::Add(hn::Add(base, sy), sz), v011, v111);
+  if (g.quads) {  // two gathers: the cell's lower and upper 2 x 2 voxels
+    const DU du;
+    quadAt(hn::GatherIndex(du, g.quads, base), v000, v100, v010, v110);
+    quadAt(hn::GatherIndex(du, g.quads, hn::Add(base, sz)), v001, v101, v011, v111);
+  } else {
+    pairAt(g, base, v000, v100);
+    pairAt(g, hn::Add(base, sy), v010, v110);
+    pairAt(g, hn::Add(base, sz), v001, v101);
+    pairAt(g, hn::Add(hn::Add(base, sy), sz), v011, v111);
+  }
   const VF x00 = lerp(v000, v100, wx), x10 = lerp(v010, v110, wx);
   const VF x01 = lerp(v001, v101, wx), x11 = lerp(v011, v111, wx);
   const VF y0 = lerp(x00, x10, wy), y1 = lerp(x01, x11, wy);
   return lerp(y0, y1, wz);
+}
+
+// A mask's lanes as bits (bit l: lane l), lanes <= 32.
+template <class D>
+HWY_INLINE std::uint32_t laneBits(D d, hn::Mask<D> m) {
+  std::uint8_t bytes[8] = {};
+  hn::StoreMaskBits(d, m, bytes);
+  std::uint32_t bits = 0;
+  for (int i = 0; i < int(hn::Lanes(d) + 7) / 8; ++i) bits |= std::uint32_t(bytes[i]) << (8 * i);
+  return bits;
 }
 
 // Lanes s.. of a batch's cells and weights (SampleBatch, CellBatch).
@@ -214,17 +243,19 @@ HWY_INLINE void classify(const Classifier::Table& t, VF f, VF& r, VF& g, VF& b, 
   a = hn::IfThenElseZero(pass, lerp(a0, a1, w));
 }
 
-void SampleBatchT(const void* data, VoxelType type, const Dims& d, Interpolation interp,
+void SampleBatchT(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
                   const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
   const DF df;
   const DI di;
   const int lanes = int(hn::Lanes(df));
-  const Grid g{data, type, d.x, d.y, std::int32_t(d.count()), d.y > 1 ? d.x : 0, d.z > 1 ? d.x * d.y : 0};
+  const bool withQuads = quads && type == VoxelType::UInt8 && interp == Interpolation::Trilinear;
+  const Grid g{data, withQuads ? quads : nullptr, type, d.x, d.y, std::int32_t(d.count()), d.y > 1 ? d.x : 0,
+               d.z > 1 ? d.x * d.y : 0};
   // Lanes past count repeat the last sample, so every lane reads inside the grid.
   for (int i = b.count; i < SampleBatch::kCapacity && b.count > 0 && i % lanes != 0; ++i) b.k[i] = b.k[b.count - 1];
   const VF ox = hn::Set(df, ray.of.x), oy = hn::Set(df, ray.of.y), oz = hn::Set(df, ray.of.z);
   const VF dx = hn::Set(df, ray.df.x), dy = hn::Set(df, ray.df.y), dz = hn::Set(df, ray.df.z);
-  auto visible = hn::FirstN(df, 0);
+  std::uint32_t visible = 0;
   for (int s = 0; s < b.count; s += lanes) {
     const VF kf = hn::ConvertTo(df, hn::Load(di, b.k + s));  // IndexRay::position: of + float(k) * df
     Cells c;
@@ -238,9 +269,9 @@ void SampleBatchT(const void* data, VoxelType type, const Dims& d, Interpolation
     hn::Store(gr, df, b.g + s);
     hn::Store(bl, df, b.b + s);
     hn::Store(a, df, b.a + s);
-    visible = hn::Or(visible, hn::And(hn::FirstN(df, std::size_t(b.count - s)), a > hn::Zero(df)));
+    visible |= laneBits(df, hn::And(hn::FirstN(df, std::size_t(b.count - s)), a > hn::Zero(df))) << s;
   }
-  b.anyVisible = !hn::AllFalse(df, visible);
+  b.visible = visible;
 }
 
 void CellBatchT(const Dims& d, const std::uint64_t* bits, const IndexRay& ray, int k0, int count, CellBatch& b) {
@@ -264,11 +295,7 @@ void CellBatchT(const Dims& d, const std::uint64_t* bits, const IndexRay& ray, i
     const VU bit = hn::And(word >> hn::BitCast(du, hn::And(cell, hn::Set(di, 31))), hn::Set(du, 1u));
     storeCells(c, b, s);
     hn::Store(cell, di, b.cell + s);
-    std::uint8_t maskBytes[8] = {};
-    hn::StoreMaskBits(du, hn::Ne(bit, hn::Zero(du)), maskBytes);
-    std::uint64_t m = 0;
-    for (int i = 0; i < (lanes + 7) / 8; ++i) m |= std::uint64_t(maskBytes[i]) << (8 * i);
-    b.set |= std::uint32_t(m << s);
+    b.set |= laneBits(du, hn::Ne(bit, hn::Zero(du))) << s;
   }
   if (count < CellBatch::kCapacity) b.set &= (std::uint32_t(1) << count) - 1;
 }
@@ -293,9 +320,9 @@ bool batchSamplable(const Dims& d) {
   return d.x >= 2 && d.count() >= 4 && d.count() <= std::size_t(INT_MAX / 4);
 }
 
-void sampleBatch(const void* data, VoxelType type, const Dims& d, Interpolation interp,
+void sampleBatch(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
-  HWY_DYNAMIC_DISPATCH(SampleBatchT)(data, type, d, interp, classifier, ray, b);
+  HWY_DYNAMIC_DISPATCH(SampleBatchT)(data, quads, type, d, interp, classifier, ray, b);
 }
 
 void cellBatch(const Dims& voxels, const std::uint64_t* bits, const IndexRay& ray, int k0, int count, CellBatch& b) {

@@ -27,7 +27,8 @@ struct SampleBatch {
   alignas(64) float wx[kCapacity], wy[kCapacity], wz[kCapacity];
   int count = 0;                          // 0 <= count <= kCapacity
   bool withCells = false;
-  bool anyVisible = false;                // some a[i] > 0, i < count
+  std::uint32_t visible = 0;              // bit i (i < count): a[i] > 0
+  bool anyVisible() const { return visible != 0; }
   Rgba color(int i) const { return {r[i], g[i], b[i], a[i]}; }
   CellPosition cell(int i) const { return {ci[i], cj[i], ck[i], wx[i], wy[i], wz[i]}; }
 };
@@ -49,9 +50,11 @@ struct CellBatch {
 bool batchSamplable(const Dims& d);
 
 // Takes samples b.k[0 .. b.count) of `ray` in the grid `data` (voxel type `type`, dims d,
-// batchSamplable(d)): b.value[i] = sampleAt(data, d, locate(d, ray.position(k)), interp) and
-// b.(r, g, b, a)[i] = classifier.classify(b.value[i]); with b.withCells, b.cell(i) = locate(d, ray.position(k)).
-void sampleBatch(const void* data, VoxelType type, const Dims& d, Interpolation interp,
+// batchSamplable(d); `quads`: the grid's VoxelQuads words, read instead of `data` by trilinear
+// samples of an 8-bit grid, or nullptr): b.value[i] = sampleAt(data, d, locate(d, ray.position(k)), interp) and
+// b.(r, g, b, a)[i] = classifier.classify(b.value[i]) and bit i of b.visible whether b.a[i] > 0; with
+// b.withCells, b.cell(i) = locate(d, ray.position(k)).
+void sampleBatch(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b);
 
 // Samples k0 .. k0 + count - 1 (0 < count <= CellBatch::kCapacity, k0 >= 0) of `ray` in a grid of

@@ -1,4 +1,5 @@
 #pragma once
+#include <cstdint>
 #include <type_traits>
 
 #include "classify/classifier.h"
@@ -36,6 +37,7 @@ struct ModalitySampler {
   const CellGrid* region = nullptr;         // the region's cells (kCellOutside ...); nullptr: no region
   const SampleRegion* sampleRegion = nullptr;  // the region, tested in its kCellPartial cells
   const SampleShader* shader = nullptr;     // shading or gradient opacity; nullptr: none
+  const std::uint32_t* quads = nullptr;     // the volume's VoxelQuads words (8-bit, trilinear); nullptr: none
 };
 
 // The modalities of a study at one frame and how their samples fuse.
@@ -114,17 +116,17 @@ inline constexpr int kBatchSamples = 16;
 inline void fillBatch(const ModalitySampler& ms, const IndexRay& ray, Interpolation interp, SampleBatch& b) {
   const VolumeView& v = ms.volume;
   if (batchSamplable(v.dims)) {
-    sampleBatch(v.data, v.type, v.dims, interp, ms.classifier->table(), ray, b);
+    sampleBatch(v.data, ms.quads, v.type, v.dims, interp, ms.classifier->table(), ray, b);
     return;
   }
-  b.anyVisible = false;
+  b.visible = 0;
   for (int i = 0; i < b.count; ++i) {
     const CellPosition cell = locate(v.dims, ray.position(b.k[i]));
     if (b.withCells) b.ci[i] = cell.i, b.cj[i] = cell.j, b.ck[i] = cell.k, b.wx[i] = cell.wx, b.wy[i] = cell.wy, b.wz[i] = cell.wz;
     b.value[i] = sampleView(v, cell, interp);
     const Rgba c = ms.classifier->classify(b.value[i]);
     b.r[i] = c.r, b.g[i] = c.g, b.b[i] = c.b, b.a[i] = c.a;
-    b.anyVisible = b.anyVisible || c.a > 0.0f;
+    if (c.a > 0.0f) b.visible |= std::uint32_t(1) << i;
   }
 }
 

@@ -1,0 +1,32 @@
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "core/volume.h"
+#include "render/sampler.h"
+
+namespace tvcast {
+
+// An 8-bit grid's voxels four to a word, for the SIMD kernel's trilinear samples: word o (o a
+// linear voxel index, 0 <= o < voxels) holds voxels o, o + 1, o + sy and o + sy + 1 in bytes 0 to 3
+// (sy: the y stride, 0 in a grid of one row; a voxel past the grid's end reads 0, and no cell
+// origin needs one). A sample's 8 voxels are then two words, at its cell origin and one slice up,
+// so the kernel gathers twice instead of four times; they are the same voxels, so the values are
+// the same bits. 4 bytes a voxel: built only for grids of at most kMaxVoxels, whose words stay in
+// the last-level cache (tvcast bench studies/fireball.json: BF-SL1 about 6 % faster with them).
+class VoxelQuads {
+ public:
+  static constexpr std::size_t kMaxVoxels = std::size_t(1) << 22;
+  // Whether samples of `v` with `interp` take quads: 8-bit, trilinear, at most kMaxVoxels, and a
+  // grid the kernel samples (batchSamplable).
+  static bool suits(const Volume& v, Interpolation interp);
+  // The words of `v` (suits(v, Trilinear)), made on `threads` threads.
+  void build(const Volume& v, int threads);
+  const std::uint32_t* words() const { return words_.data(); }
+
+ private:
+  std::vector<std::uint32_t> words_;
+};
+
+}  // namespace tvcast
