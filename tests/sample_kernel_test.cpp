@@ -106,13 +106,14 @@ TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
         b.count = std::uniform_int_distribution<int>(1, SampleBatch::kCapacity)(rng);
         const int k0 = std::uniform_int_distribution<int>(0, 40)(rng);
         for (int i = 0; i < b.count; ++i) b.k[i] = k0 + i * (1 + ray % 3);  // runs with gaps too
+        if (ray % 3 == 0 && scene % 2 == 0) b.setRun(k0, b.count);           // a run without k[]
         b.withCells = ray % 2 == 0;
         const bool withQuads = g.type == VoxelType::UInt8 && ray % 2 == 1;
         sampleBatch(g.data(), withQuads ? quads.words() : nullptr, g.type, g.dims, interp, c.table(), r, b);
         std::uint32_t visibleBits = 0;
         for (int i = 0; i < b.count; ++i) {
           VolumeView v{g.data(), g.type, g.dims};
-          const CellPosition cp = locate(g.dims, r.position(b.k[i]));
+          const CellPosition cp = locate(g.dims, r.position(b.sample(i)));
           const float value = sampleView(v, cp, interp);
           if (b.withCells) {
             const CellPosition got = b.cell(i);

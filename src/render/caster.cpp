@@ -58,8 +58,7 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
       count = std::min(emission && acc.a >= kNearlyOpaque ? kBatch : kPlainBatch, iv->samples.k1 - k0 + 1);
       for (int m = 0; m < n; ++m) {
         if (!((iv->modalities >> m) & 1u)) continue;
-        for (int i = 0; i < count; ++i) b[m].k[i] = k0 + i;
-        b[m].count = count;
+        b[m].setRun(k0, count);
         fillBatch(scene.modality[m], ray.modality[m], settings.interpolation, b[m]);
       }
       // One modality, unclipped, all samples zero: each is taken and leaves the accumulator as it is.

@@ -251,13 +251,18 @@ void SampleBatchT(const void* data, const std::uint32_t* quads, VoxelType type, 
   const bool withQuads = quads && type == VoxelType::UInt8 && interp == Interpolation::Trilinear;
   const Grid g{data, withQuads ? quads : nullptr, type, d.x, d.y, std::int32_t(d.count()), d.y > 1 ? d.x : 0,
                d.z > 1 ? d.x * d.y : 0};
-  // Lanes past count repeat the last sample, so every lane reads inside the grid.
-  for (int i = b.count; i < SampleBatch::kCapacity && b.count > 0 && i % lanes != 0; ++i) b.k[i] = b.k[b.count - 1];
+  // Lanes past count repeat the last sample, or go on along a run: locate() keeps them inside the grid.
+  if (b.run < 0)
+    for (int i = b.count; i < SampleBatch::kCapacity && b.count > 0 && i % lanes != 0; ++i) b.k[i] = b.k[b.count - 1];
   const VF ox = hn::Set(df, ray.of.x), oy = hn::Set(df, ray.of.y), oz = hn::Set(df, ray.of.z);
   const VF dx = hn::Set(df, ray.df.x), dy = hn::Set(df, ray.df.y), dz = hn::Set(df, ray.df.z);
+  // Made once: Highway builds an Iota through memory, and one per batch of lanes stalled on its
+  // stores (BF-SL1 about 9 % slower: tvcast bench studies/fireball.json).
+  const VI lane = hn::Iota(di, 0);
   std::uint32_t visible = 0;
   for (int s = 0; s < b.count; s += lanes) {
-    const VF kf = hn::ConvertTo(df, hn::Load(di, b.k + s));  // IndexRay::position: of + float(k) * df
+    const VI k = b.run >= 0 ? hn::Add(hn::Set(di, b.run + s), lane) : hn::Load(di, b.k + s);
+    const VF kf = hn::ConvertTo(df, k);  // IndexRay::position: of + float(k) * df
     Cells c;
     const VF v = interpolate(g, d, interp, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)),
                              hn::Add(oz, hn::Mul(kf, dz)), c);
@@ -281,11 +286,12 @@ void CellBatchT(const Dims& d, const std::uint64_t* bits, const IndexRay& ray, i
   const int lanes = int(hn::Lanes(df));
   const std::int32_t cx = d.x > 1 ? d.x - 1 : 1, cy = d.y > 1 ? d.y - 1 : 1;  // CellGrid::cellDims
   const std::uint32_t* words = reinterpret_cast<const std::uint32_t*>(bits);  // bit c: word c / 32, bit c % 32
+  const VI lane = hn::Iota(di, 0);  // made once, as in SampleBatchT
   const VF ox = hn::Set(df, ray.of.x), oy = hn::Set(df, ray.of.y), oz = hn::Set(df, ray.of.z);
   const VF dx = hn::Set(df, ray.df.x), dy = hn::Set(df, ray.df.y), dz = hn::Set(df, ray.df.z);
   b.set = 0;
   for (int s = 0; s < count; s += lanes) {
-    const VF kf = hn::ConvertTo(df, hn::Iota(di, k0 + s));  // IndexRay::position: of + float(k) * df
+    const VF kf = hn::ConvertTo(df, hn::Add(hn::Set(di, k0 + s), lane));  // IndexRay::position: of + float(k) * df
     Cells c;
     locateAxis(hn::Add(ox, hn::Mul(kf, dx)), hn::Set(df, float(d.x - 1)), hn::Set(di, d.x > 1 ? d.x - 2 : 0), c.i, c.wx);
     locateAxis(hn::Add(oy, hn::Mul(kf, dy)), hn::Set(df, float(d.y - 1)), hn::Set(di, d.y > 1 ? d.y - 2 : 0), c.j, c.wy);

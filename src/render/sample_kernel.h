@@ -1,4 +1,5 @@
 #pragma once
+#include <climits>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -19,7 +20,9 @@ namespace tvcast {
 // bit on every target; the casters composite them one by one, in ray order, as before.
 struct SampleBatch {
   static constexpr int kCapacity = 32;  // a multiple of the widest target's lanes (16 floats)
-  alignas(64) std::int32_t k[kCapacity];  // the samples' numbers on the ray, k >= 0
+  alignas(64) std::int32_t k[kCapacity];  // the samples' numbers on the ray, k >= 0 (unless run >= 0)
+  // >= 0: the samples are run, run + 1, ..., run + count - 1 (run <= INT_MAX - kCapacity), k unused.
+  int run = -1;
   alignas(64) float value[kCapacity];     // interpolated value
   alignas(64) float r[kCapacity], g[kCapacity], b[kCapacity], a[kCapacity];  // classified, premultiplied
   // With withCells (the caller's choice), each sample's cell as locate() gives it.
@@ -29,6 +32,14 @@ struct SampleBatch {
   bool withCells = false;
   std::uint32_t visible = 0;              // bit i (i < count): a[i] > 0
   bool anyVisible() const { return visible != 0; }
+  int sample(int i) const { return run >= 0 ? run + i : k[i]; }
+  // Samples k0 .. k0 + n - 1, 0 < n <= kCapacity: as a run where k0 allows it.
+  void setRun(int k0, int n) {
+    count = n;
+    run = k0 <= INT_MAX - kCapacity ? k0 : -1;
+    if (run < 0)
+      for (int i = 0; i < n; ++i) k[i] = k0 + i;
+  }
   Rgba color(int i) const { return {r[i], g[i], b[i], a[i]}; }
   CellPosition cell(int i) const { return {ci[i], cj[i], ck[i], wx[i], wy[i], wz[i]}; }
 };
@@ -49,10 +60,10 @@ struct CellBatch {
 // byte offsets that fit 31 bits; else the casters take the scalar path (the same bits).
 bool batchSamplable(const Dims& d);
 
-// Takes samples b.k[0 .. b.count) of `ray` in the grid `data` (voxel type `type`, dims d,
+// Takes samples b.sample(0 .. b.count) of `ray` in the grid `data` (voxel type `type`, dims d,
 // batchSamplable(d); `quads`: the grid's VoxelQuads words, read instead of `data` by trilinear
 // samples of an 8-bit grid, or nullptr): b.value[i] = sampleAt(data, d, locate(d, ray.position(k)), interp) and
-// b.(r, g, b, a)[i] = classifier.classify(b.value[i]) and bit i of b.visible whether b.a[i] > 0; with
+// b.(r, g, b, a)[i] = classifier.classify(b.value[i]) (k = b.sample(i)) and bit i of b.visible whether b.a[i] > 0; with
 // b.withCells, b.cell(i) = locate(d, ray.position(k)).
 void sampleBatch(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b);

@@ -121,7 +121,7 @@ inline void fillBatch(const ModalitySampler& ms, const IndexRay& ray, Interpolat
   }
   b.visible = 0;
   for (int i = 0; i < b.count; ++i) {
-    const CellPosition cell = locate(v.dims, ray.position(b.k[i]));
+    const CellPosition cell = locate(v.dims, ray.position(b.sample(i)));
     if (b.withCells) b.ci[i] = cell.i, b.cj[i] = cell.j, b.ck[i] = cell.k, b.wx[i] = cell.wx, b.wy[i] = cell.wy, b.wz[i] = cell.wz;
     b.value[i] = sampleView(v, cell, interp);
     const Rgba c = ms.classifier->classify(b.value[i]);
