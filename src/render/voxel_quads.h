@@ -14,7 +14,7 @@ namespace tvcast {
 // origin needs one). A sample's 8 voxels are then two words, at its cell origin and one slice up,
 // so the kernel gathers twice instead of four times; they are the same voxels, so the values are
 // the same bits. 4 bytes a voxel: built only for grids of at most kMaxVoxels, whose words stay in
-// the last-level cache (tvcast bench studies/fireball.json: BF-SL1 about 6 % faster with them).
+// the last-level cache (tvcast bench studies/fireball.json: BF-SL1 about 8 % faster with them).
 class VoxelQuads {
  public:
   static constexpr std::size_t kMaxVoxels = std::size_t(1) << 22;
