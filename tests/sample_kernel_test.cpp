@@ -122,7 +122,8 @@ TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
                 << target << " scene " << scene << " sample " << i;
           }
           const Rgba s = c.classify(value);
-          ASSERT_TRUE(sameBits(b.value[i], value)) << target << " scene " << scene << " sample " << i << " quads " << withQuads;
+          ASSERT_TRUE(sameBits(b.value[i], value))
+              << target << " scene " << scene << " sample " << i << " quads " << withQuads;
           ASSERT_TRUE(sameBits(b.r[i], s.r) && sameBits(b.g[i], s.g) && sameBits(b.b[i], s.b) && sameBits(b.a[i], s.a))
               << target << " scene " << scene << " sample " << i << " value " << value;
           if (s.a > 0.0f) visibleBits |= std::uint32_t(1) << i;

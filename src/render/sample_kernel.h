@@ -60,11 +60,11 @@ struct CellBatch {
 // byte offsets that fit 31 bits; else the casters take the scalar path (the same bits).
 bool batchSamplable(const Dims& d);
 
-// Takes samples b.sample(0 .. b.count) of `ray` in the grid `data` (voxel type `type`, dims d,
-// batchSamplable(d); `quads`: the grid's VoxelQuads words, read instead of `data` by trilinear
-// samples of an 8-bit grid, or nullptr): b.value[i] = sampleAt(data, d, locate(d, ray.position(k)), interp) and
-// b.(r, g, b, a)[i] = classifier.classify(b.value[i]) (k = b.sample(i)) and bit i of b.visible whether b.a[i] > 0; with
-// b.withCells, b.cell(i) = locate(d, ray.position(k)).
+// Takes samples k = b.sample(i), 0 <= i < b.count, of `ray` in the grid `data` (voxel type `type`,
+// dims d, batchSamplable(d); `quads`: the grid's VoxelQuads words, read instead of `data` by
+// trilinear samples of an 8-bit grid, or nullptr): b.value[i] = sampleAt(data, d, locate(d,
+// ray.position(k)), interp), b.(r, g, b, a)[i] = classifier.classify(b.value[i]) and bit i of
+// b.visible whether b.a[i] > 0; with b.withCells, b.cell(i) = locate(d, ray.position(k)).
 void sampleBatch(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b);
 
