@@ -257,7 +257,7 @@ void SampleBatchT(const void* data, const std::uint32_t* quads, VoxelType type, 
   const VF ox = hn::Set(df, ray.of.x), oy = hn::Set(df, ray.of.y), oz = hn::Set(df, ray.of.z);
   const VF dx = hn::Set(df, ray.df.x), dy = hn::Set(df, ray.df.y), dz = hn::Set(df, ray.df.z);
   // Made once: Highway builds an Iota through memory, and one per batch of lanes stalled on its
-  // stores (BF-SL1 about 9 % slower: tvcast bench studies/fireball.json).
+  // stores (BF-SL1 about a quarter slower: tvcast bench studies/fireball.json).
   const VI lane = hn::Iota(di, 0);
   std::uint32_t visible = 0;
   for (int s = 0; s < b.count; s += lanes) {
