@@ -159,9 +159,14 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
           const Modality& m = modalities_[std::size_t(i)];
           ray.modality[i] = m.view.ray(x, y);
           const std::size_t at = p * std::size_t(n) + std::size_t(i);
-          if (sl2 || reuse) ranges[i] = sl2 ? sl2Ranges_[at] : sl1Ranges_[at];
-          else ranges[i] = m.view.sl1(ray.modality[i], boxes[i]);
-          if (keep) sl1Ranges_[at] = ranges[i];
+          if (sl2) {
+            ranges[i] = sl2Ranges_[at];
+          } else if (reuse) {
+            ranges[i] = sl1Ranges_[at];
+          } else {
+            ranges[i] = m.view.sl1(ray.modality[i], boxes[i]);
+            if (keep) sl1Ranges_[at] = ranges[i];
+          }
           if (leapFrameBricks_ && !ranges[i].empty())
             ranges[i] = frameBricks_[std::size_t(i)]->grid().trim(ray.modality[i], ranges[i], 0);
           empty = empty && ranges[i].empty();
