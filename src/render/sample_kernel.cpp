@@ -28,14 +28,28 @@ using VF = hn::Vec<DF>;
 using VI = hn::Vec<DI>;
 using VU = hn::Vec<DU>;
 
+// int(x) lane by lane for x in [0, INT_MAX]: the bare truncating conversion, without the four
+// instructions with which Highway's ConvertTo saturates values beyond the int range.
+HWY_INLINE VI truncateInRange(VF x) {
+#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+  return VI{_mm512_cvttps_epi32(x.raw)};
+#elif HWY_TARGET == HWY_AVX2
+  return VI{_mm256_cvttps_epi32(x.raw)};
+#elif HWY_TARGET == HWY_SSE4 || HWY_TARGET == HWY_SSSE3
+  return VI{_mm_cvttps_epi32(x.raw)};
+#else
+  return hn::ConvertTo(DI(), x);
+#endif
+}
+
 // One axis of locate(): the index-space coordinate x clamped to the voxel centres [0, hi], its
-// cell origin i (0 <= i <= maxCell = max(n - 2, 0)) and the weight of the +1 voxel.
+// cell origin i (0 <= i <= maxCell = max(n - 2, 0)) and the weight of the +1 voxel. A NaN x (which
+// locate() never gets: positions are finite) is taken as 0, so the lanes stay inside the grid.
 HWY_INLINE void locateAxis(VF x, VF hi, VI maxCell, VI& i, VF& w) {
   const DF df;
-  const DI di;
   const VF zero = hn::Zero(df);
-  x = hn::IfThenElse(x < zero, zero, hn::IfThenElse(x > hi, hi, x));
-  i = hn::Min(hn::ConvertTo(di, x), maxCell);
+  x = hn::IfThenElse(x >= zero, hn::IfThenElse(x > hi, hi, x), zero);
+  i = hn::Min(truncateInRange(x), maxCell);
   w = hn::Sub(x, hn::ConvertTo(df, i));
 }
 
@@ -177,12 +191,12 @@ HWY_INLINE void tableEntries(const Classifier::Table& t, VI i, VF& r0, VF& g0, V
   // 16-lane gathers cost more than the 16 loads and 24 shuffles: about 10 % of BF-SL1's time per
   // sample on this project's AMD Zen 5 machines (tvcast bench studies/fireball.json --methods bf-sl1).
   static_assert(HWY_LANES(float) == 16);
-  alignas(64) std::int32_t entry[16];
-  _mm512_store_si512(entry, i.raw);
+  alignas(64) std::uint32_t entry[16];  // 4 i: the first float of entry i
+  _mm512_store_si512(entry, _mm512_slli_epi32(i.raw, 2));
   __m512 row[8];  // row l: lane l's 8 floats in its low half, lane l + 8's in its high half
   for (int l = 0; l < 8; ++l)
-    row[l] = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_loadu_ps(t.rgba + 4 * entry[l])),
-                                _mm256_loadu_ps(t.rgba + 4 * entry[l + 8]), 1);
+    row[l] = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_loadu_ps(t.rgba + entry[l])),
+                                _mm256_loadu_ps(t.rgba + entry[l + 8]), 1);
   // An 8 x 8 transpose within each 256-bit half: unpack pairs of rows, then pairs of pairs ...
   const __m512 p0 = _mm512_unpacklo_ps(row[0], row[1]), p1 = _mm512_unpackhi_ps(row[0], row[1]);
   const __m512 p2 = _mm512_unpacklo_ps(row[2], row[3]), p3 = _mm512_unpackhi_ps(row[2], row[3]);
