@@ -70,8 +70,12 @@ SceneSampler CoherentModel::sampler(bool withBricks) const {
 
 SceneRay CoherentModel::ray(int x, int y) const {
   SceneRay r;
-  for (std::size_t i = 0; i < modalities.size(); ++i) r.modality[i] = modalities[i].view.ray(x, y);
+  setRay(x, y, r);
   return r;
+}
+
+void CoherentModel::setRay(int x, int y, SceneRay& r) const {
+  for (std::size_t i = 0; i < modalities.size(); ++i) r.modality[i] = modalities[i].view.ray(x, y);
 }
 
 bool CoherentModel::sl1(const SceneRay& ray, SampleRange* out) const {

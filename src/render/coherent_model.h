@@ -47,6 +47,9 @@ struct CoherentModel {
   // The modalities at the cursor frame, bricks included when `withBricks`.
   SceneSampler sampler(bool withBricks) const;
   SceneRay ray(int x, int y) const;
+  // Pixel (x, y)'s rays into r.modality[0 .. count()), the others untouched: a caster's SceneRay
+  // kept for a tile is not zeroed again for every pixel (288 bytes).
+  void setRay(int x, int y, SceneRay& r) const;
   // When a prediction leaves at least this share of the rays due at the next frame, it did not
   // pay for itself: frames are cast without prediction for a while (as brute force casts them).
   static constexpr double kPlainShare = 0.95;

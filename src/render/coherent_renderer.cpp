@@ -133,6 +133,7 @@ void CoherentRenderer::castDueRays(int t, bool plain, TBuffer& tbuf, Image& imag
   beginCasts(std::size_t(w) * std::size_t(model_.camera().height));
   tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) {
     SampleRange refined[kMaxModalities];
+    SceneRay ray;
     for (int y = y0; y < y1; ++y) {
       const int fx0 = std::clamp(footprint_.rowX0[std::size_t(y)], x0, x1);
       const int fx1 = std::clamp(footprint_.rowX1[std::size_t(y)], fx0, x1);
@@ -153,8 +154,9 @@ void CoherentRenderer::castDueRays(int t, bool plain, TBuffer& tbuf, Image& imag
           continue;
         }
         SampleRange* ranges = tbuf.rangesOf(s);
+        model_.setRay(x, y, ray);
         if (plain) {
-          const RayResult r = castScene(scene, model_.ray(x, y), ranges, settings_);
+          const RayResult r = castScene(scene, ray, ranges, settings_);
           ++ts.raysCast;
           markCast(p);
           ts.samples += r.samples;
@@ -163,7 +165,7 @@ void CoherentRenderer::castDueRays(int t, bool plain, TBuffer& tbuf, Image& imag
           tbuf.resume[s] = RayResume::fromStart(frames);
           continue;
         }
-        const RayPrediction r = castScenePredict(scene, model_.ray(x, y), ranges, settings_, t, tbuf.resume[s],
+        const RayPrediction r = castScenePredict(scene, ray, ranges, settings_, t, tbuf.resume[s],
                                                  refine ? refined : nullptr);
         ++ts.raysCast;
         markCast(p);

@@ -178,9 +178,10 @@ void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
     beginCasts(std::size_t(w) * std::size_t(h));
     Image image(w, h);
     tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) {
+      SceneRay ray;
       for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
-          const SceneRay ray = model_.ray(x, y);
+          model_.setRay(x, y, ray);
           SampleRange ranges[kMaxModalities];
           if (!model_.sl1(ray, ranges)) {
             ++ts.raysMissed;
