@@ -28,10 +28,13 @@ using VF = hn::Vec<DF>;
 using VI = hn::Vec<DI>;
 using VU = hn::Vec<DU>;
 
+// The AVX-512 targets, on which the kernel takes some instructions directly.
+#define TVCAST_KERNEL_AVX512 (HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL)
+
 // int(x) lane by lane for x in [0, INT_MAX]: the bare truncating conversion, without the four
 // instructions with which Highway's ConvertTo saturates values beyond the int range.
 HWY_INLINE VI truncateInRange(VF x) {
-#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+#if TVCAST_KERNEL_AVX512
   return VI{_mm512_cvttps_epi32(x.raw)};
 #elif HWY_TARGET == HWY_AVX2
   return VI{_mm256_cvttps_epi32(x.raw)};
@@ -117,20 +120,27 @@ HWY_INLINE VF voxelAt(const Grid& g, VI o) {
   return hn::ConvertTo(df, hn::BitCast(di, hn::And(w, hn::Set(du, bytes == 2 ? 0xFFFFu : 0xFFu))));
 }
 
-// sampleWith at index-space positions (x, y, z).
+// locate() of index-space positions (x, y, z) in a grid of d voxels: the cells and weights.
 struct Cells {
   VI i, j, k;
   VF wx, wy, wz;
 };
 
+HWY_INLINE void locateCells(const Dims& d, VF x, VF y, VF z, Cells& c) {
+  const DF df;
+  const DI di;
+  locateAxis(x, hn::Set(df, float(d.x - 1)), hn::Set(di, d.x > 1 ? d.x - 2 : 0), c.i, c.wx);
+  locateAxis(y, hn::Set(df, float(d.y - 1)), hn::Set(di, d.y > 1 ? d.y - 2 : 0), c.j, c.wy);
+  locateAxis(z, hn::Set(df, float(d.z - 1)), hn::Set(di, d.z > 1 ? d.z - 2 : 0), c.k, c.wz);
+}
+
+// sampleWith at index-space positions (x, y, z), their cells into c.
 HWY_INLINE VF interpolate(const Grid& g, const Dims& d, Interpolation interp, VF x, VF y, VF z, Cells& c) {
   const DF df;
   const DI di;
-  VI &i = c.i, &j = c.j, &k = c.k;
-  VF &wx = c.wx, &wy = c.wy, &wz = c.wz;
-  locateAxis(x, hn::Set(df, float(d.x - 1)), hn::Set(di, d.x > 1 ? d.x - 2 : 0), i, wx);
-  locateAxis(y, hn::Set(df, float(d.y - 1)), hn::Set(di, d.y > 1 ? d.y - 2 : 0), j, wy);
-  locateAxis(z, hn::Set(df, float(d.z - 1)), hn::Set(di, d.z > 1 ? d.z - 2 : 0), k, wz);
+  locateCells(d, x, y, z, c);
+  const VI &i = c.i, &j = c.j, &k = c.k;
+  const VF &wx = c.wx, &wy = c.wy, &wz = c.wz;
   const VI base = hn::Add(hn::Mul(hn::Add(hn::Mul(k, hn::Set(di, g.ny)), j), hn::Set(di, g.nx)), i);
   const VI sy = hn::Set(di, g.sy), sz = hn::Set(di, g.sz);
   if (interp == Interpolation::Nearest) {
@@ -185,7 +195,7 @@ HWY_INLINE void storeCells(const Cells& c, Batch& b, int s) {
 // channel: (r0, g0, b0, a0) entry i's, (r1, g1, b1, a1) entry i + 1's.
 HWY_INLINE void tableEntries(const Classifier::Table& t, VI i, VF& r0, VF& g0, VF& b0, VF& a0, VF& r1, VF& g1,
                              VF& b1, VF& a1) {
-#if HWY_TARGET == HWY_AVX3 || HWY_TARGET == HWY_AVX3_DL
+#if TVCAST_KERNEL_AVX512
   // Without gathers: a lane's two entries are 8 consecutive floats, loaded as one row, and the 16
   // rows are transposed into the 8 channel vectors (the floats the gathers would give). Eight
   // 16-lane gathers cost more than the 16 loads and 24 shuffles: about 10 % of BF-SL1's time per
@@ -307,9 +317,7 @@ void CellBatchT(const Dims& d, const std::uint64_t* bits, const IndexRay& ray, i
   for (int s = 0; s < count; s += lanes) {
     const VF kf = hn::ConvertTo(df, hn::Add(hn::Set(di, k0 + s), lane));  // IndexRay::position: of + float(k) * df
     Cells c;
-    locateAxis(hn::Add(ox, hn::Mul(kf, dx)), hn::Set(df, float(d.x - 1)), hn::Set(di, d.x > 1 ? d.x - 2 : 0), c.i, c.wx);
-    locateAxis(hn::Add(oy, hn::Mul(kf, dy)), hn::Set(df, float(d.y - 1)), hn::Set(di, d.y > 1 ? d.y - 2 : 0), c.j, c.wy);
-    locateAxis(hn::Add(oz, hn::Mul(kf, dz)), hn::Set(df, float(d.z - 1)), hn::Set(di, d.z > 1 ? d.z - 2 : 0), c.k, c.wz);
+    locateCells(d, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)), hn::Add(oz, hn::Mul(kf, dz)), c);
     const VI cell = hn::Add(hn::Mul(hn::Add(hn::Mul(c.k, hn::Set(di, cy)), c.j), hn::Set(di, cx)), c.i);
     const VU word = hn::GatherIndex(du, words, hn::ShiftRight<5>(cell));
     const VU bit = hn::And(word >> hn::BitCast(du, hn::And(cell, hn::Set(di, 31))), hn::Set(du, 1u));

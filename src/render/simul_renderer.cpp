@@ -142,7 +142,14 @@ int workItems(bool firstFrame, int w, int h, int tile, std::size_t queued) {
   return (int(queued) + kChunk - 1) / kChunk;
 }
 
-// run(continuation, item, events) for every continuation of the frame's work items, on the
+// What one task of forEachWorkItem reuses from ray to ray: runSpan's events, and the ray (its
+// modalities set per continuation; not zeroed again for every one).
+struct RunScratch {
+  std::vector<int> events;
+  SceneRay ray;
+};
+
+// run(continuation, item, scratch) for every continuation of the frame's work items, on the
 // threads: at the first frame every pixel's ray from its start (frames first..last), after it
 // the queue's continuations.
 template <class Run>
@@ -151,17 +158,17 @@ void forEachWorkItem(bool firstFrame, int w, int h, int tile, int threads, int f
   if (firstFrame) {
     const int tilesX = (w + tile - 1) / tile;
     forEachTile(w, h, tile, threads, [&](int x0, int y0, int x1, int y1) {
-      std::vector<int> events;
+      RunScratch scratch;
       const int item = (y0 / tile) * tilesX + x0 / tile;
       for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) run(Continuation{std::uint32_t(y * w + x), INT32_MIN, first, last, {}}, item, events);
+        for (int x = x0; x < x1; ++x) run(Continuation{std::uint32_t(y * w + x), INT32_MIN, first, last, {}}, item, scratch);
     });
     return;
   }
   forEachTile(items, 1, 1, threads, [&](int c0, int, int c1, int) {
-    std::vector<int> events;
+    RunScratch scratch;
     for (int c = c0; c < c1; ++c)
-      for (int i = c * kChunk; i < std::min(int(queue.size()), (c + 1) * kChunk); ++i) run(queue[std::size_t(i)], c, events);
+      for (int i = c * kChunk; i < std::min(int(queue.size()), (c + 1) * kChunk); ++i) run(queue[std::size_t(i)], c, scratch);
   });
 }
 
@@ -230,17 +237,18 @@ void SimulRenderer::render(int first, int last, const FrameSink& sink) {
     const int items = workItems(a == first, w, h, tile, queue.size());
     std::vector<std::vector<Continuation>> later(static_cast<std::size_t>(items));
     std::vector<FrameStats> counts(static_cast<std::size_t>(items));
-    auto run = [&](Continuation c, int item, std::vector<int>& events) {
+    auto run = [&](Continuation c, int item, RunScratch& scratch) {
       FrameStats& cs = counts[std::size_t(item)];
       const int x = int(c.pixel % std::uint32_t(w)), y = int(c.pixel / std::uint32_t(w));
-      const SceneRay ray = model_.ray(x, y);
+      const SceneRay& ray = scratch.ray;
+      model_.setRay(x, y, scratch.ray);
       SampleRange ranges[kMaxModalities];
       if (!model_.sl1(ray, ranges)) {
         ++cs.raysMissed;
         return;
       }
       const SpanResult r = dispatchScene(scene, [&]<class T0>() {
-        return runSpan<T0>(scene, ray, ranges, c, settings_, events, later[std::size_t(item)]);
+        return runSpan<T0>(scene, ray, ranges, c, settings_, scratch.events, later[std::size_t(item)]);
       });
       ++cs.raysCast;
       markCast(c.pixel);
