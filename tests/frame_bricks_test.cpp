@@ -5,12 +5,14 @@
 #include <random>
 
 #include "classify/classifier.h"
+#include "render/active_brick_sums.h"
 #include "phantoms.h"
 #include "random_scene.h"
 #include "render/brick_grid.h"
 #include "render/brute_force_renderer.h"
 #include "render/frame_bricks.h"
 #include "render/sampler.h"
+#include "render/trim_gate.h"
 #include "render/view_rays.h"
 #include "study/region.h"
 #include "trl/cell_activity.h"
@@ -74,7 +76,8 @@ TransferFunction blobTf(Draw& r) {
   return tf;
 }
 
-// The bricks of a random activity with a few active bricks, radii set as FrameBricks sets them.
+// The bricks of a random activity with a few active bricks (lastActive 0, the others -1), their
+// radii set.
 BrickGrid randomBricks(Draw& r, const Dims& voxels) {
   BrickGrid g;
   const Dims c = CellGrid::cellDims(voxels);
@@ -82,8 +85,14 @@ BrickGrid randomBricks(Draw& r, const Dims& voxels) {
   g.lastActive.assign(g.bricks.count(), -1);
   const double share = r.pick(0, 1) ? r.uni(0.0, 0.05) : r.uni(0.0, 0.5);
   for (auto& a : g.lastActive) a = r.uni(0, 1) < share ? 0 : -1;
-  g.setNearRadii(1);
+  g.setRadii();
   return g;
+}
+
+ActiveBrickSums sumsOf(const BrickGrid& g, int frame, int threads) {
+  ActiveBrickSums s;
+  s.build(g, frame, threads);
+  return s;
 }
 
 // A caster's leap at frame 0 from sample k in cell c: past the cube of inactive bricks around
@@ -134,12 +143,40 @@ TEST(FrameBricks, EveryCellThatMayContributeLiesInAnActiveBrickInsideTheActiveBo
   EXPECT_GT(active, 1000);
 }
 
-TEST(BrickGrid, TrimLeavesOutOnlySamplesInInactiveBricks) {
+TEST(ActiveBrickSums, CountsTheActiveBricksOfEveryBoxForAnyThreadCount) {
+  Draw r{std::mt19937(12)};
+  for (int grid = 0; grid < 100; ++grid) {
+    BrickGrid g;
+    g.bricks = {r.pick(1, 12), r.pick(1, 12), r.pick(1, 12)};
+    g.lastActive.resize(g.bricks.count());
+    for (auto& a : g.lastActive) a = r.pick(-1, 3);
+    const int frame = r.pick(0, 3);
+    const ActiveBrickSums one = sumsOf(g, frame, 1), three = sumsOf(g, frame, 3);
+    const Dims& b = g.bricks;
+    for (int n = 0; n < 60; ++n) {
+      int lo[3], hi[3];
+      const int nb[3] = {b.x, b.y, b.z};
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = r.pick(0, nb[a] - 1);
+        hi[a] = r.pick(lo[a], nb[a] - 1);
+      }
+      std::int64_t want = 0;
+      for (int k = lo[2]; k <= hi[2]; ++k)
+        for (int j = lo[1]; j <= hi[1]; ++j)
+          for (int i = lo[0]; i <= hi[0]; ++i) want += g.lastActive[b.linear(i, j, k)] >= frame ? 1 : 0;
+      ASSERT_EQ(one.count(lo, hi), want) << "grid " << grid << " box " << n;
+      ASSERT_EQ(three.count(lo, hi), want) << "grid " << grid << " box " << n;
+    }
+  }
+}
+
+TEST(ActiveBrickSums, TrimLeavesOutOnlySamplesInInactiveBricks) {
   Draw r{std::mt19937(5)};
   int trimmed = 0;
   for (int grid = 0; grid < 200; ++grid) {
     const Dims voxels{r.pick(2, 60), r.pick(1, 60), r.pick(2, 60)};
     const BrickGrid g = randomBricks(r, voxels);
+    const ActiveBrickSums sums = sumsOf(g, 0, 1);
     for (int n = 0; n < 40; ++n) {
       IndexRay ray;
       SampleRange all{r.pick(0, 50), r.pick(50, 400)};
@@ -166,7 +203,7 @@ TEST(BrickGrid, TrimLeavesOutOnlySamplesInInactiveBricks) {
       }
       ray.of = glm::vec3(ray.o);
       ray.df = glm::vec3(ray.d);
-      const SampleRange kept = g.trim(ray, all, 0);
+      const SampleRange kept = sums.trim(ray, all);
       for (int k = all.k0; k <= all.k1; ++k) {
         if (!kept.empty() && k >= kept.k0 && k <= kept.k1) continue;
         // Long ranges: the samples next to where the kept range starts and ends.
@@ -179,6 +216,35 @@ TEST(BrickGrid, TrimLeavesOutOnlySamplesInInactiveBricks) {
     }
   }
   EXPECT_GT(trimmed, 100000);
+}
+
+// A tile's gate: the first rays and every kEvery-th are trimmed; the others while the trims have
+// saved at least kPays samples each on average, so a tile whose rays start to pay is trimmed again.
+TEST(TrimGate, TrimsWhileTrimsSaveABatchEachAndKeepsMeasuring) {
+  const SampleRange all{0, 999};
+  auto run = [&](TrimGate& g, int rays, std::int64_t saves) {
+    int trims = 0;
+    for (int n = 0; n < rays; ++n)
+      if (g.next()) {
+        ++trims;
+        g.took(all, {0, int(999 - saves)});
+      }
+    return trims;
+  };
+  TrimGate pays, loses, edge;
+  EXPECT_EQ(run(pays, 200, TrimGate::kPays), 200);
+  // Rays 1..8 probed, then rays 16, 32, ..., 192 of the 200.
+  EXPECT_EQ(run(loses, 200, 0), TrimGate::kProbe + 200 / TrimGate::kEvery);
+  EXPECT_EQ(run(edge, 200, TrimGate::kPays - 1), TrimGate::kProbe + 200 / TrimGate::kEvery);
+  // Trims that save many samples bring the average back up: every ray is trimmed again.
+  const int before = run(loses, 16 * 40, 1000);
+  EXPECT_GT(before, 40);
+  EXPECT_EQ(run(loses, 100, 1000), 100);
+  TrimGate empty;
+  for (int n = 0; n < 100; ++n) {
+    ASSERT_TRUE(empty.next() || n >= TrimGate::kProbe);
+    empty.took({}, {});  // an empty range: nothing saved, nothing lost
+  }
 }
 
 TEST(ViewRays, NoRayOutsideTheFootprintMeetsTheBox) {
@@ -221,15 +287,19 @@ TEST(BruteForce, LeapingFrameBricksGivesTheSameFramesWithFewerSamples) {
     }
     Scene scene;
     scene.modalities.push_back(makeModalityData(seq, tf, 0.0, region));
-    BruteForceRenderer ref(scene, cam, settings), leaping(scene, cam, settings);
-    leaping.leapFrameBricks(true);
+    BruteForceRenderer ref(scene, cam, settings), leaping(scene, cam, settings), gated(scene, cam, settings);
+    leaping.leapFrameBricks(true, true);
+    gated.leapFrameBricks(true);
     ref.preprocess();
     leaping.preprocess();
+    gated.preprocess();
     for (int f = 0; f < seq.frameCount(); ++f) {
-      FrameStats a, b;
+      FrameStats a, b, c;
       const Image want = ref.renderFrame(f, a), got = leaping.renderFrame(f, b);
       ASSERT_TRUE(want == got) << "scene " << n << " frame " << f;
+      ASSERT_TRUE(want == gated.renderFrame(f, c)) << "scene " << n << " frame " << f << " (trims where they pay)";
       ASSERT_LE(b.samples, a.samples);
+      ASSERT_LE(c.samples, a.samples);
       plain += a.samples;
       leapt += b.samples;
     }
@@ -263,7 +333,8 @@ TEST(BrickGrid, ALeapPassesOnlySamplesInInactiveBricks) {
   for (int grid = 0; grid < 200; ++grid) {
     const Dims voxels{r.pick(2, 60), r.pick(1, 60), r.pick(2, 60)};
     BrickGrid g = randomBricks(r, voxels);
-    if (grid % 2) g.setRadii();  // the full distance transform, as the TRL methods' grids have
+    if (grid % 2)  // a lower bound of the radius, as a leap may be given
+      for (auto& e : g.emptyRadius) e = std::min<std::uint8_t>(e, 2);
     for (int n = 0; n < 40; ++n) {
       IndexRay ray;
       const double hair[] = {0.0, 1e-9, -1e-9, 1e-7, -1e-7, 3e-6, -3e-6};

@@ -202,7 +202,7 @@ TEST(Fusion, LeapingFrameBricksGivesBruteForceFramesOnMultimodalRandomScenes) {
     RenderSettings rs = s.settings;
     rs.method = Method::BfSl1;
     BruteForceRenderer ref(s.scene, s.camera, rs), leaping(s.scene, s.camera, rs);
-    leaping.leapFrameBricks(true);
+    leaping.leapFrameBricks(true, true);
     ref.preprocess();
     leaping.preprocess();
     for (int f = 0; f < s.scene.frames(); ++f) {

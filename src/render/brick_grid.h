@@ -26,9 +26,6 @@ struct BrickGrid {
   }
   // emptyRadius from lastActive (bricks and lastActive set).
   void setRadii();
-  // The same capped at 2 (a lower bound, as leaps need): 0 for the bricks ever active, 1 for
-  // those with an ever-active neighbour among their 26, else 2; on `threads` threads (0: all).
-  void setNearRadii(int threads);
 
   std::size_t brickOf(const CellPosition& c) const {
     return bricks.linear(c.i / kSize, c.j / kSize, c.k / kSize);
@@ -37,9 +34,6 @@ struct BrickGrid {
   // the current frame on: the next sample that may lie outside that cube, > k. The samples in
   // between lie inside it, with a margin for the float positions.
   int leap(const IndexRay& ray, const CellPosition& c, int k, int radius) const;
-  // The samples of r from the first to the last in a brick active at some frame >= `frame`
-  // (empty: none); those left out lie in bricks inactive from `frame` on.
-  SampleRange trim(const IndexRay& ray, SampleRange r, int frame) const;
 };
 
 // Sample k lies in the index-space region lo..hi (per axis, -inf / inf where it is open): the next

@@ -98,13 +98,7 @@ ViewRays::PixelRect BruteForceRenderer::sl1Boxes(std::optional<Box>* boxes) cons
   return reach;
 }
 
-Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only) const {
-  if (!prepared_) throw std::logic_error("BruteForceRenderer::renderFrame before preprocess");
-  const auto start = std::chrono::steady_clock::now();
-  const int n = int(modalities_.size());
-  SceneSampler scene;
-  scene.count = n;
-  scene.fusion = fusion_;
+void BruteForceRenderer::readFrame(int frame) const {
   frameBuffers_.resize(modalities_.size());
   quads_.resize(modalities_.size());
   quadsFor_.resize(modalities_.size(), -1);
@@ -119,70 +113,91 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
     }
   }
   if (leapFrameBricks_) buildFrameBricks(frame);
-  const double step = secondsSince(start);
-  for (int i = 0; i < n; ++i) {
-    scene.modality[i].volume = VolumeView::of(frameBuffers_[std::size_t(i)]);
-    scene.modality[i].classifier = &modalities_[std::size_t(i)].classifier;
-    scene.modality[i].region = modalities_[std::size_t(i)].region.get();
-    scene.modality[i].sampleRegion = modalities_[std::size_t(i)].sampleRegion.get();
-    scene.modality[i].shader = modalities_[std::size_t(i)].shader.get();
-    if (quadsFor_[std::size_t(i)] >= 0) scene.modality[i].quads = quads_[std::size_t(i)].words();
+}
+
+SceneSampler BruteForceRenderer::frameScene() const {
+  SceneSampler scene;
+  scene.count = int(modalities_.size());
+  scene.fusion = fusion_;
+  for (std::size_t i = 0; i < modalities_.size(); ++i) {
+    ModalitySampler& sm = scene.modality[i];
+    sm.volume = VolumeView::of(frameBuffers_[i]);
+    sm.classifier = &modalities_[i].classifier;
+    sm.region = modalities_[i].region.get();
+    sm.sampleRegion = modalities_[i].sampleRegion.get();
+    sm.shader = modalities_[i].shader.get();
+    if (quadsFor_[i] >= 0) sm.quads = quads_[i].words();
   }
+  return scene;
+}
+
+void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, int y1, FrameStats& ts) const {
+  const int n = int(modalities_.size()), w = modalities_.front().view.camera.width;
+  SceneRay ray;  // modalities 0 .. n - 1 set per pixel (made once: zeroing it per pixel showed in perf)
+  SampleRange ranges[kMaxModalities];
+  TrimGate gates[kMaxModalities];
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) {
+      const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+      if (c.only && !(*c.only)[p]) {
+        ++ts.raysUnchanged;
+        continue;
+      }
+      if (!c.reach.contains(x, y)) {
+        ++ts.raysMissed;
+        continue;
+      }
+      bool empty = true;
+      for (int i = 0; i < n; ++i) {
+        const Modality& m = modalities_[std::size_t(i)];
+        ray.modality[i] = m.view.ray(x, y);
+        const std::size_t at = p * std::size_t(n) + std::size_t(i);
+        if (c.sl2) {
+          ranges[i] = sl2Ranges_[at];
+        } else if (c.reuse) {
+          ranges[i] = sl1Ranges_[at];
+        } else {
+          ranges[i] = m.view.sl1(ray.modality[i], c.boxes[i]);
+          if (c.keep) sl1Ranges_[at] = ranges[i];
+        }
+        if (leapFrameBricks_ && !ranges[i].empty() && (gates[i].next() || trimEveryRay_)) {
+          const SampleRange all = ranges[i];
+          ranges[i] = frameBricks_[std::size_t(i)]->trim(ray.modality[i], all);
+          gates[i].took(all, ranges[i]);
+        }
+        empty = empty && ranges[i].empty();
+      }
+      if (empty) {
+        ++ts.raysMissed;
+        continue;
+      }
+      const RayResult res = castScene(c.scene, ray, ranges, settings_);
+      markCast(p);
+      ++ts.raysCast;
+      ts.samples += res.samples;
+      c.image.at(x, y) = res.color;
+    }
+}
+
+Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only) const {
+  if (!prepared_) throw std::logic_error("BruteForceRenderer::renderFrame before preprocess");
+  const auto start = std::chrono::steady_clock::now();
+  readFrame(frame);
+  const double step = secondsSince(start);
   const int w = modalities_.front().view.camera.width, h = modalities_.front().view.camera.height;
-  const int tile = settings_.tileSize;
   Image image(w, h);
   beginCasts(std::size_t(w) * std::size_t(h));
-  const bool sl2 = settings_.method == Method::BfSl2;
-  std::optional<Box> boxes[kMaxModalities];
-  const ViewRays::PixelRect reach = sl1Boxes(boxes);
+  FrameCast c{frameScene(), image, only};
+  c.sl2 = settings_.method == Method::BfSl2;
+  c.reach = sl1Boxes(c.boxes);
   // SL1's ranges depend on the view and the temporal boxes only: computed in the view's first whole
   // frame, read in the next (perf showed the ray-box tests at about 4 % of BF-SL1's frames).
-  const bool reuse = sl1Kept_ && !leapFrameBricks_, keep = !sl2 && !leapFrameBricks_ && !only && !sl1Kept_;
-  if (keep) sl1Ranges_.resize(std::size_t(w) * std::size_t(h) * std::size_t(n));
-  TileStats tiles(w, h, tile);
-  tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) {
-    SceneRay ray;  // modalities 0 .. n - 1 set per pixel (made once: zeroing it per pixel showed in perf)
-    SampleRange ranges[kMaxModalities];
-    for (int y = y0; y < y1; ++y)
-      for (int x = x0; x < x1; ++x) {
-        const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
-        if (only && !(*only)[p]) {
-          ++ts.raysUnchanged;
-          continue;
-        }
-        if (!reach.contains(x, y)) {
-          ++ts.raysMissed;
-          continue;
-        }
-        bool empty = true;
-        for (int i = 0; i < n; ++i) {
-          const Modality& m = modalities_[std::size_t(i)];
-          ray.modality[i] = m.view.ray(x, y);
-          const std::size_t at = p * std::size_t(n) + std::size_t(i);
-          if (sl2) {
-            ranges[i] = sl2Ranges_[at];
-          } else if (reuse) {
-            ranges[i] = sl1Ranges_[at];
-          } else {
-            ranges[i] = m.view.sl1(ray.modality[i], boxes[i]);
-            if (keep) sl1Ranges_[at] = ranges[i];
-          }
-          if (leapFrameBricks_ && !ranges[i].empty())
-            ranges[i] = frameBricks_[std::size_t(i)]->grid().trim(ray.modality[i], ranges[i], 0);
-          empty = empty && ranges[i].empty();
-        }
-        if (empty) {
-          ++ts.raysMissed;
-          continue;
-        }
-        const RayResult res = castScene(scene, ray, ranges, settings_);
-        markCast(p);
-        ++ts.raysCast;
-        ts.samples += res.samples;
-        image.at(x, y) = res.color;
-      }
-  });
-  sl1Kept_ = sl1Kept_ || keep;
+  c.reuse = sl1Kept_ && !leapFrameBricks_;
+  c.keep = !c.sl2 && !leapFrameBricks_ && !only && !sl1Kept_;
+  if (c.keep) sl1Ranges_.resize(std::size_t(w) * std::size_t(h) * modalities_.size());
+  TileStats tiles(w, h, settings_.tileSize);
+  tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) { castTile(c, x0, y0, x1, y1, ts); });
+  sl1Kept_ = sl1Kept_ || c.keep;
   stats = tiles.sum();
   stats.frame = frame;
   stats.stepSeconds = step;

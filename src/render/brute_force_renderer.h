@@ -4,11 +4,14 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "core/image.h"
 #include "render/frame_bricks.h"
 #include "render/render_settings.h"
 #include "render/renderer.h"
 #include "render/scene.h"
+#include "render/scene_sampler.h"
 #include "render/temporal_summary.h"
+#include "render/trim_gate.h"
 #include "render/view_rays.h"
 #include "render/voxel_quads.h"
 
@@ -33,8 +36,13 @@ class BruteForceRenderer : public Renderer {
   // made again; the temporal summary, which no view changes, is kept (preprocess() once).
   void setCamera(const Camera& camera);
   // With `on`, each frame's samples are taken only in the bricks active at that frame
-  // (FrameBricks): the same frames, fewer samples. View segments of one frame are cast so.
-  void leapFrameBricks(bool on) { leapFrameBricks_ = on; }
+  // (FrameBricks): the same frames, fewer samples. View segments of one frame are cast so. Rays are
+  // trimmed to those bricks where their tile's trims pay (TrimGate), or with `everyRay` all of them
+  // (the same frames; the tests check each trim so).
+  void leapFrameBricks(bool on, bool everyRay = false) {
+    leapFrameBricks_ = on;
+    trimEveryRay_ = everyRay;
+  }
 
  private:
   struct Modality {
@@ -48,7 +56,21 @@ class BruteForceRenderer : public Renderer {
     std::shared_ptr<const SampleShader> shader;  // nullptr: unshaded
     ModalityData data;  // the source, for a new view's shader
   };
+  // One frame's cast as its tiles share it: the scene, the image, the ranges' sources.
+  struct FrameCast {
+    SceneSampler scene;
+    Image& image;
+    const std::vector<std::uint8_t>* only;  // nullptr: every pixel
+    std::optional<Box> boxes[kMaxModalities];  // per modality SL1's box (sl1Boxes)
+    ViewRays::PixelRect reach;
+    bool sl2 = false, reuse = false, keep = false;  // BF-SL2's ranges; SL1's kept ones read, or kept
+  };
   void prepareSl2();
+  // The frame's voxels into frameBuffers_ (with their quads and frame bricks); the scene over them.
+  void readFrame(int frame) const;
+  SceneSampler frameScene() const;
+  // The pixels x0 <= x < x1, y0 <= y < y1 of c.image.
+  void castTile(const FrameCast& c, int x0, int y0, int x1, int y1, FrameStats& ts) const;
   void forgetSl1Ranges();
   void buildFrameBricks(int frame) const;  // frameBricks_ for the frame in frameBuffers_
   // Per modality SL1's box (leaping frame bricks, only its part where some brick is active) into
@@ -62,7 +84,7 @@ class BruteForceRenderer : public Renderer {
   // Per modality, frameBuffers_' VoxelQuads where they suit (quadsFor_: the frame they are of, -1 none).
   mutable std::vector<VoxelQuads> quads_;
   mutable std::vector<int> quadsFor_;
-  bool leapFrameBricks_ = false;
+  bool leapFrameBricks_ = false, trimEveryRay_ = false;
   mutable std::vector<std::optional<FrameBricks>> frameBricks_;  // per modality, those of bricksFrame_
   mutable std::vector<int> bricksFrame_;                          // -1: none built
   std::vector<SampleRange> sl2Ranges_;  // BF-SL2: pixel p, modality m at p * modalities + m

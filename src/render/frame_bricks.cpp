@@ -84,7 +84,7 @@ const BrickGrid& FrameBricks::build(const VolumeView& frame, const Classifier& c
         break;
     }
   });
-  grid_.setNearRadii(threads);
+  sums_.build(grid_, 0, threads);
   setActiveBox();
   return grid_;
 }
