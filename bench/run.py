@@ -197,6 +197,11 @@ def stability_scenes(out, quick):
     variant("one-frame", "a single frame", lambda s: s["modalities"][0]["source"].update(frames=1))
     variant("camera-orbit", "the camera turning 10 degrees at every frame",
             lambda s: s["camera"].update(orbit_deg_per_frame=10))
+    scattered = json.load(open(study_path("multiball")))
+    scattered["name"] = "multiball-orbit"
+    scattered.setdefault("camera", {})["orbit_deg_per_frame"] = 10
+    scenes.append(("multiball-orbit", "multiball (balls scattered in two modalities), the camera turning 10 degrees at every frame",
+                   write_study(os.path.join(out, "studies", "multiball-orbit.json"), scattered), None))
     variant("tf-change", "the selection and opacity changing at frame 5",
             lambda s: s["modalities"][0].update(transfer_function_changes=[
                 {"frame": 5, "transfer_function": {"selection": [[120, 255]], "opacity": [[1, 0.0], [120, 0.1], [255, 0.9]]}}]))
@@ -664,8 +669,9 @@ def main():
     r += [md_table(["scene", "what"] + METHODS, rows), "",
           "A camera or transfer function that changes cuts the animation into runs of frames with one view; each run has its "
           "own renderer (and pre-processing), and a run of one frame is cast as brute force casts it — nothing is left to "
-          "predict — by one renderer kept across such runs; for the TRL methods it casts each ray only between its first and "
-          "last brick active at that frame. The TRL methods keep their cell activity per transfer function across runs.", ""]
+          "predict — by one renderer kept across such runs; for the TRL methods it casts each ray only in the box of the bricks "
+          "active at that frame and, in the tiles where that pays, between its first and last run of samples that may meet "
+          "one. The TRL methods keep their cell activity per transfer function across runs.", ""]
     r += ["## Scaling", "",
           "![image size](charts/scaling-image.png) ![frames](charts/scaling-frames.png)", "",
           "![volume size](charts/scaling-volume.png) ![coherence](charts/scaling-coherence.png)", ""]
