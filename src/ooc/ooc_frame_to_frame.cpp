@@ -108,11 +108,13 @@ void OutOfCoreRenderer::probeSpanStart(const Span& sp, FrameRays& rays) {
              unused.blocksEmpty);
     seekUnit(cache_, ub, u, n, sp.modalitySpan, 0);
     forEachTileIn(u.x0, u.y0, u.x1, u.y1, settings_.tileSize, settings_.threads, [&](int x0, int y0, int x1, int y1) {
+      SceneRay r;
       for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
           const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
-          if (rays.probing[p] && !rays.probes[p].done)
-            probe(ub.mod, n, rayOf(x, y), rays.ranges.data() + p * std::size_t(n), rays.probes[p]);
+          if (!rays.probing[p] || rays.probes[p].done) continue;
+          setRay(x, y, r);
+          probe(ub.mod, n, r, rays.ranges.data() + p * std::size_t(n), rays.probes[p]);
         }
     });
   }
@@ -174,11 +176,12 @@ void OutOfCoreRenderer::walkDueRays(const Span& sp, int lt, FrameRays& rays, Fra
              stats.blocksEmpty);
     seekUnit(cache_, ub, u, n, sp.modalitySpan, lt);
     forEachTileIn(u.x0, u.y0, u.x1, u.y1, settings_.tileSize, settings_.threads, [&](int x0, int y0, int x1, int y1) {
+      SceneRay r;
       for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
           const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
           if (!rays.due[p] || rays.state[p].done) continue;
-          const SceneRay r = rayOf(x, y);
+          setRay(x, y, r);
           const SampleRange* rp = rays.ranges.data() + p * std::size_t(n);
           if (bf) walk<false>(ub.mod, n, fusion_, r, rp, settings_, lt, rays.state[p]);
           else walk<true>(ub.mod, n, fusion_, r, rp, settings_, lt, rays.state[p]);

@@ -107,8 +107,10 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
     }
   const std::size_t pixels = std::size_t(camera.width) * std::size_t(camera.height);
   const std::size_t n = mods.size();
-  // Image, T-Buffer (next frame, ranges, walk state) and, for Simul, a colour per pixel and frame.
-  fixedBytes_ = pixels * (sizeof(Rgba) * 2 + sizeof(int) * 3 + 2 + n * (sizeof(SampleRange) + 2 * sizeof(int))) +
+  // Image, T-Buffer (next frame, ranges, walk state), the rays' step scales and, for Simul, a colour
+  // per pixel and frame.
+  fixedBytes_ = pixels * (sizeof(Rgba) * 2 + sizeof(int) * 3 + 2 + n * (sizeof(SampleRange) + 2 * sizeof(int)) +
+                          sizeof(double)) +
                 shadingBytes;
   if (settings.method == Method::Simul) {
     int longest = 1;
@@ -126,6 +128,12 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
                                   " with room for blocks");
     cache_ = BlockCache(store_, memoryBudget - fixedBytes_ - processBytes_, settings.threads);
   }
+  // A ray is set up once per unit it meets: its square root and division are kept per pixel (the
+  // camera's, so one value serves every modality's view).
+  stepScales_.resize(pixels);
+  for (int y = 0; y < camera.height; ++y)
+    for (int x = 0; x < camera.width; ++x)
+      stepScales_[std::size_t(y) * std::size_t(camera.width) + std::size_t(x)] = views_.front().stepScale(x, y);
 }
 
 std::size_t OutOfCoreRenderer::setUpShading(std::size_t m, const TransferFunction& tf,
@@ -226,20 +234,20 @@ void OutOfCoreRenderer::render(int first, int last, const FrameSink& sink) {
   else renderFrames(first, last, sink);
 }
 
-SceneRay OutOfCoreRenderer::rayOf(int x, int y) const {
-  SceneRay r;
-  for (std::size_t m = 0; m < views_.size(); ++m) r.modality[m] = views_[m].ray(x, y);
-  return r;
+void OutOfCoreRenderer::setRay(int x, int y, SceneRay& r) const {
+  const double scale = stepScales_[std::size_t(y) * std::size_t(camera_.width) + std::size_t(x)];
+  for (std::size_t m = 0; m < views_.size(); ++m) r.modality[m] = views_[m].ray(x, y, scale);
 }
 
 void OutOfCoreRenderer::sl1Ranges(const Span& sp, std::vector<SampleRange>& ranges,
                                   const std::function<void(std::size_t, const SampleRange*)>& fn) {
   const int w = camera_.width, n = int(views_.size());
   forEachTile(w, camera_.height, settings_.tileSize, settings_.threads, [&](int x0, int y0, int x1, int y1) {
+    SceneRay r;
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
-        const SceneRay r = rayOf(x, y);
+        setRay(x, y, r);
         SampleRange* rp = ranges.data() + p * std::size_t(n);
         for (int m = 0; m < n; ++m) rp[m] = views_[std::size_t(m)].sl1(r.modality[m], sp.sampleBox[m]);
         fn(p, rp);

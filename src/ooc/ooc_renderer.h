@@ -80,7 +80,9 @@ class OutOfCoreRenderer : public Renderer {
     int modalitySpan[kMaxModalities] = {};
   };
   int spanOf(int frame) const;
-  SceneRay rayOf(int x, int y) const;
+  // Pixel (x, y)'s ray into r.modality[0 .. modalities) (the others are not touched): a tile keeps
+  // one SceneRay for its pixels.
+  void setRay(int x, int y, SceneRay& r) const;
   // Per pixel, its SL1 ranges in span `sp` (ranges[p * modalities + m]); fn(p, ranges) after each.
   void sl1Ranges(const Span& sp, std::vector<SampleRange>& ranges, const std::function<void(std::size_t, const SampleRange*)>& fn);
 
@@ -121,6 +123,7 @@ class OutOfCoreRenderer : public Renderer {
   std::unique_ptr<SampleShader> shaders_[kMaxModalities];  // nullptr: unshaded
   std::shared_ptr<const SampleRegion> regions_[kMaxModalities];  // nullptr: not clipped
   std::vector<ViewRays> views_;
+  std::vector<double> stepScales_;  // per pixel (y * width + x), ViewRays::stepScale of the camera
   std::vector<Span> spans_;
   bool fromSlices_[kMaxModalities] = {};  // frame-to-frame methods read the modality's frame files
   int frames_ = 1;

@@ -200,7 +200,7 @@ int OutOfCoreRenderer::simulStep(const UnitBlocks& ub, std::size_t p, int lt, in
     rays.prevFrame[p] = lt;
     return 0;
   }
-  if (!ray) ray = rayOf(int(p % std::size_t(w)), int(p / std::size_t(w)));
+  if (!ray) setRay(int(p % std::size_t(w)), int(p / std::size_t(w)), ray.emplace());
   WalkState st;
   st.acc = in;
   st.k = rays.kAt[p];

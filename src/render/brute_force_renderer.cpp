@@ -148,9 +148,10 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
         continue;
       }
       bool empty = true;
+      const double scale = modalities_.front().view.stepScale(x, y);  // the camera's: every view's
       for (int i = 0; i < n; ++i) {
         const Modality& m = modalities_[std::size_t(i)];
-        ray.modality[i] = m.view.ray(x, y);
+        ray.modality[i] = m.view.ray(x, y, scale);
         const std::size_t at = p * std::size_t(n) + std::size_t(i);
         if (c.sl2) {
           ranges[i] = sl2Ranges_[at];

@@ -75,7 +75,8 @@ SceneRay CoherentModel::ray(int x, int y) const {
 }
 
 void CoherentModel::setRay(int x, int y, SceneRay& r) const {
-  for (std::size_t i = 0; i < modalities.size(); ++i) r.modality[i] = modalities[i].view.ray(x, y);
+  const double scale = modalities.front().view.stepScale(x, y);  // the camera's: every view's
+  for (std::size_t i = 0; i < modalities.size(); ++i) r.modality[i] = modalities[i].view.ray(x, y, scale);
 }
 
 bool CoherentModel::sl1(const SceneRay& ray, SampleRange* out) const {

@@ -17,6 +17,11 @@ ViewRays::ViewRays(const Camera& cam, const glm::dmat4& indexFromWorld, const Re
   indexRight_ = m * worldRight_;
   indexUp_ = m * worldUp_;
   indexForward_ = perspective_ ? m * worldForward_ : m * (worldForward_ * step);
+  // Per pixel these would cost two divisions.
+  sx_.resize(std::size_t(std::max(cam.width, 0)));
+  sy_.resize(std::size_t(std::max(cam.height, 0)));
+  for (int x = 0; x < cam.width; ++x) sx_[std::size_t(x)] = 2.0 * ((x + cam.tileX) + 0.5) / cam.imageWidth() - 1.0;
+  for (int y = 0; y < cam.height; ++y) sy_[std::size_t(y)] = 1.0 - 2.0 * ((y + cam.tileY) + 0.5) / cam.imageHeight();
 }
 
 ViewRays::PixelRect ViewRays::footprint(const std::optional<Box>& box) const {

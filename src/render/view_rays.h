@@ -24,18 +24,26 @@ class ViewRays {
   Camera camera;  // the view (a new view: a new ViewRays)
   double step_mm;
 
-  IndexRay ray(int x, int y) const {
-    return jitter_ ? jittered(unjitteredRay(x, y), x + camera.tileX, y + camera.tileY) : unjitteredRay(x, y);
+  // 0 <= x < camera.width, 0 <= y < camera.height.
+  IndexRay ray(int x, int y) const { return ray(x, y, stepScale(x, y)); }
+  // The same with the pixel's stepScale given: it depends on the camera alone, so one value serves
+  // every modality's view of that camera (the same bits).
+  IndexRay ray(int x, int y, double scale) const {
+    return jitter_ ? jittered(unjitteredRay(x, y, scale), x + camera.tileX, y + camera.tileY) : unjitteredRay(x, y, scale);
+  }
+  // Perspective: step_mm over the length of pixel (x, y)'s world direction (it makes that one step);
+  // orthographic: 1 (unused).
+  double stepScale(int x, int y) const {
+    if (!perspective_) return 1.0;
+    const glm::dvec3 world = worldForward_ + sx_[std::size_t(x)] * worldRight_ + sy_[std::size_t(y)] * worldUp_;
+    return step_mm / std::sqrt(glm::dot(world, world));
   }
   // The pixel's ray from the eye (perspective) or the image plane, its sample k at t = k * step.
-  IndexRay unjitteredRay(int x, int y) const {
-    // The whole image's pixel (a tile's pixel x is the image's x + tileX): the same bits in a tile.
-    const double sx = 2.0 * ((x + camera.tileX) + 0.5) / camera.imageWidth() - 1.0,
-                 sy = 1.0 - 2.0 * ((y + camera.tileY) + 0.5) / camera.imageHeight();
+  IndexRay unjitteredRay(int x, int y) const { return unjitteredRay(x, y, stepScale(x, y)); }
+  IndexRay unjitteredRay(int x, int y, double scale) const {
+    const double sx = sx_[std::size_t(x)], sy = sy_[std::size_t(y)];
     IndexRay r;
     if (perspective_) {
-      const glm::dvec3 world = worldForward_ + sx * worldRight_ + sy * worldUp_;
-      const double scale = step_mm / std::sqrt(glm::dot(world, world));  // unit world direction, one step
       r.o = origin_;
       r.d = (indexForward_ + sx * indexRight_ + sy * indexUp_) * scale;
     } else {
@@ -66,6 +74,9 @@ class ViewRays {
     return r;
   }
   bool perspective_, jitter_;
+  // Image-plane coordinates in [-1, 1] of the columns 0 <= x < width and rows 0 <= y < height, of the
+  // whole image's pixel (a tile's pixel x is the image's x + tileX: the same bits in a tile).
+  std::vector<double> sx_, sy_;
   glm::dvec3 origin_;                                 // index space: the eye, or the image centre
   glm::dvec3 indexForward_, indexRight_, indexUp_;    // index space, per unit of sx, sy
   glm::dvec3 worldForward_, worldRight_, worldUp_;    // world space (perspective normalization)
