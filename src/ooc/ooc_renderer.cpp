@@ -131,9 +131,10 @@ OutOfCoreRenderer::OutOfCoreRenderer(std::shared_ptr<const BlockStore> store, co
   // A ray is set up once per unit it meets: its square root and division are kept per pixel (the
   // camera's, so one value serves every modality's view).
   stepScales_.resize(pixels);
-  for (int y = 0; y < camera.height; ++y)
+  forEachIndex(camera.height, settings.threads, [&](int y) {
     for (int x = 0; x < camera.width; ++x)
       stepScales_[std::size_t(y) * std::size_t(camera.width) + std::size_t(x)] = views_.front().stepScale(x, y);
+  });
 }
 
 std::size_t OutOfCoreRenderer::setUpShading(std::size_t m, const TransferFunction& tf,

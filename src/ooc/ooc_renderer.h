@@ -108,10 +108,10 @@ class OutOfCoreRenderer : public Renderer {
                      bool* copies) const;
   void simulUnitFrame(const UnitBlocks& ub, int lt, int L, SimulRays& rays);
   void simulUnitFrames(const std::vector<UnitBlocks>& ubs, int t0, int t1, int L, SimulRays& rays);
-  // One ray's run through the unit at span frame lt; `ray` is computed on first use. Returns the
+  // One ray's run through the unit at span frame lt; `ray` is set on first use (raySet). Returns the
   // samples taken.
   int simulStep(const UnitBlocks& ub, std::size_t p, int lt, int L, SimulRays& rays,
-                std::optional<SceneRay>& ray) const;
+                SceneRay& ray, bool& raySet) const;
   void emitSimulFrames(const Span& sp, int t0, int t1, const SimulRays& rays, const FrameStats& spanStats,
                        double spanSeconds, std::int64_t reads0, std::int64_t bytes0, const FrameSink& sink);
 

@@ -187,7 +187,7 @@ void OutOfCoreRenderer::simulUnit(const Unit& u, const Span& sp, int t0, int t1,
 }
 
 int OutOfCoreRenderer::simulStep(const UnitBlocks& ub, std::size_t p, int lt, int L, SimulRays& rays,
-                                 std::optional<SceneRay>& ray) const {
+                                 SceneRay& ray, bool& raySet) const {
   const int n = int(views_.size()), w = camera_.width;
   const std::size_t q = rays.at(lt, p);
   if (rays.done[q]) return 0;
@@ -200,13 +200,14 @@ int OutOfCoreRenderer::simulStep(const UnitBlocks& ub, std::size_t p, int lt, in
     rays.prevFrame[p] = lt;
     return 0;
   }
-  if (!ray) setRay(int(p % std::size_t(w)), int(p / std::size_t(w)), ray.emplace());
+  if (!raySet) setRay(int(p % std::size_t(w)), int(p / std::size_t(w)), ray);
+  raySet = true;
   WalkState st;
   st.acc = in;
   st.k = rays.kAt[p];
   st.next = L;
   st.activeSpans = false;  // only the run's next change is kept
-  walk<true>(ub.mod, n, fusion_, *ray, rays.ranges.data() + p * std::size_t(n), settings_, lt, st);
+  walk<true>(ub.mod, n, fusion_, ray, rays.ranges.data() + p * std::size_t(n), settings_, lt, st);
   rays.cast[q] = 1;
   rays.acc[q] = st.acc;
   const bool opaque = st.done && st.stop != INT_MAX;
@@ -230,9 +231,10 @@ void OutOfCoreRenderer::simulUnitFrame(const UnitBlocks& ub, int lt, int L, Simu
   // Chunks of the list for the threads; a short list runs on this thread.
   forEachTile(count, 1, 256, count < 1024 ? 1 : settings_.threads, [&](int i0, int, int i1, int) {
     std::int64_t tileSamples = 0;
+    SceneRay ray;  // the tile's, set per pixel (as it is needed)
     for (int i = i0; i < i1; ++i) {
-      std::optional<SceneRay> ray;
-      tileSamples += simulStep(ub, rays.unitPixels[std::size_t(i)], lt, L, rays, ray);
+      bool raySet = false;
+      tileSamples += simulStep(ub, rays.unitPixels[std::size_t(i)], lt, L, rays, ray, raySet);
     }
     rays.samplesAt[std::size_t(lt)] += tileSamples;
   });
@@ -244,11 +246,12 @@ void OutOfCoreRenderer::simulUnitFrames(const std::vector<UnitBlocks>& ubs, int 
   const int count = int(rays.unitPixels.size());
   forEachTile(count, 1, 64, count < 128 ? 1 : settings_.threads, [&](int i0, int, int i1, int) {
     std::vector<std::int64_t> samples(std::size_t(t1 - t0 + 1), 0);  // per span frame from t0
+    SceneRay ray;  // the tile's, set per pixel (as it is needed)
     for (int i = i0; i < i1; ++i) {
-      std::optional<SceneRay> ray;
+      bool raySet = false;
       for (int lt = t0; lt <= t1; ++lt)
         samples[std::size_t(lt - t0)] +=
-            simulStep(ubs[std::size_t(lt - t0)], rays.unitPixels[std::size_t(i)], lt, L, rays, ray);
+            simulStep(ubs[std::size_t(lt - t0)], rays.unitPixels[std::size_t(i)], lt, L, rays, ray, raySet);
     }
     for (int lt = t0; lt <= t1; ++lt) rays.samplesAt[std::size_t(lt)] += samples[std::size_t(lt - t0)];
   });
