@@ -1,5 +1,6 @@
 #include "render/brute_force_renderer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
@@ -41,6 +42,7 @@ void BruteForceRenderer::preprocess() {
 
 void BruteForceRenderer::forgetSl1Ranges() {
   sl1Ranges_ = {};
+  sl1Scales_ = {};
   sl1Kept_ = false;
 }
 
@@ -147,8 +149,20 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
         ++ts.raysMissed;
         continue;
       }
+      // The step scale is the camera's (every view's); the kept one with the kept SL1 ranges.
+      double scale;
+      if (c.reuse) {
+        const SampleRange* kept = sl1Ranges_.data() + p * std::size_t(n);
+        if (std::all_of(kept, kept + n, [](const SampleRange& r) { return r.empty(); })) {
+          ++ts.raysMissed;
+          continue;
+        }
+        scale = sl1Scales_[p];
+      } else {
+        scale = modalities_.front().view.stepScale(x, y);
+        if (c.keep) sl1Scales_[p] = scale;
+      }
       bool empty = true;
-      const double scale = modalities_.front().view.stepScale(x, y);  // the camera's: every view's
       for (int i = 0; i < n; ++i) {
         const Modality& m = modalities_[std::size_t(i)];
         ray.modality[i] = m.view.ray(x, y, scale);
@@ -192,10 +206,15 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
   c.sl2 = settings_.method == Method::BfSl2;
   c.reach = sl1Boxes(c.boxes);
   // SL1's ranges depend on the view and the temporal boxes only: computed in the view's first whole
-  // frame, read in the next (perf showed the ray-box tests at about 4 % of BF-SL1's frames).
+  // frame, read in the next (perf showed the ray-box tests at about 4 % of BF-SL1's frames), with
+  // the rays' step scales (a square root and a division per pixel: 3 %); a pixel whose kept ranges
+  // are all empty sets up no ray.
   c.reuse = sl1Kept_ && !leapFrameBricks_;
   c.keep = !c.sl2 && !leapFrameBricks_ && !only && !sl1Kept_;
-  if (c.keep) sl1Ranges_.resize(std::size_t(w) * std::size_t(h) * modalities_.size());
+  if (c.keep) {
+    sl1Ranges_.resize(std::size_t(w) * std::size_t(h) * modalities_.size());
+    sl1Scales_.resize(std::size_t(w) * std::size_t(h));
+  }
   TileStats tiles(w, h, settings_.tileSize);
   tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) { castTile(c, x0, y0, x1, y1, ts); });
   sl1Kept_ = sl1Kept_ || c.keep;

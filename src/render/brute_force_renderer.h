@@ -91,6 +91,7 @@ class BruteForceRenderer : public Renderer {
   // BF-SL1 without frame bricks: the SL1 ranges of the view (same index), kept from its first
   // whole frame (sl1Kept_) for the next ones; a new view or summary clears them.
   mutable std::vector<SampleRange> sl1Ranges_;
+  mutable std::vector<double> sl1Scales_;  // per pixel, its ViewRays::stepScale (kept with the ranges)
   mutable bool sl1Kept_ = false;
   bool prepared_ = false;
 };
