@@ -346,7 +346,7 @@ def out_of_core_section(out, large):
         runs.append(("multiball-512", [], None))
     for name, extra, size in runs:
         path = os.path.join(out, "raw", "bench-%s.json" % name)
-        args = ["bench", study_path(name), "--json", path] + extra
+        args = ["bench", study_path(name), "--json", path, "--repeat", "2"] + extra
         if size:
             args += ["--size", size]
         run(args)
@@ -361,8 +361,8 @@ def out_of_core_section(out, large):
                          "yes" if m["identical_to_bf_sl1"] else "NO"])
     r = ["## Out of core", "",
          "`tvcast bench STUDY [--memory-budget SIZE]` from the study's block store (time spans x BON-octree blocks). Gains are "
-         "relative to out-of-core BF-SL1 from the same store; peak RSS is the whole process's (store build included when "
-         "it was built in the run). Paper (Table 3, out of core): multiball Coh-SL1 0.04, Coh-SL3 0.04, Simul 0.03." +
+         "relative to out-of-core BF-SL1 from the same store; each method runs twice and keeps its faster run (`--repeat 2`); "
+         "peak RSS is the whole process's (store build included when it was built in the run). Paper (Table 3, out of core): multiball Coh-SL1 0.04, Coh-SL3 0.04, Simul 0.03." +
          ("" if large else " `scripts/bench --large` adds movingball-512 and multiball-512 under 2 GiB."), "",
          md_table(["study", "render", "store", "budget", "peak RSS", "method", "total (s)", "gain", "blocks read",
                    "rendered", "skipped opaque / unchanged", "= BF-SL1"], rows), ""]
