@@ -113,6 +113,7 @@ SampleRange ActiveBrickSums::trim(const IndexRay& ray, SampleRange r) const {
     }
     return count;
   };
+  if (std::int64_t(r.k1) - r.k0 >= std::numeric_limits<int>::max()) return r;  // kept whole: exact too
   const int len = r.k1 - r.k0 + 1;
   const int front = first(r.k0, 1, len);
   if (front == len) return {};
