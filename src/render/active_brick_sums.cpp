@@ -83,9 +83,9 @@ SampleRange ActiveBrickSums::trim(const IndexRay& ray, SampleRange r) const {
   if (r.empty()) return r;
   // A float position errs from the double ray by at most delta (index units), a few ulps of its
   // magnitude with a wide margin (docs/exactness.md §12).
+  const double kFar = std::max(std::abs(double(r.k0)), std::abs(double(r.k1)));
   double scale = 1.0;
-  for (int a = 0; a < 3; ++a)
-    scale = std::max(scale, std::abs(ray.o[a]) + std::abs(ray.d[a]) * std::max(std::abs(double(r.k0)), std::abs(double(r.k1))));
+  for (int a = 0; a < 3; ++a) scale = std::max(scale, std::abs(ray.o[a]) + std::abs(ray.d[a]) * kFar);
   const double delta = 1e-5 * scale;
   // From sample `from` on in direction dir (+1, -1), `count` samples: the offset of the first run of
   // at most kMinRun samples that may meet an active brick (count: none). Runs double while they

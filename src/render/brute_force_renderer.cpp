@@ -216,7 +216,8 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
     sl1Scales_.resize(std::size_t(w) * std::size_t(h));
   }
   TileStats tiles(w, h, settings_.tileSize);
-  tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) { castTile(c, x0, y0, x1, y1, ts); });
+  tiles.run(settings_.threads,
+            [&](int x0, int y0, int x1, int y1, FrameStats& ts) { castTile(c, x0, y0, x1, y1, ts); });
   sl1Kept_ = sl1Kept_ || c.keep;
   stats = tiles.sum();
   stats.frame = frame;

@@ -29,7 +29,8 @@ class ViewRays {
   // The same with the pixel's stepScale given: it depends on the camera alone, so one value serves
   // every modality's view of that camera (the same bits).
   IndexRay ray(int x, int y, double scale) const {
-    return jitter_ ? jittered(unjitteredRay(x, y, scale), x + camera.tileX, y + camera.tileY) : unjitteredRay(x, y, scale);
+    const IndexRay r = unjitteredRay(x, y, scale);
+    return jitter_ ? jittered(r, x + camera.tileX, y + camera.tileY) : r;
   }
   // Perspective: step_mm over the length of pixel (x, y)'s world direction (it makes that one step);
   // orthographic: 1 (unused).
