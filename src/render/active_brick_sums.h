@@ -1,7 +1,7 @@
 #pragma once
 #include <cstdint>
-#include <vector>
 
+#include "core/summed_volume.h"
 #include "render/brick_grid.h"
 #include "render/index_ray.h"
 
@@ -16,7 +16,7 @@ class ActiveBrickSums {
   // same table for any number.
   void build(const BrickGrid& grid, int frame, int threads);
   // Active bricks in bricks lo..hi (inclusive, brick coordinates, clamped to the grid by the caller).
-  std::int64_t count(const int lo[3], const int hi[3]) const;
+  std::uint64_t count(const int lo[3], const int hi[3]) const { return sums_.count(lo, hi); }
   // The samples of r from the first to the last that may lie in an active brick (empty: none);
   // every sample left out, at its float position IndexRay::position, lies in an inactive brick.
   SampleRange trim(const IndexRay& ray, SampleRange r) const;
@@ -24,11 +24,9 @@ class ActiveBrickSums {
  private:
   // Whether samples ka..kb (either order) may lie in an active brick: the box of their double
   // positions, widened by delta for the float ones, meets one.
-  std::int64_t countIn(const int lo[3], const int hi[3]) const;
   bool mayMeetActive(const IndexRay& ray, int ka, int kb, double delta) const;
 
-  int nb_[3] = {0, 0, 0};            // bricks per axis
-  std::vector<std::int32_t> sums_;  // (nb + 1) per axis, x fastest: active bricks below (i, j, k)
+  SummedVolume sums_;  // of the active bricks, over the grid's bricks
 };
 
 }  // namespace tvcast

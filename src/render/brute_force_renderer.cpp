@@ -149,31 +149,26 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
         ++ts.raysMissed;
         continue;
       }
-      // The step scale is the camera's (every view's); the kept one with the kept SL1 ranges.
-      double scale;
-      if (c.reuse) {
-        const SampleRange* kept = sl1Ranges_.data() + p * std::size_t(n);
-        if (std::all_of(kept, kept + n, [](const SampleRange& r) { return r.empty(); })) {
-          ++ts.raysMissed;
-          continue;
-        }
-        scale = sl1Scales_[p];
-      } else {
-        scale = modalities_.front().view.stepScale(x, y);
-        if (c.keep) sl1Scales_[p] = scale;
+      // Kept ranges (BF-SL2's, or SL1's from the view's first whole frame) are known before the
+      // ray: a pixel whose kept ranges are all empty sets up none.
+      const std::vector<SampleRange>* keptRanges = c.sl2 ? &sl2Ranges_ : c.reuse ? &sl1Ranges_ : nullptr;
+      const SampleRange* kept = keptRanges ? keptRanges->data() + p * std::size_t(n) : nullptr;
+      if (kept && std::all_of(kept, kept + n, [](const SampleRange& r) { return r.empty(); })) {
+        ++ts.raysMissed;
+        continue;
       }
+      // The step scale is the camera's (every view's), kept with SL1's ranges.
+      const double scale = c.reuse ? sl1Scales_[p] : modalities_.front().view.stepScale(x, y);
+      if (c.keep) sl1Scales_[p] = scale;
       bool empty = true;
       for (int i = 0; i < n; ++i) {
         const Modality& m = modalities_[std::size_t(i)];
         ray.modality[i] = m.view.ray(x, y, scale);
-        const std::size_t at = p * std::size_t(n) + std::size_t(i);
-        if (c.sl2) {
-          ranges[i] = sl2Ranges_[at];
-        } else if (c.reuse) {
-          ranges[i] = sl1Ranges_[at];
+        if (kept) {
+          ranges[i] = kept[i];
         } else {
           ranges[i] = m.view.sl1(ray.modality[i], c.boxes[i]);
-          if (c.keep) sl1Ranges_[at] = ranges[i];
+          if (c.keep) sl1Ranges_[p * std::size_t(n) + std::size_t(i)] = ranges[i];
         }
         if (leapFrameBricks_ && !ranges[i].empty() && (gates[i].next() || trimEveryRay_)) {
           const SampleRange all = ranges[i];

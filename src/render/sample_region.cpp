@@ -13,15 +13,7 @@ namespace tvcast {
 LabelMask::LabelMask(const Dims& dims, std::vector<std::uint8_t> inside) : dims_(dims), inside_(std::move(inside)) {
   if (inside_.size() != dims.count()) throw std::invalid_argument("label mask: the mask does not match the atlas grid");
   if (dims.count() >= (std::size_t(1) << 32)) throw std::invalid_argument("label mask: the atlas has 2^32 voxels or more");
-  const std::size_t sx = std::size_t(dims.x) + 1, sy = std::size_t(dims.y) + 1;
-  sums_.assign(sx * sy * (std::size_t(dims.z) + 1), 0);
-  auto s = [&](int i, int j, int k) -> std::uint32_t& { return sums_[(std::size_t(k) * sy + std::size_t(j)) * sx + std::size_t(i)]; };
-  for (int k = 0; k < dims.z; ++k)
-    for (int j = 0; j < dims.y; ++j)
-      for (int i = 0; i < dims.x; ++i)
-        s(i + 1, j + 1, k + 1) = std::uint32_t(inside_[dims.linear(i, j, k)] != 0) + s(i, j + 1, k + 1) +
-                                 s(i + 1, j, k + 1) + s(i + 1, j + 1, k) - s(i, j, k + 1) - s(i, j + 1, k) -
-                                 s(i + 1, j, k) + s(i, j, k);
+  sums_.build(dims, 1, [&](int i, int j, int k) { return inside_[dims.linear(i, j, k)] != 0; });
 }
 
 double LabelMask::at(int i, int j, int k) const {
@@ -48,13 +40,10 @@ double LabelMask::smoothValue(const glm::dvec3& a) const {
 }
 
 std::uint64_t LabelMask::countIn(const glm::ivec3& lo, const glm::ivec3& hi) const {
-  const int x0 = std::max(lo.x, 0), y0 = std::max(lo.y, 0), z0 = std::max(lo.z, 0);
-  const int x1 = std::min(hi.x, dims_.x - 1) + 1, y1 = std::min(hi.y, dims_.y - 1) + 1, z1 = std::min(hi.z, dims_.z - 1) + 1;
-  if (x0 >= x1 || y0 >= y1 || z0 >= z1) return 0;
-  const std::size_t sx = std::size_t(dims_.x) + 1, sy = std::size_t(dims_.y) + 1;
-  auto s = [&](int i, int j, int k) { return std::int64_t(sums_[(std::size_t(k) * sy + std::size_t(j)) * sx + std::size_t(i)]); };
-  return std::uint64_t(s(x1, y1, z1) - s(x0, y1, z1) - s(x1, y0, z1) - s(x1, y1, z0) + s(x0, y0, z1) + s(x0, y1, z0) +
-                       s(x1, y0, z0) - s(x0, y0, z0));
+  const int a[3] = {std::max(lo.x, 0), std::max(lo.y, 0), std::max(lo.z, 0)};
+  const int b[3] = {std::min(hi.x, dims_.x - 1), std::min(hi.y, dims_.y - 1), std::min(hi.z, dims_.z - 1)};
+  if (a[0] > b[0] || a[1] > b[1] || a[2] > b[2]) return 0;
+  return sums_.count(a, b);
 }
 
 SampleRegion::SampleRegion(std::vector<Node> nodes) : nodes_(std::move(nodes)) {

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/dims.h"
+#include "core/summed_volume.h"
 #include "trl/cell_grid.h"
 
 namespace tvcast {
@@ -29,7 +30,7 @@ class LabelMask {
   double at(int i, int j, int k) const;
   Dims dims_;
   std::vector<std::uint8_t> inside_;
-  std::vector<std::uint32_t> sums_;  // (nx+1)(ny+1)(nz+1): voxels inside with every index below (i, j, k)
+  SummedVolume sums_;  // of the voxels inside
 };
 
 // A study's region (study/region.h) in one modality's index space, as every caster tests it
