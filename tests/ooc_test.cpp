@@ -17,6 +17,7 @@
 #include "phantoms.h"
 #include "random_scene.h"
 #include "render/renderer_factory.h"
+#include "render/sample_kernel.h"
 #include "study/region.h"
 #include "trl/trl_codec.h"
 
@@ -172,6 +173,31 @@ TEST(OutOfCore, EveryMethodEqualsInCoreOnRandomScenesAndBudgets) {
   EXPECT_GT(multiBlock, 80);  // most stores split into several blocks
   EXPECT_GT(evicting, 20);    // and some budgets make blocks be read more than once
   EXPECT_GT(copying, 20);     // and Simul keeps blocks several units share as copies per frame
+}
+
+// The walks take their samples a run at a time with the SIMD kernel: the same frames on every
+// target the CPU runs.
+TEST(OutOfCore, EverySimdTargetGivesTheInCoreFrames) {
+  const std::vector<std::string> targets = sampleKernelTargets();
+  struct BestAfter {
+    ~BestAfter() { useSampleKernelTarget("best"); }
+  } restore;
+  for (unsigned seed = 1; seed <= 24; ++seed) {
+    const OocScene s = makeOocScene(seed);
+    StoreDir dir;
+    auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "test"));
+    const std::vector<Image> ref = renderInCore(s.scene, s.camera, s.settings);
+    for (const std::string& target : targets) {
+      useSampleKernelTarget(target);
+      for (Method m : {Method::BfSl1, Method::CohSl3, Method::Simul}) {
+        const std::vector<Image> got = renderOutOfCore(store, s, m, 0);
+        ASSERT_EQ(got.size(), ref.size());
+        for (std::size_t f = 0; f < ref.size(); ++f)
+          ASSERT_TRUE(got[f] == ref[f]) << "seed " << seed << ", " << target << ": " << toString(m) << " frame " << f;
+      }
+      useSampleKernelTarget("best");
+    }
+  }
 }
 
 TEST(OutOfCore, AStoreBuiltUnshadedIsRefusedForAShadedTimeVaryingModalityByName) {

@@ -181,6 +181,84 @@ TEST(SampleKernel, CellBatchesGiveTheScalarCellsAndTheirBitsOnEveryTarget) {
   EXPECT_LT(set, compared - compared / 10);
 }
 
+// The out-of-core walks' batches: samples located in the whole grid and read from a block of it
+// (voxels origin .. origin + d - 1, as a copy), on every target. Samples whose cell is the block's
+// give sampleView's bits on the block; the others (lanes a walk does not use) stay in its memory,
+// which AddressSanitizer checks.
+TEST(SampleKernel, BlockBatchesGiveTheScalarSamplesOfTheBlockOnEveryTarget) {
+  BestTargetAfter restore;
+  long inBlock = 0, cellsSet = 0;
+  for (const std::string& target : sampleKernelTargets()) {
+    useSampleKernelTarget(target);
+    std::mt19937 rng(29);
+    auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
+    for (int scene = 0; scene < 300; ++scene) {
+      const RandomGrid g = randomGrid(rng);
+      const Classifier c = randomClassifier(rng, g.type);
+      const Interpolation interp = scene % 4 == 3 ? Interpolation::Nearest : Interpolation::Trilinear;
+      // The block: cells lo .. hi - 1 of the grid's, with the voxels they read.
+      const Dims cellsOf = CellGrid::cellDims(g.dims);
+      const glm::ivec3 lo{pick(0, cellsOf.x - 1), pick(0, cellsOf.y - 1), pick(0, cellsOf.z - 1)};
+      const glm::ivec3 hi{pick(lo.x + 1, cellsOf.x), pick(lo.y + 1, cellsOf.y), pick(lo.z + 1, cellsOf.z)};
+      const Dims d{std::min(hi.x + 1, g.dims.x) - lo.x, std::min(hi.y + 1, g.dims.y) - lo.y,
+                   std::min(hi.z + 1, g.dims.z) - lo.z};
+      if (!batchSamplable(d)) continue;
+      RandomGrid block{d, g.type, {}, {}, {}};
+      for (int z = 0; z < d.z; ++z)
+        for (int y = 0; y < d.y; ++y)
+          for (int x = 0; x < d.x; ++x) {
+            const std::size_t o = g.dims.linear(lo.x + x, lo.y + y, lo.z + z);
+            block.u8.push_back(g.u8[o]), block.u16.push_back(g.u16[o]), block.f32.push_back(g.f32[o]);
+          }
+      const Dims blockCells = CellGrid::cellDims(d);
+      std::vector<std::uint64_t> bits((blockCells.count() + 63) / 64);
+      for (auto& w : bits) w = (std::uint64_t(rng()) << 32) | rng();
+      for (int ray = 0; ray < 8; ++ray) {
+        const IndexRay r = randomRay(rng, g.dims);
+        SampleBatch b;
+        const int k0 = pick(0, 40), count = pick(1, SampleBatch::kCapacity);
+        if (ray % 2) {
+          b.setRun(k0, count);
+        } else {
+          b.count = count;
+          for (int i = 0; i < count; ++i) b.k[i] = k0 + 2 * i;
+        }
+        b.withCells = ray % 3 != 0;
+        sampleBlockBatch(block.data(), g.type, d, g.dims, lo, interp, c.table(), r, b);
+        CellBatch cb;
+        cellBlockBatch(d, g.dims, lo, bits.data(), r, k0, count, cb);
+        for (int i = 0; i < count; ++i) {
+          CellPosition cp = locate(g.dims, r.position(b.sample(i)));
+          if (cp.i >= lo.x && cp.i < hi.x && cp.j >= lo.y && cp.j < hi.y && cp.k >= lo.z && cp.k < hi.z) {
+            cp.i -= lo.x, cp.j -= lo.y, cp.k -= lo.z;
+            const float value = sampleView(VolumeView{block.data(), g.type, d}, cp, interp);
+            const Rgba s = c.classify(value);
+            ASSERT_TRUE(sameBits(b.value[i], value)) << target << " scene " << scene << " sample " << i;
+            ASSERT_TRUE(sameBits(b.r[i], s.r) && sameBits(b.g[i], s.g) && sameBits(b.b[i], s.b) && sameBits(b.a[i], s.a))
+                << target << " scene " << scene << " sample " << i;
+            ASSERT_EQ(bool((b.visible >> i) & 1u), s.a > 0.0f) << target << " scene " << scene;
+            if (b.withCells)
+              ASSERT_TRUE(b.cell(i).i == cp.i && b.cell(i).j == cp.j && b.cell(i).k == cp.k && sameBits(b.wx[i], cp.wx))
+                  << target << " scene " << scene << " sample " << i;
+            ++inBlock;
+          }
+          CellPosition cc = locate(g.dims, r.position(k0 + i));
+          if (cc.i >= lo.x && cc.i < hi.x && cc.j >= lo.y && cc.j < hi.y && cc.k >= lo.z && cc.k < hi.z) {
+            cc.i -= lo.x, cc.j -= lo.y, cc.k -= lo.z;
+            const std::size_t cell = cellIndex(blockCells, cc);
+            ASSERT_EQ(cb.cell[i], std::int32_t(cell)) << target << " scene " << scene << " sample " << i;
+            const bool bit = (bits[cell >> 6] >> (cell & 63)) & 1u;
+            ASSERT_EQ(bool((cb.set >> i) & 1u), bit) << target << " scene " << scene << " sample " << i;
+            cellsSet += bit ? 1 : 0;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(inBlock, 2000);  // many samples fall in their blocks
+  EXPECT_GT(cellsSet, 500);
+}
+
 TEST(SampleKernel, AnUnknownTargetIsRefusedByName) {
   BestTargetAfter restore;
   try {

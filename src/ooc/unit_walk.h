@@ -7,6 +7,8 @@
 
 #include "ooc/block_cache.h"
 #include "ooc/block_store.h"
+#include "ooc/unit_modality.h"
+#include "ooc/unit_run.h"
 #include "render/brick_grid.h"
 #include "render/compositing.h"
 #include "render/frame_stats.h"
@@ -19,60 +21,6 @@ namespace tvcast {
 // How the out-of-core methods walk a ray through a unit of blocks (docs/out-of-core.md, "Reading
 // under a budget"): the samples of the ray whose cells lie in the unit's blocks, front to back,
 // from the colour accumulated in front of the unit.
-
-// A unit: per modality one block of the span, or none because the unit's samples lie before
-// (kBeforeBlock) or after (kAfterBlock) that modality's samples; and its footprint.
-inline constexpr int kBeforeBlock = -1, kAfterBlock = -2;
-struct BlockUnit {
-  int leaf[kMaxModalities];  // per modality: a block of the span, or kBeforeBlock / kAfterBlock
-  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // footprint, pixels [x0, x1) x [y0, y1)
-};
-
-// One modality of a unit as the walk samples it.
-struct UnitModality {
-  int status = kBeforeBlock;  // a block, or kBefore / kAfter
-  const void* data = nullptr;
-  VoxelType type = VoxelType::UInt8;
-  Dims voxels, cells;   // the block's (its halo included)
-  glm::ivec3 lo{0}, hi{0};  // the block's cells, full grid
-  glm::ivec3 origin{0};     // the block's first voxel, full grid: a cell position in the block is the grid's less this
-  Dims grid;            // the full grid's voxels
-  const CellActivity* activity = nullptr;
-  const CellGrid* region = nullptr;               // the block's cells of the region; nullptr: none
-  const SampleRegion* sampleRegion = nullptr;     // the region in the full grid's index space
-  const Classifier* classifier = nullptr;
-  // nullptr: unshaded. A static modality's lights from the full grid's normals; a time-varying
-  // one's (litFromBlock) from the block's voxels, whose halo holds every voxel its gradients read.
-  const SampleShader* shader = nullptr;
-  bool litFromBlock = false;
-  bool empty = false;   // no voxel of the block is non-empty in the span: its samples are zero
-  bool dead = false;    // no cell of the block is active from the walk's frame on (with activity)
-  // At a span's first frame: bit per cell changing relevantly from the previous span's last frame
-  // (nullptr: none), and whether any cell of the block does.
-  const std::uint64_t* changed = nullptr;
-  bool changedAny = false;
-  double boxLo[3], boxHi[3];  // index-space region of the block's cells (open at the grid's faces)
-};
-
-// Whether no cell is active at some frame >= the activity's cursor (a TRL block's; a frame block
-// keeps this with its slice).
-inline bool noCellLive(const CellActivity& a) {
-  for (const std::uint64_t w : a.liveBits)
-    if (w) return false;
-  return true;
-}
-
-struct WalkState {
-  Rgba acc;
-  int k = 0;            // next sample to take
-  bool done = false;    // opaque, or past its last sample
-  int next = 0;         // span frame of the first relevant change of the samples composited
-  int samples = 0;
-  int stop = INT_MAX;   // the sample of early termination
-  int firstActive[kMaxModalities], lastActive[kMaxModalities];
-  bool activeSpans = true;  // walk: keeps firstActive and lastActive (SL3 refines with them; else unset)
-  bool changed = false;  // probe: a sample's cell changed at the span's first frame
-};
 
 // Where the ray's next sample stands in a unit, from sample k on: moved to the next sample that
 // some modality's range holds (kDone when there is none), then kOutside when it lies outside the
@@ -114,11 +62,24 @@ inline SampleAt locateSample(const UnitModality* u, int n, const SceneRay& ray, 
 
 // From sample k, whose present modalities' samples are all zero while each stays in its block:
 // the next sample where one of them may leave its block or a modality's range starts or ends.
-inline int leapTarget(const UnitModality* u, int n, const SceneRay& ray, const SampleRange* ranges, ModalityMask present, int k) {
+// With `exits` (per modality, INT_MIN: unknown), each present modality's block exit is kept there
+// for later calls on the same ray in the same unit: leapOutOf's bound from sample k still holds
+// from any sample before it (the samples in between lie in the block), so it is asked once.
+inline int leapTarget(const UnitModality* u, int n, const SceneRay& ray, const SampleRange* ranges, ModalityMask present,
+                      int k, int* exits = nullptr) {
   int to = INT_MAX;
   for (int m = 0; m < n; ++m) {
     const SampleRange& r = ranges[m];
-    if ((present >> m) & 1u) to = std::min(to, leapOutOf(ray.modality[m], u[m].boxLo, u[m].boxHi, k));
+    if ((present >> m) & 1u) {
+      int exit;
+      if (exits && k < exits[m]) {
+        exit = exits[m];
+      } else {
+        exit = leapOutOf(ray.modality[m], u[m].boxLo, u[m].boxHi, k);
+        if (exits) exits[m] = exit;
+      }
+      to = std::min(to, exit);
+    }
     if (r.empty()) continue;
     if (r.k0 > k) to = std::min(to, r.k0);
     if (r.k1 >= k) to = std::min(to, r.k1 + 1);
@@ -132,13 +93,20 @@ inline int leapTarget(const UnitModality* u, int n, const SceneRay& ray, const S
 // (st.done). With Predict (the TRL methods at span frame t), samples of cells inactive from t on
 // are exactly zero and are not taken, and st.next takes the minimum of the samples' next relevant
 // changes; otherwise (brute force) every sample inside its modality's region is taken. A region
-// is tested at the sample's position in the full grid's index space, as in core.
+// is tested at the sample's position in the full grid's index space, as in core. Runs of samples
+// inside the present blocks are taken a batch at a time (unit_run.h), with the same results.
+// Runs shorter than this are taken one by one (the kernel's batches would be mostly empty lanes).
+inline constexpr int kMinBatchedRun = 4;
+
 template <bool Predict>
 void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, const SampleRange* ranges,
           const RenderSettings& settings, int t, WalkState& st) {
   const float maxA = settings.maxOpacity;
   const Interpolation interp = settings.interpolation;
   const bool mip = settings.compositing == Compositing::Mip;  // no early termination
+  int oneByOne = -1;  // samples before it are taken one by one (their run is too short to batch)
+  int exits[kMaxModalities];  // leapTarget's, per modality
+  std::fill_n(exits, n, INT_MIN);
   for (;;) {
     ModalityMask present;
     CellPosition cp[kMaxModalities];
@@ -152,8 +120,20 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
     for (int m = 0; m < n && leap; ++m)
       if ((present >> m) & 1u) leap = u[m].empty || (Predict && u[m].dead);
     if (leap) {
-      st.k = leapTarget(u, n, ray, ranges, present, k);
+      st.k = leapTarget(u, n, ray, ranges, present, k, exits);
       continue;
+    }
+    // The samples up to where a present modality may leave its block (or a range starts or ends)
+    // form a run (unit_run.h): a batch at a time when it is long enough.
+    if (k >= oneByOne && runSamplable(u, n, present)) {
+      const int to = leapTarget(u, n, ray, ranges, present, k, exits);
+      if (to - k >= kMinBatchedRun && to <= INT_MAX - SampleBatch::kCapacity) {
+        const bool stop = Predict ? predictRun(u, n, fusion, ray, present, k, to, settings, t, st)
+                                  : plainRun(u, n, fusion, ray, present, k, to, settings, st);
+        if (stop) return;
+        continue;
+      }
+      oneByOne = to;
     }
     Rgba s[kMaxModalities];
     ModalityMask active = 0;

@@ -5,6 +5,7 @@
 #include <hwy/foreach_target.h>  // must come before highway.h
 #include <hwy/highway.h>
 
+#include <algorithm>
 #include <bit>
 #include <climits>
 #include <cstddef>
@@ -134,11 +135,34 @@ HWY_INLINE void locateCells(const Dims& d, VF x, VF y, VF z, Cells& c) {
   locateAxis(z, hn::Set(df, float(d.z - 1)), hn::Set(di, d.z > 1 ? d.z - 2 : 0), c.k, c.wz);
 }
 
+// Where the grid sampled lies: the whole grid located (in core), or, out of core, a block of a
+// grid of `located` voxels whose first voxel is voxel `origin` of it. A located cell (i, j, k) is
+// then the block's cell (i, j, k) - origin, clamped to the block's cells (those of in-block samples
+// stay as they are: the clamp only keeps the lanes past a batch's count inside the block).
+struct Placement {
+  Dims located;
+  glm::ivec3 origin{0};
+  glm::ivec3 maxCell{0};  // the block's last cell, max(n - 2, 0) per axis
+};
+
+inline glm::ivec3 blockMaxCell(const Dims& d) { return {std::max(d.x - 2, 0), std::max(d.y - 2, 0), std::max(d.z - 2, 0)}; }
+
+HWY_INLINE VI intoBlock(VI i, int origin, int maxCell) {
+  const DI di;
+  return hn::Min(hn::Max(hn::Sub(i, hn::Set(di, origin)), hn::Zero(di)), hn::Set(di, maxCell));
+}
+
 // sampleWith at index-space positions (x, y, z), their cells into c.
-HWY_INLINE VF interpolate(const Grid& g, const Dims& d, Interpolation interp, VF x, VF y, VF z, Cells& c) {
+template <bool InBlock>
+HWY_INLINE VF interpolate(const Grid& g, const Placement& at, Interpolation interp, VF x, VF y, VF z, Cells& c) {
   const DF df;
   const DI di;
-  locateCells(d, x, y, z, c);
+  locateCells(at.located, x, y, z, c);
+  if constexpr (InBlock) {
+    c.i = intoBlock(c.i, at.origin.x, at.maxCell.x);
+    c.j = intoBlock(c.j, at.origin.y, at.maxCell.y);
+    c.k = intoBlock(c.k, at.origin.z, at.maxCell.z);
+  }
   const VI &i = c.i, &j = c.j, &k = c.k;
   const VF &wx = c.wx, &wy = c.wy, &wz = c.wz;
   const VI base = hn::Add(hn::Mul(hn::Add(hn::Mul(k, hn::Set(di, g.ny)), j), hn::Set(di, g.nx)), i);
@@ -267,8 +291,10 @@ HWY_INLINE void classify(const Classifier::Table& t, VF f, VF& r, VF& g, VF& b, 
   a = hn::IfThenElseZero(pass, lerp(a0, a1, w));
 }
 
-void SampleBatchT(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
-                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
+template <bool InBlock>
+HWY_INLINE void sampleBatchAt(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d,
+                              const Placement& at, Interpolation interp, const Classifier::Table& classifier,
+                              const IndexRay& ray, SampleBatch& b) {
   const DF df;
   const DI di;
   const int lanes = int(hn::Lanes(df));
@@ -288,7 +314,7 @@ void SampleBatchT(const void* data, const std::uint32_t* quads, VoxelType type, 
     const VI k = b.run >= 0 ? hn::Add(hn::Set(di, b.run + s), lane) : hn::Load(di, b.k + s);
     const VF kf = hn::ConvertTo(df, k);  // IndexRay::position: of + float(k) * df
     Cells c;
-    const VF v = interpolate(g, d, interp, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)),
+    const VF v = interpolate<InBlock>(g, at, interp, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)),
                              hn::Add(oz, hn::Mul(kf, dz)), c);
     if (b.withCells) storeCells(c, b, s);
     VF r, gr, bl, a;
@@ -303,7 +329,19 @@ void SampleBatchT(const void* data, const std::uint32_t* quads, VoxelType type, 
   b.visible = visible;
 }
 
-void CellBatchT(const Dims& d, const std::uint64_t* bits, const IndexRay& ray, int k0, int count, CellBatch& b) {
+void SampleBatchT(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
+                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
+  sampleBatchAt<false>(data, quads, type, d, Placement{d}, interp, classifier, ray, b);
+}
+
+void SampleBlockBatchT(const void* data, VoxelType type, const Dims& d, const Dims& grid, const glm::ivec3& origin,
+                       Interpolation interp, const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
+  sampleBatchAt<true>(data, nullptr, type, d, Placement{grid, origin, blockMaxCell(d)}, interp, classifier, ray, b);
+}
+
+template <bool InBlock>
+HWY_INLINE void cellBatchAt(const Dims& d, const Placement& at, const std::uint64_t* bits, const IndexRay& ray, int k0,
+                            int count, CellBatch& b) {
   const DF df;
   const DI di;
   const DU du;
@@ -317,7 +355,12 @@ void CellBatchT(const Dims& d, const std::uint64_t* bits, const IndexRay& ray, i
   for (int s = 0; s < count; s += lanes) {
     const VF kf = hn::ConvertTo(df, hn::Add(hn::Set(di, k0 + s), lane));  // IndexRay::position: of + float(k) * df
     Cells c;
-    locateCells(d, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)), hn::Add(oz, hn::Mul(kf, dz)), c);
+    locateCells(at.located, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)), hn::Add(oz, hn::Mul(kf, dz)), c);
+    if constexpr (InBlock) {
+      c.i = intoBlock(c.i, at.origin.x, at.maxCell.x);
+      c.j = intoBlock(c.j, at.origin.y, at.maxCell.y);
+      c.k = intoBlock(c.k, at.origin.z, at.maxCell.z);
+    }
     const VI cell = hn::Add(hn::Mul(hn::Add(hn::Mul(c.k, hn::Set(di, cy)), c.j), hn::Set(di, cx)), c.i);
     const VU word = hn::GatherIndex(du, words, hn::ShiftRight<5>(cell));
     const VU bit = hn::And(word >> hn::BitCast(du, hn::And(cell, hn::Set(di, 31))), hn::Set(du, 1u));
@@ -326,6 +369,15 @@ void CellBatchT(const Dims& d, const std::uint64_t* bits, const IndexRay& ray, i
     b.set |= laneBits(du, hn::Ne(bit, hn::Zero(du))) << s;
   }
   if (count < CellBatch::kCapacity) b.set &= (std::uint32_t(1) << count) - 1;
+}
+
+void CellBatchT(const Dims& d, const std::uint64_t* bits, const IndexRay& ray, int k0, int count, CellBatch& b) {
+  cellBatchAt<false>(d, Placement{d}, bits, ray, k0, count, b);
+}
+
+void CellBlockBatchT(const Dims& d, const Dims& grid, const glm::ivec3& origin, const std::uint64_t* bits,
+                     const IndexRay& ray, int k0, int count, CellBatch& b) {
+  cellBatchAt<true>(d, Placement{grid, origin, blockMaxCell(d)}, bits, ray, k0, count, b);
 }
 
 const char* KernelTargetT() { return hwy::TargetName(HWY_TARGET); }
@@ -338,7 +390,9 @@ HWY_AFTER_NAMESPACE();
 namespace tvcast {
 
 HWY_EXPORT(SampleBatchT);
+HWY_EXPORT(SampleBlockBatchT);
 HWY_EXPORT(CellBatchT);
+HWY_EXPORT(CellBlockBatchT);
 HWY_EXPORT(KernelTargetT);
 
 static_assert(std::endian::native == std::endian::little, "the kernel reads pairs of voxels as little-endian words");
@@ -351,6 +405,11 @@ bool batchSamplable(const Dims& d) {
 void sampleBatch(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
   HWY_DYNAMIC_DISPATCH(SampleBatchT)(data, quads, type, d, interp, classifier, ray, b);
+}
+
+void sampleBlockBatch(const void* data, VoxelType type, const Dims& d, const Dims& grid, const glm::ivec3& origin,
+                      Interpolation interp, const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
+  HWY_DYNAMIC_DISPATCH(SampleBlockBatchT)(data, type, d, grid, origin, interp, classifier, ray, b);
 }
 
 void cellBatch(const Dims& voxels, const std::uint64_t* bits, const IndexRay& ray, int k0, int count, CellBatch& b) {
@@ -367,6 +426,11 @@ void cellBatch(const Dims& voxels, const std::uint64_t* bits, const IndexRay& ra
     b.cell[i] = cell <= std::size_t(INT_MAX) ? std::int32_t(cell) : -1;
     if ((bits[cell >> 6] >> (cell & 63)) & 1u) b.set |= std::uint32_t(1) << i;
   }
+}
+
+void cellBlockBatch(const Dims& d, const Dims& grid, const glm::ivec3& origin, const std::uint64_t* bits,
+                    const IndexRay& ray, int k0, int count, CellBatch& b) {
+  HWY_DYNAMIC_DISPATCH(CellBlockBatchT)(d, grid, origin, bits, ray, k0, count, b);
 }
 
 const char* sampleKernelTarget() { return HWY_DYNAMIC_DISPATCH(KernelTargetT)(); }

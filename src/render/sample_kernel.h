@@ -68,11 +68,27 @@ bool batchSamplable(const Dims& d);
 void sampleBatch(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b);
 
+// sampleBatch in a block of a larger grid (the out-of-core walks; no VoxelQuads words): a sample's
+// position is located in the grid of `grid` voxels, and its located cell (i, j, k) read as the
+// block's cell (i, j, k) - origin. The block holds voxels origin .. origin + d - 1 of the grid
+// (batchSamplable(d)), and every sample's located cell is one of the block's. Values, colours and
+// (block) cells are then those of sampleView on the block at locate()'s cell less origin, bit for
+// bit; a sample outside the block is read at the block's nearest cell (memory stays in bounds).
+void sampleBlockBatch(const void* data, VoxelType type, const Dims& d, const Dims& grid, const glm::ivec3& origin,
+                      Interpolation interp, const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b);
+
 // Samples k0 .. k0 + count - 1 (0 < count <= CellBatch::kCapacity, k0 >= 0) of `ray` in a grid of
 // `voxels`: b.position(i) = locate(voxels, ray.position(k0 + i)), b.cell[i] its linear cell (-1
 // beyond 2^31 - 1: cellIndex of the position then) and
 // bit i of b.set the bit of that cell in `bits` (a bit per cell, little-endian 64-bit words).
 void cellBatch(const Dims& voxels, const std::uint64_t* bits, const IndexRay& ray, int k0, int count, CellBatch& b);
+
+// cellBatch in a block of a larger grid, as sampleBlockBatch (batchSamplable(d), every sample's
+// located cell one of the block's, k0 <= INT_MAX - CellBatch::kCapacity): b.position(i) is
+// locate()'s cell less origin, b.cell[i] its linear cell in the block's cells and bit i of b.set
+// its bit in `bits` (a bit per cell of the block).
+void cellBlockBatch(const Dims& d, const Dims& grid, const glm::ivec3& origin, const std::uint64_t* bits,
+                    const IndexRay& ray, int k0, int count, CellBatch& b);
 
 // The SIMD target the kernel runs on ("AVX3", "AVX2", "SSE4", ...).
 const char* sampleKernelTarget();
