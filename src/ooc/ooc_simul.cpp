@@ -263,22 +263,26 @@ void OutOfCoreRenderer::emitSimulFrames(const Span& sp, int t0, int t1, const Si
                                         std::int64_t bytes0, const FrameSink& sink) {
   const int n = int(views_.size());
   const std::size_t pixels = std::size_t(camera_.width) * std::size_t(camera_.height);
+  // A pixel without samples in the span is transparent at every frame (finishRayWith of nothing
+  // composited): set once; the frames then visit the span's other pixels only.
   Image image(camera_.width, camera_.height);
+  std::vector<std::uint32_t> withSamples;
+  withSamples.reserve(rays.slots);
+  for (std::size_t p = 0; p < pixels; ++p)
+    if (rays.slot[p] >= 0) withSamples.push_back(std::uint32_t(p));
   const auto classifierOf = [&](int m) -> const Classifier& { return classifiers_[std::size_t(m)]; };
   for (int lt = t0; lt <= t1; ++lt) {
     FrameStats stats = spanStats;
     stats.frame = sp.first + lt;
     stats.samples = rays.samplesAt[std::size_t(lt)];
+    stats.raysMissed = std::int64_t(pixels - withSamples.size());
     beginCasts(pixels);
-    for (std::size_t p = 0; p < pixels; ++p) {
-      const bool samples = rays.slot[p] >= 0;
-      const std::size_t q = samples ? rays.at(lt, p) : 0;
-      image.pixels[p] = finishRayWith(n, fusion_, samples ? rays.acc[q] : Rgba{}, settings_.compositing, classifierOf);
-      if (samples && rays.cast[q]) {
+    for (const std::uint32_t p : withSamples) {
+      const std::size_t q = rays.at(lt, p);
+      image.pixels[p] = finishRayWith(n, fusion_, rays.acc[q], settings_.compositing, classifierOf);
+      if (rays.cast[q]) {
         ++stats.raysCast;
         markCast(p);
-      } else if (!samples) {
-        ++stats.raysMissed;
       } else {
         ++stats.raysUnchanged;
       }
