@@ -1,13 +1,68 @@
 #include "ooc/unit_walk.h"
 
 #include <algorithm>
+#include <bit>
+#include <climits>
 #include <limits>
 
 #include "core/parallel.h"
 
 namespace tvcast {
 
+namespace {
+
+// One present modality's sample in the probe: false when its cell changed at the span's start
+// (the probe then ends); else its next change and active span into st when its cell is live.
+bool probeSample(const UnitModality& um, int m, std::size_t cell, const IndexRay& ray, int k, WalkState& st) {
+  if (um.region && cutByRegion(um.region, um.sampleRegion, cell, ray.position(k))) return true;  // zero at every frame
+  if (um.changed && ((um.changed[cell >> 6] >> (cell & 63)) & 1u)) {
+    st.changed = st.done = true;
+    return false;
+  }
+  if (!um.activity->live(cell)) return true;
+  const CellActivity::State cs = um.activity->stateOf(cell);
+  st.next = std::min(st.next, um.activity->nextOf(cell, cs));
+  if (CellActivity::activeFrom(cs, 1)) {
+    if (st.firstActive[m] == INT_MAX) st.firstActive[m] = k;
+    st.lastActive[m] = k;
+  }
+  return true;
+}
+
+// Samples k0 .. k1 - 1 of a run (unit_run.h) probed as one by one, their cells located with their
+// live and changed bits by the kernel, kBatchSamples at a time; a sample with neither bit in any
+// modality is passed over (one by one it changes nothing). False when the probe ends.
+bool probeRun(const UnitModality* u, int n, const SceneRay& ray, ModalityMask taken, int k0, int k1, WalkState& st) {
+  CellBatch live[kMaxModalities], changed[kMaxModalities];
+  for (int k = k0; k < k1; k += kBatchSamples) {
+    const int count = std::min(kBatchSamples, k1 - k);
+    std::uint32_t any = 0;
+    for (int m = 0; m < n; ++m) {
+      if (!((taken >> m) & 1u)) continue;
+      const UnitModality& um = u[m];
+      cellBlockBatch(um.voxels, um.grid, um.origin, um.activity->liveBits.data(), ray.modality[m], k, count, live[m]);
+      changed[m].set = 0;
+      if (um.changed)
+        cellBlockBatch(um.voxels, um.grid, um.origin, um.changed, ray.modality[m], k, count, changed[m]);
+      any |= live[m].set | changed[m].set;
+    }
+    for (; any; any &= any - 1) {
+      const int i = std::countr_zero(any);
+      for (int m = 0; m < n; ++m)
+        if (((taken >> m) & 1u) && !probeSample(u[m], m, std::size_t(live[m].cell[i]), ray.modality[m], k + i, st))
+          return false;
+    }
+  }
+  st.k = k1;
+  return true;
+}
+
+}  // namespace
+
 void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange* ranges, WalkState& st) {
+  int oneByOne = -1;  // as in walk
+  int exits[kMaxModalities];
+  std::fill_n(exits, n, INT_MIN);
   for (;;) {
     ModalityMask present;
     CellPosition cp[kMaxModalities];
@@ -29,27 +84,21 @@ void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange*
       leap = leap && !um.changedAny && (um.empty || um.dead);
     }
     if (leap) {
-      st.k = leapTarget(u, n, ray, ranges, present, k);
+      st.k = leapTarget(u, n, ray, ranges, present, k, exits);
       continue;
     }
-    for (int m = 0; m < n; ++m) {
-      if (!((present >> m) & 1u)) continue;
-      const UnitModality& um = u[m];
-      if (um.empty) continue;
-      const std::size_t cell = cellIndex(um.cells, cp[m]);
-      if (um.region && cutByRegion(um.region, um.sampleRegion, cell, ray.modality[m].position(k))) continue;  // zero at every frame
-      if (um.changed && ((um.changed[cell >> 6] >> (cell & 63)) & 1u)) {
-        st.changed = st.done = true;
-        return;
+    // A run up to the probe's last sample (st.stop) a batch at a time, as walk's.
+    if (k >= oneByOne && runSamplable(u, n, present)) {
+      const int to = std::min(leapTarget(u, n, ray, ranges, present, k, exits), st.stop == INT_MAX ? INT_MAX : st.stop + 1);
+      if (to - k >= kMinBatchedRun && to <= INT_MAX - SampleBatch::kCapacity) {
+        if (!probeRun(u, n, ray, takenModalities(u, n, present), k, to, st)) return;
+        continue;
       }
-      if (!um.activity->live(cell)) continue;
-      const CellActivity::State cs = um.activity->stateOf(cell);
-      st.next = std::min(st.next, um.activity->nextOf(cell, cs));
-      if (CellActivity::activeFrom(cs, 1)) {
-        if (st.firstActive[m] == INT_MAX) st.firstActive[m] = k;
-        st.lastActive[m] = k;
-      }
+      oneByOne = to;
     }
+    for (int m = 0; m < n; ++m)
+      if (((present >> m) & 1u) && !u[m].empty && !probeSample(u[m], m, cellIndex(u[m].cells, cp[m]), ray.modality[m], k, st))
+        return;
     st.k = k + 1;
   }
 }
