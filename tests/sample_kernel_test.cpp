@@ -234,7 +234,8 @@ TEST(SampleKernel, BlockBatchesGiveTheScalarSamplesOfTheBlockOnEveryTarget) {
             const float value = sampleView(VolumeView{block.data(), g.type, d}, cp, interp);
             const Rgba s = c.classify(value);
             ASSERT_TRUE(sameBits(b.value[i], value)) << target << " scene " << scene << " sample " << i;
-            ASSERT_TRUE(sameBits(b.r[i], s.r) && sameBits(b.g[i], s.g) && sameBits(b.b[i], s.b) && sameBits(b.a[i], s.a))
+            ASSERT_TRUE(sameBits(b.r[i], s.r) && sameBits(b.g[i], s.g) && sameBits(b.b[i], s.b) &&
+                        sameBits(b.a[i], s.a))
                 << target << " scene " << scene << " sample " << i;
             ASSERT_EQ(bool((b.visible >> i) & 1u), s.a > 0.0f) << target << " scene " << scene;
             if (b.withCells)

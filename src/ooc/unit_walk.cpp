@@ -88,17 +88,15 @@ void probe(const UnitModality* u, int n, const SceneRay& ray, const SampleRange*
       continue;
     }
     // A run up to the probe's last sample (st.stop) a batch at a time, as walk's.
-    if (k >= oneByOne && runSamplable(u, n, present)) {
-      const int to = std::min(leapTarget(u, n, ray, ranges, present, k, exits), st.stop == INT_MAX ? INT_MAX : st.stop + 1);
-      if (to - k >= kMinBatchedRun && to <= INT_MAX - SampleBatch::kCapacity) {
-        if (!probeRun(u, n, ray, takenModalities(u, n, present), k, to, st)) return;
-        continue;
-      }
-      oneByOne = to;
+    const int last = st.stop == INT_MAX ? INT_MAX : st.stop + 1;  // past the last sample probed
+    if (const int to = batchedRunEnd(u, n, ray, ranges, present, k, last, exits, oneByOne); to >= 0) {
+      if (!probeRun(u, n, ray, takenModalities(u, n, present), k, to, st)) return;
+      continue;
     }
-    for (int m = 0; m < n; ++m)
-      if (((present >> m) & 1u) && !u[m].empty && !probeSample(u[m], m, cellIndex(u[m].cells, cp[m]), ray.modality[m], k, st))
-        return;
+    for (int m = 0; m < n; ++m) {
+      if (!((present >> m) & 1u) || u[m].empty) continue;
+      if (!probeSample(u[m], m, cellIndex(u[m].cells, cp[m]), ray.modality[m], k, st)) return;
+    }
     st.k = k + 1;
   }
 }

@@ -65,8 +65,8 @@ inline SampleAt locateSample(const UnitModality* u, int n, const SceneRay& ray, 
 // With `exits` (per modality, INT_MIN: unknown), each present modality's block exit is kept there
 // for later calls on the same ray in the same unit: leapOutOf's bound from sample k still holds
 // from any sample before it (the samples in between lie in the block), so it is asked once.
-inline int leapTarget(const UnitModality* u, int n, const SceneRay& ray, const SampleRange* ranges, ModalityMask present,
-                      int k, int* exits = nullptr) {
+inline int leapTarget(const UnitModality* u, int n, const SceneRay& ray, const SampleRange* ranges,
+                      ModalityMask present, int k, int* exits = nullptr) {
   int to = INT_MAX;
   for (int m = 0; m < n; ++m) {
     const SampleRange& r = ranges[m];
@@ -98,6 +98,19 @@ inline int leapTarget(const UnitModality* u, int n, const SceneRay& ray, const S
 // Runs shorter than this are taken one by one (the kernel's batches would be mostly empty lanes).
 inline constexpr int kMinBatchedRun = 4;
 
+// Where the run from sample k ends (unit_run.h: the samples up to where a present modality may
+// leave its block or a range starts or ends, and before `last`) when it is long enough to take a
+// batch at a time; else -1, and the samples before its end are taken one by one (oneByOne, kept by
+// the caller across samples).
+inline int batchedRunEnd(const UnitModality* u, int n, const SceneRay& ray, const SampleRange* ranges,
+                         ModalityMask present, int k, int last, int* exits, int& oneByOne) {
+  if (k < oneByOne || !runSamplable(u, n, present)) return -1;
+  const int to = std::min(leapTarget(u, n, ray, ranges, present, k, exits), last);
+  if (to - k >= kMinBatchedRun && to <= INT_MAX - SampleBatch::kCapacity) return to;
+  oneByOne = to;
+  return -1;
+}
+
 template <bool Predict>
 void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, const SampleRange* ranges,
           const RenderSettings& settings, int t, WalkState& st) {
@@ -123,17 +136,11 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
       st.k = leapTarget(u, n, ray, ranges, present, k, exits);
       continue;
     }
-    // The samples up to where a present modality may leave its block (or a range starts or ends)
-    // form a run (unit_run.h): a batch at a time when it is long enough.
-    if (k >= oneByOne && runSamplable(u, n, present)) {
-      const int to = leapTarget(u, n, ray, ranges, present, k, exits);
-      if (to - k >= kMinBatchedRun && to <= INT_MAX - SampleBatch::kCapacity) {
-        const bool stop = Predict ? predictRun(u, n, fusion, ray, present, k, to, settings, t, st)
-                                  : plainRun(u, n, fusion, ray, present, k, to, settings, st);
-        if (stop) return;
-        continue;
-      }
-      oneByOne = to;
+    if (const int to = batchedRunEnd(u, n, ray, ranges, present, k, INT_MAX, exits, oneByOne); to >= 0) {
+      const bool stop = Predict ? predictRun(u, n, fusion, ray, present, k, to, settings, t, st)
+                                : plainRun(u, n, fusion, ray, present, k, to, settings, st);
+      if (stop) return;
+      continue;
     }
     Rgba s[kMaxModalities];
     ModalityMask active = 0;
@@ -160,18 +167,8 @@ void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, 
           continue;
       }
       const float v = sampleView(VolumeView{um.data, um.type, um.voxels}, cp[m], interp);
-      if (mip) {
-        mipTakeClassified(st.acc, m, v, *um.classifier);
-      } else if (um.litFromBlock || !um.shader) {
-        s[m] = litSample(*um.classifier, um.shader, v, um.data, um.type, um.voxels, cp[m], interp);
-      } else {
-        // A static modality is lit from the full grid's normals, at the cell's place in the grid.
-        CellPosition g = cp[m];
-        g.i += um.origin.x;
-        g.j += um.origin.y;
-        g.k += um.origin.z;
-        s[m] = litSample(*um.classifier, um.shader, v, nullptr, um.type, um.grid, g, interp);
-      }
+      if (mip) mipTakeClassified(st.acc, m, v, *um.classifier);
+      else s[m] = litUnitSample(um, um.classifier->classify(v), cp[m], interp);
       active |= ModalityMask(1u << m);
       ++st.samples;
     }

@@ -145,7 +145,9 @@ struct Placement {
   glm::ivec3 maxCell{0};  // the block's last cell, max(n - 2, 0) per axis
 };
 
-inline glm::ivec3 blockMaxCell(const Dims& d) { return {std::max(d.x - 2, 0), std::max(d.y - 2, 0), std::max(d.z - 2, 0)}; }
+inline glm::ivec3 blockMaxCell(const Dims& d) {
+  return {std::max(d.x - 2, 0), std::max(d.y - 2, 0), std::max(d.z - 2, 0)};
+}
 
 HWY_INLINE VI intoBlock(VI i, int origin, int maxCell) {
   const DI di;
@@ -355,7 +357,8 @@ HWY_INLINE void cellBatchAt(const Dims& d, const Placement& at, const std::uint6
   for (int s = 0; s < count; s += lanes) {
     const VF kf = hn::ConvertTo(df, hn::Add(hn::Set(di, k0 + s), lane));  // IndexRay::position: of + float(k) * df
     Cells c;
-    locateCells(at.located, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)), hn::Add(oz, hn::Mul(kf, dz)), c);
+    locateCells(at.located, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)), hn::Add(oz, hn::Mul(kf, dz)),
+                c);
     if constexpr (InBlock) {
       c.i = intoBlock(c.i, at.origin.x, at.maxCell.x);
       c.j = intoBlock(c.j, at.origin.y, at.maxCell.y);
