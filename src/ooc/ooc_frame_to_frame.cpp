@@ -89,12 +89,14 @@ void OutOfCoreRenderer::probeSpanStart(const Span& sp, FrameRays& rays) {
   const int n = int(mods.size()), w = camera_.width;
   const std::size_t pixels = std::size_t(w) * std::size_t(camera_.height);
   rays.probing.assign(pixels, 0);
-  rays.probes.assign(pixels, WalkState{});
+  // A probe is read only where rays.probing is set: only those are written (72 bytes a pixel).
+  rays.probes.resize(pixels);
   for (std::size_t p = 0; p < pixels; ++p) {
     const SampleRange* rp = rays.ranges.data() + p * std::size_t(n);
     if (noSamples(rp, n)) continue;
     rays.probing[p] = 1;
     WalkState& st = rays.probes[p];
+    st = WalkState{};
     startWalk(st, rp, n, sp.frames);
     st.stop = rays.state[p].stop;
   }
