@@ -87,14 +87,6 @@ inline int leapTarget(const UnitModality* u, int n, const SceneRay& ray, const S
   return to;
 }
 
-// Continues a ray over its samples in the unit, from st.k, onto st.acc (compositing.h; under MIP
-// the modalities' maxima, which finishRayWith turns into the pixel). Stops at the first sample
-// outside the unit (st.k is then that sample), at early termination or past the ray's last sample
-// (st.done). With Predict (the TRL methods at span frame t), samples of cells inactive from t on
-// are exactly zero and are not taken, and st.next takes the minimum of the samples' next relevant
-// changes; otherwise (brute force) every sample inside its modality's region is taken. A region
-// is tested at the sample's position in the full grid's index space, as in core. Runs of samples
-// inside the present blocks are taken a batch at a time (unit_run.h), with the same results.
 // Runs shorter than this are taken one by one (the kernel's batches would be mostly empty lanes).
 inline constexpr int kMinBatchedRun = 4;
 
@@ -111,6 +103,14 @@ inline int batchedRunEnd(const UnitModality* u, int n, const SceneRay& ray, cons
   return -1;
 }
 
+// Continues a ray over its samples in the unit, from st.k, onto st.acc (compositing.h; under MIP
+// the modalities' maxima, which finishRayWith turns into the pixel). Stops at the first sample
+// outside the unit (st.k is then that sample), at early termination or past the ray's last sample
+// (st.done). With Predict (the TRL methods at span frame t), samples of cells inactive from t on
+// are exactly zero and are not taken, and st.next takes the minimum of the samples' next relevant
+// changes; otherwise (brute force) every sample inside its modality's region is taken. A region
+// is tested at the sample's position in the full grid's index space, as in core. Runs of samples
+// inside the present blocks are taken a batch at a time (unit_run.h), with the same results.
 template <bool Predict>
 void walk(const UnitModality* u, int n, FusionMode fusion, const SceneRay& ray, const SampleRange* ranges,
           const RenderSettings& settings, int t, WalkState& st) {
