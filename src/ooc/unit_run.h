@@ -130,6 +130,21 @@ struct RunVisit {
   int slot[kMaxModalities];
 };
 
+// Samples k .. k + count - 1 (count <= CellBatch::kCapacity) of the modalities `taken`: their
+// block cells located and their live bits read by the kernel (cellBlockBatch) into cells[m];
+// returns the samples live in some modality (bit i: sample k + i).
+inline std::uint32_t liveCellBatches(const UnitModality* u, int n, const SceneRay& ray, ModalityMask taken, int k,
+                                     int count, CellBatch* cells) {
+  std::uint32_t live = 0;
+  for (int m = 0; m < n; ++m) {
+    if (!((taken >> m) & 1u)) continue;
+    const UnitModality& um = u[m];
+    cellBlockBatch(um.voxels, um.grid, um.origin, um.activity->liveBits.data(), ray.modality[m], k, count, cells[m]);
+    live |= cells[m].set;
+  }
+  return live;
+}
+
 // Visits samples k.. of a predicting run (before k1), kBatchSamples at a time, until more than
 // kBatchSamples of them have a live cell (walk<true>'s tests at span frame t: live, in the region,
 // the cell's state); their numbers into the batches. The cells are located and their live bits
@@ -143,14 +158,8 @@ inline int visitRun(const UnitModality* u, int n, const SceneRay& ray, ModalityM
   CellBatch cells[kMaxModalities];
   while (k < k1 && count <= SampleBatch::kCapacity - kBatchSamples) {
     const int chunk = std::min(kBatchSamples, k1 - k);
-    std::uint32_t live = 0;
-    for (int m = 0; m < n; ++m) {
-      if (!((taken >> m) & 1u)) continue;
-      const UnitModality& um = u[m];
-      cellBlockBatch(um.voxels, um.grid, um.origin, um.activity->liveBits.data(), ray.modality[m], k, chunk, cells[m]);
-      live |= cells[m].set;  // the others are zero from t on
-    }
-    for (; live; live &= live - 1) {
+    // The samples live in no modality are zero from t on.
+    for (std::uint32_t live = liveCellBatches(u, n, ray, taken, k, chunk, cells); live; live &= live - 1) {
       const int i = std::countr_zero(live);
       RunVisit& v = visits[count];
       v.taken = v.later = 0;

@@ -30,26 +30,26 @@ bool probeSample(const UnitModality& um, int m, std::size_t cell, const IndexRay
 }
 
 // Samples k0 .. k1 - 1 of a run (unit_run.h) probed as one by one, their cells located with their
-// live and changed bits by the kernel, kBatchSamples at a time; a sample with neither bit in any
-// modality is passed over (one by one it changes nothing). False when the probe ends.
+// live bits by the kernel, kBatchSamples at a time, and their bits of change read at those cells;
+// a sample with neither bit in any modality is passed over (one by one it changes nothing). False
+// when the probe ends.
 bool probeRun(const UnitModality* u, int n, const SceneRay& ray, ModalityMask taken, int k0, int k1, WalkState& st) {
-  CellBatch live[kMaxModalities], changed[kMaxModalities];
+  CellBatch cells[kMaxModalities];
   for (int k = k0; k < k1; k += kBatchSamples) {
     const int count = std::min(kBatchSamples, k1 - k);
-    std::uint32_t any = 0;
+    std::uint32_t any = liveCellBatches(u, n, ray, taken, k, count, cells);
     for (int m = 0; m < n; ++m) {
-      if (!((taken >> m) & 1u)) continue;
-      const UnitModality& um = u[m];
-      cellBlockBatch(um.voxels, um.grid, um.origin, um.activity->liveBits.data(), ray.modality[m], k, count, live[m]);
-      changed[m].set = 0;
-      if (um.changed)
-        cellBlockBatch(um.voxels, um.grid, um.origin, um.changed, ray.modality[m], k, count, changed[m]);
-      any |= live[m].set | changed[m].set;
+      const std::uint64_t* changed = u[m].changed;
+      if (!((taken >> m) & 1u) || !changed) continue;
+      for (int i = 0; i < count; ++i) {
+        const std::uint32_t c = std::uint32_t(cells[m].cell[i]);
+        any |= std::uint32_t((changed[c >> 6] >> (c & 63)) & 1u) << i;
+      }
     }
     for (; any; any &= any - 1) {
       const int i = std::countr_zero(any);
       for (int m = 0; m < n; ++m)
-        if (((taken >> m) & 1u) && !probeSample(u[m], m, std::size_t(live[m].cell[i]), ray.modality[m], k + i, st))
+        if (((taken >> m) & 1u) && !probeSample(u[m], m, std::size_t(cells[m].cell[i]), ray.modality[m], k + i, st))
           return false;
     }
   }
