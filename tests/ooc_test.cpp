@@ -9,6 +9,7 @@
 #include <functional>
 #include <random>
 
+#include "ooc/block_cache.h"
 #include "ooc/block_store.h"
 #include "ooc/bon_octree.h"
 #include "ooc/frame_block.h"
@@ -329,6 +330,63 @@ TEST(OutOfCore, FrameToFrameReadsOnlyEachFramesSlices) {
       }
   EXPECT_GT(read, 0);
   EXPECT_LE(read, files);
+}
+
+// The block's state at its frame: voxel values, cursor, live bits and the cells' states.
+void expectSameFrameBlock(const FrameBlock& a, const FrameBlock& b, const std::string& what) {
+  ASSERT_EQ(a.frame(), b.frame()) << what;
+  ASSERT_TRUE(a.dims() == b.dims()) << what;
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.dims().count() * bytesPerVoxel(a.type())), 0) << what;
+  EXPECT_TRUE(a.activity().liveBits == b.activity().liveBits) << what;
+  ASSERT_EQ(a.activity().state.size(), b.activity().state.size()) << what;
+  for (std::size_t i = 0; i < a.activity().state.size(); ++i) {
+    EXPECT_EQ(a.activity().state[i].next, b.activity().state[i].next) << what << ", state " << i;
+    EXPECT_EQ(a.activity().state[i].lastActive, b.activity().state[i].lastActive) << what << ", state " << i;
+  }
+}
+
+TEST(BlockCache, PreparedFramesAreTheBlocksGetFrameReads) {
+  const Sequence seq = makeFireball(24, 16);
+  const OocScene s = singleModalityScene(seq, 8, 12000, 80, 40, 0.7);
+  StoreDir dir;
+  auto store = std::make_shared<const BlockStore>(BlockStore::build(dir.path, s.inputs, s.options, "f"));
+  const SpanInfo& span = store->modalities()[0].spans[0];
+  std::vector<BlockCache::FrameRef> refs;
+  std::int64_t slices3 = 0, bases = 0;
+  for (int b = 0; b < int(span.blocks.size()); ++b)
+    if (span.blocks[std::size_t(b)].nonEmpty) {
+      refs.push_back({0, 0, b});
+      bases += std::int64_t(span.blocks[std::size_t(b)].base->bytes);
+      slices3 += std::int64_t(span.blocks[std::size_t(b)].slices[3].bytes);
+    }
+  ASSERT_GE(refs.size(), 4u);
+  BlockCache cache(store, std::size_t(1) << 30, 2);
+  // Not resident: each block's base and slice are read, once, and getFrame reads nothing more.
+  cache.prepareFrames(refs, 3);
+  EXPECT_EQ(cache.reads(), 2 * std::int64_t(refs.size()));
+  EXPECT_EQ(cache.bytesRead(), bases + slices3);
+  for (const int t : {3, 5, 2}) {
+    if (t != 3) cache.prepareFrames(refs, t);  // resident: moved by their slices
+    const std::int64_t reads = cache.reads();
+    for (const auto& r : refs) {
+      BlockCache fresh(store, std::size_t(1) << 30, 1);
+      expectSameFrameBlock(*cache.getFrame(0, 0, r.block, t), *fresh.getFrame(0, 0, r.block, t),
+                           "block " + std::to_string(r.block) + " at frame " + std::to_string(t));
+    }
+    EXPECT_EQ(cache.reads(), reads) << "frame " << t;
+  }
+  // Blocks read only when they fit half the budget together (getFrame's estimate: twice the raw
+  // base and its file); else they are left to getFrame.
+  std::size_t estimate = 0;
+  for (const auto& r : refs) {
+    const StoredFile& base = *span.blocks[std::size_t(r.block)].base;
+    estimate += std::size_t(base.rawBytes * 2 + base.bytes);
+  }
+  BlockCache small(store, estimate, 2), ample(store, 2 * estimate, 2);
+  small.prepareFrames(refs, 3);
+  ample.prepareFrames(refs, 3);
+  EXPECT_EQ(small.reads(), 0);
+  EXPECT_EQ(ample.reads(), 2 * std::int64_t(refs.size()));
 }
 
 TEST(OutOfCore, FrameFilesAreExactForAnyOpacity) {

@@ -47,6 +47,10 @@ std::shared_ptr<ResidentBlock> BlockCache::get(int modality, int span, int block
   return rb;
 }
 
+const BlockInfo& BlockCache::infoOf(int modality, int span, int block) const {
+  return store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
+}
+
 std::shared_ptr<FrameBlock> BlockCache::getFrame(int modality, int span, int block, int t) {
   const Key key{modality, span, block, 0, 2};
   const BlockInfo& info = store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
@@ -68,6 +72,50 @@ std::shared_ptr<FrameBlock> BlockCache::getFrame(int modality, int span, int blo
     bytesRead_ += std::int64_t(info.slices[std::size_t(t)].bytes);
   }
   return fb;
+}
+
+void BlockCache::prepareFrames(const std::vector<FrameRef>& blocks, int t) {
+  struct Item {
+    FrameRef ref;
+    std::shared_ptr<FrameBlock> block;  // resident (pinned meanwhile), or read below
+  };
+  std::vector<Item> moving, missing;
+  std::size_t bytes = 0, missingBytes = 0;
+  for (const FrameRef& r : blocks) {
+    if (auto it = entries_.find(Key{r.modality, r.span, r.block, 0, 2}); it != entries_.end()) {
+      lru_.splice(lru_.begin(), lru_, it->second.lru);
+      bytes += it->second.bytes;
+      if (it->second.frame->frame() != t) moving.push_back({r, it->second.frame});
+      continue;
+    }
+    missing.push_back({r, nullptr});
+    const BlockInfo& info = infoOf(r.modality, r.span, r.block);
+    missingBytes += std::size_t(info.base->rawBytes * 2 + info.base->bytes);  // getFrame's estimate
+  }
+  if (bytes + missingBytes > budget_ / 2) missing.clear();
+  else evictFor(missingBytes);
+  // Each item is a block of its own: its slice (and base) are read and applied independently.
+  const int moved = int(moving.size());
+  forEachIndex(moved + int(missing.size()), threads_, [&](int i) {
+    Item& item = i < moved ? moving[std::size_t(i)] : missing[std::size_t(i - moved)];
+    const FrameRef& r = item.ref;
+    if (!item.block) item.block = store_->readBase(r.modality, r.span, r.block);
+    store_->readSlice(r.modality, r.span, r.block, t, *item.block);
+  });
+  const auto count = [&](const StoredFile& f) {
+    ++reads_;
+    bytesRead_ += std::int64_t(f.bytes);
+  };
+  for (const Item& item : moving)
+    count(infoOf(item.ref.modality, item.ref.span, item.ref.block).slices[std::size_t(t)]);
+  for (Item& item : missing) {
+    const FrameRef& r = item.ref;
+    const BlockInfo& info = infoOf(r.modality, r.span, r.block);
+    count(*info.base);
+    count(info.slices[std::size_t(t)]);
+    const std::size_t b = item.block->bytes();
+    insert(Key{r.modality, r.span, r.block, 0, 2}, Entry{nullptr, std::move(item.block), b, {}});
+  }
 }
 
 std::shared_ptr<FrameBlock> BlockCache::getFrameCopy(int modality, int span, int block, int t) {

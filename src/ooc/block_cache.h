@@ -44,6 +44,15 @@ class BlockCache {
   // resident, then its slice of frame t unless it is at t already.
   std::shared_ptr<FrameBlock> getFrame(int modality, int span, int block, int t);
 
+  // Moves the listed frame blocks (modality, span, block: each once) to span frame t on the
+  // cache's threads, so that getFrame finds them there: each resident one by its slice, and each
+  // other one read (base and slice) and kept when the listed blocks fit half the budget together
+  // (else those are left to getFrame, one by one).
+  struct FrameRef {
+    int modality, span, block;
+  };
+  void prepareFrames(const std::vector<FrameRef>& blocks, int t);
+
   // The block at span frame t as a copy of its own, for a block that several units share (Simul
   // renders every frame of a span through one unit before the next): one copy per frame, each
   // made from a resident state of the block (any slice applies to any state) or its base, while
@@ -70,6 +79,7 @@ class BlockCache {
 
  private:
   void evictFor(std::size_t bytes);
+  const BlockInfo& infoOf(int modality, int span, int block) const;
   // modality, span, block, frames (a frame copy: its frame + 1), kind (0: TRL only, 1: with
   // activity, 2: frame block, 3: frame copy)
   using Key = std::tuple<int, int, int, int, int>;

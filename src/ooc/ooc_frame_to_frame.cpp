@@ -101,6 +101,7 @@ void OutOfCoreRenderer::probeSpanStart(const Span& sp, FrameRays& rays) {
     st.stop = rays.state[p].stop;
   }
   FrameStats unused;
+  prepareUnits(sp, 0, [&](const Unit& u) { return anyPixelOf(u, w, [&](std::size_t p) { return rays.probing[p] != 0; }); });
   for (const Unit& u : sp.units) {
     if (!unitHasWork(u, w, [&](std::size_t p) { return rays.probing[p] != 0; },
                      [&](std::size_t p) { return !rays.probes[p].done; }, unused))
@@ -168,6 +169,7 @@ void OutOfCoreRenderer::walkDueRays(const Span& sp, int lt, FrameRays& rays, Fra
   const auto& mods = store_->modalities();
   const int n = int(mods.size()), w = camera_.width;
   const bool bf = settings_.method == Method::BfSl1;
+  prepareUnits(sp, lt, [&](const Unit& u) { return anyPixelOf(u, w, [&](std::size_t p) { return rays.due[p] != 0; }); });
   for (const Unit& u : sp.units) {
     if (!unitHasWork(u, w, [&](std::size_t p) { return rays.due[p] != 0; },
                      [&](std::size_t p) { return !rays.state[p].done; }, stats))

@@ -155,6 +155,25 @@ std::size_t OutOfCoreRenderer::setUpShading(std::size_t m, const TransferFunctio
   return (gradients->normal.size() + gradients->magnitude.size()) * 2 + (std::size_t(1) << 19);
 }
 
+void OutOfCoreRenderer::prepareUnits(const Span& sp, int lt, const std::function<bool(const Unit&)>& wanted) {
+  const auto& mods = store_->modalities();
+  const int n = int(mods.size());
+  std::vector<BlockCache::FrameRef> refs;
+  std::vector<std::vector<std::uint8_t>> listed(static_cast<std::size_t>(n));  // per modality and block
+  for (int m = 0; m < n; ++m)
+    if (fromSlices_[m]) listed[std::size_t(m)].assign(mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks.size(), 0);
+  for (const Unit& u : sp.units) {
+    if (!wanted(u)) continue;
+    for (int m = 0; m < n; ++m) {
+      if (!fromSlices_[m] || u.leaf[m] < 0 || listed[std::size_t(m)][std::size_t(u.leaf[m])]) continue;
+      listed[std::size_t(m)][std::size_t(u.leaf[m])] = 1;
+      const BlockInfo& b = mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
+      if (b.nonEmpty) refs.push_back({m, sp.modalitySpan[m], u.leaf[m]});
+    }
+  }
+  cache_.prepareFrames(refs, lt);
+}
+
 int OutOfCoreRenderer::spanOf(int frame) const {
   for (std::size_t s = 0; s < spans_.size(); ++s)
     if (frame >= spans_[s].first && frame < spans_[s].first + spans_[s].frames) return int(s);

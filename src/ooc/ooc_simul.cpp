@@ -74,6 +74,9 @@ void OutOfCoreRenderer::renderSimul(int first, int last, const FrameSink& sink) 
     rays.done.assign(rays.slots * std::size_t(L), 0);
     rays.cast.assign(rays.slots * std::size_t(L), 0);
     std::vector<std::vector<int>> unitsLeft = uses;  // per modality and block: units still to render
+    prepareUnits(sp, t0, [&](const Unit& u) {
+      return anyPixelOf(u, camera_.width, [&](std::size_t p) { return !rays.finished[p]; });
+    });
     for (const Unit& u : sp.units) simulUnit(u, sp, t0, t1, uses, unitsLeft, rays, spanStats);
     const double spanSeconds = secondsSince(start);
     spanStats.blockCopies = cache_.copies() - copies0;

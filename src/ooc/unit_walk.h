@@ -218,6 +218,15 @@ void holdFrame(UnitBlocks& ub, int m, std::shared_ptr<FrameBlock> fb);
 void seekUnit(BlockCache& cache, UnitBlocks& ub, const BlockUnit& u, int n, const int* modalitySpan, int t,
               const bool* copies = nullptr);
 
+// Whether some pixel p of the unit's footprint has `pixel(p)`.
+template <class Pixel>
+bool anyPixelOf(const BlockUnit& u, int width, const Pixel& pixel) {
+  for (int y = u.y0; y < u.y1; ++y)
+    for (int x = u.x0; x < u.x1; ++x)
+      if (pixel(std::size_t(y) * std::size_t(width) + std::size_t(x))) return true;
+  return false;
+}
+
 // Whether a unit has work: a ray of its footprint that `pending(p)` (due, or not past its last
 // sample) and `live(p)` (not opaque yet). Counts the skip in `stats` when it has none.
 template <class Pending, class Live>
