@@ -5,6 +5,7 @@
 #include <climits>
 #include <stdexcept>
 
+#include "core/large_allocator.h"
 #include "core/seconds_since.h"
 #include "ooc/ooc_renderer.h"
 
@@ -16,12 +17,13 @@ namespace tvcast {
 struct OutOfCoreRenderer::FrameRays {
   FrameRays(std::size_t pixels, int modalities)
       : ranges(pixels * std::size_t(modalities)), next(pixels, INT_MAX), state(pixels), due(pixels, 0) {}
-  std::vector<SampleRange> ranges;  // pixel p, modality m at p * modalities + m
+  // The arrays of tens of MB on huge pages (LargeVector): a span's first frame touches them all.
+  LargeVector<SampleRange> ranges;  // pixel p, modality m at p * modalities + m
   std::vector<int> next;
-  std::vector<WalkState> state;
+  LargeVector<WalkState> state;
   std::vector<std::uint8_t> due;
   std::vector<std::uint8_t> probing;
-  std::vector<WalkState> probes;
+  LargeVector<WalkState> probes;
   int lastRendered = INT_MIN;
   bool canProbe = false;  // rays are probed across a span boundary
 };

@@ -259,7 +259,7 @@ void OutOfCoreRenderer::setRay(int x, int y, SceneRay& r) const {
   for (std::size_t m = 0; m < views_.size(); ++m) r.modality[m] = views_[m].ray(x, y, scale);
 }
 
-void OutOfCoreRenderer::sl1Ranges(const Span& sp, std::vector<SampleRange>& ranges,
+void OutOfCoreRenderer::sl1Ranges(const Span& sp, LargeVector<SampleRange>& ranges,
                                   const std::function<void(std::size_t, const SampleRange*)>& fn) {
   const int w = camera_.width, n = int(views_.size());
   forEachTile(w, camera_.height, settings_.tileSize, settings_.threads, [&](int x0, int y0, int x1, int y1) {

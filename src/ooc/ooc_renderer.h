@@ -8,6 +8,7 @@
 #include "classify/classifier.h"
 #include "core/camera.h"
 #include "core/image.h"
+#include "core/large_allocator.h"
 #include "ooc/block_cache.h"
 #include "ooc/block_store.h"
 #include "ooc/unit_walk.h"
@@ -84,7 +85,7 @@ class OutOfCoreRenderer : public Renderer {
   // one SceneRay for its pixels.
   void setRay(int x, int y, SceneRay& r) const;
   // Per pixel, its SL1 ranges in span `sp` (ranges[p * modalities + m]); fn(p, ranges) after each.
-  void sl1Ranges(const Span& sp, std::vector<SampleRange>& ranges, const std::function<void(std::size_t, const SampleRange*)>& fn);
+  void sl1Ranges(const Span& sp, LargeVector<SampleRange>& ranges, const std::function<void(std::size_t, const SampleRange*)>& fn);
 
   // The frame blocks (of the modalities read from frame files) of the span's units that
   // `wanted(u)`, moved to span frame lt together (BlockCache::prepareFrames): the units' loads

@@ -25,7 +25,7 @@ struct OutOfCoreRenderer::SimulRays {
     done.reserve(pixels * std::size_t(longestSpan));
     cast.reserve(pixels * std::size_t(longestSpan));
   }
-  std::vector<SampleRange> ranges;            // pixel p, modality m at p * modalities + m: SL1
+  LargeVector<SampleRange> ranges;            // pixel p, modality m at p * modalities + m: SL1
   std::vector<int> kAt, kOut;                 // the ray's next sample before / after the unit
   std::vector<std::uint8_t> finished, finishedOut;
   LargeVector<Rgba> prevIn, prevOut;          // the unit's run at the frame before
