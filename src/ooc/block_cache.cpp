@@ -53,7 +53,7 @@ const BlockInfo& BlockCache::infoOf(int modality, int span, int block) const {
 
 std::shared_ptr<FrameBlock> BlockCache::getFrame(int modality, int span, int block, int t) {
   const Key key{modality, span, block, 0, 2};
-  const BlockInfo& info = store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
+  const BlockInfo& info = infoOf(modality, span, block);
   std::shared_ptr<FrameBlock> fb;
   if (auto it = entries_.find(key); it != entries_.end()) {
     lru_.splice(lru_.begin(), lru_, it->second.lru);
@@ -124,7 +124,7 @@ std::shared_ptr<FrameBlock> BlockCache::getFrameCopy(int modality, int span, int
     lru_.splice(lru_.begin(), lru_, it->second.lru);
     return it->second.frame;
   }
-  const BlockInfo& info = store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
+  const BlockInfo& info = infoOf(modality, span, block);
   const std::shared_ptr<FrameBlock> from = residentState(modality, span, block);
   evictFor(from ? from->bytes() : std::size_t(info.base->rawBytes * 2 + info.base->bytes));
   std::shared_ptr<FrameBlock> fb;
@@ -165,8 +165,7 @@ std::vector<std::shared_ptr<FrameBlock>> BlockCache::getFrameCopies(int modality
     store_->readSlice(modality, span, block, missing[std::size_t(i)], *fb);
     out[std::size_t(missing[std::size_t(i)] - t0)] = std::move(fb);
   });
-  const BlockInfo& info =
-      store_->modalities()[std::size_t(modality)].spans[std::size_t(span)].blocks[std::size_t(block)];
+  const BlockInfo& info = infoOf(modality, span, block);
   for (const int t : missing) {
     const std::shared_ptr<FrameBlock>& fb = out[std::size_t(t - t0)];
     insert(Key{modality, span, block, t + 1, 3}, Entry{nullptr, fb, fb->bytes(), {}});

@@ -103,9 +103,10 @@ void OutOfCoreRenderer::probeSpanStart(const Span& sp, FrameRays& rays) {
     st.stop = rays.state[p].stop;
   }
   FrameStats unused;
-  prepareUnits(sp, 0, [&](const Unit& u) { return anyPixelOf(u, w, [&](std::size_t p) { return rays.probing[p] != 0; }); });
+  const auto probed = [&](std::size_t p) { return rays.probing[p] != 0; };
+  prepareUnits(sp, 0, [&](const Unit& u) { return anyPixelOf(u, w, probed); });
   for (const Unit& u : sp.units) {
-    if (!unitHasWork(u, w, [&](std::size_t p) { return rays.probing[p] != 0; },
+    if (!unitHasWork(u, w, probed,
                      [&](std::size_t p) { return !rays.probes[p].done; }, unused))
       continue;
     UnitBlocks ub;
@@ -171,9 +172,10 @@ void OutOfCoreRenderer::walkDueRays(const Span& sp, int lt, FrameRays& rays, Fra
   const auto& mods = store_->modalities();
   const int n = int(mods.size()), w = camera_.width;
   const bool bf = settings_.method == Method::BfSl1;
-  prepareUnits(sp, lt, [&](const Unit& u) { return anyPixelOf(u, w, [&](std::size_t p) { return rays.due[p] != 0; }); });
+  const auto due = [&](std::size_t p) { return rays.due[p] != 0; };
+  prepareUnits(sp, lt, [&](const Unit& u) { return anyPixelOf(u, w, due); });
   for (const Unit& u : sp.units) {
-    if (!unitHasWork(u, w, [&](std::size_t p) { return rays.due[p] != 0; },
+    if (!unitHasWork(u, w, due,
                      [&](std::size_t p) { return !rays.state[p].done; }, stats))
       continue;
     ++stats.blocksRendered;
