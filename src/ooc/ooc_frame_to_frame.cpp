@@ -104,10 +104,11 @@ void OutOfCoreRenderer::probeSpanStart(const Span& sp, FrameRays& rays) {
   }
   FrameStats unused;
   const auto probed = [&](std::size_t p) { return rays.probing[p] != 0; };
-  prepareUnits(sp, 0, [&](const Unit& u) { return anyPixelOf(u, w, probed); });
-  for (const Unit& u : sp.units) {
-    if (!unitHasWork(u, w, probed,
-                     [&](std::size_t p) { return !rays.probes[p].done; }, unused))
+  const std::vector<std::uint8_t> withProbes =
+      prepareUnits(sp, 0, [&](const Unit& u) { return anyPixelOf(u, w, probed); });
+  for (std::size_t i = 0; i < sp.units.size(); ++i) {
+    const Unit& u = sp.units[i];
+    if (!withProbes[i] || !unitHasWork(u, w, probed, [&](std::size_t p) { return !rays.probes[p].done; }, unused))
       continue;
     UnitBlocks ub;
     loadUnit(cache_, mods, classifiers_, shaders_, regions_, u, n, sp.modalitySpan, sp.frames, true, fromSlices_, 0, nullptr, ub,
@@ -173,11 +174,15 @@ void OutOfCoreRenderer::walkDueRays(const Span& sp, int lt, FrameRays& rays, Fra
   const int n = int(mods.size()), w = camera_.width;
   const bool bf = settings_.method == Method::BfSl1;
   const auto due = [&](std::size_t p) { return rays.due[p] != 0; };
-  prepareUnits(sp, lt, [&](const Unit& u) { return anyPixelOf(u, w, due); });
-  for (const Unit& u : sp.units) {
-    if (!unitHasWork(u, w, due,
-                     [&](std::size_t p) { return !rays.state[p].done; }, stats))
+  const std::vector<std::uint8_t> withDue = prepareUnits(sp, lt, [&](const Unit& u) { return anyPixelOf(u, w, due); });
+  for (std::size_t i = 0; i < sp.units.size(); ++i) {
+    const Unit& u = sp.units[i];
+    // A unit without a due ray (the preparation looked) is skipped as unitHasWork would count it.
+    if (!withDue[i]) {
+      ++stats.blocksSkippedUnchanged;
       continue;
+    }
+    if (!unitHasWork(u, w, due, [&](std::size_t p) { return !rays.state[p].done; }, stats)) continue;
     ++stats.blocksRendered;
     UnitBlocks ub;
     loadUnit(cache_, mods, classifiers_, shaders_, regions_, u, n, sp.modalitySpan, sp.frames, !bf, fromSlices_, lt, nullptr, ub,

@@ -155,23 +155,30 @@ std::size_t OutOfCoreRenderer::setUpShading(std::size_t m, const TransferFunctio
   return (gradients->normal.size() + gradients->magnitude.size()) * 2 + (std::size_t(1) << 19);
 }
 
-void OutOfCoreRenderer::prepareUnits(const Span& sp, int lt, const std::function<bool(const Unit&)>& wanted) {
+std::vector<std::uint8_t> OutOfCoreRenderer::prepareUnits(const Span& sp, int lt,
+                                                         const std::function<bool(const Unit&)>& wanted) {
   const auto& mods = store_->modalities();
   const int n = int(mods.size());
+  const auto blocksOf = [&](int m) -> const std::vector<BlockInfo>& {
+    return mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks;
+  };
   std::vector<BlockCache::FrameRef> refs;
   std::vector<std::vector<std::uint8_t>> listed(static_cast<std::size_t>(n));  // per modality and block
   for (int m = 0; m < n; ++m)
-    if (fromSlices_[m]) listed[std::size_t(m)].assign(mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks.size(), 0);
-  for (const Unit& u : sp.units) {
+    if (fromSlices_[m]) listed[std::size_t(m)].assign(blocksOf(m).size(), 0);
+  std::vector<std::uint8_t> units(sp.units.size(), 0);
+  for (std::size_t i = 0; i < sp.units.size(); ++i) {
+    const Unit& u = sp.units[i];
     if (!wanted(u)) continue;
+    units[i] = 1;
     for (int m = 0; m < n; ++m) {
       if (!fromSlices_[m] || u.leaf[m] < 0 || listed[std::size_t(m)][std::size_t(u.leaf[m])]) continue;
       listed[std::size_t(m)][std::size_t(u.leaf[m])] = 1;
-      const BlockInfo& b = mods[std::size_t(m)].spans[std::size_t(sp.modalitySpan[m])].blocks[std::size_t(u.leaf[m])];
-      if (b.nonEmpty) refs.push_back({m, sp.modalitySpan[m], u.leaf[m]});
+      if (blocksOf(m)[std::size_t(u.leaf[m])].nonEmpty) refs.push_back({m, sp.modalitySpan[m], u.leaf[m]});
     }
   }
   cache_.prepareFrames(refs, lt);
+  return units;
 }
 
 int OutOfCoreRenderer::spanOf(int frame) const {

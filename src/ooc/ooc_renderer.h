@@ -85,12 +85,13 @@ class OutOfCoreRenderer : public Renderer {
   // one SceneRay for its pixels.
   void setRay(int x, int y, SceneRay& r) const;
   // Per pixel, its SL1 ranges in span `sp` (ranges[p * modalities + m]); fn(p, ranges) after each.
-  void sl1Ranges(const Span& sp, LargeVector<SampleRange>& ranges, const std::function<void(std::size_t, const SampleRange*)>& fn);
+  void sl1Ranges(const Span& sp, LargeVector<SampleRange>& ranges,
+                 const std::function<void(std::size_t, const SampleRange*)>& fn);
 
   // The frame blocks (of the modalities read from frame files) of the span's units that
   // `wanted(u)`, moved to span frame lt together (BlockCache::prepareFrames): the units' loads
-  // then find them there.
-  void prepareUnits(const Span& sp, int lt, const std::function<bool(const Unit&)>& wanted);
+  // then find them there. Returns per unit of sp.units whether it was wanted (1).
+  std::vector<std::uint8_t> prepareUnits(const Span& sp, int lt, const std::function<bool(const Unit&)>& wanted);
 
   // The frame-to-frame methods (bf-sl1, coh-sl1, coh-sl3; ooc_frame_to_frame.cpp).
   struct FrameRays;

@@ -104,8 +104,9 @@ inline bool plainRun(const UnitModality* u, int n, FusionMode fusion, const Scen
       for (int m = 0; m < n; ++m) {
         if (!((taken >> m) & 1u)) continue;
         const UnitModality& um = u[m];
-        const std::size_t cell = um.region ? cellIndex(um.cells, b[m].cell(i)) : 0;
-        if (um.region && outsideRegion(um.region, um.sampleRegion, cell, ray.modality[m], k + i)) continue;
+        if (um.region &&
+            outsideRegion(um.region, um.sampleRegion, cellIndex(um.cells, b[m].cell(i)), ray.modality[m], k + i))
+          continue;
         slot[m] = i;
         in |= ModalityMask(1u << m);
       }
