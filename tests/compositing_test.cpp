@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 
 #include "classify/classifier.h"
 #include "render/caster.h"
@@ -78,4 +80,60 @@ TEST(Compositing, EmptyVolumeStaysTransparent) {
   int n = 0;
   const RayResult r = castThrough(s, 1.0, 0.98f, n);
   EXPECT_EQ(r.color, Rgba{});
+}
+
+// castPlainPair against castScene, ray by ray: random grids of each voxel type, random
+// opacities (rays that end early and rays that do not), random rays through and past the grid,
+// empty ranges among them.
+TEST(Compositing, PlainRayPairsAreCastScenesBitForBit) {
+  std::mt19937 rng(19);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int pairs = 0, ended = 0;
+  for (int scene = 0; scene < 30; ++scene) {
+    const VoxelType type = scene % 3 == 0 ? VoxelType::UInt8 : scene % 3 == 1 ? VoxelType::UInt16 : VoxelType::Float32;
+    const Dims d{5 + int(rng() % 12), 2 + int(rng() % 12), 1 + int(rng() % 12)};
+    Volume volume(d, type);
+    for (std::size_t v = 0; v < d.count(); ++v) volume.set(v, unit(rng) < 0.4 ? 0.0 : 255.0 * unit(rng));
+    TransferFunction tf;
+    tf.emptyThreshold = 20;
+    tf.opacity = {{0, 0.0}, {128, 0.3 * unit(rng)}, {255, unit(rng)}};
+    tf.colors = {{0, glm::dvec3(unit(rng), 0.2, 0.9)}, {255, glm::dvec3(1.0, unit(rng), 0.1)}};
+    RenderSettings rs;
+    rs.step_mm = 0.1 + unit(rng);
+    rs.maxOpacity = float(0.3 + 0.7 * unit(rng));
+    const Classifier classifier(tf, rs.step_mm, {0, 255}, 256);
+    SceneSampler sampler;
+    sampler.count = 1;
+    sampler.modality[0].volume = VolumeView::of(volume);
+    sampler.modality[0].classifier = &classifier;
+    ASSERT_TRUE(plainCasts(sampler, rs));
+    const auto randomRay = [&](SampleRange& range) {
+      Ray ray;
+      ray.origin = {d.x * unit(rng), d.y * unit(rng), -5.0};
+      ray.direction = glm::normalize(glm::dvec3(unit(rng) - 0.5, unit(rng) - 0.5, 1.0));
+      const IndexRay ir = toIndexRay(ray, glm::dmat4(1.0), rs.step_mm);
+      range = samplesInBox(ir, gridBox(d));
+      if (rng() % 6 == 0) range = {range.k0, range.k0 - 1};              // empty
+      else if (rng() % 6 == 0) range = {range.k0 - 3, range.k1 + 40};    // past the grid: clamped samples
+      return ir;
+    };
+    for (int p = 0; p < 40; ++p) {
+      SampleRange ranges[2];
+      const IndexRay r0 = randomRay(ranges[0]), r1 = randomRay(ranges[1]);
+      const IndexRay* rays[2] = {&r0, &r1};
+      RayResult got[2];
+      castPlainPair(sampler, rays, ranges, rs, got);
+      for (int j = 0; j < 2; ++j) {
+        SceneRay ray;
+        ray.modality[0] = *rays[j];
+        const RayResult want = castScene(sampler, ray, &ranges[j], rs);
+        ASSERT_EQ(std::memcmp(&got[j].color, &want.color, sizeof(Rgba)), 0) << "scene " << scene << " pair " << p << " ray " << j;
+        ASSERT_EQ(got[j].samples, want.samples) << "scene " << scene << " pair " << p << " ray " << j;
+        ended += want.color.a >= rs.maxOpacity;
+      }
+      ++pairs;
+    }
+  }
+  EXPECT_EQ(pairs, 1200);
+  EXPECT_GT(ended, 50);  // early termination happens
 }

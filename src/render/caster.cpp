@@ -104,6 +104,75 @@ RayResult castScene(const SceneSampler& scene, const SceneRay& ray, const Sample
   return dispatchScene(scene, [&]<class T0>() { return castSceneT<T0>(scene, ray, ranges, settings); });
 }
 
+bool plainCasts(const SceneSampler& scene, const RenderSettings& settings) {
+  return scene.count == 1 && !scene.modality[0].region && !scene.modality[0].shader &&
+         settings.compositing == Compositing::Emission;
+}
+
+namespace {
+
+// One ray of castPlainPair: castSceneT's plain path, a batch at a time.
+struct PlainRay {
+  const IndexRay* ray = nullptr;
+  int k = 0, k1 = -1;  // the next sample and the last one, lattice numbers
+  Rgba acc;
+  int samples = 0;
+  bool live = false;
+  SampleBatch b;
+
+  // The next batch, sampled and classified; the batch size as in castSceneT.
+  void sample(const ModalitySampler& ms, Interpolation interp) {
+    b.setRun(k, std::min(acc.a >= kNearlyOpaque ? kBatch : kPlainBatch, k1 - k + 1));
+    fillBatch(ms, *ray, interp, b);
+  }
+  // Composites visible sample i (the next of the batch's in ray order); true when the ray ends.
+  bool take(int i, float maxOpacity) {
+    if (!compositeSample(acc, b.color(i), maxOpacity)) return false;
+    samples += i + 1;
+    live = false;
+    return true;
+  }
+  // After the batch's visible samples, when the ray has not ended: its samples counted.
+  void pass() {
+    samples += b.count;
+    k += b.count;
+    live = k <= k1;
+  }
+};
+
+}  // namespace
+
+void castPlainPair(const SceneSampler& scene, const IndexRay* const rays[2], const SampleRange ranges[2],
+                   const RenderSettings& settings, RayResult out[2]) {
+  PlainRay r[2];
+  for (int j = 0; j < 2; ++j) {  // samples k >= 0, as RayIntervals lists them
+    r[j].ray = rays[j];
+    r[j].k = std::max(ranges[j].k0, 0);
+    r[j].k1 = ranges[j].k1;
+    r[j].live = r[j].k <= r[j].k1;
+  }
+  const ModalitySampler& ms = scene.modality[0];
+  while (r[0].live || r[1].live) {
+    for (PlainRay& ray : r)
+      if (ray.live) ray.sample(ms, settings.interpolation);
+    // Ray 0's and ray 1's visible samples in turns, each ray's in its order.
+    std::uint32_t v0 = r[0].live ? r[0].b.visible : 0, v1 = r[1].live ? r[1].b.visible : 0;
+    while (v0 | v1) {
+      if (v0) {
+        const int i = std::countr_zero(v0);
+        v0 = r[0].take(i, settings.maxOpacity) ? 0 : v0 & (v0 - 1);
+      }
+      if (v1) {
+        const int i = std::countr_zero(v1);
+        v1 = r[1].take(i, settings.maxOpacity) ? 0 : v1 & (v1 - 1);
+      }
+    }
+    for (PlainRay& ray : r)
+      if (ray.live) ray.pass();
+  }
+  for (int j = 0; j < 2; ++j) out[j] = {r[j].acc, r[j].samples};
+}
+
 RayResult castRay(const VolumeView& v, const IndexRay& ray, SampleRange range, const Classifier& classifier,
                   const RenderSettings& settings) {
   SceneSampler scene;

@@ -20,6 +20,15 @@ struct RayResult {
 RayResult castScene(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
                     const RenderSettings& settings);
 
+// Whether castScene's rays of `scene` are plain: one modality, unclipped, unshaded, emission.
+bool plainCasts(const SceneSampler& scene, const RenderSettings& settings);
+
+// castScene of two rays of a plain scene (plainCasts), out[j] ray j's over ranges[j]. Each ray's
+// compositing is a chain of dependent steps (about ten cycles per visible sample); taken in
+// turns, the two chains overlap. Each result is castScene's, bit for bit and in its count.
+void castPlainPair(const SceneSampler& scene, const IndexRay* const rays[2], const SampleRange ranges[2],
+                   const RenderSettings& settings, RayResult out[2]);
+
 // One modality over samples k0..k1 (castScene with one modality).
 RayResult castRay(const VolumeView& volume, const IndexRay& ray, SampleRange range, const Classifier& classifier,
                   const RenderSettings& settings);
