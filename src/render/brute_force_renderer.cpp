@@ -7,6 +7,7 @@
 #include "core/parallel.h"
 #include "core/seconds_since.h"
 #include "render/caster.h"
+#include "render/plain_ray_pairs.h"
 #include "render/tile_stats.h"
 
 namespace tvcast {
@@ -144,12 +145,8 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
     ts.samples += res.samples;
     c.image.pixels[p] = res.color;
   };
-  // Plain rays are cast in pairs (castPlainPair): a ray waits here for the next one.
   const bool pairs = plainCasts(c.scene, settings_);
-  std::size_t waiting = 0;
-  bool isWaiting = false;
-  IndexRay waitingRay;
-  SampleRange waitingRange;
+  PlainRayPairs<std::size_t, decltype(took)> plain(c.scene, settings_, took);
   for (int y = y0; y < y1; ++y)
     for (int x = x0; x < x1; ++x) {
       const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
@@ -193,25 +190,10 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
         ++ts.raysMissed;
         continue;
       }
-      if (!pairs) {
-        took(p, castScene(c.scene, ray, ranges, settings_));
-      } else if (!isWaiting) {
-        waiting = p, waitingRay = ray.modality[0], waitingRange = ranges[0];
-        isWaiting = true;
-      } else {
-        const IndexRay* both[2] = {&waitingRay, &ray.modality[0]};
-        const SampleRange bothRanges[2] = {waitingRange, ranges[0]};
-        RayResult res[2];
-        castPlainPair(c.scene, both, bothRanges, settings_, res);
-        took(waiting, res[0]);
-        took(p, res[1]);
-        isWaiting = false;
-      }
+      if (pairs) plain.add(p, ray.modality[0], ranges[0]);
+      else took(p, castScene(c.scene, ray, ranges, settings_));
     }
-  if (isWaiting) {
-    ray.modality[0] = waitingRay;
-    took(waiting, castScene(c.scene, ray, &waitingRange, settings_));
-  }
+  plain.finish();
 }
 
 Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only) const {

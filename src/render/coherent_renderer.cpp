@@ -1,6 +1,7 @@
 #include "render/coherent_renderer.h"
 
 #include "core/seconds_since.h"
+#include "render/plain_ray_pairs.h"
 #include "render/tile_stats.h"
 
 #include <algorithm>
@@ -131,9 +132,20 @@ void CoherentRenderer::castDueRays(int t, bool plain, TBuffer& tbuf, Image& imag
   const bool refine = settings_.method == Method::CohSl3;
   const SceneSampler scene = model_.sampler(refine && !plain);
   beginCasts(std::size_t(w) * std::size_t(model_.camera().height));
+  const bool pairs = plain && plainCasts(scene, settings_);
   tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) {
     SampleRange refined[kMaxModalities];
     SceneRay ray;
+    // A plain cast's result; slot s of pixel p.
+    const auto took = [&](std::pair<std::size_t, std::size_t> ps, const RayResult& r) {
+      ++ts.raysCast;
+      markCast(ps.first);
+      ts.samples += r.samples;
+      image.pixels[ps.first] = r.color;
+      tbuf.next[ps.second] = std::uint16_t(t + 1);
+      tbuf.resume[ps.second] = RayResume::fromStart(frames);
+    };
+    PlainRayPairs<std::pair<std::size_t, std::size_t>, decltype(took)> plainRays(scene, settings_, took);
     for (int y = y0; y < y1; ++y) {
       const int fx0 = std::clamp(footprint_.rowX0[std::size_t(y)], x0, x1);
       const int fx1 = std::clamp(footprint_.rowX1[std::size_t(y)], fx0, x1);
@@ -155,14 +167,12 @@ void CoherentRenderer::castDueRays(int t, bool plain, TBuffer& tbuf, Image& imag
         }
         SampleRange* ranges = tbuf.rangesOf(s);
         model_.setRay(x, y, ray);
+        if (pairs) {
+          plainRays.add({p, s}, ray.modality[0], ranges[0]);
+          continue;
+        }
         if (plain) {
-          const RayResult r = castScene(scene, ray, ranges, settings_);
-          ++ts.raysCast;
-          markCast(p);
-          ts.samples += r.samples;
-          image.pixels[p] = r.color;
-          tbuf.next[s] = std::uint16_t(t + 1);
-          tbuf.resume[s] = RayResume::fromStart(frames);
+          took({p, s}, castScene(scene, ray, ranges, settings_));
           continue;
         }
         const RayPrediction r = castScenePredict(scene, ray, ranges, settings_, t, tbuf.resume[s],
@@ -176,6 +186,7 @@ void CoherentRenderer::castDueRays(int t, bool plain, TBuffer& tbuf, Image& imag
         tbuf.resume[s] = r.restart ? RayResume::fromStart(frames) : r.resume;
       }
     }
+    plainRays.finish();
   });
 }
 

@@ -10,6 +10,7 @@
 #include "render/caster.h"
 #include "render/compositing.h"
 #include "render/modality_visit.h"
+#include "render/plain_ray_pairs.h"
 #include "render/ray_intervals.h"
 #include "render/tile_stats.h"
 
@@ -184,8 +185,16 @@ void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
     const SceneSampler scene = model_.sampler(false);
     beginCasts(std::size_t(w) * std::size_t(h));
     Image image(w, h);
+    const bool pairs = plainCasts(scene, settings_);
     tiles.run(settings_.threads, [&](int x0, int y0, int x1, int y1, FrameStats& ts) {
       SceneRay ray;
+      const auto took = [&](std::size_t p, const RayResult& r) {
+        markCast(p);
+        ++ts.raysCast;
+        ts.samples += r.samples;
+        image.pixels[p] = r.color;
+      };
+      PlainRayPairs<std::size_t, decltype(took)> plainRays(scene, settings_, took);
       for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
           model_.setRay(x, y, ray);
@@ -194,13 +203,11 @@ void SimulRenderer::renderPlain(int first, int last, const FrameSink& sink) {
             ++ts.raysMissed;
             continue;
           }
-          const RayResult r = castScene(scene, ray, ranges, settings_);
           const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
-          markCast(p);
-          ++ts.raysCast;
-          ts.samples += r.samples;
-          image.pixels[p] = r.color;
+          if (pairs) plainRays.add(p, ray.modality[0], ranges[0]);
+          else took(p, castScene(scene, ray, ranges, settings_));
         }
+      plainRays.finish();
     });
     FrameStats fs = tiles.sum();
     fs.frame = a;
