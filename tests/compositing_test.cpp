@@ -6,6 +6,8 @@
 
 #include "classify/classifier.h"
 #include "render/caster.h"
+#include "render/sample_region.h"
+#include "trl/cell_grid.h"
 
 using namespace tvcast;
 
@@ -82,9 +84,11 @@ TEST(Compositing, EmptyVolumeStaysTransparent) {
   EXPECT_EQ(r.color, Rgba{});
 }
 
-// castPlainPair against castScene, ray by ray: random grids of each voxel type, random
-// opacities (rays that end early and rays that do not), random rays through and past the grid,
-// empty ranges among them.
+// The plain casts (castScene of a plain scene, castPlainPair) against the general cast, ray by
+// ray: the same scene with a region holding every cell takes castScene's per-sample path, which
+// composites every sample (a zero one leaves the colour as it is). Random grids of each voxel type,
+// random opacities (rays that end early and rays that do not), random rays through and past the
+// grid, empty ranges among them.
 TEST(Compositing, PlainRayPairsAreCastScenesBitForBit) {
   std::mt19937 rng(19);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -107,6 +111,11 @@ TEST(Compositing, PlainRayPairsAreCastScenesBitForBit) {
     sampler.modality[0].volume = VolumeView::of(volume);
     sampler.modality[0].classifier = &classifier;
     ASSERT_TRUE(plainCasts(sampler, rs));
+    CellGrid everyCell(d);
+    std::fill(everyCell.flag.begin(), everyCell.flag.end(), kCellInside);
+    SceneSampler general = sampler;
+    general.modality[0].region = &everyCell;
+    ASSERT_FALSE(plainCasts(general, rs));
     const auto randomRay = [&](SampleRange& range) {
       Ray ray;
       ray.origin = {d.x * unit(rng), d.y * unit(rng), -5.0};
@@ -126,9 +135,11 @@ TEST(Compositing, PlainRayPairsAreCastScenesBitForBit) {
       for (int j = 0; j < 2; ++j) {
         SceneRay ray;
         ray.modality[0] = *rays[j];
-        const RayResult want = castScene(sampler, ray, &ranges[j], rs);
-        ASSERT_EQ(std::memcmp(&got[j].color, &want.color, sizeof(Rgba)), 0) << "scene " << scene << " pair " << p << " ray " << j;
-        ASSERT_EQ(got[j].samples, want.samples) << "scene " << scene << " pair " << p << " ray " << j;
+        const RayResult want = castScene(general, ray, &ranges[j], rs), alone = castScene(sampler, ray, &ranges[j], rs);
+        for (const RayResult& r : {got[j], alone}) {
+          ASSERT_EQ(std::memcmp(&r.color, &want.color, sizeof(Rgba)), 0) << "scene " << scene << " pair " << p << " ray " << j;
+          ASSERT_EQ(r.samples, want.samples) << "scene " << scene << " pair " << p << " ray " << j;
+        }
         ended += want.color.a >= rs.maxOpacity;
       }
       ++pairs;

@@ -27,19 +27,50 @@ constexpr int kBatch = kBatchSamples;
 constexpr int kPlainBatch = SampleBatch::kCapacity;
 constexpr float kNearlyOpaque = 0.8f;
 
-// One modality, unclipped, unshaded, emission: the batch's visible samples (b.visible) onto the
-// accumulator in ray order, as takeBatchPoint would composite them (the others leave it as it
-// is); true when the ray terminates, with the samples taken up to there added to `samples`.
-inline bool compositeVisible(const SampleBatch& b, float maxOpacity, Rgba& acc, int& samples) {
-  for (std::uint32_t v = b.visible; v; v &= v - 1) {
-    const int i = std::countr_zero(v);
-    if (compositeSample(acc, b.color(i), maxOpacity)) {
-      samples += i + 1;
-      return true;
-    }
+// A plain cast (plainCasts): one modality, so one interval, its samples from k >= 0 (as
+// RayIntervals lists them); only a batch's visible samples are composited (bit i of
+// SampleBatch::visible: a[i] > 0, the test compositeSample starts with), in ray order, the others
+// would leave the accumulator as it is. A batch at a time, so that castPlainPair can take two rays
+// in turns.
+struct PlainRay {
+  const IndexRay* ray;
+  int k, k1;  // the next sample and the last one, lattice numbers
+  Rgba acc;
+  int samples = 0;
+  bool live;
+  SampleBatch b;
+
+  PlainRay(const IndexRay& r, SampleRange range) : ray(&r), k(std::max(range.k0, 0)), k1(range.k1), live(k <= k1) {}
+  // The next batch, valued and classified; the batch size as in castSceneT.
+  void sample(const ModalitySampler& ms, Interpolation interp) {
+    b.setRun(k, std::min(acc.a >= kNearlyOpaque ? kBatch : kPlainBatch, k1 - k + 1));
+    fillBatch(ms, *ray, interp, b);
   }
-  samples += b.count;
-  return false;
+  // Composites visible sample i (the next of the batch's in ray order); true when the ray ends.
+  bool take(int i, float maxOpacity) {
+    if (!compositeSample(acc, b.color(i), maxOpacity)) return false;
+    samples += i + 1;
+    live = false;
+    return true;
+  }
+  // After the batch's visible samples, when the ray has not ended: its samples counted.
+  void pass() {
+    samples += b.count;
+    k += b.count;
+    live = k <= k1;
+  }
+};
+
+// castScene of a plain scene's ray.
+RayResult castPlain(const SceneSampler& scene, const IndexRay& ray, SampleRange range, const RenderSettings& settings) {
+  PlainRay r(ray, range);
+  while (r.live) {
+    r.sample(scene.modality[0], settings.interpolation);
+    std::uint32_t v = r.b.visible;
+    while (v && !r.take(std::countr_zero(v), settings.maxOpacity)) v &= v - 1;
+    if (r.live) r.pass();
+  }
+  return {r.acc, r.samples};
 }
 
 template <class T0>
@@ -52,7 +83,6 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
   SampleBatch b[kSlots<T0>];
   for (int m = 0; m < n; ++m) b[m].withCells = scene.modality[m].region || scene.modality[m].shader;  // their cells
   const bool emission = settings.compositing == Compositing::Emission;
-  const bool plain = kSingle<T0> && !scene.modality[0].region && !scene.modality[0].shader && emission;
   while (const auto iv = intervals.next()) {
     for (int k0 = iv->samples.k0, count = 0; k0 <= iv->samples.k1; k0 += count) {
       count = std::min(emission && acc.a >= kNearlyOpaque ? kBatch : kPlainBatch, iv->samples.k1 - k0 + 1);
@@ -65,11 +95,6 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
       if (kSingle<T0> && !scene.modality[0].region && !b[0].anyVisible()) {
         out.samples += count;
         continue;
-      }
-      if (plain && (iv->modalities & 1u)) {
-        if (!compositeVisible(b[0], settings.maxOpacity, acc, out.samples)) continue;
-        out.color = acc;
-        return out;
       }
       for (int i = 0; i < count; ++i) {
         CellPosition cp[kSlots<T0>];
@@ -101,6 +126,7 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
 
 RayResult castScene(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
                     const RenderSettings& settings) {
+  if (plainCasts(scene, settings)) return castPlain(scene, ray.modality[0], ranges[0], settings);
   return dispatchScene(scene, [&]<class T0>() { return castSceneT<T0>(scene, ray, ranges, settings); });
 }
 
@@ -109,48 +135,9 @@ bool plainCasts(const SceneSampler& scene, const RenderSettings& settings) {
          settings.compositing == Compositing::Emission;
 }
 
-namespace {
-
-// One ray of castPlainPair: castSceneT's plain path, a batch at a time.
-struct PlainRay {
-  const IndexRay* ray = nullptr;
-  int k = 0, k1 = -1;  // the next sample and the last one, lattice numbers
-  Rgba acc;
-  int samples = 0;
-  bool live = false;
-  SampleBatch b;
-
-  // The next batch, sampled and classified; the batch size as in castSceneT.
-  void sample(const ModalitySampler& ms, Interpolation interp) {
-    b.setRun(k, std::min(acc.a >= kNearlyOpaque ? kBatch : kPlainBatch, k1 - k + 1));
-    fillBatch(ms, *ray, interp, b);
-  }
-  // Composites visible sample i (the next of the batch's in ray order); true when the ray ends.
-  bool take(int i, float maxOpacity) {
-    if (!compositeSample(acc, b.color(i), maxOpacity)) return false;
-    samples += i + 1;
-    live = false;
-    return true;
-  }
-  // After the batch's visible samples, when the ray has not ended: its samples counted.
-  void pass() {
-    samples += b.count;
-    k += b.count;
-    live = k <= k1;
-  }
-};
-
-}  // namespace
-
 void castPlainPair(const SceneSampler& scene, const IndexRay* const rays[2], const SampleRange ranges[2],
                    const RenderSettings& settings, RayResult out[2]) {
-  PlainRay r[2];
-  for (int j = 0; j < 2; ++j) {  // samples k >= 0, as RayIntervals lists them
-    r[j].ray = rays[j];
-    r[j].k = std::max(ranges[j].k0, 0);
-    r[j].k1 = ranges[j].k1;
-    r[j].live = r[j].k <= r[j].k1;
-  }
+  PlainRay r[2] = {{*rays[0], ranges[0]}, {*rays[1], ranges[1]}};
   const ModalitySampler& ms = scene.modality[0];
   while (r[0].live || r[1].live) {
     for (PlainRay& ray : r)
