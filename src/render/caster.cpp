@@ -31,7 +31,7 @@ constexpr float kNearlyOpaque = 0.8f;
 // RayIntervals lists them); only a batch's visible samples are composited (bit i of
 // SampleBatch::visible: a[i] > 0, the test compositeSample starts with), in ray order, the others
 // would leave the accumulator as it is. A batch at a time, so that castPlainPair can take two rays
-// in turns.
+// in turns (a plain castScene is a pair whose second ray is empty).
 struct PlainRay {
   const IndexRay* ray;
   int k, k1;  // the next sample and the last one, lattice numbers
@@ -60,18 +60,6 @@ struct PlainRay {
     live = k <= k1;
   }
 };
-
-// castScene of a plain scene's ray.
-RayResult castPlain(const SceneSampler& scene, const IndexRay& ray, SampleRange range, const RenderSettings& settings) {
-  PlainRay r(ray, range);
-  while (r.live) {
-    r.sample(scene.modality[0], settings.interpolation);
-    std::uint32_t v = r.b.visible;
-    while (v && !r.take(std::countr_zero(v), settings.maxOpacity)) v &= v - 1;
-    if (r.live) r.pass();
-  }
-  return {r.acc, r.samples};
-}
 
 template <class T0>
 RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
@@ -126,7 +114,13 @@ RayResult castSceneT(const SceneSampler& scene, const SceneRay& ray, const Sampl
 
 RayResult castScene(const SceneSampler& scene, const SceneRay& ray, const SampleRange* ranges,
                     const RenderSettings& settings) {
-  if (plainCasts(scene, settings)) return castPlain(scene, ray.modality[0], ranges[0], settings);
+  if (plainCasts(scene, settings)) {  // a pair whose second ray has no samples
+    const IndexRay* rays[2] = {&ray.modality[0], &ray.modality[0]};
+    const SampleRange pair[2] = {ranges[0], SampleRange{}};
+    RayResult out[2];
+    castPlainPair(scene, rays, pair, settings, out);
+    return out[0];
+  }
   return dispatchScene(scene, [&]<class T0>() { return castSceneT<T0>(scene, ray, ranges, settings); });
 }
 
