@@ -6,6 +6,7 @@
 #include "core/ranked_bits.h"
 #include "random_scene.h"
 #include "render/index_ray.h"
+#include "render/scene.h"
 #include "render/temporal_summary.h"
 #include "trl/cell_activity.h"
 
@@ -323,6 +324,37 @@ TEST(TemporalSummary, NonEmptyBoxSurroundsTheVoxelsNonEmptyAtSomeFrame) {
       EXPECT_EQ(s.nonEmptyBox->hi, expected.hi) << "seed " << seed << " threshold " << threshold;
     }
   }
+}
+
+// BF-SL1's box from the TRL's encoder (no region): scan's box of the decoded frames and of the raw
+// ones, lossless and lossy, whole and in time spans.
+TEST(TemporalSummary, TrlBoxIsTheScansBoxOfDecodedAndRawFrames) {
+  int boxes = 0, none = 0, lossy = 0;
+  for (unsigned seed = 1; seed <= 60; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    const Sequence& raw = scene.sequence;
+    const double tolerance = seed % 3 == 0 ? 0.0 : 3.0 + seed % 7;
+    const int span = seed % 4 == 0 ? 1 + int(seed / 4) % std::max(1, raw.frameCount() - 1) : 0;
+    for (const double threshold : {scene.tf.emptyThreshold, 0.0, 37.25, 1e30}) {
+      TransferFunction tf = scene.tf;
+      tf.emptyThreshold = threshold;
+      const ModalityData data = makeModalityData(raw, tf, tolerance, nullptr, span);
+      lossy += data.trl->stats().maxDecodeError > 0 ? 1 : 0;
+      const TemporalSummary fromTrl = TemporalSummary::ofTrl(*data.trl);
+      const std::string what = "seed " + std::to_string(seed) + " threshold " + std::to_string(threshold);
+      for (const Sequence* seq : {&data.decoded, &raw}) {
+        const TemporalSummary scanned = TemporalSummary::scan(*seq, threshold, nullptr, 2);
+        ASSERT_EQ(fromTrl.nonEmptyBox.has_value(), scanned.nonEmptyBox.has_value()) << what;
+        if (!scanned.nonEmptyBox) continue;
+        EXPECT_EQ(fromTrl.nonEmptyBox->lo, scanned.nonEmptyBox->lo) << what;
+        EXPECT_EQ(fromTrl.nonEmptyBox->hi, scanned.nonEmptyBox->hi) << what;
+      }
+      (fromTrl.nonEmptyBox ? boxes : none) += 1;
+    }
+  }
+  EXPECT_GT(boxes, 60);
+  EXPECT_GT(none, 10);
+  EXPECT_GT(lossy, 5);  // stale decoded values among the scenes
 }
 
 // One voxel exactly at the threshold is non-empty; just above it, nothing is.

@@ -78,6 +78,54 @@ IndexRay randomRay(std::mt19937& rng, const Dims& d) {
   return r;
 }
 
+// Random samples of ray `ray` of a batch: 1..kCapacity of them from k0, runs with gaps too, as
+// a run without k[] where `run` allows; the cells too when `cells`.
+void randomBatch(std::mt19937& rng, int ray, bool run, bool cells, SampleBatch& b) {
+  b.count = std::uniform_int_distribution<int>(1, SampleBatch::kCapacity)(rng);
+  const int k0 = std::uniform_int_distribution<int>(0, 40)(rng);
+  for (int i = 0; i < b.count; ++i) b.k[i] = k0 + i * (1 + ray % 3);
+  if (run) b.setRun(k0, b.count);
+  b.withCells = cells;
+}
+
+// Batch b of ray r against the scalar functions, sample by sample: the value, the cell (withCells),
+// the colour and the visible bits, bit for bit; adds its samples to `compared` and the visible
+// ones to `visible`.
+void expectScalarSamples(const RandomGrid& g, const Classifier& c, Interpolation interp, const IndexRay& r,
+                         const SampleBatch& b, const std::string& what, long& compared, long& visible) {
+  std::uint32_t visibleBits = 0;
+  for (int i = 0; i < b.count; ++i) {
+    VolumeView v{g.data(), g.type, g.dims};
+    const CellPosition cp = locate(g.dims, r.position(b.sample(i)));
+    const float value = sampleView(v, cp, interp);
+    if (b.withCells) {
+      const CellPosition got = b.cell(i);
+      ASSERT_TRUE(got.i == cp.i && got.j == cp.j && got.k == cp.k && sameBits(got.wx, cp.wx) &&
+                  sameBits(got.wy, cp.wy) && sameBits(got.wz, cp.wz))
+          << what << " sample " << i;
+    }
+    const Rgba s = c.classify(value);
+    ASSERT_TRUE(sameBits(b.value[i], value)) << what << " sample " << i;
+    ASSERT_TRUE(sameBits(b.r[i], s.r) && sameBits(b.g[i], s.g) && sameBits(b.b[i], s.b) && sameBits(b.a[i], s.a))
+        << what << " sample " << i << " value " << value;
+    if (s.a > 0.0f) visibleBits |= std::uint32_t(1) << i;
+    visible += s.a > 0.0f ? 1 : 0;
+    ++compared;
+  }
+  EXPECT_EQ(b.visible, visibleBits) << what;
+}
+
+// An 8-bit grid's VoxelQuads (none for other types).
+VoxelQuads quadsOf(const RandomGrid& g, int threads) {
+  VoxelQuads quads;
+  if (g.type == VoxelType::UInt8) {
+    Volume v(g.dims, VoxelType::UInt8);
+    std::memcpy(v.data<std::uint8_t>(), g.u8.data(), g.u8.size());
+    quads.build(v, threads);
+  }
+  return quads;
+}
+
 }  // namespace
 
 TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
@@ -94,47 +142,52 @@ TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
       const Classifier c = randomClassifier(rng, g.type);
       const Interpolation interp = scene % 4 == 3 ? Interpolation::Nearest : Interpolation::Trilinear;
       // An 8-bit grid's odd rays read its VoxelQuads (with nearest samples too: they ignore them).
-      VoxelQuads quads;
-      if (g.type == VoxelType::UInt8) {
-        Volume v(g.dims, VoxelType::UInt8);
-        std::memcpy(v.data<std::uint8_t>(), g.u8.data(), g.u8.size());
-        quads.build(v, 1 + scene % 2);
-      }
+      const VoxelQuads quads = quadsOf(g, 1 + scene % 2);
       for (int ray = 0; ray < 8; ++ray) {
         const IndexRay r = randomRay(rng, g.dims);
         SampleBatch b;
-        b.count = std::uniform_int_distribution<int>(1, SampleBatch::kCapacity)(rng);
-        const int k0 = std::uniform_int_distribution<int>(0, 40)(rng);
-        for (int i = 0; i < b.count; ++i) b.k[i] = k0 + i * (1 + ray % 3);  // runs with gaps too
-        if (ray % 3 == 0 && scene % 2 == 0) b.setRun(k0, b.count);           // a run without k[]
-        b.withCells = ray % 2 == 0;
+        randomBatch(rng, ray, ray % 3 == 0 && scene % 2 == 0, ray % 2 == 0, b);
         const bool withQuads = g.type == VoxelType::UInt8 && ray % 2 == 1;
         sampleBatch(g.data(), withQuads ? quads.words() : nullptr, g.type, g.dims, interp, c.table(), r, b);
-        std::uint32_t visibleBits = 0;
-        for (int i = 0; i < b.count; ++i) {
-          VolumeView v{g.data(), g.type, g.dims};
-          const CellPosition cp = locate(g.dims, r.position(b.sample(i)));
-          const float value = sampleView(v, cp, interp);
-          if (b.withCells) {
-            const CellPosition got = b.cell(i);
-            ASSERT_TRUE(got.i == cp.i && got.j == cp.j && got.k == cp.k && sameBits(got.wx, cp.wx) &&
-                        sameBits(got.wy, cp.wy) && sameBits(got.wz, cp.wz))
-                << target << " scene " << scene << " sample " << i;
-          }
-          const Rgba s = c.classify(value);
-          ASSERT_TRUE(sameBits(b.value[i], value))
-              << target << " scene " << scene << " sample " << i << " quads " << withQuads;
-          ASSERT_TRUE(sameBits(b.r[i], s.r) && sameBits(b.g[i], s.g) && sameBits(b.b[i], s.b) && sameBits(b.a[i], s.a))
-              << target << " scene " << scene << " sample " << i << " value " << value;
-          if (s.a > 0.0f) visibleBits |= std::uint32_t(1) << i;
-          visible += s.a > 0.0f ? 1 : 0;
-          ++compared;
-        }
-        EXPECT_EQ(b.visible, visibleBits) << target << " scene " << scene;
+        expectScalarSamples(g, c, interp, r, b,
+                            target + " scene " + std::to_string(scene) + " quads " + std::to_string(withQuads), compared,
+                            visible);
       }
     }
   }
   EXPECT_GT(visible, compared / 10);  // the samples are not all transparent
+}
+
+// The two-ray kernel (plain casts' pairs): each of its batches is the scalar samples of its own
+// ray, bit for bit, on every target, whatever the other batch holds (its count, run or list, cells).
+TEST(SampleKernel, PairsGiveEachRayItsScalarSamplesOnEveryTarget) {
+  BestTargetAfter restore;
+  long compared = 0, visible = 0, unequal = 0;
+  for (const std::string& target : sampleKernelTargets()) {
+    useSampleKernelTarget(target);
+    std::mt19937 rng(23);
+    for (int scene = 0; scene < 200; ++scene) {
+      const RandomGrid g = randomGrid(rng);
+      const Classifier c = randomClassifier(rng, g.type);
+      const Interpolation interp = scene % 4 == 3 ? Interpolation::Nearest : Interpolation::Trilinear;
+      const VoxelQuads quads = quadsOf(g, 1);
+      const bool withQuads = g.type == VoxelType::UInt8 && scene % 3 != 0;
+      for (int pair = 0; pair < 6; ++pair) {
+        const IndexRay r0 = randomRay(rng, g.dims), r1 = randomRay(rng, g.dims);
+        SampleBatch b0, b1;
+        randomBatch(rng, pair, pair % 2 == 0, pair % 3 == 0, b0);
+        randomBatch(rng, pair + 1, pair % 3 != 2, pair % 2 == 1, b1);
+        unequal += b0.count != b1.count ? 1 : 0;
+        sampleBatchPair(g.data(), withQuads ? quads.words() : nullptr, g.type, g.dims, interp, c.table(), r0, b0, r1,
+                        b1);
+        const std::string what = target + " scene " + std::to_string(scene) + " pair " + std::to_string(pair);
+        expectScalarSamples(g, c, interp, r0, b0, what + " ray 0", compared, visible);
+        expectScalarSamples(g, c, interp, r1, b1, what + " ray 1", compared, visible);
+      }
+    }
+  }
+  EXPECT_GT(visible, compared / 10);
+  EXPECT_GT(unequal, 100);  // pairs of batches of different lengths, either one the longer
 }
 
 // The casters' cell batches: locate()'s cells of consecutive samples, their linear cells and the

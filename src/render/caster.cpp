@@ -42,8 +42,9 @@ struct PlainRay {
 
   PlainRay(const IndexRay& r, SampleRange range) : ray(&r), k(std::max(range.k0, 0)), k1(range.k1), live(k <= k1) {}
   // The next batch, valued and classified; the batch size as in castSceneT.
+  void setBatch() { b.setRun(k, std::min(acc.a >= kNearlyOpaque ? kBatch : kPlainBatch, k1 - k + 1)); }
   void sample(const ModalitySampler& ms, Interpolation interp) {
-    b.setRun(k, std::min(acc.a >= kNearlyOpaque ? kBatch : kPlainBatch, k1 - k + 1));
+    setBatch();
     fillBatch(ms, *ray, interp, b);
   }
   // Composites visible sample i (the next of the batch's in ray order); true when the ray ends.
@@ -134,8 +135,16 @@ void castPlainPair(const SceneSampler& scene, const IndexRay* const rays[2], con
   PlainRay r[2] = {{*rays[0], ranges[0]}, {*rays[1], ranges[1]}};
   const ModalitySampler& ms = scene.modality[0];
   while (r[0].live || r[1].live) {
-    for (PlainRay& ray : r)
-      if (ray.live) ray.sample(ms, settings.interpolation);
+    if (r[0].live && r[1].live && batchSamplable(ms.volume.dims)) {  // both batches in one call
+      r[0].setBatch();
+      r[1].setBatch();
+      const VolumeView& v = ms.volume;
+      sampleBatchPair(v.data, ms.quads, v.type, v.dims, settings.interpolation, ms.classifier->table(), *r[0].ray,
+                      r[0].b, *r[1].ray, r[1].b);
+    } else {
+      for (PlainRay& ray : r)
+        if (ray.live) ray.sample(ms, settings.interpolation);
+    }
     // Ray 0's and ray 1's visible samples in turns, each ray's in its order.
     std::uint32_t v0 = r[0].live ? r[0].b.visible : 0, v1 = r[1].live ? r[1].b.visible : 0;
     while (v0 | v1) {

@@ -293,47 +293,92 @@ HWY_INLINE void classify(const Classifier::Table& t, VF f, VF& r, VF& g, VF& b, 
   a = hn::IfThenElseZero(pass, lerp(a0, a1, w));
 }
 
+// A ray's position terms as lanes (IndexRay::position: of + float(k) * df).
+struct RayLanes {
+  VF ox, oy, oz, dx, dy, dz;
+  explicit RayLanes(const IndexRay& ray) {
+    const DF df;
+    ox = hn::Set(df, ray.of.x), oy = hn::Set(df, ray.of.y), oz = hn::Set(df, ray.of.z);
+    dx = hn::Set(df, ray.df.x), dy = hn::Set(df, ray.df.y), dz = hn::Set(df, ray.df.z);
+  }
+};
+
+// Lanes s.. of batch b (s < b.count; lane: Iota, made once: Highway builds an Iota through
+// memory, and one per batch of lanes stalled on its stores, BF-SL1 about a quarter slower: tvcast
+// bench studies/fireball.json); returns their bits of b.visible, at bit s on.
+template <bool InBlock>
+HWY_INLINE std::uint32_t sampleLanes(const Grid& g, const Placement& at, Interpolation interp,
+                                     const Classifier::Table& classifier, const RayLanes& r, VI lane, SampleBatch& b,
+                                     int s) {
+  const DF df;
+  const DI di;
+  const VI k = b.run >= 0 ? hn::Add(hn::Set(di, b.run + s), lane) : hn::Load(di, b.k + s);
+  const VF kf = hn::ConvertTo(df, k);  // IndexRay::position: of + float(k) * df
+  Cells c;
+  const VF v = interpolate<InBlock>(g, at, interp, hn::Add(r.ox, hn::Mul(kf, r.dx)), hn::Add(r.oy, hn::Mul(kf, r.dy)),
+                                    hn::Add(r.oz, hn::Mul(kf, r.dz)), c);
+  if (b.withCells) storeCells(c, b, s);
+  VF red, gr, bl, a;
+  classify(classifier, v, red, gr, bl, a);
+  hn::Store(v, df, b.value + s);
+  hn::Store(red, df, b.r + s);
+  hn::Store(gr, df, b.g + s);
+  hn::Store(bl, df, b.b + s);
+  hn::Store(a, df, b.a + s);
+  return laneBits(df, hn::And(hn::FirstN(df, std::size_t(b.count - s)), a > hn::Zero(df))) << s;
+}
+
+HWY_INLINE Grid gridOf(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d,
+                       Interpolation interp) {
+  const bool withQuads = quads && type == VoxelType::UInt8 && interp == Interpolation::Trilinear;
+  return {data, withQuads ? quads : nullptr, type, d.x, d.y, std::int32_t(d.count()), d.y > 1 ? d.x : 0,
+          d.z > 1 ? d.x * d.y : 0};
+}
+
+// Lanes past count repeat the last sample, or go on along a run: locate() keeps them inside the grid.
+HWY_INLINE void padSamples(SampleBatch& b, int lanes) {
+  if (b.run < 0)
+    for (int i = b.count; i < SampleBatch::kCapacity && b.count > 0 && i % lanes != 0; ++i) b.k[i] = b.k[b.count - 1];
+}
+
 template <bool InBlock>
 HWY_INLINE void sampleBatchAt(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d,
                               const Placement& at, Interpolation interp, const Classifier::Table& classifier,
                               const IndexRay& ray, SampleBatch& b) {
-  const DF df;
   const DI di;
-  const int lanes = int(hn::Lanes(df));
-  const bool withQuads = quads && type == VoxelType::UInt8 && interp == Interpolation::Trilinear;
-  const Grid g{data, withQuads ? quads : nullptr, type, d.x, d.y, std::int32_t(d.count()), d.y > 1 ? d.x : 0,
-               d.z > 1 ? d.x * d.y : 0};
-  // Lanes past count repeat the last sample, or go on along a run: locate() keeps them inside the grid.
-  if (b.run < 0)
-    for (int i = b.count; i < SampleBatch::kCapacity && b.count > 0 && i % lanes != 0; ++i) b.k[i] = b.k[b.count - 1];
-  const VF ox = hn::Set(df, ray.of.x), oy = hn::Set(df, ray.of.y), oz = hn::Set(df, ray.of.z);
-  const VF dx = hn::Set(df, ray.df.x), dy = hn::Set(df, ray.df.y), dz = hn::Set(df, ray.df.z);
-  // Made once: Highway builds an Iota through memory, and one per batch of lanes stalled on its
-  // stores (BF-SL1 about a quarter slower: tvcast bench studies/fireball.json).
+  const int lanes = int(hn::Lanes(di));
+  const Grid g = gridOf(data, quads, type, d, interp);
+  padSamples(b, lanes);
+  const RayLanes r(ray);
   const VI lane = hn::Iota(di, 0);
   std::uint32_t visible = 0;
-  for (int s = 0; s < b.count; s += lanes) {
-    const VI k = b.run >= 0 ? hn::Add(hn::Set(di, b.run + s), lane) : hn::Load(di, b.k + s);
-    const VF kf = hn::ConvertTo(df, k);  // IndexRay::position: of + float(k) * df
-    Cells c;
-    const VF v = interpolate<InBlock>(g, at, interp, hn::Add(ox, hn::Mul(kf, dx)), hn::Add(oy, hn::Mul(kf, dy)),
-                             hn::Add(oz, hn::Mul(kf, dz)), c);
-    if (b.withCells) storeCells(c, b, s);
-    VF r, gr, bl, a;
-    classify(classifier, v, r, gr, bl, a);
-    hn::Store(v, df, b.value + s);
-    hn::Store(r, df, b.r + s);
-    hn::Store(gr, df, b.g + s);
-    hn::Store(bl, df, b.b + s);
-    hn::Store(a, df, b.a + s);
-    visible |= laneBits(df, hn::And(hn::FirstN(df, std::size_t(b.count - s)), a > hn::Zero(df))) << s;
-  }
+  for (int s = 0; s < b.count; s += lanes) visible |= sampleLanes<InBlock>(g, at, interp, classifier, r, lane, b, s);
   b.visible = visible;
 }
 
 void SampleBatchT(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
                   const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
   sampleBatchAt<false>(data, quads, type, d, Placement{d}, interp, classifier, ray, b);
+}
+
+void SampleBatchPairT(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
+                      const Classifier::Table& classifier, const IndexRay& ray0, SampleBatch& b0, const IndexRay& ray1,
+                      SampleBatch& b1) {
+  const DI di;
+  const int lanes = int(hn::Lanes(di));
+  const Grid g = gridOf(data, quads, type, d, interp);
+  const Placement at{d};
+  padSamples(b0, lanes);
+  padSamples(b1, lanes);
+  const RayLanes r0(ray0), r1(ray1);
+  const VI lane = hn::Iota(di, 0);
+  std::uint32_t visible0 = 0, visible1 = 0;
+  for (int s = 0; s < std::max(b0.count, b1.count); s += lanes) {
+    if (s < b0.count) visible0 |= sampleLanes<false>(g, at, interp, classifier, r0, lane, b0, s);
+    if (s < b1.count) visible1 |= sampleLanes<false>(g, at, interp, classifier, r1, lane, b1, s);
+  }
+  b0.visible = visible0;
+  b1.visible = visible1;
 }
 
 void SampleBlockBatchT(const void* data, VoxelType type, const Dims& d, const Dims& grid, const glm::ivec3& origin,
@@ -393,6 +438,7 @@ HWY_AFTER_NAMESPACE();
 namespace tvcast {
 
 HWY_EXPORT(SampleBatchT);
+HWY_EXPORT(SampleBatchPairT);
 HWY_EXPORT(SampleBlockBatchT);
 HWY_EXPORT(CellBatchT);
 HWY_EXPORT(CellBlockBatchT);
@@ -408,6 +454,12 @@ bool batchSamplable(const Dims& d) {
 void sampleBatch(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b) {
   HWY_DYNAMIC_DISPATCH(SampleBatchT)(data, quads, type, d, interp, classifier, ray, b);
+}
+
+void sampleBatchPair(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
+                     const Classifier::Table& classifier, const IndexRay& ray0, SampleBatch& b0, const IndexRay& ray1,
+                     SampleBatch& b1) {
+  HWY_DYNAMIC_DISPATCH(SampleBatchPairT)(data, quads, type, d, interp, classifier, ray0, b0, ray1, b1);
 }
 
 void sampleBlockBatch(const void* data, VoxelType type, const Dims& d, const Dims& grid, const glm::ivec3& origin,

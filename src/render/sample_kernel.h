@@ -68,6 +68,12 @@ bool batchSamplable(const Dims& d);
 void sampleBatch(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b);
 
+// sampleBatch of two rays in the same grid at once, b0 along ray0 and b1 along ray1 (each batch
+// valued as sampleBatch values it): one call, so the kernel's set-up is made once for both.
+void sampleBatchPair(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
+                     const Classifier::Table& classifier, const IndexRay& ray0, SampleBatch& b0, const IndexRay& ray1,
+                     SampleBatch& b1);
+
 // sampleBatch in a block of a larger grid (the out-of-core walks; no VoxelQuads words): a sample's
 // position is located in the grid of `grid` voxels, and its located cell (i, j, k) read as the
 // block's cell (i, j, k) - origin. The block holds voxels origin .. origin + d - 1 of the grid

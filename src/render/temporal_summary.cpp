@@ -142,4 +142,14 @@ TemporalSummary TemporalSummary::scan(const Sequence& seq, double emptyThreshold
   return out;
 }
 
+TemporalSummary TemporalSummary::ofTrl(const Trl& trl) {
+  TemporalSummary out;
+  out.relevantCells = CellGrid(Dims{1, 1, 1});
+  if (const std::optional<Box>& voxels = trl.nonEmptyVoxels()) {
+    const Box grid = gridBox(trl.dims());
+    out.nonEmptyBox = sampleBoxAround(*voxels, grid.lo, grid.hi);
+  }
+  return out;
+}
+
 }  // namespace tvcast
