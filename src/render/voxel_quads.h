@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/large_allocator.h"
 #include "core/volume.h"
 #include "render/sampler.h"
 
@@ -26,7 +27,7 @@ class VoxelQuads {
   const std::uint32_t* words() const { return words_.data(); }
 
  private:
-  std::vector<std::uint32_t> words_;
+  LargeVector<std::uint32_t, kBuiltOnceBytes> words_;  // kept and refilled frame after frame
 };
 
 }  // namespace tvcast
