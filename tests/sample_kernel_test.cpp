@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <climits>
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -156,6 +157,42 @@ TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
     }
   }
   EXPECT_GT(visible, compared / 10);  // the samples are not all transparent
+}
+
+// Positions at -0 and beyond both ends of an axis clamp as locate() does (clampToRange: -0 to +0,
+// the weight +0 too), on every target: rays along the grid's faces with -0 terms, and rays that
+// start outside and leave it.
+TEST(SampleKernel, NegativeZeroAndOutOfRangePositionsClampAsLocateDoes) {
+  BestTargetAfter restore;
+  long compared = 0, visible = 0, negativeZeros = 0;
+  for (const std::string& target : sampleKernelTargets()) {
+    useSampleKernelTarget(target);
+    std::mt19937 rng(31);
+    for (int scene = 0; scene < 60; ++scene) {
+      const RandomGrid g = randomGrid(rng);
+      const Classifier c = randomClassifier(rng, g.type);
+      for (int ray = 0; ray < 8; ++ray) {
+        IndexRay r = randomRay(rng, g.dims);
+        // Some axes held at -0 (of -0, step -0: -0 + k * -0 is -0), others reaching past the grid.
+        if (ray & 1) r.of.x = -0.0f, r.df.x = -0.0f;
+        if (ray & 2) r.of.y = -0.0f, r.df.y = -0.0f;
+        if (ray & 4) r.of.z = -0.0f, r.df.z = -0.0f;
+        SampleBatch b;
+        randomBatch(rng, ray, ray % 2 == 0, true, b);
+        sampleBatch(g.data(), nullptr, g.type, g.dims, Interpolation::Trilinear, c.table(), r, b);
+        for (int i = 0; i < b.count; ++i) {
+          const glm::vec3 p = r.position(b.sample(i));
+          for (int a = 0; a < 3; ++a) negativeZeros += p[a] == 0.0f && std::signbit(p[a]) ? 1 : 0;
+          EXPECT_FALSE(std::signbit(b.wx[i]) || std::signbit(b.wy[i]) || std::signbit(b.wz[i]))
+              << target << " scene " << scene << " sample " << i;
+        }
+        expectScalarSamples(g, c, Interpolation::Trilinear, r, b,
+                            target + " scene " + std::to_string(scene) + " ray " + std::to_string(ray), compared,
+                            visible);
+      }
+    }
+  }
+  EXPECT_GT(negativeZeros, 1000);
 }
 
 // The two-ray kernel (plain casts' pairs): each of its batches is the scalar samples of its own

@@ -25,7 +25,8 @@ class Classifier {
     if (!(f >= threshold_)) return {};
     if (!selection_.empty() && !selected(f)) return {};
     float u = (f - lo_) * scale_;
-    u = u < 0.0f ? 0.0f : (u > maxU_ ? maxU_ : u);
+    u = u > 0.0f ? u : 0.0f;  // the SIMD kernel's clamp (clampToRange in render/sampler.h)
+    u = u < maxU_ ? u : maxU_;
     int i = int(u);
     if (i > n_ - 2) i = n_ - 2;
     const float w = u - float(i);

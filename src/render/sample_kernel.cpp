@@ -46,13 +46,28 @@ HWY_INLINE VI truncateInRange(VF x) {
 #endif
 }
 
+// x > 0 ? x : 0, then that < hi ? it : hi, lane by lane (clampToRange in sampler.h): x86's max and
+// min take their second operand when the comparison is false (NaN included), one instruction each.
+HWY_INLINE VF clampLanes(VF x, VF hi) {
+#if TVCAST_KERNEL_AVX512
+  return VF{_mm512_min_ps(_mm512_max_ps(x.raw, _mm512_setzero_ps()), hi.raw)};
+#elif HWY_TARGET == HWY_AVX2
+  return VF{_mm256_min_ps(_mm256_max_ps(x.raw, _mm256_setzero_ps()), hi.raw)};
+#elif HWY_TARGET == HWY_SSE4 || HWY_TARGET == HWY_SSSE3
+  return VF{_mm_min_ps(_mm_max_ps(x.raw, _mm_setzero_ps()), hi.raw)};
+#else
+  const VF zero = hn::Zero(DF());
+  x = hn::IfThenElse(x > zero, x, zero);
+  return hn::IfThenElse(x < hi, x, hi);
+#endif
+}
+
 // One axis of locate(): the index-space coordinate x clamped to the voxel centres [0, hi], its
 // cell origin i (0 <= i <= maxCell = max(n - 2, 0)) and the weight of the +1 voxel. A NaN x (which
 // locate() never gets: positions are finite) is taken as 0, so the lanes stay inside the grid.
 HWY_INLINE void locateAxis(VF x, VF hi, VI maxCell, VI& i, VF& w) {
   const DF df;
-  const VF zero = hn::Zero(df);
-  x = hn::IfThenElse(x >= zero, hn::IfThenElse(x > hi, hi, x), zero);
+  x = clampLanes(x, hi);
   i = hn::Min(truncateInRange(x), maxCell);
   w = hn::Sub(x, hn::ConvertTo(df, i));
 }
@@ -127,13 +142,28 @@ struct Cells {
   VF wx, wy, wz;
 };
 
-HWY_INLINE void locateCells(const Dims& d, VF x, VF y, VF z, Cells& c) {
-  const DF df;
-  const DI di;
-  locateAxis(x, hn::Set(df, float(d.x - 1)), hn::Set(di, d.x > 1 ? d.x - 2 : 0), c.i, c.wx);
-  locateAxis(y, hn::Set(df, float(d.y - 1)), hn::Set(di, d.y > 1 ? d.y - 2 : 0), c.j, c.wy);
-  locateAxis(z, hn::Set(df, float(d.z - 1)), hn::Set(di, d.z > 1 ? d.z - 2 : 0), c.k, c.wz);
+// locate()'s bounds for a grid of d voxels as lanes: the last voxel centre and the last cell per
+// axis (made once per batch, not per lane group: rebuilt in the loop, they cost a conversion and
+// a broadcast each).
+struct LocateLanes {
+  VF hx, hy, hz;
+  VI mx, my, mz;
+  explicit LocateLanes(const Dims& d) {
+    const DF df;
+    const DI di;
+    hx = hn::Set(df, float(d.x - 1)), hy = hn::Set(df, float(d.y - 1)), hz = hn::Set(df, float(d.z - 1));
+    mx = hn::Set(di, d.x > 1 ? d.x - 2 : 0), my = hn::Set(di, d.y > 1 ? d.y - 2 : 0);
+    mz = hn::Set(di, d.z > 1 ? d.z - 2 : 0);
+  }
+};
+
+HWY_INLINE void locateCells(const LocateLanes& l, VF x, VF y, VF z, Cells& c) {
+  locateAxis(x, l.hx, l.mx, c.i, c.wx);
+  locateAxis(y, l.hy, l.my, c.j, c.wy);
+  locateAxis(z, l.hz, l.mz, c.k, c.wz);
 }
+
+HWY_INLINE void locateCells(const Dims& d, VF x, VF y, VF z, Cells& c) { locateCells(LocateLanes(d), x, y, z, c); }
 
 // Where the grid sampled lies: the whole grid located (in core), or, out of core, a block of a
 // grid of `located` voxels whose first voxel is voxel `origin` of it. A located cell (i, j, k) is
@@ -143,6 +173,16 @@ struct Placement {
   Dims located;
   glm::ivec3 origin{0};
   glm::ivec3 maxCell{0};  // the block's last cell, max(n - 2, 0) per axis
+};
+
+// A batch's grid constants as lanes: locate()'s bounds in the located grid, the linear strides.
+struct GridLanes {
+  LocateLanes locate;
+  VI nx, ny, sy, sz;
+  GridLanes(const Grid& g, const Placement& at) : locate(at.located) {
+    const DI di;
+    nx = hn::Set(di, g.nx), ny = hn::Set(di, g.ny), sy = hn::Set(di, g.sy), sz = hn::Set(di, g.sz);
+  }
 };
 
 inline glm::ivec3 blockMaxCell(const Dims& d) {
@@ -156,10 +196,11 @@ HWY_INLINE VI intoBlock(VI i, int origin, int maxCell) {
 
 // sampleWith at index-space positions (x, y, z), their cells into c.
 template <bool InBlock>
-HWY_INLINE VF interpolate(const Grid& g, const Placement& at, Interpolation interp, VF x, VF y, VF z, Cells& c) {
+HWY_INLINE VF interpolate(const Grid& g, const GridLanes& gl, const Placement& at, Interpolation interp, VF x, VF y,
+                          VF z, Cells& c) {
   const DF df;
   const DI di;
-  locateCells(at.located, x, y, z, c);
+  locateCells(gl.locate, x, y, z, c);
   if constexpr (InBlock) {
     c.i = intoBlock(c.i, at.origin.x, at.maxCell.x);
     c.j = intoBlock(c.j, at.origin.y, at.maxCell.y);
@@ -167,8 +208,8 @@ HWY_INLINE VF interpolate(const Grid& g, const Placement& at, Interpolation inte
   }
   const VI &i = c.i, &j = c.j, &k = c.k;
   const VF &wx = c.wx, &wy = c.wy, &wz = c.wz;
-  const VI base = hn::Add(hn::Mul(hn::Add(hn::Mul(k, hn::Set(di, g.ny)), j), hn::Set(di, g.nx)), i);
-  const VI sy = hn::Set(di, g.sy), sz = hn::Set(di, g.sz);
+  const VI base = hn::Add(hn::Mul(hn::Add(hn::Mul(k, gl.ny), j), gl.nx), i);
+  const VI sy = gl.sy, sz = gl.sz;
   if (interp == Interpolation::Nearest) {
     const VF half = hn::Set(df, 0.5f);
     const VI zero = hn::Zero(di);
@@ -197,6 +238,12 @@ HWY_INLINE VF interpolate(const Grid& g, const Placement& at, Interpolation inte
 // A mask's lanes as bits (bit l: lane l), lanes <= 32.
 template <class D>
 HWY_INLINE std::uint32_t laneBits(D d, hn::Mask<D> m) {
+#if TVCAST_KERNEL_AVX512
+  if constexpr (HWY_LANES(float) == 16 && sizeof(hn::TFromD<D>) == 4) {  // the mask register as it is
+    (void)d;
+    return std::uint32_t(_cvtmask16_u32(m.raw));
+  }
+#endif
   std::uint8_t bytes[8] = {};
   hn::StoreMaskBits(d, m, bytes);
   std::uint32_t bits = 0;
@@ -282,8 +329,8 @@ HWY_INLINE void classify(const Classifier::Table& t, VF f, VF& r, VF& g, VF& b, 
   }
   // Lanes that do not pass (NaN among them) look up entry 0 and are zeroed below.
   VF u = hn::IfThenElseZero(pass, hn::Mul(hn::Sub(f, hn::Set(df, t.lo)), hn::Set(df, t.scale)));
-  u = hn::IfThenElse(u < zero, zero, hn::IfThenElse(u > maxU, maxU, u));
-  const VI i = hn::Min(hn::ConvertTo(di, u), hn::Set(di, t.entries - 2));
+  u = clampLanes(u, maxU);
+  const VI i = hn::Min(truncateInRange(u), hn::Set(di, t.entries - 2));  // 0 <= u <= maxU: no saturation
   const VF w = hn::Sub(u, hn::ConvertTo(df, i));
   VF r0, g0, b0, a0, r1, g1, b1, a1;
   tableEntries(t, i, r0, g0, b0, a0, r1, g1, b1, a1);
@@ -307,7 +354,7 @@ struct RayLanes {
 // memory, and one per batch of lanes stalled on its stores, BF-SL1 about a quarter slower: tvcast
 // bench studies/fireball.json); returns their bits of b.visible, at bit s on.
 template <bool InBlock>
-HWY_INLINE std::uint32_t sampleLanes(const Grid& g, const Placement& at, Interpolation interp,
+HWY_INLINE std::uint32_t sampleLanes(const Grid& g, const GridLanes& gl, const Placement& at, Interpolation interp,
                                      const Classifier::Table& classifier, const RayLanes& r, VI lane, SampleBatch& b,
                                      int s) {
   const DF df;
@@ -315,7 +362,7 @@ HWY_INLINE std::uint32_t sampleLanes(const Grid& g, const Placement& at, Interpo
   const VI k = b.run >= 0 ? hn::Add(hn::Set(di, b.run + s), lane) : hn::Load(di, b.k + s);
   const VF kf = hn::ConvertTo(df, k);  // IndexRay::position: of + float(k) * df
   Cells c;
-  const VF v = interpolate<InBlock>(g, at, interp, hn::Add(r.ox, hn::Mul(kf, r.dx)), hn::Add(r.oy, hn::Mul(kf, r.dy)),
+  const VF v = interpolate<InBlock>(g, gl, at, interp, hn::Add(r.ox, hn::Mul(kf, r.dx)), hn::Add(r.oy, hn::Mul(kf, r.dy)),
                                     hn::Add(r.oz, hn::Mul(kf, r.dz)), c);
   if (b.withCells) storeCells(c, b, s);
   VF red, gr, bl, a;
@@ -325,7 +372,7 @@ HWY_INLINE std::uint32_t sampleLanes(const Grid& g, const Placement& at, Interpo
   hn::Store(gr, df, b.g + s);
   hn::Store(bl, df, b.b + s);
   hn::Store(a, df, b.a + s);
-  return laneBits(df, hn::And(hn::FirstN(df, std::size_t(b.count - s)), a > hn::Zero(df))) << s;
+  return laneBits(df, a > hn::Zero(df)) << s;  // lanes past count: cleared by the caller
 }
 
 HWY_INLINE Grid gridOf(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d,
@@ -333,6 +380,11 @@ HWY_INLINE Grid gridOf(const void* data, const std::uint32_t* quads, VoxelType t
   const bool withQuads = quads && type == VoxelType::UInt8 && interp == Interpolation::Trilinear;
   return {data, withQuads ? quads : nullptr, type, d.x, d.y, std::int32_t(d.count()), d.y > 1 ? d.x : 0,
           d.z > 1 ? d.x * d.y : 0};
+}
+
+// Bits 0 .. count - 1 (0 <= count <= 32).
+HWY_INLINE std::uint32_t countMask(int count) {
+  return count >= 32 ? ~std::uint32_t(0) : (std::uint32_t(1) << count) - 1;
 }
 
 // Lanes past count repeat the last sample, or go on along a run: locate() keeps them inside the grid.
@@ -352,8 +404,9 @@ HWY_INLINE void sampleBatchAt(const void* data, const std::uint32_t* quads, Voxe
   const RayLanes r(ray);
   const VI lane = hn::Iota(di, 0);
   std::uint32_t visible = 0;
-  for (int s = 0; s < b.count; s += lanes) visible |= sampleLanes<InBlock>(g, at, interp, classifier, r, lane, b, s);
-  b.visible = visible;
+  const GridLanes gl(g, at);
+  for (int s = 0; s < b.count; s += lanes) visible |= sampleLanes<InBlock>(g, gl, at, interp, classifier, r, lane, b, s);
+  b.visible = visible & countMask(b.count);
 }
 
 void SampleBatchT(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
@@ -371,14 +424,15 @@ void SampleBatchPairT(const void* data, const std::uint32_t* quads, VoxelType ty
   padSamples(b0, lanes);
   padSamples(b1, lanes);
   const RayLanes r0(ray0), r1(ray1);
+  const GridLanes gl(g, at);
   const VI lane = hn::Iota(di, 0);
   std::uint32_t visible0 = 0, visible1 = 0;
   for (int s = 0; s < std::max(b0.count, b1.count); s += lanes) {
-    if (s < b0.count) visible0 |= sampleLanes<false>(g, at, interp, classifier, r0, lane, b0, s);
-    if (s < b1.count) visible1 |= sampleLanes<false>(g, at, interp, classifier, r1, lane, b1, s);
+    if (s < b0.count) visible0 |= sampleLanes<false>(g, gl, at, interp, classifier, r0, lane, b0, s);
+    if (s < b1.count) visible1 |= sampleLanes<false>(g, gl, at, interp, classifier, r1, lane, b1, s);
   }
-  b0.visible = visible0;
-  b1.visible = visible1;
+  b0.visible = visible0 & countMask(b0.count);
+  b1.visible = visible1 & countMask(b1.count);
 }
 
 void SampleBlockBatchT(const void* data, VoxelType type, const Dims& d, const Dims& grid, const glm::ivec3& origin,

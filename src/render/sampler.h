@@ -19,11 +19,17 @@ struct CellPosition {
   float wx, wy, wz;  // weights of the +1 voxels, in [0, 1]
 };
 
+// x clamped to [0, hi] as x > 0 ? x : 0, then that < hi ? it : hi: the form of x86's max and min
+// (the SIMD kernel's clamps, one instruction each), so a NaN and -0 become +0.
+inline float clampToRange(float x, float hi) {
+  x = x > 0.0f ? x : 0.0f;
+  return x < hi ? x : hi;
+}
+
 inline CellPosition locate(const Dims& d, const glm::vec3& p) {
   CellPosition c;
   auto axis = [](float x, int n, int& i, float& w) {
-    const float hi = float(n - 1);
-    x = x < 0.0f ? 0.0f : (x > hi ? hi : x);
+    x = clampToRange(x, float(n - 1));
     i = int(x);
     if (i > n - 2) i = n > 1 ? n - 2 : 0;
     w = x - float(i);
