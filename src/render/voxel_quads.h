@@ -3,7 +3,6 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/large_allocator.h"
 #include "core/volume.h"
 #include "render/sampler.h"
 
@@ -27,7 +26,7 @@ class VoxelQuads {
   const std::uint32_t* words() const { return words_.data(); }
 
  private:
-  LargeVector<std::uint32_t, kBuiltOnceBytes> words_;  // kept and refilled frame after frame
+  std::vector<std::uint32_t> words_;
 };
 
 }  // namespace tvcast
