@@ -15,27 +15,18 @@ namespace tvcast {
 // Smaller arrays come from operator new as usual.
 inline constexpr std::size_t kLargeBytes = std::size_t(8) << 20;
 inline constexpr std::size_t kHugePage = std::size_t(2) << 20;
-// The pre-processing's arrays (the TRL's, the cell activity's), built once and kept for the whole
-// animation: huge pages from 1 MiB, each rounded up to whole huge pages (at most one page's
-// bytes more each). Their first fill is then not paced by small-page faults (fireball's TRL build:
-// 0.037 -> 0.030 s, tvcast bench studies/fireball.json).
-inline constexpr std::size_t kBuiltOnceBytes = std::size_t(1) << 20;
 
-template <class T, std::size_t MinBytes = kLargeBytes>
+template <class T>
 struct LargeAllocator {
   using value_type = T;
-  template <class U>
-  struct rebind {
-    using other = LargeAllocator<U, MinBytes>;
-  };
   LargeAllocator() = default;
   template <class U>
-  LargeAllocator(const LargeAllocator<U, MinBytes>&) noexcept {}
+  LargeAllocator(const LargeAllocator<U>&) noexcept {}
 
   T* allocate(std::size_t n) {
     if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
     const std::size_t bytes = n * sizeof(T);
-    if (bytes < MinBytes) return static_cast<T*>(::operator new(bytes));
+    if (bytes < kLargeBytes) return static_cast<T*>(::operator new(bytes));
     const std::size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
     void* p = std::aligned_alloc(kHugePage, rounded);
     if (!p) throw std::bad_alloc();
@@ -43,14 +34,14 @@ struct LargeAllocator {
     return static_cast<T*>(p);
   }
   void deallocate(T* p, std::size_t n) noexcept {
-    if (n * sizeof(T) < MinBytes) ::operator delete(p);
+    if (n * sizeof(T) < kLargeBytes) ::operator delete(p);
     else std::free(p);
   }
   template <class U>
-  bool operator==(const LargeAllocator<U, MinBytes>&) const noexcept { return true; }
+  bool operator==(const LargeAllocator<U>&) const noexcept { return true; }
 };
 
-template <class T, std::size_t MinBytes = kLargeBytes>
-using LargeVector = std::vector<T, LargeAllocator<T, MinBytes>>;
+template <class T>
+using LargeVector = std::vector<T, LargeAllocator<T>>;
 
 }  // namespace tvcast

@@ -11,15 +11,15 @@ namespace tvcast {
 // A LargeAllocator whose value-initialisation (vector::resize(n)) leaves trivial elements
 // uninitialised: for large arrays that are written in full right after, often by several threads,
 // so the pages are touched once, by the threads that fill them, instead of zeroed first.
-template <class T, std::size_t MinBytes = kLargeBytes>
-struct UninitializedAllocator : LargeAllocator<T, MinBytes> {
+template <class T>
+struct UninitializedAllocator : LargeAllocator<T> {
   template <class U>
   struct rebind {
-    using other = UninitializedAllocator<U, MinBytes>;
+    using other = UninitializedAllocator<U>;
   };
   UninitializedAllocator() = default;
   template <class U>
-  UninitializedAllocator(const UninitializedAllocator<U, MinBytes>&) noexcept {}
+  UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
   template <class U, class... Args>
   void construct(U* p, Args&&... args) {
     if constexpr (sizeof...(Args) == 0) ::new (static_cast<void*>(p)) U;
@@ -27,7 +27,7 @@ struct UninitializedAllocator : LargeAllocator<T, MinBytes> {
   }
 };
 
-template <class T, std::size_t MinBytes = kLargeBytes>
-using UninitializedVector = std::vector<T, UninitializedAllocator<T, MinBytes>>;
+template <class T>
+using UninitializedVector = std::vector<T, UninitializedAllocator<T>>;
 
 }  // namespace tvcast

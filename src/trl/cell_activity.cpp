@@ -25,7 +25,7 @@ namespace {
 // ranges; OR commutes, so the bits are the same for any order.
 class WordOr {
  public:
-  explicit WordOr(LargeVector<std::uint64_t, kBuiltOnceBytes>& words) : words_(words) {}
+  explicit WordOr(LargeVector<std::uint64_t>& words) : words_(words) {}
   void set(std::size_t i) {
     if ((i >> 6) != word_) {
       store();
@@ -39,7 +39,7 @@ class WordOr {
   }
 
  private:
-  LargeVector<std::uint64_t, kBuiltOnceBytes>& words_;
+  LargeVector<std::uint64_t>& words_;
   std::size_t word_ = 0;
   std::uint64_t bits_ = 0;  // of word_, not yet stored
 };

@@ -53,31 +53,31 @@ struct CellActivity {
   int threads = 0;  // seek's (build's; 0: all cores)
   bool stale = false;  // a lazy seek since the last eager one: some `next` may be stale
   // With lists (eventMasks false): per cell with events, by its rank among them (rank), its state.
-  UninitializedVector<State, kBuiltOnceBytes> state;
+  UninitializedVector<State> state;
   // With masks: per cell with events, by rank, its change frames (bits 0-23) and its last active
   // frame (bits 24-31); state, eventStart, eventFrame and wordNext are then empty.
   bool eventMasks = false;
-  LargeVector<std::uint32_t, kBuiltOnceBytes> eventBits;
+  LargeVector<std::uint32_t> eventBits;
   std::uint32_t laterThanCursor = 0;  // with masks: the bits of the frames after the cursor (seek's)
   // The arrays per cell or per word of cells come from the LargeAllocator (huge pages, see there).
-  LargeVector<std::uint64_t, kBuiltOnceBytes> everActiveBits;  // bit per cell: active at some frame
-  LargeVector<std::uint64_t, kBuiltOnceBytes> liveBits;        // bit per cell: active at some frame >= cursor
-  LargeVector<std::uint64_t, kBuiltOnceBytes> hasEvents;   // bit per cell: it has a relevant change
-  LargeVector<std::uint32_t, kBuiltOnceBytes> rankBase;    // set bits of hasEvents before word w
-  UninitializedVector<std::uint32_t, kBuiltOnceBytes> eventStart;  // per cell with events, plus one end entry
+  LargeVector<std::uint64_t> everActiveBits;  // bit per cell: active at some frame
+  LargeVector<std::uint64_t> liveBits;        // bit per cell: active at some frame >= cursor
+  LargeVector<std::uint64_t> hasEvents;   // bit per cell: it has a relevant change
+  LargeVector<std::uint32_t> rankBase;    // set bits of hasEvents before word w
+  UninitializedVector<std::uint32_t> eventStart;  // per cell with events, plus one end entry
   // Relevant change frames, ascending per cell from eventStart: a byte each for TRLs of up to 256
   // frames (changes are at frames 1 .. 255), else two (byteFrames: which; the other is empty).
-  UninitializedVector<std::uint8_t, kBuiltOnceBytes> eventFrame8;
-  UninitializedVector<std::uint16_t, kBuiltOnceBytes> eventFrame16;
+  UninitializedVector<std::uint8_t> eventFrame8;
+  UninitializedVector<std::uint16_t> eventFrame16;
   bool byteFrames = true;
   int eventFrame(std::size_t i) const { return byteFrames ? int(eventFrame8[i]) : int(eventFrame16[i]); }
-  LargeVector<std::uint16_t, kBuiltOnceBytes> wordNext;    // per 64-cell word of hasEvents: min of its cells' `next`
+  LargeVector<std::uint16_t> wordNext;    // per 64-cell word of hasEvents: min of its cells' `next`
   // The cells that die after frame f (last active at f), as words of cells: entries
   // [dyingStart[f], dyingStart[f + 1]), word indices ascending, each with the mask of its cells
   // (a word shared by two of the build's plane chunks has two entries, one after the other).
   std::vector<std::uint32_t> dyingStart;
-  UninitializedVector<std::uint32_t, kBuiltOnceBytes> dyingWord;
-  UninitializedVector<std::uint64_t, kBuiltOnceBytes> dyingMask;
+  UninitializedVector<std::uint32_t> dyingWord;
+  UninitializedVector<std::uint64_t> dyingMask;
 
   // Seeks `trl` through every frame and leaves it and the cursor at frame 0. With `region`, cells
   // outside it (flag 0) are never active. `frames` > trl.frames() (a static modality, one frame, in

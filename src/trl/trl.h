@@ -44,8 +44,8 @@ class FrameArray {
 
  private:
   bool wide_ = false;
-  UninitializedVector<std::uint8_t, kBuiltOnceBytes> narrow_;
-  UninitializedVector<std::uint16_t, kBuiltOnceBytes> wideData_;
+  UninitializedVector<std::uint8_t> narrow_;
+  UninitializedVector<std::uint16_t> wideData_;
 };
 
 // Temporal run-length encoding of one modality (the paper's TRL, section 4; layout and byte
@@ -71,12 +71,12 @@ template <class T>
 struct TrlData {
   // The per-voxel and per-word arrays come from the LargeAllocator (huge pages; why: docs/trl.md,
   // and `tvcast bench`'s first_touch_GBps). `current` is set in full by its builder.
-  UninitializedVector<T, kBuiltOnceBytes> current;        // value at the cursor, per voxel; index space, x fastest
-  LargeVector<std::uint64_t, kBuiltOnceBytes> changing;   // bit v: voxel v has more than one code
-  LargeVector<std::uint32_t, kBuiltOnceBytes> rankBase;   // set bits before word w
-  LargeVector<std::uint32_t, kBuiltOnceBytes> codeBase;   // first code of word w's changing voxels, plus an end entry
-  UninitializedVector<std::uint32_t, kBuiltOnceBytes> cursor;  // per changing voxel: the index of its current code
-  UninitializedVector<T, kBuiltOnceBytes> codeValue;      // per code
+  UninitializedVector<T> current;        // value at the cursor, per voxel; index space, x fastest
+  LargeVector<std::uint64_t> changing;   // bit v: voxel v has more than one code
+  LargeVector<std::uint32_t> rankBase;   // set bits before word w
+  LargeVector<std::uint32_t> codeBase;   // first code of word w's changing voxels, plus an end entry
+  UninitializedVector<std::uint32_t> cursor;  // per changing voxel: the index of its current code
+  UninitializedVector<T> codeValue;      // per code
   FrameArray codeNext;                   // per code: first frame of the next code; `frames` on the last
 
   // Rank of voxel v among the changing voxels (valid when its bit is set).

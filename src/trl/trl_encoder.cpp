@@ -27,7 +27,7 @@ struct Typed {
   TransferFunction tf;
   std::vector<std::uint8_t> inside;  // empty: no region
   TrlData<T> d;
-  UninitializedVector<T, kBuiltOnceBytes> coded;  // decoded value at the frame being read
+  UninitializedVector<T> coded;  // decoded value at the frame being read
   // Voxels are coded and grouped in fixed chunks of kChunkVoxels (whole 64-voxel words), by the
   // threads: the TRL does not depend on their number.
   static constexpr std::size_t kChunkVoxels = std::size_t(1) << 18;
