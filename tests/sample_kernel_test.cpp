@@ -150,9 +150,8 @@ TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
         randomBatch(rng, ray, ray % 3 == 0 && scene % 2 == 0, ray % 2 == 0, b);
         const bool withQuads = g.type == VoxelType::UInt8 && ray % 2 == 1;
         sampleBatch(g.data(), withQuads ? quads.words() : nullptr, g.type, g.dims, interp, c.table(), r, b);
-        expectScalarSamples(g, c, interp, r, b,
-                            target + " scene " + std::to_string(scene) + " quads " + std::to_string(withQuads), compared,
-                            visible);
+        const std::string what = target + " scene " + std::to_string(scene) + " quads " + std::to_string(withQuads);
+        expectScalarSamples(g, c, interp, r, b, what, compared, visible);
       }
     }
   }

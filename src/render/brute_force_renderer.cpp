@@ -36,10 +36,12 @@ void BruteForceRenderer::preprocess() {
   const bool sl2 = settings_.method == Method::BfSl2;
   // BF-SL1 without a region takes SL1's box from the TRL's encoder (the same box: ofTrl), which
   // saves a pass over every frame (fireball: about a fifth of BF-SL1's pre-processing).
-  for (Modality& m : modalities_)
-    m.summary = !sl2 && !m.region && m.data.trl
-                    ? TemporalSummary::ofTrl(*m.data.trl)
-                    : TemporalSummary::scan(m.sequence, m.tf.emptyThreshold, sl2 ? &m.classifier : nullptr, settings_.threads);
+  for (Modality& m : modalities_) {
+    const Classifier* relevance = sl2 ? &m.classifier : nullptr;
+    m.summary = !sl2 && !m.region && m.data.trl ? TemporalSummary::ofTrl(*m.data.trl)
+                                                : TemporalSummary::scan(m.sequence, m.tf.emptyThreshold, relevance,
+                                                                        settings_.threads);
+  }
   if (sl2) prepareSl2();
   forgetSl1Ranges();
   prepared_ = true;

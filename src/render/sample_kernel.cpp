@@ -362,8 +362,8 @@ HWY_INLINE std::uint32_t sampleLanes(const Grid& g, const GridLanes& gl, const P
   const VI k = b.run >= 0 ? hn::Add(hn::Set(di, b.run + s), lane) : hn::Load(di, b.k + s);
   const VF kf = hn::ConvertTo(df, k);  // IndexRay::position: of + float(k) * df
   Cells c;
-  const VF v = interpolate<InBlock>(g, gl, at, interp, hn::Add(r.ox, hn::Mul(kf, r.dx)), hn::Add(r.oy, hn::Mul(kf, r.dy)),
-                                    hn::Add(r.oz, hn::Mul(kf, r.dz)), c);
+  const VF x = hn::Add(r.ox, hn::Mul(kf, r.dx)), y = hn::Add(r.oy, hn::Mul(kf, r.dy));
+  const VF v = interpolate<InBlock>(g, gl, at, interp, x, y, hn::Add(r.oz, hn::Mul(kf, r.dz)), c);
   if (b.withCells) storeCells(c, b, s);
   VF red, gr, bl, a;
   classify(classifier, v, red, gr, bl, a);
@@ -405,7 +405,8 @@ HWY_INLINE void sampleBatchAt(const void* data, const std::uint32_t* quads, Voxe
   const VI lane = hn::Iota(di, 0);
   std::uint32_t visible = 0;
   const GridLanes gl(g, at);
-  for (int s = 0; s < b.count; s += lanes) visible |= sampleLanes<InBlock>(g, gl, at, interp, classifier, r, lane, b, s);
+  for (int s = 0; s < b.count; s += lanes)
+    visible |= sampleLanes<InBlock>(g, gl, at, interp, classifier, r, lane, b, s);
   b.visible = visible & countMask(b.count);
 }
 
