@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "classify/transfer_function.h"
+#include "core/clamp_to_range.h"
 #include "core/rgba.h"
 #include "core/voxel_type.h"
 
@@ -25,8 +26,7 @@ class Classifier {
     if (!(f >= threshold_)) return {};
     if (!selection_.empty() && !selected(f)) return {};
     float u = (f - lo_) * scale_;
-    u = u > 0.0f ? u : 0.0f;  // the SIMD kernel's clamp (clampToRange in render/sampler.h)
-    u = u < maxU_ ? u : maxU_;
+    u = clampToRange(u, maxU_);
     int i = int(u);
     if (i > n_ - 2) i = n_ - 2;
     const float w = u - float(i);

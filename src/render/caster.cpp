@@ -135,12 +135,10 @@ void castPlainPair(const SceneSampler& scene, const IndexRay* const rays[2], con
   PlainRay r[2] = {{*rays[0], ranges[0]}, {*rays[1], ranges[1]}};
   const ModalitySampler& ms = scene.modality[0];
   while (r[0].live || r[1].live) {
-    if (r[0].live && r[1].live && batchSamplable(ms.volume.dims)) {  // both batches in one call
+    if (r[0].live && r[1].live) {  // both batches in one call
       r[0].setBatch();
       r[1].setBatch();
-      const VolumeView& v = ms.volume;
-      sampleBatchPair(v.data, ms.quads, v.type, v.dims, settings.interpolation, ms.classifier->table(), *r[0].ray,
-                      r[0].b, *r[1].ray, r[1].b);
+      fillBatchPair(ms, *r[0].ray, *r[1].ray, settings.interpolation, r[0].b, r[1].b);
     } else {
       for (PlainRay& ray : r)
         if (ray.live) ray.sample(ms, settings.interpolation);

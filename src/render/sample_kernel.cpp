@@ -46,7 +46,7 @@ HWY_INLINE VI truncateInRange(VF x) {
 #endif
 }
 
-// x > 0 ? x : 0, then that < hi ? it : hi, lane by lane (clampToRange in sampler.h): x86's max and
+// x > 0 ? x : 0, then that < hi ? it : hi, lane by lane (core/clamp_to_range.h): x86's max and
 // min take their second operand when the comparison is false (NaN included), one instruction each.
 HWY_INLINE VF clampLanes(VF x, VF hi) {
 #if TVCAST_KERNEL_AVX512

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 
+#include "core/clamp_to_range.h"
 #include "core/dims.h"
 
 namespace tvcast {
@@ -18,13 +19,6 @@ struct CellPosition {
   int i, j, k;      // cell origin, 0 <= i <= max(nx-2, 0)
   float wx, wy, wz;  // weights of the +1 voxels, in [0, 1]
 };
-
-// x clamped to [0, hi] as x > 0 ? x : 0, then that < hi ? it : hi: the form of x86's max and min
-// (the SIMD kernel's clamps, one instruction each), so a NaN and -0 become +0.
-inline float clampToRange(float x, float hi) {
-  x = x > 0.0f ? x : 0.0f;
-  return x < hi ? x : hi;
-}
 
 inline CellPosition locate(const Dims& d, const glm::vec3& p) {
   CellPosition c;

@@ -130,6 +130,19 @@ inline void fillBatch(const ModalitySampler& ms, const IndexRay& ray, Interpolat
   }
 }
 
+// fillBatch of two rays of the same modality, b0 along ray0 and b1 along ray1: one kernel call for
+// both where the kernel can sample the grid (sampleBatchPair), each batch's bits as fillBatch's.
+inline void fillBatchPair(const ModalitySampler& ms, const IndexRay& ray0, const IndexRay& ray1, Interpolation interp,
+                          SampleBatch& b0, SampleBatch& b1) {
+  const VolumeView& v = ms.volume;
+  if (!batchSamplable(v.dims)) {
+    fillBatch(ms, ray0, interp, b0);
+    fillBatch(ms, ray1, interp, b1);
+    return;
+  }
+  sampleBatchPair(v.data, ms.quads, v.type, v.dims, interp, ms.classifier->table(), ray0, b0, ray1, b1);
+}
+
 // One lattice point of a ray in every caster: the samples of the modalities in `active` onto the
 // accumulator (compositing.h); true when the ray terminates there. Adds the samples taken to
 // `samples`. Modality m's value and colour are entry slot[m] of batch b[m]; cp[m] is its cell,
