@@ -81,6 +81,28 @@ TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
   }
 }
 
+// forEachEverActiveIn walks the ever-active cells of a range with their last active frames, as
+// everActive and stateOf give them, with the changes kept as masks and as lists; ranges of every
+// length, starting and ending anywhere within 64-cell words.
+TEST(CellActivity, EverActiveCellsOfARangeComeWithTheirLastActiveFrames) {
+  for (unsigned seed = 1; seed <= 60; ++seed) {
+    const auto scene = scenes::makeRandomScene(seed);
+    Trl trl = Trl::build(scene.sequence, scene.tf);
+    const Classifier cl =
+        Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
+    const CellActivity act = CellActivity::build(trl, cl, nullptr, 0, 0, 0, kEventStores[seed % 2]);
+    const std::size_t nc = act.cells.count();
+    for (std::size_t first = 0; first < nc; first += 1 + first % 37) {
+      const std::size_t end = std::min(nc, first + 1 + (first * 7919) % 200);
+      std::vector<std::pair<std::size_t, int>> walked, expected;
+      act.forEachEverActiveIn(first, end, [&](std::size_t c, int last) { walked.emplace_back(c, last); });
+      for (std::size_t c = first; c < end; ++c)
+        if (act.everActive(c)) expected.emplace_back(c, int(act.stateOf(c).lastActive));
+      ASSERT_EQ(walked, expected) << "seed " << seed << " cells " << first << ".." << end;
+    }
+  }
+}
+
 // A lazy seek leaves the states of the cells whose change fell due; nextOf answers as an eager
 // seek's state does, through lazy steps forward, eager steps after lazy ones, and seeks back.
 TEST(CellActivity, LazySeeksAnswerLikeEagerOnes) {

@@ -410,6 +410,6 @@ TEST(BrickGrid, BuildHoldsEachBricksLastActiveFrameForAnyThreadCount) {
           std::int32_t& e = expected[one.bricks.linear(i / BrickGrid::kSize, j / BrickGrid::kSize, k / BrickGrid::kSize)];
           e = std::max(e, std::int32_t(act.stateOf(c).lastActive));
         }
-    EXPECT_EQ(one.lastActive, expected) << "seed " << seed;
+    EXPECT_EQ(std::vector<std::int32_t>(one.lastActive.begin(), one.lastActive.end()), expected) << "seed " << seed;
   }
 }

@@ -16,6 +16,16 @@ namespace tvcast {
 inline constexpr std::size_t kLargeBytes = std::size_t(8) << 20;
 inline constexpr std::size_t kHugePage = std::size_t(2) << 20;
 
+inline constexpr std::size_t roundedToHugePages(std::size_t bytes) {
+  return (bytes + kHugePage - 1) / kHugePage * kHugePage;
+}
+// From kLargeBytes on, every array; from one huge page on, an array that rounding up to huge pages
+// grows by at most an eighth (one just below a multiple of 2 MiB, such as the 8.34 MB rank words of
+// a 512^3 grid's cells, would otherwise fault 2 036 times at the VM's 0.8 GB/s).
+inline constexpr bool onHugePages(std::size_t bytes) {
+  return bytes >= kLargeBytes || (bytes >= kHugePage && (roundedToHugePages(bytes) - bytes) * 8 <= bytes);
+}
+
 template <class T>
 struct LargeAllocator {
   using value_type = T;
@@ -26,15 +36,15 @@ struct LargeAllocator {
   T* allocate(std::size_t n) {
     if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
     const std::size_t bytes = n * sizeof(T);
-    if (bytes < kLargeBytes) return static_cast<T*>(::operator new(bytes));
-    const std::size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+    if (!onHugePages(bytes)) return static_cast<T*>(::operator new(bytes));
+    const std::size_t rounded = roundedToHugePages(bytes);
     void* p = std::aligned_alloc(kHugePage, rounded);
     if (!p) throw std::bad_alloc();
     madvise(p, rounded, MADV_HUGEPAGE);  // a hint: refused, the pages are small as before
     return static_cast<T*>(p);
   }
   void deallocate(T* p, std::size_t n) noexcept {
-    if (n * sizeof(T) < kLargeBytes) ::operator delete(p);
+    if (!onHugePages(n * sizeof(T))) ::operator delete(p);
     else std::free(p);
   }
   template <class U>
@@ -43,5 +53,12 @@ struct LargeAllocator {
 
 template <class T>
 using LargeVector = std::vector<T, LargeAllocator<T>>;
+
+// For a temporary array of n elements: from one huge page on, its capacity rounded up to whole
+// huge pages, so that it takes them whatever the rounding costs (it is freed soon after).
+template <class T>
+void reserveOnHugePages(LargeVector<T>& v, std::size_t n) {
+  if (n * sizeof(T) >= kHugePage) v.reserve(roundedToHugePages(n * sizeof(T)) / sizeof(T));
+}
 
 }  // namespace tvcast

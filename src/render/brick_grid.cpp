@@ -22,9 +22,9 @@ BrickGrid BrickGrid::build(const CellActivity& a, int threads) {
       for (int j = 0; j < c.y; ++j) {
         const std::size_t s = c.linear(0, j, k), e = s + std::size_t(c.x);  // the row's cells [s, e)
         std::int32_t* bricksOfRow = g.lastActive.data() + g.bricks.linear(0, j / kSize, bk);
-        forEachSetBitIn(a.everActiveBits, s, e, [&](std::size_t cell) {
+        a.forEachEverActiveIn(s, e, [&](std::size_t cell, int last) {
           std::int32_t& b = bricksOfRow[(cell - s) / kSize];
-          b = std::max(b, std::int32_t(a.stateOf(cell).lastActive));
+          b = std::max(b, std::int32_t(last));
         });
       }
   });
@@ -50,10 +50,13 @@ void relaxRow(std::uint8_t* __restrict row, const std::uint8_t* const earlier[4]
     m = std::min<unsigned>(m, std::min(std::min(d[i - 1], d[i]), d[i + 1]));
     row[i] = std::uint8_t(std::min<unsigned>(row[i], std::min(m + 1, 255u)));
   }
-  if (dir > 0)
-    for (int i = 0; i < n; ++i) row[i] = std::uint8_t(std::min(int(row[i]), int(row[i - 1]) + 1));
-  else
-    for (int i = n - 1; i >= 0; --i) row[i] = std::uint8_t(std::min(int(row[i]), int(row[i + 1]) + 1));
+  // The scan carries the brick before in a register (read back from memory, each step waited on
+  // the store of the one before).
+  if (dir > 0) {
+    for (int i = 0, before = row[-1]; i < n; ++i) row[i] = std::uint8_t(before = std::min(int(row[i]), before + 1));
+  } else {
+    for (int i = n - 1, before = row[n]; i >= 0; --i) row[i] = std::uint8_t(before = std::min(int(row[i]), before + 1));
+  }
 }
 
 }  // namespace
@@ -64,7 +67,9 @@ void BrickGrid::setRadii() {
   // on every side, which stands for "no brick" and changes no distance. Row by row (relaxRow).
   const Dims& b = bricks;
   const Dims p{b.x + 2, b.y + 2, b.z + 2};
-  std::vector<std::uint8_t> dist(p.count(), 255);
+  LargeVector<std::uint8_t> dist;
+  reserveOnHugePages(dist, p.count());  // a temporary: whole huge pages from one page on
+  dist.assign(p.count(), 255);
   for (int k = 0; k < b.z; ++k)
     for (int j = 0; j < b.y; ++j)
       for (int i = 0; i < b.x; ++i)

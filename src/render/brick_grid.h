@@ -2,6 +2,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/large_allocator.h"
 #include "render/index_ray.h"
 #include "render/sampler.h"
 #include "trl/cell_activity.h"
@@ -15,8 +16,8 @@ namespace tvcast {
 struct BrickGrid {
   static constexpr int kSize = 4;
   Dims bricks;
-  std::vector<std::int32_t> lastActive;  // per brick: max over its cells; -1: never active
-  std::vector<std::uint8_t> emptyRadius;  // per brick: distance to the nearest ever-active brick, <= 255
+  LargeVector<std::int32_t> lastActive;  // per brick: max over its cells; -1: never active
+  LargeVector<std::uint8_t> emptyRadius;  // per brick: distance to the nearest ever-active brick, <= 255
 
   // On `threads` threads (0: all cores); the same grid for any number.
   static BrickGrid build(const CellActivity& activity, int threads = 0);

@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "core/ascending_indices.h"
+#include "core/huge_page_pool.h"
 #include "core/parallel.h"
 #include "core/ranked_bits.h"
 #include "core/zeroed_pages.h"
@@ -52,6 +53,9 @@ class WordOr {
 // while building (a byte for up to 255 frames).
 template <class T, class L>
 class ActivityBuilder {
+  // The relevant changes of a plane chunk at one frame, in memory of the pool (freed with it).
+  using EventList = BasicAscendingIndices<PoolAllocator<std::uint8_t>>;
+
  public:
   ActivityBuilder(Trl& trl, const Classifier& cl, const CellGrid* region, int frames, int threads, int stencil,
                   CellActivity::Events events)
@@ -67,6 +71,13 @@ class ActivityBuilder {
       for (int lo = 0; lo < 256; ++lo)
         for (int hi = lo; hi < 256; ++hi)
           table_[std::size_t(lo) * 256 + std::size_t(hi)] = cl.mayContribute(float(lo), float(hi));
+      // The largest h such that no cell whose values are all <= h may contribute.
+      for (int hi = 0; hi < 256; ++hi) {
+        bool any = false;
+        for (int lo = 0; lo <= hi; ++lo) any = any || table_[std::size_t(lo) * 256 + std::size_t(hi)];
+        if (any) break;
+        emptyUpTo_ = hi;
+      }
     }
   }
 
@@ -78,8 +89,9 @@ class ActivityBuilder {
     collectRelevantChanges();
     trl_.seek(0);
     groupChangesByCell();
-    // The lists by frame are placed: their blocks go back to the heap for the next phase's.
-    std::vector<AscendingIndices>().swap(chunkEvents_);
+    // The lists by frame are placed.
+    std::vector<EventList>().swap(chunkEvents_);
+    eventPool_.release();
     indexEverActive();
     a_.cursor = -1;
     a_.seek(0);
@@ -139,14 +151,22 @@ class ActivityBuilder {
   }
 
   // While frame tau is read, a cell is active at tau exactly when its last active frame is still
-  // the last frame (a cell that stops being active gets tau - 1 < frames - 1).
+  // the last frame (a cell that stops being active gets tau - 1 < frames - 1). A row of cells
+  // whose voxels are all at most emptyUpTo_ has none active (most rows of a sparse frame).
   void markActiveAtFirstFrame() {
     forPlaneChunks(clo_.z, chi_.z, [&](int, int k0, int k1) {
       thread_local std::vector<T> lo, hi;
+      thread_local std::vector<std::uint8_t> rowMax;
       lo.resize(std::size_t(chi_.x - clo_.x + 1));
       hi.resize(lo.size());
+      const bool skip = voxelRowMaxima(k0, k1, rowMax);
+      const std::size_t rows = std::size_t(chi_.y - clo_.y + 2);
       for (int k = k0; k <= k1; ++k)
         for (int j = clo_.y; j <= chi_.y; ++j) {
+          if (skip) {
+            const std::uint8_t* r = rowMax.data() + std::size_t(k - k0) * rows + std::size_t(j - clo_.y);
+            if (std::max(std::max(r[0], r[1]), std::max(r[rows], r[rows + 1])) <= emptyUpTo_) continue;
+          }
           CellGrid::rowRanges(v_, d_, j, k, clo_.x, chi_.x, lo.data(), hi.data());
           const std::size_t row = a_.cells.linear(clo_.x, j, k), boxRow = boxAt(j, k);
           for (std::size_t m = 0; m < lo.size(); ++m)
@@ -155,10 +175,32 @@ class ActivityBuilder {
     });
   }
 
+  // uint8 voxels with an emptyUpTo_: per voxel row (y, z) of planes k0 .. k1 + 1 and rows clo_.y ..
+  // chi_.y + 1, (z - k0) * rows + (y - clo_.y), the maximum of its voxels clo_.x .. chi_.x + 1 (rows
+  // and planes past the grid repeat its last, as rowRanges reads them); false: no such maxima.
+  bool voxelRowMaxima(int k0, int k1, std::vector<std::uint8_t>& rowMax) const {
+    if constexpr (!std::is_same_v<T, std::uint8_t>) return false;
+    else {
+      if (emptyUpTo_ < 0) return false;
+      const int x1 = std::min(chi_.x + 1, d_.x - 1), rows = chi_.y - clo_.y + 2;
+      rowMax.resize(std::size_t(rows) * std::size_t(k1 - k0 + 2));
+      for (int z = k0; z <= k1 + 1; ++z)
+        for (int y = clo_.y; y <= chi_.y + 1; ++y) {
+          const T* v = v_ + d_.linear(clo_.x, std::min(y, d_.y - 1), std::min(z, d_.z - 1));
+          std::uint8_t m = 0;
+          for (int x = 0; x <= x1 - clo_.x; ++x) m = std::max(m, v[x]);
+          rowMax[std::size_t(z - k0) * std::size_t(rows) + std::size_t(y - clo_.y)] = m;
+        }
+      return true;
+    }
+  }
+
   // Per frame tau >= 1, the cells with a changed corner whose change is relevant, per plane chunk
-  // (chunkEvents_[chunk * nf + tau], ascending); their last active frames follow.
+  // (chunkEvents_[chunk * nf + tau], ascending), each marked in hasEvents; their last active
+  // frames follow.
   void collectRelevantChanges() {
-    chunkEvents_.resize(std::size_t(chunks_) * std::size_t(nf_));
+    a_.hasEvents.assign((nc_ + 63) / 64, 0);
+    chunkEvents_.assign(std::size_t(chunks_) * std::size_t(nf_), EventList(PoolAllocator<std::uint8_t>(&eventPool_)));
     // One byte per voxel, set by the walk for the voxels that change. Zero pages: only those that
     // hold changes are ever faulted in (filling the whole grid with zeros would touch every page
     // of it), and the marks are cleared row by row within the changed box, rows without marks
@@ -192,13 +234,18 @@ class ActivityBuilder {
 
   // The relevant changes at frame tau of the cells of planes k0..k1 within blo..bhi.
   void chunkChanges(const std::uint8_t* voxelChanged, int tau, int k0, int k1, const glm::ivec3& blo,
-                    const glm::ivec3& bhi, AscendingIndices& events) {
+                    const glm::ivec3& bhi, EventList& out) {
     const int w = bhi.x - blo.x + 1;
     thread_local std::vector<std::uint8_t> cellChanged;
     thread_local std::vector<T> lo, hi;
+    thread_local AscendingIndices events;  // grown here, then copied into the pool at its size
+    thread_local std::vector<std::uint32_t> rowEvents;
+    events.clear();
+    WordOr hasEvents(a_.hasEvents);  // the chunks' end words are shared
     cellChanged.resize(std::size_t(w) * std::size_t(bhi.y - blo.y + 1));
     lo.resize(std::size_t(w));
     hi.resize(std::size_t(w));
+    rowEvents.resize(std::size_t(w));
     for (int ck = k0; ck <= k1; ++ck) {
       markChangedCells(voxelChanged, ck, blo, bhi, cellChanged.data());
       for (int cj = blo.y; cj <= bhi.y; ++cj) {
@@ -210,18 +257,39 @@ class ActivityBuilder {
         CellGrid::rowRanges(v_, d_, cj, ck, blo.x + m0, blo.x + m1, lo.data(), hi.data());
         const std::size_t row = a_.cells.linear(blo.x, cj, ck);
         L* last = last_.data() + boxAt(cj, ck) + std::size_t(blo.x - clo_.x);
-        for (int m = m0; m <= m1; ++m) {
-          if (!changed[m]) continue;
-          const std::size_t c = row + std::size_t(m);
-          const bool now = may(c, float(lo[std::size_t(m - m0)]), float(hi[std::size_t(m - m0)]));
-          const bool before = last[m] == stillActive_;
-          if (!now && !before) continue;
-          events.push(std::uint32_t(c));
-          if (before && !now) last[m] = L(tau - 1);
-          if (!before && now) last[m] = stillActive_;
-        }
+        const std::size_t n = rowChanges(changed, lo.data() - m0, hi.data() - m0, m0, m1, row, tau, last,
+                                         rowEvents.data());
+        events.pushAll(rowEvents.data(), n);
+        for (std::size_t e = 0; e < n; ++e) hasEvents.set(rowEvents[e]);
       }
     }
+    out.assign(events);
+    hasEvents.store();
+  }
+
+  // The row's relevant changes at frame tau: of its cells row + m, m0 <= m <= m1, those changed
+  // (changed[m]) that are active at tau or were at tau - 1 (last[m], which follows), their cell
+  // ranges lo[m], hi[m]; into events (ascending), returning how many. Everything in locals: a
+  // byte store may alias any member, so the members are read once.
+  std::size_t rowChanges(const std::uint8_t* changed, const T* lo, const T* hi, int m0, int m1, std::size_t row,
+                         int tau, L* last, std::uint32_t* events) const {
+    const std::uint8_t* table = table_.empty() ? nullptr : table_.data();
+    const std::uint8_t* inside = region_ ? region_->flag.data() + row : nullptr;
+    const L still = stillActive_, stopped = L(tau - 1);
+    std::size_t n = 0;
+    for (int m = m0; m <= m1; ++m) {
+      if (!changed[m]) continue;
+      bool now;
+      if constexpr (std::is_same_v<T, std::uint8_t>) now = table[std::size_t(lo[m]) * 256 + std::size_t(hi[m])] != 0;
+      else now = cl_.mayContribute(float(lo[m]), float(hi[m]));
+      now = now && (!inside || inside[m]);
+      const L l = last[m];
+      const bool before = l == still;
+      events[n] = std::uint32_t(row + std::size_t(m));
+      n += std::size_t(now || before);
+      last[m] = now ? still : before ? stopped : l;
+    }
+    return n;
   }
 
   // cellChanged[(cj - blo.y) * w + (ci - blo.x)] (w = bhi.x - blo.x + 1) for the cells of plane ck
@@ -274,24 +342,9 @@ class ActivityBuilder {
     else if (nf_ <= 256) groupChangesByCellCounting<std::uint8_t>();
     else groupChangesByCellCounting<std::uint16_t>();
   }
-  // Sets a cell's bit in hasEvents from the chunk of cells `range`, whose end words may be another
-  // chunk's too (those atomically).
-  void markHasEvents(std::size_t cell, const std::pair<std::size_t, std::size_t>& range) {
-    const std::size_t w = cell >> 6;
-    const std::uint64_t bit = std::uint64_t(1) << (cell & 63);
-    if (w != range.first >> 6 && w != (range.second - 1) >> 6) a_.hasEvents[w] |= bit;
-    else std::atomic_ref<std::uint64_t>(a_.hasEvents[w]).fetch_or(bit, std::memory_order_relaxed);
-  }
-  // Masks: a cell's changes set its bit in hasEvents, then (ranked) their frames' bits in its mask
-  // word. Each chunk owns its cells, so its cells' words of eventBits are its own.
+  // Masks: (ranked) a cell's changes' frames as bits of its mask word. Each chunk owns its cells,
+  // so its cells' words of eventBits are its own.
   void groupChangesByCellMasks() {
-    a_.hasEvents.assign((nc_ + 63) / 64, 0);
-    forEachIndex(chunks_, threads_, [&](int c) {
-      const auto range = chunkCells(c);
-      for (int tau = 1; tau < nf_; ++tau)
-        chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach(
-            [&](std::uint32_t cell) { markHasEvents(cell, range); });
-    });
     a_.eventBits.assign(fillRankBase(a_.hasEvents, a_.rankBase), 0);
     forEachIndex(chunks_, threads_, [&](int c) {
       for (int tau = 1; tau < nf_; ++tau)
@@ -310,7 +363,6 @@ class ActivityBuilder {
       return std::span<Count>(counts.data() + (range.first - base), range.second - range.first);
     };
     std::vector<std::uint32_t> chunkEvent(std::size_t(chunks_) + 1, 0);  // per chunk its changes, then their prefix
-    a_.hasEvents.assign((nc_ + 63) / 64, 0);
     forEachIndex(chunks_, threads_, [&](int c) {
       // Plain variables: clang 14 (the fuzz build) cannot capture structured bindings.
       const auto range = chunkCells(c);
@@ -319,11 +371,9 @@ class ActivityBuilder {
       std::fill(n.begin(), n.end(), Count(0));
       std::uint32_t events = 0;
       for (int tau = 1; tau < nf_; ++tau) {
-        const AscendingIndices& list = chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)];
+        const EventList& list = chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)];
         events += std::uint32_t(list.size());
-        list.forEach([&](std::uint32_t cell) {
-          if (!n[cell - first]++) markHasEvents(cell, range);  // at the cell's first change
-        });
+        list.forEach([&](std::uint32_t cell) { ++n[cell - first]; });
       }
       chunkEvent[std::size_t(c) + 1] = events;
     });
@@ -370,7 +420,8 @@ class ActivityBuilder {
     const std::size_t nfr = std::size_t(a_.frames);
     a_.everActiveBits.assign((nc_ + 63) / 64, 0);
     if (!a_.eventMasks) a_.state.resize(a_.eventStart.size() - 1);  // per cell with events
-    std::vector<std::vector<Dying>> dying(static_cast<std::size_t>(chunks_));
+    HugePagePool pool;  // the chunks' lists of dying words, placed below
+    std::vector<DyingList> dying(static_cast<std::size_t>(chunks_), DyingList(PoolAllocator<Dying>(&pool)));
     std::vector<std::uint32_t> at(std::size_t(chunks_) * nfr, 0);  // per chunk, per frame: count, then slot
     forEachIndex(chunks_, threads_, [&](int c) {
       WordOr bits(a_.everActiveBits);
@@ -382,7 +433,10 @@ class ActivityBuilder {
           const std::size_t row = a_.cells.linear(clo_.x, j, k);
           const L* last = last_.data() + boxAt(j, k);
           for (std::size_t m = 0; m < boxRow_; ++m) {
-            if (last[m] == kNever) continue;
+            if (last[m] == kNever) {
+              m = nextEverActive(last, m, boxRow_) - 1;  // most of the box's cells are never active
+              continue;
+            }
             const std::size_t cell = row + m;
             bits.set(cell);
             // A cell without events is active at every frame (it never stops): steady().
@@ -417,8 +471,20 @@ class ActivityBuilder {
         a_.dyingWord[i] = e.word;
         a_.dyingMask[i] = e.mask;
       }
-      std::vector<Dying>().swap(dying[std::size_t(c)]);
     });
+  }
+
+  // The first m' >= m (< n) with last[m'] != kNever, n if none: eight cells at a time where they
+  // are bytes.
+  static std::size_t nextEverActive(const L* last, std::size_t m, std::size_t n) {
+    if constexpr (sizeof(L) == 1) {
+      for (std::uint64_t eight; m + 8 <= n; m += 8) {
+        std::memcpy(&eight, last + m, 8);
+        if (eight != ~std::uint64_t(0)) break;
+      }
+    }
+    while (m < n && last[m] == kNever) ++m;
+    return m;
   }
 
   // A word of cells dying after one frame.
@@ -428,9 +494,10 @@ class ActivityBuilder {
     std::uint16_t frame;
   };
   // Gathers the dying cells of a chunk (ascending) word by word: per word, a mask per frame.
+  using DyingList = std::vector<Dying, PoolAllocator<Dying>>;
   class DyingWords {
    public:
-    explicit DyingWords(std::vector<Dying>& out) : out_(out) {}
+    explicit DyingWords(DyingList& out) : out_(out) {}
     void add(std::size_t cell, int frame) {
       const auto word = std::uint32_t(cell >> 6);
       if (word != word_) flush(), word_ = word;
@@ -448,7 +515,7 @@ class ActivityBuilder {
     }
 
    private:
-    std::vector<Dying>& out_;
+    DyingList& out_;
     std::vector<Dying> pending_;  // of word_
     std::uint32_t word_ = ~std::uint32_t(0);
   };
@@ -464,6 +531,7 @@ class ActivityBuilder {
   static constexpr L kNever = std::numeric_limits<L>::max();  // in last_: never active so far
   L stillActive_ = 0;
   std::vector<std::uint8_t> table_;  // uint8: mayContribute of every (lo, hi)
+  int emptyUpTo_ = -1;               // uint8: no cell of values <= it may contribute (-1: none)
   const T* v_ = nullptr;             // the values at frame 0, then at the frame being read
   glm::ivec3 clo_{0}, chi_{-1};      // inclusive box of the cells that can be active
   std::size_t boxRow_ = 0, boxPlane_ = 0;  // cells per row and per plane of that box
@@ -471,7 +539,8 @@ class ActivityBuilder {
   // never; stillActive_ while it is active at the frame being read.
   UninitializedVector<L> last_;
   int chunks_ = 0;
-  std::vector<AscendingIndices> chunkEvents_;
+  HugePagePool eventPool_;
+  std::vector<EventList> chunkEvents_;
   CellActivity a_;
 };
 
@@ -495,10 +564,6 @@ CellActivity CellActivity::build(Trl& trl, const Classifier& cl, const CellGrid*
     case VoxelType::Float32: return run.template operator()<float>();
   }
   return {};
-}
-
-std::size_t CellActivity::rank(std::size_t cell) const {
-  return rankOf(hasEvents, rankBase, cell);
 }
 
 int CellActivity::changeAfter(std::size_t r, int t) const {

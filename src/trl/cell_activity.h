@@ -109,6 +109,30 @@ struct CellActivity {
   // The cell's first relevant change after the cursor frame; s = stateOf(cell).
   int nextOf(std::size_t cell, State s) const { return int(s.next) > cursor ? int(s.next) : staleNext(cell); }
 
+  // fn(cell, last active frame) for the cells ever active in [first, end), ascending: word by
+  // word, the ranks of a word's cells with events counted on from its first (no rank per cell).
+  template <class Fn>
+  void forEachEverActiveIn(std::size_t first, std::size_t end, const Fn& fn) const {
+    for (std::size_t w = first >> 6; w <= (end - 1) >> 6; ++w) {
+      std::uint64_t bits = everActiveBits[w];
+      if (!bits) continue;
+      if (w == first >> 6) bits &= ~std::uint64_t(0) << (first & 63);
+      if (w == (end - 1) >> 6 && (end & 63)) bits &= (std::uint64_t(1) << (end & 63)) - 1;
+      if (!bits) continue;
+      const std::uint64_t events = hasEvents[w];
+      const std::uint64_t before = (std::uint64_t(1) << std::countr_zero(bits)) - 1;  // the cells before the first
+      std::size_t r = rankBase[w] + std::size_t(std::popcount(events & before));
+      for (; bits; bits &= bits - 1) {
+        const int b = std::countr_zero(bits);
+        if (!((events >> b) & 1u)) {
+          fn(w * 64 + std::size_t(b), frames - 1);
+          continue;
+        }
+        fn(w * 64 + std::size_t(b), eventMasks ? int(eventBits[r] >> kMaskFrames) : int(state[r].lastActive));
+        ++r;
+      }
+    }
+  }
   bool everActive(std::size_t cell) const { return (everActiveBits[cell >> 6] >> (cell & 63)) & 1u; }
   // Active at some frame >= the cursor frame (activeFrom(cell, cursor), from a bit: the casters'
   // first test, on an array 32 times smaller than `state`).
@@ -122,7 +146,7 @@ struct CellActivity {
   void relevantChangesIn(std::size_t cell, int a, int b, std::vector<int>& out) const;
   std::size_t bytes() const;
   // Rank of a cell among those with events (valid when its bit is set).
-  std::size_t rank(std::size_t cell) const;
+  std::size_t rank(std::size_t cell) const { return rankOf(hasEvents, rankBase, cell); }
 
  private:
   // Clears the live bits of the cells whose last active frame is f.

@@ -201,11 +201,14 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
         if (wordNext_.size() != words) {  // per word, the first change after the cursor frame
           wordNext_.assign(words, std::uint16_t(frames_));
           forEachWordChunk([&](std::size_t, std::size_t w0, std::size_t w1) {
-            for (std::size_t w = w0; w < w1; ++w) {
-              const std::size_t r0 = d.rankBase[w], r1 = r0 + std::size_t(std::popcount(d.changing[w]));
-              for (std::size_t r = r0; r < r1; ++r)
-                wordNext_[w] = std::min<std::uint16_t>(wordNext_[w], d.codeNext[d.cursor[r]]);
-            }
+            d.codeNext.withData([&](const auto* codeNext) {
+              for (std::size_t w = w0; w < w1; ++w) {
+                const std::size_t r0 = d.rankBase[w], r1 = r0 + std::size_t(std::popcount(d.changing[w]));
+                std::uint16_t soonest = std::uint16_t(frames_);
+                for (std::size_t r = r0; r < r1; ++r) soonest = std::min<std::uint16_t>(soonest, codeNext[d.cursor[r]]);
+                wordNext_[w] = soonest;
+              }
+            });
           });
         }
         // Words are walked in fixed chunks of kSeekWordsPerChunk, by the threads on a large grid;

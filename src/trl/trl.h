@@ -167,7 +167,7 @@ class Trl {
   GridLayout layout_;
   int frames_ = 0;
   int frame_ = 0;
-  std::vector<std::uint16_t> wordNext_;  // per 64-voxel word: its first change after frame_ (seek's cache)
+  LargeVector<std::uint16_t> wordNext_;  // per 64-voxel word: its first change after frame_ (seek's cache)
   int threads_ = 0;                      // seek's threads (build's; 0: all cores)
   struct alignas(64) SeekPart {  // one chunk's changed voxels, on cache lines of its own
     std::vector<std::uint32_t> voxels;
