@@ -1,6 +1,4 @@
 #pragma once
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <cstddef>
 #include <cstdlib>
@@ -32,9 +30,7 @@ class HugePagePool {
       // Blocks double from one huge page to 64 MiB: a small build keeps one page.
       const std::size_t next = std::min(kMaxBlock, kHugePage << std::min<std::size_t>(blocks_.size(), 5));
       const std::size_t size = roundedToHugePages(std::max(bytes, next));
-      void* p = std::aligned_alloc(kHugePage, size);
-      if (!p) throw std::bad_alloc();
-      madvise(p, size, MADV_HUGEPAGE);  // a hint: refused, the pages are small
+      void* p = allocateOnHugePages(size);
       blocks_.push_back(p);
       at_ = static_cast<std::byte*>(p);
       left_ = size;

@@ -26,6 +26,16 @@ inline constexpr bool onHugePages(std::size_t bytes) {
   return bytes >= kLargeBytes || (bytes >= kHugePage && (roundedToHugePages(bytes) - bytes) * 8 <= bytes);
 }
 
+// `bytes` rounded up to whole huge pages, aligned to one and marked for them (madvise
+// MADV_HUGEPAGE: a hint; refused, the pages are small); free with std::free.
+inline void* allocateOnHugePages(std::size_t bytes) {
+  const std::size_t rounded = roundedToHugePages(bytes);
+  void* p = std::aligned_alloc(kHugePage, rounded);
+  if (!p) throw std::bad_alloc();
+  madvise(p, rounded, MADV_HUGEPAGE);
+  return p;
+}
+
 template <class T>
 struct LargeAllocator {
   using value_type = T;
@@ -37,11 +47,7 @@ struct LargeAllocator {
     if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
     const std::size_t bytes = n * sizeof(T);
     if (!onHugePages(bytes)) return static_cast<T*>(::operator new(bytes));
-    const std::size_t rounded = roundedToHugePages(bytes);
-    void* p = std::aligned_alloc(kHugePage, rounded);
-    if (!p) throw std::bad_alloc();
-    madvise(p, rounded, MADV_HUGEPAGE);  // a hint: refused, the pages are small as before
-    return static_cast<T*>(p);
+    return static_cast<T*>(allocateOnHugePages(bytes));
   }
   void deallocate(T* p, std::size_t n) noexcept {
     if (!onHugePages(n * sizeof(T))) ::operator delete(p);

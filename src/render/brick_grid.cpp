@@ -50,8 +50,8 @@ void relaxRow(std::uint8_t* __restrict row, const std::uint8_t* const earlier[4]
     m = std::min<unsigned>(m, std::min(std::min(d[i - 1], d[i]), d[i + 1]));
     row[i] = std::uint8_t(std::min<unsigned>(row[i], std::min(m + 1, 255u)));
   }
-  // The scan carries the brick before in a register (read back from memory, each step waited on
-  // the store of the one before).
+  // The scan keeps the brick before in a register: read back from memory, each step waited on the
+  // store of the one before.
   if (dir > 0) {
     for (int i = 0, before = row[-1]; i < n; ++i) row[i] = std::uint8_t(before = std::min(int(row[i]), before + 1));
   } else {
