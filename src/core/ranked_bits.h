@@ -36,15 +36,21 @@ std::uint32_t fillRankBase(const std::vector<std::uint64_t, WordAlloc>& words,
   return running;
 }
 
+// The bits of word w (of a set's words) that stand for indices in [first, end), first >> 6 <= w <=
+// (end - 1) >> 6.
+inline std::uint64_t bitsWithin(std::uint64_t bits, std::size_t w, std::size_t first, std::size_t end) {
+  if (w == first >> 6) bits &= ~std::uint64_t(0) << (first & 63);
+  if (w == (end - 1) >> 6 && (end & 63)) bits &= (std::uint64_t(1) << (end & 63)) - 1;
+  return bits;
+}
+
 // fn(i) for the set bits i of words in [first, end), ascending (first < end <= 64 * words.size()).
 template <class WordAlloc, class Fn>
 void forEachSetBitIn(const std::vector<std::uint64_t, WordAlloc>& words, std::size_t first, std::size_t end,
                      const Fn& fn) {
   for (std::size_t w = first >> 6; w <= (end - 1) >> 6; ++w) {
-    std::uint64_t bits = words[w];
-    if (!bits) continue;  // sparse sets: most words are empty
-    if (w == first >> 6) bits &= ~std::uint64_t(0) << (first & 63);
-    if (w == (end - 1) >> 6 && (end & 63)) bits &= (std::uint64_t(1) << (end & 63)) - 1;
+    if (!words[w]) continue;  // sparse sets: most words are empty
+    std::uint64_t bits = bitsWithin(words[w], w, first, end);
     for (; bits; bits &= bits - 1) fn(w * 64 + std::size_t(std::countr_zero(bits)));
   }
 }

@@ -114,10 +114,7 @@ struct CellActivity {
   template <class Fn>
   void forEachEverActiveIn(std::size_t first, std::size_t end, const Fn& fn) const {
     for (std::size_t w = first >> 6; w <= (end - 1) >> 6; ++w) {
-      std::uint64_t bits = everActiveBits[w];
-      if (!bits) continue;
-      if (w == first >> 6) bits &= ~std::uint64_t(0) << (first & 63);
-      if (w == (end - 1) >> 6 && (end & 63)) bits &= (std::uint64_t(1) << (end & 63)) - 1;
+      std::uint64_t bits = everActiveBits[w] ? bitsWithin(everActiveBits[w], w, first, end) : 0;
       if (!bits) continue;
       const std::uint64_t events = hasEvents[w];
       const std::uint64_t before = (std::uint64_t(1) << std::countr_zero(bits)) - 1;  // the cells before the first
