@@ -15,11 +15,14 @@
 using namespace tvcast;
 
 // Huge pages from kLargeBytes on, and below it only where rounding up to 2 MiB adds at most an
-// eighth; never below one huge page.
+// eighth: never below 16/9 MiB.
 TEST(LargeAllocator, HugePagesWhereRoundingCostsAtMostAnEighth) {
   constexpr std::size_t MiB = std::size_t(1) << 20;
+  EXPECT_FALSE(onHugePages(0));
   EXPECT_FALSE(onHugePages(MiB));
-  EXPECT_FALSE(onHugePages(2 * MiB - 1));
+  EXPECT_FALSE(onHugePages(16 * MiB / 9 - 1));    // just more than an eighth
+  EXPECT_TRUE(onHugePages(16 * MiB / 9 + 1));
+  EXPECT_TRUE(onHugePages(2 * MiB - 1));
   EXPECT_TRUE(onHugePages(2 * MiB));
   EXPECT_FALSE(onHugePages(2 * MiB + 1));         // rounds up to 4 MiB
   EXPECT_FALSE(onHugePages(3 * MiB));             // a third more

@@ -1,9 +1,13 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
+#include <tuple>
+#include <vector>
 
 #include "random_scene.h"
 #include "render/renderer_factory.h"
+#include "render/tile_order.h"
 
 using namespace tvcast;
 
@@ -43,5 +47,25 @@ TEST(Tiles, EveryMethodsTileIsTheWholeImagesPixels) {
             ASSERT_TRUE(part[f].at(x, y) == whole[f].at(x0 + x, y0 + y))
                 << "seed " << seed << " " << toString(m) << " frame " << f << " pixel " << x0 + x << ", " << y0 + y;
     }
+  }
+}
+
+// Tile order numbers every pixel once, within its size, a tile's pixels together from its
+// start, for image sizes that are and are not whole tiles.
+TEST(TileOrder, EveryPixelHasItsOwnRecordAndATilesRecordsLieTogether) {
+  for (const auto& [w, h, t] : {std::tuple{64, 48, 16}, {50, 37, 16}, {7, 3, 4}, {1, 1, 16}, {33, 17, 1}}) {
+    const TileOrder order(w, h, t);
+    std::vector<int> seen(order.size, 0);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const std::size_t q = order.at(x, y);
+        ASSERT_LT(q, order.size);
+        ++seen[q];
+        const int x0 = x / t * t, y0 = y / t * t;
+        EXPECT_EQ(q, order.tileStart(x0, y0) + std::size_t(y - y0) * std::size_t(t) + std::size_t(x - x0));
+        EXPECT_LT(q - order.tileStart(x0, y0), std::size_t(t) * std::size_t(t));
+      }
+    EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), std::ptrdiff_t(w) * h) << w << "x" << h;
+    EXPECT_EQ(order.size, std::size_t((w + t - 1) / t) * std::size_t((h + t - 1) / t) * std::size_t(t * t));
   }
 }

@@ -19,11 +19,12 @@ inline constexpr std::size_t kHugePage = std::size_t(2) << 20;
 inline constexpr std::size_t roundedToHugePages(std::size_t bytes) {
   return (bytes + kHugePage - 1) / kHugePage * kHugePage;
 }
-// From kLargeBytes on, every array; from one huge page on, an array that rounding up to huge pages
-// grows by at most an eighth (one just below a multiple of 2 MiB, such as the 8.34 MB rank words of
-// a 512^3 grid's cells, would otherwise fault 2 036 times at the VM's 0.8 GB/s).
+// From kLargeBytes on, every array; below it, an array that rounding up to huge pages grows by at
+// most an eighth (so none below 16/9 MiB). One just below a multiple of 2 MiB would otherwise fault
+// in 4 KiB pages at the VM's 0.8 GB/s: the 8.34 MB rank words of a 512^3 grid's cells 2 036 times,
+// the 1.9 to 2.0 MiB cursors, values and frames of fireball's TRL codes about 1 500 times in all.
 inline constexpr bool onHugePages(std::size_t bytes) {
-  return bytes >= kLargeBytes || (bytes >= kHugePage && (roundedToHugePages(bytes) - bytes) * 8 <= bytes);
+  return bytes >= kLargeBytes || (bytes > kHugePage / 2 && (roundedToHugePages(bytes) - bytes) * 8 <= bytes);
 }
 
 // `bytes` rounded up to whole huge pages, aligned to one and marked for them (madvise
@@ -60,11 +61,13 @@ struct LargeAllocator {
 template <class T>
 using LargeVector = std::vector<T, LargeAllocator<T>>;
 
-// For a temporary array of n elements: from one huge page on, its capacity rounded up to whole
-// huge pages, so that it takes them whatever the rounding costs (it is freed soon after).
-template <class T>
-void reserveOnHugePages(LargeVector<T>& v, std::size_t n) {
-  if (n * sizeof(T) >= kHugePage) v.reserve(roundedToHugePages(n * sizeof(T)) / sizeof(T));
+// For a temporary array of n elements (a vector of a LargeAllocator's): from a quarter of a huge
+// page on, its capacity rounded up to whole huge pages, so that it takes them whatever the
+// rounding costs (it is freed soon after; a 1 MB one faults once instead of 256 times).
+template <class Vector>
+void reserveOnHugePages(Vector& v, std::size_t n) {
+  using T = typename Vector::value_type;
+  if (n * sizeof(T) >= kHugePage / 4) v.reserve(roundedToHugePages(n * sizeof(T)) / sizeof(T));
 }
 
 }  // namespace tvcast

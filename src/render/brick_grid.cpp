@@ -68,7 +68,7 @@ void BrickGrid::setRadii() {
   const Dims& b = bricks;
   const Dims p{b.x + 2, b.y + 2, b.z + 2};
   LargeVector<std::uint8_t> dist;
-  reserveOnHugePages(dist, p.count());  // a temporary: whole huge pages from one page on
+  reserveOnHugePages(dist, p.count());  // a temporary: whole huge pages
   dist.assign(p.count(), 255);
   for (int k = 0; k < b.z; ++k)
     for (int j = 0; j < b.y; ++j)

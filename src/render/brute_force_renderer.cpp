@@ -8,6 +8,7 @@
 #include "core/seconds_since.h"
 #include "render/caster.h"
 #include "render/plain_ray_pairs.h"
+#include "render/tile_order.h"
 #include "render/tile_stats.h"
 
 namespace tvcast {
@@ -57,7 +58,8 @@ void BruteForceRenderer::prepareSl2() {
   const int n = int(modalities_.size());
   const Camera& cam = modalities_.front().view.camera;
   const std::size_t pixels = std::size_t(cam.width) * std::size_t(cam.height);
-  sl2Ranges_.assign(pixels * std::size_t(n), {});
+  const TileOrder order(cam.width, cam.height, settings_.tileSize);
+  sl2Ranges_.assign(order.size * std::size_t(n), {});
   for (int i = 0; i < n; ++i) {
     const Modality& m = modalities_[std::size_t(i)];
     const CellGrid& cells = m.summary.relevantCells;
@@ -65,7 +67,10 @@ void BruteForceRenderer::prepareSl2() {
     const std::vector<SampleRange> r =
         sl2Intervals(m.view, m.summary.nonEmptyBox, m.sequence.dims(), cells.cells, settings_,
                      [&cells, region](std::size_t c) { return cells.at(c) && (!region || region->at(c)); });
-    for (std::size_t p = 0; p < pixels; ++p) sl2Ranges_[p * std::size_t(n) + std::size_t(i)] = r[p];
+    for (std::size_t p = 0; p < pixels; ++p) {
+      const std::size_t q = order.at(int(p % std::size_t(cam.width)), int(p / std::size_t(cam.width)));
+      sl2Ranges_[q * std::size_t(n) + std::size_t(i)] = r[p];
+    }
   }
 }
 
@@ -153,9 +158,12 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
   };
   const bool pairs = plainCasts(c.scene, settings_);
   PlainRayPairs<std::size_t, decltype(took)> plain(c.scene, settings_, took);
+  const std::size_t tileStart = TileOrder(w, modalities_.front().view.camera.height, settings_.tileSize).tileStart(x0, y0);
   for (int y = y0; y < y1; ++y)
     for (int x = x0; x < x1; ++x) {
       const std::size_t p = std::size_t(y) * std::size_t(w) + std::size_t(x);
+      // The kept ranges' and scales' record (tile order: a tile's records lie together).
+      const std::size_t q = tileStart + std::size_t(y - y0) * std::size_t(settings_.tileSize) + std::size_t(x - x0);
       if (c.only && !(*c.only)[p]) {
         ++ts.raysUnchanged;
         continue;
@@ -167,14 +175,14 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
       // Kept ranges (BF-SL2's, or SL1's from the view's first whole frame) are known before the
       // ray: a pixel whose kept ranges are all empty sets up none.
       const std::vector<SampleRange>* keptRanges = c.sl2 ? &sl2Ranges_ : c.reuse ? &sl1Ranges_ : nullptr;
-      const SampleRange* kept = keptRanges ? keptRanges->data() + p * std::size_t(n) : nullptr;
+      const SampleRange* kept = keptRanges ? keptRanges->data() + q * std::size_t(n) : nullptr;
       if (kept && std::all_of(kept, kept + n, [](const SampleRange& r) { return r.empty(); })) {
         ++ts.raysMissed;
         continue;
       }
       // The step scale is the camera's (every view's), kept with SL1's ranges.
-      const double scale = c.reuse ? sl1Scales_[p] : modalities_.front().view.stepScale(x, y);
-      if (c.keep) sl1Scales_[p] = scale;
+      const double scale = c.reuse ? sl1Scales_[q] : modalities_.front().view.stepScale(x, y);
+      if (c.keep) sl1Scales_[q] = scale;
       bool empty = true;
       for (int i = 0; i < n; ++i) {
         const Modality& m = modalities_[std::size_t(i)];
@@ -183,7 +191,7 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
           ranges[i] = kept[i];
         } else {
           ranges[i] = m.view.sl1(ray.modality[i], c.boxes[i]);
-          if (c.keep) sl1Ranges_[p * std::size_t(n) + std::size_t(i)] = ranges[i];
+          if (c.keep) sl1Ranges_[q * std::size_t(n) + std::size_t(i)] = ranges[i];
         }
         if (leapFrameBricks_ && !ranges[i].empty() && (gates[i].next() || trimEveryRay_)) {
           const SampleRange all = ranges[i];
@@ -220,8 +228,9 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
   c.reuse = sl1Kept_ && !leapFrameBricks_;
   c.keep = !c.sl2 && !leapFrameBricks_ && !only && !sl1Kept_;
   if (c.keep) {
-    sl1Ranges_.resize(std::size_t(w) * std::size_t(h) * modalities_.size());
-    sl1Scales_.resize(std::size_t(w) * std::size_t(h));
+    const TileOrder order(w, h, settings_.tileSize);
+    sl1Ranges_.resize(order.size * modalities_.size());
+    sl1Scales_.resize(order.size);
   }
   TileStats tiles(w, h, settings_.tileSize);
   tiles.run(settings_.threads,

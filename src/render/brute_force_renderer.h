@@ -87,11 +87,12 @@ class BruteForceRenderer : public Renderer {
   bool leapFrameBricks_ = false, trimEveryRay_ = false;
   mutable std::vector<std::optional<FrameBricks>> frameBricks_;  // per modality, those of bricksFrame_
   mutable std::vector<int> bricksFrame_;                          // -1: none built
-  std::vector<SampleRange> sl2Ranges_;  // BF-SL2: pixel p, modality m at p * modalities + m
+  // BF-SL2: pixel (x, y), modality m at q * modalities + m, q = TileOrder(image, tileSize).at(x, y).
+  std::vector<SampleRange> sl2Ranges_;
   // BF-SL1 without frame bricks: the SL1 ranges of the view (same index), kept from its first
   // whole frame (sl1Kept_) for the next ones; a new view or summary clears them.
   mutable std::vector<SampleRange> sl1Ranges_;
-  mutable std::vector<double> sl1Scales_;  // per pixel, its ViewRays::stepScale (kept with the ranges)
+  mutable std::vector<double> sl1Scales_;  // per pixel (at q), its ViewRays::stepScale (kept with the ranges)
   mutable bool sl1Kept_ = false;
   bool prepared_ = false;
 };

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "core/ascending_indices.h"
+#include "core/huge_page_pool.h"
 #include "core/parallel.h"
 #include "core/uninitialized_allocator.h"
 #include "trl/row_box.h"
@@ -33,11 +34,15 @@ struct Typed {
   static constexpr std::size_t kChunkVoxels = std::size_t(1) << 18;
   std::size_t chunks = 0;
   // The coded changes of chunk c at frame t, at c * nf + t: the voxels (ascending) and their new
-  // values, in that order.
+  // values, in that order. Grown in buffers of the coding thread's and copied at their final size
+  // into the pool (huge pages): grown on the heap, the lists of a grid that changes much (fireball's
+  // 1.4 M changes) spent a good part of its build in growth and page faults.
   struct FrameChanges {
-    AscendingIndices voxels;
-    std::vector<T> values;
+    BasicAscendingIndices<PoolAllocator<std::uint8_t>> voxels;
+    std::vector<T, PoolAllocator<T>> values;
+    explicit FrameChanges(HugePagePool* pool) : voxels(PoolAllocator<std::uint8_t>(pool)), values(PoolAllocator<T>(pool)) {}
   };
+  HugePagePool changesPool;
   std::vector<FrameChanges> changes;
   // The frame being read, per chunk: what its changes not coded cost and the change of the count
   // of selected voxels.
@@ -74,7 +79,7 @@ struct Typed {
     thr = tf.emptyThreshold;
     reach = tf.usesGradient() ? 2 : 1;
     chunks = (nv + kChunkVoxels - 1) / kChunkVoxels;
-    changes.resize(chunks * std::size_t(nf));
+    changes.assign(chunks * std::size_t(nf), FrameChanges(&changesPool));
     chunkOut.resize(chunks);
     boxes.resize(chunks);
     if constexpr (std::is_integral_v<T>) {
@@ -123,20 +128,26 @@ struct Typed {
     // A span's first frame: every voxel restarts from its raw value (outside the region too,
     // so that the span decodes as if encoded alone).
     const bool restart = span > 0 && t % span == 0;
-    FrameChanges& o = changes[c * std::size_t(nf) + std::size_t(t)];
+    thread_local AscendingIndices voxels;
+    thread_local std::vector<T> values;
+    voxels.clear();
+    values.clear();
     ChunkStats& st = chunkOut[c];
     st = ChunkStats{};
     const std::size_t v1 = std::min(nv, (c + 1) * kChunkVoxels);
     for (std::size_t r = c * kChunkVoxels; r < v1; r += kRun) {
       const std::size_t r1 = std::min(v1, r + kRun);
       if (r1 - r == kRun && sameRun(x + r, coded.data() + r)) continue;  // most runs do not change
-      for (std::size_t v = r; v < r1; ++v) codeVoxel(x, in, restart, v, o, st, boxes[c]);
+      for (std::size_t v = r; v < r1; ++v) codeVoxel(x, in, restart, v, voxels, values, st, boxes[c]);
     }
+    FrameChanges& o = changes[c * std::size_t(nf) + std::size_t(t)];
+    o.voxels.assign(voxels);
+    o.values.assign(values.begin(), values.end());
   }
 
   // codeChunk's step for one voxel v.
-  void codeVoxel(const T* x, const std::uint8_t* in, bool restart, std::size_t v, FrameChanges& o, ChunkStats& st,
-                 ChunkBoxes& box) {
+  void codeVoxel(const T* x, const std::uint8_t* in, bool restart, std::size_t v, AscendingIndices& voxels,
+                 std::vector<T>& values, ChunkStats& st, ChunkBoxes& box) {
     const T cv0 = coded[v];
     if (x[v] == cv0) return;
     const bool out = in && !in[v];
@@ -154,8 +165,8 @@ struct Typed {
         return;
       }
     }
-    o.voxels.push(std::uint32_t(v));
-    o.values.push_back(x[v]);
+    voxels.push(std::uint32_t(v));
+    values.push_back(x[v]);
     const std::uint8_t cls = out ? 0 : classOf(x[v]);
     box.add(v, cls, dims);
     st.selected += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(cv0) >> 1);
@@ -167,6 +178,7 @@ struct Typed {
   void firstFrame(const T* x) {
     const std::uint8_t* in = inside.empty() ? nullptr : inside.data();
     d.current.resize(nv);
+    reserveOnHugePages(coded, nv);  // a temporary (freed at finish)
     coded.resize(nv);
     std::vector<std::int64_t> selected(chunks, 0);
     forEachIndex(int(chunks), threads, [&](int ci) {
@@ -306,6 +318,7 @@ struct Typed {
     d.codeNext.allocate(codes, wide);
     writeCodes(chunkRank, chunkCode);
     changes = {};
+    changesPool.release();
     stats.changingVoxels = changingVoxels;
     stats.codes = (nv - changingVoxels) + codes;
   }
@@ -322,7 +335,8 @@ struct Typed {
         d.codeBase[w] += std::uint32_t(chunkCode[c]);
       }
       const std::vector<std::uint16_t>& n = countChanges(c);
-      std::vector<std::uint32_t> fill(chunkRank[c + 1] - chunkRank[c]);  // per changing voxel: its next code
+      thread_local std::vector<std::uint32_t> fill;  // per changing voxel: its next code (each set below)
+      fill.resize(chunkRank[c + 1] - chunkRank[c]);
       std::size_t code = chunkCode[c], r = 0;
       for (std::size_t v = v0; v < v1; ++v)
         if (n[v - v0]) {
