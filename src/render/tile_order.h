@@ -6,12 +6,12 @@ namespace tvcast {
 // Pixels numbered tile by tile, as forEachTile casts them: tiles of `tile` pixels a side, row-major
 // within a tile and tile after tile in row-major order (the last row and column of tiles padded to
 // whole tiles). A tile's per-pixel records then lie together, so that its cast streams them; in
-// image order each of a 16-pixel tile's rows read two fresh cache lines per array (BF-SL1's kept
-// ranges and step scales: about a tenth of its time per frame outside the kernel, perf on
-// tvcast bench studies/fireball.json --methods bf-sl1).
+// image order each of a 16-pixel tile's rows read two fresh cache lines per array. BF-SL1 keeps its
+// SL1 ranges and step scales so: its next frames about 2 % faster than in image order (tvcast
+// bench studies/fireball.json --methods bf-sl1 --repeat 3, binaries of both in alternation).
 struct TileOrder {
-  int tile = 16;     // pixels per tile side, > 0
-  int tilesX = 0;    // tiles per row of the image
+  int tile;          // pixels per tile side, > 0
+  int tilesX;        // tiles per row of the image
   std::size_t size;  // records: whole tiles over the image
 
   TileOrder(int width, int height, int tileSize)

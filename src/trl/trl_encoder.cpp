@@ -128,7 +128,7 @@ struct Typed {
     // A span's first frame: every voxel restarts from its raw value (outside the region too,
     // so that the span decodes as if encoded alone).
     const bool restart = span > 0 && t % span == 0;
-    thread_local AscendingIndices voxels;
+    thread_local AscendingIndices voxels;  // at most a chunk's changes: a few MB per thread, kept
     thread_local std::vector<T> values;
     voxels.clear();
     values.clear();
