@@ -24,7 +24,7 @@ inline constexpr std::size_t roundedToHugePages(std::size_t bytes) {
 // in 4 KiB pages at the VM's 0.8 GB/s: the 8.34 MB rank words of a 512^3 grid's cells 2 036 times,
 // the 1.9 to 2.0 MiB cursors, values and frames of fireball's TRL codes about 1 500 times in all.
 inline constexpr bool onHugePages(std::size_t bytes) {
-  return bytes >= kLargeBytes || (bytes > kHugePage / 2 && (roundedToHugePages(bytes) - bytes) * 8 <= bytes);
+  return bytes >= kLargeBytes || (bytes > 0 && (roundedToHugePages(bytes) - bytes) * 8 <= bytes);
 }
 
 // `bytes` rounded up to whole huge pages, aligned to one and marked for them (madvise

@@ -114,7 +114,7 @@ struct CellActivity {
   template <class Fn>
   void forEachEverActiveIn(std::size_t first, std::size_t end, const Fn& fn) const {
     for (std::size_t w = first >> 6; w <= (end - 1) >> 6; ++w) {
-      std::uint64_t bits = everActiveBits[w] ? bitsWithin(everActiveBits[w], w, first, end) : 0;
+      std::uint64_t bits = bitsWithin(everActiveBits[w], w, first, end);
       if (!bits) continue;
       const std::uint64_t events = hasEvents[w];
       const std::uint64_t before = (std::uint64_t(1) << std::countr_zero(bits)) - 1;  // the cells before the first
