@@ -11,6 +11,7 @@
 #include "core/ascending_indices.h"
 #include "core/huge_page_pool.h"
 #include "core/large_allocator.h"
+#include "core/volume.h"
 
 using namespace tvcast;
 
@@ -105,4 +106,23 @@ TEST(AscendingIndices, PushAllAndAPoolCopyReadAsPushedOneByOne) {
     EXPECT_EQ(b, idx) << "round " << round;
     EXPECT_EQ(pooled.size(), idx.size());
   }
+}
+
+// A volume on huge pages: from a quarter of one on its voxels start on a huge page, whatever the
+// rounding costs (fireball's 100^3 bytes); zeroed, of its dims, type and geometry; bad dims refused.
+TEST(LargeAllocator, VolumesOnHugePagesAreZeroedAndAlignedFromAQuarterPage) {
+  const glm::dmat4 g = glm::dmat4(2.0);
+  for (const VoxelType type : {VoxelType::UInt8, VoxelType::UInt16, VoxelType::Float32}) {
+    const Volume v = Volume::onHugePages(Dims{100, 100, 100}, type, g);
+    ASSERT_TRUE(v.dims() == (Dims{100, 100, 100}));
+    EXPECT_EQ(v.type(), type);
+    EXPECT_EQ(v.worldFromIndex(), g);
+    const void* data = std::visit([](const auto& s) -> const void* { return s.data(); }, v.storage());
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(data) % kHugePage, 0u);
+    EXPECT_EQ(v.valueRange().lo, 0.0);
+    EXPECT_EQ(v.valueRange().hi, 0.0);
+  }
+  const Volume small = Volume::onHugePages(Dims{4, 3, 2}, VoxelType::UInt8);
+  EXPECT_EQ(small.get(23), 0.0);
+  EXPECT_THROW(Volume::onHugePages(Dims{0, 3, 2}, VoxelType::UInt8), std::invalid_argument);
 }

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "core/frame_stepper.h"
 #include "core/volume.h"
 
 namespace tvcast {
@@ -69,6 +70,10 @@ class Sequence {
   void frameInto(int frame, Volume& out) const;
   using FrameIntoReader = std::function<void(int frame, Volume& out)>;
   void setIntoReader(FrameIntoReader into) { into_ = std::move(into); }
+  // Optional: makes a stepper of its own for each SequenceReader (window() does not keep it).
+  using StepperMaker = std::function<std::unique_ptr<FrameStepper>()>;
+  void setStepper(StepperMaker make) { stepper_ = std::move(make); }
+  std::unique_ptr<FrameStepper> makeStepper() const { return stepper_ ? stepper_() : nullptr; }
 
   // Minimum and maximum over all frames: as given by the source, else found by one pass.
   ValueRange valueRange() const;
@@ -89,6 +94,7 @@ class Sequence {
   FrameReader reader_;                            // reads a frame, or
   std::shared_ptr<const std::vector<Volume>> held_;  // the frames in memory
   FrameIntoReader into_;                             // optional: reads a frame into a volume
+  StepperMaker stepper_;                             // optional: steps a frame from the one before
   std::shared_ptr<std::optional<ValueRange>> valueRange_ = std::make_shared<std::optional<ValueRange>>();
 };
 

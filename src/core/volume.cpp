@@ -28,6 +28,21 @@ Volume::Volume(Dims dims, VoxelType type, const glm::dmat4& worldFromIndex)
   }
 }
 
+Volume Volume::onHugePages(Dims dims, VoxelType type, const glm::dmat4& worldFromIndex) {
+  if (dims.x < 1 || dims.y < 1 || dims.z < 1) throw std::invalid_argument("volume dims must be >= 1");
+  Volume v(Dims{1, 1, 1}, type, worldFromIndex);
+  v.dims_ = dims;
+  std::visit(
+      [&](auto& s) {
+        using T = typename std::decay_t<decltype(s)>::value_type;
+        s = {};
+        reserveOnHugePages(s, dims.count());
+        s.assign(dims.count(), T(0));
+      },
+      v.storage_);
+  return v;
+}
+
 double Volume::get(std::size_t linear) const {
   return std::visit([linear](const auto& v) { return double(v[linear]); }, storage_);
 }

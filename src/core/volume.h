@@ -30,6 +30,10 @@ class Volume {
 
   Volume() = default;
   Volume(Dims dims, VoxelType type, const glm::dmat4& worldFromIndex = glm::dmat4(1.0));
+  // The same with its voxels on huge pages from a quarter of one on, whatever rounding up to them
+  // costs (reserveOnHugePages): for the few whole frames a process keeps and rewrites, as a
+  // reader's (4 KiB pages cost the VM about 5 us each to touch first; docs/trl.md).
+  static Volume onHugePages(Dims dims, VoxelType type, const glm::dmat4& worldFromIndex = glm::dmat4(1.0));
 
   const Dims& dims() const { return dims_; }
   VoxelType type() const { return type_; }

@@ -82,7 +82,7 @@ void BruteForceRenderer::buildFrameBricks(int frame) const {
     const int f = m.sequence.isStatic() ? 0 : frame;
     if (!frameBricks_[i]) frameBricks_[i].emplace(m.sequence.dims(), m.region.get());
     if (bricksFrame_[i] == f) continue;  // a static modality's once
-    frameBricks_[i]->build(VolumeView::of(frameBuffers_[i]), m.classifier, settings_.threads);
+    frameBricks_[i]->build(VolumeView::of(readers_[i].volume()), m.classifier, settings_.threads);
     bricksFrame_[i] = f;
   }
 }
@@ -113,16 +113,15 @@ ViewRays::PixelRect BruteForceRenderer::sl1Boxes(std::optional<Box>* boxes) cons
 }
 
 void BruteForceRenderer::readFrame(int frame) const {
-  frameBuffers_.resize(modalities_.size());
+  if (readers_.empty())
+    for (const Modality& m : modalities_) readers_.emplace_back(m.sequence);
   quads_.resize(modalities_.size());
   quadsFor_.resize(modalities_.size(), -1);
   for (std::size_t i = 0; i < modalities_.size(); ++i) {
-    const Sequence& seq = modalities_[i].sequence;
-    const int f = seq.isStatic() ? 0 : frame;
-    const bool read = frameBuffers_[i].dims().count() > 0;
-    if (!seq.isStatic() || !read) seq.frameInto(f, frameBuffers_[i]);  // a static frame once
-    if (quadsFor_[i] != f && VoxelQuads::suits(frameBuffers_[i], settings_.interpolation)) {
-      quads_[i].build(frameBuffers_[i], settings_.threads);
+    const int f = modalities_[i].sequence.isStatic() ? 0 : frame;
+    const Volume& v = readers_[i].read(f);  // a frame held is not read again (a static one: once)
+    if (quadsFor_[i] != f && VoxelQuads::suits(v, settings_.interpolation)) {
+      quads_[i].build(v, settings_.threads);
       quadsFor_[i] = f;
     }
   }
@@ -135,7 +134,7 @@ SceneSampler BruteForceRenderer::frameScene() const {
   scene.fusion = fusion_;
   for (std::size_t i = 0; i < modalities_.size(); ++i) {
     ModalitySampler& sm = scene.modality[i];
-    sm.volume = VolumeView::of(frameBuffers_[i]);
+    sm.volume = VolumeView::of(readers_[i].volume());
     sm.classifier = &modalities_[i].classifier;
     sm.region = modalities_[i].region.get();
     sm.sampleRegion = modalities_[i].sampleRegion.get();
@@ -174,7 +173,7 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
       }
       // Kept ranges (BF-SL2's, or SL1's from the view's first whole frame) are known before the
       // ray: a pixel whose kept ranges are all empty sets up none.
-      const std::vector<SampleRange>* keptRanges = c.sl2 ? &sl2Ranges_ : c.reuse ? &sl1Ranges_ : nullptr;
+      const LargeVector<SampleRange>* keptRanges = c.sl2 ? &sl2Ranges_ : c.reuse ? &sl1Ranges_ : nullptr;
       const SampleRange* kept = keptRanges ? keptRanges->data() + q * std::size_t(n) : nullptr;
       if (kept && std::all_of(kept, kept + n, [](const SampleRange& r) { return r.empty(); })) {
         ++ts.raysMissed;
@@ -229,6 +228,8 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
   c.keep = !c.sl2 && !leapFrameBricks_ && !only && !sl1Kept_;
   if (c.keep) {
     const TileOrder order(w, h, settings_.tileSize);
+    reserveOnHugePages(sl1Ranges_, order.size * modalities_.size());
+    reserveOnHugePages(sl1Scales_, order.size);
     sl1Ranges_.resize(order.size * modalities_.size());
     sl1Scales_.resize(order.size);
   }

@@ -5,6 +5,7 @@
 
 #include "core/camera.h"
 #include "core/image.h"
+#include "core/sequence_reader.h"
 #include "render/frame_bricks.h"
 #include "render/render_settings.h"
 #include "render/renderer.h"
@@ -66,13 +67,13 @@ class BruteForceRenderer : public Renderer {
     bool sl2 = false, reuse = false, keep = false;  // BF-SL2's ranges; SL1's kept ones read, or kept
   };
   void prepareSl2();
-  // The frame's voxels into frameBuffers_ (with their quads and frame bricks); the scene over them.
+  // The frame's voxels read by readers_ (with their quads and frame bricks); the scene over them.
   void readFrame(int frame) const;
   SceneSampler frameScene() const;
   // The pixels x0 <= x < x1, y0 <= y < y1 of c.image.
   void castTile(const FrameCast& c, int x0, int y0, int x1, int y1, FrameStats& ts) const;
   void forgetSl1Ranges();
-  void buildFrameBricks(int frame) const;  // frameBricks_ for the frame in frameBuffers_
+  void buildFrameBricks(int frame) const;  // frameBricks_ for the frame readers_ hold
   // Per modality SL1's box (leaping frame bricks, only its part where some brick is active) into
   // boxes[0 .. modalities); the pixels outside the rectangle returned miss every one.
   ViewRays::PixelRect sl1Boxes(std::optional<Box>* boxes) const;
@@ -80,19 +81,21 @@ class BruteForceRenderer : public Renderer {
   FusionMode fusion_;
   int frames_;
   std::vector<Modality> modalities_;
-  mutable std::vector<Volume> frameBuffers_;  // per modality, the frame being rendered (static: frame 0)
-  // Per modality, frameBuffers_' VoxelQuads where they suit (quadsFor_: the frame they are of, -1 none).
+  // Per modality, the reader of its frames, holding the frame being rendered (static: frame 0); a
+  // TRL's decoded frames step from the one before.
+  mutable std::vector<SequenceReader> readers_;
+  // Per modality, the VoxelQuads of its reader's frame where they suit (quadsFor_: the frame they are of, -1 none).
   mutable std::vector<VoxelQuads> quads_;
   mutable std::vector<int> quadsFor_;
   bool leapFrameBricks_ = false, trimEveryRay_ = false;
   mutable std::vector<std::optional<FrameBricks>> frameBricks_;  // per modality, those of bricksFrame_
   mutable std::vector<int> bricksFrame_;                          // -1: none built
   // BF-SL2: pixel (x, y), modality m at q * modalities + m, q = TileOrder(image, tileSize).at(x, y).
-  std::vector<SampleRange> sl2Ranges_;
+  LargeVector<SampleRange> sl2Ranges_;
   // BF-SL1 without frame bricks: the SL1 ranges of the view (same index), kept from its first
   // whole frame (sl1Kept_) for the next ones; a new view or summary clears them.
-  mutable std::vector<SampleRange> sl1Ranges_;
-  mutable std::vector<double> sl1Scales_;  // per pixel (at q), its ViewRays::stepScale (kept with the ranges)
+  mutable LargeVector<SampleRange> sl1Ranges_;  // on huge pages (reserveOnHugePages), 5 MB at 800x800
+  mutable LargeVector<double> sl1Scales_;  // per pixel (at q), its ViewRays::stepScale (kept with the ranges)
   mutable bool sl1Kept_ = false;
   bool prepared_ = false;
 };

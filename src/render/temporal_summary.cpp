@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/parallel.h"
+#include "core/sequence_reader.h"
 
 #include "render/index_ray.h"
 
@@ -126,12 +127,11 @@ TemporalSummary TemporalSummary::scan(const Sequence& seq, double emptyThreshold
   const Dims d = seq.dims();
   out.relevantCells = CellGrid(relevance ? d : Dims{1, 1, 1});
   glm::ivec3 lo(INT_MAX), hi(INT_MIN);
-  Volume buffer;  // frames not held in memory are read into it, one after the other
+  SequenceReader reader(seq);  // frames not held in memory are read by it, one after the other
   for (int f = 0; f < seq.frameCount(); ++f) {
     std::shared_ptr<const Volume> held;
     if (seq.holdsFrames()) held = seq.sharedFrame(f);
-    else seq.frameInto(f, buffer);
-    const Volume& v = held ? *held : buffer;
+    const Volume& v = held ? *held : reader.read(f);
     std::visit([&](const auto& s) { scanFrame(s.data(), d, emptyThreshold, relevance, threads, lo, hi, &out.relevantCells.flag); },
                v.storage());
   }

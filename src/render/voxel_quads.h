@@ -26,7 +26,7 @@ class VoxelQuads {
   const std::uint32_t* words() const { return words_.data(); }
 
  private:
-  std::vector<std::uint32_t> words_;
+  LargeVector<std::uint32_t> words_;  // huge pages (4 MB at 100^3: rewritten every frame by the threads)
 };
 
 }  // namespace tvcast

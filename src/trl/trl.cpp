@@ -66,7 +66,7 @@ Trl Trl::build(const Sequence& seq, const TransferFunction& tf, double tolerance
   if (inside && inside->size() != seq.dims().count())
     throw std::invalid_argument("sequence '" + seq.name() + "': the region mask does not match the grid");
   TrlEncoder encoder(seq.name(), seq.layout(), seq.frameCount(), tf, tolerance, inside ? inside->data() : nullptr,
-                     spanFrames, threads);
+                     spanFrames, threads, /*wholeGrid=*/true);
   for (int t = 0; t < seq.frameCount(); ++t) encoder.add(*seq.sharedFrame(t));
   Trl trl = encoder.finish();  // the cursors sit at frame 0
   trl.threads_ = threads;
@@ -116,14 +116,13 @@ struct NoVoxel {
 // is written the value it holds), and the changes are told from their bits afterwards. Through
 // local pointers: a store to a voxel's value (of one byte) may alias any array's bookkeeping,
 // which the compiler would otherwise load again at every voxel.
+// The cursors and values stepped are the TRL's (seek) or a reader's (readStepping).
 template <class T, class Next, class OnChange>
-void stepWords(TrlData<T>& d, const Next* codeNext, std::uint16_t* wordNext, std::size_t chunk, std::size_t w0,
-               std::size_t w1, int next, int frames, const OnChange& onChange) {
+void stepWords(const TrlData<T>& d, std::uint32_t* cursor, T* current, const Next* codeNext, std::uint16_t* wordNext,
+               std::size_t chunk, std::size_t w0, std::size_t w1, int next, int frames, const OnChange& onChange) {
   const std::uint64_t* changing = d.changing.data();
   const std::uint32_t* rankBase = d.rankBase.data();
-  std::uint32_t* cursor = d.cursor.data();
   const T* codeValue = d.codeValue.data();
-  T* current = d.current.data();
   for (std::size_t w = w0; w < w1; ++w) {
     if (wordNext[w] != next) continue;
     int soonest = frames;
@@ -219,7 +218,8 @@ void Trl::seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep) 
           // changing voxel's cursor is its current code.
           forEachWordChunk([&](std::size_t chunk, std::size_t w0, std::size_t w1) {
             d.codeNext.withData([&](const auto* codeNext) {
-              stepWords(d, codeNext, wordNext_.data(), chunk, w0, w1, next, frames_, onChange);
+              stepWords(d, d.cursor.data(), d.current.data(), codeNext, wordNext_.data(), chunk, w0, w1, next, frames_,
+                        onChange);
             });
           });
           afterStep();
@@ -302,33 +302,88 @@ Volume Trl::decode(int t) const {
   return out;
 }
 
-void Trl::decodeInto(int t, Volume& out) const {
+void Trl::decodeInto(int t, Volume& out) const { decodeSetting(t, out, nullptr); }
+
+void Trl::decodeSetting(int t, Volume& out, TrlCursors* own) const {
   if (t < 0 || t >= frames_) throw std::out_of_range("TRL decode of frame " + std::to_string(t));
-  if (!(out.dims() == layout_.dims) || out.type() != layout_.type) out = Volume(layout_.dims, layout_.type, layout_.worldFromIndex);
+  if (!(out.dims() == layout_.dims) || out.type() != layout_.type)
+    out = Volume::onHugePages(layout_.dims, layout_.type, layout_.worldFromIndex);
   out.setWorldFromIndex(layout_.worldFromIndex);
   std::visit(
       [&](const auto& d) {
         using T = typename std::decay_t<decltype(d.current)>::value_type;
         T* o = out.data<T>();
         const std::size_t voxels = d.current.size();
+        if (own) {
+          own->frame = -1;
+          own->cursor.resize(d.cursor.size());
+          own->wordNext.resize(d.changing.size());
+        }
+        std::uint32_t* cursor = own ? own->cursor.data() : nullptr;
+        std::uint16_t* wordNext = own ? own->wordNext.data() : nullptr;
         forEachWordChunk([&](std::size_t, std::size_t w0, std::size_t w1) {
           std::copy(d.current.begin() + std::ptrdiff_t(w0 * 64),
                     d.current.begin() + std::ptrdiff_t(std::min(voxels, w1 * 64)), o + w0 * 64);
-          for (std::size_t w = w0; w < w1; ++w)
-            forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t, std::size_t i) {
+          for (std::size_t w = w0; w < w1; ++w) {
+            int soonest = frames_;
+            forEachChangingInWord(d, frames_, w, [&](std::size_t v, std::size_t r, std::size_t i) {
               while (d.codeNext[i] <= t) ++i;
               o[v] = d.codeValue[i];
+              if (!cursor) return;
+              cursor[r] = std::uint32_t(i);
+              soonest = std::min<int>(soonest, d.codeNext[i]);
             });
+            if (wordNext) wordNext[w] = std::uint16_t(soonest);
+          }
         });
       },
       data_);
+  if (own) own->frame = t;
 }
+
+void Trl::readStepping(int t, Volume& out, int held, TrlCursors& own) const {
+  if (t < 0 || t >= frames_) throw std::out_of_range("TRL decode of frame " + std::to_string(t));
+  const bool fits = out.dims() == layout_.dims && out.type() == layout_.type;
+  if (!fits || held < 0 || held != own.frame || t < held) {
+    decodeSetting(t, out, &own);
+    return;
+  }
+  std::visit(
+      [&](const auto& d) {
+        using T = typename std::decay_t<decltype(d.current)>::value_type;
+        T* o = out.data<T>();
+        for (int next = held + 1; next <= t; ++next)
+          forEachWordChunk([&](std::size_t chunk, std::size_t w0, std::size_t w1) {
+            d.codeNext.withData([&](const auto* codeNext) {
+              stepWords(d, own.cursor.data(), o, codeNext, own.wordNext.data(), chunk, w0, w1, next, frames_, NoVoxel{});
+            });
+          });
+      },
+      data_);
+  own.frame = t;
+}
+
+namespace {
+
+// The decoded sequence's stepper: cursors of its own over the shared TRL.
+class TrlStepper final : public FrameStepper {
+ public:
+  explicit TrlStepper(std::shared_ptr<const Trl> trl) : trl_(std::move(trl)) {}
+  void readInto(int t, Volume& out, int held) override { trl_->readStepping(t, out, held, own_); }
+
+ private:
+  std::shared_ptr<const Trl> trl_;
+  TrlCursors own_;
+};
+
+}  // namespace
 
 Sequence Trl::decodedSequence(std::shared_ptr<const Trl> trl, const std::string& name) {
   const GridLayout layout = trl->layout_;
   const int frames = trl->frames_;
   Sequence s(name, layout, uniformTiming(frames), [trl](int t) { return trl->decode(t); });
   s.setIntoReader([trl](int t, Volume& out) { trl->decodeInto(t, out); });
+  s.setStepper([trl] { return std::make_unique<TrlStepper>(trl); });
   return s;
 }
 

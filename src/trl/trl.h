@@ -40,6 +40,10 @@ class FrameArray {
   decltype(auto) withData(F&& f) const {
     return wide_ ? f(wideData_.data()) : f(narrow_.data());
   }
+  template <class F>
+  decltype(auto) withData(F&& f) {
+    return wide_ ? f(wideData_.data()) : f(narrow_.data());
+  }
   std::size_t bytes() const { return wide_ ? wideData_.size() * 2 : narrow_.size(); }
 
  private:
@@ -83,6 +87,13 @@ struct TrlData {
   std::size_t rank(std::size_t v) const {
     return rankOf(changing, rankBase, v);
   }
+};
+
+// Cursors of a reader's own over a TRL whose cursors it does not move (Trl::readStepping's).
+struct TrlCursors {
+  UninitializedVector<std::uint32_t> cursor;  // per changing voxel (rank order): its code at `frame`
+  LargeVector<std::uint16_t> wordNext;        // per 64-voxel word: its first change after `frame`
+  int frame = -1;                             // -1: not set
 };
 
 struct TrlStats {
@@ -130,6 +141,10 @@ class Trl {
   Volume decode(int t) const;
   // decode(t) into `out`, reusing its voxels' memory when it has the TRL's grid and type.
   void decodeInto(int t, Volume& out) const;
+  // decodeInto(t, out) through cursors of the caller's: `out` stepped on from own.frame to t when
+  // it holds that frame as the last call left it (held == own.frame <= t), the words due on the
+  // way only; else decoded anew, which sets them. The TRL's own cursors do not move.
+  void readStepping(int t, Volume& out, int held, TrlCursors& own) const;
   // A sequence of the decoded frames (for brute force, which must render the same data); it reads
   // through `trl`, whose cursors it does not move.
   static Sequence decodedSequence(std::shared_ptr<const Trl> trl, const std::string& name);
@@ -180,6 +195,8 @@ class Trl {
   // chunk owns its words' voxels, cursors and codes.
   template <class Fn>
   void forEachWordChunk(const Fn& fn) const;
+  // decodeInto, and with `own` its cursors set at t.
+  void decodeSetting(int t, Volume& out, TrlCursors* own) const;
   template <class OnChange, class AfterStep>
   void seekWalk(int t, const OnChange& onChange, const AfterStep& afterStep);
   Data data_;

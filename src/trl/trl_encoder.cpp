@@ -7,6 +7,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <tbb/enumerable_thread_specific.h>
+
 #include "core/ascending_indices.h"
 #include "core/huge_page_pool.h"
 #include "core/parallel.h"
@@ -44,6 +46,23 @@ struct Typed {
   };
   HugePagePool changesPool;
   std::vector<FrameChanges> changes;
+  // Each coding thread's working buffers, reserved on huge pages at a whole chunk's size and freed
+  // with the encoder: a chunk's changes as they are coded (then copied into the pool), its voxels'
+  // counts of changes and its changing voxels' next codes. In small pages, fireball's 1 M voxels
+  // faulted about 1 100 times in them (docs/trl.md).
+  struct ThreadBuffers {
+    BasicAscendingIndices<LargeAllocator<std::uint8_t>> voxels;
+    LargeVector<T> values;
+    LargeVector<std::uint16_t> counts;
+    LargeVector<std::uint32_t> fill;
+    ThreadBuffers() {
+      voxels.reserveBytes(roundedToHugePages(kChunkVoxels + 8));  // a gap's bytes: one a voxel, 5 the first
+      values.reserve(roundedToHugePages(kChunkVoxels * sizeof(T)) / sizeof(T));
+      reserveOnHugePages(counts, kChunkVoxels);
+      reserveOnHugePages(fill, kChunkVoxels);
+    }
+  };
+  mutable tbb::enumerable_thread_specific<ThreadBuffers> buffers;
   // The frame being read, per chunk: what its changes not coded cost and the change of the count
   // of selected voxels.
   struct alignas(64) ChunkStats {
@@ -52,6 +71,7 @@ struct Typed {
   };
   std::vector<ChunkStats> chunkOut;
   int threads = 0;
+  bool wholeGrid = false;  // TrlEncoder's
   double maxErr = 0.0, sumSq = 0.0;
   // Voxel classes of the decoded values: bit 0 non-empty, bit 1 selected (a table for integers).
   std::vector<std::uint8_t> table;
@@ -128,8 +148,7 @@ struct Typed {
     // A span's first frame: every voxel restarts from its raw value (outside the region too,
     // so that the span decodes as if encoded alone).
     const bool restart = span > 0 && t % span == 0;
-    thread_local AscendingIndices voxels;  // at most a chunk's changes: a few MB per thread, kept
-    thread_local std::vector<T> values;
+    auto& [voxels, values, counts, fill] = buffers.local();
     voxels.clear();
     values.clear();
     ChunkStats& st = chunkOut[c];
@@ -146,8 +165,9 @@ struct Typed {
   }
 
   // codeChunk's step for one voxel v.
-  void codeVoxel(const T* x, const std::uint8_t* in, bool restart, std::size_t v, AscendingIndices& voxels,
-                 std::vector<T>& values, ChunkStats& st, ChunkBoxes& box) {
+  void codeVoxel(const T* x, const std::uint8_t* in, bool restart, std::size_t v,
+                 BasicAscendingIndices<LargeAllocator<std::uint8_t>>& voxels, LargeVector<T>& values, ChunkStats& st,
+                 ChunkBoxes& box) {
     const T cv0 = coded[v];
     if (x[v] == cv0) return;
     const bool out = in && !in[v];
@@ -156,8 +176,13 @@ struct Typed {
       // may read it.
       if (out && (reach < 2 || !besideNonEmpty(x, in, v))) return;
       const double xv = double(x[v]), cv = double(cv0);
-      const bool small = std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
-      const bool hidden = !out && xv < thr && cv < thr && !besideNonEmpty(x, in, v);
+      // Both empty: an integer's class bit 0 (the table's, no conversion); with no tolerance a
+      // change is never small, the values differing.
+      bool bothEmpty;
+      if constexpr (std::is_integral_v<T>) bothEmpty = !((classOf(x[v]) | classOf(cv0)) & 1);
+      else bothEmpty = xv < thr && cv < thr;
+      const bool small = tolerance > 0 && std::abs(xv - cv) <= tolerance && (xv < thr) == (cv < thr);
+      const bool hidden = !out && bothEmpty && !besideNonEmpty(x, in, v);
       if (small || hidden) {  // not coded: the decoded value stays
         const double err = std::abs(xv - cv);
         st.maxErr = std::max(st.maxErr, err);
@@ -177,6 +202,7 @@ struct Typed {
   // first touched there), the boxes of the voxels non-empty and selected, and the selected count.
   void firstFrame(const T* x) {
     const std::uint8_t* in = inside.empty() ? nullptr : inside.data();
+    if (wholeGrid) reserveOnHugePages(d.current, nv);
     d.current.resize(nv);
     reserveOnHugePages(coded, nv);  // a temporary (freed at finish)
     coded.resize(nv);
@@ -269,8 +295,8 @@ struct Typed {
 
   // Per voxel of chunk c, its coded changes (a buffer of the calling thread's, counted again by
   // each pass that needs it rather than kept for the whole grid).
-  const std::vector<std::uint16_t>& countChanges(std::size_t c) const {
-    thread_local std::vector<std::uint16_t> n;
+  const LargeVector<std::uint16_t>& countChanges(std::size_t c) const {
+    LargeVector<std::uint16_t>& n = buffers.local().counts;
     const auto range = chunkVoxels(c);
     const std::size_t v0 = range.first;
     n.assign(range.second - v0, 0);
@@ -291,7 +317,7 @@ struct Typed {
       const std::size_t c = std::size_t(ci);
       const auto range = chunkVoxels(c);  // plain variables: clang 14 cannot capture bindings
       const std::size_t v0 = range.first, v1 = range.second;
-      const std::vector<std::uint16_t>& n = countChanges(c);
+      const LargeVector<std::uint16_t>& n = countChanges(c);
       std::size_t changing = 0, codes = 0;
       for (std::size_t w = v0 / 64; w < (v1 + 63) / 64; ++w) {
         d.rankBase[w] = std::uint32_t(changing);
@@ -334,28 +360,47 @@ struct Typed {
         d.rankBase[w] += std::uint32_t(chunkRank[c]);
         d.codeBase[w] += std::uint32_t(chunkCode[c]);
       }
-      const std::vector<std::uint16_t>& n = countChanges(c);
-      thread_local std::vector<std::uint32_t> fill;  // per changing voxel: its next code (each set below)
-      fill.resize(chunkRank[c + 1] - chunkRank[c]);
-      std::size_t code = chunkCode[c], r = 0;
-      for (std::size_t v = v0; v < v1; ++v)
-        if (n[v - v0]) {
-          d.cursor[chunkRank[c] + r] = std::uint32_t(code);
-          fill[r++] = std::uint32_t(code);
-          d.codeValue[code] = d.current[v];
-          code += std::size_t(n[v - v0]) + 1;
-          d.codeNext.set(code - 1, nf);
-        }
-      for (int f = 1; f < nf; ++f) {
-        const FrameChanges& frame = changes[c * std::size_t(nf) + std::size_t(f)];
-        std::size_t e = 0;
-        frame.voxels.forEach([&](std::uint32_t v) {
-          std::uint32_t& at = fill[d.rank(v) - chunkRank[c]];
-          d.codeNext.set(at, f);
-          d.codeValue[++at] = frame.values[e++];
-        });
-      }
+      d.codeNext.withData([&](auto* codeNext) {
+        writeChunkCodes(c, chunkRank[c], chunkRank[c + 1], chunkCode[c], codeNext);
+      });
     });
+  }
+
+  // writeCodes' codes of chunk c (its ranks [rank0, rank1), its first code), through local pointers: a
+  // store of one byte may alias any array's bookkeeping, which the compiler would otherwise load
+  // again at every code.
+  template <class Next>
+  void writeChunkCodes(std::size_t c, std::size_t rank0, std::size_t rank1, std::size_t code0, Next* codeNext) {
+    const auto range = chunkVoxels(c);  // plain variables: clang 14 cannot capture bindings
+    const std::size_t v0 = range.first, v1 = range.second;
+    const std::uint16_t* n = countChanges(c).data();
+    LargeVector<std::uint32_t>& fillBuffer = buffers.local().fill;
+    fillBuffer.resize(rank1 - rank0);
+    std::uint32_t* fill = fillBuffer.data();  // per changing voxel: its next code (each set below)
+    std::uint32_t* cursor = d.cursor.data() + rank0;
+    T* codeValue = d.codeValue.data();
+    const T* current = d.current.data();
+    std::size_t code = code0, r = 0;
+    for (std::size_t v = v0; v < v1; ++v)
+      if (n[v - v0]) {
+        cursor[r] = std::uint32_t(code);
+        fill[r++] = std::uint32_t(code);
+        codeValue[code] = current[v];
+        code += std::size_t(n[v - v0]) + 1;
+        codeNext[code - 1] = Next(nf);
+      }
+    const std::uint64_t* changing = d.changing.data();
+    const std::uint32_t* rankBase = d.rankBase.data();
+    for (int f = 1; f < nf; ++f) {
+      const FrameChanges& frame = changes[c * std::size_t(nf) + std::size_t(f)];
+      const T* values = frame.values.data();
+      std::size_t e = 0;
+      frame.voxels.forEach([&](std::uint32_t v) {
+        std::uint32_t& at = fill[rankBase[v >> 6] + setBitsBelowInWord(changing[v >> 6], v) - rank0];
+        codeNext[at] = Next(f);
+        codeValue[++at] = values[e++];
+      });
+    }
   }
 };
 
@@ -369,7 +414,7 @@ struct TrlEncoder::State {
 };
 
 TrlEncoder::TrlEncoder(std::string name, const GridLayout& layout, int frames, const TransferFunction& tf,
-                       double tolerance, const std::uint8_t* inside, int spanFrames, int threads)
+                       double tolerance, const std::uint8_t* inside, int spanFrames, int threads, bool wholeGrid)
     : state_(std::make_unique<State>()) {
   if (frames < 1 || frames > Trl::kMaxFrames)
     throw std::invalid_argument("sequence '" + name + "': " + std::to_string(frames) +
@@ -385,6 +430,7 @@ TrlEncoder::TrlEncoder(std::string name, const GridLayout& layout, int frames, c
     t.nf = frames;
     t.span = spanFrames;
     t.threads = threads;
+    t.wholeGrid = wholeGrid;
     t.tf = tf;
     t.tolerance = tolerance;
     if (inside) t.inside.assign(inside, inside + layout.dims.count());

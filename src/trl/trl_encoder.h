@@ -15,9 +15,13 @@ class TrlEncoder {
  public:
   // `inside` (optional, layout.dims.count() bytes, copied): 1 inside the region; spanFrames as in
   // Trl::build; `threads` (0: all cores) share a large grid's voxels, the result is the same for
-  // any number. Throws std::invalid_argument for more than Trl::kMaxFrames frames or 2^32 voxels.
+  // any number. wholeGrid: the one TRL of an in-core grid (Trl::build), whose voxel values take
+  // huge pages from a quarter of one on whatever the rounding costs (the out-of-core store's many
+  // block encoders keep the allocator's rule). Throws std::invalid_argument for more than
+  // Trl::kMaxFrames frames or 2^32 voxels.
   TrlEncoder(std::string name, const GridLayout& layout, int frames, const TransferFunction& tf,
-             double tolerance = 0.0, const std::uint8_t* inside = nullptr, int spanFrames = 0, int threads = 0);
+             double tolerance = 0.0, const std::uint8_t* inside = nullptr, int spanFrames = 0, int threads = 0,
+             bool wholeGrid = false);
   ~TrlEncoder();
   TrlEncoder(TrlEncoder&&) noexcept;
   TrlEncoder& operator=(TrlEncoder&&) noexcept;
