@@ -70,7 +70,8 @@ TEST(SequenceReader, ThreadsStepTheDecodedFrames) {
     const std::vector<Volume> dec = decodedFrames(*trl);
     SequenceReader reader(Trl::decodedSequence(trl, "noise"));
     for (int t = 0; t < trl->frames(); ++t)
-      expectSameVoxels(reader.read(t), dec[std::size_t(t)], std::to_string(threads) + " threads, frame " + std::to_string(t));
+      expectSameVoxels(reader.read(t), dec[std::size_t(t)],
+                       std::to_string(threads) + " threads, frame " + std::to_string(t));
   }
 }
 

@@ -355,7 +355,8 @@ void Trl::readStepping(int t, Volume& out, int held, TrlCursors& own) const {
         for (int next = held + 1; next <= t; ++next)
           forEachWordChunk([&](std::size_t chunk, std::size_t w0, std::size_t w1) {
             d.codeNext.withData([&](const auto* codeNext) {
-              stepWords(d, own.cursor.data(), o, codeNext, own.wordNext.data(), chunk, w0, w1, next, frames_, NoVoxel{});
+              stepWords(d, own.cursor.data(), o, codeNext, own.wordNext.data(), chunk, w0, w1, next, frames_,
+                        NoVoxel{});
             });
           });
       },

@@ -7,8 +7,6 @@
 #include <limits>
 #include <stdexcept>
 
-#include <tbb/enumerable_thread_specific.h>
-
 #include "core/ascending_indices.h"
 #include "core/huge_page_pool.h"
 #include "core/parallel.h"
@@ -46,23 +44,34 @@ struct Typed {
   };
   HugePagePool changesPool;
   std::vector<FrameChanges> changes;
-  // Each coding thread's working buffers, reserved on huge pages at a whole chunk's size and freed
-  // with the encoder: a chunk's changes as they are coded (then copied into the pool), its voxels'
-  // counts of changes and its changing voxels' next codes. In small pages, fireball's 1 M voxels
-  // faulted about 1 100 times in them (docs/trl.md).
+  // A coding thread's working buffers, shared by every encoder on the thread and kept (at most a
+  // chunk's worth: the out-of-core store runs hundreds of block encoders at once): a chunk's
+  // changes as they are coded (then copied into the pool), its voxels' counts of changes and its
+  // changing voxels' next codes. A whole grid's build reserves them on huge pages at a whole
+  // chunk's size (8 MiB a thread for 8-bit voxels): in small pages fireball's 1 M voxels faulted
+  // about 1 100 times in them (docs/trl.md).
   struct ThreadBuffers {
     BasicAscendingIndices<LargeAllocator<std::uint8_t>> voxels;
     LargeVector<T> values;
     LargeVector<std::uint16_t> counts;
     LargeVector<std::uint32_t> fill;
-    ThreadBuffers() {
-      voxels.reserveBytes(roundedToHugePages(kChunkVoxels + 8));  // a gap's bytes: one a voxel, 5 the first
-      values.reserve(roundedToHugePages(kChunkVoxels * sizeof(T)) / sizeof(T));
-      reserveOnHugePages(counts, kChunkVoxels);
-      reserveOnHugePages(fill, kChunkVoxels);
-    }
+    bool onHugePages = false;
   };
-  mutable tbb::enumerable_thread_specific<ThreadBuffers> buffers;
+  ThreadBuffers& threadBuffers() const {
+    thread_local ThreadBuffers b;
+    if (wholeGrid && !b.onHugePages) {
+      b.onHugePages = true;
+      b.voxels = {};
+      b.voxels.reserveBytes(roundedToHugePages(kChunkVoxels + 8));  // a chunk's gaps: a byte each, the first up to 5
+      b.values = {};
+      b.values.reserve(roundedToHugePages(kChunkVoxels * sizeof(T)) / sizeof(T));
+      b.counts = {};
+      reserveOnHugePages(b.counts, kChunkVoxels);
+      b.fill = {};
+      reserveOnHugePages(b.fill, kChunkVoxels);
+    }
+    return b;
+  }
   // The frame being read, per chunk: what its changes not coded cost and the change of the count
   // of selected voxels.
   struct alignas(64) ChunkStats {
@@ -148,7 +157,9 @@ struct Typed {
     // A span's first frame: every voxel restarts from its raw value (outside the region too,
     // so that the span decodes as if encoded alone).
     const bool restart = span > 0 && t % span == 0;
-    auto& [voxels, values, counts, fill] = buffers.local();
+    ThreadBuffers& own = threadBuffers();
+    BasicAscendingIndices<LargeAllocator<std::uint8_t>>& voxels = own.voxels;
+    LargeVector<T>& values = own.values;
     voxels.clear();
     values.clear();
     ChunkStats& st = chunkOut[c];
@@ -296,7 +307,7 @@ struct Typed {
   // Per voxel of chunk c, its coded changes (a buffer of the calling thread's, counted again by
   // each pass that needs it rather than kept for the whole grid).
   const LargeVector<std::uint16_t>& countChanges(std::size_t c) const {
-    LargeVector<std::uint16_t>& n = buffers.local().counts;
+    LargeVector<std::uint16_t>& n = threadBuffers().counts;
     const auto range = chunkVoxels(c);
     const std::size_t v0 = range.first;
     n.assign(range.second - v0, 0);
@@ -366,15 +377,15 @@ struct Typed {
     });
   }
 
-  // writeCodes' codes of chunk c (its ranks [rank0, rank1), its first code), through local pointers: a
-  // store of one byte may alias any array's bookkeeping, which the compiler would otherwise load
-  // again at every code.
+  // writeCodes' codes of chunk c (its ranks [rank0, rank1), its first code), through local
+  // pointers: a store of one byte may alias any array's bookkeeping, which the compiler would
+  // otherwise load again at every code.
   template <class Next>
   void writeChunkCodes(std::size_t c, std::size_t rank0, std::size_t rank1, std::size_t code0, Next* codeNext) {
     const auto range = chunkVoxels(c);  // plain variables: clang 14 cannot capture bindings
     const std::size_t v0 = range.first, v1 = range.second;
     const std::uint16_t* n = countChanges(c).data();
-    LargeVector<std::uint32_t>& fillBuffer = buffers.local().fill;
+    LargeVector<std::uint32_t>& fillBuffer = threadBuffers().fill;
     fillBuffer.resize(rank1 - rank0);
     std::uint32_t* fill = fillBuffer.data();  // per changing voxel: its next code (each set below)
     std::uint32_t* cursor = d.cursor.data() + rank0;
