@@ -48,8 +48,8 @@ struct Typed {
   // chunk's worth: the out-of-core store runs hundreds of block encoders at once): a chunk's
   // changes as they are coded (then copied into the pool), its voxels' counts of changes and its
   // changing voxels' next codes. A whole grid's build reserves them on huge pages at a whole
-  // chunk's size (8 MiB a thread for 8-bit voxels): in small pages fireball's 1 M voxels faulted
-  // about 1 100 times in them (docs/trl.md).
+  // chunk's size (8 MiB a thread for 8-bit voxels), fresh small pages being slow to touch
+  // (docs/trl.md).
   struct ThreadBuffers {
     BasicAscendingIndices<LargeAllocator<std::uint8_t>> voxels;
     LargeVector<T> values;
