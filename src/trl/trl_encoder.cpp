@@ -400,14 +400,12 @@ struct Typed {
         code += std::size_t(n[v - v0]) + 1;
         codeNext[code - 1] = Next(nf);
       }
-    const std::uint64_t* changing = d.changing.data();
-    const std::uint32_t* rankBase = d.rankBase.data();
     for (int f = 1; f < nf; ++f) {
       const FrameChanges& frame = changes[c * std::size_t(nf) + std::size_t(f)];
       const T* values = frame.values.data();
       std::size_t e = 0;
       frame.voxels.forEach([&](std::uint32_t v) {
-        std::uint32_t& at = fill[rankBase[v >> 6] + setBitsBelowInWord(changing[v >> 6], v) - rank0];
+        std::uint32_t& at = fill[d.rank(v) - rank0];
         codeNext[at] = Next(f);
         codeValue[++at] = values[e++];
       });
