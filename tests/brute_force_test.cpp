@@ -92,3 +92,26 @@ TEST(BruteForce, AllEmptySequenceCastsNoRay) {
   EXPECT_EQ(stats[0].raysMissed, 400);
   for (const auto& p : a[0].pixels) EXPECT_EQ(p, Rgba{});
 }
+
+// The benchmark's oracle casts the pixels of a mask only; the renderer draws every frame into the
+// image it keeps, so the pixels a frame does not cast must be transparent again, whatever the
+// frame before drew there.
+TEST(BruteForce, PixelsOutsideTheMaskAreTransparentAfterAWholeFrame) {
+  const Sequence seq = makeFireball(32, 3);
+  Scene scene;
+  scene.modalities.push_back(makeModalityData(seq, scenes::fireballTf()));
+  BruteForceRenderer r(scene, scenes::obliqueCamera(100, 40), RenderSettings{});
+  r.preprocess();
+  FrameStats s;
+  const Image whole = r.renderFrame(1, s);
+  std::vector<std::uint8_t> only(whole.pixels.size(), 0);
+  for (std::size_t p = 0; p < only.size(); p += 3) only[p] = 1;
+  const Image masked = r.renderFrame(1, s, &only);
+  int drawn = 0;
+  for (std::size_t p = 0; p < only.size(); ++p) {
+    ASSERT_EQ(masked.pixels[p], only[p] ? whole.pixels[p] : Rgba{}) << "pixel " << p;
+    drawn += only[p] && whole.pixels[p].a > 0;
+  }
+  EXPECT_GT(drawn, 50);  // the mask holds pixels the ball covers
+  EXPECT_TRUE(r.renderFrame(1, s) == whole);
+}

@@ -316,6 +316,8 @@ TEST(BruteForce, ANewCameraGivesTheFramesOfANewRenderer) {
     settings.method = m;
     BruteForceRenderer kept(scene, scenes::obliqueCamera(90, 24), settings);
     kept.preprocess();
+    FrameStats before;
+    kept.renderFrame(2, before);  // the renderer's image then holds the first view's frame
     Camera turned = scenes::obliqueCamera(90, 24);
     turned.eye = glm::dvec3(turned.eye.y, -turned.eye.x, turned.eye.z);
     kept.setCamera(turned);

@@ -90,8 +90,7 @@ void BruteForceRenderer::buildFrameBricks(int frame) const {
 void BruteForceRenderer::render(int first, int last, const FrameSink& sink) {
   for (int f = first; f <= last; ++f) {
     FrameStats stats;
-    const Image image = renderFrame(f, stats);
-    sink(f, image, stats);
+    sink(f, renderFrame(f, stats), stats);
   }
 }
 
@@ -165,10 +164,12 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
       const std::size_t q = tileStart + std::size_t(y - y0) * std::size_t(settings_.tileSize) + std::size_t(x - x0);
       if (c.only && !(*c.only)[p]) {
         ++ts.raysUnchanged;
+        c.image.pixels[p] = Rgba{};
         continue;
       }
       if (!c.reach.contains(x, y)) {
         ++ts.raysMissed;
+        if (c.drawn.contains(x, y)) c.image.pixels[p] = Rgba{};
         continue;
       }
       // Kept ranges (BF-SL2's, or SL1's from the view's first whole frame) are known before the
@@ -177,6 +178,7 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
       const SampleRange* kept = keptRanges ? keptRanges->data() + q * std::size_t(n) : nullptr;
       if (kept && std::all_of(kept, kept + n, [](const SampleRange& r) { return r.empty(); })) {
         ++ts.raysMissed;
+        c.image.pixels[p] = Rgba{};
         continue;
       }
       // The step scale is the camera's (every view's), kept with SL1's ranges.
@@ -201,6 +203,7 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
       }
       if (empty) {
         ++ts.raysMissed;
+        c.image.pixels[p] = Rgba{};
         continue;
       }
       if (pairs) plain.add(p, ray.modality[0], ranges[0]);
@@ -209,17 +212,18 @@ void BruteForceRenderer::castTile(const FrameCast& c, int x0, int y0, int x1, in
   plain.finish();
 }
 
-Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only) const {
+const Image& BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only) const {
   if (!prepared_) throw std::logic_error("BruteForceRenderer::renderFrame before preprocess");
   const auto start = std::chrono::steady_clock::now();
   readFrame(frame);
   const double step = secondsSince(start);
   const int w = modalities_.front().view.camera.width, h = modalities_.front().view.camera.height;
-  Image image(w, h);
+  if (image_.width != w || image_.height != h) image_ = Image(w, h), drawn_ = {};
   beginCasts(std::size_t(w) * std::size_t(h));
-  FrameCast c{frameScene(), image, only};
+  FrameCast c{frameScene(), image_, only};
   c.sl2 = settings_.method == Method::BfSl2;
   c.reach = sl1Boxes(c.boxes);
+  c.drawn = drawn_;
   // SL1's ranges depend on the view and the temporal boxes only: computed in the view's first whole
   // frame, read in the next (perf showed the ray-box tests at about 4 % of BF-SL1's frames), with
   // the rays' step scales (a square root and a division per pixel: 3 %); a pixel whose kept ranges
@@ -237,11 +241,12 @@ Image BruteForceRenderer::renderFrame(int frame, FrameStats& stats, const std::v
   tiles.run(settings_.threads,
             [&](int x0, int y0, int x1, int y1, FrameStats& ts) { castTile(c, x0, y0, x1, y1, ts); });
   sl1Kept_ = sl1Kept_ || c.keep;
+  drawn_ = c.reach;  // every pixel outside the reach is transparent now
   stats = tiles.sum();
   stats.frame = frame;
   stats.stepSeconds = step;
   stats.seconds = secondsSince(start);
-  return image;
+  return image_;
 }
 
 }  // namespace tvcast

@@ -31,8 +31,9 @@ class BruteForceRenderer : public Renderer {
   void render(int first, int last, const FrameSink& sink) override;
   // 0 <= frame < the scene's frames; preprocess() first. With `only` (a byte per pixel), only the
   // pixels set there are cast; the others stay transparent (the benchmark's oracle). One frame at
-  // a time: the frames' voxels are read into buffers the renderer keeps.
-  Image renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only = nullptr) const;
+  // a time: the frames' voxels are read into buffers the renderer keeps, and the frame is drawn
+  // into an image it keeps (valid until the next call).
+  const Image& renderFrame(int frame, FrameStats& stats, const std::vector<std::uint8_t>* only = nullptr) const;
   // A new view of the same modalities: the rays, the shaders and BF-SL2's per-view ranges are
   // made again; the temporal summary, which no view changes, is kept (preprocess() once).
   void setCamera(const Camera& camera);
@@ -64,6 +65,7 @@ class BruteForceRenderer : public Renderer {
     const std::vector<std::uint8_t>* only;  // nullptr: every pixel
     std::optional<Box> boxes[kMaxModalities];  // per modality SL1's box (sl1Boxes)
     ViewRays::PixelRect reach;
+    ViewRays::PixelRect drawn;  // the image's pixels outside it are transparent already
     bool sl2 = false, reuse = false, keep = false;  // BF-SL2's ranges; SL1's kept ones read, or kept
   };
   void prepareSl2();
@@ -97,6 +99,11 @@ class BruteForceRenderer : public Renderer {
   mutable LargeVector<SampleRange> sl1Ranges_;  // on huge pages (reserveOnHugePages), 5 MB at 800x800
   mutable LargeVector<double> sl1Scales_;  // per pixel (at q), its ViewRays::stepScale (kept with the ranges)
   mutable bool sl1Kept_ = false;
+  // The frame drawn last: every pixel a frame does not cast is made transparent, except those
+  // outside image_'s rectangle drawn_, which are (a new image per frame, 10 MB at 800x800, cost
+  // about 0.5 ms of page faults and zeroing, some 2 % of a BF-SL1 frame of fireball).
+  mutable Image image_;
+  mutable ViewRays::PixelRect drawn_;
   bool prepared_ = false;
 };
 
