@@ -15,15 +15,11 @@ using namespace tvcast;
 // The ways a built activity keeps its cells' changes, each test's activities built both ways.
 constexpr CellActivity::Events kEventStores[] = {CellActivity::Events::Auto, CellActivity::Events::Lists};
 
-// The cell grid against its definition, computed by brute force from the decoded frames, with the
-// changes kept as masks (the random scenes have up to 6 frames) and as lists.
-TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
-  for (unsigned seed = 1; seed <= 300; ++seed) {
-    const auto scene = scenes::makeRandomScene((seed + 1) / 2);
-    Trl trl = Trl::build(scene.sequence, scene.tf);
-    const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
-    CellActivity act = CellActivity::build(trl, cl, nullptr, 0, 0, 0, kEventStores[seed % 2]);
-    ASSERT_EQ(act.eventMasks, seed % 2 == 0) << "seed " << seed;
+namespace {
+
+// The activity against its definition, computed by brute force from the decoded frames.
+void expectMatchesDefinition(Trl& trl, const Classifier& cl, CellActivity& act, unsigned seed) {
+  {
     const int nf = trl.frames();
     std::vector<std::vector<float>> lo(static_cast<std::size_t>(nf)), hi(static_cast<std::size_t>(nf));
     std::vector<Volume> dec;
@@ -77,6 +73,58 @@ TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
         else ASSERT_EQ(act.nextRelevantChange(c, t), act.frames);
         ASSERT_EQ(act.live(c), lastActive[c] >= t) << "seed " << seed << " cell " << c << " frame " << t;
       }
+    }
+  }
+}
+
+}  // namespace
+
+// The cell grid against its definition, with the changes kept as masks (the random scenes have up
+// to 6 frames) and as lists.
+TEST(CellActivity, MatchesItsDefinitionOnDecodedFrames) {
+  for (unsigned seed = 1; seed <= 300; ++seed) {
+    const auto scene = scenes::makeRandomScene((seed + 1) / 2);
+    Trl trl = Trl::build(scene.sequence, scene.tf);
+    const Classifier cl = Classifier::forVoxels(scene.tf, scene.settings.step_mm, scene.sequence.type(), scene.sequence.valueRange());
+    CellActivity act = CellActivity::build(trl, cl, nullptr, 0, 0, 0, kEventStores[seed % 2]);
+    ASSERT_EQ(act.eventMasks, seed % 2 == 0) << "seed " << seed;
+    ASSERT_NO_FATAL_FAILURE(expectMatchesDefinition(trl, cl, act, seed));
+  }
+}
+
+// A change among empty values next to a non-empty voxel is coded (docs/exactness.md §6), so a
+// changing voxel can lie just past the box of the voxels non-empty at some frame, where the build
+// does not look: its cells past the box are never active, and no cell of the box gets their
+// changes. Rows of 100 voxels, the box ending inside a 64-cell word; plain and shaded (stencil).
+TEST(CellActivity, AChangingVoxelJustPastTheNonEmptyBoxGivesItsCellsNoChange) {
+  const Dims d{100, 4, 4};
+  std::vector<Volume> frames(4, Volume(d, VoxelType::UInt8));
+  for (int t = 0; t < 4; ++t)
+    for (int x = 20; x <= 70; ++x) {
+      frames[std::size_t(t)].set(x, 1, 1, 40 + 30 * ((x + t) % 3));  // changes at every frame
+      frames[std::size_t(t)].set(x, 2, 2, 100);
+    }
+  for (int t = 1; t < 4; t += 2) frames[std::size_t(t)].set(71, 1, 1, 5);  // empty: 0, 5, 0, 5
+  TransferFunction tf;
+  tf.emptyThreshold = 10;
+  tf.opacity = {{10, 0.1}, {255, 0.5}};
+  const Sequence seq = Sequence::fromFrames("edge", std::move(frames));
+  for (const CellActivity::Events events : kEventStores) {
+    Trl trl = Trl::build(seq, tf);
+    ASSERT_TRUE(trl.isChanging(d.linear(71, 1, 1)));  // coded: (70, 1, 1) is not empty
+    ASSERT_EQ(int(trl.nonEmptyVoxels()->hi.x), 70);
+    const Classifier cl = Classifier::forVoxels(tf, 1.0, seq.type(), seq.valueRange());
+    CellActivity plain = CellActivity::build(trl, cl, nullptr, 0, 0, 0, events);
+    ASSERT_NO_FATAL_FAILURE(expectMatchesDefinition(trl, cl, plain, 0));
+    // Shaded: the same activity (a cell's own range decides it), and every change of the 8
+    // corners among the changes of the 4 x 4 x 4 voxels.
+    CellActivity shaded = CellActivity::build(trl, cl, nullptr, 0, 0, 1, events);
+    for (std::size_t c = 0; c < plain.cells.count(); ++c) {
+      ASSERT_EQ(shaded.everActive(c), plain.everActive(c)) << "cell " << c;
+      if (!plain.everActive(c)) continue;
+      ASSERT_EQ(shaded.stateOf(c).lastActive, plain.stateOf(c).lastActive) << "cell " << c;
+      for (int t = 0; t < trl.frames(); ++t)
+        ASSERT_LE(shaded.nextRelevantChange(c, t), plain.nextRelevantChange(c, t)) << "cell " << c << " frame " << t;
     }
   }
 }

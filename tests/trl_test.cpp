@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <climits>
 #include <random>
 
@@ -250,7 +251,8 @@ void expectSeeksAndMarks(const Dims& dims, int threads) {
   Trl listing = Trl::build(s, tf, 0.0, nullptr, 0, threads), marking = Trl::build(s, tf, 0.0, nullptr, 0, threads);
   const std::vector<Volume> dec = decodedFrames(listing);
   const std::size_t nv = dec[0].dims().count();
-  std::vector<std::uint8_t> mask(nv, 0);
+  std::vector<std::uint64_t> marks((nv + 63) / 64, 0);
+  auto marked = [&](std::size_t v) { return (marks[v >> 6] >> (v & 63)) & 1u; };
   for (int t = 1; t < listing.frames(); ++t) {
     std::vector<std::uint32_t> expected, changed;
     for (std::size_t v = 0; v < nv; ++v)
@@ -258,9 +260,9 @@ void expectSeeksAndMarks(const Dims& dims, int threads) {
     ASSERT_FALSE(expected.empty());
     listing.seek(t, &changed);
     EXPECT_EQ(changed, expected) << threads << " threads, frame " << t;
-    std::fill(mask.begin(), mask.end(), std::uint8_t(0));
+    std::fill(marks.begin(), marks.end(), 0);
     std::pair<glm::ivec3, glm::ivec3> box;
-    const auto range = marking.seekMarking(t, mask.data(), &box);
+    const auto range = marking.seekMarking(t, marks.data(), &box);
     ASSERT_TRUE(range.has_value());
     EXPECT_EQ(range->first, expected.front());
     EXPECT_EQ(range->second, expected.back());
@@ -272,13 +274,13 @@ void expectSeeksAndMarks(const Dims& dims, int threads) {
     }
     EXPECT_EQ(box.first, lo) << threads << " threads, frame " << t;
     EXPECT_EQ(box.second, hi) << threads << " threads, frame " << t;
-    std::size_t marked = 0;
-    for (std::size_t v = 0; v < nv; ++v) marked += mask[v];
-    EXPECT_EQ(marked, expected.size());
-    for (const std::uint32_t v : expected) ASSERT_EQ(mask[v], 1) << threads << " threads, frame " << t;
+    std::size_t count = 0;
+    for (const std::uint64_t w : marks) count += std::size_t(std::popcount(w));
+    EXPECT_EQ(count, expected.size());
+    for (const std::uint32_t v : expected) ASSERT_TRUE(marked(v)) << threads << " threads, frame " << t;
     expectCursorAt(marking, dec, t, std::to_string(threads) + " threads");
   }
-  std::vector<std::uint8_t> none(nv, 0);
+  std::vector<std::uint64_t> none((nv + 63) / 64, 0);
   EXPECT_FALSE(marking.seekMarking(marking.frames() - 1, none.data()).has_value());  // no step, no change
 }
 }  // namespace
@@ -304,15 +306,17 @@ TEST(Trl, SeekMarkingBoxesTheChangesOfAWord) {
   TransferFunction tf;
   tf.emptyThreshold = 1;
   Trl trl = Trl::build(Sequence::fromFrames("s", std::move(frames)), tf);
-  std::vector<std::uint8_t> mask(d.count(), 0);
+  std::vector<std::uint64_t> marks((d.count() + 63) / 64, 0);
   std::pair<glm::ivec3, glm::ivec3> box;
-  ASSERT_TRUE(trl.seekMarking(1, mask.data(), &box));
+  ASSERT_TRUE(trl.seekMarking(1, marks.data(), &box));
   EXPECT_EQ(box.first, glm::ivec3(3, 0, 0));
   EXPECT_EQ(box.second, glm::ivec3(40, 0, 0));
-  ASSERT_TRUE(trl.seekMarking(2, mask.data(), &box));
+  ASSERT_TRUE(trl.seekMarking(2, marks.data(), &box));
   EXPECT_EQ(box.first, glm::ivec3(3, 0, 0));
   EXPECT_EQ(box.second, glm::ivec3(120, 1, 1));
-  EXPECT_EQ(std::count(mask.begin(), mask.end(), std::uint8_t(1)), 4);  // marks add up
+  int count = 0;
+  for (const std::uint64_t w : marks) count += std::popcount(w);
+  EXPECT_EQ(count, 4);  // marks add up
 }
 
 // A grid of several voxel chunks is coded by the threads: the TRL is the same for any number of

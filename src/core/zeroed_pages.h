@@ -23,6 +23,8 @@ class ZeroedPages {
   ZeroedPages& operator=(const ZeroedPages&) = delete;
 
   std::uint8_t* data() { return data_; }
+  // The pages as 64-bit words (mmap's pages are aligned for them), (bytes + 7) / 8 of them in use.
+  std::uint64_t* words() { return reinterpret_cast<std::uint64_t*>(data_); }
 
  private:
   std::size_t bytes_;

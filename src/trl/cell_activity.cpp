@@ -11,11 +11,13 @@
 #include <utility>
 
 #include "core/ascending_indices.h"
+#include "core/bit_rows.h"
 #include "core/huge_page_pool.h"
 #include "core/parallel.h"
 #include "core/ranked_bits.h"
 #include "core/zeroed_pages.h"
 #include "trl/cell_grid.h"
+#include "trl/changing_cells.h"
 
 namespace tvcast {
 
@@ -126,10 +128,12 @@ class ActivityBuilder {
   }
 
   // The box of cells that can be active at all: those with a corner among the voxels non-empty at
-  // some frame (every value of the others is below the empty threshold at every frame); every
-  // cell of it never active so far. Cells outside it are never active and have no events, so the
-  // build keeps the last active frames of the box's cells only (a mostly empty grid costs memory
-  // for its box only), filled plane by plane on the threads.
+  // some frame (every value of the others is below the empty threshold at every frame). Cells
+  // outside it are never active and have no events. Of the box's cells only those that read a
+  // changing voxel (cand_) can change: the build keeps their last active frames (and with masks
+  // their change frames) alone, by their rank among them, every one never active so far: memory
+  // in proportion to the cells that change, not to the box (a moving ball's box holds every
+  // place it passes, and the space between).
   void initialState() {
     if (const auto& ne = trl_.nonEmptyVoxels()) {
       const glm::ivec3 cmax(a_.cells.x - 1, a_.cells.y - 1, a_.cells.z - 1);
@@ -137,24 +141,20 @@ class ActivityBuilder {
       chi_ = glm::clamp(glm::ivec3(ne->hi), glm::ivec3(0), cmax);
     }
     chunks_ = glm::any(glm::greaterThan(clo_, chi_)) ? 0 : (chi_.z - clo_.z) / kPlanesPerChunk + 1;
-    if (chunks_) boxRow_ = std::size_t(chi_.x - clo_.x + 1), boxPlane_ = boxRow_ * std::size_t(chi_.y - clo_.y + 1);
-    last_.resize(chunks_ ? boxPlane_ * std::size_t(chi_.z - clo_.z + 1) : 0);
-    forPlaneChunks(clo_.z, chi_.z, [&](int, int k0, int k1) {
-      std::fill(last_.begin() + std::ptrdiff_t(boxAt(clo_.y, k0)),
-                last_.begin() + std::ptrdiff_t(boxAt(clo_.y, k1 + 1)), kNever);
-    });
+    if (chunks_ && trl_.frames() > 1) cand_ = ChangingCells::build(trl_, clo_, chi_, r_, threads_);
+    last_.assign(cand_.count(), kNever);
+    if (a_.eventMasks) mask_.assign(cand_.count(), 0);
+    a_.everActiveBits.assign((nc_ + 63) / 64, 0);
   }
 
-  // last_'s index of cell (clo_.x, j, k) of the box, the first of its row (k up to chi_.z + 1).
-  std::size_t boxAt(int j, int k) const {
-    return std::size_t(k - clo_.z) * boxPlane_ + std::size_t(j - clo_.y) * boxRow_;
-  }
-
-  // While frame tau is read, a cell is active at tau exactly when its last active frame is still
-  // the last frame (a cell that stops being active gets tau - 1 < frames - 1). A row of cells
-  // whose voxels are all at most emptyUpTo_ has none active (most rows of a sparse frame).
+  // The cells active at frame 0 are ever active. While frame tau is read, a cell that can change
+  // is active at tau exactly when its last active frame is still the last frame (one that stops
+  // being active gets tau - 1 < frames - 1). A row of cells whose voxels are all at most
+  // emptyUpTo_ has none active (most rows of a sparse frame).
   void markActiveAtFirstFrame() {
     forPlaneChunks(clo_.z, chi_.z, [&](int, int k0, int k1) {
+      WordOr active(a_.everActiveBits);  // the chunks' end words are shared
+      const ChangingCells::Ranks cand = cand_.ranks();
       thread_local std::vector<T> lo, hi;
       thread_local std::vector<std::uint8_t> rowMax;
       lo.resize(std::size_t(chi_.x - clo_.x + 1));
@@ -168,10 +168,14 @@ class ActivityBuilder {
             if (std::max(std::max(r[0], r[1]), std::max(r[rows], r[rows + 1])) <= emptyUpTo_) continue;
           }
           CellGrid::rowRanges(v_, d_, j, k, clo_.x, chi_.x, lo.data(), hi.data());
-          const std::size_t row = a_.cells.linear(clo_.x, j, k), boxRow = boxAt(j, k);
-          for (std::size_t m = 0; m < lo.size(); ++m)
-            if (may(row + m, float(lo[m]), float(hi[m]))) last_[boxRow + m] = stillActive_;
+          const std::size_t row = a_.cells.linear(clo_.x, j, k);
+          for (std::size_t m = 0; m < lo.size(); ++m) {
+            if (!may(row + m, float(lo[m]), float(hi[m]))) continue;
+            active.set(row + m);
+            if (cand.has(row + m)) last_[cand.rank(row + m)] = stillActive_;
+          }
         }
+      active.store();
     });
   }
 
@@ -195,18 +199,19 @@ class ActivityBuilder {
     }
   }
 
-  // Per frame tau >= 1, the cells with a changed corner whose change is relevant, per plane chunk
-  // (chunkEvents_[chunk * nf + tau], ascending), each marked in hasEvents; their last active
+  // Per frame tau >= 1, the cells with a changed corner whose change is relevant: with masks as
+  // bit tau of their mask_ (hasEvents follows from the masks), else per plane chunk in a list
+  // (chunkEvents_[chunk * nf + tau], ascending), each marked in hasEvents. Their last active
   // frames follow.
   void collectRelevantChanges() {
     a_.hasEvents.assign((nc_ + 63) / 64, 0);
-    chunkEvents_.assign(std::size_t(chunks_) * std::size_t(nf_), EventList(PoolAllocator<std::uint8_t>(&eventPool_)));
-    // One byte per voxel, set by the walk for the voxels that change. Zero pages: only those that
-    // hold changes are ever faulted in (filling the whole grid with zeros would touch every page
-    // of it), and the marks are cleared row by row within the changed box, rows without marks
-    // left as they are.
-    ZeroedPages mask(d_.count());
-    std::uint8_t* voxelChanged = mask.data();
+    if (!a_.eventMasks)
+      chunkEvents_.assign(std::size_t(chunks_) * std::size_t(nf_), EventList(PoolAllocator<std::uint8_t>(&eventPool_)));
+    // One bit per voxel (its bit of the TRL's 64-voxel words), set by the walk for the voxels that
+    // change. Zero pages: only those that hold changes are ever faulted in, and the marks are
+    // cleared row by row within the changed box.
+    ZeroedPages marks((d_.count() + 63) / 64 * 8);
+    std::uint64_t* voxelChanged = marks.words();
     for (int tau = 1; tau < nf_; ++tau) {
       std::pair<glm::ivec3, glm::ivec3> box;  // of the changed voxels
       if (!trl_.seekMarking(tau, voxelChanged, &box)) continue;
@@ -215,121 +220,139 @@ class ActivityBuilder {
       const glm::ivec3 blo = glm::max(box.first - 1 - r_, clo_), bhi = glm::min(box.second + r_, chi_);
       if (!glm::any(glm::greaterThan(blo, bhi)))
         forPlaneChunks(blo.z, bhi.z, [&](int chunk, int k0, int k1) {
-          chunkChanges(voxelChanged, tau, k0, k1, blo, bhi,
-                       chunkEvents_[std::size_t(chunk) * std::size_t(nf_) + std::size_t(tau)]);
+          const std::size_t list = std::size_t(chunk) * std::size_t(nf_) + std::size_t(tau);
+          chunkChanges(voxelChanged, tau, k0, k1, blo, bhi, a_.eventMasks ? nullptr : &chunkEvents_[list]);
         });
       clearMarks(voxelChanged, box);
     }
   }
 
-  // Zeroes the marks of the voxels in `box` (inclusive index-space box holding every mark).
-  void clearMarks(std::uint8_t* voxelChanged, const std::pair<glm::ivec3, glm::ivec3>& box) const {
-    const std::size_t n = std::size_t(box.second.x - box.first.x + 1);
+  // Zeroes the marks of the voxels in `box` (inclusive index-space box holding every mark): the
+  // words of each of its rows (a word it shares with a row outside the box holds no mark of it).
+  void clearMarks(std::uint64_t* voxelChanged, const std::pair<glm::ivec3, glm::ivec3>& box) const {
     for (int z = box.first.z; z <= box.second.z; ++z)
       for (int y = box.first.y; y <= box.second.y; ++y) {
-        std::uint8_t* row = voxelChanged + d_.linear(box.first.x, y, z);
-        if (std::memchr(row, 1, n)) std::memset(row, 0, n);
+        const std::size_t w0 = d_.linear(box.first.x, y, z) >> 6, w1 = d_.linear(box.second.x, y, z) >> 6;
+        std::fill(voxelChanged + w0, voxelChanged + w1 + 1, std::uint64_t(0));
       }
   }
 
-  // The relevant changes at frame tau of the cells of planes k0..k1 within blo..bhi.
-  void chunkChanges(const std::uint8_t* voxelChanged, int tau, int k0, int k1, const glm::ivec3& blo,
-                    const glm::ivec3& bhi, EventList& out) {
+  // The relevant changes at frame tau of the cells of planes k0..k1 within blo..bhi (into `out`
+  // without masks).
+  void chunkChanges(const std::uint64_t* voxelChanged, int tau, int k0, int k1, const glm::ivec3& blo,
+                    const glm::ivec3& bhi, EventList* out) {
     const int w = bhi.x - blo.x + 1;
-    thread_local std::vector<std::uint8_t> cellChanged;
+    const std::size_t rowWords = (std::size_t(w) + 63) / 64;
+    thread_local std::vector<std::uint64_t> cellChanged;
     thread_local std::vector<T> lo, hi;
     thread_local AscendingIndices events;  // grown here, then copied into the pool at its size
     thread_local std::vector<std::uint32_t> rowEvents;
     events.clear();
     WordOr hasEvents(a_.hasEvents);  // the chunks' end words are shared
-    cellChanged.resize(std::size_t(w) * std::size_t(bhi.y - blo.y + 1));
+    cellChanged.resize(rowWords * std::size_t(bhi.y - blo.y + 1));
     lo.resize(std::size_t(w));
     hi.resize(std::size_t(w));
     rowEvents.resize(std::size_t(w));
     for (int ck = k0; ck <= k1; ++ck) {
       markChangedCells(voxelChanged, ck, blo, bhi, cellChanged.data());
       for (int cj = blo.y; cj <= bhi.y; ++cj) {
-        const std::uint8_t* changed = cellChanged.data() + std::size_t(cj - blo.y) * std::size_t(w);
-        int m0 = 0, m1 = w - 1;  // the row's first and last changed cell
-        while (m0 < w && !changed[m0]) ++m0;
-        if (m0 == w) continue;
-        while (!changed[m1]) --m1;
+        const std::uint64_t* changed = cellChanged.data() + std::size_t(cj - blo.y) * rowWords;
+        std::size_t f = 0, l = rowWords;  // the row's first and last words with a changed cell
+        while (f < rowWords && !changed[f]) ++f;
+        if (f == rowWords) continue;
+        while (!changed[l - 1]) --l;
+        const int m0 = int(f * 64) + std::countr_zero(changed[f]);
+        const int m1 = int(l * 64) - 1 - std::countl_zero(changed[l - 1]);
         CellGrid::rowRanges(v_, d_, cj, ck, blo.x + m0, blo.x + m1, lo.data(), hi.data());
         const std::size_t row = a_.cells.linear(blo.x, cj, ck);
-        L* last = last_.data() + boxAt(cj, ck) + std::size_t(blo.x - clo_.x);
-        const std::size_t n = rowChanges(changed, lo.data() - m0, hi.data() - m0, m0, m1, row, tau, last,
-                                         rowEvents.data());
+        if (!out) {
+          rowChanges<true>(changed, f, l, lo.data() - m0, hi.data() - m0, row, tau, nullptr);
+          continue;
+        }
+        const std::size_t n =
+            rowChanges<false>(changed, f, l, lo.data() - m0, hi.data() - m0, row, tau, rowEvents.data());
         events.pushAll(rowEvents.data(), n);
         for (std::size_t e = 0; e < n; ++e) hasEvents.set(rowEvents[e]);
       }
     }
-    out.assign(events);
+    if (out) out->assign(events);
     hasEvents.store();
   }
 
-  // The row's relevant changes at frame tau: of its cells row + m, m0 <= m <= m1, those changed
-  // (changed[m]) that are active at tau or were at tau - 1 (last[m], which follows), their cell
-  // ranges lo[m], hi[m]; into events (ascending), returning how many. Everything in locals: a
-  // byte store may alias any member, so the members are read once.
-  std::size_t rowChanges(const std::uint8_t* changed, const T* lo, const T* hi, int m0, int m1, std::size_t row,
-                         int tau, L* last, std::uint32_t* events) const {
+  // The row's relevant changes at frame tau: of its cells row + m, those changed (bit m of
+  // `changed`, in words f .. l - 1) that are active at tau or were at tau - 1 (their last active
+  // frame, which follows), their cell ranges lo[m], hi[m]. With masks (Masks) bit tau of their
+  // mask_ is set; else they go into events (ascending), and the count is returned. A changed cell
+  // reads a changing voxel: it is one of cand_'s. The mask is updated with no branch on the
+  // cell's state; everything in locals: a byte store may alias any member, so the members are
+  // read once.
+  template <bool Masks>
+  std::size_t rowChanges(const std::uint64_t* changed, std::size_t f, std::size_t l, const T* lo, const T* hi,
+                         std::size_t row, int tau, std::uint32_t* events) {
     const std::uint8_t* table = table_.empty() ? nullptr : table_.data();
     const std::uint8_t* inside = region_ ? region_->flag.data() + row : nullptr;
+    const ChangingCells::Ranks cand = cand_.ranks();
+    L* const last = last_.data();
+    std::uint32_t* const mask = mask_.data();
     const L still = stillActive_, stopped = L(tau - 1);
+    const std::uint32_t bit = std::uint32_t(1) << (tau & 31);
     std::size_t n = 0;
-    for (int m = m0; m <= m1; ++m) {
-      if (!changed[m]) continue;
-      bool now;
-      if constexpr (std::is_same_v<T, std::uint8_t>) now = table[std::size_t(lo[m]) * 256 + std::size_t(hi[m])] != 0;
-      else now = cl_.mayContribute(float(lo[m]), float(hi[m]));
-      now = now && (!inside || inside[m]);
-      const L l = last[m];
-      const bool before = l == still;
-      events[n] = std::uint32_t(row + std::size_t(m));
-      n += std::size_t(now || before);
-      last[m] = now ? still : before ? stopped : l;
+    for (std::size_t cw = f; cw < l; ++cw) {
+      for (std::uint64_t bits = changed[cw]; bits; bits &= bits - 1) {
+        const std::size_t m = cw * 64 + std::size_t(std::countr_zero(bits));
+        bool now;
+        if constexpr (std::is_same_v<T, std::uint8_t>) now = table[std::size_t(lo[m]) * 256 + std::size_t(hi[m])] != 0;
+        else now = cl_.mayContribute(float(lo[m]), float(hi[m]));
+        now = now && (!inside || inside[m]);
+        const std::size_t cell = row + m, q = cand.rank(cell);
+        const L was = last[q];
+        const bool before = was == still, relevant = now || before;
+        if constexpr (Masks) {
+          mask[q] |= bit & (std::uint32_t(0) - std::uint32_t(relevant));
+        } else {
+          events[n] = std::uint32_t(cell);
+          n += std::size_t(relevant);
+        }
+        last[q] = now ? still : before ? stopped : was;
+      }
     }
     return n;
   }
 
-  // cellChanged[(cj - blo.y) * w + (ci - blo.x)] (w = bhi.x - blo.x + 1) for the cells of plane ck
-  // within blo..bhi: whether a voxel the cell's samples read changed (voxels ci - r .. ci + 1 + r on
-  // each axis, clipped to the grid). Separable OR, row by row so that it vectorizes: over z into
-  // rows padded with r + 1 empty voxels on each side, over x, then over y.
-  void markChangedCells(const std::uint8_t* voxelChanged, int ck, const glm::ivec3& blo, const glm::ivec3& bhi,
-                        std::uint8_t* cellChanged) const {
-    const std::size_t planeVoxels = std::size_t(d_.x) * std::size_t(d_.y);
-    const int w = bhi.x - blo.x + 1, pad = r_ + 1;
+  // Bit ci - blo.x of row cj - blo.y of cellChanged (rows of (w + 63) / 64 words, w = bhi.x -
+  // blo.x + 1) for the cells of plane ck within blo..bhi: whether a voxel the cell's samples read
+  // changed (voxels ci - r .. ci + 1 + r on each axis, clipped to the grid). Separable OR, 64 cells
+  // at a time: per voxel row over z (the voxels blo.x - r .. bhi.x + 1 + r of the grid), then over
+  // the columns a cell reads, then over y.
+  void markChangedCells(const std::uint64_t* voxelChanged, int ck, const glm::ivec3& blo, const glm::ivec3& bhi,
+                        std::uint64_t* cellChanged) const {
+    const std::size_t w = std::size_t(bhi.x - blo.x + 1), rowWords = (w + 63) / 64;
+    const std::size_t markWords = (d_.count() + 63) / 64;
     const int z0 = std::max(ck - r_, 0), z1 = std::min(ck + 1 + r_, d_.z - 1);
     const int j0 = std::max(blo.y - r_, 0), j1 = std::min(bhi.y + 1 + r_, d_.y - 1);
-    // Voxels x0..x1 of the grid, at column x - (blo.x - pad) of a padded row.
+    // Voxels x0..x1 of the grid, at bit x - x0 of a voxel row; cell ci reads bits ci - x0 - r ..
+    // ci - x0 + 1 + r (those below 0 or past x1 are no voxels: zero).
     const int x0 = std::max(blo.x - r_, 0), x1 = std::min(bhi.x + 1 + r_, d_.x - 1);
-    const std::size_t padded = std::size_t(w + 2 * pad), rowsOfCells = std::size_t(j1 - j0 + 1);
-    thread_local std::vector<std::uint8_t> zOr, xOr;
-    zOr.assign(padded, 0);
-    xOr.resize(std::size_t(w) * rowsOfCells);
+    const std::size_t voxelWords = std::size_t(x1 - x0) / 64 + 1, words = std::max(voxelWords, rowWords);
+    thread_local std::vector<std::uint64_t> zOr, xOr;
+    zOr.resize(words + 1);
+    xOr.resize(rowWords * std::size_t(j1 - j0 + 1));
     for (int j = j0; j <= j1; ++j) {
-      std::uint8_t* acc = zOr.data() + (x0 - (blo.x - pad));
-      std::fill(acc, acc + (x1 - x0 + 1), std::uint8_t(0));
-      for (int z = z0; z <= z1; ++z) {
-        const std::uint8_t* row = voxelChanged + std::size_t(z) * planeVoxels + std::size_t(j) * std::size_t(d_.x) + x0;
-        for (int x = 0; x <= x1 - x0; ++x) acc[x] |= row[x];
-      }
-      // Cell ci reads padded columns (ci - blo.x) + pad - r .. (ci - blo.x) + pad + 1 + r.
-      std::uint8_t* out = xOr.data() + std::size_t(j - j0) * std::size_t(w);
-      const std::uint8_t* in = zOr.data() + (pad - r_);
-      std::fill(out, out + w, std::uint8_t(0));
-      for (int o = 0; o <= 2 * r_ + 1; ++o)
-        for (int m = 0; m < w; ++m) out[m] |= in[m + o];
+      std::fill(zOr.begin(), zOr.end(), std::uint64_t(0));
+      for (int z = z0; z <= z1; ++z)
+        orBitsFrom(voxelChanged, markWords, d_.linear(x0, j, z), std::size_t(x1 - x0 + 1), zOr.data());
+      std::uint64_t* out = xOr.data() + std::size_t(j - j0) * rowWords;
+      std::fill(out, out + rowWords, std::uint64_t(0));
+      for (int o = -r_; o <= 1 + r_; ++o) orShifted(zOr.data(), words, blo.x - x0 + o, out, rowWords);
     }
     for (int cj = blo.y; cj <= bhi.y; ++cj) {
-      std::uint8_t* out = cellChanged + std::size_t(cj - blo.y) * std::size_t(w);
-      const int y0 = std::max(cj - r_, 0), y1 = std::min(cj + 1 + r_, d_.y - 1);
-      std::fill(out, out + w, std::uint8_t(0));
-      for (int y = y0; y <= y1; ++y) {
-        const std::uint8_t* in = xOr.data() + std::size_t(y - j0) * std::size_t(w);
-        for (int m = 0; m < w; ++m) out[m] |= in[m];
+      std::uint64_t* out = cellChanged + std::size_t(cj - blo.y) * rowWords;
+      std::fill(out, out + rowWords, std::uint64_t(0));
+      for (int y = std::max(cj - r_, 0); y <= std::min(cj + 1 + r_, d_.y - 1); ++y) {
+        const std::uint64_t* in = xOr.data() + std::size_t(y - j0) * rowWords;
+        for (std::size_t m = 0; m < rowWords; ++m) out[m] |= in[m];
       }
+      if (w & 63) out[rowWords - 1] &= (std::uint64_t(1) << (w & 63)) - 1;  // no cells past bhi.x
     }
   }
 
@@ -342,15 +365,19 @@ class ActivityBuilder {
     else if (nf_ <= 256) groupChangesByCellCounting<std::uint8_t>();
     else groupChangesByCellCounting<std::uint16_t>();
   }
-  // Masks: (ranked) a cell's changes' frames as bits of its mask word. Each chunk owns its cells,
-  // so its cells' words of eventBits are its own.
+  // Masks: the cells with events are those whose mask_ has a change; their masks become their
+  // eventBits, with their last active frames (indexEverActive).
   void groupChangesByCellMasks() {
-    a_.eventBits.assign(fillRankBase(a_.hasEvents, a_.rankBase), 0);
     forEachIndex(chunks_, threads_, [&](int c) {
-      for (int tau = 1; tau < nf_; ++tau)
-        chunkEvents_[std::size_t(c) * std::size_t(nf_) + std::size_t(tau)].forEach(
-            [&](std::uint32_t cell) { a_.eventBits[a_.rank(cell)] |= std::uint32_t(1) << tau; });
+      WordOr events(a_.hasEvents);  // the chunks' end words are shared
+      const auto range = chunkCells(c);
+      std::size_t q = cand_.count() ? cand_.rank(range.first) : 0;
+      cand_.forEachIn(range.first, range.second, [&](std::size_t cell) {
+        if (mask_[q++]) events.set(cell);
+      });
+      events.store();
     });
+    a_.eventBits.resize(fillRankBase(a_.hasEvents, a_.rankBase));
   }
 
   template <class Count>
@@ -410,47 +437,44 @@ class ActivityBuilder {
     });
   }
 
-  // The cells ever active, the states of those with events by rank, and the cells by the frame
-  // after which they die, as words of cells (for the live bits' updates as the cursor moves on).
-  // Per plane chunk on the threads: its cells in order, from its first cell's rank, and its words
-  // of dying cells; then (after the prefix sums, frame by frame and chunk by chunk) those in
-  // place, ascending within each frame as one pass would put them. The box's last active frames
-  // are freed after.
+  // The cells that can change and are ever active (the others ever active are those active at
+  // frame 0), the states of those with events by rank, and the cells by the frame after which they
+  // die, as words of cells (for the live bits' updates as the cursor moves on). Per plane chunk on
+  // the threads: its cells that can change in order, from its first cell's rank, and its words of
+  // dying cells (a cell that cannot change never dies); then (after the prefix sums, frame by
+  // frame and chunk by chunk) those in place, ascending within each frame as one pass would put
+  // them. The build's per-cell state is freed after.
   void indexEverActive() {
     const std::size_t nfr = std::size_t(a_.frames);
-    a_.everActiveBits.assign((nc_ + 63) / 64, 0);
     if (!a_.eventMasks) a_.state.resize(a_.eventStart.size() - 1);  // per cell with events
     HugePagePool pool;  // the chunks' lists of dying words, placed below
     std::vector<DyingList> dying(static_cast<std::size_t>(chunks_), DyingList(PoolAllocator<Dying>(&pool)));
     std::vector<std::uint32_t> at(std::size_t(chunks_) * nfr, 0);  // per chunk, per frame: count, then slot
     forEachIndex(chunks_, threads_, [&](int c) {
-      WordOr bits(a_.everActiveBits);
       DyingWords words(dying[std::size_t(c)]);
-      std::size_t r = a_.rank(chunkCells(c).first);
-      const int k0 = clo_.z + c * kPlanesPerChunk, k1 = std::min(chi_.z, k0 + kPlanesPerChunk - 1);
-      for (int k = k0; k <= k1; ++k)
-        for (int j = clo_.y; j <= chi_.y; ++j) {
-          const std::size_t row = a_.cells.linear(clo_.x, j, k);
-          const L* last = last_.data() + boxAt(j, k);
-          for (std::size_t m = 0; m < boxRow_; ++m) {
-            if (last[m] == kNever) {
-              m = nextEverActive(last, m, boxRow_) - 1;  // most of the box's cells are never active
-              continue;
-            }
-            const std::size_t cell = row + m;
-            bits.set(cell);
-            // A cell without events is active at every frame (it never stops): steady().
-            if (!((a_.hasEvents[cell >> 6] >> (cell & 63)) & 1u)) continue;
-            if (a_.eventMasks) a_.eventBits[r++] |= std::uint32_t(last[m]) << CellActivity::kMaskFrames;
-            else a_.state[r++] = {std::uint16_t(a_.frames), last[m]};
-            if (last[m] != stillActive_) words.add(cell, last[m]);
-          }
-        }
-      bits.store();
+      WordOr everActive(a_.everActiveBits);
+      const auto range = chunkCells(c);
+      std::size_t r = a_.rank(range.first);
+      std::size_t q = cand_.count() ? cand_.rank(range.first) : 0;  // rank among the cells that can change
+      cand_.forEachIn(range.first, range.second, [&](std::size_t cell) {
+        const L last = last_[q];
+        const std::uint32_t mask = a_.eventMasks ? mask_[q] : 0;
+        ++q;
+        if (last == kNever) return;
+        everActive.set(cell);
+        // A cell without events is active at every frame (it never stops): steady().
+        if (!((a_.hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return;
+        if (a_.eventMasks) a_.eventBits[r++] = mask | std::uint32_t(last) << CellActivity::kMaskFrames;
+        else a_.state[r++] = {std::uint16_t(a_.frames), last};
+        if (last != stillActive_) words.add(cell, last);
+      });
       words.flush();
+      everActive.store();
       for (const Dying& e : dying[std::size_t(c)]) ++at[std::size_t(c) * nfr + e.frame];
     });
     UninitializedVector<L>().swap(last_);
+    UninitializedVector<std::uint32_t>().swap(mask_);
+    cand_ = ChangingCells();
     a_.dyingStart.assign(nfr + 1, 0);
     std::uint32_t total = 0;
     for (std::size_t f = 0; f < nfr; ++f) {
@@ -472,19 +496,6 @@ class ActivityBuilder {
         a_.dyingMask[i] = e.mask;
       }
     });
-  }
-
-  // The first m' >= m (< n) with last[m'] != kNever, n if none: eight cells at a time where they
-  // are bytes.
-  static std::size_t nextEverActive(const L* last, std::size_t m, std::size_t n) {
-    if constexpr (sizeof(L) == 1) {
-      for (std::uint64_t eight; m + 8 <= n; m += 8) {
-        std::memcpy(&eight, last + m, 8);
-        if (eight != ~std::uint64_t(0)) break;
-      }
-    }
-    while (m < n && last[m] == kNever) ++m;
-    return m;
   }
 
   // A word of cells dying after one frame.
@@ -534,10 +545,12 @@ class ActivityBuilder {
   int emptyUpTo_ = -1;               // uint8: no cell of values <= it may contribute (-1: none)
   const T* v_ = nullptr;             // the values at frame 0, then at the frame being read
   glm::ivec3 clo_{0}, chi_{-1};      // inclusive box of the cells that can be active
-  std::size_t boxRow_ = 0, boxPlane_ = 0;  // cells per row and per plane of that box
-  // Per cell of the box (boxAt), during the build: the last frame it is active so far, kNever:
-  // never; stillActive_ while it is active at the frame being read.
+  // During the build, per cell that can change (cand_, by its rank there): the last frame it is
+  // active so far, kNever: never, stillActive_ while it is active at the frame being read; with
+  // masks, its relevant change frames as bits (bit tau: a change at frame tau).
+  ChangingCells cand_;
   UninitializedVector<L> last_;
+  UninitializedVector<std::uint32_t> mask_;
   int chunks_ = 0;
   HugePagePool eventPool_;
   std::vector<EventList> chunkEvents_;

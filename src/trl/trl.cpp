@@ -9,7 +9,6 @@
 #include <climits>
 #include <cstdint>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <type_traits>
 #include <stdexcept>
@@ -144,20 +143,6 @@ void stepWords(const TrlData<T>& d, std::uint32_t* cursor, T* current, const Nex
   }
 }
 
-// mask[i] |= 1 for the set bits i of `bits` (64 bytes), 8 bytes at a time: each byte of
-// b * 0x0101010101010101 is b, of which the AND keeps bit i in byte i; adding 0x7F to a byte
-// carries into its bit 7 exactly when that bit was set.
-inline void markWord(std::uint8_t* mask, std::uint64_t bits) {
-  for (int i = 0; i < 8; ++i) {
-    const std::uint64_t b = (bits >> (8 * i)) & 0xFF;
-    const std::uint64_t spread =
-        ((((b * 0x0101010101010101ull) & 0x8040201008040201ull) + 0x7F7F7F7F7F7F7F7Full) >> 7) & 0x0101010101010101ull;
-    std::uint64_t m;
-    std::memcpy(&m, mask + 8 * i, 8);
-    m |= spread;
-    std::memcpy(mask + 8 * i, &m, 8);
-  }
-}
 
 }  // namespace
 
@@ -251,7 +236,7 @@ void Trl::seek(int t, std::vector<std::uint32_t>* changed) {
       });
 }
 
-std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::uint8_t* mask,
+std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::uint64_t* marks,
                                                                      std::pair<glm::ivec3, glm::ivec3>* box) {
   struct alignas(64) Range {  // one cache line per chunk: the threads do not share them
     std::size_t lo = SIZE_MAX, hi = 0;
@@ -259,17 +244,13 @@ std::optional<std::pair<std::size_t, std::size_t>> Trl::seekMarking(int t, std::
   };
   std::vector<Range> range(seekChunks());
   const Dims& d = layout_.dims;
-  const std::size_t voxels = d.count(), rowLength = std::size_t(d.x);
+  const std::size_t rowLength = std::size_t(d.x);
   seekWalk(
       t,
       [&](std::size_t chunk, std::size_t w, std::uint64_t bits) {
         const std::size_t first = w * 64 + std::size_t(std::countr_zero(bits));
         const std::size_t last = w * 64 + 63 - std::size_t(std::countl_zero(bits));
-        if (w * 64 + 64 <= voxels) {
-          markWord(mask + w * 64, bits);
-        } else {  // the grid's last word: its bytes past the grid are not the mask's
-          for (std::uint64_t b = bits; b; b &= b - 1) mask[w * 64 + std::size_t(std::countr_zero(b))] = 1;
-        }
+        marks[w] |= bits;  // the chunk's own word
         Range& r = range[chunk];
         r.lo = std::min(r.lo, first);
         r.hi = std::max(r.hi, last);

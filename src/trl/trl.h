@@ -132,10 +132,10 @@ class Trl {
   // voxels whose code changes on the way forward, ascending per frame stepped. A large grid is
   // walked by the threads given to build().
   void seek(int t, std::vector<std::uint32_t>* changed = nullptr);
-  // seek(t), setting mask[v] = 1 (one byte per voxel) for the voxels whose code changes on the
-  // way forward; returns the lowest and the highest of them, nullopt when none changes. With
-  // `box`, also their index-space box (inclusive voxel indices).
-  std::optional<std::pair<std::size_t, std::size_t>> seekMarking(int t, std::uint8_t* mask,
+  // seek(t), setting bit v of `marks` (bit v % 64 of word v / 64, (voxels + 63) / 64 words) for
+  // the voxels whose code changes on the way forward; returns the lowest and the highest of them,
+  // nullopt when none changes. With `box`, also their index-space box (inclusive voxel indices).
+  std::optional<std::pair<std::size_t, std::size_t>> seekMarking(int t, std::uint64_t* marks,
                                                                  std::pair<glm::ivec3, glm::ivec3>* box = nullptr);
   // The decoded frame t, without moving the cursors.
   Volume decode(int t) const;
