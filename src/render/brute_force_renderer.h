@@ -100,8 +100,8 @@ class BruteForceRenderer : public Renderer {
   mutable LargeVector<double> sl1Scales_;  // per pixel (at q), its ViewRays::stepScale (kept with the ranges)
   mutable bool sl1Kept_ = false;
   // The frame drawn last: every pixel a frame does not cast is made transparent, except those
-  // outside image_'s rectangle drawn_, which are (a new image per frame, 10 MB at 800x800, cost
-  // about 0.5 ms of page faults and zeroing, some 2 % of a BF-SL1 frame of fireball).
+  // outside image_'s rectangle drawn_, which are already (a new image per frame, 10 MB at 800x800,
+  // was zeroed and faulted in again at every frame).
   mutable Image image_;
   mutable ViewRays::PixelRect drawn_;
   bool prepared_ = false;
