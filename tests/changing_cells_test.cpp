@@ -78,9 +78,10 @@ TEST(ChangingCells, MatchesItsDefinitionOnRandomGrids) {
       ASSERT_EQ(one.count(), rank);
       ASSERT_EQ(three.count(), rank);
       std::size_t walked = 0, before = ~std::size_t(0);
-      one.forEachIn(0, cells.count(), [&](std::size_t c) {
+      one.forEachIn(0, cells.count(), [&](std::size_t c, std::size_t r) {
         EXPECT_TRUE(before == ~std::size_t(0) || c > before);
         EXPECT_TRUE(one.has(c));
+        EXPECT_EQ(r, walked);  // the walk hands each cell its rank
         before = c;
         ++walked;
       });

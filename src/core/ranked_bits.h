@@ -12,8 +12,7 @@ namespace tvcast {
 
 // The set bits of word i / 64 below bit i.
 inline std::size_t setBitsBelowInWord(std::uint64_t word, std::size_t i) {
-  const std::uint64_t below = (i & 63) ? word & ((std::uint64_t(1) << (i & 63)) - 1) : 0;
-  return std::size_t(std::popcount(below));
+  return std::size_t(std::popcount(word & ((std::uint64_t(1) << (i & 63)) - 1)));  // bit 0: no bits below
 }
 
 // The set bits before bit i, 0 <= i < 64 * words.size().

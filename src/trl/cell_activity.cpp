@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
-#include <cstring>
 #include <limits>
 #include <new>
 #include <span>
@@ -11,7 +10,6 @@
 #include <utility>
 
 #include "core/ascending_indices.h"
-#include "core/bit_rows.h"
 #include "core/huge_page_pool.h"
 #include "core/parallel.h"
 #include "core/ranked_bits.h"
@@ -254,7 +252,7 @@ class ActivityBuilder {
     hi.resize(std::size_t(w));
     rowEvents.resize(std::size_t(w));
     for (int ck = k0; ck <= k1; ++ck) {
-      markChangedCells(voxelChanged, ck, blo, bhi, cellChanged.data());
+      cellsReadingSetVoxels(voxelChanged, d_, r_, ck, blo, bhi, cellChanged.data());
       for (int cj = blo.y; cj <= bhi.y; ++cj) {
         const std::uint64_t* changed = cellChanged.data() + std::size_t(cj - blo.y) * rowWords;
         std::size_t f = 0, l = rowWords;  // the row's first and last words with a changed cell
@@ -319,43 +317,6 @@ class ActivityBuilder {
     return n;
   }
 
-  // Bit ci - blo.x of row cj - blo.y of cellChanged (rows of (w + 63) / 64 words, w = bhi.x -
-  // blo.x + 1) for the cells of plane ck within blo..bhi: whether a voxel the cell's samples read
-  // changed (voxels ci - r .. ci + 1 + r on each axis, clipped to the grid). Separable OR, 64 cells
-  // at a time: per voxel row over z (the voxels blo.x - r .. bhi.x + 1 + r of the grid), then over
-  // the columns a cell reads, then over y.
-  void markChangedCells(const std::uint64_t* voxelChanged, int ck, const glm::ivec3& blo, const glm::ivec3& bhi,
-                        std::uint64_t* cellChanged) const {
-    const std::size_t w = std::size_t(bhi.x - blo.x + 1), rowWords = (w + 63) / 64;
-    const std::size_t markWords = (d_.count() + 63) / 64;
-    const int z0 = std::max(ck - r_, 0), z1 = std::min(ck + 1 + r_, d_.z - 1);
-    const int j0 = std::max(blo.y - r_, 0), j1 = std::min(bhi.y + 1 + r_, d_.y - 1);
-    // Voxels x0..x1 of the grid, at bit x - x0 of a voxel row; cell ci reads bits ci - x0 - r ..
-    // ci - x0 + 1 + r (those below 0 or past x1 are no voxels: zero).
-    const int x0 = std::max(blo.x - r_, 0), x1 = std::min(bhi.x + 1 + r_, d_.x - 1);
-    const std::size_t voxelWords = std::size_t(x1 - x0) / 64 + 1, words = std::max(voxelWords, rowWords);
-    thread_local std::vector<std::uint64_t> zOr, xOr;
-    zOr.resize(words + 1);
-    xOr.resize(rowWords * std::size_t(j1 - j0 + 1));
-    for (int j = j0; j <= j1; ++j) {
-      std::fill(zOr.begin(), zOr.end(), std::uint64_t(0));
-      for (int z = z0; z <= z1; ++z)
-        orBitsFrom(voxelChanged, markWords, d_.linear(x0, j, z), std::size_t(x1 - x0 + 1), zOr.data());
-      std::uint64_t* out = xOr.data() + std::size_t(j - j0) * rowWords;
-      std::fill(out, out + rowWords, std::uint64_t(0));
-      for (int o = -r_; o <= 1 + r_; ++o) orShifted(zOr.data(), words, blo.x - x0 + o, out, rowWords);
-    }
-    for (int cj = blo.y; cj <= bhi.y; ++cj) {
-      std::uint64_t* out = cellChanged + std::size_t(cj - blo.y) * rowWords;
-      std::fill(out, out + rowWords, std::uint64_t(0));
-      for (int y = std::max(cj - r_, 0); y <= std::min(cj + 1 + r_, d_.y - 1); ++y) {
-        const std::uint64_t* in = xOr.data() + std::size_t(y - j0) * rowWords;
-        for (std::size_t m = 0; m < rowWords; ++m) out[m] |= in[m];
-      }
-      if (w & 63) out[rowWords - 1] &= (std::uint64_t(1) << (w & 63)) - 1;  // no cells past bhi.x
-    }
-  }
-
   // The changes by cell, frames ascending: per chunk its cells' change counts, then each chunk's
   // first change (prefix sums), then per chunk its list starts and, frame by frame, lists. A
   // cell changes at most once per frame after the first: with at most 256 frames its count is a
@@ -371,9 +332,8 @@ class ActivityBuilder {
     forEachIndex(chunks_, threads_, [&](int c) {
       WordOr events(a_.hasEvents);  // the chunks' end words are shared
       const auto range = chunkCells(c);
-      std::size_t q = cand_.count() ? cand_.rank(range.first) : 0;
-      cand_.forEachIn(range.first, range.second, [&](std::size_t cell) {
-        if (mask_[q++]) events.set(cell);
+      cand_.forEachIn(range.first, range.second, [&](std::size_t cell, std::size_t q) {
+        if (mask_[q]) events.set(cell);
       });
       events.store();
     });
@@ -455,16 +415,13 @@ class ActivityBuilder {
       WordOr everActive(a_.everActiveBits);
       const auto range = chunkCells(c);
       std::size_t r = a_.rank(range.first);
-      std::size_t q = cand_.count() ? cand_.rank(range.first) : 0;  // rank among the cells that can change
-      cand_.forEachIn(range.first, range.second, [&](std::size_t cell) {
+      cand_.forEachIn(range.first, range.second, [&](std::size_t cell, std::size_t q) {
         const L last = last_[q];
-        const std::uint32_t mask = a_.eventMasks ? mask_[q] : 0;
-        ++q;
         if (last == kNever) return;
         everActive.set(cell);
         // A cell without events is active at every frame (it never stops): steady().
         if (!((a_.hasEvents[cell >> 6] >> (cell & 63)) & 1u)) return;
-        if (a_.eventMasks) a_.eventBits[r++] = mask | std::uint32_t(last) << CellActivity::kMaskFrames;
+        if (a_.eventMasks) a_.eventBits[r++] = mask_[q] | std::uint32_t(last) << CellActivity::kMaskFrames;
         else a_.state[r++] = {std::uint16_t(a_.frames), last};
         if (last != stillActive_) words.add(cell, last);
       });

@@ -7,6 +7,7 @@
 #include <glm/vec3.hpp>
 
 #include "core/large_allocator.h"
+#include "core/ranked_bits.h"
 #include "trl/trl.h"
 
 namespace tvcast {
@@ -32,7 +33,7 @@ class ChangingCells {
     // Rank of a cell among the set ones; has(cell) must hold.
     std::size_t rank(std::size_t cell) const {
       const std::size_t w = (cell >> 6) - word0;
-      return base[w] + std::size_t(std::popcount(words[w] & ((std::uint64_t(1) << (cell & 63)) - 1)));
+      return base[w] + setBitsBelowInWord(words[w], cell);
     }
   };
 
@@ -45,17 +46,17 @@ class ChangingCells {
   bool has(std::size_t cell) const { return ranks().has(cell); }
   std::size_t rank(std::size_t cell) const { return ranks().rank(cell); }
   std::size_t count() const { return count_; }
-  // fn(cell) for the set cells of [first, end), ascending.
+  // fn(cell, its rank) for the set cells of [first, end), ascending.
   template <class Fn>
   void forEachIn(std::size_t first, std::size_t end, const Fn& fn) const {
-    if (words_.empty() || end <= first) return;
     const std::size_t lo = std::max(first, word0_ * 64), hi = std::min(end, (word0_ + words_.size()) * 64);
-    for (std::size_t w = lo >> 6; lo < hi && w <= (hi - 1) >> 6; ++w) {
-      std::uint64_t bits = words_[w - word0_];
-      if (!bits) continue;
-      if (w == lo >> 6) bits &= ~std::uint64_t(0) << (lo & 63);
-      if (w == (hi - 1) >> 6 && (hi & 63)) bits &= (std::uint64_t(1) << (hi & 63)) - 1;
-      for (; bits; bits &= bits - 1) fn(w * 64 + std::size_t(std::countr_zero(bits)));
+    if (lo >= hi) return;
+    for (std::size_t w = lo >> 6; w <= (hi - 1) >> 6; ++w) {
+      const std::uint64_t word = words_[w - word0_];
+      std::uint64_t bits = bitsWithin(word, w, lo, hi);
+      if (!bits) continue;  // sparse sets: most words are empty
+      std::size_t r = rankBase_[w - word0_] + setBitsBelowInWord(word, w * 64 + std::size_t(std::countr_zero(bits)));
+      for (; bits; bits &= bits - 1, ++r) fn(w * 64 + std::size_t(std::countr_zero(bits)), r);
     }
   }
   std::size_t bytes() const { return words_.size() * 8 + rankBase_.size() * 4; }
@@ -66,5 +67,14 @@ class ChangingCells {
   LargeVector<std::uint32_t> rankBase_;
   std::size_t count_ = 0;
 };
+
+// Bit ci - lo.x of row cj - lo.y of `out` (rows of (hi.x - lo.x + 64) / 64 words) for the cells
+// of plane ck within lo..hi (inclusive cell indices) of the cell grid of `voxels`: whether a voxel
+// their samples read (voxels ci - stencil .. ci + 1 + stencil on each axis, clipped to the grid)
+// has its bit set in `voxelBits` (bit v % 64 of word v / 64). Separable OR, 64 cells at a time: per
+// voxel row over z, then over the columns a cell reads, then over y. For the cells that read a
+// changing voxel, and for those that read a voxel changed at a frame.
+void cellsReadingSetVoxels(const std::uint64_t* voxelBits, const Dims& voxels, int stencil, int ck,
+                           const glm::ivec3& lo, const glm::ivec3& hi, std::uint64_t* out);
 
 }  // namespace tvcast
