@@ -13,8 +13,42 @@
 
 namespace tvcast {
 
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// One out-of-core run of a method: its timing, its frames' hashes and its block accounting.
+struct OutOfCoreRun {
+  MethodTiming timing;
+  std::vector<std::uint64_t> hashes;
+  std::size_t peakResident = 0;
+  std::int64_t reads = 0, rendered = 0, opaque = 0, unchanged = 0;
+};
+
+OutOfCoreRun runOutOfCoreMethod(const LoadedStudy& loaded, const std::shared_ptr<const BlockStore>& store,
+                                const Camera& camera, const OutOfCorePlan& plan, Method m, int frames) {
+  RenderSettings rs = loaded.study.render;
+  rs.method = m;
+  OutOfCoreRun run;
+  run.timing.method = m;
+  const auto t0 = Clock::now();
+  auto renderer = makeOutOfCoreRenderer(loaded, store, camera, rs, plan.memoryBudget);
+  renderer->preprocess();
+  run.timing.preprocess_s = secondsSince(t0);
+  renderer->render(0, frames - 1, wallClockFrames([&](int, const Image& image, const FrameStats& stats) {
+    run.timing.frames.push_back(stats);
+    run.hashes.push_back(imageHash(image));
+    run.reads += stats.blocksRead, run.rendered += stats.blocksRendered;
+    run.opaque += stats.blocksSkippedOpaque, run.unchanged += stats.blocksSkippedUnchanged;
+  }, Clock::now()));
+  summarizeTiming(run.timing);
+  run.peakResident = renderer->peakResidentBytes();
+  return run;
+}
+
+}  // namespace
+
 OutOfCoreBenchResult runOutOfCoreBench(const LoadedStudy& loaded, const BenchOptions& opt, std::size_t budgetOverride) {
-  using Clock = std::chrono::steady_clock;
   const Study& study = loaded.study;
   const OutOfCorePlan plan = planOutOfCore(loaded, budgetOverride);
   OutOfCoreBenchResult out;
@@ -37,43 +71,27 @@ OutOfCoreBenchResult runOutOfCoreBench(const LoadedStudy& loaded, const BenchOpt
   std::vector<Method> methods{Method::BfSl1};
   for (Method m : opt.methods)
     if (m != Method::BfSl1 && OutOfCoreRenderer::supports(m)) methods.push_back(m);
+  // Repeats run in rounds, every method once per round (BF-SL1 first), as in the in-core bench, so
+  // that a slow or fast spell of the machine falls on all methods alike; each keeps its best round.
   std::vector<std::uint64_t> reference;
-  for (Method m : methods) {
-    MethodTiming best;
-    std::size_t bestPeak = 0;
-    std::int64_t reads = 0, rendered = 0, opaque = 0, unchanged = 0;
-    for (int rep = 0; rep < std::max(1, opt.repeat); ++rep) {
-      RenderSettings rs = study.render;
-      rs.method = m;
-      MethodTiming run;
-      run.method = m;
-      std::vector<std::uint64_t> hashes;
-      t0 = Clock::now();
-      auto renderer = makeOutOfCoreRenderer(loaded, store, camera, rs, plan.memoryBudget);
-      renderer->preprocess();
-      run.preprocess_s = secondsSince(t0);
-      std::int64_t r = 0, b = 0, o = 0, u = 0;
-      renderer->render(0, out.frames - 1, wallClockFrames([&](int, const Image& image, const FrameStats& stats) {
-        run.frames.push_back(stats);
-        hashes.push_back(imageHash(image));
-        r += stats.blocksRead, b += stats.blocksRendered, o += stats.blocksSkippedOpaque, u += stats.blocksSkippedUnchanged;
-      }, Clock::now()));
-      if (m == Method::BfSl1 && reference.empty()) reference = hashes;
-      run.identical = hashes == reference;
-      summarizeTiming(run);
-      if (rep == 0 || run.total_s < best.total_s) {
-        best = run;
-        bestPeak = renderer->peakResidentBytes();
-        reads = r, rendered = b, opaque = o, unchanged = u;
-      }
-      if (!run.identical) best.identical = false;
+  std::vector<OutOfCoreRun> best(methods.size());
+  std::vector<bool> identical(methods.size(), true);
+  for (int rep = 0; rep < std::max(1, opt.repeat); ++rep)
+    for (std::size_t mi = 0; mi < methods.size(); ++mi) {
+      OutOfCoreRun run = runOutOfCoreMethod(loaded, store, camera, plan, methods[mi], out.frames);
+      if (reference.empty()) reference = run.hashes;
+      identical[mi] = identical[mi] && run.hashes == reference;
+      if (rep == 0 || run.timing.total_s < best[mi].timing.total_s) best[mi] = std::move(run);
     }
-    out.methods.push_back(best);
-    out.peakResident.push_back(bestPeak);
-    out.blocksRead.push_back(reads);
-    out.blocksRendered.push_back(rendered);
-    out.blocksSkippedOpaque.push_back(opaque);
-    out.blocksSkippedUnchanged.push_back(unchanged);
+  for (std::size_t mi = 0; mi < methods.size(); ++mi) {
+    OutOfCoreRun& b = best[mi];
+    b.timing.identical = identical[mi];
+    out.methods.push_back(b.timing);
+    out.peakResident.push_back(b.peakResident);
+    out.blocksRead.push_back(b.reads);
+    out.blocksRendered.push_back(b.rendered);
+    out.blocksSkippedOpaque.push_back(b.opaque);
+    out.blocksSkippedUnchanged.push_back(b.unchanged);
   }
   for (auto& m : out.methods) m.gain = m.total_s / out.methods.front().total_s;
   out.peakRssBytes = peakResidentSetBytes();

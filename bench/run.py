@@ -219,6 +219,31 @@ def stability_scenes(out, quick):
     return scenes
 
 
+def run_vtk_peer(build, export, vtk_out, threads, name):
+    """VTK's peer over the frames exported to `export`, its frames into `vtk_out`; returns its peer.json."""
+    t = time.time()
+    p = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1920x1080x24", os.path.join(build, "vtk_peer"), export, vtk_out,
+                        "--threads", str(threads)], capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit("scripts/bench: the VTK peer failed on %s:\n" % name + p.stdout + p.stderr)
+    log("  vtk_peer %s (%.1f s)" % (name, time.time() - t))
+    return json.load(open(os.path.join(vtk_out, "peer.json")))
+
+
+def peer_rounds(out, build, size, threads, rounds):
+    """tvcast and VTK on fireball in alternation, so that the machine's drift falls on both alike: per round
+    `tvcast bench` of every method (--repeat 2, as Table 2), then VTK's peer over the frames peer_compare
+    exported. Per round: {method: seconds per frame (total / frames)} and VTK's seconds per frame."""
+    export = os.path.join(out, "peer", "fireball", "export")
+    result = []
+    for r in range(rounds):
+        b = bench(study_path("fireball"), out, "peer-fireball-%d" % r, size, 2)
+        ours = {m["method"]: m["total_s"] / b["frames"] for m in b["methods"]}
+        peer = run_vtk_peer(build, export, os.path.join(out, "peer", "fireball", "vtk-round-%d" % r), threads, "fireball")
+        result.append((ours, sum(peer["seconds"]) / len(peer["seconds"])))
+    return result
+
+
 def peer_compare(out, build, name, size, threads, method):
     """Exports a study, renders it with tvcast and with VTK's peer; returns VTK's seconds per frame, the
     mean absolute difference (of 255), the PSNR and the image folders."""
@@ -239,13 +264,7 @@ def peer_compare(out, build, name, size, threads, method):
     bare_study = write_study(os.path.join(out, "studies", name + "-bare.json"), bare)
     run(["export", study_path(name), "--out", export, "--size", size])
     run(["render", bare_study, "--method", method, "--out", ours, "--size", size, "--no-gif"])
-    t = time.time()
-    p = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1920x1080x24", os.path.join(build, "vtk_peer"), export, vtk_out,
-                        "--threads", str(threads)], capture_output=True, text=True)
-    if p.returncode != 0:
-        sys.exit("scripts/bench: the VTK peer failed on %s:\n" % name + p.stdout + p.stderr)
-    log("  vtk_peer %s (%.1f s)" % (name, time.time() - t))
-    peer = json.load(open(os.path.join(vtk_out, "peer.json")))
+    peer = run_vtk_peer(build, export, vtk_out, threads, name)
     diffs, psnrs = [], []
     for f in range(len(peer["seconds"])):
         a_img = mpimg.imread(os.path.join(vtk_out, "frame_%04d.png" % f))[..., :3].astype(float)
@@ -259,22 +278,25 @@ def peer_compare(out, build, name, size, threads, method):
     return (peer, sum(peer["seconds"]) / len(peer["seconds"]), sum(diffs) / len(diffs), sum(psnrs) / len(psnrs))
 
 
-def peers_section(out, fb_bench):
-    """VTK's vtkFixedPointVolumeRayCastMapper on fireball (time per frame, image difference) and on the
-    shaded ch2bet MR (pictures side by side)."""
+def peers_section(out, fb_bench, rounds):
+    """VTK's vtkFixedPointVolumeRayCastMapper on fireball (time per frame in rounds alternated with tvcast's,
+    image difference) and on the shaded ch2bet MR (pictures side by side)."""
     log("Peers")
     build = os.path.join(ROOT, "build-peers")
     subprocess.run(["cmake", "-S", os.path.join(ROOT, "bench", "peers"), "-B", build, "-DCMAKE_BUILD_TYPE=Release"],
                    check=True, capture_output=True)
     subprocess.run(["cmake", "--build", build, "-j", "2"], check=True, capture_output=True)
     size = "%dx%d" % (fb_bench["width"], fb_bench["height"])
-    peer, vtk_s, diff, psnr = peer_compare(out, build, "fireball", size, fb_bench["threads"], "simul")
-    methods = {m["method"]: m for m in fb_bench["methods"]}
-    frames = fb_bench["frames"]
-    rows = [["VTK vtkFixedPointVolumeRayCastMapper (%d threads)" % peer["threads"], "%.4f" % vtk_s, "1.00"]]
+    peer, _, diff, psnr = peer_compare(out, build, "fireball", size, fb_bench["threads"], "simul")
+    alternated = peer_rounds(out, build, size, fb_bench["threads"], rounds)
+    vtk_s = statistics.median(v for _, v in alternated)
+    rows = [["VTK vtkFixedPointVolumeRayCastMapper (%d threads)" % peer["threads"], "%.4f" % vtk_s, "1.00",
+             ", ".join("%.4f" % v for _, v in alternated)]]
     for m in METHODS:
-        per = methods[m]["total_s"] / frames
-        rows.append(["tvcast " + m + " (total / frames, pre-processing included)", "%.4f" % per, "%.2f" % (per / vtk_s)])
+        per = statistics.median(ours[m] for ours, _ in alternated)
+        rel = statistics.median(ours[m] / v for ours, v in alternated)
+        rows.append(["tvcast " + m + " (total / frames, pre-processing included)", "%.4f" % per, "%.2f" % rel,
+                     ", ".join("%.4f (%.2fx)" % (ours[m], v / ours[m]) for ours, v in alternated)])
     _, mr_vtk_s, mr_diff, mr_psnr = peer_compare(out, build, "ch2bet-mr", "512x512", fb_bench["threads"], "bf-sl1")
     mr = os.path.join("peer", "ch2bet-mr")
     return ["## Peers", "",
@@ -282,7 +304,11 @@ def peers_section(out, fb_bench):
             "frames tvcast exports (`tvcast export`), the same transfer function tabulated on 256 values (selection and "
             "empty threshold applied), camera, step and image size; the data changed at every frame. VTK re-casts every ray "
             "of every frame." % size, "",
-            md_table(["renderer", "seconds per frame", "relative to VTK"], rows), "",
+            "tvcast and VTK run in %d alternated rounds (`tvcast bench` of every method with `--repeat 2`, then VTK's "
+            "peer; raw `raw/bench-peer-fireball-R.json`, `peer/fireball/vtk-round-R/peer.json`), so that the machine's "
+            "drift falls on both alike; the table gives the medians over the rounds (relative to VTK: the median of the "
+            "rounds' ratios) and each round's seconds per frame with VTK's over tvcast's in that round." % rounds, "",
+            md_table(["renderer", "seconds per frame", "relative to VTK", "rounds (VTK's / tvcast's)"], rows), "",
             "Image difference, VTK against tvcast's frames (8-bit PNG): mean absolute %.2f of 255, PSNR %.1f dB (mean over "
             "frames). VTK composites its own way (fixed-point, its own sample placement and opacity correction), so the images "
             "agree in content, not bit for bit." % (diff, psnr), "",
@@ -361,7 +387,8 @@ def out_of_core_section(out, large):
                          "yes" if m["identical_to_bf_sl1"] else "NO"])
     r = ["## Out of core", "",
          "`tvcast bench STUDY [--memory-budget SIZE]` from the study's block store (time spans x BON-octree blocks). Gains are "
-         "relative to out-of-core BF-SL1 from the same store; each method runs twice and keeps its faster run (`--repeat 2`); "
+         "relative to out-of-core BF-SL1 from the same store; each method runs twice, in two rounds of every method "
+         "(BF-SL1 first, so that the machine's drift falls on all alike), and keeps its faster run (`--repeat 2`); "
          "peak RSS is the whole process's (store build included when it was built in the run). Paper (Table 3, out of core): multiball Coh-SL1 0.04, Coh-SL3 0.04, Simul 0.03." +
          ("" if large else " `scripts/bench --large` adds movingball-512 and multiball-512 under 2 GiB."), "",
          md_table(["study", "render", "store", "budget", "peak RSS", "method", "total (s)", "gain", "blocks read",
@@ -489,7 +516,7 @@ def main():
                     help="only the out-of-core benches, written to DIR/OUT_OF_CORE.md")
     ap.add_argument("--shading-only", action="store_true",
                     help="only the cost of shading (alternated rounds on brain-spect-mr), written to DIR/SHADING.md")
-    ap.add_argument("--rounds", type=int, default=3, help="rounds of the shading cost (3)")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of the shading cost and of the VTK peer's fireball timing (3)")
     ap.add_argument("--large", action="store_true",
                     help="also the out-of-core movingball-512 and multiball-512 under 2 GiB (about a minute, three more to build their stores)")
     a = ap.parse_args()
@@ -682,7 +709,7 @@ def main():
         r += layout_section(out)
     r += out_of_core_section(out, a.large)
     r += mpi_section(os.path.join(out, "mpi"), a.large)
-    r += peers_section(out, benches["fireball"]) if a.peers else [
+    r += peers_section(out, benches["fireball"], 1 if quick else a.rounds) if a.peers else [
         "## Peers", "", "Not measured in this run: `scripts/bench --peers` builds and runs the VTK harness (`bench/peers/`).", ""]
     with open(os.path.join(out, "REPORT.md"), "w") as f:
         f.write("\n".join(r))
