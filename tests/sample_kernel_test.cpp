@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <bit>
 #include <climits>
 #include <cmath>
 #include <cstring>
@@ -56,6 +58,18 @@ RandomGrid randomGrid(std::mt19937& rng) {
   return g;
 }
 
+// An 8-bit grid of up to 24^3 voxels, most of them 0 and the others anything: bricks of
+// kMaximaBrickCells^3 cells below and above the classifiers' thresholds side by side.
+RandomGrid sparseGrid(std::mt19937& rng) {
+  auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
+  RandomGrid g;
+  g.dims = {pick(2, 24), pick(0, 5) == 0 ? 1 : pick(1, 24), pick(0, 5) == 0 ? 1 : pick(1, 24)};
+  if (g.dims.count() < 4) g.dims.x = 4;
+  g.type = VoxelType::UInt8;
+  for (std::size_t i = 0; i < g.dims.count(); ++i) g.u8.push_back(std::uint8_t(pick(0, 30) == 0 ? pick(0, 255) : 0));
+  return g;
+}
+
 Classifier randomClassifier(std::mt19937& rng, VoxelType type) {
   auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
   TransferFunction tf = scenes::fireballTf();
@@ -89,11 +103,17 @@ void randomBatch(std::mt19937& rng, int ray, bool run, bool cells, SampleBatch& 
   b.withCells = cells;
 }
 
+// The value a test leaves in a batch's values before a pair's call: one the kernel never gives
+// (a NaN with a payload of its own), so a value left as it was is a sample made zero unvalued.
+float unvalued() { return std::bit_cast<float>(0x7FC0BEEFu); }
+
 // Batch b of ray r against the scalar functions, sample by sample: the value, the cell (withCells),
 // the colour and the visible bits, bit for bit; adds its samples to `compared` and the visible
-// ones to `visible`.
+// ones to `visible`. With `zeroed`, a sample whose scalar colour is zero may be left unvalued
+// (sampleBatchPair's zero test), and is counted there.
 void expectScalarSamples(const RandomGrid& g, const Classifier& c, Interpolation interp, const IndexRay& r,
-                         const SampleBatch& b, const std::string& what, long& compared, long& visible) {
+                         const SampleBatch& b, const std::string& what, long& compared, long& visible,
+                         long* zeroed = nullptr) {
   std::uint32_t visibleBits = 0;
   for (int i = 0; i < b.count; ++i) {
     VolumeView v{g.data(), g.type, g.dims};
@@ -106,7 +126,8 @@ void expectScalarSamples(const RandomGrid& g, const Classifier& c, Interpolation
           << what << " sample " << i;
     }
     const Rgba s = c.classify(value);
-    ASSERT_TRUE(sameBits(b.value[i], value)) << what << " sample " << i;
+    if (zeroed && !(s.a > 0.0f) && sameBits(b.value[i], unvalued())) ++*zeroed;
+    else ASSERT_TRUE(sameBits(b.value[i], value)) << what << " sample " << i;
     ASSERT_TRUE(sameBits(b.r[i], s.r) && sameBits(b.g[i], s.g) && sameBits(b.b[i], s.b) && sameBits(b.a[i], s.a))
         << what << " sample " << i << " value " << value;
     if (s.a > 0.0f) visibleBits |= std::uint32_t(1) << i;
@@ -196,14 +217,16 @@ TEST(SampleKernel, NegativeZeroAndOutOfRangePositionsClampAsLocateDoes) {
 
 // The two-ray kernel (plain casts' pairs): each of its batches is the scalar samples of its own
 // ray, bit for bit, on every target, whatever the other batch holds (its count, run or list, cells).
+// With the quads' brick maxima, groups of samples in bricks below the classifier's lowest passing
+// value are made zero without being valued: their colours are the scalar ones too.
 TEST(SampleKernel, PairsGiveEachRayItsScalarSamplesOnEveryTarget) {
   BestTargetAfter restore;
-  long compared = 0, visible = 0, unequal = 0;
+  long compared = 0, visible = 0, unequal = 0, zeroed = 0;
   for (const std::string& target : sampleKernelTargets()) {
     useSampleKernelTarget(target);
     std::mt19937 rng(23);
-    for (int scene = 0; scene < 200; ++scene) {
-      const RandomGrid g = randomGrid(rng);
+    for (int scene = 0; scene < 300; ++scene) {
+      const RandomGrid g = scene % 3 == 2 ? sparseGrid(rng) : randomGrid(rng);
       const Classifier c = randomClassifier(rng, g.type);
       const Interpolation interp = scene % 4 == 3 ? Interpolation::Nearest : Interpolation::Trilinear;
       const VoxelQuads quads = quadsOf(g, 1);
@@ -214,16 +237,46 @@ TEST(SampleKernel, PairsGiveEachRayItsScalarSamplesOnEveryTarget) {
         randomBatch(rng, pair, pair % 2 == 0, pair % 3 == 0, b0);
         randomBatch(rng, pair + 1, pair % 3 != 2, pair % 2 == 1, b1);
         unequal += b0.count != b1.count ? 1 : 0;
-        sampleBatchPair(g.data(), withQuads ? quads.words() : nullptr, g.type, g.dims, interp, c.table(), r0, b0, r1,
-                        b1);
+        std::fill(std::begin(b0.value), std::end(b0.value), unvalued());
+        std::fill(std::begin(b1.value), std::end(b1.value), unvalued());
+        sampleBatchPair(g.data(), withQuads ? quads.words() : nullptr, withQuads ? quads.brickMaxima() : nullptr,
+                        g.type, g.dims, interp, c.table(), r0, b0, r1, b1);
         const std::string what = target + " scene " + std::to_string(scene) + " pair " + std::to_string(pair);
-        expectScalarSamples(g, c, interp, r0, b0, what + " ray 0", compared, visible);
-        expectScalarSamples(g, c, interp, r1, b1, what + " ray 1", compared, visible);
+        expectScalarSamples(g, c, interp, r0, b0, what + " ray 0", compared, visible, &zeroed);
+        expectScalarSamples(g, c, interp, r1, b1, what + " ray 1", compared, visible, &zeroed);
       }
     }
   }
+  EXPECT_GT(zeroed, compared / 20);  // the zero test was taken
   EXPECT_GT(visible, compared / 10);
   EXPECT_GT(unequal, 100);  // pairs of batches of different lengths, either one the longer
+}
+
+// Every brick's maximum is the largest voxel its cells' samples read: per axis voxels B b .. B b + B
+// of the grid (B = kMaximaBrickCells), on grids thin along y or z and of every length modulo B.
+TEST(VoxelQuads, BrickMaximaAreTheLargestVoxelsTheirCellsRead) {
+  std::mt19937 rng(5);
+  long bricks = 0;
+  for (int scene = 0; scene < 150; ++scene) {
+    RandomGrid g = sparseGrid(rng);
+    if (scene % 2) for (auto& v : g.u8) v = std::uint8_t(rng());  // dense too
+    const VoxelQuads quads = quadsOf(g, 1 + scene % 3);
+    const Dims d = g.dims, n = maximaBricks(d);
+    constexpr int B = kMaximaBrickCells;
+    for (int bz = 0; bz < n.z; ++bz)
+      for (int by = 0; by < n.y; ++by)
+        for (int bx = 0; bx < n.x; ++bx) {
+          std::uint8_t m = 0;
+          for (int z = bz * B; z <= std::min(bz * B + B, d.z - 1); ++z)
+            for (int y = by * B; y <= std::min(by * B + B, d.y - 1); ++y)
+              for (int x = bx * B; x <= std::min(bx * B + B, d.x - 1); ++x) m = std::max(m, g.u8[d.linear(x, y, z)]);
+          ASSERT_EQ(int(quads.brickMaxima()[(std::size_t(bz) * n.y + by) * n.x + bx]), int(m))
+              << "scene " << scene << " dims " << d.x << "x" << d.y << "x" << d.z << " brick " << bx << "," << by << ","
+              << bz;
+          ++bricks;
+        }
+  }
+  EXPECT_GT(bricks, 2000);
 }
 
 // The casters' cell batches: locate()'s cells of consecutive samples, their linear cells and the

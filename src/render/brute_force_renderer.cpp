@@ -138,7 +138,7 @@ SceneSampler BruteForceRenderer::frameScene() const {
     sm.region = modalities_[i].region.get();
     sm.sampleRegion = modalities_[i].sampleRegion.get();
     sm.shader = modalities_[i].shader.get();
-    if (quadsFor_[i] >= 0) sm.quads = quads_[i].words();
+    if (quadsFor_[i] >= 0) sm.quads = quads_[i].words(), sm.brickMax = quads_[i].brickMaxima();
   }
   return scene;
 }

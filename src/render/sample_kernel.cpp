@@ -194,18 +194,21 @@ HWY_INLINE VI intoBlock(VI i, int origin, int maxCell) {
   return hn::Min(hn::Max(hn::Sub(i, hn::Set(di, origin)), hn::Zero(di)), hn::Set(di, maxCell));
 }
 
-// sampleWith at index-space positions (x, y, z), their cells into c.
+// locate() of index-space positions (x, y, z) into c (in a block: the block's cells).
 template <bool InBlock>
-HWY_INLINE VF interpolate(const Grid& g, const GridLanes& gl, const Placement& at, Interpolation interp, VF x, VF y,
-                          VF z, Cells& c) {
-  const DF df;
-  const DI di;
+HWY_INLINE void locateSamples(const GridLanes& gl, const Placement& at, VF x, VF y, VF z, Cells& c) {
   locateCells(gl.locate, x, y, z, c);
   if constexpr (InBlock) {
     c.i = intoBlock(c.i, at.origin.x, at.maxCell.x);
     c.j = intoBlock(c.j, at.origin.y, at.maxCell.y);
     c.k = intoBlock(c.k, at.origin.z, at.maxCell.z);
   }
+}
+
+// sampleWith in the cells c (locateSamples').
+HWY_INLINE VF interpolateAt(const Grid& g, const GridLanes& gl, Interpolation interp, const Cells& c) {
+  const DF df;
+  const DI di;
   const VI &i = c.i, &j = c.j, &k = c.k;
   const VF &wx = c.wx, &wy = c.wy, &wz = c.wz;
   const VI base = hn::Add(hn::Mul(hn::Add(hn::Mul(k, gl.ny), j), gl.nx), i);
@@ -353,18 +356,65 @@ struct RayLanes {
 // Lanes s.. of batch b (s < b.count; lane: Iota, made once: Highway builds an Iota through
 // memory, and one per batch of lanes stalled on its stores, BF-SL1 about a quarter slower: tvcast
 // bench studies/fireball.json); returns their bits of b.visible, at bit s on.
+// The lowest value Classifier::classify may give a colour: at least the empty threshold, and with
+// a selection at least its lowest bound (a NaN bound compares false: no lane is ever below it).
+HWY_INLINE float lowestPassing(const Classifier::Table& t) {
+  float lowest = t.threshold;
+  if (t.selectionCount > 0) {
+    float bound = t.selection[0].first;
+    for (int s = 1; s < t.selectionCount; ++s) bound = bound < t.selection[s].first ? bound : t.selection[s].first;
+    lowest = lowest > bound ? lowest : bound;
+  }
+  return lowest;
+}
+
+// sampleBatchPair's zero test over VoxelQuads' brick maxima (sample_kernel.h).
+struct ZeroTest {
+  const std::uint32_t* maxima;  // read 4 bytes at a brick's byte offset, the brick's in the lowest
+  VI bricksX, bricksY;          // bricks per row, rows per plane
+  VF lowest;                    // lowestPassing
+  ZeroTest(const std::uint8_t* brickMax, const Dims& voxels, const Classifier::Table& t)
+      : maxima(reinterpret_cast<const std::uint32_t*>(brickMax)) {
+    static_assert(kMaximaBrickCells == 4, "a cell's brick is its cell >> 2");
+    const Dims n = maximaBricks(voxels);
+    bricksX = hn::Set(DI(), n.x), bricksY = hn::Set(DI(), n.y);
+    lowest = hn::Set(DF(), lowestPassing(t));
+  }
+  // Whether every lane's brick (of its cell in c) is below the lowest passing value.
+  bool allZero(const Cells& c) const {
+    const DF df;
+    const DI di;
+    const DU du;
+    const VI brick = hn::Add(hn::Mul(hn::Add(hn::Mul(hn::ShiftRight<2>(c.k), bricksY), hn::ShiftRight<2>(c.j)), bricksX),
+                             hn::ShiftRight<2>(c.i));
+    const VU m = hn::And(hn::GatherOffset(du, maxima, brick), hn::Set(du, 0xFFu));
+    return hn::AllTrue(df, hn::ConvertTo(df, hn::BitCast(di, m)) < lowest);
+  }
+};
+
+// With `zero`, lanes s.. whose bricks are all below its lowest value are made zero colours without
+// being valued (their values are not set).
 template <bool InBlock>
 HWY_INLINE std::uint32_t sampleLanes(const Grid& g, const GridLanes& gl, const Placement& at, Interpolation interp,
                                      const Classifier::Table& classifier, const RayLanes& r, VI lane, SampleBatch& b,
-                                     int s) {
+                                     int s, const ZeroTest* zero = nullptr) {
   const DF df;
   const DI di;
   const VI k = b.run >= 0 ? hn::Add(hn::Set(di, b.run + s), lane) : hn::Load(di, b.k + s);
   const VF kf = hn::ConvertTo(df, k);  // IndexRay::position: of + float(k) * df
   Cells c;
-  const VF x = hn::Add(r.ox, hn::Mul(kf, r.dx)), y = hn::Add(r.oy, hn::Mul(kf, r.dy));
-  const VF v = interpolate<InBlock>(g, gl, at, interp, x, y, hn::Add(r.oz, hn::Mul(kf, r.dz)), c);
+  locateSamples<InBlock>(gl, at, hn::Add(r.ox, hn::Mul(kf, r.dx)), hn::Add(r.oy, hn::Mul(kf, r.dy)),
+                         hn::Add(r.oz, hn::Mul(kf, r.dz)), c);
   if (b.withCells) storeCells(c, b, s);
+  if (zero && zero->allZero(c)) {
+    const VF none = hn::Zero(df);
+    hn::Store(none, df, b.r + s);
+    hn::Store(none, df, b.g + s);
+    hn::Store(none, df, b.b + s);
+    hn::Store(none, df, b.a + s);
+    return 0;
+  }
+  const VF v = interpolateAt(g, gl, interp, c);
   VF red, gr, bl, a;
   classify(classifier, v, red, gr, bl, a);
   hn::Store(v, df, b.value + s);
@@ -415,9 +465,9 @@ void SampleBatchT(const void* data, const std::uint32_t* quads, VoxelType type, 
   sampleBatchAt<false>(data, quads, type, d, Placement{d}, interp, classifier, ray, b);
 }
 
-void SampleBatchPairT(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
-                      const Classifier::Table& classifier, const IndexRay& ray0, SampleBatch& b0, const IndexRay& ray1,
-                      SampleBatch& b1) {
+void SampleBatchPairT(const void* data, const std::uint32_t* quads, const std::uint8_t* brickMax, VoxelType type,
+                      const Dims& d, Interpolation interp, const Classifier::Table& classifier, const IndexRay& ray0,
+                      SampleBatch& b0, const IndexRay& ray1, SampleBatch& b1) {
   const DI di;
   const int lanes = int(hn::Lanes(di));
   const Grid g = gridOf(data, quads, type, d, interp);
@@ -428,9 +478,11 @@ void SampleBatchPairT(const void* data, const std::uint32_t* quads, VoxelType ty
   const GridLanes gl(g, at);
   const VI lane = hn::Iota(di, 0);
   std::uint32_t visible0 = 0, visible1 = 0;
+  const ZeroTest test(brickMax, d, classifier);
+  const ZeroTest* zero = g.quads && brickMax ? &test : nullptr;  // the maxima are the quads' voxels'
   for (int s = 0; s < std::max(b0.count, b1.count); s += lanes) {
-    if (s < b0.count) visible0 |= sampleLanes<false>(g, gl, at, interp, classifier, r0, lane, b0, s);
-    if (s < b1.count) visible1 |= sampleLanes<false>(g, gl, at, interp, classifier, r1, lane, b1, s);
+    if (s < b0.count) visible0 |= sampleLanes<false>(g, gl, at, interp, classifier, r0, lane, b0, s, zero);
+    if (s < b1.count) visible1 |= sampleLanes<false>(g, gl, at, interp, classifier, r1, lane, b1, s, zero);
   }
   b0.visible = visible0 & countMask(b0.count);
   b1.visible = visible1 & countMask(b1.count);
@@ -511,10 +563,10 @@ void sampleBatch(const void* data, const std::uint32_t* quads, VoxelType type, c
   HWY_DYNAMIC_DISPATCH(SampleBatchT)(data, quads, type, d, interp, classifier, ray, b);
 }
 
-void sampleBatchPair(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
-                     const Classifier::Table& classifier, const IndexRay& ray0, SampleBatch& b0, const IndexRay& ray1,
-                     SampleBatch& b1) {
-  HWY_DYNAMIC_DISPATCH(SampleBatchPairT)(data, quads, type, d, interp, classifier, ray0, b0, ray1, b1);
+void sampleBatchPair(const void* data, const std::uint32_t* quads, const std::uint8_t* brickMax, VoxelType type,
+                     const Dims& d, Interpolation interp, const Classifier::Table& classifier, const IndexRay& ray0,
+                     SampleBatch& b0, const IndexRay& ray1, SampleBatch& b1) {
+  HWY_DYNAMIC_DISPATCH(SampleBatchPairT)(data, quads, brickMax, type, d, interp, classifier, ray0, b0, ray1, b1);
 }
 
 void sampleBlockBatch(const void* data, VoxelType type, const Dims& d, const Dims& grid, const glm::ivec3& origin,

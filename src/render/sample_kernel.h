@@ -1,4 +1,5 @@
 #pragma once
+#include <algorithm>
 #include <climits>
 #include <cstdint>
 #include <string>
@@ -68,11 +69,26 @@ bool batchSamplable(const Dims& d);
 void sampleBatch(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
                  const Classifier::Table& classifier, const IndexRay& ray, SampleBatch& b);
 
+// An 8-bit grid's brick maxima (VoxelQuads::brickMaxima): per brick of kMaximaBrickCells^3 cells
+// (brick (bx, by, bz) at (bz * bricks.y + by) * bricks.x + bx, bricks = maximaBricks(voxels)) the
+// largest of the voxels its cells' samples read, kMaximaBrickCells + 1 per axis (clamped to the
+// grid). A trilinear sample lies within its cell's 8 voxels (docs/exactness.md §11), so a sample
+// whose brick's maximum is below the lowest value the classifier passes is zero.
+inline constexpr int kMaximaBrickCells = 4;
+inline Dims maximaBricks(const Dims& voxels) {
+  auto bricks = [](int n) { return (std::max(n - 1, 1) + kMaximaBrickCells - 1) / kMaximaBrickCells; };
+  return {bricks(voxels.x), bricks(voxels.y), bricks(voxels.z)};
+}
+
 // sampleBatch of two rays in the same grid at once, b0 along ray0 and b1 along ray1 (each batch
-// valued as sampleBatch values it): one call, so the kernel's set-up is made once for both.
-void sampleBatchPair(const void* data, const std::uint32_t* quads, VoxelType type, const Dims& d, Interpolation interp,
-                     const Classifier::Table& classifier, const IndexRay& ray0, SampleBatch& b0, const IndexRay& ray1,
-                     SampleBatch& b1);
+// valued as sampleBatch values it): one call, so the kernel's set-up is made once for both. With
+// the quads' `brickMax` (their brick maxima, read 4 bytes at a time: 3 bytes after the last), the
+// lanes of a group whose bricks are all below the classifier's lowest passing value are made zero
+// without being valued: their colours and bits are sampleBatch's, their values are not set (the
+// plain casts these batches serve composite colours only).
+void sampleBatchPair(const void* data, const std::uint32_t* quads, const std::uint8_t* brickMax, VoxelType type,
+                     const Dims& d, Interpolation interp, const Classifier::Table& classifier, const IndexRay& ray0,
+                     SampleBatch& b0, const IndexRay& ray1, SampleBatch& b1);
 
 // sampleBatch in a block of a larger grid (the out-of-core walks; no VoxelQuads words): a sample's
 // position is located in the grid of `grid` voxels, and its located cell (i, j, k) read as the

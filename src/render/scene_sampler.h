@@ -38,6 +38,7 @@ struct ModalitySampler {
   const SampleRegion* sampleRegion = nullptr;  // the region, tested in its kCellPartial cells
   const SampleShader* shader = nullptr;     // shading or gradient opacity; nullptr: none
   const std::uint32_t* quads = nullptr;     // the volume's VoxelQuads words (8-bit, trilinear); nullptr: none
+  const std::uint8_t* brickMax = nullptr;   // with quads, their brick maxima (plain casts' zero test)
 };
 
 // The modalities of a study at one frame and how their samples fuse.
@@ -140,7 +141,7 @@ inline void fillBatchPair(const ModalitySampler& ms, const IndexRay& ray0, const
     fillBatch(ms, ray1, interp, b1);
     return;
   }
-  sampleBatchPair(v.data, ms.quads, v.type, v.dims, interp, ms.classifier->table(), ray0, b0, ray1, b1);
+  sampleBatchPair(v.data, ms.quads, ms.brickMax, v.type, v.dims, interp, ms.classifier->table(), ray0, b0, ray1, b1);
 }
 
 // One lattice point of a ray in every caster: the samples of the modalities in `active` onto the

@@ -24,9 +24,17 @@ class VoxelQuads {
   // The words of `v` (suits(v, Trilinear)), made on `threads` threads.
   void build(const Volume& v, int threads);
   const std::uint32_t* words() const { return words_.data(); }
+  // The grid's brick maxima (sample_kernel.h: maximaBricks(dims) bricks, then 3 bytes of padding),
+  // made with the words: the plain casts' pairs make a group of samples in bricks below the
+  // classifier's lowest passing value zero without valuing it (fireball 800x800: BF-SL1's next
+  // frames about 5 % faster, their maxima included: tvcast bench studies/fireball.json).
+  const std::uint8_t* brickMaxima() const { return brickMax_.data(); }
 
  private:
+  void buildBrickMaxima(const Volume& v, int threads);
   LargeVector<std::uint32_t> words_;  // huge pages (4 MB at 100^3: rewritten every frame by the threads)
+  LargeVector<std::uint8_t> brickMax_;
+  LargeVector<std::uint8_t> rowMax_;  // per voxel slice and brick row, each brick column's maximum
 };
 
 }  // namespace tvcast
