@@ -353,9 +353,6 @@ struct RayLanes {
   }
 };
 
-// Lanes s.. of batch b (s < b.count; lane: Iota, made once: Highway builds an Iota through
-// memory, and one per batch of lanes stalled on its stores, BF-SL1 about a quarter slower: tvcast
-// bench studies/fireball.json); returns their bits of b.visible, at bit s on.
 // The lowest value Classifier::classify may give a colour: at least the empty threshold, and with
 // a selection at least its lowest bound (a NaN bound compares false: no lane is ever below it).
 HWY_INLINE float lowestPassing(const Classifier::Table& t) {
@@ -370,7 +367,7 @@ HWY_INLINE float lowestPassing(const Classifier::Table& t) {
 
 // sampleBatchPair's zero test over VoxelQuads' brick maxima (sample_kernel.h).
 struct ZeroTest {
-  const std::uint32_t* maxima;  // read 4 bytes at a brick's byte offset, the brick's in the lowest
+  const std::uint32_t* maxima;  // 4 bytes read at a brick's byte offset, its maximum the lowest byte
   VI bricksX, bricksY;          // bricks per row, rows per plane
   VF lowest;                    // lowestPassing
   ZeroTest(const std::uint8_t* brickMax, const Dims& voxels, const Classifier::Table& t)
@@ -392,8 +389,11 @@ struct ZeroTest {
   }
 };
 
-// With `zero`, lanes s.. whose bricks are all below its lowest value are made zero colours without
-// being valued (their values are not set).
+// Lanes s.. of batch b (s < b.count; lane: Iota, made once: Highway builds an Iota through
+// memory, and one per batch of lanes stalled on its stores, BF-SL1 about a quarter slower: tvcast
+// bench studies/fireball.json); returns their bits of b.visible, at bit s on. With `zero`, lanes
+// whose bricks are all below its lowest value are made zero colours without being valued (their
+// values are not set).
 template <bool InBlock>
 HWY_INLINE std::uint32_t sampleLanes(const Grid& g, const GridLanes& gl, const Placement& at, Interpolation interp,
                                      const Classifier::Table& classifier, const RayLanes& r, VI lane, SampleBatch& b,

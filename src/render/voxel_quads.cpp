@@ -40,6 +40,7 @@ void VoxelQuads::build(const Volume& v, int threads) {
 // (B = kMaximaBrickCells).
 void VoxelQuads::buildBrickMaxima(const Volume& v, int threads) {
   constexpr int B = kMaximaBrickCells;
+  static_assert(B == 4, "a row's windows are its voxels x .. x + 4");
   const Dims d = v.dims(), n = maximaBricks(d);
   const std::size_t nx = std::size_t(n.x), plane = std::size_t(n.x) * std::size_t(n.y);
   const std::uint8_t* p = v.data<std::uint8_t>();
