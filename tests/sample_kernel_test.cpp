@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <glm/vec3.hpp>
+
 #include <algorithm>
 #include <bit>
 #include <climits>
@@ -250,6 +252,53 @@ TEST(SampleKernel, PairsGiveEachRayItsScalarSamplesOnEveryTarget) {
   EXPECT_GT(zeroed, compared / 20);  // the zero test was taken
   EXPECT_GT(visible, compared / 10);
   EXPECT_GT(unequal, 100);  // pairs of batches of different lengths, either one the longer
+}
+
+// The zero test's bound is the classifier's zeroUpTo itself: in a grid of zeros holding a box of
+// voxels of value zeroUpTo + 1 (whose inner samples are exactly that value, which may contribute)
+// and one of zeroUpTo, the pairs give the scalar colours on every target, the first box's inner
+// samples visible where the scalar ones are.
+TEST(SampleKernel, PairsZeroOnlyBricksAtMostTheClassifiersZeroUpTo) {
+  BestTargetAfter restore;
+  long visible = 0, compared = 0, zeroed = 0;
+  for (const std::string& target : sampleKernelTargets()) {
+    useSampleKernelTarget(target);
+    std::mt19937 rng(31);
+    auto pick = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
+    for (int scene = 0; scene < 60; ++scene) {
+      const Classifier c = randomClassifier(rng, VoxelType::UInt8);
+      if (c.zeroUpTo() >= 255) continue;
+      RandomGrid g{{20, 20, 20}, VoxelType::UInt8, {}, {}, {}};
+      g.u8.assign(g.dims.count(), 0);
+      const glm::ivec3 a{pick(0, 12), pick(0, 12), pick(0, 4)}, b{pick(0, 12), pick(0, 12), pick(12, 16)};
+      for (int z = 0; z < 4; ++z)
+        for (int y = 0; y < 6; ++y)
+          for (int x = 0; x < 6; ++x) {
+            g.u8[g.dims.linear(a.x + x, a.y + y, a.z + z)] = std::uint8_t(c.zeroUpTo() + 1);
+            if (c.zeroUpTo() >= 0) g.u8[g.dims.linear(b.x + x, b.y + y, b.z + z)] = std::uint8_t(c.zeroUpTo());
+          }
+      const VoxelQuads quads = quadsOf(g, 1);
+      for (int pair = 0; pair < 8; ++pair) {
+        // Rays along z through the first box's inner columns, then anywhere.
+        IndexRay r0, r1;
+        r0.of = {float(a.x) + 1.0f + float(pick(0, 30)) / 10.0f, float(a.y) + 1.0f + float(pick(0, 30)) / 10.0f, -1.0f};
+        r0.df = {0.0f, 0.0f, 0.25f};
+        r1 = randomRay(rng, g.dims);
+        SampleBatch b0, b1;
+        randomBatch(rng, pair, true, false, b0);
+        randomBatch(rng, pair + 1, pair % 2 == 0, false, b1);
+        std::fill(std::begin(b0.value), std::end(b0.value), unvalued());
+        std::fill(std::begin(b1.value), std::end(b1.value), unvalued());
+        sampleBatchPair(g.data(), quads.words(), quads.brickMaxima(), g.type, g.dims, Interpolation::Trilinear,
+                        c.table(), r0, b0, r1, b1);
+        const std::string what = target + " scene " + std::to_string(scene) + " pair " + std::to_string(pair);
+        expectScalarSamples(g, c, Interpolation::Trilinear, r0, b0, what + " ray 0", compared, visible, &zeroed);
+        expectScalarSamples(g, c, Interpolation::Trilinear, r1, b1, what + " ray 1", compared, visible, &zeroed);
+      }
+    }
+  }
+  EXPECT_GT(visible, 100);  // samples of value zeroUpTo + 1 that contribute
+  EXPECT_GT(zeroed, 1000);
 }
 
 // Every brick's maximum is the largest voxel its cells' samples read: per axis voxels B b .. B b + B

@@ -33,6 +33,7 @@ Classifier::Classifier(const TransferFunction& tf, double step_mm, ValueRange do
     if (float(a) <= 0.0f) table_[std::size_t(i)] = {};
     nonzeroPrefix_[std::size_t(i) + 1] = nonzeroPrefix_[std::size_t(i)] + (table_[std::size_t(i)].a > 0.0f ? 1 : 0);
   }
+  while (zeroUpTo_ < 255 && !mayContribute(0.0f, float(zeroUpTo_ + 1))) ++zeroUpTo_;
 }
 
 bool Classifier::tableNonzero(float lo, float hi) const {

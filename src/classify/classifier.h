@@ -48,11 +48,15 @@ class Classifier {
     const std::pair<float, float>* selection;  // inclusive value ranges; none: every value
     int selectionCount;
     const float* rgba;  // entries x (r, g, b, a), premultiplied
+    int zeroUpTo;       // zeroUpTo()
   };
   Table table() const {
     return {lo_, scale_, maxU_, threshold_, n_, selection_.data(), int(selection_.size()),
-            reinterpret_cast<const float*>(table_.data())};
+            reinterpret_cast<const float*>(table_.data()), zeroUpTo_};
   }
+  // The largest integer h in 0 .. 255 with mayContribute(0, h) false (-1: none): every value in
+  // [0, h] classifies to zero (the SIMD kernel's zero test on 8-bit grids, docs/exactness.md §11).
+  int zeroUpTo() const { return zeroUpTo_; }
 
  private:
   bool selected(float f) const {
@@ -67,6 +71,7 @@ class Classifier {
   float threshold_ = 0;
   std::vector<std::pair<float, float>> selection_;
   std::vector<Rgba> table_;
+  int zeroUpTo_ = -1;
   std::vector<int> nonzeroPrefix_;  // nonzeroPrefix_[i] = entries with opacity > 0 among 0..i-1
 };
 

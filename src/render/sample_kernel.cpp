@@ -353,47 +353,34 @@ struct RayLanes {
   }
 };
 
-// The lowest value Classifier::classify may give a colour: at least the empty threshold, and with
-// a selection at least its lowest bound (a NaN bound compares false: no lane is ever below it).
-HWY_INLINE float lowestPassing(const Classifier::Table& t) {
-  float lowest = t.threshold;
-  if (t.selectionCount > 0) {
-    float bound = t.selection[0].first;
-    for (int s = 1; s < t.selectionCount; ++s) bound = bound < t.selection[s].first ? bound : t.selection[s].first;
-    lowest = lowest > bound ? lowest : bound;
-  }
-  return lowest;
-}
-
 // sampleBatchPair's zero test over VoxelQuads' brick maxima (sample_kernel.h).
 struct ZeroTest {
   const std::uint32_t* maxima;  // 4 bytes read at a brick's byte offset, its maximum the lowest byte
   VI bricksX, bricksY;          // bricks per row, rows per plane
-  VF lowest;                    // lowestPassing
+  VI above;                     // the classifier's zeroUpTo + 1: a maximum below it is zero
   ZeroTest(const std::uint8_t* brickMax, const Dims& voxels, const Classifier::Table& t)
       : maxima(reinterpret_cast<const std::uint32_t*>(brickMax)) {
     static_assert(kMaximaBrickCells == 4, "a cell's brick is its cell >> 2");
     const Dims n = maximaBricks(voxels);
     bricksX = hn::Set(DI(), n.x), bricksY = hn::Set(DI(), n.y);
-    lowest = hn::Set(DF(), lowestPassing(t));
+    above = hn::Set(DI(), t.zeroUpTo + 1);
   }
-  // Whether every lane's brick (of its cell in c) is below the lowest passing value.
+  // Whether every lane's brick (of its cell in c) has its maximum at most the classifier's zeroUpTo.
   bool allZero(const Cells& c) const {
-    const DF df;
     const DI di;
     const DU du;
     const VI brick = hn::Add(hn::Mul(hn::Add(hn::Mul(hn::ShiftRight<2>(c.k), bricksY), hn::ShiftRight<2>(c.j)), bricksX),
                              hn::ShiftRight<2>(c.i));
     const VU m = hn::And(hn::GatherOffset(du, maxima, brick), hn::Set(du, 0xFFu));
-    return hn::AllTrue(df, hn::ConvertTo(df, hn::BitCast(di, m)) < lowest);
+    return hn::AllTrue(di, hn::BitCast(di, m) < above);
   }
 };
 
 // Lanes s.. of batch b (s < b.count; lane: Iota, made once: Highway builds an Iota through
 // memory, and one per batch of lanes stalled on its stores, BF-SL1 about a quarter slower: tvcast
 // bench studies/fireball.json); returns their bits of b.visible, at bit s on. With `zero`, lanes
-// whose bricks are all below its lowest value are made zero colours without being valued (their
-// values are not set).
+// whose bricks' maxima are all at most the classifier's zeroUpTo are made zero colours without
+// being valued (their values are not set).
 template <bool InBlock>
 HWY_INLINE std::uint32_t sampleLanes(const Grid& g, const GridLanes& gl, const Placement& at, Interpolation interp,
                                      const Classifier::Table& classifier, const RayLanes& r, VI lane, SampleBatch& b,

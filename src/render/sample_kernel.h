@@ -73,7 +73,7 @@ void sampleBatch(const void* data, const std::uint32_t* quads, VoxelType type, c
 // (brick (bx, by, bz) at (bz * bricks.y + by) * bricks.x + bx, bricks = maximaBricks(voxels)) the
 // largest of the voxels its cells' samples read, kMaximaBrickCells + 1 per axis (clamped to the
 // grid). A trilinear sample lies within its cell's 8 voxels (docs/exactness.md §11), so a sample
-// whose brick's maximum is below the lowest value the classifier passes is zero.
+// whose brick's maximum is at most the classifier's zeroUpTo is zero.
 inline constexpr int kMaximaBrickCells = 4;
 inline Dims maximaBricks(const Dims& voxels) {
   auto bricks = [](int n) { return (std::max(n - 1, 1) + kMaximaBrickCells - 1) / kMaximaBrickCells; };
@@ -83,7 +83,7 @@ inline Dims maximaBricks(const Dims& voxels) {
 // sampleBatch of two rays in the same grid at once, b0 along ray0 and b1 along ray1 (each batch
 // valued as sampleBatch values it): one call, so the kernel's set-up is made once for both. With
 // the quads' `brickMax` (their brick maxima, read 4 bytes at a time: 3 bytes after the last), the
-// lanes of a group whose bricks are all below the classifier's lowest passing value are made zero
+// lanes of a group whose bricks' maxima are all at most the classifier's zeroUpTo are made zero
 // without being valued: their colours and bits are sampleBatch's, their values are not set (the
 // plain casts these batches serve composite colours only).
 void sampleBatchPair(const void* data, const std::uint32_t* quads, const std::uint8_t* brickMax, VoxelType type,

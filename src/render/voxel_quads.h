@@ -25,8 +25,8 @@ class VoxelQuads {
   void build(const Volume& v, int threads);
   const std::uint32_t* words() const { return words_.data(); }
   // The grid's brick maxima (sample_kernel.h: maximaBricks(dims) bricks, then 3 bytes of padding),
-  // made with the words: the plain casts' pairs make a group of samples in bricks below the
-  // classifier's lowest passing value zero without valuing it (fireball 800x800: BF-SL1's next
+  // made with the words: the plain casts' pairs make a group of samples in bricks whose maxima
+  // are at most the classifier's zeroUpTo zero without valuing it (fireball 800x800: BF-SL1's next
   // frames about 5 % faster, their maxima included: tvcast bench studies/fireball.json).
   const std::uint8_t* brickMaxima() const { return brickMax_.data(); }
 
