@@ -76,7 +76,9 @@ MethodTiming runMethod(const BenchScene& b, Method m, Reference& ref) {
   MethodTiming run;
   run.method = m;
   run.preprocess_s = b.trl_s;
-  std::vector<std::uint8_t> cast;
+  // The cast mask is the bench's own accounting, not the method's: touched here, so that its first
+  // touch (fresh pages) does not fall on the first frame's clock.
+  std::vector<std::uint8_t> cast(b.pixels, 0);
   std::vector<std::uint64_t> hashes;
   const bool isReference = m == Method::BfSl1 && ref.changed.empty();
   Image previous;

@@ -53,6 +53,7 @@ int runBenchCommand(const BenchCommandOptions& o) {
   opt.repeat = o.repeat;
   opt.methods = methodList(o.methods);
   const std::size_t memoryBudget = o.overrides.applyTo(study);
+  startThreads(study.render.threads);  // while the study loads
   const LoadedStudy d = loadStudy(study);
   nlohmann::json result;
   if (o.sweep) {

@@ -1,10 +1,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <random>
 #include <tuple>
 #include <vector>
 
+#include "core/parallel.h"
 #include "random_scene.h"
 #include "render/renderer_factory.h"
 #include "render/tile_order.h"
@@ -67,5 +69,18 @@ TEST(TileOrder, EveryPixelHasItsOwnRecordAndATilesRecordsLieTogether) {
       }
     EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), std::ptrdiff_t(w) * h) << w << "x" << h;
     EXPECT_EQ(order.size, std::size_t((w + t - 1) / t) * std::size_t((h + t - 1) / t) * std::size_t(t * t));
+  }
+}
+
+// startThreads sets oneTBB up on a thread of its own while its caller goes on; the loops after it
+// (on its thread count, another, or one thread) still run every item exactly once, and a second
+// call does nothing.
+TEST(Parallel, LoopsAfterStartThreadsRunEveryItemOnce) {
+  startThreads(3);
+  startThreads(3);
+  for (int threads : {3, 2, 1, 3}) {
+    std::vector<std::atomic<int>> runs(5000);
+    forEachIndex(int(runs.size()), threads, [&](int i) { runs[std::size_t(i)].fetch_add(1); });
+    for (std::size_t i = 0; i < runs.size(); ++i) ASSERT_EQ(runs[i].load(), 1) << "item " << i << ", " << threads << " threads";
   }
 }

@@ -168,24 +168,67 @@ struct Typed {
     for (std::size_t r = c * kChunkVoxels; r < v1; r += kRun) {
       const std::size_t r1 = std::min(v1, r + kRun);
       if (r1 - r == kRun && sameRun(x + r, coded.data() + r)) continue;  // most runs do not change
-      for (std::size_t v = r; v < r1; ++v) codeVoxel(x, in, restart, v, voxels, values, st, boxes[c]);
+      codeRun(x, in, restart, r, r1, voxels, values, st, boxes[c]);
     }
     FrameChanges& o = changes[c * std::size_t(nf) + std::size_t(t)];
     o.voxels.assign(voxels);
     o.values.assign(values.begin(), values.end());
   }
 
-  // codeChunk's step for one voxel v.
-  void codeVoxel(const T* x, const std::uint8_t* in, bool restart, std::size_t v,
-                 BasicAscendingIndices<LargeAllocator<std::uint8_t>>& voxels, LargeVector<T>& values, ChunkStats& st,
-                 ChunkBoxes& box) {
+  // codeChunk's step for the voxels r..r1 - 1 of a run (at most kRun, in one chunk): each changed
+  // voxel's change coded or not (codeVoxel), the coded ones appended together, with their classes'
+  // boxes (addToBoxes).
+  void codeRun(const T* x, const std::uint8_t* in, bool restart, std::size_t r, std::size_t r1,
+               BasicAscendingIndices<LargeAllocator<std::uint8_t>>& voxels, LargeVector<T>& values, ChunkStats& st,
+               ChunkBoxes& box) {
+    std::uint32_t idx[kRun];
+    T val[kRun];
+    std::uint8_t cls[kRun];
+    std::size_t n = 0;
+    unsigned any = 0;
+    for (std::size_t v = r; v < r1; ++v) {
+      if (x[v] == coded[v]) continue;
+      std::uint8_t c;
+      if (!codeVoxel(x, in, restart, v, st, c)) continue;
+      idx[n] = std::uint32_t(v);
+      val[n] = x[v];
+      cls[n++] = c;
+      any |= c;
+    }
+    if (!n) return;
+    voxels.pushAll(idx, n);
+    values.insert(values.end(), val, val + n);
+    addToBoxes(idx, cls, n, any, box);
+  }
+
+  // The classes cls[e] of voxels idx[e] (ascending, e < n, their classes ORed in `any`) added to
+  // `box`: within one row its first and last voxel of each class give the same box as all of them.
+  void addToBoxes(const std::uint32_t* idx, const std::uint8_t* cls, std::size_t n, unsigned any, ChunkBoxes& box) const {
+    if (!any) return;
+    const std::size_t rowLength = std::size_t(dims.x);
+    if (idx[0] / rowLength != idx[n - 1] / rowLength) {
+      for (std::size_t e = 0; e < n; ++e) box.add(idx[e], cls[e], dims);
+      return;
+    }
+    for (std::uint8_t bit = 1; bit <= 2; bit <<= 1) {
+      if (!(any & bit)) continue;
+      std::size_t first = 0, last = n - 1;
+      while (!(cls[first] & bit)) ++first;
+      while (!(cls[last] & bit)) --last;
+      box.add(idx[first], bit, dims);
+      box.add(idx[last], bit, dims);
+    }
+  }
+
+  // Whether voxel v's change (x[v] != coded[v]) is coded; if so, coded[v] takes it and `cls` is
+  // its class.
+  bool codeVoxel(const T* x, const std::uint8_t* in, bool restart, std::size_t v, ChunkStats& st, std::uint8_t& cls) {
     const T cv0 = coded[v];
-    if (x[v] == cv0) return;
     const bool out = in && !in[v];
     if (!restart) {
       // Outside the region: empty, its changes are not coded, unless a shaded sample inside
       // may read it.
-      if (out && (reach < 2 || !besideNonEmpty(x, in, v))) return;
+      if (out && (reach < 2 || !besideNonEmpty(x, in, v))) return false;
       const double xv = double(x[v]), cv = double(cv0);
       // Both empty: an integer's class bit 0 (the table's, no conversion); with no tolerance a
       // change is never small, the values differing.
@@ -198,15 +241,13 @@ struct Typed {
         const double err = std::abs(xv - cv);
         st.maxErr = std::max(st.maxErr, err);
         st.sumSq += err * err;
-        return;
+        return false;
       }
     }
-    voxels.push(std::uint32_t(v));
-    values.push_back(x[v]);
-    const std::uint8_t cls = out ? 0 : classOf(x[v]);
-    box.add(v, cls, dims);
+    cls = out ? 0 : classOf(x[v]);
     st.selected += std::int64_t(cls >> 1) - std::int64_t(out ? 0 : classOf(cv0) >> 1);
     coded[v] = x[v];
+    return true;
   }
 
   // Frame 0, chunk by chunk on the threads: the values (the TRL's and the decoded ones, both
@@ -227,13 +268,12 @@ struct Typed {
     for (const std::int64_t n : selected) selectedNow += n;
   }
 
-  // Adds the classes of voxels v0..v1 (ascending) to `box` and returns how many are selected. A
-  // run of kRun voxels within one row adds only its first and last voxel of each class: the box
-  // is the same as from all of them.
+  // Adds the classes of voxels v0..v1 (ascending) to `box`, a run of kRun at a time (addToBoxes),
+  // and returns how many are selected.
   std::int64_t classifyRuns(const T* x, const std::uint8_t* in, std::size_t v0, std::size_t v1, ChunkBoxes& box) const {
     std::int64_t n = 0;
     std::uint8_t cls[kRun];
-    const std::size_t rowLength = std::size_t(dims.x);
+    std::uint32_t idx[kRun];
     for (std::size_t r = v0; r < v1; r += kRun) {
       const std::size_t len = std::min(kRun, v1 - r);
       unsigned any = 0, count = 0;
@@ -244,18 +284,8 @@ struct Typed {
       }
       n += count;
       if (!any) continue;
-      if (r / rowLength != (r + len - 1) / rowLength) {
-        for (std::size_t i = 0; i < len; ++i) box.add(r + i, cls[i], dims);
-        continue;
-      }
-      for (std::uint8_t bit = 1; bit <= 2; bit <<= 1) {
-        if (!(any & bit)) continue;
-        std::size_t first = 0, last = len - 1;
-        while (!(cls[first] & bit)) ++first;
-        while (!(cls[last] & bit)) --last;
-        box.add(r + first, bit, dims);
-        box.add(r + last, bit, dims);
-      }
+      for (std::size_t i = 0; i < len; ++i) idx[i] = std::uint32_t(r + i);
+      addToBoxes(idx, cls, len, any, box);
     }
     return n;
   }
