@@ -7,6 +7,7 @@
 
 #include "accuracy_sweep.h"
 #include "core/atomic_file.h"
+#include "core/parallel.h"
 #include "bench.h"
 #include "command_line.h"
 #include "ooc_bench.h"

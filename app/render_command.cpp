@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "command_line.h"
+#include "core/parallel.h"
 #include "output/animation.h"
 #include "study_loader.h"
 
