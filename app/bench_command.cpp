@@ -7,7 +7,6 @@
 
 #include "accuracy_sweep.h"
 #include "core/atomic_file.h"
-#include "core/parallel.h"
 #include "bench.h"
 #include "command_line.h"
 #include "ooc_bench.h"
@@ -54,7 +53,6 @@ int runBenchCommand(const BenchCommandOptions& o) {
   opt.repeat = o.repeat;
   opt.methods = methodList(o.methods);
   const std::size_t memoryBudget = o.overrides.applyTo(study);
-  startThreads(study.render.threads);  // while the study loads
   const LoadedStudy d = loadStudy(study);
   nlohmann::json result;
   if (o.sweep) {

@@ -5,7 +5,6 @@
 #include <memory>
 
 #include "command_line.h"
-#include "core/parallel.h"
 #include "output/animation.h"
 #include "study_loader.h"
 
@@ -26,7 +25,7 @@ int runRender(const RenderFlags& o) {
   AnimationOptions opt;
   const Study study = o.load(opt);
   opt.progress = ::isatty(2);
-  startThreads(study.render.threads);  // while the study loads
+
   const LoadedStudy d = loadStudy(study);
   const AnimationResult r = renderAnimation(d, opt);
   double total = r.preprocessSeconds;

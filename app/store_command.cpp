@@ -8,7 +8,6 @@
 
 #include "command_line.h"
 #include "core/memory.h"
-#include "core/parallel.h"
 #include "study/ooc_study.h"
 #include "study_loader.h"
 
@@ -19,7 +18,6 @@ namespace {
 int runStore(const std::string& file, const StudyOverrides& overrides) {
   Study study = Study::load(file);
   const std::size_t memoryBudget = overrides.applyTo(study);
-  startThreads(study.render.threads);  // while the study loads
   const LoadedStudy d = loadStudy(study);
   const OutOfCorePlan plan = planOutOfCore(d, memoryBudget);
   const auto store = openOrBuildStore(d, plan, &std::cout);

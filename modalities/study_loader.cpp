@@ -5,6 +5,7 @@
 #include "atlas_labels.h"
 #include "core/json_object.h"
 #include "core/memory.h"
+#include "core/parallel.h"
 #include "modality_presets.h"
 #include "nifti_loader.h"
 #include "source_loader.h"
@@ -75,6 +76,7 @@ Region loadRegion(const RegionSpec& spec, const std::string& studyFile) {
 }
 
 LoadedStudy loadStudy(const Study& study, const SourceArrays* arrays, const FrameWindow* window) {
+  startThreads(study.render.threads);  // while the sources are read (once per process)
   LoadedStudy d{study, {}, {}, {}, {}};
   for (std::size_t i = 0; i < study.modalities.size(); ++i) {
     const ModalitySpec& m = study.modalities[i];

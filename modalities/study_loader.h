@@ -7,8 +7,9 @@
 namespace tvcast {
 
 // Reads every modality of a study (sources, registration transforms, transfer functions over the
-// modality presets) and resolves its regions (reading atlases and label lists). Throws with the
-// file and the JSON path on bad input; nothing is written.
+// modality presets) and resolves its regions (reading atlases and label lists), while oneTBB sets
+// itself up for the study's threads on a thread of its own (startThreads). Throws with the file
+// and the JSON path on bad input; nothing is written.
 // `arrays`: the frames of the study's {"array": name} sources. `window`: the frames of 4D NIfTI
 // sources this process reads (tvcast-mpi; loadSource); the others cannot be read.
 LoadedStudy loadStudy(const Study& study, const SourceArrays* arrays = nullptr, const FrameWindow* window = nullptr);

@@ -6,7 +6,6 @@
 
 #include "command_line.h"
 #include "core/json_object.h"
-#include "core/parallel.h"
 #include "mpi_context.h"
 #include "nifti_loader.h"
 #include "output/animation.h"
@@ -51,7 +50,6 @@ std::string renderOne(const BatchJob& job, const std::string& file) {
     AnimationOptions opt;
     opt.outDir = job.out ? std::filesystem::path(*job.out) / study.name
                  : study.output.dir ? study.resolve(*study.output.dir) : std::filesystem::path("out") / study.name;
-    startThreads(study.render.threads);  // while the study loads (once per process)
     const AnimationResult r = renderAnimation(loadStudy(study), opt);
     std::printf("rank %d: %s: %zu frames -> %s\n", worldRank(), study.name.c_str(), r.frames.size(), opt.outDir.c_str());
     std::fflush(stdout);

@@ -5,7 +5,6 @@
 #include <functional>
 #include <stdexcept>
 
-#include "core/parallel.h"
 #include "mpi_context.h"
 #include "mpi_store.h"
 #include "output/animation.h"
@@ -198,7 +197,6 @@ std::optional<FrameWindow> sourceWindow(const RenderJob& job, const Prepared& p,
 void setUp(const RenderJob& job, Run& run, int rank, int ranks) {
   run.p = prepare(job);
   const std::optional<FrameWindow> window = sourceWindow(job, *run.p, rank, ranks, run.mine);
-  startThreads(run.p->study.render.threads);  // while the study loads
   run.d = loadStudy(run.p->study, nullptr, window ? &*window : nullptr);
   Prepared& p = *run.p;
   const LoadedStudy& d = *run.d;

@@ -150,6 +150,20 @@ VoxelQuads quadsOf(const RandomGrid& g, int threads) {
   return quads;
 }
 
+// sampleBatchPair of batches b0 along r0 and b1 along r1 (with `quads`' words and brick maxima, or
+// none), their values pre-set to unvalued(), each batch against the scalar functions
+// (expectScalarSamples, zero-test samples counted in `zeroed`).
+void expectPairSamples(const RandomGrid& g, const Classifier& c, Interpolation interp, const VoxelQuads* quads,
+                       const IndexRay& r0, SampleBatch& b0, const IndexRay& r1, SampleBatch& b1,
+                       const std::string& what, long& compared, long& visible, long& zeroed) {
+  std::fill(std::begin(b0.value), std::end(b0.value), unvalued());
+  std::fill(std::begin(b1.value), std::end(b1.value), unvalued());
+  sampleBatchPair(g.data(), quads ? quads->words() : nullptr, quads ? quads->brickMaxima() : nullptr, g.type, g.dims,
+                  interp, c.table(), r0, b0, r1, b1);
+  expectScalarSamples(g, c, interp, r0, b0, what + " ray 0", compared, visible, &zeroed);
+  expectScalarSamples(g, c, interp, r1, b1, what + " ray 1", compared, visible, &zeroed);
+}
+
 }  // namespace
 
 TEST(SampleKernel, EveryTargetGivesTheScalarSamplesBitForBit) {
@@ -239,13 +253,8 @@ TEST(SampleKernel, PairsGiveEachRayItsScalarSamplesOnEveryTarget) {
         randomBatch(rng, pair, pair % 2 == 0, pair % 3 == 0, b0);
         randomBatch(rng, pair + 1, pair % 3 != 2, pair % 2 == 1, b1);
         unequal += b0.count != b1.count ? 1 : 0;
-        std::fill(std::begin(b0.value), std::end(b0.value), unvalued());
-        std::fill(std::begin(b1.value), std::end(b1.value), unvalued());
-        sampleBatchPair(g.data(), withQuads ? quads.words() : nullptr, withQuads ? quads.brickMaxima() : nullptr,
-                        g.type, g.dims, interp, c.table(), r0, b0, r1, b1);
         const std::string what = target + " scene " + std::to_string(scene) + " pair " + std::to_string(pair);
-        expectScalarSamples(g, c, interp, r0, b0, what + " ray 0", compared, visible, &zeroed);
-        expectScalarSamples(g, c, interp, r1, b1, what + " ray 1", compared, visible, &zeroed);
+        expectPairSamples(g, c, interp, withQuads ? &quads : nullptr, r0, b0, r1, b1, what, compared, visible, zeroed);
       }
     }
   }
@@ -287,13 +296,8 @@ TEST(SampleKernel, PairsZeroOnlyBricksAtMostTheClassifiersZeroUpTo) {
         SampleBatch b0, b1;
         randomBatch(rng, pair, true, false, b0);
         randomBatch(rng, pair + 1, pair % 2 == 0, false, b1);
-        std::fill(std::begin(b0.value), std::end(b0.value), unvalued());
-        std::fill(std::begin(b1.value), std::end(b1.value), unvalued());
-        sampleBatchPair(g.data(), quads.words(), quads.brickMaxima(), g.type, g.dims, Interpolation::Trilinear,
-                        c.table(), r0, b0, r1, b1);
         const std::string what = target + " scene " + std::to_string(scene) + " pair " + std::to_string(pair);
-        expectScalarSamples(g, c, Interpolation::Trilinear, r0, b0, what + " ray 0", compared, visible, &zeroed);
-        expectScalarSamples(g, c, Interpolation::Trilinear, r1, b1, what + " ray 1", compared, visible, &zeroed);
+        expectPairSamples(g, c, Interpolation::Trilinear, &quads, r0, b0, r1, b1, what, compared, visible, zeroed);
       }
     }
   }

@@ -16,9 +16,9 @@ void forEachIndex(int count, int threads, const std::function<void(int)>& fn);
 int resolveThreads(int threads);
 
 // Sets up oneTBB and its workers for loops on `threads` threads (0: hardware concurrency) on a
-// thread of its own, so that the set-up (oneTBB loading its allocator and starting its workers:
-// 2 to 4 ms on the benchmark VM) overlaps what the caller does next, such as reading a study. The
-// first loop afterwards waits for it to end. Once per process; one thread: nothing to set up.
+// thread of its own, so that the set-up (oneTBB loading its allocator and starting its workers)
+// overlaps what the caller does next, such as reading a study (loadStudy calls it). The first
+// loop afterwards waits for it to end. Once per process; one thread: nothing to set up.
 void startThreads(int threads);
 
 }  // namespace tvcast

@@ -466,7 +466,8 @@ void SampleBatchPairT(const void* data, const std::uint32_t* quads, const std::u
   const VI lane = hn::Iota(di, 0);
   std::uint32_t visible0 = 0, visible1 = 0;
   const ZeroTest test(brickMax, d, classifier);
-  const ZeroTest* zero = g.quads && brickMax ? &test : nullptr;  // the maxima are the quads' voxels'
+  // The maxima are the quads' voxels'; with no value zero (zeroUpTo -1) no group can be.
+  const ZeroTest* zero = g.quads && brickMax && classifier.zeroUpTo >= 0 ? &test : nullptr;
   for (int s = 0; s < std::max(b0.count, b1.count); s += lanes) {
     if (s < b0.count) visible0 |= sampleLanes<false>(g, gl, at, interp, classifier, r0, lane, b0, s, zero);
     if (s < b1.count) visible1 |= sampleLanes<false>(g, gl, at, interp, classifier, r1, lane, b1, s, zero);
