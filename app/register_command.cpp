@@ -22,6 +22,8 @@ Command addRegisterCommand(CLI::App& tvcast) {
   cmd->add_option("-o,--out", o->out, "the transform file to write (.tfm, .txt, .h5, .mat)")->type_name("T.tfm")->required();
   cmd->add_flag("--affine", o->registration.affine, "affine instead of rigid");
   cmd->add_option("--levels", o->registration.levels, "resolution levels")->type_name("N")->check(CLI::Range(1, 3))->capture_default_str();
+  cmd->add_option("--threads", o->registration.threads, "ITK's threads (0: ITK's default); the transform does not depend on it")
+      ->type_name("N")->check(CLI::Range(0, 256))->capture_default_str();
   return {cmd, [o] {
             const Sequence f = loadImage(o->fixed), m = loadImage(o->moving);
             const RegistrationResult r = registerVolumes(f.frame(0), m.frame(0), o->registration);

@@ -45,10 +45,33 @@ Image::Pointer toItk(const Volume& v) {
 
 constexpr int kSamplingSeed = 121212;
 
+// Mattes MI whose value and derivative are summed in one work unit. Its work units add their
+// joint-PDF derivatives into one buffer under a try-lock, in whatever order they get it, so with
+// more than one the float sums, and the transform, depend on scheduling (runs of the ch2bet test
+// ended 0.03 to 0.04 mm off on one machine, 10 mm off once in CI). The metric's
+// SetMaximumNumberOfWorkUnits(1) does not prevent it: it caps the threads, while its threaders
+// split the samples into the work units their multi-threader had when made (ITK 5.2), which only
+// a subclass can set.
+class SingleUnitMattes : public itk::MattesMutualInformationImageToImageMetricv4<Image, Image> {
+ public:
+  ITK_DISALLOW_COPY_AND_MOVE(SingleUnitMattes);
+  using Self = SingleUnitMattes;
+  using Superclass = itk::MattesMutualInformationImageToImageMetricv4<Image, Image>;
+  using Pointer = itk::SmartPointer<Self>;
+  itkNewMacro(Self)
+
+ protected:
+  SingleUnitMattes() {
+    this->m_SparseGetValueAndDerivativeThreader->SetNumberOfWorkUnits(1);
+    this->m_DenseGetValueAndDerivativeThreader->SetNumberOfWorkUnits(1);
+  }
+  ~SingleUnitMattes() override = default;
+};
+
 template <class Transform>
 RegistrationResult run(const Volume& fixedVolume, const Volume& movingVolume, const RegistrationOptions& o) {
   const auto fixed = toItk(fixedVolume), moving = toItk(movingVolume);
-  using Metric = itk::MattesMutualInformationImageToImageMetricv4<Image, Image>;
+  using Metric = SingleUnitMattes;
   using Optimizer = itk::RegularStepGradientDescentOptimizerv4<double>;
   using Registration = itk::ImageRegistrationMethodv4<Image, Image, Transform>;
   auto transform = Transform::New();
@@ -61,10 +84,6 @@ RegistrationResult run(const Volume& fixedVolume, const Volume& movingVolume, co
 
   auto metric = Metric::New();
   metric->SetNumberOfHistogramBins(itk::SizeValueType(o.histogramBins));
-  // Mattes MI's work units add their joint-PDF derivatives into one buffer under a try-lock, in
-  // whatever order they get it: the float sums, and the transform, would depend on scheduling (a
-  // full test run under load once converged elsewhere). One work unit: the same sums every run.
-  metric->SetMaximumNumberOfWorkUnits(1);
   auto optimizer = Optimizer::New();
   optimizer->SetLearningRate(2.0);
   optimizer->SetMinimumStepLength(1e-4);
@@ -134,6 +153,14 @@ RegistrationResult registerVolumes(const Volume& fixed, const Volume& moving, co
   // ITK's default pool threader hands out work dynamically, so the metric's sums (and the result)
   // could depend on scheduling; the platform threader splits the work the same way every run.
   itk::MultiThreaderBase::SetGlobalDefaultThreader(itk::MultiThreaderBase::ThreaderEnum::Platform);
+  // ITK's filters take their thread count from the global default when made; it is put back after.
+  struct ThreadCount {
+    itk::ThreadIdType before = itk::MultiThreaderBase::GetGlobalDefaultNumberOfThreads();
+    explicit ThreadCount(int threads) {
+      if (threads > 0) itk::MultiThreaderBase::SetGlobalDefaultNumberOfThreads(itk::ThreadIdType(threads));
+    }
+    ~ThreadCount() { itk::MultiThreaderBase::SetGlobalDefaultNumberOfThreads(before); }
+  } threadCount(o.threads);
   return o.affine ? run<itk::AffineTransform<double, 3>>(fixed, moving, o) : run<itk::Euler3DTransform<double>>(fixed, moving, o);
 }
 

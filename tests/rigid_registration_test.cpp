@@ -18,6 +18,15 @@ double maxCornerError(const glm::dmat4& a, const glm::dmat4& b, const glm::dvec3
   }
   return e;
 }
+// Every other voxel on each axis: the same brain on a grid of twice the spacing.
+Volume everyOther(const Volume& v) {
+  const Dims d = v.dims();
+  Volume half({(d.x + 1) / 2, (d.y + 1) / 2, (d.z + 1) / 2}, v.type(), v.worldFromIndex() * glm::scale(glm::dmat4(1.0), glm::dvec3(2.0)));
+  for (int k = 0; k < half.dims().z; ++k)
+    for (int j = 0; j < half.dims().y; ++j)
+      for (int i = 0; i < half.dims().x; ++i) half.set(i, j, k, v.get(2 * i, 2 * j, 2 * k));
+  return half;
+}
 double rotationAngleDeg(const glm::dmat4& m) {
   const glm::dmat3 r(m);
   return glm::degrees(std::acos(std::clamp((r[0][0] + r[1][1] + r[2][2] - 1.0) / 2.0, -1.0, 1.0)));
@@ -42,4 +51,25 @@ TEST(RigidRegistration, RecoversAKnownRigidTransformOfCh2bet) {
   EXPECT_LT(maxCornerError(r.fixedToMoving, truth, lo, hi), 1.0);
   EXPECT_LT(rotationAngleDeg(glm::inverse(truth) * r.fixedToMoving), 1.0);
   EXPECT_LT(r.metricAfter, r.metricBefore);  // mutual information improved (ITK's sign: lower is better)
+}
+
+// The transform is the same, to the bit, whatever ITK's thread count: the metric sums in one work
+// unit (with more, its try-lock accumulation made the sums depend on scheduling).
+TEST(RigidRegistration, TheTransformDoesNotDependOnItkThreads) {
+  const Volume fixed = everyOther(loadNifti(testdata::ch2bet(), std::size_t(8) << 30).frame(0));
+  Volume moving = fixed;
+  moving.setWorldFromIndex(glm::translate(glm::dmat4(1.0), glm::dvec3(4.0, -3.0, 2.0)) * fixed.worldFromIndex());
+  RegistrationOptions o;
+  o.levels = 1;
+  o.iterations = 12;
+  o.threads = 1;
+  const RegistrationResult one = registerVolumes(fixed, moving, o);
+  for (int threads : {3, 4}) {
+    o.threads = threads;
+    const RegistrationResult r = registerVolumes(fixed, moving, o);
+    for (int c = 0; c < 4; ++c)
+      for (int row = 0; row < 3; ++row) EXPECT_EQ(r.fixedToMoving[c][row], one.fixedToMoving[c][row]) << threads << " threads";
+    EXPECT_EQ(r.metricAfter, one.metricAfter) << threads << " threads";
+    EXPECT_EQ(r.iterations, one.iterations) << threads << " threads";
+  }
 }
