@@ -4,8 +4,13 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include "core/folder_lock.h"
+#include "nifti_writer.h"
 #include "output/image_io.h"
+#include "phantoms.h"
+#include "transform_io.h"
 
 namespace fs = std::filesystem;
 
@@ -440,4 +445,29 @@ TEST(Cli, StatsIntoAFolderFailsBeforeRenderingAndLeavesNothing) {
       << slurp(t.path / "log");
   EXPECT_FALSE(fs::exists(t.path / "o"));
   EXPECT_FALSE(fs::exists(stats.string() + ".partial"));
+}
+
+// tvcast register writes the same transform file for any --threads, one that undoes the shift.
+TEST(Cli, RegisterWritesTheSameTransformForAnyThreadCount) {
+  TempDir t;
+  const tvcast::Volume fixed = tvcast::makeFireball(40, 1).frame(0);
+  tvcast::Volume moving = fixed;
+  const glm::dvec3 shift(2.0, -1.5, 1.0);  // mm
+  moving.setWorldFromIndex(glm::translate(glm::dmat4(1.0), shift) * fixed.worldFromIndex());
+  tvcast::writeNifti(t.path / "fixed.nii", {fixed});
+  tvcast::writeNifti(t.path / "moving.nii", {moving});
+  std::string files[2];
+  for (int threads : {1, 3}) {
+    const fs::path tfm = t.path / ("t" + std::to_string(threads) + ".tfm");
+    ASSERT_EQ(run("register --fixed " + (t.path / "fixed.nii").string() + " --moving " + (t.path / "moving.nii").string() +
+                      " -o " + tfm.string() + " --levels 1 --threads " + std::to_string(threads),
+                  t.path / "log"),
+              0)
+        << slurp(t.path / "log");
+    files[threads == 1 ? 0 : 1] = slurp(tfm);
+    const glm::dmat4 m = tvcast::readTransformFile(tfm);  // fixed point -> moving point
+    EXPECT_LT(glm::length(glm::dvec3(m[3]) - shift), 0.5) << threads << " threads";
+  }
+  EXPECT_FALSE(files[0].empty());
+  EXPECT_EQ(files[0], files[1]);
 }
