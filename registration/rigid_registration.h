@@ -11,7 +11,7 @@ struct RegistrationOptions {
   int histogramBins = 32;       // Mattes mutual information
   double samplingRate = 0.15;   // share of fixed voxels sampled (regular grid, so deterministic)
   int iterations = 200;         // per level
-  int threads = 0;              // ITK's threads (smoothing, resampling); 0: ITK's default. The result does not depend on it
+  int threads = 0;              // ITK's threads for its filters (0: its default); the result does not depend on it
 };
 
 struct RegistrationResult {

@@ -21,7 +21,8 @@ double maxCornerError(const glm::dmat4& a, const glm::dmat4& b, const glm::dvec3
 // Every other voxel on each axis: the same brain on a grid of twice the spacing.
 Volume everyOther(const Volume& v) {
   const Dims d = v.dims();
-  Volume half({(d.x + 1) / 2, (d.y + 1) / 2, (d.z + 1) / 2}, v.type(), v.worldFromIndex() * glm::scale(glm::dmat4(1.0), glm::dvec3(2.0)));
+  const glm::dmat4 worldFromIndex = v.worldFromIndex() * glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
+  Volume half({(d.x + 1) / 2, (d.y + 1) / 2, (d.z + 1) / 2}, v.type(), worldFromIndex);
   for (int k = 0; k < half.dims().z; ++k)
     for (int j = 0; j < half.dims().y; ++j)
       for (int i = 0; i < half.dims().x; ++i) half.set(i, j, k, v.get(2 * i, 2 * j, 2 * k));
@@ -68,7 +69,8 @@ TEST(RigidRegistration, TheTransformDoesNotDependOnItkThreads) {
     o.threads = threads;
     const RegistrationResult r = registerVolumes(fixed, moving, o);
     for (int c = 0; c < 4; ++c)
-      for (int row = 0; row < 3; ++row) EXPECT_EQ(r.fixedToMoving[c][row], one.fixedToMoving[c][row]) << threads << " threads";
+      for (int row = 0; row < 3; ++row)
+        EXPECT_EQ(r.fixedToMoving[c][row], one.fixedToMoving[c][row]) << threads << " threads";
     EXPECT_EQ(r.metricAfter, one.metricAfter) << threads << " threads";
     EXPECT_EQ(r.iterations, one.iterations) << threads << " threads";
   }
