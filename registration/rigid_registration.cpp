@@ -47,8 +47,7 @@ constexpr int kSamplingSeed = 121212;
 
 // Mattes MI whose value and derivative are summed in one work unit. Its work units add their
 // joint-PDF derivatives into one buffer under a try-lock, in whatever order they get it, so with
-// more than one the float sums, and the transform, depend on scheduling (runs of the ch2bet test
-// ended 0.03 to 0.04 mm off on one machine, 10 mm off once in CI). The metric's
+// more than one the float sums, and the transform, depend on scheduling. The metric's
 // SetMaximumNumberOfWorkUnits(1) does not prevent it: it caps the threads, while its threaders
 // split the samples into the work units their multi-threader had when made (ITK 5.2), which only
 // a subclass can set.
